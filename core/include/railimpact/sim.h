@@ -1,0 +1,85 @@
+/* railimpact/sim.h — time-domain wheel/rail interaction (section 3, eqs 5–7).
+ *
+ * The wheel (eq. 6: mass M, spring K and damper c to the contact point) and the track
+ * (eq. 5, as the sum of its modes) are linear and are integrated exactly for a force
+ * that varies linearly over a step; the Hertzian force f = C_H delta^(3/2) (eq. 7) is
+ * solved implicitly at each step end. Step doubling gives the error estimate and a
+ * locally extrapolated result; loss of contact, re-contact and the kinks of x_o are
+ * located in time and stepped onto exactly. The run starts from static equilibrium
+ * under W (the total static contact force) and moves x_o(V t) past the contact.
+ *
+ * Time t = z / V: t = 0 when the wheel centre is over the middle of the gap.
+ * Displacements are reported relative to the initial static equilibrium, positive down. */
+#ifndef RAILIMPACT_SIM_H
+#define RAILIMPACT_SIM_H
+
+#include <stddef.h>
+
+#include "railimpact/joint.h"
+#include "railimpact/status.h"
+#include "railimpact/track.h"
+#include "railimpact/wheel.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct ri_sim_config {
+    double V;              /* train speed, m/s (> 0) */
+    double W;              /* static contact force, N (> 0) */
+    ri_wheel wheel;        /* eq. (6), (7) */
+    ri_rational track;     /* eq. (5) */
+    double sample_rate;    /* output grid, Hz (default 20000 if 0) */
+    double rtol;           /* integrator tolerance (default 1e-7 if 0) */
+    double lead_in;        /* m of travel simulated before the disturbance begins (0.1 if 0) */
+    double min_duration;   /* s: simulate at least this long from the start (0: none) */
+    double settle_tol;     /* |f - W| / W below which the force counts as settled (1e-4 if 0) */
+    double max_duration;   /* s: hard cap on simulated time (default 5 s if 0) */
+    long max_steps;        /* step budget (default 2,000,000 if 0) */
+    /* Optional cancellation: checked every few hundred steps; non-zero return stops the
+     * run with RI_ERR_CANCELLED. Called from the computing thread. */
+    int (*should_stop)(void *ctx);
+    void *stop_ctx;
+} ri_sim_config;
+
+/* Fills the defaults above with V and W left at 0 (the caller must set them), the wheel
+ * of Table 1 and the paper's track coefficients. */
+void ri_sim_config_default(ri_sim_config *c);
+
+typedef struct ri_interval {
+    double start, end; /* s */
+} ri_interval;
+
+/* All arrays are owned by the result and released by ri_sim_result_free(). */
+typedef struct ri_sim_result {
+    size_t n;          /* samples on the uniform grid t_i = t0 + i dt */
+    double t0, dt;     /* s */
+    double *t;         /* s */
+    double *f;         /* contact force, N */
+    double *x_w;       /* wheel displacement at the contact, m, rel. to static */
+    double *x_r;       /* rail displacement at the contact, m, rel. to static */
+    double *x_o;       /* excitation x_o(V t), m */
+    double peak_f, peak_t; /* maximum contact force (N) and when (s), located between steps */
+    double min_f, min_t;   /* minimum contact force (N) and when (s) */
+    ri_interval *loss;     /* loss-of-contact intervals, in time order */
+    size_t n_loss;
+    double settled_t;      /* s: time after which |f - W| <= settle_tol W */
+    long n_steps, n_rejected, n_events;
+} ri_sim_result;
+
+typedef struct ri_sim ri_sim; /* per-worker workspace; not shared between threads */
+
+int ri_sim_new(ri_sim **out, ri_error *err);
+void ri_sim_free(ri_sim **p);
+
+/* Runs one case. traj is borrowed (read-only; may be shared between threads).
+ * On success (>= 0) *res is filled and owned by the caller; on error it is left empty. */
+int ri_sim_run(ri_sim *ws, const ri_sim_config *cfg, const ri_trajectory *traj,
+               ri_sim_result *res, ri_error *err);
+
+void ri_sim_result_free(ri_sim_result *res);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

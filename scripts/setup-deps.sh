@@ -1,0 +1,24 @@
+#!/bin/sh
+# Installs the Debian 12 packages that railimpact needs to build, test and run,
+# when any is missing. Idempotent: does nothing (and needs no network) when all are there.
+# Usage: scripts/setup-deps.sh [build|test]
+set -eu
+what=${1:-build}
+pkgs="build-essential cmake pkg-config libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev"
+if [ "$what" = test ]; then
+    pkgs="$pkgs libcurl4-openssl-dev libcmocka-dev clang libclang-rt-14-dev curl"
+fi
+missing=""
+for p in $pkgs; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+done
+[ -z "$missing" ] && exit 0
+echo "setup-deps: installing$missing"
+if [ "$(id -u)" -ne 0 ]; then
+    echo "setup-deps: not root; install these packages first:$missing" >&2
+    exit 1
+fi
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+# shellcheck disable=SC2086
+apt-get install -y -qq --no-install-recommends $missing
