@@ -32,6 +32,9 @@ if(RI_BENCH)
   endforeach()
 endif()
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/extra.cmake)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/extra.cmake)
-endif()
+# Further test registrations (CLI cases, HTTP black-box tests, fuzz replay), one file
+# per area, each owned by its area: tests/<area>.cmake.
+file(GLOB RI_TEST_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(f ${RI_TEST_CMAKE})
+  include(${f})
+endforeach()

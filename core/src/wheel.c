@@ -2,6 +2,7 @@
 #include "railimpact/wheel.h"
 
 #include <math.h>
+#include <stddef.h>
 
 void ri_wheel_table1(ri_wheel *w)
 {
