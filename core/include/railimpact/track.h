@@ -21,7 +21,8 @@ typedef struct ri_track_params {
     double rho;   /* density, kg/m^3 */
     double eta_r; /* rail loss factor */
     double A;     /* cross-section area, m^2 */
-    double I;     /* area moment of inertia, m^4 */
+    double I_area; /* area moment of inertia I of the paper, m^4 (not named I: <complex.h>
+                    * defines I as the imaginary unit, which made `double I;` a syntax error) */
     double kappa; /* shear coefficient */
     double k_p;   /* pad stiffness per unit length, N/m^2 */
     double eta_p; /* pad loss factor */
