@@ -1,0 +1,20 @@
+/* track_impl.h — internals shared by track.c (Appendix A receptances) and fit.c
+ * (eq. (5): rational model, its poles/residues and its fit). Private to core. */
+#ifndef RAILIMPACT_TRACK_IMPL_H
+#define RAILIMPACT_TRACK_IMPL_H
+
+#include <complex.h>
+#include <stddef.h>
+
+#include "railimpact/track.h"
+
+#define RI_TRACK_PI 3.14159265358979323846
+
+/* n log-spaced frequencies f[0] = f_lo ... f[n-1] = f_hi (n >= 2). f owned by the caller. */
+void ri_track_logspace(double f_lo, double f_hi, size_t n, double *f);
+
+/* Denominator D(s) = s^4 + a1 s^3 + a2 s^2 + a3 s + a4 and numerator N(s) of eq. (5). */
+double complex ri_rational_den(const ri_rational *h, double complex s);
+double complex ri_rational_num(const ri_rational *h, double complex s);
+
+#endif
