@@ -1,11 +1,18 @@
 /* track.c — the track of Appendix A: a Timoshenko beam on a continuous
  * spring–mass–spring foundation, and its point receptances.
  *
- * Design: the parameters are checked once (ri_track_params_check) against wide
- * physical ranges; the receptance code then works in complex stiffness (loss
- * factors as k(1 + i eta)) and time convention e^{+i omega t}. */
+ * Design: loss factors enter as complex stiffness k(1 + i eta), time convention
+ * e^{+i omega t}. For each frequency the dispersion relation of eq. (A8) is a
+ * quadratic in s^2, solved in cancellation-free form; of each pair +-s the root with
+ * Re(s) < 0 (bounded as z -> +inf) is kept. The closed forms (A11)–(A16) divide by
+ * quantities that vanish at the cut-on of the second Timoshenko wave, so instead each
+ * wave's shape (U, Phi) is the null vector of the better-conditioned row of (A8), and
+ * the 2x2 boundary-condition system is solved by pivoted elimination. The same code
+ * gives the jointed track (free end, eqs. (A6), (A7), (A17)) and the infinite track
+ * (symmetry: phi(0) = 0, each half carries F/2), and the static limit. */
 #include "railimpact/track.h"
 
+#include <float.h>
 #include <math.h>
 
 #include "track_impl.h"
@@ -69,4 +76,193 @@ void ri_track_logspace(double f_lo, double f_hi, size_t n, double *f)
         f[i] = f_lo * exp(r * (double)i / (double)(n - 1));
     }
     f[n - 1] = f_hi;
+}
+
+/* Coefficients of eq. (A8) at one frequency (complex stiffness). */
+struct beam {
+    double complex EI, GAk; /* bending and shear stiffness, E* I and G* A kappa */
+    double complex P;       /* k_f - rho A w^2 */
+    double complex Q;       /* G* A kappa - rho I w^2 */
+    double rhoIw2;          /* rho I w^2 */
+};
+
+/* eq. (A5), with k_p* = k_p(1 + i eta_p), k_b* = k_b(1 + i eta_b). */
+static double complex foundation_stiffness(const ri_track_params *p, double omega)
+{
+    const double complex kp = p->k_p * (1.0 + I * p->eta_p);
+    const double complex kb = p->k_b * (1.0 + I * p->eta_b);
+    const double msw2 = p->m_s * omega * omega;
+    return kp * (kb - msw2) / (kp + kb - msw2);
+}
+
+static void beam_dynamic(const ri_track_params *p, double omega, struct beam *b)
+{
+    const double w2 = omega * omega;
+    b->EI = p->E * (1.0 + I * p->eta_r) * p->I_area;
+    b->GAk = p->G * (1.0 + I * p->eta_r) * p->A * p->kappa;
+    b->rhoIw2 = p->rho * p->I_area * w2;
+    b->P = foundation_stiffness(p, omega) - p->rho * p->A * w2;
+    b->Q = b->GAk - b->rhoIw2;
+}
+
+/* omega = 0, no loss, static foundation k_p k_b / (k_p + k_b). */
+static void beam_static(const ri_track_params *p, struct beam *b)
+{
+    b->EI = p->E * p->I_area;
+    b->GAk = p->G * p->A * p->kappa;
+    b->rhoIw2 = 0.0;
+    b->P = p->k_p * p->k_b / (p->k_p + p->k_b);
+    b->Q = b->GAk;
+}
+
+/* Roots x = s^2 of det(A8) = GAk EI x^2 + (GAk rho I w^2 - P EI) x + P Q = 0,
+ * by q = -(b + sqrt(b^2 - 4ac))/2 with the sign making |q| largest, x = q/a, c/q. */
+static int dispersion_roots(const struct beam *bm, double complex x[2])
+{
+    const double complex a = bm->GAk * bm->EI;
+    const double complex b = bm->GAk * bm->rhoIw2 - bm->P * bm->EI;
+    const double complex c = bm->P * bm->Q;
+    double complex d = csqrt(b * b - 4.0 * a * c);
+    if (creal(conj(b) * d) < 0.0) {
+        d = -d;
+    }
+    const double complex q = -0.5 * (b + d);
+    if (q == 0.0) {
+        return RI_ERR_NUMERIC;
+    }
+    x[0] = q / a;
+    x[1] = c / q;
+    return RI_OK;
+}
+
+/* One wave e^{s z}: shape (U, Phi) and its shear term s U - Phi, scaled to
+ * max(|U|, |Phi|) = 1. */
+struct wave {
+    double complex s, U, Phi, shear;
+};
+
+static void wave_shape(const struct beam *bm, double complex x, struct wave *w)
+{
+    const double complex s = -csqrt(x); /* Re(s) <= 0: bounded towards +z */
+    const double complex r1a = bm->P - bm->GAk * x, r1b = bm->GAk * s;
+    const double complex r2a = -bm->GAk * s, r2b = bm->Q - bm->EI * x;
+    w->s = s;
+    if (cabs(r1a) + cabs(r1b) >= cabs(r2a) + cabs(r2b)) {
+        /* row 1 of (A8): (U, Phi) = (GAk s, GAk s^2 - P); s U - Phi = P exactly */
+        w->U = r1b;
+        w->Phi = -r1a;
+        w->shear = bm->P;
+    } else {
+        /* row 2 of (A8) (the choice of (A11)): (U, Phi) = (Q - EI s^2, GAk s);
+         * s U - Phi = -s (rho I w^2 + EI s^2) since Q - GAk = -rho I w^2 */
+        w->U = r2b;
+        w->Phi = -r2a;
+        w->shear = -s * (bm->rhoIw2 + bm->EI * x);
+    }
+    const double m = fmax(cabs(w->U), cabs(w->Phi));
+    w->U /= m;
+    w->Phi /= m;
+    w->shear /= m;
+}
+
+/* Solves m c = r (2x2) by row equilibration and partial pivoting. */
+static int solve2(double complex m[2][2], double complex r[2], double complex c[2])
+{
+    for (int i = 0; i < 2; i++) {
+        const double sc = fmax(cabs(m[i][0]), cabs(m[i][1]));
+        if (!(sc > 0.0)) {
+            return RI_ERR_NUMERIC;
+        }
+        m[i][0] /= sc;
+        m[i][1] /= sc;
+        r[i] /= sc;
+    }
+    const int p = cabs(m[1][0]) > cabs(m[0][0]);
+    const int o = 1 - p;
+    if (m[p][0] == 0.0) {
+        return RI_ERR_NUMERIC;
+    }
+    const double complex l = m[o][0] / m[p][0];
+    const double complex u11 = m[o][1] - l * m[p][1];
+    if (cabs(u11) <= 16.0 * DBL_EPSILON * fmax(cabs(m[o][1]), cabs(l * m[p][1]))) {
+        return RI_ERR_NUMERIC; /* singular to working precision */
+    }
+    c[1] = (r[o] - l * r[p]) / u11;
+    c[0] = (r[p] - m[p][1] * c[1]) / m[p][0];
+    return RI_OK;
+}
+
+/* Point receptance of kind at the coefficients bm, for unit force. */
+static int beam_receptance(const struct beam *bm, ri_track_kind kind, double complex *alpha)
+{
+    double complex x[2];
+    if (dispersion_roots(bm, x) != RI_OK) {
+        return RI_ERR_NUMERIC;
+    }
+    struct wave w[2];
+    wave_shape(bm, x[0], &w[0]);
+    wave_shape(bm, x[1], &w[1]);
+    const double F = 1.0;
+    double complex m[2][2], r[2], c[2];
+    for (int j = 0; j < 2; j++) {
+        /* jointed: phi'(0) = 0 (A6); infinite: phi(0) = 0 by symmetry */
+        m[0][j] = (kind == RI_TRACK_JOINTED) ? w[j].s * w[j].Phi : w[j].Phi;
+        /* u'(0) - phi(0) = -F/(G A kappa) (A7); the infinite half carries F/2 */
+        m[1][j] = w[j].shear;
+    }
+    r[0] = 0.0;
+    r[1] = -((kind == RI_TRACK_JOINTED) ? F : 0.5 * F) / bm->GAk;
+    if (solve2(m, r, c) != RI_OK) {
+        return RI_ERR_NUMERIC;
+    }
+    const double complex u0 = c[0] * w[0].U + c[1] * w[1].U;
+    /* eq. (A17): alpha = u(0) / (2F) at the joint; u(0) / F on the infinite beam */
+    *alpha = (kind == RI_TRACK_JOINTED) ? u0 / (2.0 * F) : u0 / F;
+    return (isfinite(creal(*alpha)) && isfinite(cimag(*alpha))) ? RI_OK : RI_ERR_NUMERIC;
+}
+
+static int kind_valid(ri_track_kind kind)
+{
+    return kind == RI_TRACK_JOINTED || kind == RI_TRACK_INFINITE;
+}
+
+int ri_track_receptance(const ri_track_params *p, ri_track_kind kind, double f_hz,
+                        double complex *alpha, ri_error *err)
+{
+    if (!alpha) {
+        return ri_error_set(err, RI_ERR_NULL, "receptance output is NULL");
+    }
+    const int rc = ri_track_params_check(p, err);
+    if (rc != RI_OK) {
+        return rc;
+    }
+    if (!kind_valid(kind)) {
+        return ri_error_set(err, RI_ERR_INPUT, "track kind %d is unknown", (int)kind);
+    }
+    if (!isfinite(f_hz) || !(f_hz > 0.0)) {
+        return ri_error_set(err, RI_ERR_INPUT, "frequency must be finite and > 0 (got %g Hz)",
+                            f_hz);
+    }
+    struct beam bm;
+    beam_dynamic(p, 2.0 * RI_TRACK_PI * f_hz, &bm);
+    if (beam_receptance(&bm, kind, alpha) != RI_OK) {
+        return ri_error_set(err, RI_ERR_NUMERIC, "track receptance at %g Hz is not finite",
+                            f_hz);
+    }
+    return RI_OK;
+}
+
+/* Returns NAN for invalid parameters or kind (the signature has no error channel). */
+double ri_track_static_receptance(const ri_track_params *p, ri_track_kind kind)
+{
+    if (ri_track_params_check(p, NULL) != RI_OK || !kind_valid(kind)) {
+        return NAN;
+    }
+    struct beam bm;
+    beam_static(p, &bm);
+    double complex alpha;
+    if (beam_receptance(&bm, kind, &alpha) != RI_OK) {
+        return NAN;
+    }
+    return creal(alpha);
 }
