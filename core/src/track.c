@@ -252,6 +252,34 @@ int ri_track_receptance(const ri_track_params *p, ri_track_kind kind, double f_h
     return RI_OK;
 }
 
+/* Added for the radiation module (decay rate of the least attenuated wave). */
+int ri_track_wavenumbers(const ri_track_params *p, double f_hz, double complex s[2],
+                         ri_error *err)
+{
+    if (!s) {
+        return ri_error_set(err, RI_ERR_NULL, "wavenumber output is NULL");
+    }
+    const int rc = ri_track_params_check(p, err);
+    if (rc != RI_OK) {
+        return rc;
+    }
+    if (!isfinite(f_hz) || !(f_hz > 0.0)) {
+        return ri_error_set(err, RI_ERR_INPUT, "frequency must be finite and > 0 (got %g Hz)",
+                            f_hz);
+    }
+    struct beam bm;
+    beam_dynamic(p, 2.0 * RI_TRACK_PI * f_hz, &bm);
+    double complex x[2];
+    if (dispersion_roots(&bm, x) != RI_OK) {
+        return ri_error_set(err, RI_ERR_NUMERIC, "track wavenumbers at %g Hz failed", f_hz);
+    }
+    const double complex s0 = -csqrt(x[0]), s1 = -csqrt(x[1]); /* as in wave_shape() */
+    const int swap = fabs(creal(s1)) < fabs(creal(s0));
+    s[0] = swap ? s1 : s0;
+    s[1] = swap ? s0 : s1;
+    return RI_OK;
+}
+
 /* Returns NAN for invalid parameters or kind (the signature has no error channel). */
 double ri_track_static_receptance(const ri_track_params *p, ri_track_kind kind)
 {

@@ -47,6 +47,13 @@ int ri_track_receptance(const ri_track_params *p, ri_track_kind kind, double f_h
 /* Static (0 Hz) point receptance of the same model, m/N (foundation k_p k_b/(k_p+k_b)). */
 double ri_track_static_receptance(const ri_track_params *p, ri_track_kind kind);
 
+/* Wavenumbers of the infinite track at f_hz > 0 (added for the radiation module): the two
+ * roots s of det(A8) = 0 with Re s <= 0 (waves e^{s z} bounded towards +z), ordered so that
+ * s[0] is the least attenuated (|Re s[0]| <= |Re s[1]|), 1/m. A wave's decay rate is
+ * 20 lg(e) |Re s| = 8.686 |Re s| dB/m. */
+int ri_track_wavenumbers(const ri_track_params *p, double f_hz, double complex s[2],
+                         ri_error *err);
+
 /* eq. (5): H_r(s) = (b1 s^3 + b2 s^2 + b3 s + b4) / (s^4 + a1 s^3 + a2 s^2 + a3 s + a4). */
 typedef struct ri_rational {
     double a[4]; /* a1..a4 */
