@@ -128,9 +128,12 @@ typedef struct ri_spectrum_opts {
     double T;         /* window, s (RI_SPECTRUM_T_DEFAULT if 0) */
     double t_start;   /* window start, s, on the record's clock */
     size_t min_lines; /* minimum number of lines in the 50 Hz band (default if 0) */
+    double f_max;     /* highest frequency needed, Hz (0: upper edge of the 10 kHz band,
+                       * 11.22 kHz). The record's Nyquist frequency must reach it, and
+                       * R_eq is evaluated up to it. Use ri_band_upper(range.hi). */
 } ri_spectrum_opts;
 
-/* T = 0.125 s, t_start = 0, min_lines = RI_SPECTRUM_MIN_LINES_DEFAULT. */
+/* T = 0.125 s, t_start = 0, min_lines = RI_SPECTRUM_MIN_LINES_DEFAULT, f_max = 0. */
 void ri_spectrum_opts_default(ri_spectrum_opts *o);
 
 /* The linear models of eq. (9), the same as the time-domain ones. Borrowed. */
@@ -154,9 +157,11 @@ typedef struct ri_spectrum_result {
     double L_F[RI_BANDS_N]; /* force band levels, dB re 1 N */
     double L_R[RI_BANDS_N]; /* equivalent roughness band levels, dB re 1 um (NaN if no model) */
     const double complex *F; /* F(f_k), N s, n_lines (borrowed from the workspace) */
-    const double complex *R; /* R_eq(f_k), m s, n_lines, R[0] = 0 (NULL if no model) */
-    const double complex
-        *alpha; /* alpha^W + alpha^C + alpha^R at f_k, m/N (NULL if no model) */
+    size_t n_R;              /* lines of R and alpha: k = 0 ... n_R - 1 (just above f_max) */
+    /* R_eq(f_k), m s, R[0] = 0 (NULL if no model) */
+    const double complex *R;
+    /* alpha^W + alpha^C + alpha^R at f_k, m/N, alpha[0] = inf (NULL if no model) */
+    const double complex *alpha;
 } ri_spectrum_result;
 
 typedef struct ri_spectrum ri_spectrum; /* per-worker workspace; not shared between threads */
@@ -165,6 +170,7 @@ int ri_spectrum_new(ri_spectrum **out, ri_error *err);
 void ri_spectrum_free(ri_spectrum **p); /* NULLs *p; NULL and *p == NULL allowed */
 
 /* Force spectrum and, if model != NULL, the equivalent roughness of eq. (9).
+ * Band levels whose band is not covered by the lines are NaN (L_R above f_max).
  * Window: [t_w, t_w + T) with t_w the sample nearest t_start; samples before t0 or after
  * the record count as f = W. If the record extends beyond t_start + T the window is
  * lengthened to the end of the record and RI_WINDOW_EXTENDED (> 0) is returned.

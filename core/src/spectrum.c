@@ -1,0 +1,310 @@
+/* spectrum.c — force spectrum of the impact record and the equivalent roughness of eq. (9).
+ *
+ * Design: the dynamic force f - W over the analysis window is copied into a zero-padded
+ * buffer of n_fft samples and transformed once with a cached FFTW r2c plan
+ * (fft_cache.c); F(f_k) = dt * X_k approximates the continuous transform of the window
+ * on lines f_k = k df, df = 1 / (n_fft dt). n_fft is chosen so that the narrowest band
+ * (50 Hz, 11.57 Hz wide) holds at least min_lines lines. Band levels integrate |F|^2
+ * (trapezoid on the lines, linear interpolation at the exact band edges) so that the full
+ * line range reproduces the time-domain mean square exactly (Parseval).
+ * eq. (9): R_eq = -F (alpha^W + alpha^C + alpha^R) per line, evaluated up to the highest
+ * frequency the caller needs (f_max), with the wheel of eq. (6), alpha^C = 1/k_H(W) and the
+ * track H_r(i omega) of eq. (5), the models of the time-domain simulation.
+ * The workspace owns all arrays; it grows and never shrinks. */
+#include <math.h>
+#include <stdlib.h>
+
+#include "fft_cache.h"
+#include "railimpact/spectrum.h"
+
+static const double two_pi = 6.28318530717958647692;
+
+struct ri_spectrum {
+    size_t cap_fft;    /* capacity of x (reals) and X (n/2 + 1 complexes) */
+    double *x;         /* fftw_malloc */
+    fftw_complex *X;   /* fftw_malloc; holds F after scaling */
+    size_t cap_lines;  /* capacity of R and alpha */
+    double complex *R; /* malloc */
+    double complex *alpha;
+};
+
+int ri_spectrum_new(ri_spectrum **out, ri_error *err)
+{
+    if (out == NULL)
+        return ri_error_set(err, RI_ERR_NULL, "ri_spectrum_new: out is NULL");
+    *out = calloc(1, sizeof **out);
+    if (*out == NULL)
+        return ri_error_set(err, RI_ERR_NOMEM, "ri_spectrum_new: workspace");
+    return RI_OK;
+}
+
+void ri_spectrum_free(ri_spectrum **p)
+{
+    if (p == NULL || *p == NULL)
+        return;
+    ri_fft_free((*p)->x);
+    ri_fft_free((*p)->X);
+    free((*p)->R);
+    free((*p)->alpha);
+    free(*p);
+    *p = NULL;
+}
+
+void ri_spectrum_opts_default(ri_spectrum_opts *o)
+{
+    o->T = RI_SPECTRUM_T_DEFAULT;
+    o->t_start = 0.0;
+    o->min_lines = RI_SPECTRUM_MIN_LINES_DEFAULT;
+    o->f_max = 0.0;
+}
+
+/* ------------------------------------------------------------ line integration */
+
+static double line_power(const double complex *X, size_t k)
+{
+    double re = creal(X[k]), im = cimag(X[k]);
+    return re * re + im * im;
+}
+
+/* |X|^2 interpolated linearly at f inside line interval k (k df <= f <= (k+1) df). */
+static double power_at(const double complex *X, size_t k, double df, double f)
+{
+    double u = f / df - (double)k;
+    return (1.0 - u) * line_power(X, k) + u * line_power(X, k + 1);
+}
+
+static size_t interval_of(double f, double df, size_t n)
+{
+    double k = floor(f / df);
+    if (k < 0.0)
+        return 0;
+    return k >= (double)(n - 2) ? n - 2 : (size_t)k;
+}
+
+double ri_lines_mean_square(const double complex *X, size_t n, double df, double T, double f_a,
+                            double f_b)
+{
+    if (X == NULL || n < 2 || !(df > 0.0) || !(T > 0.0))
+        return NAN;
+    const double f_top = (double)(n - 1) * df;
+    f_a = f_a < 0.0 ? 0.0 : (f_a > f_top ? f_top : f_a);
+    f_b = f_b < 0.0 ? 0.0 : (f_b > f_top ? f_top : f_b);
+    if (!(f_b > f_a))
+        return 0.0;
+    size_t ka = interval_of(f_a, df, n), kb = interval_of(f_b, df, n);
+    double p_a = power_at(X, ka, df, f_a), p_b = power_at(X, kb, df, f_b);
+    double s;
+    if (ka == kb) {
+        s = 0.5 * (p_a + p_b) * (f_b - f_a);
+    } else {
+        s = 0.5 * (p_a + line_power(X, ka + 1)) * ((double)(ka + 1) * df - f_a);
+        double inner = 0.0;
+        for (size_t k = ka + 1; k < kb; k++)
+            inner += line_power(X, k) + line_power(X, k + 1);
+        s += 0.5 * df * inner;
+        s += 0.5 * (line_power(X, kb) + p_b) * (f_b - (double)kb * df);
+    }
+    return 2.0 / T * s;
+}
+
+void ri_lines_to_bands(const double complex *X, size_t n, double df, double T, double x_ref,
+                       double L[RI_BANDS_N])
+{
+    const double f_top = n >= 2 ? (double)(n - 1) * df : 0.0;
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
+        double f_lo = ri_band_lower(i), f_hi = ri_band_upper(i);
+        if (f_hi > f_top * (1.0 + 1e-12)) {
+            L[i] = NAN; /* the lines do not cover the band */
+            continue;
+        }
+        double ms = ri_lines_mean_square(X, n, df, T, f_lo, f_hi);
+        L[i] = 10.0 * log10(ms / (x_ref * x_ref));
+    }
+}
+
+/* ------------------------------------------------------------ window and transform */
+
+typedef struct window {
+    long j0;      /* record index of the first window sample (may be < 0 or >= n) */
+    size_t n_win; /* samples in the window */
+    size_t n_fft;
+    double f_max;
+    int status; /* RI_OK or RI_WINDOW_EXTENDED */
+} window;
+
+static int check_inputs(const ri_force_record *rec, const ri_spectrum_opts *o, ri_error *err)
+{
+    if (rec == NULL || o == NULL || rec->f == NULL)
+        return ri_error_set(err, RI_ERR_NULL, "spectrum: record, its samples or opts is NULL");
+    if (rec->n < 1)
+        return ri_error_set(err, RI_ERR_INPUT, "spectrum: empty force record");
+    if (!(isfinite(rec->dt) && rec->dt > 0.0) || !isfinite(rec->t0) || !isfinite(rec->W))
+        return ri_error_set(err, RI_ERR_INPUT, "spectrum: dt = %g s, t0 = %g s, W = %g N",
+                            rec->dt, rec->t0, rec->W);
+    if (!(o->T >= 0.0 && isfinite(o->T)) || !isfinite(o->t_start) ||
+        !(o->f_max >= 0.0 && isfinite(o->f_max)))
+        return ri_error_set(err, RI_ERR_INPUT,
+                            "spectrum: T = %g s, t_start = %g s, f_max = %g Hz", o->T,
+                            o->t_start, o->f_max);
+    return RI_OK;
+}
+
+static int plan_window(const ri_force_record *rec, const ri_spectrum_opts *o, window *w,
+                       ri_error *err)
+{
+    const double T = o->T > 0.0 ? o->T : RI_SPECTRUM_T_DEFAULT;
+    const size_t min_lines = o->min_lines > 0 ? o->min_lines : RI_SPECTRUM_MIN_LINES_DEFAULT;
+    w->f_max = o->f_max > 0.0 ? o->f_max : ri_band_upper(RI_BANDS_N - 1);
+    if (w->f_max > 0.5 / rec->dt)
+        return ri_error_set(err, RI_ERR_INPUT,
+                            "spectrum: sample rate %g Hz too low for bands up to %g Hz (needs "
+                            "> %g Hz)",
+                            1.0 / rec->dt, w->f_max, 2.0 * w->f_max);
+    double j0 = floor((o->t_start - rec->t0) / rec->dt + 0.5);
+    double n_req = floor(T / rec->dt + 0.5);
+    if (fabs(j0) > 1e12 || n_req > 1e9 || n_req < 1.0)
+        return ri_error_set(err, RI_ERR_INPUT,
+                            "spectrum: window of %g s at %g s with dt = %g s", T, o->t_start,
+                            rec->dt);
+    w->j0 = (long)j0;
+    w->n_win = (size_t)n_req;
+    w->status = RI_OK;
+    const long n_after = (long)rec->n - w->j0; /* record samples from the window start on */
+    if (n_after > (long)w->n_win) {
+        w->n_win = (size_t)n_after;
+        w->status = RI_WINDOW_EXTENDED;
+    }
+    const double bw0 = ri_band_upper(0) - ri_band_lower(0);
+    double n_res = ceil((double)min_lines / (bw0 * rec->dt));
+    if (n_res > 1e9)
+        return ri_error_set(err, RI_ERR_INPUT, "spectrum: %zu lines per band at dt = %g s",
+                            min_lines, rec->dt);
+    size_t need = (size_t)n_res > w->n_win ? (size_t)n_res : w->n_win;
+    w->n_fft = ri_fft_good_size(need < 16 ? 16 : need);
+    if (w->n_fft == 0)
+        return ri_error_set(err, RI_ERR_INPUT, "spectrum: transform of %zu points", need);
+    return RI_OK;
+}
+
+static int reserve(ri_spectrum *ws, size_t n_fft, ri_error *err)
+{
+    if (n_fft <= ws->cap_fft)
+        return RI_OK;
+    ri_fft_free(ws->x);
+    ri_fft_free(ws->X);
+    ws->x = ri_fft_malloc(sizeof(double) * n_fft);
+    ws->X = ri_fft_malloc(sizeof(fftw_complex) * (n_fft / 2 + 1));
+    free(ws->R);
+    free(ws->alpha);
+    ws->R = malloc(sizeof(double complex) * (n_fft / 2 + 1));
+    ws->alpha = malloc(sizeof(double complex) * (n_fft / 2 + 1));
+    if (ws->x == NULL || ws->X == NULL || ws->R == NULL || ws->alpha == NULL) {
+        ws->cap_fft = 0;
+        return ri_error_set(err, RI_ERR_NOMEM, "spectrum: buffers for %zu points", n_fft);
+    }
+    ws->cap_fft = n_fft;
+    return RI_OK;
+}
+
+/* x[m] = f - W on the window, 0 outside the record and in the padding; returns the mean
+ * square over the window, or NaN if a sample is not finite. */
+static double fill_window(double *x, const ri_force_record *rec, const window *w)
+{
+    double sum2 = 0.0;
+    for (size_t m = 0; m < w->n_win; m++) {
+        long j = w->j0 + (long)m;
+        double v = (j >= 0 && j < (long)rec->n) ? rec->f[j] - rec->W : 0.0;
+        x[m] = v;
+        sum2 += v * v;
+    }
+    for (size_t m = w->n_win; m < w->n_fft; m++)
+        x[m] = 0.0;
+    return isfinite(sum2) ? sum2 / (double)w->n_win : NAN;
+}
+
+/* ------------------------------------------------------------ eq. (9) */
+
+static int check_model(const ri_eq9_model *m, ri_error *err)
+{
+    if (m->wheel == NULL || m->track == NULL)
+        return ri_error_set(err, RI_ERR_NULL, "eq. (9): wheel or track model is NULL");
+    int rc = ri_wheel_check(m->wheel, err);
+    if (rc < 0)
+        return rc;
+    if (!(isfinite(m->W) && m->W > 0.0))
+        return ri_error_set(err, RI_ERR_INPUT, "eq. (9): static load W = %g N", m->W);
+    return RI_OK;
+}
+
+/* eq. (9) on lines 1 ... n_R - 1; line 0 (infinite wheel receptance) gets R = 0. */
+static void equivalent_roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df)
+{
+    const double alpha_C = 1.0 / ri_hertz_stiffness(m->wheel, m->W);
+    ws->R[0] = 0.0;
+    ws->alpha[0] = INFINITY;
+    for (size_t k = 1; k < n_R; k++) {
+        const double omega = two_pi * (double)k * df;
+        const double complex alpha = ri_wheel_receptance(m->wheel, omega) + alpha_C +
+                                     ri_rational_eval(m->track, I * omega);
+        ws->alpha[k] = alpha;
+        ws->R[k] = -ws->X[k] * alpha; /* eq. (9) */
+    }
+}
+
+static void clear_result(ri_spectrum_result *res)
+{
+    *res = (ri_spectrum_result){0};
+    for (size_t i = 0; i < RI_BANDS_N; i++)
+        res->L_F[i] = res->L_R[i] = NAN;
+}
+
+int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_spectrum_opts *o,
+                        const ri_eq9_model *model, ri_spectrum_result *res, ri_error *err)
+{
+    if (ws == NULL || res == NULL)
+        return ri_error_set(err, RI_ERR_NULL, "spectrum: workspace or result is NULL");
+    clear_result(res);
+    window w;
+    int rc = check_inputs(rec, o, err);
+    if (rc >= 0 && model != NULL)
+        rc = check_model(model, err);
+    if (rc >= 0)
+        rc = plan_window(rec, o, &w, err);
+    if (rc >= 0)
+        rc = reserve(ws, w.n_fft, err);
+    if (rc < 0)
+        return rc;
+    fftw_plan plan = ri_fft_plan(RI_FFT_R2C, w.n_fft);
+    if (plan == NULL)
+        return ri_error_set(err, RI_ERR_NOMEM, "spectrum: no FFTW plan for %zu points",
+                            w.n_fft);
+    const double ms = fill_window(ws->x, rec, &w);
+    if (!isfinite(ms))
+        return ri_error_set(err, RI_ERR_NUMERIC, "spectrum: non-finite force sample");
+    fftw_execute_dft_r2c(plan, ws->x, ws->X);
+
+    const size_t n_lines = w.n_fft / 2 + 1;
+    const double dt = rec->dt, df = 1.0 / ((double)w.n_fft * dt);
+    for (size_t k = 0; k < n_lines; k++)
+        ws->X[k] *= dt; /* F(f_k) = dt X_k, N s */
+    res->T = (double)w.n_win * dt;
+    res->t_w = rec->t0 + (double)w.j0 * dt;
+    res->dt = dt;
+    res->n_win = w.n_win;
+    res->n_fft = w.n_fft;
+    res->n_lines = n_lines;
+    res->df = df;
+    res->ms_F = ms;
+    res->F = ws->X;
+    ri_lines_to_bands(ws->X, n_lines, df, res->T, 1.0, res->L_F);
+    if (model != NULL) {
+        double k_top = ceil(w.f_max / df) + 1.0;
+        size_t n_R = k_top + 1.0 < (double)n_lines ? (size_t)k_top + 1 : n_lines;
+        equivalent_roughness(ws, model, n_R, df);
+        res->n_R = n_R;
+        res->R = ws->R;
+        res->alpha = ws->alpha;
+        ri_lines_to_bands(ws->R, n_R, df, res->T, 1e-6, res->L_R);
+    }
+    return w.status;
+}
