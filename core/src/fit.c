@@ -9,6 +9,7 @@
 
 #include <lapacke.h>
 #include <math.h>
+#include <stdlib.h>
 
 #include "track_impl.h"
 
@@ -170,4 +171,469 @@ int ri_rational_modes(const ri_rational *h, double complex p[4], double complex 
         res[k] = ri_rational_num(h, p[k]) / den_prime(h, p[k]);
     }
     return RI_OK;
+}
+
+/* ---- comparison with the full model ---------------------------------------- */
+
+#define RI_COMPARE_N 1000 /* log-spaced frequencies of ri_rational_compare */
+#define RI_FIT_N 300      /* log-spaced frequencies of the fit */
+
+static int band_valid(double f_lo, double f_hi)
+{
+    return isfinite(f_lo) && isfinite(f_hi) && f_lo > 0.0 && f_hi > f_lo;
+}
+
+/* Jointed receptance at n frequencies (H owned by the caller). */
+static int full_response(const ri_track_params *p, const double *f, size_t n, double complex *H,
+                         ri_error *err)
+{
+    for (size_t i = 0; i < n; i++) {
+        const int rc = ri_track_receptance(p, RI_TRACK_JOINTED, f[i], &H[i], err);
+        if (rc != RI_OK) {
+            return rc;
+        }
+    }
+    return RI_OK;
+}
+
+/* The report from the model at n frequencies against the full values H. */
+static void report_from(const ri_rational *h, const double *f, const double complex *H,
+                        size_t n, ri_fit_report *rep)
+{
+    rep->f_lo = f[0];
+    rep->f_hi = f[n - 1];
+    rep->max_err_db = 0.0;
+    rep->f_max_err = f[0];
+    rep->max_phase_err_deg = 0.0;
+    double sum2 = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        const double complex ratio = ri_rational_eval(h, 2.0 * RI_TRACK_PI * f[i] * I) / H[i];
+        const double db = 20.0 * log10(cabs(ratio));
+        const double ph = fabs(carg(ratio)) * 180.0 / RI_TRACK_PI;
+        sum2 += db * db;
+        if (!(fabs(db) <= rep->max_err_db)) {
+            rep->max_err_db = fabs(db);
+            rep->f_max_err = f[i];
+        }
+        rep->max_phase_err_deg = fmax(rep->max_phase_err_deg, ph);
+    }
+    rep->rms_err_db = sqrt(sum2 / (double)n);
+}
+
+int ri_rational_compare(const ri_rational *h, const ri_track_params *p, double f_lo,
+                        double f_hi, ri_fit_report *rep, ri_error *err)
+{
+    if (!h || !p || !rep) {
+        return ri_error_set(err, RI_ERR_NULL, "rational model, track or report is NULL");
+    }
+    if (!band_valid(f_lo, f_hi)) {
+        return ri_error_set(err, RI_ERR_INPUT, "band [%g, %g] Hz must satisfy 0 < f_lo < f_hi",
+                            f_lo, f_hi);
+    }
+    if (!coefficients_finite(h)) {
+        return ri_error_set(err, RI_ERR_INPUT, "rational model coefficients must be finite");
+    }
+    double f[RI_COMPARE_N];
+    double complex H[RI_COMPARE_N];
+    ri_track_logspace(f_lo, f_hi, RI_COMPARE_N, f);
+    const int rc = full_response(p, f, RI_COMPARE_N, H, err);
+    if (rc != RI_OK) {
+        return rc;
+    }
+    report_from(h, f, H, RI_COMPARE_N, rep);
+    if (!isfinite(rep->max_err_db) || !isfinite(rep->max_phase_err_deg)) {
+        return ri_error_set(err, RI_ERR_NUMERIC, "rational model is not finite on the band");
+    }
+    return RI_OK;
+}
+
+/* ---- the fit: vector fitting, then Levenberg–Marquardt ---------------------- */
+
+/* Poles in slots: a real pole alone, or a complex pair in two adjacent slots
+ * (Im > 0 first). Basis of slot k at s: real 1/(s-a); pair 1/(s-a) + 1/(s-a*) and
+ * i/(s-a) - i/(s-a*), so real coefficients give a real-valued model. */
+static double complex vf_basis(const double complex a[4], int k, double complex s)
+{
+    if (cimag(a[k]) > 0.0) {
+        return 1.0 / (s - a[k]) + 1.0 / (s - conj(a[k]));
+    }
+    if (cimag(a[k]) < 0.0) {
+        return I / (s - conj(a[k])) - I / (s - a[k]);
+    }
+    return 1.0 / (s - a[k]);
+}
+
+struct fit_data {
+    size_t n;
+    double complex s[RI_FIT_N], H[RI_FIT_N];
+    double wt[RI_FIT_N]; /* 1/|H|: the error is relative, i.e. in dB-like terms */
+    double A[2 * RI_FIT_N * 8 + 64], rhs[2 * RI_FIT_N + 8];        /* least-squares system */
+    double J[2 * RI_FIT_N * 8], r[2 * RI_FIT_N], rt[2 * RI_FIT_N]; /* refinement */
+    double u[RI_FIT_N];                                            /* refinement weights */
+};
+
+/* Least squares min |A x - rhs| (rows x cols, row-major) with column equilibration;
+ * the solution overwrites rhs[0..cols-1]. */
+static int lsq(double *A, double *rhs, int rows, int cols)
+{
+    double sc[8];
+    for (int j = 0; j < cols; j++) {
+        double s2 = 0.0;
+        for (int i = 0; i < rows; i++) {
+            s2 += A[i * cols + j] * A[i * cols + j];
+        }
+        sc[j] = s2 > 0.0 ? 1.0 / sqrt(s2) : 1.0;
+        for (int i = 0; i < rows; i++) {
+            A[i * cols + j] *= sc[j];
+        }
+    }
+    if (LAPACKE_dgels(LAPACK_ROW_MAJOR, 'N', rows, cols, 1, A, cols, rhs, 1) != 0) {
+        return RI_ERR_LINALG;
+    }
+    for (int j = 0; j < cols; j++) {
+        rhs[j] *= sc[j];
+    }
+    return RI_OK;
+}
+
+/* One row pair (Re, Im) of the weighted equation sum_k x_k g_k = y. */
+static void put_rows(struct fit_data *d, size_t i, int cols, const double complex *g,
+                     double complex y)
+{
+    double *re = d->A + (2 * i) * (size_t)cols, *im = re + cols;
+    for (int k = 0; k < cols; k++) {
+        re[k] = d->wt[i] * creal(g[k]);
+        im[k] = d->wt[i] * cimag(g[k]);
+    }
+    d->rhs[2 * i] = d->wt[i] * creal(y);
+    d->rhs[2 * i + 1] = d->wt[i] * cimag(y);
+}
+
+/* Pole relocation step of vector fitting: solve sum c_k phi_k - H sum ct_k phi_k = H,
+ * new poles = zeros of sigma = eig(A - b ct^T), unstable ones flipped. */
+static int vf_relocate(struct fit_data *d, double complex a[4])
+{
+    for (size_t i = 0; i < d->n; i++) {
+        double complex g[8];
+        for (int k = 0; k < 4; k++) {
+            g[k] = vf_basis(a, k, d->s[i]);
+            g[4 + k] = -d->H[i] * g[k];
+        }
+        put_rows(d, i, 8, g, d->H[i]);
+    }
+    if (lsq(d->A, d->rhs, (int)(2 * d->n), 8) != RI_OK) {
+        return RI_ERR_LINALG;
+    }
+    const double *ct = d->rhs + 4;
+    double m[16] = {0}, bv[4];
+    for (int k = 0; k < 4; k++) {
+        if (cimag(a[k]) > 0.0) {
+            m[k * 4 + k] = m[(k + 1) * 4 + k + 1] = creal(a[k]);
+            m[k * 4 + k + 1] = cimag(a[k]);
+            m[(k + 1) * 4 + k] = -cimag(a[k]);
+            bv[k] = 2.0;
+            bv[k + 1] = 0.0;
+            k++;
+        } else {
+            m[k * 4 + k] = creal(a[k]);
+            bv[k] = 1.0;
+        }
+    }
+    for (int i = 0; i < 4; i++) {
+        for (int j = 0; j < 4; j++) {
+            m[i * 4 + j] -= bv[i] * ct[j];
+        }
+    }
+    double wr[4], wi[4], dummy[1];
+    if (LAPACKE_dgeev(LAPACK_ROW_MAJOR, 'N', 'N', 4, m, 4, wr, wi, dummy, 1, dummy, 1) != 0) {
+        return RI_ERR_LINALG;
+    }
+    for (int k = 0; k < 4; k++) {
+        a[k] = -fabs(wr[k]) + I * wi[k];
+        if (!isfinite(wr[k]) || !isfinite(wi[k]) || wr[k] == 0.0) {
+            return RI_ERR_FIT;
+        }
+    }
+    return RI_OK;
+}
+
+/* Residues for fixed poles, then the coefficients a, b of eq. (5). */
+static int vf_to_rational(struct fit_data *d, const double complex a[4], ri_rational *h)
+{
+    for (size_t i = 0; i < d->n; i++) {
+        double complex g[4];
+        for (int k = 0; k < 4; k++) {
+            g[k] = vf_basis(a, k, d->s[i]);
+        }
+        put_rows(d, i, 4, g, d->H[i]);
+    }
+    if (lsq(d->A, d->rhs, (int)(2 * d->n), 4) != RI_OK) {
+        return RI_ERR_LINALG;
+    }
+    /* residue of each pole: c1 + i c2 for a pair's upper pole, its conjugate below */
+    double complex r[4];
+    for (int k = 0; k < 4; k++) {
+        if (cimag(a[k]) > 0.0) {
+            r[k] = d->rhs[k] + I * d->rhs[k + 1];
+            r[k + 1] = conj(r[k]);
+            k++;
+        } else {
+            r[k] = d->rhs[k];
+        }
+    }
+    /* D = prod (s - a_k); N = sum_k r_k prod_{j != k} (s - a_j) */
+    double complex D[5] = {1, 0, 0, 0, 0}, N[4] = {0};
+    for (int k = 0; k < 4; k++) {
+        for (int j = k + 1; j >= 1; j--) {
+            D[j] -= a[k] * D[j - 1];
+        }
+        double complex q[4] = {1, 0, 0, 0};
+        int deg = 0;
+        for (int j = 0; j < 4; j++) {
+            if (j == k) {
+                continue;
+            }
+            deg++;
+            for (int m = deg; m >= 1; m--) {
+                q[m] -= a[j] * q[m - 1];
+            }
+        }
+        for (int m = 0; m < 4; m++) {
+            N[m] += r[k] * q[m];
+        }
+    }
+    for (int k = 0; k < 4; k++) {
+        h->a[k] = creal(D[k + 1]);
+        h->b[k] = creal(N[k]);
+    }
+    return RI_OK;
+}
+
+/* Scaled parameters of the refinement: s = w0 t, H = H0 Nt(t) / Dt(t) with
+ * Dt = t^4 + th[0] t^3 + ... + th[3], Nt = th[4] t^3 + ... + th[7]; all O(1). */
+struct scaled {
+    double w0, H0;
+};
+
+static void to_theta(const ri_rational *h, const struct scaled *sc, double th[8])
+{
+    double wk = 1.0;
+    for (int k = 0; k < 4; k++) {
+        wk *= sc->w0;
+        th[k] = h->a[k] / wk;
+        th[4 + k] = h->b[k] / (sc->H0 * wk);
+    }
+}
+
+static void from_theta(const double th[8], const struct scaled *sc, ri_rational *h)
+{
+    double wk = 1.0;
+    for (int k = 0; k < 4; k++) {
+        wk *= sc->w0;
+        h->a[k] = th[k] * wk;
+        h->b[k] = th[4 + k] * sc->H0 * wk;
+    }
+}
+
+/* Weighted residuals of log(H_fit / H) (Re: log-magnitude, Im: phase) and, if J is
+ * not NULL, their Jacobian (2n x 8, row-major). Returns the cost sum r^2. */
+static double lm_residuals(const struct fit_data *d, const double th[8],
+                           const struct scaled *sc, const double *u, double *r, double *J)
+{
+    double cost = 0.0;
+    for (size_t i = 0; i < d->n; i++) {
+        const double complex t = d->s[i] / sc->w0;
+        const double complex Dt = (((t + th[0]) * t + th[1]) * t + th[2]) * t + th[3];
+        const double complex Nt = ((th[4] * t + th[5]) * t + th[6]) * t + th[7];
+        const double complex e = clog(sc->H0 * Nt / (Dt * d->H[i]));
+        r[2 * i] = u[i] * creal(e);
+        r[2 * i + 1] = u[i] * cimag(e);
+        cost += r[2 * i] * r[2 * i] + r[2 * i + 1] * r[2 * i + 1];
+        if (J) {
+            double complex tp = 1.0; /* t^(3-k) built from k = 3 down */
+            for (int k = 3; k >= 0; k--) {
+                const double complex ga = -tp / Dt, gb = tp / Nt;
+                J[(2 * i) * 8 + k] = u[i] * creal(ga);
+                J[(2 * i + 1) * 8 + k] = u[i] * cimag(ga);
+                J[(2 * i) * 8 + 4 + k] = u[i] * creal(gb);
+                J[(2 * i + 1) * 8 + 4 + k] = u[i] * cimag(gb);
+                tp *= t;
+            }
+        }
+    }
+    return cost;
+}
+
+static int rational_stable(const ri_rational *h)
+{
+    double complex p[4], res[4];
+    return ri_rational_modes(h, p, res, NULL) == RI_OK;
+}
+
+/* Levenberg–Marquardt on the scaled coefficients with residual weights u; steps that
+ * do not lower the cost or that leave a pole in the right half-plane are refused. */
+static void lm_refine(struct fit_data *d, ri_rational *h)
+{
+    struct scaled sc = {.w0 = pow(fabs(h->a[3]), 0.25), .H0 = fabs(h->b[3] / h->a[3])};
+    if (!(sc.w0 > 0.0) || !(sc.H0 > 0.0) || !isfinite(sc.w0) || !isfinite(sc.H0)) {
+        return;
+    }
+    const int rows = (int)(2 * d->n);
+    double th[8], trial[8], *r = d->r, *J = d->J;
+    const double *u = d->u;
+    to_theta(h, &sc, th);
+    double cost = lm_residuals(d, th, &sc, u, r, J), lambda = 1e-3;
+    for (int it = 0; it < 60 && lambda < 1e8; it++) {
+        double dg[8] = {0};
+        for (int i = 0; i < rows; i++) {
+            for (int k = 0; k < 8; k++) {
+                dg[k] += J[i * 8 + k] * J[i * 8 + k];
+            }
+        }
+        /* augmented system [J; sqrt(lambda diag(J^T J))] delta = [-r; 0] */
+        for (int i = 0; i < rows; i++) {
+            for (int k = 0; k < 8; k++) {
+                d->A[i * 8 + k] = J[i * 8 + k];
+            }
+            d->rhs[i] = -r[i];
+        }
+        for (int j = 0; j < 8; j++) {
+            for (int k = 0; k < 8; k++) {
+                d->A[(rows + j) * 8 + k] = (j == k) ? sqrt(lambda * dg[k]) : 0.0;
+            }
+            d->rhs[rows + j] = 0.0;
+        }
+        if (lsq(d->A, d->rhs, rows + 8, 8) != RI_OK) {
+            return;
+        }
+        for (int k = 0; k < 8; k++) {
+            trial[k] = th[k] + d->rhs[k];
+        }
+        ri_rational ht;
+        from_theta(trial, &sc, &ht);
+        const double ct = lm_residuals(d, trial, &sc, u, d->rt, NULL);
+        if (isfinite(ct) && ct < cost && rational_stable(&ht)) {
+            const double gain = (cost - ct) / cost;
+            for (int k = 0; k < 8; k++) {
+                th[k] = trial[k];
+            }
+            cost = lm_residuals(d, th, &sc, u, r, J);
+            lambda = fmax(lambda / 3.0, 1e-12);
+            if (gain < 1e-10) {
+                break;
+            }
+        } else {
+            lambda *= 4.0;
+        }
+    }
+    from_theta(th, &sc, h);
+}
+
+/* Two complex starting pole pairs at 1/3 and 2/3 of the log band, damping 1 %. */
+static void vf_start(double f_lo, double f_hi, double complex a[4])
+{
+    for (int k = 0; k < 2; k++) {
+        const double beta = 2.0 * RI_TRACK_PI * f_lo * pow(f_hi / f_lo, (k + 1) / 3.0);
+        a[2 * k] = -0.01 * beta + I * beta;
+        a[2 * k + 1] = conj(a[2 * k]);
+    }
+}
+
+#define RI_VF_ITER 10
+/* Largest |log|H_fit/H|| on the fit grid (nepers); fills e[i] = |log-magnitude error|. */
+static double magnitude_errors(const struct fit_data *d, const ri_rational *h, double *e)
+{
+    double m = 0.0;
+    for (size_t i = 0; i < d->n; i++) {
+        e[i] = fabs(log(cabs(ri_rational_eval(h, d->s[i]) / d->H[i])));
+        m = fmax(m, e[i]);
+    }
+    return m;
+}
+
+/* One Lawson step towards the minimax magnitude error: the least-squares weight u^2
+ * of each frequency becomes proportional to the magnitude error of the least-squares
+ * model (floored at 1 % of the maximum), the model is refined again, and the one with
+ * the smaller maximum error is kept. Repeated steps oscillate (the error at the
+ * cut-on dip near 5 kHz trades against the rest of the band) and raise the rms error
+ * two-fold, so one step only. */
+static void lawson_step(struct fit_data *d, ri_rational *h)
+{
+    double *e = d->rt; /* scratch (n <= 2n) */
+    const double err0 = magnitude_errors(d, h, e);
+    for (size_t i = 0; i < d->n; i++) {
+        d->u[i] = sqrt(fmax(e[i], 1e-2 * err0));
+    }
+    ri_rational cur = *h;
+    lm_refine(d, &cur);
+    if (rational_stable(&cur) && magnitude_errors(d, &cur, e) < err0) {
+        *h = cur;
+    }
+}
+
+/* Vector fitting, then least-squares refinement; the result must be stable. */
+static int fit_run(struct fit_data *d, double f_lo, double f_hi, ri_rational *h, ri_error *err)
+{
+    double complex a[4];
+    vf_start(f_lo, f_hi, a);
+    for (int it = 0; it < RI_VF_ITER; it++) {
+        if (vf_relocate(d, a) != RI_OK) {
+            return ri_error_set(err, RI_ERR_FIT, "vector fitting failed at iteration %d", it);
+        }
+    }
+    if (vf_to_rational(d, a, h) != RI_OK || !coefficients_finite(h) || !rational_stable(h)) {
+        return ri_error_set(err, RI_ERR_FIT, "vector fitting gave no stable model");
+    }
+    for (size_t i = 0; i < d->n; i++) {
+        d->u[i] = 1.0;
+    }
+    lm_refine(d, h);
+    lawson_step(d, h);
+    return RI_OK;
+}
+
+static int fit_setup(struct fit_data *d, const ri_track_params *p, double f_lo, double f_hi,
+                     ri_error *err)
+{
+    double f[RI_FIT_N];
+    d->n = RI_FIT_N;
+    ri_track_logspace(f_lo, f_hi, RI_FIT_N, f);
+    const int rc = full_response(p, f, RI_FIT_N, d->H, err);
+    if (rc != RI_OK) {
+        return rc;
+    }
+    for (size_t i = 0; i < d->n; i++) {
+        d->s[i] = 2.0 * RI_TRACK_PI * f[i] * I;
+        d->wt[i] = 1.0 / cabs(d->H[i]);
+    }
+    return RI_OK;
+}
+
+int ri_rational_fit(const ri_track_params *p, double f_lo, double f_hi, ri_rational *h,
+                    ri_fit_report *rep, ri_error *err)
+{
+    if (!p || !h) {
+        return ri_error_set(err, RI_ERR_NULL, "track or rational model is NULL");
+    }
+    if (!band_valid(f_lo, f_hi)) {
+        return ri_error_set(err, RI_ERR_INPUT, "band [%g, %g] Hz must satisfy 0 < f_lo < f_hi",
+                            f_lo, f_hi);
+    }
+    int rc = ri_track_params_check(p, err);
+    if (rc != RI_OK) {
+        return rc;
+    }
+    struct fit_data *d = malloc(sizeof *d);
+    if (!d) {
+        return ri_error_set(err, RI_ERR_NOMEM, "no memory for the rational fit");
+    }
+    rc = fit_setup(d, p, f_lo, f_hi, err);
+    if (rc == RI_OK) {
+        rc = fit_run(d, f_lo, f_hi, h, err);
+    }
+    free(d);
+    if (rc == RI_OK && rep) {
+        rc = ri_rational_compare(h, p, f_lo, f_hi, rep, err);
+    }
+    return rc;
 }

@@ -90,12 +90,143 @@ static void unstable_repeated_nonfinite_rejected(void **state)
     assert_int_equal(ri_rational_modes(NULL, p, res, &err), RI_ERR_NULL);
 }
 
+/* Issue requirement: for Table 1 our fit is at least as close to the full jointed
+ * model (max |dB error| over 50–5000 Hz) as the published coefficients. Measured:
+ * ours 9.21 dB, published 10.77 dB, both at 5000 Hz, in the dip of the cut-on of the
+ * second Timoshenko wave (5.0 kHz); rms 1.29 dB vs 1.60 dB. Below the dip (50–4500 Hz)
+ * ours 2.44 dB vs 2.70 dB. */
+static void table1_fit_beats_published(void **state)
+{
+    (void)state;
+    ri_track_params p;
+    ri_track_params_table1(&p);
+    ri_rational ours, pub;
+    ri_fit_report r_fit, r_ours, r_pub;
+    ri_error err;
+    assert_int_equal(ri_rational_fit(&p, 50.0, 5000.0, &ours, &r_fit, &err), RI_OK);
+    ri_rational_wu_thompson_2003(&pub);
+    assert_int_equal(ri_rational_compare(&ours, &p, 50.0, 5000.0, &r_ours, &err), RI_OK);
+    assert_int_equal(ri_rational_compare(&pub, &p, 50.0, 5000.0, &r_pub, &err), RI_OK);
+    print_message(
+        "Table 1, 50-5000 Hz: ours max %.2f dB at %.0f Hz, rms %.2f dB, phase %.1f deg;"
+        " published max %.2f dB at %.0f Hz, rms %.2f dB, phase %.1f deg\n",
+        r_ours.max_err_db, r_ours.f_max_err, r_ours.rms_err_db, r_ours.max_phase_err_deg,
+        r_pub.max_err_db, r_pub.f_max_err, r_pub.rms_err_db, r_pub.max_phase_err_deg);
+    assert_true(r_ours.max_err_db <= r_pub.max_err_db);
+    assert_true(r_ours.rms_err_db <= r_pub.rms_err_db);
+    /* the report of the fit is the comparison */
+    assert_true(r_fit.max_err_db == r_ours.max_err_db && r_fit.f_lo == 50.0 &&
+                r_fit.f_hi == 5000.0);
+    assert_partial_fractions_match(&ours);
+    /* below the cut-on dip */
+    assert_int_equal(ri_rational_compare(&ours, &p, 50.0, 4500.0, &r_ours, &err), RI_OK);
+    assert_int_equal(ri_rational_compare(&pub, &p, 50.0, 4500.0, &r_pub, &err), RI_OK);
+    assert_true(r_ours.max_err_db <= r_pub.max_err_db);
+}
+
+/* Other tracks: stable, and within stated errors. Measured max dB error over
+ * 50–5000 Hz (at 5000 Hz, the cut-on dip) / rms / max over 50–4500 Hz:
+ * stiff pad k_p 3e9: 8.90 / 1.19 / 2.51; soft pad k_p 1e8: 8.58 / 1.25 / 2.71;
+ * heavy sleeper m_s 400: 9.21 / 1.30 / 2.49; soft ballast k_b 3e7: 9.12 / 1.33 / 2.54.
+ * Bounds: 10 dB, 1.5 dB rms, 3 dB below the dip. */
+static void other_tracks_fit(void **state)
+{
+    (void)state;
+    ri_track_params v[4];
+    for (int i = 0; i < 4; i++) {
+        ri_track_params_table1(&v[i]);
+    }
+    v[0].k_p = 3e9;
+    v[1].k_p = 1e8;
+    v[2].m_s = 400.0;
+    v[3].k_b = 3e7;
+    for (int i = 0; i < 4; i++) {
+        ri_rational h;
+        ri_fit_report r, r2;
+        ri_error err;
+        assert_int_equal(ri_rational_fit(&v[i], 50.0, 5000.0, &h, &r, &err), RI_OK);
+        assert_int_equal(ri_rational_compare(&h, &v[i], 50.0, 4500.0, &r2, &err), RI_OK);
+        print_message("track %d: max %.2f dB at %.0f Hz, rms %.2f dB; 50-4500 Hz max %.2f dB\n",
+                      i, r.max_err_db, r.f_max_err, r.rms_err_db, r2.max_err_db);
+        double complex p[4], res[4];
+        assert_int_equal(ri_rational_modes(&h, p, res, &err), RI_OK);
+        assert_true(r.max_err_db < 10.0 && r.rms_err_db < 1.5 && r2.max_err_db < 3.0);
+    }
+}
+
+/* Any valid track: 40 tracks drawn log-uniformly (pad 5e7–5e9, ballast 1e7–1e9, sleeper
+ * 50–1000 kg/m, loss factors over two decades, rail size x0.5–2) on three bands
+ * (50–5000, 20–2000, 100–10000 Hz): every fit succeeds with stable poles and a finite
+ * report. (A 300-track sweep gave max errors up to 17 dB, at the cut-on dip or where
+ * the stiffest pads put the rail-on-pad resonance above a 4-pole model's reach.) */
+static void random_tracks_fit_stably(void **state)
+{
+    (void)state;
+    uint64_t x = 0x9e3779b97f4a7c15u;
+    for (int t = 0; t < 40; t++) {
+        double u[7];
+        for (int k = 0; k < 7; k++) {
+            x = x * 6364136223846793005u + 1442695040888963407u;
+            u[k] = (double)(x >> 11) / 9007199254740992.0;
+        }
+        ri_track_params p;
+        ri_track_params_table1(&p);
+        p.k_p = 5e7 * pow(100.0, u[0]);
+        p.k_b = 1e7 * pow(100.0, u[1]);
+        p.m_s = 50.0 * pow(20.0, u[2]);
+        p.eta_p = 0.01 * pow(100.0, u[3]);
+        p.eta_b = 0.05 * pow(40.0, u[4]);
+        p.eta_r = 0.001 * pow(50.0, u[5]);
+        const double sc = 0.5 * pow(4.0, u[6]);
+        p.A *= sc;
+        p.I_area *= sc * sc;
+        const double band[3][2] = {{50.0, 5000.0}, {20.0, 2000.0}, {100.0, 1e4}};
+        ri_rational h;
+        ri_fit_report r;
+        ri_error err;
+        assert_int_equal(ri_rational_fit(&p, band[t % 3][0], band[t % 3][1], &h, &r, &err),
+                         RI_OK);
+        double complex pl[4], res[4];
+        assert_int_equal(ri_rational_modes(&h, pl, res, &err), RI_OK);
+        assert_true(isfinite(r.max_err_db) && isfinite(r.rms_err_db));
+    }
+}
+
+static void fit_and_compare_reject_bad_input(void **state)
+{
+    (void)state;
+    ri_track_params p;
+    ri_track_params_table1(&p);
+    ri_rational h;
+    ri_fit_report r;
+    ri_error err;
+    assert_int_equal(ri_rational_fit(&p, 500.0, 50.0, &h, &r, &err), RI_ERR_INPUT);
+    assert_non_null(strstr(err.msg, "band"));
+    assert_int_equal(ri_rational_fit(&p, 0.0, 50.0, &h, &r, &err), RI_ERR_INPUT);
+    assert_int_equal(ri_rational_fit(NULL, 50.0, 5000.0, &h, &r, &err), RI_ERR_NULL);
+    assert_int_equal(ri_rational_fit(&p, 50.0, 5000.0, NULL, &r, &err), RI_ERR_NULL);
+    p.m_s = -3.0;
+    assert_int_equal(ri_rational_fit(&p, 50.0, 5000.0, &h, NULL, &err), RI_ERR_INPUT);
+    assert_non_null(strstr(err.msg, "m_s"));
+    ri_track_params_table1(&p);
+    ri_rational_wu_thompson_2003(&h);
+    assert_int_equal(ri_rational_compare(&h, &p, 50.0, INFINITY, &r, &err), RI_ERR_INPUT);
+    h.a[1] = NAN;
+    assert_int_equal(ri_rational_compare(&h, &p, 50.0, 5000.0, &r, &err), RI_ERR_INPUT);
+    /* a fit without a report still works */
+    assert_int_equal(ri_rational_fit(&p, 50.0, 5000.0, &h, NULL, &err), RI_OK);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(published_coefficients_are_stable),
         cmocka_unit_test(partial_fractions_known_roots),
         cmocka_unit_test(unstable_repeated_nonfinite_rejected),
+        cmocka_unit_test(table1_fit_beats_published),
+        cmocka_unit_test(other_tracks_fit),
+        cmocka_unit_test(random_tracks_fit_stably),
+        cmocka_unit_test(fit_and_compare_reject_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
