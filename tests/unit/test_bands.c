@@ -123,7 +123,7 @@ static void energetic_sums(void **state)
     assert_true(fabs(ri_level_sum(ten, 10) - 10.0) < 1e-12);
     assert_true(isinf(ri_level_sum(two, 0)));
     /* A flat 0 dB spectrum: L_A = 10 lg sum 10^(A_i/10); with the Table 3 values the
-     * sum over 50 Hz ... 10 kHz is 11.62 dB(A) (to the 0.1 dB rounding of the table). */
+     * sum over 50 Hz ... 10 kHz is 11.73 dB(A) (to the 0.1 dB rounding of the table). */
     double L[RI_BANDS_N] = {0}, e = 0.0;
     for (size_t i = 0; i < RI_BANDS_N; i++)
         e += pow(10.0, iec[i][4] / 10.0);

@@ -113,7 +113,7 @@ void ri_lines_to_bands(const double complex *X, size_t n, double df, double T, d
 /* ---------------------------------------------------------------- force spectrum */
 
 #define RI_SPECTRUM_T_DEFAULT 0.125      /* s, the paper's window (section 4) */
-#define RI_SPECTRUM_MIN_LINES_DEFAULT 32 /* lines in the 50 Hz band (zero padding) */
+#define RI_SPECTRUM_MIN_LINES_DEFAULT 16 /* lines in the 50 Hz band (zero padding) */
 
 /* The contact force record: uniform samples f[k] at t = t0 + k dt. Borrowed. */
 typedef struct ri_force_record {

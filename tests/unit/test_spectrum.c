@@ -1,0 +1,502 @@
+/* Force spectrum and equivalent roughness (railimpact/spectrum.h, section 4 end and
+ * eq. 9): Parseval, tones, a half-sine pulse against its analytic Fourier transform, the
+ * band integration against the exact integral of the continuous spectrum (padding
+ * convergence), the window rule, the eq. (9) round trip through c2r, and thread use. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <complex.h>
+#include <fftw3.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "railimpact/spectrum.h"
+
+static const double pi = 3.14159265358979323846;
+static const double W0 = 1e5; /* static load, N */
+
+/* A record of n samples at rate fs starting at t0 with f = W0 + g(t). */
+typedef double (*signal_fn)(double t, const double *p);
+
+static double *make_record(signal_fn g, const double *p, size_t n, double fs, double t0)
+{
+    double *f = malloc(n * sizeof *f);
+    assert_non_null(f);
+    for (size_t k = 0; k < n; k++)
+        f[k] = W0 + g(t0 + (double)k / fs, p);
+    return f;
+}
+
+static double sine(double t, const double *p)
+{
+    return p[0] * sin(2 * pi * p[1] * t);
+}
+
+static double half_sine(double t, const double *p)
+{
+    return (t >= 0.0 && t <= p[1]) ? p[0] * sin(pi * t / p[1]) : 0.0;
+}
+
+/* Blackman-Harris window over [0, T) times a sum of three tones (p: T, f1, f2, f3). */
+static double windowed_tones(double t, const double *p)
+{
+    const double T = p[0];
+    if (t < 0.0 || t >= T)
+        return 0.0;
+    const double x = 2 * pi * t / T;
+    const double w = 0.35875 - 0.48829 * cos(x) + 0.14128 * cos(2 * x) - 0.01168 * cos(3 * x);
+    return w * (3e3 * sin(2 * pi * p[1] * t) + 2e3 * sin(2 * pi * p[2] * t) +
+                1e3 * sin(2 * pi * p[3] * t));
+}
+
+/* Zero-mean smooth pulse, band-limited well inside 11.2 kHz: derivative of a Gaussian
+ * (sigma = 0.2 ms: spectrum ~ f exp(-2 pi^2 sigma^2 f^2), 1e-40 of its peak at 11 kHz). */
+static double gauss_doublet(double t, const double *p)
+{
+    const double u = (t - p[1]) / p[2];
+    return p[0] * u * exp(-0.5 * u * u);
+}
+
+static ri_spectrum_result run(ri_spectrum *ws, const double *f, size_t n, double fs, double t0,
+                              double t_start, size_t min_lines, const ri_eq9_model *m,
+                              int expect)
+{
+    ri_force_record rec = {f, n, 1.0 / fs, t0, W0};
+    ri_spectrum_opts o;
+    ri_spectrum_opts_default(&o);
+    o.t_start = t_start;
+    if (min_lines)
+        o.min_lines = min_lines;
+    ri_spectrum_result res;
+    ri_error err = {0, ""};
+    int rc = ri_spectrum_compute(ws, &rec, &o, m, &res, &err);
+    if (rc != expect)
+        print_error("rc %d (%s)\n", rc, err.msg);
+    assert_int_equal(rc, expect);
+    return res;
+}
+
+static double band_ms(const ri_spectrum_result *r, size_t i)
+{
+    return pow(10, r->L_F[i] / 10);
+}
+
+/* Exact (2/T) int_{fa}^{fb} |F|^2 df of the sampled record F(f) = dt sum x_n e^{-i2pi f n dt}
+ * through its autocorrelation: |F|^2 = dt^2 (r_0 + 2 sum_l r_l cos(2 pi f l dt)). */
+static double exact_band_ms(const double *x, size_t n, double dt, double T, double fa,
+                            double fb)
+{
+    double s = 0.0;
+    for (size_t l = 0; l < n; l++) {
+        double r = 0.0;
+        for (size_t m = 0; m + l < n; m++)
+            r += x[m] * x[m + l];
+        if (l == 0)
+            s += r * (fb - fa);
+        else
+            s += 2.0 * r * (sin(2 * pi * fb * l * dt) - sin(2 * pi * fa * l * dt)) /
+                 (2 * pi * l * dt);
+    }
+    return 2.0 / T * dt * dt * s;
+}
+
+/* Parseval over all lines (trapezoid 0 ... Nyquist) equals the time-domain mean square,
+ * for any signal; a signal band-limited inside 50 Hz-10 kHz puts it all in the 24 bands. */
+static void parseval(void **state)
+{
+    (void)state;
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    const double fs = 50000.0, T = 0.125;
+    const size_t n = 6250;
+    /* an arbitrary (pseudo-random) signal */
+    double *f = malloc(n * sizeof *f);
+    uint64_t s = 12345;
+    double ms = 0.0;
+    for (size_t k = 0; k < n; k++) {
+        s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+        double v = ((double)(s >> 11) / 9007199254740992.0 - 0.5) * 2e4;
+        f[k] = W0 + v;
+        ms += v * v / n;
+    }
+    ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, 0, NULL, RI_OK);
+    assert_true(fabs(r.T - T) < 1e-12);
+    assert_true(fabs(r.ms_F / ms - 1.0) < 1e-12);
+    double all = ri_lines_mean_square(r.F, r.n_lines, r.df, r.T, 0.0, 0.5 * fs);
+    assert_true(fabs(all / ms - 1.0) < 1e-9);
+    /* the bands of a contiguous split add up */
+    double split = ri_lines_mean_square(r.F, r.n_lines, r.df, r.T, 0.0, 1234.567) +
+                   ri_lines_mean_square(r.F, r.n_lines, r.df, r.T, 1234.567, 0.5 * fs);
+    assert_true(fabs(split / ms - 1.0) < 1e-9);
+    free(f);
+
+    const double p[4] = {T, 200.0, 1000.0, 5000.0};
+    f = make_record(windowed_tones, p, n, fs, 0.0);
+    r = run(ws, f, n, fs, 0.0, 0.0, 0, NULL, RI_OK);
+    double sum = 0.0;
+    for (size_t i = 0; i < RI_BANDS_N; i++)
+        sum += band_ms(&r, i);
+    assert_true(fabs(sum / r.ms_F - 1.0) < 1e-6);
+    free(f);
+    ri_spectrum_free(&ws);
+    assert_null(ws);
+}
+
+/* A sin(2 pi f0 t) with 125 cycles in T = 0.125 s: its band holds A^2/2 less the leakage
+ * of the rectangular window, about (1/(pi^2 T)) (1/(f0 - f_lo) + 1/(f_hi - f0)) = 1.4 %
+ * (-0.06 dB) at 1 kHz: tolerance 0.1 dB. The level of every band agrees with the exact
+ * integral of the sampled record's continuous spectrum to 0.01 dB (padding converged). */
+static void pure_tone(void **state)
+{
+    (void)state;
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    const double fs = 50000.0, A = 5e3, T = 0.125;
+    const size_t n = 6250;
+    const double p[2] = {A, 1000.0};
+    double *f = make_record(sine, p, n, fs, 0.0);
+    ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, 0, NULL, RI_OK);
+    assert_true(fabs(r.ms_F - A * A / 2) < 1e-6 * A * A);
+    assert_true(fabs(r.L_F[13] - 10 * log10(A * A / 2)) < 0.1);
+    assert_true(r.L_F[13] < 10 * log10(A * A / 2)); /* leakage only removes energy */
+    for (size_t i = 0; i < RI_BANDS_N; i++)
+        if (i != 13)
+            assert_true(r.L_F[i] < r.L_F[13] - 20.0);
+    double *x = malloc(n * sizeof *x);
+    for (size_t k = 0; k < n; k++)
+        x[k] = f[k] - W0;
+    for (size_t i = 8; i <= 18; i++) {
+        double e = exact_band_ms(x, n, 1 / fs, T, ri_band_lower(i), ri_band_upper(i));
+        assert_true(fabs(r.L_F[i] - 10 * log10(e)) < 0.01);
+    }
+    free(x);
+    free(f);
+    ri_spectrum_free(&ws);
+}
+
+/* A tone on the edge between the 1 kHz and 1.25 kHz bands splits in halves: each band
+ * within 0.15 dB of ms/2 (leakage beyond the far edges and the unequal widths), the two
+ * bands together within 0.1 dB of the mean square. */
+static void tone_between_bands(void **state)
+{
+    (void)state;
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    const double fs = 50000.0, A = 5e3;
+    const size_t n = 6250;
+    const double p[2] = {A, ri_band_upper(13)};
+    double *f = make_record(sine, p, n, fs, 0.0);
+    ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, 0, NULL, RI_OK);
+    const double half = 10 * log10(r.ms_F / 2);
+    assert_true(fabs(r.L_F[13] - half) < 0.15);
+    assert_true(fabs(r.L_F[14] - half) < 0.15);
+    assert_true(fabs(r.L_F[13] - r.L_F[14]) < 0.1);
+    assert_true(fabs(10 * log10(band_ms(&r, 13) + band_ms(&r, 14)) - 10 * log10(r.ms_F)) < 0.1);
+    free(f);
+    ri_spectrum_free(&ws);
+}
+
+/* Half-sine pulse P sin(pi t / tau), 0 <= t <= tau: |F(f)| = (2 P tau / pi) |cos(pi f tau)| /
+ * |1 - 4 f^2 tau^2|. Band levels from the record sampled at 100 kHz agree with the analytic
+ * band integrals (Simpson, 2000 panels per band) within the sampling error of a signal with
+ * kinks: its 1/f^2 tail aliases back as F_s(f) = sum_m F(f + m fs), a relative amplitude
+ * error of at most sum_{m != 0} (f/(m fs))^2 = (pi^2/3)(f/fs)^2 (Euler-Maclaurin gives the
+ * same). Tolerance: 20 lg(1 + 1.2 (pi^2/3)(f_hi/fs)^2) + 0.005 dB, i.e. 0.007 dB at 50 Hz,
+ * 0.025 dB at 1 kHz, 0.50 dB in the 10 kHz band. */
+static double half_sine_F2(double fr, double P, double tau)
+{
+    double d = 1 - 4 * fr * fr * tau * tau;
+    double num = cos(pi * fr * tau);
+    if (fabs(d) < 1e-9) /* removable singularity at f = 1/(2 tau): |F| = P tau / 2 */
+        return P * P * tau * tau / 4;
+    double a = 2 * P * tau / pi * num / d;
+    return a * a;
+}
+
+static void half_sine_pulse(void **state)
+{
+    (void)state;
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    const double fs = 100000.0, P = 3e5, tau = 2.3e-3, t_on = 0.04;
+    const size_t n = 12500; /* 0.125 s */
+    const double p[2] = {P, tau};
+    double *f = malloc(n * sizeof *f);
+    for (size_t k = 0; k < n; k++)
+        f[k] = W0 + half_sine((double)k / fs - t_on, p);
+    ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, 0, NULL, RI_OK);
+    /* time domain: mean square P^2 tau / (2 T) */
+    assert_true(fabs(r.ms_F / (P * P * tau / (2 * 0.125)) - 1.0) < 1e-6);
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
+        const double a = ri_band_lower(i), b = ri_band_upper(i);
+        const int m = 2000;
+        double s = half_sine_F2(a, P, tau) + half_sine_F2(b, P, tau);
+        for (int k = 1; k < m; k++)
+            s += (k % 2 ? 4 : 2) * half_sine_F2(a + (b - a) * k / m, P, tau);
+        const double ms = 2.0 / 0.125 * s * (b - a) / (3.0 * m);
+        const double q = ri_band_upper(i) / fs;
+        const double tol = 20 * log10(1 + 1.2 * pi * pi / 3 * q * q) + 0.005;
+        if (fabs(r.L_F[i] - 10 * log10(ms)) >= tol)
+            print_error("band %zu: %.4f vs %.4f dB\n", i, r.L_F[i], 10 * log10(ms));
+        assert_true(fabs(r.L_F[i] - 10 * log10(ms)) < tol);
+    }
+    free(f);
+    ri_spectrum_free(&ws);
+}
+
+/* Padding convergence: the trapezoid band levels approach the exact band integrals of the
+ * same sampled record at second order in df; with the default (32 lines in the 50 Hz band)
+ * every band is within 0.005 dB. The test signal is an impact-like record: a half-sine
+ * followed by a decaying 240 Hz oscillation. */
+static double impact_like(double t, const double *p)
+{
+    (void)p;
+    if (t < 0.0)
+        return 0.0;
+    double pulse = t <= 2e-3 ? 2e5 * sin(pi * t / 2e-3) : 0.0;
+    return pulse - 4e4 * exp(-t / 0.012) * sin(2 * pi * 240 * t);
+}
+
+static void padding_convergence(void **state)
+{
+    (void)state;
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    const double fs = 20000.0, T = 0.125; /* a low rate keeps the O(n^2) reference cheap */
+    const size_t n = 2500;
+    double *f = malloc(n * sizeof *f), *x = malloc(n * sizeof *x);
+    for (size_t k = 0; k < n; k++) {
+        x[k] = impact_like((double)k / fs - 0.01, NULL);
+        f[k] = W0 + x[k];
+    }
+    double exact[RI_BANDS_N];
+    for (size_t i = 0; i < 22; i++) /* bands below the 10 kHz Nyquist frequency */
+        exact[i] =
+            10 * log10(exact_band_ms(x, n, 1 / fs, T, ri_band_lower(i), ri_band_upper(i)));
+    ri_force_record rec = {f, n, 1 / fs, 0.0, W0};
+    double err_prev = 0.0;
+    const size_t lines[] = {4, 8, 16, 32};
+    for (size_t q = 0; q < 4; q++) {
+        ri_spectrum_opts o;
+        ri_spectrum_opts_default(&o);
+        o.min_lines = lines[q];
+        o.f_max = 8000.0;
+        ri_spectrum_result r;
+        assert_int_equal(ri_spectrum_compute(ws, &rec, &o, NULL, &r, NULL), RI_OK);
+        double e = 0.0;
+        for (size_t i = 0; i < 22; i++)
+            e = fmax(e, fabs(r.L_F[i] - exact[i]));
+        print_message("min_lines %2zu: n_fft %zu, df %.3f Hz, max band error %.2e dB\n",
+                      lines[q], r.n_fft, r.df, e);
+        if (q > 0)
+            assert_true(e < err_prev / 2.5); /* second order: ~1/4 per halving of df */
+        err_prev = e;
+    }
+    assert_true(err_prev < 0.005);
+    free(f);
+    free(x);
+    ri_spectrum_free(&ws);
+}
+
+/* Window rule: t_start picks the nearest sample; samples before the record count as W;
+ * a record longer than T lengthens the window (RI_WINDOW_EXTENDED) and keeps the event's
+ * energy (mean square x T is invariant); a shift of the event inside the window leaves the
+ * band levels unchanged. */
+static void window_rule(void **state)
+{
+    (void)state;
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    const double fs = 50000.0;
+    const double p[3] = {3e4, 0.03, 5e-5}; /* spectrum well above roundoff to 11 kHz */
+    double *f = make_record(gauss_doublet, p, 5000, fs, 0.0); /* 0.1 s, zero beyond */
+    ri_spectrum_result a = run(ws, f, 5000, fs, 0.0, 0.0, 0, NULL, RI_OK);
+    double La[RI_BANDS_N];
+    memcpy(La, a.L_F, sizeof La);
+    /* window starting 10 ms before the record: same event, 10 ms later in the window */
+    ri_spectrum_result b = run(ws, f, 5000, fs, 0.0, -0.01, 0, NULL, RI_OK);
+    assert_true(fabs(b.t_w + 0.01) < 1e-12 && fabs(b.T - 0.125) < 1e-12);
+    for (size_t i = 0; i < RI_BANDS_N; i++)
+        assert_true(fabs(b.L_F[i] - La[i]) < 1e-6);
+    /* a record of 0.2 s: the window grows to 0.2 s, levels fall by 10 lg(0.2/0.125) */
+    double *g = make_record(gauss_doublet, p, 10000, fs, 0.0);
+    ri_spectrum_result c = run(ws, g, 10000, fs, 0.0, 0.0, 0, NULL, RI_WINDOW_EXTENDED);
+    assert_true(fabs(c.T - 0.2) < 1e-12 && c.n_win == 10000);
+    assert_true(fabs(c.ms_F * c.T - a.ms_F * a.T) < 1e-9 * a.ms_F * a.T);
+    for (size_t i = 0; i < RI_BANDS_N; i++)
+        assert_true(fabs(c.L_F[i] - (La[i] - 10 * log10(0.2 / 0.125))) < 1e-3);
+    /* a window starting late inside the record keeps the rest of the record in it */
+    ri_spectrum_result d = run(ws, g, 10000, fs, 0.0, 0.01, 0, NULL, RI_WINDOW_EXTENDED);
+    assert_true(fabs(d.T - 0.19) < 1e-12 && fabs(d.t_w - 0.01) < 1e-12);
+    free(f);
+    free(g);
+    ri_spectrum_free(&ws);
+}
+
+static void bad_input(void **state)
+{
+    (void)state;
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    double f[100];
+    for (size_t k = 0; k < 100; k++)
+        f[k] = W0;
+    ri_force_record rec = {f, 100, 1 / 50000.0, 0.0, W0};
+    ri_spectrum_opts o;
+    ri_spectrum_opts_default(&o);
+    ri_spectrum_result r;
+    ri_error err;
+    assert_int_equal(ri_spectrum_compute(NULL, &rec, &o, NULL, &r, &err), RI_ERR_NULL);
+    assert_int_equal(ri_spectrum_compute(ws, NULL, &o, NULL, &r, &err), RI_ERR_NULL);
+    rec.dt = 0.0;
+    assert_int_equal(ri_spectrum_compute(ws, &rec, &o, NULL, &r, &err), RI_ERR_INPUT);
+    rec.dt = 1 / 20000.0; /* Nyquist 10 kHz < 11.22 kHz */
+    assert_int_equal(ri_spectrum_compute(ws, &rec, &o, NULL, &r, &err), RI_ERR_INPUT);
+    assert_non_null(strstr(err.msg, "sample rate"));
+    o.f_max = ri_band_upper(21); /* bands up to 6.3 kHz: 20 kHz is enough */
+    assert_int_equal(ri_spectrum_compute(ws, &rec, &o, NULL, &r, &err), RI_OK);
+    assert_true(isnan(r.L_F[23]) && isfinite(r.L_F[21]) == 0); /* all-W record: -inf */
+    f[50] = NAN;
+    assert_int_equal(ri_spectrum_compute(ws, &rec, &o, NULL, &r, &err), RI_ERR_NUMERIC);
+    f[50] = W0;
+    ri_wheel w;
+    ri_wheel_table1(&w);
+    w.M = -1;
+    ri_rational h;
+    ri_rational_wu_thompson_2003(&h);
+    ri_eq9_model m = {&w, &h, W0};
+    assert_int_equal(ri_spectrum_compute(ws, &rec, &o, &m, &r, &err), RI_ERR_INPUT);
+    ri_spectrum_free(&ws);
+    ri_spectrum_free(&ws); /* NULL: no-op */
+    ri_spectrum_free(NULL);
+}
+
+/* eq. (9) round trip: feed R_eq to the linear contact, F = -R / (alpha^W + alpha^C +
+ * alpha^R) per line, back to the time domain through c2r: the force record returns (to
+ * 1e-9 of its peak) and so do its band levels. The pulse is zero-mean and band-limited
+ * below f_max, so nothing is lost at line 0 (where R is undefined) or above f_max. */
+static void roughness_round_trip(void **state)
+{
+    (void)state;
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    const double fs = 50000.0;
+    const size_t n = 6250;
+    const double p[3] = {5e4, 0.04, 2e-4};
+    double *f = make_record(gauss_doublet, p, n, fs, 0.0);
+    ri_wheel w;
+    ri_wheel_table1(&w);
+    ri_rational h;
+    ri_rational_wu_thompson_2003(&h);
+    ri_eq9_model m = {&w, &h, W0};
+    ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, 0, &m, RI_OK);
+    assert_non_null(r.R);
+    assert_true(r.n_R < r.n_lines && (r.n_R - 1) * r.df > ri_band_upper(23));
+    for (size_t i = 0; i < RI_BANDS_N; i++)
+        assert_true(isfinite(r.L_R[i]));
+
+    const size_t nl = r.n_lines;
+    fftw_complex *Fb = fftw_malloc(nl * sizeof *Fb);
+    double *xb = fftw_malloc(r.n_fft * sizeof *xb);
+    for (size_t k = 0; k < nl; k++)
+        Fb[k] = (k >= 1 && k < r.n_R) ? -r.R[k] / r.alpha[k] : 0.0;
+    fftw_plan plan = fftw_plan_dft_c2r_1d((int)r.n_fft, Fb, xb, FFTW_ESTIMATE);
+    double L_back[RI_BANDS_N];
+    ri_lines_to_bands(Fb, nl, r.df, r.T, 1.0, L_back);
+    fftw_execute(plan);
+    double err = 0.0;
+    for (size_t k = 0; k < r.n_fft; k++) {
+        double x = xb[k] * r.df; /* inverse: x = df sum F e^{+i...} */
+        double ref = k < n ? f[k] - W0 : 0.0;
+        err = fmax(err, fabs(x - ref));
+    }
+    assert_true(err < 1e-9 * p[0]);
+    for (size_t i = 0; i < RI_BANDS_N; i++)
+        assert_true(fabs(L_back[i] - r.L_F[i]) < 1e-9);
+    fftw_destroy_plan(plan);
+    fftw_free(Fb);
+    fftw_free(xb);
+
+    /* alpha is the sum of the three receptances; at 50 Hz the wheel mass line dominates */
+    const double k_H = ri_hertz_stiffness(&w, W0);
+    size_t k = (size_t)(50.0 / r.df);
+    double om = 2 * pi * k * r.df;
+    double complex ref = ri_wheel_receptance(&w, om) + 1 / k_H + ri_rational_eval(&h, I * om);
+    assert_true(cabs(r.alpha[k] - ref) < 1e-12 * cabs(ref));
+    assert_true(cabs(r.R[k] + r.F[k] * ref) < 1e-12 * cabs(r.R[k]));
+    free(f);
+    ri_spectrum_free(&ws);
+}
+
+/* Workers with their own workspaces run concurrently (plans are shared, made under the
+ * library's lock) and get the same result as a single thread. */
+typedef struct job {
+    const double *f;
+    size_t n;
+    double fs;
+    size_t min_lines;
+    double L[RI_BANDS_N];
+    int rc;
+} job;
+
+static void *worker(void *arg)
+{
+    job *j = arg;
+    ri_spectrum *ws = NULL;
+    j->rc = ri_spectrum_new(&ws, NULL);
+    for (int rep = 0; rep < 5 && j->rc == RI_OK; rep++) {
+        ri_force_record rec = {j->f, j->n, 1 / j->fs, 0.0, W0};
+        ri_spectrum_opts o;
+        ri_spectrum_opts_default(&o);
+        o.min_lines = j->min_lines;
+        ri_spectrum_result r;
+        j->rc = ri_spectrum_compute(ws, &rec, &o, NULL, &r, NULL);
+        memcpy(j->L, r.L_F, sizeof j->L);
+    }
+    ri_spectrum_free(&ws);
+    return NULL;
+}
+
+static void threads_share_plans(void **state)
+{
+    (void)state;
+    const double fs = 50000.0;
+    const size_t n = 6250;
+    const double p[3] = {3e4, 0.03, 2e-4};
+    double *f = make_record(gauss_doublet, p, n, fs, 0.0);
+    job jobs[4];
+    pthread_t th[4];
+    for (int t = 0; t < 4; t++) {
+        jobs[t] = (job){f, n, fs, (size_t)(16 + 8 * (t % 2)), {0}, -99};
+        assert_int_equal(pthread_create(&th[t], NULL, worker, &jobs[t]), 0);
+    }
+    for (int t = 0; t < 4; t++)
+        pthread_join(th[t], NULL);
+    for (int t = 0; t < 4; t++) {
+        assert_int_equal(jobs[t].rc, RI_OK);
+        for (size_t i = 0; i < RI_BANDS_N; i++)
+            assert_true(jobs[t].L[i] == jobs[t % 2].L[i]);
+    }
+    free(f);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(parseval),
+        cmocka_unit_test(pure_tone),
+        cmocka_unit_test(tone_between_bands),
+        cmocka_unit_test(half_sine_pulse),
+        cmocka_unit_test(padding_convergence),
+        cmocka_unit_test(window_rule),
+        cmocka_unit_test(bad_input),
+        cmocka_unit_test(roughness_round_trip),
+        cmocka_unit_test(threads_share_plans),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
