@@ -50,7 +50,8 @@ typedef struct ri_interval {
     double start, end; /* s */
 } ri_interval;
 
-/* All arrays are owned by the result and released by ri_sim_result_free(). */
+/* All arrays are owned by the result and released by ri_sim_result_free() (t, f, x_w,
+ * x_r and x_o share one allocation whose base is t: never free() them one by one). */
 typedef struct ri_sim_result {
     size_t n;          /* samples on the uniform grid t_i = t0 + i dt */
     double t0, dt;     /* s */

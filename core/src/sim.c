@@ -1,0 +1,909 @@
+/* sim.c — time-domain wheel/rail interaction (section 3, eqs 5–7): the driver.
+ *
+ * Design: the exponential step of sim_step.c is wrapped in step doubling (one step
+ * of h against two of h/2) which gives the error estimate and, by local Richardson
+ * extrapolation, a third-order result. Step sizes live on a geometric ladder
+ * h_max 2^(-k/8) whose coefficients are cached in the workspace (reused across runs
+ * with the same wheel, track and h_max); steps cut short by a kink of x_o or by an
+ * event use coefficients computed on the fly. Two regimes: CONTACT (implicit Hertz
+ * force, error-controlled) and FREE (f = 0, exact; step capped at 1/20 of the
+ * shortest track period and checked by the cubic Hermite of delta for a brief
+ * re-contact). Loss of contact and re-contact are located by Illinois iteration on
+ * the step length and stepped onto exactly. Output samples, peaks and minima come
+ * from the cubic Hermite interpolants of x_w, x_r (and delta) on accepted steps,
+ * with exact end derivatives. See docs/time-domain.md. */
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sim_impl.h"
+
+#define LADDER_PER_OCTAVE 8
+#define LADDER_N (LADDER_PER_OCTAVE * 40 + 1)
+#define SETTLE_HOLD 0.020   /* s the settling criterion must hold */
+#define POLL_EVERY 256      /* steps between should_stop polls */
+#define EVENT_TOL_ABS 1e-12 /* s, event location */
+#define EVENT_TOL_REL 1e-10 /* relative to the step length */
+#define KINK_MIN_GAP 1e-13  /* s: breakpoints closer than this are merged */
+#define CONTACT_DIV 5.0     /* contact step cap: shortest track period / 5 */
+#define FREE_DIV 20.0       /* free-flight step cap: shortest track period / 20 */
+#define TWO_PI 6.283185307179586476925286766559
+
+#define RI_SIM_DEFAULT_RTOL 1e-7
+
+/* What the ladder coefficients depend on. */
+typedef struct ladder_key {
+    double M, K, c, h_max;
+    ri_rational track;
+} ladder_key;
+
+struct ri_sim {
+    ladder_key key;
+    int key_valid;
+    ri_sim_coef ladder[LADDER_N];
+    unsigned char ladder_ok[LADDER_N];
+    /* output buffers, grown geometrically and kept between runs */
+    double *buf[5]; /* t, f, x_w, x_r, x_o */
+    size_t cap;
+    ri_interval *loss;
+    size_t loss_cap;
+};
+
+/* A point at a step end: values and time derivatives (Hermite data). */
+typedef struct pt {
+    double t, xw, dxw, xr, dxr, xo, dxo;
+} pt;
+
+/* One attempted step. */
+typedef struct trial {
+    ri_sim_state y;
+    double g, d, err;
+} trial;
+
+typedef struct run {
+    ri_sim *ws;
+    ri_sim_model m;
+    const ri_sim_config *cfg;
+    const ri_trajectory *traj;
+    double V, h_max, h_free, t_start, t_limit, t_past;
+    size_t cur, cur_out;
+    /* kinks as times */
+    const double *kink_z;
+    size_t n_kinks, ik;
+    /* integration state at time a.t */
+    ri_sim_state y;
+    double g;
+    int contact, k, k_free;
+    pt a;
+    /* output */
+    long i0;  /* grid index of the first sample: t_i = (i0 + i) / fs */
+    size_t n; /* samples written */
+    size_t n_loss;
+    double peak_d, peak_t, min_d, min_t;
+    double settle_start;
+    long attempts, n_steps, n_rej, n_events;
+} run;
+
+static const double ladder_base[LADDER_PER_OCTAVE] = {
+    1.0,
+    0.91700404320467123174354159479414, /* 2^(-1/8) */
+    0.84089641525371454303112547623321,
+    0.77110541270397041179298686070179,
+    0.70710678118654752440084436210485,
+    0.64841977732550475428252681797329,
+    0.59460355750136053335874998528024,
+    0.54525386633262882960005470314520,
+};
+
+/* ---------------------------------------------------------------- workspace */
+
+int ri_sim_new(ri_sim **out, ri_error *err)
+{
+    if (!out) {
+        return ri_error_set(err, RI_ERR_NULL, "ri_sim_new: out is NULL");
+    }
+    *out = calloc(1, sizeof **out);
+    if (!*out) {
+        return ri_error_set(err, RI_ERR_NOMEM, "ri_sim_new: out of memory");
+    }
+    return RI_OK;
+}
+
+void ri_sim_free(ri_sim **p)
+{
+    if (!p || !*p) {
+        return;
+    }
+    for (int i = 0; i < 5; i++) {
+        free((*p)->buf[i]);
+    }
+    free((*p)->loss);
+    free(*p);
+    *p = NULL;
+}
+
+void ri_sim_result_free(ri_sim_result *res)
+{
+    if (!res) {
+        return;
+    }
+    free(res->t); /* the base of the block holding t, f, x_w, x_r, x_o */
+    free(res->loss);
+    memset(res, 0, sizeof *res);
+}
+
+static int ws_reserve(ri_sim *ws, size_t n)
+{
+    if (n <= ws->cap) {
+        return RI_OK;
+    }
+    size_t cap = ws->cap ? ws->cap : 4096;
+    while (cap < n) {
+        cap *= 2;
+    }
+    for (int i = 0; i < 5; i++) {
+        double *p = realloc(ws->buf[i], cap * sizeof *p);
+        if (!p) {
+            return RI_ERR_NOMEM;
+        }
+        ws->buf[i] = p;
+    }
+    ws->cap = cap;
+    return RI_OK;
+}
+
+static int ws_push_loss(ri_sim *ws, size_t n, double t)
+{
+    if (n >= ws->loss_cap) {
+        const size_t cap = ws->loss_cap ? 2 * ws->loss_cap : 16;
+        ri_interval *p = realloc(ws->loss, cap * sizeof *p);
+        if (!p) {
+            return RI_ERR_NOMEM;
+        }
+        ws->loss = p;
+        ws->loss_cap = cap;
+    }
+    ws->loss[n].start = t;
+    ws->loss[n].end = t;
+    return RI_OK;
+}
+
+/* ---------------------------------------------------------------- config */
+
+void ri_sim_config_default(ri_sim_config *c)
+{
+    if (!c) {
+        return;
+    }
+    memset(c, 0, sizeof *c);
+    ri_wheel_table1(&c->wheel);
+    ri_rational_wu_thompson_2003(&c->track);
+    c->sample_rate = 20000.0;
+    c->rtol = RI_SIM_DEFAULT_RTOL;
+    c->lead_in = 0.1;
+    c->min_duration = 0.0;
+    c->settle_tol = 1e-4;
+    c->max_duration = 5.0;
+    c->max_steps = 2000000;
+}
+
+static void fill_defaults(ri_sim_config *c)
+{
+    c->sample_rate = c->sample_rate == 0.0 ? 20000.0 : c->sample_rate;
+    c->rtol = c->rtol == 0.0 ? RI_SIM_DEFAULT_RTOL : c->rtol;
+    c->lead_in = c->lead_in == 0.0 ? 0.1 : c->lead_in;
+    c->settle_tol = c->settle_tol == 0.0 ? 1e-4 : c->settle_tol;
+    c->max_duration = c->max_duration == 0.0 ? 5.0 : c->max_duration;
+    c->max_steps = c->max_steps == 0 ? 2000000 : c->max_steps;
+}
+
+static int in_range(double x, double lo, double hi, int lo_open)
+{
+    return isfinite(x) && (lo_open ? x > lo : x >= lo) && x <= hi;
+}
+
+static int check_config(const ri_sim_config *c, ri_error *err)
+{
+    const struct {
+        const char *name;
+        double v, lo, hi;
+        int lo_open;
+    } q[] = {
+        {"V (train speed, m/s)", c->V, 0.0, 150.0, 1},
+        {"W (static contact force, N)", c->W, 0.0, 1e6, 1},
+        {"sample_rate (Hz)", c->sample_rate, 1e3, 1e6, 0},
+        {"rtol", c->rtol, 1e-12, 1e-2, 0},
+        {"lead_in (m)", c->lead_in, 0.0, 100.0, 1},
+        {"settle_tol", c->settle_tol, 0.0, 0.1, 1},
+        {"max_duration (s)", c->max_duration, 0.0, 60.0, 1},
+        {"min_duration (s)", c->min_duration, 0.0, c->max_duration, 0},
+    };
+    for (size_t i = 0; i < sizeof q / sizeof q[0]; i++) {
+        if (!in_range(q[i].v, q[i].lo, q[i].hi, q[i].lo_open)) {
+            return ri_error_set(err, RI_ERR_INPUT,
+                                "sim config: %s must be in %c%g, %g] (got %g)", q[i].name,
+                                q[i].lo_open ? '(' : '[', q[i].lo, q[i].hi, q[i].v);
+        }
+    }
+    if (c->max_steps < 1 || c->max_steps > 1000000000L) {
+        return ri_error_set(err, RI_ERR_INPUT,
+                            "sim config: max_steps must be in [1, 1e9] (got %ld)",
+                            c->max_steps);
+    }
+    if (c->max_duration * c->sample_rate > 2e7) {
+        return ri_error_set(err, RI_ERR_INPUT,
+                            "sim config: max_duration * sample_rate must be <= 2e7 samples "
+                            "(got %g)",
+                            c->max_duration * c->sample_rate);
+    }
+    const int rc = ri_wheel_check(&c->wheel, err);
+    if (rc < 0) {
+        return rc;
+    }
+    for (int i = 0; i < 4; i++) {
+        if (!isfinite(c->track.a[i]) || !isfinite(c->track.b[i])) {
+            return ri_error_set(err, RI_ERR_INPUT,
+                                "sim config: track coefficient %c%d is not finite",
+                                isfinite(c->track.a[i]) ? 'b' : 'a', i + 1);
+        }
+    }
+    return RI_OK;
+}
+
+/* ---------------------------------------------------------------- ladder */
+
+static void ladder_prepare(run *r)
+{
+    ri_sim *ws = r->ws;
+    ladder_key key;
+    memset(&key, 0, sizeof key);
+    key.M = r->m.M;
+    key.K = r->m.K;
+    key.c = r->m.c;
+    key.h_max = r->h_max;
+    key.track = r->cfg->track;
+    if (!ws->key_valid || memcmp(&key, &ws->key, sizeof key) != 0) {
+        memset(ws->ladder_ok, 0, sizeof ws->ladder_ok);
+        ws->key = key;
+        ws->key_valid = 1;
+    }
+}
+
+static double ladder_h(const run *r, int k)
+{
+    return ldexp(r->h_max * ladder_base[k % LADDER_PER_OCTAVE], -(k / LADDER_PER_OCTAVE));
+}
+
+static const ri_sim_coef *rung(run *r, int k)
+{
+    ri_sim *ws = r->ws;
+    if (!ws->ladder_ok[k]) {
+        ri_sim_coef_make(&r->m, ladder_h(r, k), &ws->ladder[k]);
+        ws->ladder_ok[k] = 1;
+    }
+    return &ws->ladder[k];
+}
+
+/* Smallest rung with h_k <= h. */
+static int rung_for(const run *r, double h)
+{
+    if (!(h < r->h_max)) {
+        return 0;
+    }
+    const double x = (double)LADDER_PER_OCTAVE * log2(r->h_max / h);
+    int k = (int)ceil(x - 1e-9);
+    k = k < 0 ? 0 : k;
+    while (k + 1 < LADDER_N && ladder_h(r, k) > h) {
+        k++;
+    }
+    return k > LADDER_N - 1 - LADDER_PER_OCTAVE ? LADDER_N - 1 - LADDER_PER_OCTAVE : k;
+}
+
+/* ---------------------------------------------------------------- points */
+
+static double xo_at(run *r, double t, double *dxo, size_t *cur)
+{
+    double slope = 0.0;
+    const double xo = ri_trajectory_eval(r->traj, r->V * t, &slope, cur);
+    *dxo = r->V * slope;
+    return xo;
+}
+
+/* Step-end point; left_slope: the x_o slope is taken just left of a kink at t. */
+static void make_point(run *r, double t, const ri_sim_state *y, double g, double xo,
+                       int left_slope, pt *p)
+{
+    p->t = t;
+    p->xw = ri_sim_xw(y);
+    p->xr = ri_sim_xr(&r->m, y);
+    p->dxw = ri_sim_dxw(&r->m, y, g);
+    p->dxr = ri_sim_dxr(&r->m, y, g);
+    p->xo = xo;
+    double slope = 0.0;
+    const double z = r->V * t;
+    const double zq = left_slope ? z - 1e-9 * (1.0 + fabs(z)) : z;
+    (void)ri_trajectory_eval(r->traj, zq, &slope, &r->cur);
+    p->dxo = r->V * slope;
+}
+
+static double pt_delta(const run *r, const pt *p)
+{
+    return r->m.delta0 + p->xw - p->xr - p->xo;
+}
+static double pt_ddelta(const pt *p)
+{
+    return p->dxw - p->dxr - p->dxo;
+}
+
+/* Cubic Hermite on u in [0, 1]: H(u) = A u^3 + B u^2 + s0 u + y0 (s = slope * h). */
+static double hermite(double y0, double s0, double y1, double s1, double u)
+{
+    const double A = 2.0 * y0 + s0 - 2.0 * y1 + s1;
+    const double B = -3.0 * y0 - 2.0 * s0 + 3.0 * y1 - s1;
+    return ((A * u + B) * u + s0) * u + y0;
+}
+
+/* Extrema of the cubic Hermite over [0, 1] (end points included). */
+static void hermite_extrema(double y0, double s0, double y1, double s1, double *umax,
+                            double *ymax, double *umin, double *ymin)
+{
+    *umax = y1 > y0 ? 1.0 : 0.0;
+    *ymax = fmax(y0, y1);
+    *umin = y1 < y0 ? 1.0 : 0.0;
+    *ymin = fmin(y0, y1);
+    const double A = 2.0 * y0 + s0 - 2.0 * y1 + s1;
+    const double B = -3.0 * y0 - 2.0 * s0 + 3.0 * y1 - s1;
+    /* H'(u) = 3A u^2 + 2B u + s0 */
+    double u[2];
+    int nu = 0;
+    const double qa = 3.0 * A, qb = 2.0 * B, qc = s0;
+    if (fabs(qa) <= 1e-14 * (fabs(qb) + fabs(qc))) {
+        if (qb != 0.0) {
+            u[nu++] = -qc / qb;
+        }
+    } else {
+        const double disc = qb * qb - 4.0 * qa * qc;
+        if (disc >= 0.0) {
+            const double sq = sqrt(disc);
+            const double qq = -0.5 * (qb + (qb >= 0.0 ? sq : -sq));
+            u[nu++] = qq / qa;
+            if (qq != 0.0) {
+                u[nu++] = qc / qq;
+            }
+        }
+    }
+    for (int i = 0; i < nu; i++) {
+        if (u[i] > 0.0 && u[i] < 1.0) {
+            const double yv = hermite(y0, s0, y1, s1, u[i]);
+            if (yv > *ymax) {
+                *ymax = yv;
+                *umax = u[i];
+            }
+            if (yv < *ymin) {
+                *ymin = yv;
+                *umin = u[i];
+            }
+        }
+    }
+}
+
+/* ---------------------------------------------------------------- trials */
+
+/* Step doubling with local extrapolation from the current state, step h. */
+static void trial_contact(run *r, const ri_sim_coef *cf, const ri_sim_coef *ch, trial *T)
+{
+    const double h = cf->h, t = r->a.t;
+    const double d_a = pt_delta(r, &r->a), dd_a = pt_ddelta(&r->a);
+    double dxo;
+    const double xo_m = xo_at(r, t + 0.5 * h, &dxo, &r->cur);
+    const double xo_1 = xo_at(r, t + h, &dxo, &r->cur);
+    ri_sim_state yf, ym, yh;
+    double gf, gm, gh;
+    /* half steps first; each Newton starts from the best prediction at hand */
+    const double dm =
+        ri_sim_step(&r->m, ch, &r->y, r->g, xo_m, 1, d_a + 0.5 * h * dd_a, &ym, &gm);
+    const double dh = ri_sim_step(&r->m, ch, &ym, gm, xo_1, 1, 2.0 * dm - d_a, &yh, &gh);
+    const double df = ri_sim_step(&r->m, cf, &r->y, r->g, xo_1, 1, dh, &yf, &gf);
+    /* local extrapolation: y = yh + (yh - yf) / 3 (the base method is second order) */
+    T->y.xM = yh.xM + (yh.xM - yf.xM) / 3.0;
+    T->y.v = yh.v + (yh.v - yf.v) / 3.0;
+    T->y.e = yh.e + (yh.e - yf.e) / 3.0;
+    for (int k = 0; k < r->m.n_modes; k++) {
+        T->y.q_re[k] = yh.q_re[k] + (yh.q_re[k] - yf.q_re[k]) / 3.0;
+        T->y.q_im[k] = yh.q_im[k] + (yh.q_im[k] - yf.q_im[k]) / 3.0;
+    }
+    const double xr_h = ri_sim_xr(&r->m, &yh), xr_f = ri_sim_xr(&r->m, &yf);
+    const double d = r->m.delta0 + ri_sim_xw(&T->y) - ri_sim_xr(&r->m, &T->y) - xo_1;
+    T->d = d;
+    T->g = r->m.C_H * d * sqrt(fabs(d)) - r->m.W; /* eq. (7), sign-extended */
+    const double e_d = 1.5 * fabs(dh - df);       /* df/f = 1.5 d(delta)/delta */
+    const double e_w = fabs(ri_sim_xw(&yh) - ri_sim_xw(&yf));
+    const double e_r = fabs(xr_h - xr_f);
+    T->err = fmax(e_d, fmax(e_w, e_r)) / (r->cfg->rtol * r->m.delta0);
+}
+
+/* Free flight (f = 0): exact. */
+static void trial_free(run *r, const ri_sim_coef *cf, trial *T)
+{
+    double dxo;
+    const double xo_1 = xo_at(r, r->a.t + cf->h, &dxo, &r->cur);
+    double g1;
+    T->d = ri_sim_step(&r->m, cf, &r->y, -r->m.W, xo_1, 0, 0.0, &T->y, &g1);
+    T->g = -r->m.W;
+    T->err = 0.0;
+}
+
+/* A trial of arbitrary length tau in the current regime (coefficients on the fly). */
+static void trial_any(run *r, double tau, trial *T)
+{
+    ri_sim_coef cf, ch;
+    ri_sim_coef_make(&r->m, tau, &cf);
+    if (r->contact) {
+        ri_sim_coef_make(&r->m, 0.5 * tau, &ch);
+        trial_contact(r, &cf, &ch, T);
+    } else {
+        trial_free(r, &cf, T);
+    }
+}
+
+/* Root of tau -> delta_end(tau) in (0, tb]; fa = delta now, Tb = trial at tb with the
+ * opposite sign. Illinois iteration; returns the bracket end on Tb's side (the new
+ * regime) and the trial there in *Tb. */
+static double locate(run *r, double tb, double fa, trial *Tb)
+{
+    double a = 0.0, b = tb, fb = Tb->d;
+    int side = 0;
+    const double tol = EVENT_TOL_ABS + EVENT_TOL_REL * tb;
+    for (int it = 0; it < 200 && b - a > tol && fb != 0.0; it++) {
+        double c = b - fb * (b - a) / (fb - fa);
+        if (!(c > a && c < b)) {
+            c = 0.5 * (a + b);
+        }
+        trial Tc;
+        trial_any(r, c, &Tc);
+        if ((Tc.d < 0.0) == (Tb->d < 0.0) || Tc.d == 0.0) {
+            b = c;
+            fb = Tc.d;
+            *Tb = Tc;
+            if (side == -1) {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            fa = Tc.d;
+            if (side == 1) {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    return b;
+}
+
+/* ---------------------------------------------------------------- accepting */
+
+static int output_step(run *r, const pt *a, const pt *b, int contact)
+{
+    ri_sim *ws = r->ws;
+    const double fs = r->cfg->sample_rate, h = b->t - a->t;
+    for (;;) {
+        const double ti = (double)(r->i0 + (long)r->n) / fs;
+        if (ti > b->t) {
+            return RI_OK;
+        }
+        if (ws_reserve(ws, r->n + 1) < 0) {
+            return RI_ERR_NOMEM;
+        }
+        const double u = h > 0.0 ? (ti - a->t) / h : 1.0;
+        const double xw = hermite(a->xw, a->dxw * h, b->xw, b->dxw * h, u);
+        const double xr = hermite(a->xr, a->dxr * h, b->xr, b->dxr * h, u);
+        double dxo;
+        const double xo = xo_at(r, ti, &dxo, &r->cur_out);
+        const double d = r->m.delta0 + xw - xr - xo;
+        ws->buf[0][r->n] = ti;
+        ws->buf[1][r->n] = (contact && d > 0.0) ? r->m.C_H * d * sqrt(d) : 0.0; /* eq. (7) */
+        ws->buf[2][r->n] = xw;
+        ws->buf[3][r->n] = xr;
+        ws->buf[4][r->n] = xo;
+        r->n++;
+    }
+}
+
+/* Extrema of delta over the step a -> b (cubic Hermite). */
+typedef struct extrema {
+    double umax, dmax, umin, dmin;
+} extrema;
+
+static void step_extrema(const run *r, const pt *a, const pt *b, extrema *x)
+{
+    const double h = b->t - a->t;
+    hermite_extrema(pt_delta(r, a), pt_ddelta(a) * h, pt_delta(r, b), pt_ddelta(b) * h,
+                    &x->umax, &x->dmax, &x->umin, &x->dmin);
+}
+
+static void track_extrema(run *r, const pt *a, const pt *b, const extrema *x)
+{
+    const double h = b->t - a->t;
+    if (x->dmax > r->peak_d) {
+        r->peak_d = x->dmax;
+        r->peak_t = a->t + x->umax * h;
+    }
+    const double dmin = fmax(x->dmin, 0.0);
+    if (dmin < r->min_d) { /* strict: the first time the minimum is reached */
+        r->min_d = dmin;
+        r->min_t = a->t + x->umin * h;
+    }
+}
+
+/* The point at the end of trial T, at t_end; at a kink the x_o slope is the left one. */
+static void end_point(run *r, const trial *T, double t_end, int at_kink, pt *b)
+{
+    double dxo;
+    const double xo = xo_at(r, t_end, &dxo, &r->cur);
+    make_point(r, t_end, &T->y, T->g, xo, at_kink, b);
+}
+
+/* Makes trial T (ending at point b) the current state. x: the extrema of delta over
+ * the step (contact steps) or NULL. */
+static int accept(run *r, const trial *T, const pt *b, int at_kink, const extrema *x)
+{
+    if (x) {
+        track_extrema(r, &r->a, b, x);
+    }
+    const int rc = output_step(r, &r->a, b, x != NULL);
+    if (rc < 0) {
+        return rc;
+    }
+    r->y = T->y;
+    r->g = T->g;
+    r->a = *b;
+    r->n_steps++;
+    if (at_kink) { /* the next step starts with the slope on the right */
+        double dxo;
+        (void)xo_at(r, b->t, &dxo, &r->cur);
+        r->a.dxo = dxo;
+    }
+    return RI_OK;
+}
+
+static int start_event(run *r, int to_contact)
+{
+    r->n_events++;
+    const double t = r->a.t;
+    if (to_contact) {
+        r->ws->loss[r->n_loss - 1].end = t;
+        r->contact = 1;
+        return RI_OK;
+    }
+    if (ws_push_loss(r->ws, r->n_loss, t) < 0) {
+        return RI_ERR_NOMEM;
+    }
+    r->n_loss++;
+    if (r->min_d > 0.0) {
+        r->min_d = 0.0;
+        r->min_t = t;
+    }
+    r->g = -r->m.W;
+    r->contact = 0;
+    return RI_OK;
+}
+
+/* ---------------------------------------------------------------- stepping */
+
+static double step_factor(double err)
+{
+    if (!(err > 0.0)) {
+        return 2.0;
+    }
+    const double f = 0.9 / cbrt(err);
+    return f > 2.0 ? 2.0 : (f < 0.2 ? 0.2 : f);
+}
+
+static double next_break(run *r, int *is_kink)
+{
+    while (r->ik < r->n_kinks && r->kink_z[r->ik] / r->V <= r->a.t + KINK_MIN_GAP) {
+        r->ik++;
+    }
+    const double tk = r->ik < r->n_kinks ? r->kink_z[r->ik] / r->V : INFINITY;
+    *is_kink = tk < r->t_limit;
+    return *is_kink ? tk : r->t_limit;
+}
+
+/* The step h (coefficients cf, ch) is cut at a breakpoint if it would pass it. */
+typedef struct plan {
+    double h, t_brk;
+    int cut, is_kink;
+    ri_sim_coef fly_f, fly_h;
+    const ri_sim_coef *cf, *ch;
+} plan;
+
+static void make_plan(run *r, int k, int doubled, plan *p)
+{
+    p->t_brk = next_break(r, &p->is_kink);
+    p->cf = rung(r, k);
+    p->ch = doubled ? rung(r, k + LADDER_PER_OCTAVE) : NULL;
+    p->h = p->cf->h;
+    p->cut = r->a.t + p->h >= p->t_brk;
+    if (p->cut) {
+        p->h = p->t_brk - r->a.t;
+        ri_sim_coef_make(&r->m, p->h, &p->fly_f);
+        p->cf = &p->fly_f;
+        if (doubled) {
+            ri_sim_coef_make(&r->m, 0.5 * p->h, &p->fly_h);
+            p->ch = &p->fly_h;
+        }
+    }
+}
+
+/* After a step h that the end points show as not crossing (delta of the same sign
+ * at both ends), the Hermite of delta may still cross in between (to_neg: a dip below
+ * zero in contact, else a rise above zero in free flight). If so, the trial at the
+ * Hermite extremum replaces T; returns its length (h if no probe was needed) and sets
+ * *crossed if the probe itself shows the crossing. */
+static double probe_inside(run *r, double h, const extrema *x, int to_neg, trial *T,
+                           int *crossed)
+{
+    const double u = to_neg ? x->umin : x->umax;
+    const double dv = to_neg ? x->dmin : x->dmax;
+    *crossed = 0;
+    if (!(u > 0.0 && u < 1.0) || (to_neg ? dv >= 0.0 : dv <= 0.0)) {
+        return h;
+    }
+    trial Tm;
+    trial_any(r, u * h, &Tm);
+    *crossed = to_neg ? Tm.d < 0.0 : Tm.d > 0.0;
+    if (*crossed || !to_neg) {
+        *T = Tm; /* free flight always stops at the probe: progress, nothing skipped */
+        return u * h;
+    }
+    return h;
+}
+
+/* Finishes an accepted trial of length h from the plan: detects and locates a
+ * change of regime, accepts the step and switches regime if needed. */
+static int finish_step(run *r, const plan *p, trial *T)
+{
+    const int contact = r->contact;
+    const double d_a = pt_delta(r, &r->a);
+    double tau = p->h;
+    int event = contact ? T->d < 0.0 : T->d > 0.0;
+    pt b;
+    extrema x;
+    if (!event) {
+        end_point(r, T, r->a.t + p->h, p->cut && p->is_kink, &b);
+        step_extrema(r, &r->a, &b, &x);
+        tau = probe_inside(r, p->h, &x, contact, T, &event);
+    }
+    if (event) {
+        tau = locate(r, tau, d_a, T);
+    }
+    const int at_kink = tau == p->h && p->cut && p->is_kink;
+    if (tau != p->h || event) {
+        end_point(r, T, r->a.t + tau, 0, &b);
+        step_extrema(r, &r->a, &b, &x);
+    } else if (p->cut) {
+        b.t = p->t_brk; /* exactly on the breakpoint */
+    }
+    int rc = accept(r, T, &b, at_kink, contact ? &x : NULL);
+    if (rc >= 0 && event) {
+        rc = start_event(r, !contact);
+    }
+    return rc;
+}
+
+/* One attempt in contact. *advanced = 1 if a step was accepted. */
+static int attempt_contact(run *r, int *advanced)
+{
+    plan p;
+    make_plan(r, r->k, 1, &p);
+    trial T;
+    trial_contact(r, p.cf, p.ch, &T);
+    if (!isfinite(T.err) || !isfinite(T.d) || !isfinite(T.y.v)) {
+        return RI_ERR_NUMERIC;
+    }
+    const double fac = step_factor(T.err);
+    *advanced = T.err <= 1.0;
+    if (!*advanced) {
+        r->n_rej++;
+        r->k = rung_for(r, p.h * fac);
+        return RI_OK;
+    }
+    const double h_basis = p.cut ? ladder_h(r, r->k) : p.h;
+    const int rc = finish_step(r, &p, &T);
+    r->k = rung_for(r, h_basis * fac);
+    return rc;
+}
+
+/* One step in free flight (exact). */
+static int attempt_free(run *r)
+{
+    plan p;
+    make_plan(r, r->k_free, 0, &p);
+    trial T;
+    trial_free(r, p.cf, &T);
+    if (!isfinite(T.d) || !isfinite(T.y.v)) {
+        return RI_ERR_NUMERIC;
+    }
+    return finish_step(r, &p, &T);
+}
+
+/* Settling (docs/time-domain.md): past z_end, in contact, |f - W| <= tol W, wheel mass
+ * velocity and rail displacement below the amplitudes that would carry a force of
+ * tol W in the wheel-on-track mode, continuously for SETTLE_HOLD. */
+static int settled(run *r)
+{
+    const double tol = r->cfg->settle_tol * r->m.W;
+    const int ok = r->contact && r->a.t >= r->t_past && fabs(r->g) <= tol &&
+                   fabs(r->y.v) <= tol * sqrt(r->m.H0 / r->m.M) &&
+                   fabs(r->a.xr) <= tol * r->m.H0;
+    if (!ok) {
+        r->settle_start = -1.0;
+        return 0;
+    }
+    if (r->settle_start < 0.0) {
+        r->settle_start = r->a.t;
+    }
+    return r->a.t - r->settle_start >= SETTLE_HOLD &&
+           r->a.t >= r->t_start + r->cfg->min_duration;
+}
+
+static int integrate(run *r)
+{
+    for (;;) {
+        if (r->attempts >= r->cfg->max_steps) {
+            return RI_ERR_STEP_BUDGET;
+        }
+        r->attempts++;
+        if (r->cfg->should_stop && r->attempts % POLL_EVERY == 0 &&
+            r->cfg->should_stop(r->cfg->stop_ctx)) {
+            return RI_ERR_CANCELLED;
+        }
+        int advanced = 1;
+        const int rc = r->contact ? attempt_contact(r, &advanced) : attempt_free(r);
+        if (rc < 0) {
+            return rc;
+        }
+        if (!advanced) {
+            continue;
+        }
+        if (settled(r)) {
+            return RI_OK;
+        }
+        if (r->a.t >= r->t_limit - KINK_MIN_GAP) {
+            return RI_NOT_SETTLED;
+        }
+    }
+}
+
+/* ---------------------------------------------------------------- run */
+
+static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_trajectory *traj,
+                    ri_error *err)
+{
+    memset(r, 0, sizeof *r);
+    r->ws = ws;
+    r->cfg = cfg;
+    r->traj = traj;
+    r->V = cfg->V;
+    const int rc = ri_sim_model_init(&r->m, &cfg->wheel, &cfg->track, cfg->W, err);
+    if (rc < 0) {
+        return rc;
+    }
+    /* Step caps from the shortest track period T (4 ms if no mode oscillates): in
+     * contact T / CONTACT_DIV (the error control decides below that), in free flight
+     * T / FREE_DIV so that a brief re-contact cannot hide inside a step. */
+    const double T_min = r->m.omega_max > 0.0 ? TWO_PI / r->m.omega_max : 4e-3;
+    r->h_max = fmin(T_min, 4e-3) / CONTACT_DIV;
+    r->h_free = fmin(T_min, 4e-3) / FREE_DIV;
+    r->k_free = rung_for(r, r->h_free);
+    ladder_prepare(r);
+    double z_begin, z_end, xo_end;
+    ri_trajectory_extent(traj, &z_begin, &z_end, &xo_end);
+    r->t_start = (z_begin - cfg->lead_in) / r->V;
+    r->t_limit = r->t_start + cfg->max_duration;
+    r->t_past = z_end / r->V;
+    r->n_kinks = ri_trajectory_kinks(traj, &r->kink_z);
+    r->i0 = (long)ceil(r->t_start * cfg->sample_rate - 1e-9);
+    r->contact = 1;
+    r->k = 2 * LADDER_PER_OCTAVE;
+    r->settle_start = -1.0;
+    double dxo;
+    const double xo = xo_at(r, r->t_start, &dxo, &r->cur);
+    make_point(r, r->t_start, &r->y, 0.0, xo, 0, &r->a);
+    r->peak_d = r->min_d = pt_delta(r, &r->a);
+    r->peak_t = r->min_t = r->t_start;
+    return RI_OK;
+}
+
+static int fill_result(run *r, ri_sim_result *res)
+{
+    ri_sim *ws = r->ws;
+    memset(res, 0, sizeof *res);
+    if (!r->contact && r->n_loss > 0) {
+        ws->loss[r->n_loss - 1].end = r->a.t; /* still in the air at the end */
+    }
+    res->n = r->n;
+    res->t0 = (double)r->i0 / r->cfg->sample_rate;
+    res->dt = 1.0 / r->cfg->sample_rate;
+    /* one block for the five arrays (res->t is its base): fewer, larger allocations */
+    const size_t n = r->n ? r->n : 1;
+    double *block = malloc(5 * n * sizeof *block);
+    res->loss = malloc((r->n_loss ? r->n_loss : 1) * sizeof *res->loss);
+    if (!block || !res->loss) {
+        free(block);
+        free(res->loss);
+        res->loss = NULL;
+        return RI_ERR_NOMEM;
+    }
+    double **dst[5] = {&res->t, &res->f, &res->x_w, &res->x_r, &res->x_o};
+    for (int i = 0; i < 5; i++) {
+        *dst[i] = block + (size_t)i * n;
+        if (r->n) {
+            memcpy(*dst[i], ws->buf[i], r->n * sizeof *block);
+        }
+    }
+    if (r->n_loss) {
+        memcpy(res->loss, ws->loss, r->n_loss * sizeof *res->loss);
+    }
+    res->n_loss = r->n_loss;
+    const double pd = fmax(r->peak_d, 0.0), md = fmax(r->min_d, 0.0);
+    res->peak_f = r->m.C_H * pd * sqrt(pd);
+    res->peak_t = r->peak_t;
+    res->min_f = r->m.C_H * md * sqrt(md);
+    res->min_t = r->min_t;
+    res->settled_t = r->settle_start >= 0.0 ? r->settle_start : r->a.t;
+    res->n_steps = r->n_steps;
+    res->n_rejected = r->n_rej;
+    res->n_events = r->n_events;
+    return RI_OK;
+}
+
+int ri_sim_run(ri_sim *ws, const ri_sim_config *cfg_in, const ri_trajectory *traj,
+               ri_sim_result *res, ri_error *err)
+{
+    if (!ws || !cfg_in || !traj || !res) {
+        return ri_error_set(err, RI_ERR_NULL, "ri_sim_run: %s is NULL",
+                            !ws       ? "workspace"
+                            : !cfg_in ? "config"
+                            : !traj   ? "trajectory"
+                                      : "result");
+    }
+    memset(res, 0, sizeof *res);
+    ri_sim_config cfg = *cfg_in;
+    fill_defaults(&cfg);
+    int rc = check_config(&cfg, err);
+    if (rc < 0) {
+        return rc;
+    }
+    run r;
+    rc = run_init(&r, ws, &cfg, traj, err);
+    if (rc < 0) {
+        return rc;
+    }
+    rc = integrate(&r);
+    if (rc < 0) {
+        switch (rc) {
+        case RI_ERR_STEP_BUDGET:
+            return ri_error_set(err, rc,
+                                "sim: step budget max_steps = %ld exhausted at t = %g s",
+                                cfg.max_steps, r.a.t);
+        case RI_ERR_CANCELLED:
+            return ri_error_set(err, rc, "sim: cancelled at t = %g s", r.a.t);
+        case RI_ERR_NUMERIC:
+            return ri_error_set(err, rc, "sim: non-finite state at t = %g s", r.a.t);
+        default:
+            return ri_error_set(err, rc, "sim: %s", ri_status_text(rc));
+        }
+    }
+    const int rc_fill = fill_result(&r, res);
+    if (rc_fill < 0) {
+        return ri_error_set(err, rc_fill, "sim: out of memory for the result (%zu samples)",
+                            r.n);
+    }
+    if (rc == RI_NOT_SETTLED && err) {
+        ri_error_set(err, rc, "sim: not settled after max_duration = %g s", cfg.max_duration);
+    }
+    return rc;
+}

@@ -1,0 +1,76 @@
+/* sim_impl.h — private pieces of the time-domain interaction (sim.c, sim_step.c).
+ *
+ * All states are PERTURBATIONS from the static equilibrium under W, and the force
+ * enters as g = f - W, so the equilibrium is the zero state exactly:
+ *   wheel mass (eq. 6):   M dv/dt = -g,  dx_M/dt = v
+ *   spring node (eq. 6):  de/dt = lambda_e e - g / c,  lambda_e = -K / c
+ *   track modes (eq. 5):  dq_k/dt = p_k q_k + g,  x_r = Re sum_k resw_k q_k
+ *   contact (eq. 7):      delta = delta0 + (x_M + e) - x_r - x_o,  f = C_H psi(delta)
+ * Conjugate pole pairs are integrated once (the one with Im p > 0) with the residue
+ * doubled (resw = 2 res); real poles keep resw = res. */
+#ifndef RAILIMPACT_SIM_IMPL_H
+#define RAILIMPACT_SIM_IMPL_H
+
+#include "railimpact/sim.h"
+
+#define RI_SIM_MAX_MODES 4
+
+/* The linear model, independent of the joint. */
+typedef struct ri_sim_model {
+    double M, K, c, C_H, W;
+    double lambda_e; /* -K / c, 1/s */
+    int n_modes;     /* integrated modes (one per conjugate pair) */
+    double p_re[RI_SIM_MAX_MODES], p_im[RI_SIM_MAX_MODES];
+    double r_re[RI_SIM_MAX_MODES], r_im[RI_SIM_MAX_MODES]; /* resw */
+    double delta0;    /* static Hertz deflection (W / C_H)^(2/3), m */
+    double H0;        /* H_r(0), m/N */
+    double omega_max; /* largest |Im p_k|, rad/s */
+} ri_sim_model;
+
+/* Exact propagation coefficients for one step size h (force linear over the step):
+ *   e1 = Ee e0 - ae g0 - be g1,   q1 = Eq q0 + aq g0 + bq g1,
+ *   x1 = x0 + v0 h - m3 g0 - m6 g1,   v1 = v0 - mv (g0 + g1),
+ * with a = h (phi1 - phi2), b = h phi2 (divided by c for the spring node),
+ * m3 = h^2/(3M), m6 = h^2/(6M), mv = h/(2M); beta = d(delta1)/d(-g1) > 0. */
+typedef struct ri_sim_coef {
+    double h, m3, m6, mv;
+    double Ee, ae, be;
+    double Eq_re[RI_SIM_MAX_MODES], Eq_im[RI_SIM_MAX_MODES];
+    double aq_re[RI_SIM_MAX_MODES], aq_im[RI_SIM_MAX_MODES];
+    double bq_re[RI_SIM_MAX_MODES], bq_im[RI_SIM_MAX_MODES];
+    double beta;
+} ri_sim_coef;
+
+typedef struct ri_sim_state {
+    double xM, v, e;
+    double q_re[RI_SIM_MAX_MODES], q_im[RI_SIM_MAX_MODES];
+} ri_sim_state;
+
+/* Builds the model (poles/residues via ri_rational_modes). */
+int ri_sim_model_init(ri_sim_model *m, const ri_wheel *w, const ri_rational *tr, double W,
+                      ri_error *err);
+
+/* phi1(z) = (e^z - 1)/z and phi2(z) = (e^z - 1 - z)/z^2 without cancellation. */
+void ri_sim_phi(double complex z, double complex *phi1, double complex *phi2);
+
+void ri_sim_coef_make(const ri_sim_model *m, double h, ri_sim_coef *c);
+
+/* Wheel displacement x_M + e and rail displacement x_r of a state (rel. to static). */
+double ri_sim_xw(const ri_sim_state *y);
+double ri_sim_xr(const ri_sim_model *m, const ri_sim_state *y);
+/* Their time derivatives for force perturbation g. */
+double ri_sim_dxw(const ri_sim_model *m, const ri_sim_state *y, double g);
+double ri_sim_dxr(const ri_sim_model *m, const ri_sim_state *y, double g);
+
+/* Root of delta + bC psi(delta) = a, psi(d) = d |d|^(1/2) (monotone, C^1): safeguarded
+ * Newton in the bracket between 0 and a, started at guess if it lies inside. */
+double ri_sim_hertz_solve(double a, double bC, double guess);
+
+/* One step of c->h from y0 (force perturbation g0) onto x_o1 = x_o at the step end.
+ * contact != 0: g1 solved implicitly with the sign-extended Hertz law; otherwise
+ * g1 = -W (free flight, exact). Writes y1 and *g1, returns delta at the step end. */
+double ri_sim_step(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_state *y0,
+                   double g0, double xo1, int contact, double guess, ri_sim_state *y1,
+                   double *g1);
+
+#endif
