@@ -1,0 +1,598 @@
+// app.js — the dashboard controller. One "run" is two requests built from the form: the
+// detail case (one speed, with history and geometry) sent synchronously to v1/predict, and,
+// when the speed sweep is on, the same joint over a list of speeds (no history) sent as a
+// job to v1/predictions with a progress bar and a cancel button. Pinned runs stay on every
+// plot, dashed, for comparison. The whole view (form values that differ from the defaults,
+// the pinned runs) lives in the URL fragment, so a link reproduces it.
+import { ApiError, predict, presets, startJob } from './api.js';
+import { DEFAULTS, buildRequest, decodeView, describe, encodeView, fieldForPointer, normalise, sweepSpeeds } from './model.js';
+import { contactLossTotal, historyCsv, spectraCsv, summaryCsv } from './export.js';
+import { PALETTE, chart, resizeAll } from './plots.js';
+
+const $ = (id) => document.getElementById(id);
+const form = $('form');
+const DASHES = [undefined, [7, 4], [2, 3], [10, 3, 2, 3], [4, 2], [12, 6]];
+
+const app = {
+  current: null, // {state, label, detail, sweep, requests}
+  pins: [],
+  job: null,
+  token: 0,
+  caps: { radiation: true, analysis: true }, // sections this server accepts
+};
+window.railimpactDashboard = app; // for the end-to-end test and for curious users
+
+// ---------- form <-> state ----------
+
+function readForm() {
+  const raw = {};
+  for (const k of Object.keys(DEFAULTS)) {
+    const el = form.elements[k];
+    if (!el) continue;
+    raw[k] = el.type === 'checkbox' ? el.checked : el.value;
+  }
+  return normalise(raw);
+}
+
+function writeForm(s) {
+  for (const k of Object.keys(DEFAULTS)) {
+    const el = form.elements[k];
+    if (!el) continue;
+    if (el.type === 'checkbox') el.checked = !!s[k];
+    else {
+      const v = typeof s[k] === 'number' && Number.isNaN(s[k]) ? '' : String(s[k]);
+      if (el.tagName === 'SELECT' && ![...el.options].some((o) => o.value === v)) el.add(new Option(v, v));
+      el.value = v;
+    }
+  }
+  syncVisibility();
+}
+
+function syncVisibility() {
+  const t = form.elements.type.value;
+  form.querySelector('.only-geom').hidden = t === 'profile';
+  form.querySelector('.only-dipped').hidden = t !== 'dipped';
+  form.querySelector('.only-profile').hidden = t !== 'profile';
+  form.querySelector('.sweep').hidden = !form.elements.sweep.checked;
+}
+
+function clearErrors() {
+  form.querySelectorAll('.field-error').forEach((e) => e.remove());
+  form.querySelectorAll('[aria-invalid]').forEach((e) => e.removeAttribute('aria-invalid'));
+  $('banner').hidden = true;
+}
+
+function banner(text, kind = 'error') {
+  const b = $('banner');
+  b.textContent = text;
+  b.className = `banner ${kind}`;
+  b.hidden = false;
+}
+
+// Marks the form field for state key `key` with `message`; returns false if none matches.
+function markField(key, message) {
+  const host = key && form.querySelector(`[data-field="${key}"]`);
+  if (!host) return false;
+  const row = host.closest('.row, .col, .sweep') || host;
+  const inputs = row.matches('input, select, textarea') ? [row] : row.querySelectorAll('input, select, textarea');
+  inputs.forEach((e) => e.setAttribute('aria-invalid', 'true'));
+  const msg = document.createElement('div');
+  msg.className = 'field-error';
+  msg.setAttribute('role', 'alert');
+  msg.textContent = message;
+  row.after(msg);
+  const fs = row.closest('fieldset');
+  if (fs) fs.scrollIntoView({ block: 'nearest' });
+  return true;
+}
+
+function showProblem(e, what) {
+  if (e instanceof ApiError) {
+    const key = fieldForPointer(e.field);
+    const text = e.problem.detail || e.message;
+    if (!markField(key, text)) banner(`${what}: ${text}${e.field ? ` (at ${e.field})` : ''}`);
+    else banner(`${what}: the server rejected a value — see the marked field.`);
+  } else if (e && e.profileError) {
+    markField('profile_csv', e.message);
+    banner(`${what}: the profile could not be read — see the marked field.`);
+  } else {
+    banner(`${what}: ${e && e.message ? e.message : e}`);
+  }
+}
+
+// ---------- requests ----------
+
+function requestsFor(s) {
+  const opts = { radiation: app.caps.radiation };
+  let detail;
+  try {
+    detail = buildRequest(s, { ...opts, history: true, geometry: true });
+  } catch (e) {
+    e.profileError = true;
+    throw e;
+  }
+  if (!app.caps.analysis) delete detail.analysis;
+  let sweep = null;
+  if (s.sweep) {
+    const speeds = sweepSpeeds(s);
+    sweep = buildRequest(s, { ...opts, speeds: speeds.length ? speeds : [], history: false, geometry: false });
+    if (!app.caps.analysis) delete sweep.analysis;
+  }
+  return { detail, sweep };
+}
+
+// Sends req through fn; a server that does not know the optional "radiation" or
+// "analysis" sections yet answers 422 at "/radiation" or "/analysis": drop it and retry.
+async function tolerant(fn, req) {
+  for (let i = 0; i < 3; i++) {
+    try {
+      return await fn(req);
+    } catch (e) {
+      const sec = e instanceof ApiError && e.status === 422 && /^\/(radiation|analysis)$/.exec(e.field || '');
+      if (!sec) throw e;
+      app.caps[sec[1]] = false;
+      delete req[sec[1]];
+      $('noise-info').textContent = `This server does not accept "${sec[1]}" yet; those options are not sent.`;
+    }
+  }
+  return fn(req);
+}
+
+function setStatus(text, status) {
+  $('state').textContent = text;
+  document.body.dataset.status = status;
+}
+
+function showJob(show) {
+  $('job').hidden = !show;
+  $('cancel').disabled = !show;
+}
+
+function onProgress(done, total) {
+  const p = $('progress');
+  p.max = Math.max(total, 1);
+  p.value = Math.min(done, total);
+  $('progress-text').textContent = `${done} / ${total} speeds`;
+  $('job').dataset.done = String(done);
+  $('job').dataset.total = String(total);
+}
+
+async function runSweep(req, token) {
+  let job;
+  try {
+    job = await startJob(req, onProgress);
+  } catch (e) {
+    if (!(e instanceof ApiError) || ![404, 405, 501].includes(e.status)) throw e;
+    // no job endpoint on this server: compute synchronously
+    $('progress').removeAttribute('value');
+    $('progress-text').textContent = `${req.vehicle.speeds_kmh.length} speeds (synchronous)`;
+    return predict(req, { timeoutMs: 600000 });
+  }
+  if (token !== app.token) {
+    job.cancel();
+    return null;
+  }
+  app.job = job;
+  try {
+    return await job.done;
+  } finally {
+    if (app.job === job) app.job = null;
+  }
+}
+
+async function compute(s, token, { quiet = false } = {}) {
+  const requests = requestsFor(s);
+  const run = { state: s, label: describe(s), detail: null, sweep: null, requests };
+  if (!quiet) setStatus(`Computing the detail case at ${s.speed_kmh} km/h…`, 'running');
+  run.detail = await tolerant((r) => predict(r), requests.detail);
+  if (token !== app.token) return null;
+  if (!quiet) {
+    app.current = run;
+    render();
+  }
+  if (requests.sweep) {
+    if (!quiet) {
+      setStatus(`Speed sweep: ${requests.sweep.vehicle.speeds_kmh.length} speeds…`, 'running');
+      onProgress(0, requests.sweep.vehicle.speeds_kmh.length);
+      showJob(true);
+    }
+    try {
+      run.sweep = await tolerant((r) => runSweep(r, token), requests.sweep);
+    } finally {
+      if (!quiet) showJob(false);
+    }
+    if (token !== app.token) return null;
+  }
+  return run;
+}
+
+async function run({ pushUrl = true } = {}) {
+  const token = ++app.token;
+  if (app.job) app.job.cancel();
+  clearErrors();
+  const s = readForm();
+  if (pushUrl) saveUrl(s);
+  $('run').disabled = false;
+  try {
+    const r = await compute(s, token);
+    if (!r) return;
+    app.current = r;
+    render();
+    const n = r.sweep ? r.sweep.cases.length : 0;
+    setStatus(`Done: ${describe(s)}${n ? `; sweep of ${n} speeds` : ''}.`, 'done');
+  } catch (e) {
+    if (token !== app.token) return;
+    if (e && e.cancelled) {
+      setStatus('Speed sweep cancelled; the detail case is shown.', 'cancelled');
+      render();
+      return;
+    }
+    showProblem(e, 'Could not compute');
+    setStatus('Failed — see the message above the form.', 'error');
+    render();
+  }
+}
+
+// ---------- URL ----------
+
+function saveUrl(s = readForm()) {
+  const frag = encodeView({ state: s, pins: app.pins.map((p) => p.state) });
+  const url = `${location.pathname}${location.search}${frag ? `#${frag}` : ''}`;
+  if (url !== `${location.pathname}${location.search}${location.hash}`) history.replaceState(null, '', url);
+}
+
+async function loadView() {
+  const view = decodeView(location.hash);
+  writeForm(view.state);
+  const token = ++app.token;
+  app.pins = [];
+  for (const ps of view.pins) {
+    try {
+      setStatus(`Computing pinned run ${app.pins.length + 1} of ${view.pins.length}…`, 'running');
+      const r = await compute(ps, token, { quiet: true });
+      if (!r) return;
+      app.pins.push(r);
+    } catch (e) {
+      showProblem(e, 'A pinned run from the link could not be computed');
+    }
+  }
+  await run({ pushUrl: !view.empty });
+}
+
+// ---------- rendering ----------
+
+const fixed = (v, d) => (Number.isFinite(v) ? v.toFixed(d) : '–');
+const runs = () => [...(app.current ? [app.current] : []), ...app.pins];
+const runName = (r, i) => (r === app.current ? `this run` : `pin ${i}`);
+const dashOf = (i) => DASHES[i % DASHES.length];
+
+function detailCase(r) {
+  return r && r.detail && Array.isArray(r.detail.cases) ? r.detail.cases[0] : null;
+}
+
+function sweepCases(r) {
+  if (r.sweep && Array.isArray(r.sweep.cases) && r.sweep.cases.length) return r.sweep.cases;
+  const c = detailCase(r);
+  return c ? [c] : [];
+}
+
+function card(id, text, value) {
+  const el = $(id);
+  el.textContent = text;
+  if (value !== undefined) el.dataset.value = String(value);
+}
+
+function renderCards(c) {
+  const has = (v) => Number.isFinite(v);
+  card('v-peak', c && has(c.peak_force_kn) ? `${fixed(c.peak_force_kn, 1)} kN` : '–');
+  card('v-ratio', c && has(c.peak_force_ratio) ? fixed(c.peak_force_ratio, 3) : '–', c ? c.peak_force_ratio : '');
+  card('v-peak-t', c && has(c.peak_time_s) ? `${fixed(c.peak_time_s * 1000, 1)} ms` : '–');
+  card('v-min', c && has(c.min_force_kn) ? `${fixed(c.min_force_kn, 1)} kN` : '–');
+  const loss = c ? contactLossTotal(c) : 0;
+  const n = c && Array.isArray(c.contact_loss) ? c.contact_loss.length : 0;
+  card('v-loss', !c ? '–' : n === 0 ? 'none' : `${fixed(loss * 1000, 2)} ms in ${n} interval${n > 1 ? 's' : ''}`);
+  const lwa = c && c.sound_power_dba ? c.sound_power_dba.total : undefined;
+  card('v-lwa', has(lwa) ? `${fixed(lwa, 1)} dB(A)` : 'n/a');
+  card('v-leq', c && has(c.equivalent_continuous_dba) ? `${fixed(c.equivalent_continuous_dba, 1)} dB(A)` : 'n/a');
+  card('v-roll', c && has(c.rolling_noise_dba) ? `${fixed(c.rolling_noise_dba, 1)} dB(A)` : 'n/a');
+}
+
+function renderTime(rs) {
+  const cur = detailCase(app.current);
+  const forceCurves = [];
+  const dispCurves = [];
+  const qty = [
+    ['wheel_displacement_mm', 'wheel', PALETTE[0]],
+    ['rail_displacement_mm', 'rail', PALETTE[1]],
+    ['excitation_mm', 'excitation', PALETTE[2]],
+  ];
+  rs.forEach((r, i) => {
+    const c = detailCase(r);
+    const h = c && c.history;
+    if (!h || !Array.isArray(h.time_s)) return;
+    const tag = `${runName(r, i)}, ${c.speed_kmh} km/h`;
+    forceCurves.push({ label: `force (${tag})`, x: h.time_s, y: h.force_kn, color: PALETTE[i % PALETTE.length], dash: dashOf(i) });
+    for (const [k, name, col] of qty) {
+      if (Array.isArray(h[k])) dispCurves.push({ label: `${name} (${tag})`, x: h.time_s, y: h[k], color: col, dash: dashOf(i) });
+    }
+  });
+  const intervals = cur && Array.isArray(cur.contact_loss) ? cur.contact_loss.map((iv) => ({ start: iv.start_s, end: iv.end_s })) : [];
+  const peak = cur ? { x: cur.peak_time_s, y: cur.peak_force_kn, text: `peak ${fixed(cur.peak_force_kn, 1)} kN = ${fixed(cur.peak_force_ratio, 2)} × static` } : null;
+  const W = app.current ? app.current.state.static_load_kn : NaN;
+  const empty = 'No history in the response (output.history).';
+  chart($('plot-force'), { x: { label: 'time, s', unit: 's', digits: 4 }, y: { label: 'contact force, kN', unit: 'kN', digits: 1 }, curves: forceCurves, marks: { peak, intervals, hline: W }, sync: 'time', empty, height: 280 });
+  chart($('plot-disp'), { x: { label: 'time, s', unit: 's', digits: 4 }, y: { label: 'displacement, mm (down +)', unit: 'mm', digits: 3, invert: true }, curves: dispCurves, marks: { intervals }, sync: 'time', empty, height: 280 });
+}
+
+function renderGeometry(rs) {
+  const curves = [];
+  rs.forEach((r, i) => {
+    const c = detailCase(r);
+    const g = c && c.geometry;
+    if (!g || !Array.isArray(g.x_m)) return;
+    const tag = runName(r, i);
+    curves.push({ label: `rail surface (${tag})`, x: g.x_m, y: g.rail_surface_mm, color: '#555', dash: dashOf(i) });
+    curves.push({ label: `wheel centre (${tag})`, x: g.x_m, y: g.wheel_centre_mm, color: PALETTE[3], dash: dashOf(i), width: 2 });
+  });
+  chart($('plot-geom'), { x: { label: 'distance from joint centre, m', unit: 'm', digits: 4 }, y: { label: 'dip, mm (down +)', unit: 'mm', digits: 3, invert: true }, curves, empty: 'No geometry in the response (output.geometry).' });
+}
+
+function bandsCurves(rs, pick, allSpeeds) {
+  const curves = [];
+  rs.forEach((r, i) => {
+    const cases = allSpeeds && r === app.current ? sweepCases(r) : [detailCase(r)].filter(Boolean);
+    cases.forEach((c, j) => {
+      const y = pick(c);
+      if (!Array.isArray(c.bands_hz) || !Array.isArray(y)) return;
+      const color = allSpeeds && r === app.current ? PALETTE[j % PALETTE.length] : PALETTE[i % PALETTE.length];
+      curves.push({ label: `${runName(r, i)}, ${c.speed_kmh} km/h`, x: c.bands_hz, y, color, dash: dashOf(i), points: true });
+    });
+  });
+  return curves;
+}
+
+function renderSpectra(rs) {
+  const all = $('all-speeds').checked;
+  const fx = { label: '1/3-octave band centre, Hz', unit: 'Hz', digits: 0, log: true };
+  chart($('plot-force-spec'), { x: fx, y: { label: 'force level, dB re 1 N', unit: 'dB', digits: 1 }, curves: bandsCurves(rs, (c) => c.force_level_db, all), empty: 'No force spectrum in the response.' });
+  chart($('plot-rough'), { x: fx, y: { label: 'equivalent roughness, dB re 1 µm', unit: 'dB', digits: 1 }, curves: bandsCurves(rs, (c) => c.equivalent_roughness_db, all), empty: 'No equivalent roughness in the response (noise fields not available yet).' });
+
+  const curves = [];
+  const cur = detailCase(app.current);
+  if (cur && cur.sound_power_db && Array.isArray(cur.bands_hz)) {
+    Object.keys(cur.sound_power_db).forEach((k, j) => {
+      curves.push({ label: `${k} (this run)`, x: cur.bands_hz, y: cur.sound_power_db[k], color: k === 'total' ? '#111' : PALETTE[(j + 4) % PALETTE.length], width: k === 'total' ? 2.4 : 1.6, points: true });
+    });
+  }
+  rs.forEach((r, i) => {
+    if (r === app.current) return;
+    const c = detailCase(r);
+    if (c && c.sound_power_db && Array.isArray(c.sound_power_db.total)) curves.push({ label: `total (${runName(r, i)})`, x: c.bands_hz, y: c.sound_power_db.total, color: '#111', dash: dashOf(i), points: true });
+  });
+  chart($('plot-power'), { x: fx, y: { label: 'sound power level, dB re 1 pW', unit: 'dB', digits: 1 }, curves, empty: 'No sound power in the response (noise fields not available yet).' });
+
+  const tb = $('dba-table').tBodies[0];
+  tb.replaceChildren();
+  rs.forEach((r, i) => {
+    const c = detailCase(r);
+    const d = c && c.sound_power_dba;
+    if (!d) return;
+    for (const [k, v] of Object.entries(d)) {
+      if (r !== app.current && k !== 'total') continue;
+      const tr = tb.insertRow();
+      tr.insertCell().textContent = r === app.current ? k : `${k}, ${runName(r, i)}`;
+      tr.insertCell().textContent = `${fixed(v, 1)} dB(A)`;
+    }
+  });
+  if (!tb.rows.length) tb.insertRow().insertCell().textContent = 'n/a';
+}
+
+function renderSweep(rs) {
+  const fs = { label: 'train speed, km/h', unit: 'km/h', digits: 0 };
+  const by = (pick, name) =>
+    rs.map((r, i) => {
+      const cs = sweepCases(r).filter((c) => Number.isFinite(pick(c)));
+      return { label: `${name}${runName(r, i)}`, x: cs.map((c) => c.speed_kmh), y: cs.map(pick), color: PALETTE[i % PALETTE.length], dash: dashOf(i), points: true };
+    }).filter((c) => c.x.length);
+  const rolling = () => {
+    const cs = app.current ? sweepCases(app.current).filter((c) => Number.isFinite(c.rolling_noise_dba)) : [];
+    return cs.length ? [{ label: 'rolling noise (this run)', x: cs.map((c) => c.speed_kmh), y: cs.map((c) => c.rolling_noise_dba), color: '#888', dash: [3, 3], points: true }] : [];
+  };
+  const hint = 'Tick "Speed sweep" and run to fill this plot.';
+  chart($('plot-ratio'), { x: fs, y: { label: 'peak force / static load', unit: '', digits: 3 }, curves: by((c) => c.peak_force_ratio, ''), empty: hint });
+  chart($('plot-lwa'), { x: fs, y: { label: 'L_WA over window, dB(A) re 1 pW', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.sound_power_dba && c.sound_power_dba.total, 'impact, '), ...rolling()], empty: 'No A-weighted levels in the response (noise fields not available yet).' });
+  chart($('plot-leq'), { x: fs, y: { label: 'L_WA,eq, dB(A) re 1 pW', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.equivalent_continuous_dba, 'impact, '), ...rolling()], empty: 'No equivalent continuous levels in the response (noise fields not available yet).' });
+}
+
+function renderRunsTable(rs) {
+  const tb = $('runs-table').tBodies[0];
+  tb.replaceChildren();
+  rs.forEach((r, i) => {
+    const tr = tb.insertRow();
+    const sw = tr.insertCell();
+    sw.innerHTML = `<svg width="28" height="8"><line x1="0" y1="4" x2="28" y2="4" stroke="${PALETTE[i % PALETTE.length]}" stroke-width="2" stroke-dasharray="${(dashOf(i) || []).join(',')}"/></svg>`;
+    tr.insertCell().textContent = `${runName(r, i)}: ${r.label}`;
+    const cs = sweepCases(r);
+    tr.insertCell().textContent = cs.length > 1 ? `${cs[0].speed_kmh}–${cs[cs.length - 1].speed_kmh} km/h (${cs.length})` : `${r.state.speed_kmh} km/h`;
+    const c = detailCase(r);
+    tr.insertCell().textContent = c ? fixed(c.peak_force_ratio, 3) : '–';
+  });
+}
+
+function renderCaseSelect() {
+  const sel = $('case-select');
+  sel.replaceChildren();
+  const r = app.current;
+  const speeds = new Set(r ? sweepCases(r).map((c) => c.speed_kmh) : []);
+  if (r) speeds.add(r.state.speed_kmh);
+  [...speeds].filter(Number.isFinite).sort((a, b) => a - b).forEach((v) => sel.add(new Option(`${v} km/h`, String(v))));
+  if (r) sel.value = String(r.state.speed_kmh);
+}
+
+function render() {
+  const rs = runs();
+  renderCards(detailCase(app.current));
+  renderTime(rs);
+  renderGeometry(rs);
+  renderSpectra(rs);
+  renderSweep(rs);
+  renderRunsTable(rs);
+  renderCaseSelect();
+  const has = !!(app.current && app.current.detail);
+  for (const id of ['pin', 'dl-json', 'dl-csv-summary', 'dl-csv-history', 'dl-csv-spectra']) $(id).disabled = !has;
+  $('clear-pins').disabled = app.pins.length === 0;
+}
+
+// ---------- downloads ----------
+
+function download(name, type, text) {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(new Blob([text], { type }));
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  setTimeout(() => {
+    URL.revokeObjectURL(a.href);
+    a.remove();
+  }, 1000);
+}
+
+function exportRuns() {
+  return runs().map((r, i) => ({ label: `${runName(r, i)}: ${r.label}`, cases: [...(detailCase(r) ? [detailCase(r)] : []), ...(r.sweep ? r.sweep.cases : [])] }));
+}
+
+// ---------- presets ----------
+
+function listOf(v) {
+  if (Array.isArray(v)) return v;
+  if (v && typeof v === 'object') return Object.entries(v).map(([name, o]) => (o && typeof o === 'object' ? { name, ...o } : { name, description: String(o) }));
+  return [];
+}
+
+function fillDatalist(id, items) {
+  const dl = $(id);
+  dl.replaceChildren(...items.map((it) => new Option(typeof it === 'string' ? '' : it.description || '', typeof it === 'string' ? it : it.name || it.id)));
+}
+
+async function loadPresets() {
+  try {
+    const p = await presets();
+    const tracks = listOf(p && (p.track_presets || p.tracks || p.presets || (p.track && (p.track.presets || p.track)) || p));
+    const sel = form.elements.preset;
+    const keep = sel.value;
+    const names = tracks.map((t) => (typeof t === 'string' ? t : t.name || t.id)).filter(Boolean);
+    if (names.length) {
+      sel.replaceChildren(...names.map((n, i) => new Option(typeof tracks[i] === 'object' && tracks[i].description ? `${n} — ${tracks[i].description}` : n, n)));
+      sel.value = names.includes(keep) ? keep : names[0];
+    }
+    const rad = (p && p.radiation) || {};
+    fillDatalist('track-types', listOf(rad.track_types || rad.track_type));
+    fillDatalist('wheel-roughness', listOf(rad.wheel_roughness));
+    fillDatalist('rail-roughness', listOf(rad.rail_roughness));
+    if (Array.isArray(rad.models)) {
+      const m = form.elements.rad_model;
+      const v = m.value;
+      m.replaceChildren(...rad.models.map((x) => (typeof x === 'string' ? new Option(x, x) : new Option(x.description ? `${x.name} — ${x.description}` : x.name, x.name))));
+      m.value = v;
+    }
+  } catch (e) {
+    $('preset-info').textContent = `Presets could not be listed (${e.message}); the default preset is used.`;
+  }
+}
+
+// ---------- wiring ----------
+
+function wire() {
+  form.addEventListener('submit', (ev) => {
+    ev.preventDefault();
+    run();
+  });
+  form.addEventListener('keydown', (ev) => {
+    if (ev.key === 'Enter' && (ev.ctrlKey || ev.metaKey)) run();
+  });
+  form.addEventListener('change', (ev) => {
+    syncVisibility();
+    const f = ev.target.closest('.row, .col, .sweep');
+    if (f) {
+      f.querySelectorAll('[aria-invalid]').forEach((e) => e.removeAttribute('aria-invalid'));
+      const n = f.nextElementSibling;
+      if (n && n.classList.contains('field-error')) n.remove();
+    }
+    saveUrl();
+  });
+  $('profile-file').addEventListener('change', async (ev) => {
+    const f = ev.target.files && ev.target.files[0];
+    if (!f) return;
+    form.elements.profile_csv.value = await f.text();
+    saveUrl();
+  });
+  $('cancel').addEventListener('click', () => {
+    if (app.job) {
+      $('progress-text').textContent = 'cancelling…';
+      app.job.cancel();
+    }
+  });
+  $('case-select').addEventListener('change', (ev) => {
+    form.elements.speed_kmh.value = ev.target.value;
+    const s = readForm();
+    s.sweep = false; // only the detail case changes; keep the sweep results shown
+    const keepSweep = app.current && app.current.sweep;
+    const token = ++app.token;
+    setStatus(`Computing the detail case at ${s.speed_kmh} km/h…`, 'running');
+    compute(s, token, { quiet: true })
+      .then((r) => {
+        if (!r) return;
+        r.state = { ...r.state, sweep: readForm().sweep };
+        r.sweep = keepSweep;
+        app.current = r;
+        saveUrl();
+        render();
+        setStatus(`Done: ${describe(s)}.`, 'done');
+      })
+      .catch((e) => {
+        showProblem(e, 'Could not compute');
+        setStatus('Failed — see the message above the form.', 'error');
+      });
+  });
+  $('all-speeds').addEventListener('change', () => renderSpectra(runs()));
+  $('pin').addEventListener('click', () => {
+    if (!app.current) return;
+    app.pins.unshift(app.current);
+    app.current = { ...app.current };
+    saveUrl();
+    render();
+  });
+  $('clear-pins').addEventListener('click', () => {
+    app.pins = [];
+    saveUrl();
+    render();
+  });
+  $('dl-json').addEventListener('click', () => {
+    const out = runs().map((r, i) => ({ label: `${runName(r, i)}: ${r.label}`, requests: r.requests, detail: r.detail, sweep: r.sweep }));
+    download('railimpact-runs.json', 'application/json', JSON.stringify({ runs: out }, null, 1));
+  });
+  $('dl-csv-summary').addEventListener('click', () => download('railimpact-summary.csv', 'text/csv', summaryCsv(exportRuns())));
+  $('dl-csv-history').addEventListener('click', () => download('railimpact-history.csv', 'text/csv', historyCsv(exportRuns())));
+  $('dl-csv-spectra').addEventListener('click', () => download('railimpact-spectra.csv', 'text/csv', spectraCsv(exportRuns())));
+  $('share').addEventListener('click', async () => {
+    saveUrl();
+    try {
+      await navigator.clipboard.writeText(location.href);
+      setStatus('Link to this view copied.', document.body.dataset.status);
+    } catch {
+      window.prompt('Link to this view:', location.href);
+    }
+  });
+  window.addEventListener('hashchange', () => {
+    const frag = encodeView({ state: readForm(), pins: app.pins.map((p) => p.state) });
+    if (location.hash.replace(/^#/, '') !== frag) loadView();
+  });
+  let t;
+  window.addEventListener('resize', () => {
+    clearTimeout(t);
+    t = setTimeout(resizeAll, 100);
+  });
+}
+
+wire();
+loadPresets().finally(loadView);

@@ -1,0 +1,135 @@
+// plots.js — uPlot charts of the dashboard. One generic builder, chart(), takes named
+// curves with their own x arrays (aligned with uPlot.join), axis labels with units, an
+// optional log-frequency x axis and markers (peak, loss-of-contact intervals, a reference
+// level) drawn in uPlot hooks. Every chart has a live legend (hover read-out) and x zoom
+// by dragging (double-click resets); charts of the same `sync` key share the cursor.
+import uPlot from '../node_modules/uplot/dist/uPlot.esm.js';
+
+export const PALETTE = ['#1f5fa8', '#d1495b', '#2a9d55', '#e08e0b', '#7b4fa6', '#0f8b8d', '#8c564b', '#c2408f', '#5d6d7e', '#6b8e23'];
+
+const charts = new Map(); // element id → uPlot
+
+function fmt(v, digits) {
+  if (v == null || !Number.isFinite(v)) return '–';
+  const a = Math.abs(v);
+  if (a !== 0 && (a < 1e-3 || a >= 1e6)) return v.toExponential(3);
+  return v.toFixed(digits);
+}
+
+function seriesOf(c, i, unit, digits) {
+  return {
+    label: c.label,
+    stroke: c.color || PALETTE[i % PALETTE.length],
+    width: c.width || 1.6,
+    dash: c.dash,
+    spanGaps: !!c.spanGaps,
+    points: { show: !!c.points, size: 5, fill: c.color || PALETTE[i % PALETTE.length] },
+    value: (u, v) => (v == null ? '–' : `${fmt(v, digits)} ${unit}`),
+  };
+}
+
+function drawMarkers(u, marks) {
+  const { ctx } = u;
+  const { left, top, width, height } = u.bbox;
+  const px = devicePixelRatio || 1;
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(left, top, width, height);
+  ctx.clip();
+  for (const iv of marks.intervals || []) {
+    const x0 = u.valToPos(iv.start, 'x', true);
+    const x1 = u.valToPos(iv.end, 'x', true);
+    ctx.fillStyle = 'rgba(209, 73, 91, 0.16)';
+    ctx.fillRect(Math.min(x0, x1), top, Math.max(Math.abs(x1 - x0), px), height);
+  }
+  if (Number.isFinite(marks.hline)) {
+    const y = u.valToPos(marks.hline, 'y', true);
+    ctx.strokeStyle = '#777';
+    ctx.setLineDash([4 * px, 4 * px]);
+    ctx.lineWidth = px;
+    ctx.beginPath();
+    ctx.moveTo(left, y);
+    ctx.lineTo(left + width, y);
+    ctx.stroke();
+    ctx.setLineDash([]);
+  }
+  if (marks.peak && Number.isFinite(marks.peak.x) && Number.isFinite(marks.peak.y)) {
+    const x = u.valToPos(marks.peak.x, 'x', true);
+    const y = u.valToPos(marks.peak.y, 'y', true);
+    ctx.strokeStyle = '#111';
+    ctx.fillStyle = '#ffd23f';
+    ctx.lineWidth = 1.5 * px;
+    ctx.beginPath();
+    ctx.arc(x, y, 5 * px, 0, 2 * Math.PI);
+    ctx.fill();
+    ctx.stroke();
+    ctx.fillStyle = '#111';
+    ctx.font = `${12 * px}px sans-serif`;
+    ctx.textAlign = 'left';
+    ctx.textBaseline = 'alphabetic';
+    const text = marks.peak.text || '';
+    const tw = ctx.measureText(text).width;
+    const tx = x + 8 * px + tw > left + width ? x - 8 * px - tw : x + 8 * px;
+    ctx.fillText(text, tx, Math.max(top + 12 * px, y - 6 * px));
+  }
+  ctx.restore();
+}
+
+// spec: {title, x: {label, log}, y: {label, unit, digits, invert}, curves: [{label, x, y,
+// color, dash, points}], marks: {peak: {x, y, text}, intervals: [{start, end}], hline},
+// sync, height}. Returns the uPlot, or null (and an empty-state message) without data.
+export function chart(el, spec) {
+  const old = charts.get(el.id);
+  if (old) old.destroy();
+  charts.delete(el.id);
+  el.replaceChildren();
+  const curves = (spec.curves || []).filter((c) => Array.isArray(c.x) && Array.isArray(c.y) && c.x.length > 0);
+  if (curves.length === 0) {
+    const p = document.createElement('p');
+    p.className = 'empty';
+    p.textContent = spec.empty || 'No data for this plot in the response.';
+    el.append(p);
+    el.dataset.drawn = 'false';
+    return null;
+  }
+  const tables = curves.map((c) => {
+    const idx = c.x.map((_, i) => i).filter((i) => Number.isFinite(c.x[i]) && (!spec.x.log || c.x[i] > 0));
+    idx.sort((a, b) => c.x[a] - c.x[b]);
+    return [idx.map((i) => c.x[i]), idx.map((i) => (Number.isFinite(c.y[i]) ? c.y[i] : null))];
+  });
+  const data = tables.length === 1 ? tables[0] : uPlot.join(tables);
+  const yDigits = spec.y.digits ?? 2;
+  const xDigits = spec.x.digits ?? 3;
+  const marks = spec.marks || {};
+  const opts = {
+    title: spec.title,
+    width: Math.max(280, el.clientWidth || 600),
+    height: spec.height || 260,
+    cursor: { drag: { x: true, y: false, setScale: true }, sync: spec.sync ? { key: spec.sync } : undefined },
+    legend: { live: true },
+    scales: {
+      x: spec.x.log ? { time: false, distr: 3, log: 10 } : { time: false },
+      y: { dir: spec.y.invert ? -1 : 1 },
+    },
+    axes: [
+      { label: spec.x.label, stroke: '#333', grid: { stroke: '#e6e6e6' }, ticks: { stroke: '#ccc' } },
+      { label: spec.y.label, stroke: '#333', grid: { stroke: '#e6e6e6' }, ticks: { stroke: '#ccc' }, size: 60 },
+    ],
+    series: [
+      { label: spec.x.label, value: (u, v) => (v == null ? '–' : `${fmt(v, xDigits)} ${spec.x.unit || ''}`) },
+      ...curves.map((c, i) => seriesOf(c, i, spec.y.unit || '', yDigits)),
+    ],
+    hooks: { draw: [(u) => drawMarkers(u, marks)] },
+  };
+  const u = new uPlot(opts, data, el);
+  charts.set(el.id, u);
+  el.dataset.drawn = 'true';
+  return u;
+}
+
+export function resizeAll() {
+  for (const [id, u] of charts) {
+    const el = document.getElementById(id);
+    if (el && el.clientWidth) u.setSize({ width: el.clientWidth, height: u.height });
+  }
+}

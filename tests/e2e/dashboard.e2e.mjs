@@ -1,0 +1,295 @@
+// dashboard.e2e.mjs — end-to-end test of the dashboard in headless Debian Chromium.
+//
+// Starts railimpactd on port 0 with --static-dir dashboard/, drives /usr/bin/chromium with
+// playwright-core (from dashboard/node_modules, installed by `npm ci`), and checks what a
+// user sees: the default view draws every plot, the Fig. 7 case shows the peak ratio that
+// the API itself returns for the same request, a rejected value is marked at its field with
+// the server's own message, a link reproduces the view, a speed sweep runs as a job whose
+// progress bar reaches the end, and cancel stops a job. No request may leave the server's
+// origin. Screenshots go to $RI_E2E_ARTIFACTS (default: ./e2e-artifacts), and also to
+// docs/screenshots/ when RI_UPDATE_SCREENSHOTS=1.
+//
+// Usage: node tests/e2e/dashboard.e2e.mjs --railimpactd PATH [--dashboard DIR]
+// Every wait is bounded; the whole run is bounded by RI_E2E_TIMEOUT_S (default 420 s).
+import { spawn } from 'node:child_process';
+import { mkdirSync, mkdtempSync, rmSync, copyFileSync } from 'node:fs';
+import { createRequire } from 'node:module';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { after, before, test } from 'node:test';
+import assert from 'node:assert/strict';
+import { fileURLToPath } from 'node:url';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const repo = resolve(here, '..', '..');
+const arg = (name, def) => {
+  const i = process.argv.indexOf(`--${name}`);
+  return i > 0 && process.argv[i + 1] ? process.argv[i + 1] : def;
+};
+const DASHBOARD = resolve(arg('dashboard', join(repo, 'dashboard')));
+const RAILIMPACTD = arg('railimpactd', process.env.RAILIMPACTD || join(repo, 'build', 'server', 'railimpactd'));
+const CHROMIUM = process.env.RI_CHROMIUM || '/usr/bin/chromium';
+const ARTIFACTS = resolve(process.env.RI_E2E_ARTIFACTS || 'e2e-artifacts');
+const UPDATE_SHOTS = process.env.RI_UPDATE_SCREENSHOTS === '1';
+const TOTAL_S = Number(process.env.RI_E2E_TIMEOUT_S || 420);
+
+const { chromium } = createRequire(join(DASHBOARD, 'package.json'))('playwright-core');
+
+// Hard stop for the whole run, whatever hangs.
+const killer = setTimeout(() => {
+  console.error(`e2e: still running after ${TOTAL_S} s; giving up`);
+  process.exit(1);
+}, TOTAL_S * 1000);
+killer.unref();
+
+let server;
+let base;
+let ctx;
+let page;
+let profileDir;
+const offsite = [];
+const pageErrors = [];
+
+function startServer() {
+  return new Promise((ok, fail) => {
+    const p = spawn(RAILIMPACTD, ['--listen', '127.0.0.1', '--port', '0', '--static-dir', DASHBOARD], { stdio: ['ignore', 'pipe', 'pipe'] });
+    let out = '';
+    const timer = setTimeout(() => fail(new Error(`railimpactd printed no "listening on" within 20 s:\n${out}`)), 20000);
+    const onData = (d) => {
+      out += d;
+      const m = /listening on (\S+):(\d+)/.exec(out);
+      if (m) {
+        clearTimeout(timer);
+        ok({ proc: p, url: `http://${m[1]}:${m[2]}/` });
+      }
+    };
+    p.stdout.on('data', onData);
+    p.stderr.on('data', onData);
+    p.on('error', (e) => {
+      clearTimeout(timer);
+      fail(e);
+    });
+    p.on('exit', (code) => {
+      clearTimeout(timer);
+      fail(new Error(`railimpactd exited with ${code} before listening:\n${out}`));
+    });
+  });
+}
+
+async function api(path, body, method = 'POST') {
+  const res = await fetch(new URL(path, base), {
+    method,
+    headers: { 'Content-Type': 'application/json' },
+    body: body === undefined ? undefined : JSON.stringify(body),
+    signal: AbortSignal.timeout(120000),
+  });
+  return { status: res.status, type: res.headers.get('content-type') || '', json: await res.json() };
+}
+
+async function shot(name) {
+  const file = join(ARTIFACTS, `${name}.png`);
+  await page.screenshot({ path: file, fullPage: true, timeout: 30000 });
+  if (UPDATE_SHOTS) {
+    const dir = join(repo, 'docs', 'screenshots');
+    mkdirSync(dir, { recursive: true });
+    copyFileSync(file, join(dir, `${name}.png`));
+  }
+}
+
+const waitStatus = (want, timeout = 180000) =>
+  page.waitForFunction((w) => w.includes(document.body.dataset.status), want, { timeout, polling: 100 });
+
+// Pixels of a plot's canvas that are clearly coloured (series, markers), not the grey of
+// axes and grid lines: > 0 means a curve was drawn.
+const colouredPixels = (id) =>
+  page.evaluate((pid) => {
+    const c = document.querySelector(`#${pid} canvas`);
+    if (!c || !c.width || !c.height) return 0;
+    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (d[i + 3] > 128 && Math.max(d[i], d[i + 1], d[i + 2]) - Math.min(d[i], d[i + 1], d[i + 2]) > 60) n++;
+    }
+    return n;
+  }, id);
+
+async function setForm(values) {
+  for (const [name, v] of Object.entries(values)) {
+    const el = page.locator(`#form [name="${name}"]`);
+    const kind = await el.evaluate((e) => (e.tagName === 'SELECT' ? 'select' : e.type));
+    if (kind === 'checkbox') await el.setChecked(!!v, { timeout: 5000 });
+    else if (kind === 'select') await el.selectOption(String(v), { timeout: 5000 });
+    else await el.fill(String(v), { timeout: 5000 });
+  }
+}
+
+// The Fig. 7 case at 80 km/h, written here independently of the page's request builder.
+const FIG7 = {
+  joint: { type: 'dipped', gap_mm: 7, height_difference_mm: 1, dip_depth_mm: 10, dip_length_m: 0.5 },
+  vehicle: { speed_kmh: 80, static_load_kn: 100 },
+  track: { preset: 'wu-thompson-2003' },
+  output: { history: false },
+};
+const FIG7_FORM = { type: 'dipped', gap_mm: 7, h_mm: 1, step: 'up', dip_depth_mm: 10, dip_length_m: 0.5, speed_kmh: 80, static_load_kn: 100, sweep: false };
+
+before(async () => {
+  mkdirSync(ARTIFACTS, { recursive: true });
+  ({ proc: server, url: base } = await startServer());
+  profileDir = mkdtempSync(join(tmpdir(), 'ri-e2e-chromium-'));
+  ctx = await chromium.launchPersistentContext(profileDir, {
+    executablePath: CHROMIUM,
+    headless: true,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+    viewport: { width: 1400, height: 1000 },
+    timeout: 60000,
+  });
+  ctx.setDefaultTimeout(30000);
+  const origin = new URL(base).origin;
+  ctx.on('request', (r) => {
+    const u = r.url();
+    if (!u.startsWith(origin) && !/^(data|blob|about):/.test(u)) offsite.push(u);
+  });
+  page = ctx.pages()[0] || (await ctx.newPage());
+  page.on('pageerror', (e) => pageErrors.push(String(e)));
+  page.on('console', (m) => {
+    if (m.type() === 'error') pageErrors.push(m.text());
+  });
+});
+
+after(async () => {
+  if (ctx) await ctx.close().catch(() => {});
+  if (server) server.kill('SIGTERM');
+  if (profileDir) rmSync(profileDir, { recursive: true, force: true });
+});
+
+test('first load runs the default Fig. 7 case and a speed sweep, and draws every plot', { timeout: 240000 }, async () => {
+  await page.goto(base, { waitUntil: 'load', timeout: 30000 });
+  await waitStatus(['done']);
+  const cur = await page.evaluate(() => window.railimpactDashboard.current.detail.cases[0]);
+  assert.equal(cur.speed_kmh, 80);
+  for (const id of ['plot-force', 'plot-disp', 'plot-geom', 'plot-force-spec', 'plot-ratio']) {
+    assert.ok((await colouredPixels(id)) > 50, `${id} has no curve drawn`);
+  }
+  // the noise plots are required as soon as the API returns the noise fields
+  const noise = [
+    ['plot-rough', cur.equivalent_roughness_db],
+    ['plot-power', cur.sound_power_db],
+    ['plot-lwa', cur.sound_power_dba],
+    ['plot-leq', cur.equivalent_continuous_dba],
+  ];
+  for (const [id, field] of noise) {
+    if (field !== undefined) assert.ok((await colouredPixels(id)) > 50, `${id} has no curve drawn`);
+    else console.log(`# note: the API returns no field for ${id} yet; not checked`);
+  }
+  const n = await page.evaluate(() => window.railimpactDashboard.current.sweep.cases.length);
+  assert.ok(n >= 5, `default sweep has ${n} cases`);
+  await shot('dashboard-default');
+});
+
+test('the Fig. 7 case shows the peak ratio the API returns for the same request', { timeout: 120000 }, async () => {
+  await setForm(FIG7_FORM);
+  await page.click('#run');
+  await waitStatus(['done', 'error']);
+  assert.equal(await page.evaluate(() => document.body.dataset.status), 'done');
+  const shown = await page.locator('[data-testid=peak-ratio]').textContent();
+  const exact = Number(await page.locator('[data-testid=peak-ratio]').getAttribute('data-value'));
+  const r = await api('v1/predict', FIG7);
+  assert.equal(r.status, 200, JSON.stringify(r.json));
+  const want = r.json.cases[0].peak_force_ratio;
+  assert.ok(Number.isFinite(want) && want > 1, `API peak ratio ${want}`);
+  assert.ok(Math.abs(Number(shown) - want) <= 0.0005 + 1e-12, `page shows ${shown}, API says ${want}`);
+  assert.ok(Math.abs(exact - want) <= 1e-9 * want, `page holds ${exact}, API says ${want}`);
+  const peakTxt = await page.locator('#v-peak').textContent();
+  assert.ok(Math.abs(parseFloat(peakTxt) - r.json.cases[0].peak_force_kn) <= 0.05 + 1e-9, `peak ${peakTxt} vs ${r.json.cases[0].peak_force_kn}`);
+  for (const id of ['plot-force', 'plot-disp', 'plot-geom']) assert.ok((await colouredPixels(id)) > 50, `${id} not drawn`);
+  console.log(`# Fig. 7 at 80 km/h: page ${shown}, API ${want}`);
+  await shot('dashboard-fig7');
+});
+
+test('a link reproduces the view', { timeout: 120000 }, async () => {
+  const url = page.url();
+  assert.match(url, /#/, 'the view is not in the URL');
+  const p2 = await ctx.newPage();
+  try {
+    await p2.goto(url, { waitUntil: 'load', timeout: 30000 });
+    await p2.waitForFunction(() => document.body.dataset.status === 'done', null, { timeout: 120000, polling: 100 });
+    const a = await page.locator('[data-testid=peak-ratio]').getAttribute('data-value');
+    const b = await p2.locator('[data-testid=peak-ratio]').getAttribute('data-value');
+    assert.equal(b, a);
+    assert.equal(await p2.locator('#form [name=sweep]').isChecked(), false);
+  } finally {
+    await p2.close();
+  }
+});
+
+test('a rejected value is marked at its field with the server message', { timeout: 60000 }, async () => {
+  await setForm({ gap_mm: -5 });
+  await page.click('#run');
+  await waitStatus(['error', 'done']);
+  const r = await api('v1/predict', { ...FIG7, joint: { ...FIG7.joint, gap_mm: -5 } });
+  assert.equal(r.status, 422);
+  assert.match(r.type, /problem\+json/);
+  assert.equal(r.json.field, '/joint/gap_mm');
+  const msg = await page.locator('label.row:has([name=gap_mm]) + .field-error').textContent({ timeout: 5000 });
+  assert.equal(msg, r.json.detail);
+  assert.equal(await page.locator('#form [name=gap_mm]').getAttribute('aria-invalid'), 'true');
+  await shot('dashboard-field-error');
+  await setForm({ gap_mm: 7 });
+});
+
+test('a speed sweep runs as a job and its progress bar reaches the end', { timeout: 300000 }, async () => {
+  await page.evaluate(() => {
+    window.__progress = [];
+    const p = document.getElementById('progress');
+    new MutationObserver(() => window.__progress.push([Number(p.value), Number(p.max), !document.getElementById('job').hidden])).observe(p, { attributes: true });
+  });
+  const jobPosts = [];
+  const onReq = (r) => {
+    if (r.method() === 'POST' && /\/v1\/predictions$/.test(r.url())) jobPosts.push(r.url());
+  };
+  page.on('request', onReq);
+  await setForm({ sweep: true, sweep_from: 20, sweep_to: 200, sweep_step: 10 });
+  await page.click('#run');
+  await page.locator('#job').waitFor({ state: 'visible', timeout: 60000 });
+  await shot('dashboard-sweep-running');
+  await waitStatus(['done', 'error'], 240000);
+  page.off('request', onReq);
+  assert.equal(await page.evaluate(() => document.body.dataset.status), 'done');
+  assert.equal(jobPosts.length, 1, 'the sweep was not sent as a job');
+  const prog = await page.evaluate(() => window.__progress);
+  const last = prog[prog.length - 1];
+  assert.ok(last, 'the progress bar never moved');
+  assert.equal(last[1], 19, 'progress total');
+  assert.equal(last[0], last[1], `progress ended at ${last[0]} / ${last[1]}`);
+  for (let i = 1; i < prog.length; i++) assert.ok(prog[i][0] >= prog[i - 1][0], 'progress went backwards');
+  assert.equal(await page.locator('#job').isHidden(), true);
+  const cases = await page.evaluate(() => window.railimpactDashboard.current.sweep.cases.map((c) => [c.speed_kmh, c.peak_force_ratio]));
+  assert.equal(cases.length, 19);
+  assert.ok((await colouredPixels('plot-ratio')) > 50, 'ratio vs speed not drawn');
+  await shot('dashboard-sweep');
+});
+
+test('cancel stops a running sweep job', { timeout: 300000 }, async () => {
+  const deletes = [];
+  const onReq = (r) => {
+    if (r.method() === 'DELETE' && /\/v1\/predictions\//.test(r.url())) deletes.push(r.url());
+  };
+  page.on('request', onReq);
+  await setForm({ sweep: true, sweep_from: 1, sweep_to: 500, sweep_step: 1 });
+  await page.click('#run');
+  await page.locator('#job').waitFor({ state: 'visible', timeout: 60000 });
+  await page.click('#cancel');
+  await waitStatus(['cancelled', 'done', 'error'], 240000);
+  page.off('request', onReq);
+  assert.equal(deletes.length, 1, 'no DELETE sent');
+  const st = await page.evaluate(() => document.body.dataset.status);
+  assert.equal(st, 'cancelled', `status after cancel: ${st}`);
+  const job = await api(new URL(deletes[0]).pathname.slice(1), undefined, 'GET');
+  assert.match(String(job.json.status), /cancel/, `job status ${job.json.status}`);
+  await setForm({ sweep: false });
+});
+
+test('no request left the server origin and the page logged no error', () => {
+  assert.deepEqual(offsite, []);
+  assert.deepEqual(pageErrors, []);
+});
