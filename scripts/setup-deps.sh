@@ -5,8 +5,12 @@
 set -eu
 what=${1:-build}
 pkgs="build-essential cmake pkg-config libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev"
+# dashboard (npm ci in dashboard/): Debian's nodejs/npm only where no node/npm is on PATH
+command -v node >/dev/null 2>&1 || pkgs="$pkgs nodejs"
+command -v npm >/dev/null 2>&1 || pkgs="$pkgs npm"
 if [ "$what" = test ]; then
     pkgs="$pkgs libcurl4-openssl-dev libcmocka-dev clang libclang-rt-14-dev curl"
+    pkgs="$pkgs chromium fonts-dejavu-core" # dashboard e2e test (tests/e2e): headless Chromium
 fi
 missing=""
 for p in $pkgs; do
