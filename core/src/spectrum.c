@@ -10,9 +10,12 @@
  * eq. (9): R_eq = -F (alpha^W + alpha^C + alpha^R) per line, evaluated up to the highest
  * frequency the caller needs (f_max), with the wheel of eq. (6), alpha^C = 1/k_H(W) and the
  * track H_r(i omega) of eq. (5), the models of the time-domain simulation.
- * The workspace owns all arrays; it grows and never shrinks. */
+ * The workspace owns all arrays; it grows and never shrinks. The total receptance per line
+ * is kept between calls while the models and the line grid do not change (it costs more
+ * than the transform: ~17 ns per line, 18 000 lines at 50 kHz). */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "fft_cache.h"
 #include "railimpact/spectrum.h"
@@ -23,9 +26,14 @@ struct ri_spectrum {
     size_t cap_fft;    /* capacity of x (reals) and X (n/2 + 1 complexes) */
     double *x;         /* fftw_malloc */
     fftw_complex *X;   /* fftw_malloc; holds F after scaling */
-    size_t cap_lines;  /* capacity of R and alpha */
-    double complex *R; /* malloc */
+    double complex *R; /* malloc, cap_fft / 2 + 1 */
     double complex *alpha;
+    /* alpha depends only on the models and the line grid: it is kept for the next case
+     * with the same wheel, track, W, df and at least as many lines (speed sweeps). */
+    ri_wheel alpha_wheel;
+    ri_rational alpha_track;
+    double alpha_W, alpha_df;
+    size_t alpha_n; /* valid lines of alpha (0: none) */
 };
 
 int ri_spectrum_new(ri_spectrum **out, ri_error *err)
@@ -203,6 +211,7 @@ static int reserve(ri_spectrum *ws, size_t n_fft, ri_error *err)
         return ri_error_set(err, RI_ERR_NOMEM, "spectrum: buffers for %zu points", n_fft);
     }
     ws->cap_fft = n_fft;
+    ws->alpha_n = 0;
     return RI_OK;
 }
 
@@ -236,19 +245,40 @@ static int check_model(const ri_eq9_model *m, ri_error *err)
     return RI_OK;
 }
 
-/* eq. (9) on lines 1 ... n_R - 1; line 0 (infinite wheel receptance) gets R = 0. */
-static void equivalent_roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df)
+/* ri_wheel and ri_rational are plain arrays of doubles (no padding): memcmp compares them. */
+static int alpha_cached(const ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df)
+{
+    return ws->alpha_n >= n_R && ws->alpha_df == df && ws->alpha_W == m->W &&
+           memcmp(&ws->alpha_wheel, m->wheel, sizeof *m->wheel) == 0 &&
+           memcmp(&ws->alpha_track, m->track, sizeof *m->track) == 0;
+}
+
+/* alpha^W + alpha^C + alpha^R on lines 0 ... n_R - 1 (line 0: the wheel mass makes it
+ * infinite). */
+static void total_receptance(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df)
 {
     const double alpha_C = 1.0 / ri_hertz_stiffness(m->wheel, m->W);
-    ws->R[0] = 0.0;
     ws->alpha[0] = INFINITY;
     for (size_t k = 1; k < n_R; k++) {
         const double omega = two_pi * (double)k * df;
-        const double complex alpha = ri_wheel_receptance(m->wheel, omega) + alpha_C +
-                                     ri_rational_eval(m->track, I * omega);
-        ws->alpha[k] = alpha;
-        ws->R[k] = -ws->X[k] * alpha; /* eq. (9) */
+        ws->alpha[k] = ri_wheel_receptance(m->wheel, omega) + alpha_C +
+                       ri_rational_eval(m->track, I * omega);
     }
+    ws->alpha_wheel = *m->wheel;
+    ws->alpha_track = *m->track;
+    ws->alpha_W = m->W;
+    ws->alpha_df = df;
+    ws->alpha_n = n_R;
+}
+
+/* eq. (9) on lines 1 ... n_R - 1; line 0 gets R = 0. */
+static void equivalent_roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df)
+{
+    if (!alpha_cached(ws, m, n_R, df))
+        total_receptance(ws, m, n_R, df);
+    ws->R[0] = 0.0;
+    for (size_t k = 1; k < n_R; k++)
+        ws->R[k] = -ws->X[k] * ws->alpha[k]; /* eq. (9) */
 }
 
 static void clear_result(ri_spectrum_result *res)
@@ -264,7 +294,7 @@ int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_sp
     if (ws == NULL || res == NULL)
         return ri_error_set(err, RI_ERR_NULL, "spectrum: workspace or result is NULL");
     clear_result(res);
-    window w;
+    window w = {0};
     int rc = check_inputs(rec, o, err);
     if (rc >= 0 && model != NULL)
         rc = check_model(model, err);
