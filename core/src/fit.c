@@ -177,6 +177,7 @@ int ri_rational_modes(const ri_rational *h, double complex p[4], double complex 
 
 #define RI_COMPARE_N 1000 /* log-spaced frequencies of ri_rational_compare */
 #define RI_FIT_N 300      /* log-spaced frequencies of the fit */
+#define RI_FIT_LWORK 4096 /* dgels workspace (needs >= 8 + 8 * block size) */
 
 static int band_valid(double f_lo, double f_hi)
 {
@@ -267,27 +268,30 @@ struct fit_data {
     size_t n;
     double complex s[RI_FIT_N], H[RI_FIT_N];
     double wt[RI_FIT_N]; /* 1/|H|: the error is relative, i.e. in dB-like terms */
-    double A[2 * RI_FIT_N * 8 + 64], rhs[2 * RI_FIT_N + 8];        /* least-squares system */
-    double J[2 * RI_FIT_N * 8], r[2 * RI_FIT_N], rt[2 * RI_FIT_N]; /* refinement */
-    double u[RI_FIT_N];                                            /* refinement weights */
+    double alpha0;       /* static receptance: H_r(0) is pinned to it in the refinement */
+    double A[2 * RI_FIT_N * 8], rhs[2 * RI_FIT_N], work[RI_FIT_LWORK]; /* least squares */
+    double J[2 * RI_FIT_N * 8], r[2 * RI_FIT_N], rt[2 * RI_FIT_N];     /* refinement */
+    double u[RI_FIT_N];                                                /* refinement weights */
 };
 
-/* Least squares min |A x - rhs| (rows x cols, row-major) with column equilibration;
- * the solution overwrites rhs[0..cols-1]. */
-static int lsq(double *A, double *rhs, int rows, int cols)
+/* Least squares min |A x - rhs| (rows x cols, column-major, leading dimension rows)
+ * with column equilibration, by QR (LAPACKE_dgels_work, workspace in d); the
+ * solution overwrites rhs[0..cols-1]. */
+static int lsq(struct fit_data *d, int rows, int cols)
 {
-    double sc[8];
+    double sc[8], *A = d->A, *rhs = d->rhs;
     for (int j = 0; j < cols; j++) {
-        double s2 = 0.0;
+        double s2 = 0.0, *col = A + (size_t)j * rows;
         for (int i = 0; i < rows; i++) {
-            s2 += A[i * cols + j] * A[i * cols + j];
+            s2 += col[i] * col[i];
         }
         sc[j] = s2 > 0.0 ? 1.0 / sqrt(s2) : 1.0;
         for (int i = 0; i < rows; i++) {
-            A[i * cols + j] *= sc[j];
+            col[i] *= sc[j];
         }
     }
-    if (LAPACKE_dgels(LAPACK_ROW_MAJOR, 'N', rows, cols, 1, A, cols, rhs, 1) != 0) {
+    if (LAPACKE_dgels_work(LAPACK_COL_MAJOR, 'N', rows, cols, 1, A, rows, rhs, rows, d->work,
+                           RI_FIT_LWORK) != 0) {
         return RI_ERR_LINALG;
     }
     for (int j = 0; j < cols; j++) {
@@ -296,14 +300,14 @@ static int lsq(double *A, double *rhs, int rows, int cols)
     return RI_OK;
 }
 
-/* One row pair (Re, Im) of the weighted equation sum_k x_k g_k = y. */
+/* One row pair (Re, Im) of the weighted equation sum_k x_k g_k = y (column-major). */
 static void put_rows(struct fit_data *d, size_t i, int cols, const double complex *g,
                      double complex y)
 {
-    double *re = d->A + (2 * i) * (size_t)cols, *im = re + cols;
+    const size_t rows = 2 * d->n;
     for (int k = 0; k < cols; k++) {
-        re[k] = d->wt[i] * creal(g[k]);
-        im[k] = d->wt[i] * cimag(g[k]);
+        d->A[k * rows + 2 * i] = d->wt[i] * creal(g[k]);
+        d->A[k * rows + 2 * i + 1] = d->wt[i] * cimag(g[k]);
     }
     d->rhs[2 * i] = d->wt[i] * creal(y);
     d->rhs[2 * i + 1] = d->wt[i] * cimag(y);
@@ -321,7 +325,7 @@ static int vf_relocate(struct fit_data *d, double complex a[4])
         }
         put_rows(d, i, 8, g, d->H[i]);
     }
-    if (lsq(d->A, d->rhs, (int)(2 * d->n), 8) != RI_OK) {
+    if (lsq(d, (int)(2 * d->n), 8) != RI_OK) {
         return RI_ERR_LINALG;
     }
     const double *ct = d->rhs + 4;
@@ -367,7 +371,7 @@ static int vf_to_rational(struct fit_data *d, const double complex a[4], ri_rati
         }
         put_rows(d, i, 4, g, d->H[i]);
     }
-    if (lsq(d->A, d->rhs, (int)(2 * d->n), 4) != RI_OK) {
+    if (lsq(d, (int)(2 * d->n), 4) != RI_OK) {
         return RI_ERR_LINALG;
     }
     /* residue of each pole: c1 + i c2 for a pair's upper pole, its conjugate below */
@@ -409,10 +413,13 @@ static int vf_to_rational(struct fit_data *d, const double complex a[4], ri_rati
     return RI_OK;
 }
 
+#define RI_LM_NPAR 7 /* th[0..6] free, th[7] tied to th[3] */
+
 /* Scaled parameters of the refinement: s = w0 t, H = H0 Nt(t) / Dt(t) with
  * Dt = t^4 + th[0] t^3 + ... + th[3], Nt = th[4] t^3 + ... + th[7]; all O(1). */
 struct scaled {
     double w0, H0;
+    double c; /* th[7] = c th[3]: H_r(0) = H0 th[7] / th[3] = alpha0 */
 };
 
 static void to_theta(const ri_rational *h, const struct scaled *sc, double th[8])
@@ -445,19 +452,25 @@ static double lm_residuals(const struct fit_data *d, const double th[8],
         const double complex t = d->s[i] / sc->w0;
         const double complex Dt = (((t + th[0]) * t + th[1]) * t + th[2]) * t + th[3];
         const double complex Nt = ((th[4] * t + th[5]) * t + th[6]) * t + th[7];
-        const double complex e = clog(sc->H0 * Nt / (Dt * d->H[i]));
-        r[2 * i] = u[i] * creal(e);
-        r[2 * i + 1] = u[i] * cimag(e);
+        /* log of the ratio as log|z| + i arg z: glibc's clog is ~10x slower near |z| = 1 */
+        const double complex z = sc->H0 * Nt / (Dt * d->H[i]);
+        r[2 * i] = u[i] * log(cabs(z));
+        r[2 * i + 1] = u[i] * carg(z);
         cost += r[2 * i] * r[2 * i] + r[2 * i + 1] * r[2 * i + 1];
         if (J) {
-            double complex tp = 1.0; /* t^(3-k) built from k = 3 down */
-            for (int k = 3; k >= 0; k--) {
-                const double complex ga = -tp / Dt, gb = tp / Nt;
-                J[(2 * i) * 8 + k] = u[i] * creal(ga);
-                J[(2 * i + 1) * 8 + k] = u[i] * cimag(ga);
-                J[(2 * i) * 8 + 4 + k] = u[i] * creal(gb);
-                J[(2 * i + 1) * 8 + 4 + k] = u[i] * cimag(gb);
-                tp *= t;
+            /* d log H / d th: -t^(3-k) / Dt for the denominator, t^(3-k) / Nt for the
+             * numerator (k = 0..2); th[3] also moves th[7] = c th[3] */
+            const double complex iD = 1.0 / Dt, iN = 1.0 / Nt;
+            const double complex tk[3] = {t * t * t, t * t, t};
+            double complex g[RI_LM_NPAR];
+            for (int k = 0; k < 3; k++) {
+                g[k] = -tk[k] * iD;
+                g[4 + k] = tk[k] * iN;
+            }
+            g[3] = -iD + sc->c * iN;
+            for (int k = 0; k < RI_LM_NPAR; k++) {
+                J[(2 * i) * RI_LM_NPAR + k] = u[i] * creal(g[k]);
+                J[(2 * i + 1) * RI_LM_NPAR + k] = u[i] * cimag(g[k]);
             }
         }
     }
@@ -470,56 +483,73 @@ static int rational_stable(const ri_rational *h)
     return ri_rational_modes(h, p, res, NULL) == RI_OK;
 }
 
-/* Levenberg–Marquardt on the scaled coefficients with residual weights u; steps that
- * do not lower the cost or that leave a pole in the right half-plane are refused. */
+/* Normal equations of the refinement: JtJ = J^T J, g = -J^T r (2n x 7, row-major J). */
+static void normal_equations(const struct fit_data *d, double JtJ[RI_LM_NPAR * RI_LM_NPAR],
+                             double g[RI_LM_NPAR])
+{
+    const int rows = (int)(2 * d->n), np = RI_LM_NPAR;
+    for (int j = 0; j < np; j++) {
+        g[j] = 0.0;
+        for (int i = 0; i < rows; i++) {
+            g[j] -= d->J[i * np + j] * d->r[i];
+        }
+        for (int k = 0; k <= j; k++) {
+            double sum = 0.0;
+            for (int i = 0; i < rows; i++) {
+                sum += d->J[i * np + j] * d->J[i * np + k];
+            }
+            JtJ[j * np + k] = JtJ[k * np + j] = sum;
+        }
+    }
+}
+
+/* Levenberg–Marquardt on the scaled coefficients with residual weights u, under the
+ * constraint H_r(0) = alpha0 (H0 = alpha0, th[7] = th[3]). Steps solve
+ * (J^T J + lambda diag(J^T J)) delta = -J^T r by Cholesky (7 x 7: the problem is
+ * scaled to O(1) parameters, and the damping keeps the system positive definite);
+ * steps that do not lower the cost or that leave a pole in the right half-plane are
+ * refused. */
 static void lm_refine(struct fit_data *d, ri_rational *h)
 {
-    struct scaled sc = {.w0 = pow(fabs(h->a[3]), 0.25), .H0 = fabs(h->b[3] / h->a[3])};
-    if (!(sc.w0 > 0.0) || !(sc.H0 > 0.0) || !isfinite(sc.w0) || !isfinite(sc.H0)) {
+    struct scaled sc = {.w0 = pow(fabs(h->a[3]), 0.25), .H0 = d->alpha0, .c = 1.0};
+    if (!(sc.w0 > 0.0) || !isfinite(sc.w0) || !(h->a[3] > 0.0)) {
         return;
     }
-    const int rows = (int)(2 * d->n);
-    double th[8], trial[8], *r = d->r, *J = d->J;
-    const double *u = d->u;
+    const int np = RI_LM_NPAR;
+    double th[8], trial[8], JtJ[RI_LM_NPAR * RI_LM_NPAR], g[RI_LM_NPAR];
     to_theta(h, &sc, th);
-    double cost = lm_residuals(d, th, &sc, u, r, J), lambda = 1e-3;
+    th[7] = sc.c * th[3];
+    double cost = lm_residuals(d, th, &sc, d->u, d->r, d->J), lambda = 1e-3;
+    normal_equations(d, JtJ, g);
     for (int it = 0; it < 60 && lambda < 1e8; it++) {
-        double dg[8] = {0};
-        for (int i = 0; i < rows; i++) {
-            for (int k = 0; k < 8; k++) {
-                dg[k] += J[i * 8 + k] * J[i * 8 + k];
-            }
+        double M[RI_LM_NPAR * RI_LM_NPAR], delta[RI_LM_NPAR];
+        for (int k = 0; k < np * np; k++) {
+            M[k] = JtJ[k];
         }
-        /* augmented system [J; sqrt(lambda diag(J^T J))] delta = [-r; 0] */
-        for (int i = 0; i < rows; i++) {
-            for (int k = 0; k < 8; k++) {
-                d->A[i * 8 + k] = J[i * 8 + k];
-            }
-            d->rhs[i] = -r[i];
+        for (int k = 0; k < np; k++) {
+            M[k * np + k] *= 1.0 + lambda;
+            delta[k] = g[k];
         }
-        for (int j = 0; j < 8; j++) {
-            for (int k = 0; k < 8; k++) {
-                d->A[(rows + j) * 8 + k] = (j == k) ? sqrt(lambda * dg[k]) : 0.0;
-            }
-            d->rhs[rows + j] = 0.0;
+        if (LAPACKE_dposv(LAPACK_ROW_MAJOR, 'L', np, 1, M, np, delta, 1) != 0) {
+            lambda *= 4.0;
+            continue;
         }
-        if (lsq(d->A, d->rhs, rows + 8, 8) != RI_OK) {
-            return;
+        for (int k = 0; k < np; k++) {
+            trial[k] = th[k] + delta[k];
         }
-        for (int k = 0; k < 8; k++) {
-            trial[k] = th[k] + d->rhs[k];
-        }
+        trial[7] = sc.c * trial[3];
         ri_rational ht;
         from_theta(trial, &sc, &ht);
-        const double ct = lm_residuals(d, trial, &sc, u, d->rt, NULL);
+        const double ct = lm_residuals(d, trial, &sc, d->u, d->rt, NULL);
         if (isfinite(ct) && ct < cost && rational_stable(&ht)) {
             const double gain = (cost - ct) / cost;
             for (int k = 0; k < 8; k++) {
                 th[k] = trial[k];
             }
-            cost = lm_residuals(d, th, &sc, u, r, J);
+            cost = lm_residuals(d, th, &sc, d->u, d->r, d->J);
+            normal_equations(d, JtJ, g);
             lambda = fmax(lambda / 3.0, 1e-12);
-            if (gain < 1e-10) {
+            if (gain < 1e-7) {
                 break;
             }
         } else {
@@ -601,6 +631,11 @@ static int fit_setup(struct fit_data *d, const ri_track_params *p, double f_lo, 
     const int rc = full_response(p, f, RI_FIT_N, d->H, err);
     if (rc != RI_OK) {
         return rc;
+    }
+    d->alpha0 = ri_track_static_receptance(p, RI_TRACK_JOINTED);
+    if (!isfinite(d->alpha0) || !(d->alpha0 > 0.0)) {
+        return ri_error_set(err, RI_ERR_NUMERIC,
+                            "static receptance of the track is not finite");
     }
     for (size_t i = 0; i < d->n; i++) {
         d->s[i] = 2.0 * RI_TRACK_PI * f[i] * I;

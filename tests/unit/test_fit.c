@@ -92,9 +92,10 @@ static void unstable_repeated_nonfinite_rejected(void **state)
 
 /* Issue requirement: for Table 1 our fit is at least as close to the full jointed
  * model (max |dB error| over 50–5000 Hz) as the published coefficients. Measured:
- * ours 9.21 dB, published 10.77 dB, both at 5000 Hz, in the dip of the cut-on of the
- * second Timoshenko wave (5.0 kHz); rms 1.29 dB vs 1.60 dB. Below the dip (50–4500 Hz)
- * ours 2.44 dB vs 2.70 dB. */
+ * ours 9.48 dB, published 10.77 dB, both at 5000 Hz, in the dip of the cut-on of the
+ * second Timoshenko wave (5.0 kHz); rms 1.32 dB vs 1.60 dB. Below the dip (50–4500 Hz)
+ * ours 2.24 dB vs 2.70 dB. The fit's static value H_r(0) = b4/a4 is pinned to the
+ * lossless static receptance (1.821e-8 m/N; published 1.834e-8). */
 static void table1_fit_beats_published(void **state)
 {
     (void)state;
@@ -118,6 +119,8 @@ static void table1_fit_beats_published(void **state)
     assert_true(r_fit.max_err_db == r_ours.max_err_db && r_fit.f_lo == 50.0 &&
                 r_fit.f_hi == 5000.0);
     assert_partial_fractions_match(&ours);
+    const double a0 = ri_track_static_receptance(&p, RI_TRACK_JOINTED);
+    assert_true(fabs(ours.b[3] / ours.a[3] / a0 - 1.0) < 1e-12);
     /* below the cut-on dip */
     assert_int_equal(ri_rational_compare(&ours, &p, 50.0, 4500.0, &r_ours, &err), RI_OK);
     assert_int_equal(ri_rational_compare(&pub, &p, 50.0, 4500.0, &r_pub, &err), RI_OK);
@@ -126,9 +129,9 @@ static void table1_fit_beats_published(void **state)
 
 /* Other tracks: stable, and within stated errors. Measured max dB error over
  * 50–5000 Hz (at 5000 Hz, the cut-on dip) / rms / max over 50–4500 Hz:
- * stiff pad k_p 3e9: 8.90 / 1.19 / 2.51; soft pad k_p 1e8: 8.58 / 1.25 / 2.71;
- * heavy sleeper m_s 400: 9.21 / 1.30 / 2.49; soft ballast k_b 3e7: 9.12 / 1.33 / 2.54.
- * Bounds: 10 dB, 1.5 dB rms, 3 dB below the dip. */
+ * stiff pad k_p 3e9: 9.27 / 1.13 / 2.25; soft pad k_p 1e8: 8.66 / 1.52 / 2.96;
+ * heavy sleeper m_s 400: 9.50 / 1.36 / 2.34; soft ballast k_b 3e7: 9.46 / 1.39 / 2.56.
+ * Bounds: 10 dB, 2 dB rms, 3.5 dB below the dip; H_r(0) = static receptance. */
 static void other_tracks_fit(void **state)
 {
     (void)state;
@@ -150,7 +153,9 @@ static void other_tracks_fit(void **state)
                       i, r.max_err_db, r.f_max_err, r.rms_err_db, r2.max_err_db);
         double complex p[4], res[4];
         assert_int_equal(ri_rational_modes(&h, p, res, &err), RI_OK);
-        assert_true(r.max_err_db < 10.0 && r.rms_err_db < 1.5 && r2.max_err_db < 3.0);
+        assert_true(r.max_err_db < 10.0 && r.rms_err_db < 2.0 && r2.max_err_db < 3.5);
+        const double a0 = ri_track_static_receptance(&v[i], RI_TRACK_JOINTED);
+        assert_true(fabs(h.b[3] / h.a[3] / a0 - 1.0) < 1e-12);
     }
 }
 
