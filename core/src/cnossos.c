@@ -88,8 +88,8 @@ int ri_cnossos_column_find(ri_cnossos_table t, const char *name, int *col, ri_er
     char list[RI_ERROR_MSG_LEN / 2] = "";
     size_t used = 0;
     for (int k = 0; k < d->ncol; k++) {
-        const int w = snprintf(list + used, sizeof list - used, "%s%s", k ? ", " : "",
-                               d->cols[k]);
+        const int w =
+            snprintf(list + used, sizeof list - used, "%s%s", k ? ", " : "", d->cols[k]);
         if (w < 0 || (size_t)w >= sizeof list - used) {
             break;
         }

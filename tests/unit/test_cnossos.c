@@ -18,6 +18,15 @@
 #include "railimpact/spectrum.h"
 #include "railimpact/track.h"
 
+/* cmocka's assert_float_equal compares in single precision: compare doubles here. */
+#define assert_near(a, b, tol) near_((a), (b), (tol), #a, __LINE__)
+static void near_(double a, double b, double tol, const char *what, int line)
+{
+    if (!(fabs(a - b) <= tol)) {
+        fail_msg("line %d: %s = %.12g, expected %.12g (tolerance %g)", line, what, a, b, tol);
+    }
+}
+
 /* Band index of a nominal frequency label (Hz) or wavelength label (m). */
 static size_t fband(double f_nominal)
 {
@@ -55,21 +64,19 @@ static void spot_values_of_the_directive(void **state)
 {
     (void)state;
     /* G-3a (2021/1226), mono-block sleepers, medium pads, 1000 Hz: 104.4 dB */
-    assert_float_equal(value(RI_CNOSSOS_G3A, RI_CNOSSOS_TRACK_MONO_MEDIUM, fband(1000)), 104.4,
-                       1e-9);
+    assert_near(value(RI_CNOSSOS_G3A, RI_CNOSSOS_TRACK_MONO_MEDIUM, fband(1000)), 104.4, 1e-9);
     /* G-3b, wheel diameter 920 mm, no measure: 2000 Hz 109.6 dB, 1000 Hz 94.9 dB */
-    assert_float_equal(value(RI_CNOSSOS_G3B, RI_CNOSSOS_WHEEL_D920, fband(2000)), 109.6, 1e-9);
-    assert_float_equal(value(RI_CNOSSOS_G3B, RI_CNOSSOS_WHEEL_D920, fband(1000)), 94.9, 1e-9);
+    assert_near(value(RI_CNOSSOS_G3B, RI_CNOSSOS_WHEEL_D920, fband(2000)), 109.6, 1e-9);
+    assert_near(value(RI_CNOSSOS_G3B, RI_CNOSSOS_WHEEL_D920, fband(1000)), 94.9, 1e-9);
     /* G-4 (2021/1226): 100 mm 10 dB, 10 mm -19 dB */
-    assert_float_equal(value(RI_CNOSSOS_G4, 0, lband(0.100)), 10.0, 1e-9);
-    assert_float_equal(value(RI_CNOSSOS_G4, 0, lband(0.010)), -19.0, 1e-9);
+    assert_near(value(RI_CNOSSOS_G4, 0, lband(0.100)), 10.0, 1e-9);
+    assert_near(value(RI_CNOSSOS_G4, 0, lband(0.010)), -19.0, 1e-9);
     /* G-2 (2021/1226), wheel load 50 kN, diameter 920 mm, 10 mm: -17.7 dB */
-    assert_float_equal(value(RI_CNOSSOS_G2, RI_CNOSSOS_A3_50KN_920MM, lband(0.010)), -17.7, 1e-9);
+    assert_near(value(RI_CNOSSOS_G2, RI_CNOSSOS_A3_50KN_920MM, lband(0.010)), -17.7, 1e-9);
     /* G-1b (2021/1226), class E, 10 mm: -8.0 dB */
-    assert_float_equal(value(RI_CNOSSOS_G1B, RI_CNOSSOS_RAIL_E, lband(0.010)), -8.0, 1e-9);
+    assert_near(value(RI_CNOSSOS_G1B, RI_CNOSSOS_RAIL_E, lband(0.010)), -8.0, 1e-9);
     /* G-1a cast iron, 50 mm: 11.1 dB (printed maximum of the tread-braked spectrum) */
-    assert_float_equal(value(RI_CNOSSOS_G1A, RI_CNOSSOS_WHEEL_CAST_IRON, lband(0.050)), 11.1,
-                       1e-9);
+    assert_near(value(RI_CNOSSOS_G1A, RI_CNOSSOS_WHEEL_CAST_IRON, lband(0.050)), 11.1, 1e-9);
 }
 
 /* Every table has the grid of its kind and finite values; G-1a's bands above its printed
@@ -94,15 +101,15 @@ static void grids_and_extension(void **state)
     }
     for (int c = 0; c < RI_CNOSSOS_WHEEL_ROUGH_COUNT; c++) {
         const double v1000 = value(RI_CNOSSOS_G1A, c, lband(1.0));
-        assert_float_equal(value(RI_CNOSSOS_G1A, c, lband(2.0)), v1000, 0.0);
-        assert_float_equal(value(RI_CNOSSOS_G1A, c, lband(1.25)), v1000, 0.0);
+        assert_near(value(RI_CNOSSOS_G1A, c, lband(2.0)), v1000, 0.0);
+        assert_near(value(RI_CNOSSOS_G1A, c, lband(1.25)), v1000, 0.0);
     }
     /* the generator's grids are the band definitions of spectrum.h, in the same order */
     for (size_t i = 0; i < RI_BANDS_N; i++) {
-        assert_float_equal(ri_cn_f_nominal[i], ri_band_nominal(i), 1e-9);
+        assert_near(ri_cn_f_nominal[i], ri_band_nominal(i), 1e-9);
     }
     for (size_t j = 0; j < RI_WAVEBANDS_N; j++) {
-        assert_float_equal(ri_cn_lambda_nominal_mm[j], 1e3 * ri_waveband_nominal(j), 1e-9);
+        assert_near(ri_cn_lambda_nominal_mm[j], 1e3 * ri_waveband_nominal(j), 1e-9);
     }
     assert_null(ri_cnossos_column(RI_CNOSSOS_G3A, RI_CNOSSOS_TRACK_COUNT, NULL));
     assert_null(ri_cnossos_column(RI_CNOSSOS_TABLE_COUNT, 0, NULL));
@@ -117,7 +124,7 @@ static void contact_filter_is_a_low_pass_growing_with_load(void **state)
     (void)state;
     for (int c = 0; c < RI_CNOSSOS_CONTACT_COUNT; c++) {
         const double *a = ri_cnossos_column(RI_CNOSSOS_G2, c, NULL);
-        assert_float_equal(a[0], 0.0, 0.0);
+        assert_near(a[0], 0.0, 0.0);
         for (size_t j = 1; j < RI_WAVEBANDS_N; j++) {
             assert_true(a[j] <= 0.0);
             assert_true(a[j] <= a[j - 1]);
@@ -140,7 +147,7 @@ static void columns_from_table1(void **state)
     ri_track_params p;
     ri_track_params_table1(&p);
     const double s = ri_cnossos_pad_stiffness(&p, RI_SLEEPER_SPACING_DEFAULT);
-    assert_float_equal(s, 3.498e8, 1e4);
+    assert_near(s, 3.498e8, 1e4);
     assert_int_equal(ri_cnossos_pad_class_of(s), RI_CNOSSOS_PAD_MEDIUM);
     assert_int_equal(ri_cnossos_track_select(RI_CNOSSOS_SLEEPER_MONO_BLOCK, s),
                      RI_CNOSSOS_TRACK_MONO_MEDIUM);
@@ -155,7 +162,7 @@ static void columns_from_table1(void **state)
     assert_int_equal(ri_cnossos_wheel_diam_nearest(2 * 0.46), RI_CNOSSOS_WHEEL_D920);
     assert_int_equal(ri_cnossos_wheel_diam_nearest(0.70), RI_CNOSSOS_WHEEL_D680);
     assert_int_equal(ri_cnossos_wheel_diam_nearest(1.10), RI_CNOSSOS_WHEEL_D1200);
-    assert_float_equal(ri_cnossos_wheel_diam_value(RI_CNOSSOS_WHEEL_D840), 0.84, 0.0);
+    assert_near(ri_cnossos_wheel_diam_value(RI_CNOSSOS_WHEEL_D840), 0.84, 0.0);
 
     assert_int_equal(ri_cnossos_contact_nearest(100e3, 0.92), RI_CNOSSOS_A3_100KN_920MM);
     assert_int_equal(ri_cnossos_contact_nearest(50e3, 0.92), RI_CNOSSOS_A3_50KN_920MM);

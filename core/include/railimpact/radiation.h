@@ -94,7 +94,8 @@ typedef enum ri_cnossos_contact {
 const char *ri_cnossos_table_name(ri_cnossos_table t);
 /* Number of columns of t (G-4: 1); 0 if t is out of range. */
 int ri_cnossos_column_count(ri_cnossos_table t);
-/* Column name as in the CSV header in data/cnossos ("mono_block_medium_pad"); NULL if out of range. */
+/* Column name as in the CSV header in data/cnossos ("mono_block_medium_pad"); NULL if out of
+ * range. */
 const char *ri_cnossos_column_name(ri_cnossos_table t, int col);
 /* Column index by name (exact, as ri_cnossos_column_name); RI_ERR_INPUT lists the names. */
 int ri_cnossos_column_find(ri_cnossos_table t, const char *name, int *col, ri_error *err);
@@ -152,12 +153,12 @@ typedef struct ri_radiation_physics {
 
 typedef struct ri_radiation_config {
     ri_radiation_mode mode;
-    ri_track_params track; /* Appendix A track (Table 1) */
-    ri_wheel wheel;        /* eq. (6) wheel, C_H, r (Table 1, r = 0.46 m) */
-    double W;              /* static wheel load, N (> 0): alpha^C = 1/k_H(W); G-2 choice */
-    double sleeper_spacing;         /* d, m (0.6) */
-    ri_cnossos_sleeper sleeper;     /* for the G-3a column (mono-block) */
-    ri_cnossos_track track_type;    /* AUTO: ri_cnossos_track_select(sleeper, k_p d) */
+    ri_track_params track;      /* Appendix A track (Table 1) */
+    ri_wheel wheel;             /* eq. (6) wheel, C_H, r (Table 1, r = 0.46 m) */
+    double W;                   /* static wheel load, N (> 0): alpha^C = 1/k_H(W); G-2 choice */
+    double sleeper_spacing;     /* d, m (0.6) */
+    ri_cnossos_sleeper sleeper; /* for the G-3a column (mono-block) */
+    ri_cnossos_track track_type;      /* AUTO: ri_cnossos_track_select(sleeper, k_p d) */
     ri_cnossos_wheel_diam wheel_diam; /* AUTO: ri_cnossos_wheel_diam_nearest(2 r) */
     int joint_correction; /* 1 (default): pinned joint, C1 on the wheel and C1 C2 on the
                            * track (eqs 10, 11); 0: continuous (infinite) track */
@@ -183,9 +184,9 @@ typedef struct ri_radiation_info {
     ri_cnossos_wheel_diam wheel_diam; /* column used */
     double pad_stiffness;             /* k_p d, N/m */
     double alpha_C;                   /* 1 / k_H(W), m/N */
-    double C1_db[RI_BANDS_N];   /* 10 lg <|C1|^2>, eq. (10), band average */
-    double C1C2_db[RI_BANDS_N]; /* 10 lg <|C1 C2|^2>, eqs (10, 11) */
-    double decay[RI_BANDS_N];   /* rail decay rate, dB/m: 8.686 / <1/|Re s_0|> */
+    double C1_db[RI_BANDS_N];         /* 10 lg <|C1|^2>, eq. (10), band average */
+    double C1C2_db[RI_BANDS_N];       /* 10 lg <|C1 C2|^2>, eqs (10, 11) */
+    double decay[RI_BANDS_N];         /* rail decay rate, dB/m: 8.686 / <1/|Re s_0|> */
     double sigma_rail[RI_BANDS_N];    /* <sigma> of the rail cylinder */
     double sigma_sleeper[RI_BANDS_N]; /* <sigma> of the sleeper piston */
     /* physics transfer functions per wheel, dB re 1e-12 W for 0 dB (1 um) roughness,
@@ -201,13 +202,13 @@ int ri_radiation_model_info(const ri_radiation_model *m, ri_radiation_info *info
 /* Per-wheel band powers, dB re 1e-12 W; entries outside `bands` are NaN. */
 typedef struct ri_radiation_result {
     ri_radiation_mode mode;
-    ri_band_range bands;           /* bands computed */
-    double L_R[RI_BANDS_N];        /* roughness used, dB re 1 um */
+    ri_band_range bands;    /* bands computed */
+    double L_R[RI_BANDS_N]; /* roughness used, dB re 1 um */
     double L_wheel[RI_BANDS_N];
-    double L_track[RI_BANDS_N];    /* rail + sleeper in physics mode */
+    double L_track[RI_BANDS_N]; /* rail + sleeper in physics mode */
     double L_total[RI_BANDS_N];
-    double L_rail[RI_BANDS_N];     /* physics mode only (NaN in CNOSSOS mode) */
-    double L_sleeper[RI_BANDS_N];  /* physics mode only */
+    double L_rail[RI_BANDS_N];           /* physics mode only (NaN in CNOSSOS mode) */
+    double L_sleeper[RI_BANDS_N];        /* physics mode only */
     double LA_wheel, LA_track, LA_total; /* A-weighted over `bands`, dB(A) re 1e-12 W */
     double LA_rail, LA_sleeper;          /* physics mode only (NaN otherwise) */
 } ri_radiation_result;
