@@ -4,7 +4,15 @@
  * Poles: eigenvalues (LAPACKE_dgeev) of the companion matrix of the denominator,
  * after scaling s = sigma t so that the scaled coefficients are O(1); each root is
  * then polished by Newton steps on the unscaled polynomial, and conjugate pairs are
- * made exactly conjugate. Residues are N(p)/D'(p). */
+ * made exactly conjugate. Residues are N(p)/D'(p).
+ *
+ * Fit (ri_rational_fit): 300 log-spaced samples of the jointed receptance over the
+ * band; vector fitting (Gustavsen & Semlyen) from two complex pole pairs, weights
+ * 1/|H|, unstable poles flipped, 10 relocations; poles/residues -> a, b. Then
+ * Levenberg–Marquardt on O(1)-scaled coefficients minimising the squared complex log
+ * error (log-magnitude and phase) with H_r(0) pinned to the lossless static
+ * receptance, and one Lawson reweighting step towards a smaller maximum dB error.
+ * Only stable steps are accepted. Workspace: one malloc per fit, freed before return. */
 #include "railimpact/track.h"
 
 #include <lapacke.h>
@@ -413,13 +421,13 @@ static int vf_to_rational(struct fit_data *d, const double complex a[4], ri_rati
     return RI_OK;
 }
 
-#define RI_LM_NPAR 7 /* th[0..6] free, th[7] tied to th[3] */
+/* th[0..6] are free; th[7] = th[3] so that H_r(0) = H0 th[7] / th[3] = H0 = alpha0 */
+#define RI_LM_NPAR 7
 
 /* Scaled parameters of the refinement: s = w0 t, H = H0 Nt(t) / Dt(t) with
  * Dt = t^4 + th[0] t^3 + ... + th[3], Nt = th[4] t^3 + ... + th[7]; all O(1). */
 struct scaled {
     double w0, H0;
-    double c; /* th[7] = c th[3]: H_r(0) = H0 th[7] / th[3] = alpha0 */
 };
 
 static void to_theta(const ri_rational *h, const struct scaled *sc, double th[8])
@@ -459,7 +467,7 @@ static double lm_residuals(const struct fit_data *d, const double th[8],
         cost += r[2 * i] * r[2 * i] + r[2 * i + 1] * r[2 * i + 1];
         if (J) {
             /* d log H / d th: -t^(3-k) / Dt for the denominator, t^(3-k) / Nt for the
-             * numerator (k = 0..2); th[3] also moves th[7] = c th[3] */
+             * numerator (k = 0..2) */
             const double complex iD = 1.0 / Dt, iN = 1.0 / Nt;
             const double complex tk[3] = {t * t * t, t * t, t};
             double complex g[RI_LM_NPAR];
@@ -467,7 +475,7 @@ static double lm_residuals(const struct fit_data *d, const double th[8],
                 g[k] = -tk[k] * iD;
                 g[4 + k] = tk[k] * iN;
             }
-            g[3] = -iD + sc->c * iN;
+            g[3] = -iD + iN; /* th[3] also moves th[7] = th[3] */
             for (int k = 0; k < RI_LM_NPAR; k++) {
                 J[(2 * i) * RI_LM_NPAR + k] = u[i] * creal(g[k]);
                 J[(2 * i + 1) * RI_LM_NPAR + k] = u[i] * cimag(g[k]);
@@ -511,14 +519,14 @@ static void normal_equations(const struct fit_data *d, double JtJ[RI_LM_NPAR * R
  * refused. */
 static void lm_refine(struct fit_data *d, ri_rational *h)
 {
-    struct scaled sc = {.w0 = pow(fabs(h->a[3]), 0.25), .H0 = d->alpha0, .c = 1.0};
+    const struct scaled sc = {.w0 = pow(fabs(h->a[3]), 0.25), .H0 = d->alpha0};
     if (!(sc.w0 > 0.0) || !isfinite(sc.w0) || !(h->a[3] > 0.0)) {
         return;
     }
     const int np = RI_LM_NPAR;
     double th[8], trial[8], JtJ[RI_LM_NPAR * RI_LM_NPAR], g[RI_LM_NPAR];
     to_theta(h, &sc, th);
-    th[7] = sc.c * th[3];
+    th[7] = th[3];
     double cost = lm_residuals(d, th, &sc, d->u, d->r, d->J), lambda = 1e-3;
     normal_equations(d, JtJ, g);
     for (int it = 0; it < 60 && lambda < 1e8; it++) {
@@ -537,7 +545,7 @@ static void lm_refine(struct fit_data *d, ri_rational *h)
         for (int k = 0; k < np; k++) {
             trial[k] = th[k] + delta[k];
         }
-        trial[7] = sc.c * trial[3];
+        trial[7] = trial[3];
         ri_rational ht;
         from_theta(trial, &sc, &ht);
         const double ct = lm_residuals(d, trial, &sc, d->u, d->rt, NULL);
@@ -570,6 +578,7 @@ static void vf_start(double f_lo, double f_hi, double complex a[4])
 }
 
 #define RI_VF_ITER 10
+
 /* Largest |log|H_fit/H|| on the fit grid (nepers); fills e[i] = |log-magnitude error|. */
 static double magnitude_errors(const struct fit_data *d, const ri_rational *h, double *e)
 {
@@ -619,6 +628,9 @@ static int fit_run(struct fit_data *d, double f_lo, double f_hi, ri_rational *h,
     }
     lm_refine(d, h);
     lawson_step(d, h);
+    if (!coefficients_finite(h) || !rational_stable(h)) {
+        return ri_error_set(err, RI_ERR_FIT, "the refined model is not stable");
+    }
     return RI_OK;
 }
 
@@ -662,13 +674,17 @@ int ri_rational_fit(const ri_track_params *p, double f_lo, double f_hi, ri_ratio
     if (!d) {
         return ri_error_set(err, RI_ERR_NOMEM, "no memory for the rational fit");
     }
+    ri_rational fit;
     rc = fit_setup(d, p, f_lo, f_hi, err);
     if (rc == RI_OK) {
-        rc = fit_run(d, f_lo, f_hi, h, err);
+        rc = fit_run(d, f_lo, f_hi, &fit, err);
     }
     free(d);
     if (rc == RI_OK && rep) {
-        rc = ri_rational_compare(h, p, f_lo, f_hi, rep, err);
+        rc = ri_rational_compare(&fit, p, f_lo, f_hi, rep, err);
+    }
+    if (rc == RI_OK) {
+        *h = fit; /* *h is left untouched on failure */
     }
     return rc;
 }
