@@ -1,0 +1,33 @@
+# railimpactd — the HTTP/JSON service (libmicrohttpd). Needs the API layer.
+if(NOT MHD_FOUND)
+  message(WARNING "libmicrohttpd not found: railimpactd is not built")
+  return()
+endif()
+if(NOT TARGET railimpact_api)
+  message(WARNING "railimpact_api not built yet: railimpactd is not built")
+  return()
+endif()
+
+set(RID_OPENAPI ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json)
+set(RID_OPENAPI_C ${CMAKE_CURRENT_BINARY_DIR}/openapi_embed.c)
+add_custom_command(
+  OUTPUT ${RID_OPENAPI_C}
+  COMMAND ${CMAKE_COMMAND} -DIN=${RID_OPENAPI} -DOUT=${RID_OPENAPI_C} -P
+          ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  DEPENDS ${RID_OPENAPI} ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  COMMENT "Embedding openapi.json")
+
+file(GLOB RID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
+add_executable(railimpactd ${RID_SOURCES} ${RID_OPENAPI_C})
+target_include_directories(railimpactd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(railimpactd PRIVATE railimpact_api PkgConfig::MHD PkgConfig::JANSSON
+                                          Threads::Threads ri_warnings)
+# realpath() and sigtimedwait() need the X/Open extension level.
+target_compile_definitions(railimpactd PRIVATE _XOPEN_SOURCE=700)
+
+# Use the API layer's presets document once it exports one.
+file(STRINGS ${PROJECT_SOURCE_DIR}/api/include/railimpact_api/api.h RID_API_PRESETS
+     REGEX "ri_api_presets[ ]*\\(")
+if(RID_API_PRESETS)
+  target_compile_definitions(railimpactd PRIVATE RID_HAVE_API_PRESETS=1)
+endif()

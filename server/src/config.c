@@ -1,0 +1,223 @@
+/* config.c — one table of options drives defaults, the environment (RAILIMPACTD_<NAME>,
+ * dashes as underscores, upper case), the command line (--name value or --name=value) and
+ * --help, so the three cannot drift. Numbers are parsed with strtoull/strtod and
+ * range-checked; a bad value is an error, never silently clamped. */
+#include "config.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+typedef enum opt_kind { OPT_STR, OPT_UINT, OPT_SIZE, OPT_DOUBLE, OPT_ORIGINS } opt_kind;
+
+typedef struct opt_def {
+    const char *name;
+    opt_kind kind;
+    size_t offset; /* into rid_config */
+    size_t str_cap;
+    double lo, hi;
+    const char *help;
+} opt_def;
+
+#define OFF(f) offsetof(rid_config, f)
+#define STR(f) OPT_STR, OFF(f), sizeof(((rid_config *)0)->f)
+
+static const opt_def opts[] = {
+    {"listen", STR(listen), 0, 0, "address to bind (default 127.0.0.1; 0.0.0.0 for all)"},
+    {"port", OPT_UINT, OFF(port), 0, 0, 65535, "TCP port (default 8080; 0 picks a free one)"},
+    {"workers", OPT_UINT, OFF(workers), 0, 1, 256, "case-computing threads (default: cores)"},
+    {"http-threads", OPT_UINT, OFF(http_threads), 0, 1, 64, "HTTP polling threads (default 2)"},
+    {"queue-capacity", OPT_UINT, OFF(queue_capacity), 0, 1, 1e6,
+     "jobs waiting for a worker before 503 (default 64)"},
+    {"max-body-bytes", OPT_SIZE, OFF(max_body_bytes), 0, 64, 1e9,
+     "largest request body (default 1048576)"},
+    {"max-cases", OPT_SIZE, OFF(max_cases), 0, 1, 1e6,
+     "cases per job (default 1000, the API layer caps at 1000 too)"},
+    {"sync-max-cases", OPT_SIZE, OFF(sync_max_cases), 0, 1, 1e6,
+     "cases accepted by POST /v1/predict (default 8)"},
+    {"retain-count", OPT_UINT, OFF(retain_count), 0, 0, 1e7,
+     "finished jobs kept for GET (default 1000)"},
+    {"retain-bytes", OPT_SIZE, OFF(retain_bytes), 0, 0, 1e12,
+     "bytes of finished results kept (default 268435456)"},
+    {"retain-seconds", OPT_UINT, OFF(retain_seconds), 0, 1, 1e7,
+     "seconds a finished job is kept (default 3600)"},
+    {"job-deadline-s", OPT_DOUBLE, OFF(job_deadline_s), 0, 0.001, 86400,
+     "wall-time budget of a job from acceptance (default 120)"},
+    {"drain-timeout-s", OPT_DOUBLE, OFF(drain_timeout_s), 0, 0, 3600,
+     "on SIGTERM, time given to accepted jobs (default 8)"},
+    {"connection-timeout-s", OPT_UINT, OFF(conn_timeout_s), 0, 1, 3600,
+     "idle connection timeout (default 30)"},
+    {"connection-memory-limit", OPT_SIZE, OFF(conn_memory_limit), 0, 8192, 1 << 20,
+     "MHD per-connection memory for headers (default 65536)"},
+    {"connection-limit", OPT_UINT, OFF(conn_limit), 0, 4, 60000,
+     "concurrent connections (default 512)"},
+    {"token", STR(token), 0, 0, "require Authorization: Bearer <token> (default: none)"},
+    {"cors-origin", OPT_ORIGINS, 0, 0, 0, 0,
+     "allowed CORS origin; repeatable or comma list; * for any (default: none)"},
+    {"static-dir", STR(static_dir), 0, 0, "directory served at / and /static/ (default: none)"},
+};
+#define N_OPTS (sizeof opts / sizeof opts[0])
+
+static void defaults(rid_config *c)
+{
+    long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+    memset(c, 0, sizeof *c);
+    snprintf(c->listen, sizeof c->listen, "127.0.0.1");
+    c->port = 8080;
+    c->workers = ncpu > 0 ? (unsigned)ncpu : 1;
+    c->http_threads = 2;
+    c->queue_capacity = 64;
+    c->max_body_bytes = 1u << 20;
+    c->max_cases = 1000;
+    c->sync_max_cases = 8;
+    c->retain_count = 1000;
+    c->retain_bytes = (size_t)256 << 20;
+    c->retain_seconds = 3600;
+    c->job_deadline_s = 120;
+    c->drain_timeout_s = 8;
+    c->conn_timeout_s = 30;
+    c->conn_memory_limit = 64 * 1024;
+    c->conn_limit = 512;
+}
+
+static int add_origins(rid_config *c, const char *list)
+{
+    const char *p = list;
+    while (*p) {
+        size_t n = strcspn(p, ",");
+        const char *s = p;
+        while (n > 0 && isspace((unsigned char)*s)) {
+            s++;
+            n--;
+        }
+        while (n > 0 && isspace((unsigned char)s[n - 1]))
+            n--;
+        if (n > 0) {
+            if (c->n_origins == RID_MAX_ORIGINS || n >= sizeof c->origins[0]) {
+                fprintf(stderr, "railimpactd: too many or too long CORS origins\n");
+                return -1;
+            }
+            memcpy(c->origins[c->n_origins], s, n);
+            c->origins[c->n_origins++][n] = '\0';
+        }
+        p += strcspn(p, ",");
+        if (*p == ',')
+            p++;
+    }
+    return 0;
+}
+
+static int set_opt(rid_config *c, const opt_def *o, const char *v, const char *src)
+{
+    char *end = NULL;
+    void *dst = (char *)c + o->offset;
+    double d = 0;
+    errno = 0;
+    switch (o->kind) {
+    case OPT_STR:
+        if (strlen(v) >= o->str_cap) {
+            fprintf(stderr, "railimpactd: %s %s: value too long\n", src, o->name);
+            return -1;
+        }
+        memcpy(dst, v, strlen(v) + 1);
+        return 0;
+    case OPT_ORIGINS:
+        return add_origins(c, v);
+    case OPT_DOUBLE:
+        d = strtod(v, &end);
+        break;
+    default:
+        if (*v == '-')
+            end = (char *)v; /* strtoull would accept "-1" */
+        else
+            d = (double)strtoull(v, &end, 10);
+        break;
+    }
+    if (end == v || *end != '\0' || errno != 0 || !(d >= o->lo && d <= o->hi)) {
+        fprintf(stderr, "railimpactd: %s %s: '%s' is not a number in [%g, %g]\n", src, o->name,
+                v, o->lo, o->hi);
+        return -1;
+    }
+    if (o->kind == OPT_DOUBLE)
+        *(double *)dst = d;
+    else if (o->kind == OPT_UINT)
+        *(unsigned *)dst = (unsigned)d;
+    else
+        *(size_t *)dst = (size_t)d;
+    return 0;
+}
+
+static int load_env(rid_config *c)
+{
+    for (size_t i = 0; i < N_OPTS; i++) {
+        char env[64] = "RAILIMPACTD_";
+        size_t k = strlen(env);
+        for (const char *p = opts[i].name; *p && k + 1 < sizeof env; p++)
+            env[k++] = *p == '-' ? '_' : (char)toupper((unsigned char)*p);
+        env[k] = '\0';
+        const char *v = getenv(env);
+        if (v && *v && set_opt(c, &opts[i], v, "environment") != 0)
+            return -1;
+    }
+    return 0;
+}
+
+static void usage(void)
+{
+    printf("usage: railimpactd [options]\n"
+           "HTTP/JSON service for wheel/rail impact predictions (see docs/server.md).\n"
+           "Every option can also be set as RAILIMPACTD_<NAME> (e.g. RAILIMPACTD_PORT=0).\n\n");
+    for (size_t i = 0; i < N_OPTS; i++)
+        printf("  --%-24s %s\n", opts[i].name, opts[i].help);
+    printf("  --%-24s %s\n", "help", "print this and exit");
+}
+
+static const opt_def *find_opt(const char *name, size_t n)
+{
+    for (size_t i = 0; i < N_OPTS; i++)
+        if (strlen(opts[i].name) == n && strncmp(opts[i].name, name, n) == 0)
+            return &opts[i];
+    return NULL;
+}
+
+int rid_config_load(rid_config *c, int argc, char **argv)
+{
+    int env_origins = 1;
+    defaults(c);
+    if (load_env(c) != 0)
+        return -1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage();
+            return 1;
+        }
+        if (strncmp(a, "--", 2) != 0) {
+            fprintf(stderr, "railimpactd: unexpected argument '%s' (try --help)\n", a);
+            return -1;
+        }
+        a += 2;
+        const char *eq = strchr(a, '=');
+        size_t n = eq ? (size_t)(eq - a) : strlen(a);
+        const opt_def *o = find_opt(a, n);
+        if (!o) {
+            fprintf(stderr, "railimpactd: unknown option '--%.*s' (try --help)\n", (int)n, a);
+            return -1;
+        }
+        const char *v = eq ? eq + 1 : (i + 1 < argc ? argv[++i] : NULL);
+        if (!v) {
+            fprintf(stderr, "railimpactd: --%s needs a value\n", o->name);
+            return -1;
+        }
+        if (o->kind == OPT_ORIGINS && env_origins) {
+            c->n_origins = 0; /* flags replace the environment's list */
+            env_origins = 0;
+        }
+        if (set_opt(c, o, v, "option") != 0)
+            return -1;
+    }
+    return 0;
+}

@@ -1,0 +1,79 @@
+/* http_internal.h — shared by http.c (daemon, dispatch), respond.c (responses, CORS,
+ * problems) and routes.c (endpoint handlers). */
+#ifndef RID_HTTP_INTERNAL_H
+#define RID_HTTP_INTERNAL_H
+
+#include <microhttpd.h>
+#include <stddef.h>
+
+#include "config.h"
+#include "http.h"
+#include "jobs.h"
+#include "metrics.h"
+
+enum rid_method {
+    RID_M_GET = 1,
+    RID_M_HEAD = 2,
+    RID_M_POST = 4,
+    RID_M_DELETE = 8,
+    RID_M_OPTIONS = 16,
+    RID_M_OTHER = 32
+};
+
+struct rid_http {
+    const rid_config *cfg;
+    rid_jobs *jobs;
+    struct MHD_Daemon *d;
+    int v6;
+    char static_root[4096]; /* realpath of --static-dir, "" if none */
+};
+
+typedef enum rid_phase { PH_NEW = 0, PH_BODY, PH_WAITING, PH_RESPONDED } rid_phase;
+
+/* Per-request context (*con_cls), freed by the completed callback. */
+typedef struct rid_req {
+    rid_http *h;
+    struct MHD_Connection *c;
+    rid_route route;
+    unsigned method, allowed; /* RID_M_* of this request / of its route */
+    const char *url;          /* borrowed from MHD, valid for the request */
+    char id[40];              /* {id} of /v1/predictions/{id} */
+    char origin[256];         /* Origin header if allowed by --cors-origin, else "" */
+    rid_phase phase;
+    char *body; /* owned */
+    size_t len, cap;
+    int too_big;
+    rid_job *job; /* reference while waiting */
+    rid_waiter waiter;
+    int sync; /* POST /v1/predict */
+    int csv;  /* Accept: text/csv */
+} rid_req;
+
+/* respond.c --------------------------------------------------------------------------- */
+
+/* Queues body (owned by MHD afterwards when mode is MUST_FREE) with status; adds CORS,
+ * Content-Type and the extra header pairs (NULL-terminated name, value list). */
+enum MHD_Result rid_respond(rid_req *r, unsigned status, const char *ctype, char *body,
+                            size_t len, enum MHD_ResponseMemoryMode mode, ...);
+enum MHD_Result rid_respond_json(rid_req *r, unsigned status, json_t *v /* stolen */, ...);
+/* application/problem+json; header pairs may follow (NULL-terminated). */
+enum MHD_Result rid_problem(rid_req *r, unsigned status, const char *title,
+                            const char *pointer, const char *fmt, ...)
+    __attribute__((format(printf, 5, 6)));
+enum MHD_Result rid_problem_pb(rid_req *r, const ri_api_problem *pb);
+enum MHD_Result rid_respond_503(rid_req *r, int draining);
+
+int rid_origin_allowed(const rid_config *cfg, const char *origin);
+int rid_token_ok(const rid_config *cfg, const char *authorization);
+void rid_allow_string(unsigned methods, char *out, size_t n);
+
+/* routes.c ---------------------------------------------------------------------------- */
+
+enum MHD_Result rid_route_dispatch(rid_req *r);    /* final call */
+enum MHD_Result rid_route_resumed(rid_req *r);     /* after a wait ended */
+/* Early check on the first call of a request with a body: returns a status to refuse it
+ * with now (413, 415, 503, 401, 405, 404) or 0 to go on. */
+enum MHD_Result rid_route_precheck(rid_req *r, int *refused);
+void rid_route_classify(rid_req *r); /* sets route, allowed, id from the URL */
+
+#endif

@@ -1,0 +1,847 @@
+/* jobs.c — the job engine.
+ *
+ * Design. One mutex (e->mu) guards the queue, the table, every job's mutable fields and
+ * the waiter list; nothing slow ever runs under it (cases are computed, responses
+ * assembled and serialised, and waiters woken, with the mutex released).
+ *  - Queue: FIFO of jobs with undispatched cases. A worker takes case next_case++ of the
+ *    head job and pops the job when its last case is dispatched, so the cases of a sweep
+ *    run on all workers at once. Capacity counts jobs in the queue; submit never waits.
+ *  - A job ends when `finished` (computed, failed or skipped cases) reaches `total`; the
+ *    thread that makes it so finalises it (assembles {"model","cases"}, or records the
+ *    failure / cancellation), outside the mutex, then publishes the final state.
+ *  - Cancellation and deadlines are cooperative: the stop callback handed to
+ *    ri_api_run_case reads the job's cancel flag, the engine's abort flag and the clock.
+ *  - Table: chained hash of listed jobs by id. Finished listed jobs sit on a list in
+ *    finishing order; the oldest are evicted past the count, bytes or age limits.
+ *  - Timer thread: wakes waiters whose deadline passed and applies age retention.
+ * References: the table, the queue, every running case and every HTTP request hold one. */
+#include "jobs.h"
+
+#include <errno.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/random.h>
+#include <time.h>
+
+#include "metrics.h"
+
+#define N_BUCKETS 1024
+
+struct rid_job {
+    char id[33];
+    atomic_uint refs;
+    ri_request *rq; /* owned until finalised */
+    json_t *cases;  /* array of case objects (null until computed); owned until finalised */
+    size_t total, next_case, finished, done_ok;
+    rid_job_state state;
+    atomic_int cancel;    /* DELETE or shutdown */
+    int cancel_shutdown;  /* the cancel came from the drain */
+    atomic_int halt;      /* a case failed: problem holds the first failure */
+    int deadline_hit;
+    ri_api_problem problem;
+    double t_accept, t_start, deadline, t_final;
+    rid_blob *result; /* when DONE */
+    int listed, in_queue;
+    rid_job *qnext;        /* queue */
+    rid_job *hnext;        /* hash chain */
+    rid_job *fprev, *fnext; /* finished list */
+};
+
+struct rid_jobs {
+    rid_jobs_config cfg;
+    pthread_mutex_t mu;
+    pthread_cond_t work_cv;  /* queue not empty / stopping */
+    pthread_cond_t idle_cv;  /* active reached 0 */
+    pthread_cond_t timer_cv; /* waiter added / stopping */
+    rid_job *qhead, *qtail;
+    size_t qlen, queued_cases, active, busy;
+    rid_job *buckets[N_BUCKETS];
+    size_t n_listed;
+    rid_job *fhead, *ftail; /* finished, oldest first */
+    size_t n_finished, finished_bytes;
+    rid_waiter *waiters;
+    size_t n_waiters;
+    atomic_int draining, abort_all, drain_cut;
+    int stop_threads, no_waits;
+    pthread_t *threads;
+    size_t n_threads;
+    pthread_t timer;
+    int timer_started;
+};
+
+static const char *const state_names[] = {"queued", "running", "done", "failed", "cancelled"};
+
+const char *rid_job_state_name(rid_job_state s)
+{
+    return (unsigned)s < 5 ? state_names[s] : "unknown";
+}
+
+int rid_job_state_final(rid_job_state s) { return s >= RID_JOB_DONE; }
+
+double rid_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static struct timespec abs_time(double t_mono)
+{
+    struct timespec ts;
+    double s = t_mono < 0 ? 0 : t_mono;
+    ts.tv_sec = (time_t)s;
+    ts.tv_nsec = (long)((s - (double)ts.tv_sec) * 1e9);
+    if (ts.tv_nsec >= 1000000000L) {
+        ts.tv_sec++;
+        ts.tv_nsec -= 1000000000L;
+    }
+    return ts;
+}
+
+void rid_blob_unref(rid_blob **b)
+{
+    if (*b && atomic_fetch_sub(&(*b)->refs, 1) == 1)
+        free(*b);
+    *b = NULL;
+}
+
+static rid_blob *blob_new(const char *s, size_t n)
+{
+    rid_blob *b = malloc(sizeof *b + n + 1);
+    if (!b)
+        return NULL;
+    atomic_init(&b->refs, 1);
+    b->len = n;
+    memcpy(b->data, s, n);
+    b->data[n] = '\0';
+    return b;
+}
+
+static void problem_set(ri_api_problem *pb, int status, const char *title, const char *detail)
+{
+    memset(pb, 0, sizeof *pb);
+    pb->status = status;
+    snprintf(pb->title, sizeof pb->title, "%s", title);
+    snprintf(pb->detail, sizeof pb->detail, "%s", detail);
+}
+
+/* ---- job lifetime ---------------------------------------------------------------- */
+
+static void job_free(rid_job *j)
+{
+    ri_request_free(&j->rq);
+    json_decref(j->cases);
+    rid_blob_unref(&j->result);
+    free(j);
+}
+
+void rid_job_unref(rid_jobs *e, rid_job **j)
+{
+    (void)e;
+    if (*j && atomic_fetch_sub(&(*j)->refs, 1) == 1)
+        job_free(*j);
+    *j = NULL;
+}
+
+static rid_job *job_ref(rid_job *j)
+{
+    atomic_fetch_add(&j->refs, 1);
+    return j;
+}
+
+const char *rid_job_id(const rid_job *j) { return j->id; }
+
+static int make_id(char id[33])
+{
+    unsigned char r[16];
+    size_t got = 0;
+    while (got < sizeof r) {
+        ssize_t n = getrandom(r + got, sizeof r - got, 0);
+        if (n < 0 && errno != EINTR)
+            return -1;
+        if (n > 0)
+            got += (size_t)n;
+    }
+    for (size_t i = 0; i < sizeof r; i++)
+        snprintf(id + 2 * i, 3, "%02x", r[i]);
+    return 0;
+}
+
+static size_t bucket_of(const char *id)
+{
+    size_t h = 1469598103934665603ull;
+    for (const char *p = id; *p; p++)
+        h = (h ^ (unsigned char)*p) * 1099511628211ull;
+    return h % N_BUCKETS;
+}
+
+/* ---- table and retention (mu held) ------------------------------------------------ */
+
+static void table_insert(rid_jobs *e, rid_job *j)
+{
+    size_t b = bucket_of(j->id);
+    j->hnext = e->buckets[b];
+    e->buckets[b] = job_ref(j);
+    e->n_listed++;
+}
+
+static void table_remove(rid_jobs *e, rid_job *j)
+{
+    rid_job **pp = &e->buckets[bucket_of(j->id)];
+    while (*pp && *pp != j)
+        pp = &(*pp)->hnext;
+    if (*pp) {
+        *pp = j->hnext;
+        e->n_listed--;
+    }
+}
+
+static size_t job_bytes(const rid_job *j) { return j->result ? j->result->len : 0; }
+
+/* Removes the oldest finished job; returns it (the table's reference passes to the
+ * caller, who drops it after unlocking) or NULL if none. */
+static rid_job *evict_oldest(rid_jobs *e)
+{
+    rid_job *j = e->fhead;
+    if (!j)
+        return NULL;
+    e->fhead = j->fnext;
+    if (e->fhead)
+        e->fhead->fprev = NULL;
+    else
+        e->ftail = NULL;
+    e->n_finished--;
+    e->finished_bytes -= job_bytes(j);
+    table_remove(e, j);
+    return j;
+}
+
+static int over_limits(const rid_jobs *e, double now)
+{
+    if (!e->fhead)
+        return 0;
+    return e->n_finished > e->cfg.retain_count || e->finished_bytes > e->cfg.retain_bytes ||
+           now - e->fhead->t_final > (double)e->cfg.retain_seconds;
+}
+
+/* Evicts under mu into *out (at most cap jobs); the caller unrefs them unlocked. */
+static size_t evict_due(rid_jobs *e, rid_job **out, size_t cap)
+{
+    size_t n = 0;
+    double now = rid_now();
+    while (n < cap && over_limits(e, now))
+        out[n++] = evict_oldest(e);
+    return n;
+}
+
+static void unref_all(rid_jobs *e, rid_job **v, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        rid_job_unref(e, &v[i]);
+}
+
+/* ---- queue (mu held) ---------------------------------------------------------------- */
+
+static void queue_remove(rid_jobs *e, rid_job *j)
+{
+    rid_job *prev = NULL, *p = e->qhead;
+    while (p && p != j) {
+        prev = p;
+        p = p->qnext;
+    }
+    if (!p)
+        return;
+    if (prev)
+        prev->qnext = j->qnext;
+    else
+        e->qhead = j->qnext;
+    if (e->qtail == j)
+        e->qtail = prev;
+    j->qnext = NULL;
+    j->in_queue = 0;
+    e->qlen--;
+}
+
+/* ---- waiters ----------------------------------------------------------------------- */
+
+static void waiter_unlink(rid_jobs *e, rid_waiter *w)
+{
+    if (w->prev)
+        w->prev->next = w->next;
+    else
+        e->waiters = w->next;
+    if (w->next)
+        w->next->prev = w->prev;
+    w->prev = w->next = NULL;
+    w->registered = 0;
+    e->n_waiters--;
+}
+
+/* Moves the waiters selected by (job == j, or deadline passed when j == NULL, or all
+ * when all != 0) onto a private list; mu held. */
+static rid_waiter *take_waiters(rid_jobs *e, const rid_job *j, int all, double now)
+{
+    rid_waiter *out = NULL, *w = e->waiters;
+    while (w) {
+        rid_waiter *nx = w->next;
+        if (all || (j && w->job == j) || (!j && w->deadline <= now)) {
+            waiter_unlink(e, w);
+            w->next = out;
+            out = w;
+        }
+        w = nx;
+    }
+    return out;
+}
+
+static void wake_list(rid_waiter *w)
+{
+    while (w) {
+        rid_waiter *nx = w->next; /* read before fn: fn may free w */
+        w->next = NULL;
+        w->fn(w->ctx);
+        w = nx;
+    }
+}
+
+int rid_jobs_wait(rid_jobs *e, rid_waiter *w, rid_job *j, double timeout_s, rid_wake_fn fn,
+                  void *ctx)
+{
+    pthread_mutex_lock(&e->mu);
+    if (e->no_waits || rid_job_state_final(j->state)) {
+        pthread_mutex_unlock(&e->mu);
+        return 1;
+    }
+    w->job = j;
+    w->deadline = rid_now() + timeout_s;
+    w->fn = fn;
+    w->ctx = ctx;
+    w->prev = NULL;
+    w->next = e->waiters;
+    if (e->waiters)
+        e->waiters->prev = w;
+    e->waiters = w;
+    w->registered = 1;
+    e->n_waiters++;
+    pthread_cond_signal(&e->timer_cv);
+    pthread_mutex_unlock(&e->mu);
+    return 0;
+}
+
+void rid_jobs_unwait(rid_jobs *e, rid_waiter *w)
+{
+    pthread_mutex_lock(&e->mu);
+    if (w->registered)
+        waiter_unlink(e, w);
+    pthread_mutex_unlock(&e->mu);
+}
+
+void rid_jobs_release_waiters(rid_jobs *e)
+{
+    pthread_mutex_lock(&e->mu);
+    e->no_waits = 1;
+    rid_waiter *w = take_waiters(e, NULL, 1, 0);
+    pthread_mutex_unlock(&e->mu);
+    wake_list(w);
+}
+
+/* ---- finalisation ------------------------------------------------------------------- */
+
+static rid_job_outcome outcome_of(rid_job_state s)
+{
+    return s == RID_JOB_DONE ? RID_OUT_DONE
+                             : (s == RID_JOB_FAILED ? RID_OUT_FAILED : RID_OUT_CANCELLED);
+}
+
+/* Builds the result or the failure of a job whose cases have all ended. Runs unlocked:
+ * no other thread touches rq or cases once finished == total. */
+static rid_job_state build_final(rid_job *j, rid_blob **result, ri_api_problem *pb)
+{
+    if (atomic_load(&j->cancel)) {
+        problem_set(pb, j->cancel_shutdown ? 503 : 409, "Cancelled",
+                    j->cancel_shutdown ? "the job was cancelled because the server shut down"
+                                       : "the job was cancelled by DELETE");
+        return RID_JOB_CANCELLED;
+    }
+    if (atomic_load(&j->halt)) {
+        *pb = j->problem;
+        return RID_JOB_FAILED;
+    }
+    json_t *resp = ri_api_response(j->rq, j->cases);
+    char *s = resp ? ri_api_dumps(resp) : NULL;
+    json_decref(resp);
+    *result = s ? blob_new(s, strlen(s)) : NULL;
+    free(s);
+    if (!*result) {
+        problem_set(pb, 500, "Internal error", "the response could not be assembled");
+        return RID_JOB_FAILED;
+    }
+    return RID_JOB_DONE;
+}
+
+/* Called by the thread whose update made finished == total (mu NOT held). Consumes the
+ * caller's reference to j. */
+static void finalize(rid_jobs *e, rid_job *j)
+{
+    rid_blob *result = NULL;
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    rid_job_state st = build_final(j, &result, &pb);
+    ri_request_free(&j->rq);
+    json_decref(j->cases);
+    j->cases = NULL;
+
+    rid_job *evicted[16];
+    size_t n_ev = 0;
+    pthread_mutex_lock(&e->mu);
+    j->state = st;
+    j->result = result;
+    j->problem = pb;
+    j->t_final = rid_now();
+    double latency = j->t_final - j->t_accept;
+    if (j->listed) {
+        j->fprev = e->ftail;
+        j->fnext = NULL;
+        if (e->ftail)
+            e->ftail->fnext = j;
+        else
+            e->fhead = j;
+        e->ftail = j;
+        e->n_finished++;
+        e->finished_bytes += job_bytes(j);
+        n_ev = evict_due(e, evicted, 16);
+    }
+    rid_waiter *w = take_waiters(e, j, 0, 0);
+    if (--e->active == 0)
+        pthread_cond_broadcast(&e->idle_cv);
+    pthread_mutex_unlock(&e->mu);
+
+    rid_metrics_job(outcome_of(st), latency);
+    wake_list(w);
+    unref_all(e, evicted, n_ev);
+    rid_job_unref(e, &j);
+}
+
+/* ---- workers ------------------------------------------------------------------------ */
+
+typedef struct stop_ctx {
+    rid_jobs *e;
+    rid_job *j;
+} stop_ctx;
+
+static int job_should_stop(void *ctx)
+{
+    stop_ctx *s = ctx;
+    if (atomic_load(&s->j->cancel) || atomic_load(&s->j->halt) || atomic_load(&s->e->abort_all))
+        return 1;
+    return rid_now() > s->j->deadline;
+}
+
+/* First failure of a job (mu held): a stop at shutdown becomes a cancellation, a stop
+ * on the clock a deadline failure, anything else the case's own problem. The other cases
+ * of the job then stop at their next check (halt). */
+static void record_failure(rid_jobs *e, rid_job *j, int stopped, const ri_api_problem *pb)
+{
+    if (stopped && atomic_load(&e->abort_all)) {
+        j->cancel_shutdown = 1;
+        atomic_store(&j->cancel, 1);
+        return;
+    }
+    atomic_store(&j->halt, 1);
+    if (stopped) {
+        char d[200];
+        snprintf(d, sizeof d, "the job exceeded its wall-time budget of %g s (--job-deadline-s)",
+                 e->cfg.job_deadline_s);
+        problem_set(&j->problem, 422, "Deadline exceeded", d);
+    } else {
+        j->problem = *pb;
+    }
+}
+
+/* Computes case i of j; records the outcome under mu; returns 1 if the job is complete
+ * (the caller then finalises it). */
+static int run_one(rid_jobs *e, rid_job *j, size_t i, ri_api_worker *wk)
+{
+    stop_ctx sc = {e, j};
+    json_t *out = NULL;
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    int stopped = job_should_stop(&sc);
+    int rc = stopped ? -1 : ri_api_run_case(j->rq, i, wk, job_should_stop, &sc, &out, &pb);
+    if (rc != 0)
+        stopped = job_should_stop(&sc);
+
+    pthread_mutex_lock(&e->mu);
+    if (rc == 0 && out) {
+        json_array_set_new(j->cases, i, out);
+        j->done_ok++;
+    } else {
+        json_decref(out);
+        if (!atomic_load(&j->halt) && !atomic_load(&j->cancel))
+            record_failure(e, j, stopped, &pb);
+    }
+    e->busy--;
+    int complete = ++j->finished == j->total;
+    pthread_mutex_unlock(&e->mu);
+    if (rc == 0)
+        rid_metrics_cases(1);
+    return complete;
+}
+
+static void *worker_main(void *arg)
+{
+    rid_jobs *e = arg;
+    ri_api_worker *wk = ri_api_worker_new();
+    pthread_mutex_lock(&e->mu);
+    for (;;) {
+        while (!e->qhead && !e->stop_threads)
+            pthread_cond_wait(&e->work_cv, &e->mu);
+        if (!e->qhead)
+            break;
+        rid_job *j = job_ref(e->qhead);
+        size_t i = j->next_case++;
+        e->queued_cases--;
+        if (j->next_case == j->total) {
+            rid_job *q = j;
+            queue_remove(e, j);
+            rid_job_unref(e, &q); /* the queue's reference; ours keeps j alive */
+        }
+        if (j->state == RID_JOB_QUEUED) {
+            j->state = RID_JOB_RUNNING;
+            j->t_start = rid_now();
+            j->deadline = j->t_start + e->cfg.job_deadline_s;
+        }
+        e->busy++;
+        pthread_mutex_unlock(&e->mu);
+        int complete = wk ? run_one(e, j, i, wk) : 0;
+        if (!wk) { /* no workspace: fail the case without computing it */
+            pthread_mutex_lock(&e->mu);
+            if (!atomic_load(&j->halt)) {
+                atomic_store(&j->halt, 1);
+                problem_set(&j->problem, 500, "Internal error", "out of memory (worker)");
+            }
+            e->busy--;
+            complete = ++j->finished == j->total;
+            pthread_mutex_unlock(&e->mu);
+        }
+        if (complete)
+            finalize(e, j); /* consumes our reference */
+        else
+            rid_job_unref(e, &j);
+        pthread_mutex_lock(&e->mu);
+    }
+    pthread_mutex_unlock(&e->mu);
+    ri_api_worker_free(&wk);
+    return NULL;
+}
+
+/* ---- timer --------------------------------------------------------------------------- */
+
+static void *timer_main(void *arg)
+{
+    rid_jobs *e = arg;
+    pthread_mutex_lock(&e->mu);
+    while (!e->stop_threads) {
+        double now = rid_now(), next = now + 1.0;
+        for (rid_waiter *w = e->waiters; w; w = w->next)
+            if (w->deadline < next)
+                next = w->deadline;
+        if (next > now) {
+            struct timespec ts = abs_time(next);
+            pthread_cond_timedwait(&e->timer_cv, &e->mu, &ts);
+            continue;
+        }
+        rid_waiter *due = take_waiters(e, NULL, 0, now);
+        rid_job *evicted[64];
+        size_t n_ev = evict_due(e, evicted, 64);
+        pthread_mutex_unlock(&e->mu);
+        wake_list(due);
+        unref_all(e, evicted, n_ev);
+        pthread_mutex_lock(&e->mu);
+    }
+    pthread_mutex_unlock(&e->mu);
+    return NULL;
+}
+
+/* ---- public API ---------------------------------------------------------------------- */
+
+static int init_sync(rid_jobs *e)
+{
+    pthread_condattr_t ca;
+    if (pthread_condattr_init(&ca) != 0)
+        return -1;
+    pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+    int rc = pthread_mutex_init(&e->mu, NULL) | pthread_cond_init(&e->work_cv, &ca) |
+             pthread_cond_init(&e->idle_cv, &ca) | pthread_cond_init(&e->timer_cv, &ca);
+    pthread_condattr_destroy(&ca);
+    return rc ? -1 : 0;
+}
+
+rid_jobs *rid_jobs_new(const rid_jobs_config *cfg)
+{
+    rid_jobs *e = calloc(1, sizeof *e);
+    if (!e || init_sync(e) != 0) {
+        free(e);
+        fprintf(stderr, "railimpactd: cannot initialise the job engine\n");
+        return NULL;
+    }
+    e->cfg = *cfg;
+    e->threads = calloc(cfg->workers, sizeof *e->threads);
+    if (!e->threads) {
+        rid_jobs_free(&e);
+        return NULL;
+    }
+    for (; e->n_threads < cfg->workers; e->n_threads++)
+        if (pthread_create(&e->threads[e->n_threads], NULL, worker_main, e) != 0) {
+            fprintf(stderr, "railimpactd: cannot start worker threads\n");
+            rid_jobs_free(&e);
+            return NULL;
+        }
+    if (pthread_create(&e->timer, NULL, timer_main, e) != 0) {
+        rid_jobs_free(&e);
+        return NULL;
+    }
+    e->timer_started = 1;
+    return e;
+}
+
+void rid_jobs_free(rid_jobs **pe)
+{
+    rid_jobs *e = *pe;
+    if (!e)
+        return;
+    pthread_mutex_lock(&e->mu);
+    e->stop_threads = 1;
+    pthread_cond_broadcast(&e->work_cv);
+    pthread_cond_broadcast(&e->timer_cv);
+    pthread_mutex_unlock(&e->mu);
+    for (size_t i = 0; i < e->n_threads; i++)
+        pthread_join(e->threads[i], NULL);
+    if (e->timer_started)
+        pthread_join(e->timer, NULL);
+    for (rid_job *j = e->qhead; j;) { /* only if drain was skipped */
+        rid_job *nx = j->qnext;
+        rid_job_unref(e, &j);
+        j = nx;
+    }
+    for (size_t b = 0; b < N_BUCKETS; b++)
+        for (rid_job *j = e->buckets[b]; j;) {
+            rid_job *nx = j->hnext;
+            rid_job_unref(e, &j);
+            j = nx;
+        }
+    free(e->threads);
+    pthread_mutex_destroy(&e->mu);
+    pthread_cond_destroy(&e->work_cv);
+    pthread_cond_destroy(&e->idle_cv);
+    pthread_cond_destroy(&e->timer_cv);
+    free(e);
+    *pe = NULL;
+}
+
+static rid_job *job_new(ri_request *rq, int listed)
+{
+    rid_job *j = calloc(1, sizeof *j);
+    if (!j)
+        return NULL;
+    j->total = ri_request_case_count(rq);
+    j->cases = json_array();
+    for (size_t i = 0; j->cases && i < j->total; i++)
+        if (json_array_append_new(j->cases, json_null()) != 0) {
+            json_decref(j->cases);
+            j->cases = NULL;
+        }
+    if (!j->cases || j->total == 0 || make_id(j->id) != 0) {
+        json_decref(j->cases);
+        free(j);
+        return NULL;
+    }
+    atomic_init(&j->refs, 1);
+    atomic_init(&j->cancel, 0);
+    atomic_init(&j->halt, 0);
+    j->rq = rq;
+    j->listed = listed;
+    j->state = RID_JOB_QUEUED;
+    j->t_accept = rid_now();
+    j->deadline = j->t_accept + 1e9; /* set when the first case starts */
+    return j;
+}
+
+rid_submit rid_jobs_submit(rid_jobs *e, ri_request *rq, int listed, rid_job **out)
+{
+    *out = NULL;
+    if (atomic_load(&e->draining)) {
+        ri_request_free(&rq);
+        rid_metrics_reject(RID_REJ_DRAINING);
+        return RID_SUBMIT_DRAINING;
+    }
+    rid_job *j = job_new(rq, listed);
+    if (!j) {
+        ri_request_free(&rq);
+        return RID_SUBMIT_NOMEM;
+    }
+    pthread_mutex_lock(&e->mu);
+    if (e->qlen >= e->cfg.queue_capacity || atomic_load(&e->draining)) {
+        int draining = atomic_load(&e->draining);
+        pthread_mutex_unlock(&e->mu);
+        rid_job_unref(e, &j);
+        rid_metrics_reject(draining ? RID_REJ_DRAINING : RID_REJ_QUEUE_FULL);
+        return draining ? RID_SUBMIT_DRAINING : RID_SUBMIT_FULL;
+    }
+    if (listed)
+        table_insert(e, j);
+    job_ref(j); /* the queue's */
+    j->in_queue = 1;
+    if (e->qtail)
+        e->qtail->qnext = j;
+    else
+        e->qhead = j;
+    e->qtail = j;
+    e->qlen++;
+    e->queued_cases += j->total;
+    e->active++;
+    pthread_cond_broadcast(&e->work_cv);
+    pthread_mutex_unlock(&e->mu);
+    *out = j;
+    return RID_SUBMIT_OK;
+}
+
+rid_job *rid_jobs_find(rid_jobs *e, const char *id)
+{
+    rid_job *found = NULL;
+    if (strlen(id) != 32)
+        return NULL;
+    pthread_mutex_lock(&e->mu);
+    for (rid_job *j = e->buckets[bucket_of(id)]; j; j = j->hnext)
+        if (strcmp(j->id, id) == 0) {
+            found = job_ref(j);
+            break;
+        }
+    pthread_mutex_unlock(&e->mu);
+    return found;
+}
+
+void rid_job_view_get(rid_jobs *e, rid_job *j, rid_job_view *v)
+{
+    memset(v, 0, sizeof *v);
+    pthread_mutex_lock(&e->mu);
+    v->state = j->state;
+    v->done = j->done_ok;
+    v->total = j->total;
+    v->cancel_requested = atomic_load(&j->cancel);
+    if (j->result) {
+        atomic_fetch_add(&j->result->refs, 1);
+        v->result = j->result;
+    }
+    if (j->state == RID_JOB_FAILED || j->state == RID_JOB_CANCELLED)
+        v->problem = j->problem;
+    pthread_mutex_unlock(&e->mu);
+}
+
+/* Cancels j (mu held): drops its undispatched cases. Returns 1 if the job is now complete
+ * and the caller must finalise it (with a reference of its own). */
+static int cancel_locked(rid_jobs *e, rid_job *j, int shutdown)
+{
+    if (rid_job_state_final(j->state))
+        return 0;
+    if (!atomic_load(&j->cancel)) {
+        atomic_store(&j->cancel, 1);
+        j->cancel_shutdown = shutdown;
+    }
+    if (!j->in_queue)
+        return 0; /* a worker running one of its cases finalises it */
+    size_t skipped = j->total - j->next_case;
+    queue_remove(e, j);
+    e->queued_cases -= skipped;
+    j->next_case = j->total;
+    j->finished += skipped;
+    rid_job *q = j;
+    rid_job_unref(e, &q); /* the queue's reference; the table or caller holds another */
+    return j->finished == j->total;
+}
+
+rid_job_state rid_jobs_cancel(rid_jobs *e, rid_job *j)
+{
+    pthread_mutex_lock(&e->mu);
+    int complete = cancel_locked(e, j, 0);
+    rid_job_state st = j->state;
+    if (complete)
+        job_ref(j);
+    pthread_mutex_unlock(&e->mu);
+    if (complete) {
+        finalize(e, j);
+        return RID_JOB_CANCELLED;
+    }
+    return st;
+}
+
+int rid_jobs_draining(rid_jobs *e) { return atomic_load(&e->draining); }
+
+void rid_jobs_set_draining(rid_jobs *e) { atomic_store(&e->draining, 1); }
+
+/* Waits (mu held) until no job is active or the monotonic deadline passes. */
+static void wait_idle(rid_jobs *e, double deadline, int cuttable)
+{
+    while (e->active > 0 && rid_now() < deadline && !(cuttable && atomic_load(&e->drain_cut))) {
+        struct timespec ts = abs_time(deadline);
+        pthread_cond_timedwait(&e->idle_cv, &e->mu, &ts);
+    }
+}
+
+void rid_jobs_cut_drain(rid_jobs *e)
+{
+    atomic_store(&e->drain_cut, 1);
+    pthread_mutex_lock(&e->mu);
+    pthread_cond_broadcast(&e->idle_cv);
+    pthread_mutex_unlock(&e->mu);
+}
+
+int rid_jobs_drain(rid_jobs *e, double timeout_s)
+{
+    rid_jobs_set_draining(e);
+    pthread_mutex_lock(&e->mu);
+    wait_idle(e, rid_now() + timeout_s, 1);
+    if (e->active > 0) {
+        atomic_store(&e->abort_all, 1);
+        for (;;) { /* cancel what is still queued, one job at a time */
+            rid_job *j = e->qhead;
+            if (!j)
+                break;
+            int complete = cancel_locked(e, j, 1);
+            if (!complete)
+                continue;
+            job_ref(j);
+            pthread_mutex_unlock(&e->mu);
+            finalize(e, j);
+            pthread_mutex_lock(&e->mu);
+        }
+        /* running jobs: mark them cancelled-by-shutdown; their cases stop at the next check */
+        for (size_t b = 0; b < N_BUCKETS; b++)
+            for (rid_job *j = e->buckets[b]; j; j = j->hnext)
+                if (!rid_job_state_final(j->state) && !atomic_load(&j->cancel)) {
+                    j->cancel_shutdown = 1;
+                    atomic_store(&j->cancel, 1);
+                }
+        wait_idle(e, rid_now() + 10.0, 0);
+    }
+    int rc = e->active == 0 ? 0 : -1;
+    pthread_mutex_unlock(&e->mu);
+    return rc;
+}
+
+void rid_jobs_gauges(rid_jobs *e, rid_gauges *g)
+{
+    pthread_mutex_lock(&e->mu);
+    g->queue_depth = e->qlen;
+    g->queue_capacity = e->cfg.queue_capacity;
+    g->queued_cases = e->queued_cases;
+    g->workers = e->n_threads;
+    g->workers_busy = e->busy;
+    g->jobs_retained = e->n_listed;
+    g->retained_bytes = e->finished_bytes;
+    g->waiters = e->n_waiters;
+    pthread_mutex_unlock(&e->mu);
+    g->draining = atomic_load(&e->draining);
+}

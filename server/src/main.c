@@ -1,0 +1,111 @@
+/* main.c — railimpactd: configuration, signal handling and the shutdown sequence.
+ *
+ * SIGTERM/SIGINT are blocked before any thread starts (threads inherit the mask) and
+ * taken with sigwait() here. Shutdown: flag draining (readyz 503, new jobs 503) while
+ * still answering status requests; give accepted jobs --drain-timeout-s, then cancel the
+ * rest; release every suspended request; stop accepting, let open connections finish
+ * (bounded), stop MHD, join the workers, exit 0. A second signal during the drain skips
+ * the rest of the drain time. */
+#include <pthread.h>
+#include <signal.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jansson.h>
+
+#include "config.h"
+#include "http.h"
+#include "jobs.h"
+
+static int block_signals(sigset_t *set)
+{
+    sigemptyset(set);
+    sigaddset(set, SIGTERM);
+    sigaddset(set, SIGINT);
+    signal(SIGPIPE, SIG_IGN);
+    return pthread_sigmask(SIG_BLOCK, set, NULL);
+}
+
+static void print_listening(const rid_config *cfg, unsigned port)
+{
+    int v6 = strchr(cfg->listen, ':') != NULL && cfg->listen[0] != '[';
+    printf("listening on %s%s%s:%u\n", v6 ? "[" : "", cfg->listen, v6 ? "]" : "", port);
+    fflush(stdout);
+}
+
+/* Drains in a helper thread so that a second signal can cut the drain time short. */
+typedef struct drain_arg {
+    rid_jobs *jobs;
+    double timeout_s;
+    int rc;
+    atomic_int finished;
+} drain_arg;
+
+static void *drain_main(void *p)
+{
+    drain_arg *a = p;
+    a->rc = rid_jobs_drain(a->jobs, a->timeout_s);
+    atomic_store(&a->finished, 1);
+    return NULL;
+}
+
+static void drain(rid_jobs *jobs, double timeout_s, const sigset_t *set)
+{
+    drain_arg a = {jobs, timeout_s, 0, 0};
+    pthread_t t;
+    rid_jobs_set_draining(jobs);
+    if (pthread_create(&t, NULL, drain_main, &a) != 0) {
+        a.rc = rid_jobs_drain(jobs, timeout_s);
+    } else {
+        const struct timespec tick = {0, 100 * 1000 * 1000};
+        while (!atomic_load(&a.finished))
+            if (sigtimedwait(set, NULL, &tick) > 0) {
+                fprintf(stderr, "railimpactd: second signal, cancelling the remaining jobs\n");
+                rid_jobs_cut_drain(jobs);
+            }
+        pthread_join(t, NULL);
+    }
+    if (a.rc != 0)
+        fprintf(stderr, "railimpactd: some cases ignored the stop request\n");
+}
+
+int main(int argc, char **argv)
+{
+    rid_config cfg;
+    int rc = rid_config_load(&cfg, argc, argv);
+    if (rc != 0)
+        return rc > 0 ? 0 : 2;
+    sigset_t set;
+    if (block_signals(&set) != 0)
+        return 1;
+    json_object_seed(0);
+
+    rid_jobs_config jc = {cfg.workers,        cfg.queue_capacity, cfg.retain_count,
+                          cfg.retain_seconds, cfg.retain_bytes,   cfg.job_deadline_s};
+    rid_jobs *jobs = rid_jobs_new(&jc);
+    if (!jobs)
+        return 1;
+    unsigned port = 0;
+    rid_http *http = rid_http_start(&cfg, jobs, &port);
+    if (!http) {
+        rid_jobs_free(&jobs);
+        return 1;
+    }
+    print_listening(&cfg, port);
+    fprintf(stderr, "railimpactd %s: %u workers, queue %u, max body %zu bytes%s\n", RI_VERSION,
+            cfg.workers, cfg.queue_capacity, cfg.max_body_bytes,
+            cfg.token[0] ? ", bearer token required" : "");
+
+    int sig = 0;
+    while (sigwait(&set, &sig) != 0) {
+    }
+    fprintf(stderr, "railimpactd: signal %d, draining (up to %g s)\n", sig, cfg.drain_timeout_s);
+    drain(jobs, cfg.drain_timeout_s, &set);
+    rid_jobs_release_waiters(jobs);
+    rid_http_stop(&http, 2.0);
+    rid_jobs_free(&jobs);
+    fprintf(stderr, "railimpactd: stopped\n");
+    return 0;
+}

@@ -1,0 +1,196 @@
+/* respond.c — every response goes through rid_respond(): it adds Content-Type, the CORS
+ * headers (on errors too, or browsers hide the body), records the request in the metrics
+ * and marks the request answered. Problems are RFC 9457 application/problem+json built by
+ * the API layer's ri_api_problem_json so the CLI and the server speak one error format. */
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "http_internal.h"
+
+static void add_cors(struct MHD_Response *resp, const rid_req *r)
+{
+    if (!r->origin[0])
+        return;
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_ACCESS_CONTROL_ALLOW_ORIGIN, r->origin);
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, "Origin");
+    MHD_add_response_header(resp, "Access-Control-Expose-Headers",
+                            "Location, Retry-After, X-Tables, WWW-Authenticate");
+}
+
+static enum MHD_Result respond_v(rid_req *r, unsigned status, const char *ctype, char *body,
+                                 size_t len, enum MHD_ResponseMemoryMode mode, va_list ap)
+{
+    struct MHD_Response *resp = MHD_create_response_from_buffer(len, body, mode);
+    if (!resp) {
+        if (mode == MHD_RESPMEM_MUST_FREE)
+            free(body);
+        return MHD_NO;
+    }
+    if (ctype)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, ctype);
+    for (;;) {
+        const char *name = va_arg(ap, const char *);
+        if (!name)
+            break;
+        const char *value = va_arg(ap, const char *);
+        if (value)
+            MHD_add_response_header(resp, name, value);
+    }
+    add_cors(resp, r);
+    MHD_add_response_header(resp, "Cache-Control", "no-store");
+    enum MHD_Result ret = MHD_queue_response(r->c, status, resp);
+    MHD_destroy_response(resp);
+    if (ret == MHD_YES) {
+        r->phase = PH_RESPONDED;
+        rid_metrics_request(r->route, status);
+    }
+    return ret;
+}
+
+enum MHD_Result rid_respond(rid_req *r, unsigned status, const char *ctype, char *body,
+                            size_t len, enum MHD_ResponseMemoryMode mode, ...)
+{
+    va_list ap;
+    va_start(ap, mode);
+    enum MHD_Result ret = respond_v(r, status, ctype, body, len, mode, ap);
+    va_end(ap);
+    return ret;
+}
+
+static char *dump(json_t *v, size_t *len)
+{
+    char *s = v ? ri_api_dumps(v) : NULL;
+    json_decref(v);
+    *len = s ? strlen(s) : 0;
+    return s;
+}
+
+enum MHD_Result rid_respond_json(rid_req *r, unsigned status, json_t *v, ...)
+{
+    size_t len;
+    char *s = dump(v, &len);
+    if (!s)
+        return rid_problem(r, 500, "Internal error", "", "out of memory");
+    va_list ap;
+    va_start(ap, v);
+    enum MHD_Result ret =
+        respond_v(r, status, "application/json", s, len, MHD_RESPMEM_MUST_FREE, ap);
+    va_end(ap);
+    return ret;
+}
+
+static const char *const plain_500 =
+    "{\"type\":\"about:blank\",\"title\":\"Internal error\",\"status\":500}";
+
+static enum MHD_Result problem_send(rid_req *r, const ri_api_problem *pb, const char *h1,
+                                    const char *v1, const char *h2, const char *v2)
+{
+    size_t len;
+    char *s = dump(ri_api_problem_json(pb), &len);
+    if (!s)
+        return rid_respond(r, 500, "application/problem+json", (char *)plain_500,
+                           strlen(plain_500), MHD_RESPMEM_PERSISTENT, NULL);
+    unsigned status = pb->status >= 400 && pb->status <= 599 ? (unsigned)pb->status : 500;
+    return rid_respond(r, status, "application/problem+json", s, len, MHD_RESPMEM_MUST_FREE,
+                       h1, v1, h2, v2, NULL);
+}
+
+static void fill_problem(ri_api_problem *pb, unsigned status, const char *title,
+                         const char *pointer, const char *fmt, va_list ap)
+{
+    memset(pb, 0, sizeof *pb);
+    pb->status = (int)status;
+    snprintf(pb->title, sizeof pb->title, "%s", title);
+    snprintf(pb->pointer, sizeof pb->pointer, "%s", pointer ? pointer : "");
+    vsnprintf(pb->detail, sizeof pb->detail, fmt, ap);
+}
+
+enum MHD_Result rid_problem(rid_req *r, unsigned status, const char *title,
+                            const char *pointer, const char *fmt, ...)
+{
+    ri_api_problem pb;
+    va_list ap;
+    va_start(ap, fmt);
+    fill_problem(&pb, status, title, pointer, fmt, ap);
+    va_end(ap);
+    const char *h = NULL, *v = NULL;
+    char allow[64];
+    if (status == 405) {
+        rid_allow_string(r->allowed, allow, sizeof allow);
+        h = MHD_HTTP_HEADER_ALLOW;
+        v = allow;
+    } else if (status == 401) {
+        h = MHD_HTTP_HEADER_WWW_AUTHENTICATE;
+        v = "Bearer realm=\"railimpactd\"";
+    }
+    return problem_send(r, &pb, h, v, NULL, NULL);
+}
+
+enum MHD_Result rid_problem_pb(rid_req *r, const ri_api_problem *pb)
+{
+    return problem_send(r, pb, NULL, NULL, NULL, NULL);
+}
+
+enum MHD_Result rid_respond_503(rid_req *r, int draining)
+{
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    pb.status = 503;
+    snprintf(pb.title, sizeof pb.title, "Service Unavailable");
+    snprintf(pb.detail, sizeof pb.detail, "%s",
+             draining ? "the server is shutting down; retry on another instance"
+                      : "the job queue is full; retry later");
+    return problem_send(r, &pb, MHD_HTTP_HEADER_RETRY_AFTER, draining ? "5" : "1", NULL, NULL);
+}
+
+int rid_origin_allowed(const rid_config *cfg, const char *origin)
+{
+    if (!origin || !*origin)
+        return 0;
+    for (size_t i = 0; i < cfg->n_origins; i++)
+        if (strcmp(cfg->origins[i], "*") == 0 || strcasecmp(cfg->origins[i], origin) == 0)
+            return 1;
+    return 0;
+}
+
+/* Constant time in the content of the token: every byte of the expected token is
+ * compared whatever the first mismatch; only its length can leak. */
+int rid_token_ok(const rid_config *cfg, const char *authorization)
+{
+    if (!cfg->token[0])
+        return 1;
+    if (!authorization || strncasecmp(authorization, "Bearer ", 7) != 0)
+        return 0;
+    const char *got = authorization + 7;
+    while (*got == ' ')
+        got++;
+    size_t n_want = strlen(cfg->token), n_got = strlen(got);
+    unsigned char diff = n_got != n_want;
+    for (size_t i = 0; i < n_want; i++)
+        diff |= (unsigned char)(cfg->token[i] ^ (i < n_got ? got[i] : 0));
+    return diff == 0;
+}
+
+void rid_allow_string(unsigned methods, char *out, size_t n)
+{
+    static const struct {
+        unsigned m;
+        const char *name;
+    } names[] = {{RID_M_GET, "GET"},
+                 {RID_M_HEAD, "HEAD"},
+                 {RID_M_POST, "POST"},
+                 {RID_M_DELETE, "DELETE"},
+                 {RID_M_OPTIONS, "OPTIONS"}};
+    size_t k = 0;
+    out[0] = '\0';
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (methods & names[i].m) {
+            int w = snprintf(out + k, n - k, "%s%s", k ? ", " : "", names[i].name);
+            if (w < 0 || (size_t)w >= n - k)
+                break;
+            k += (size_t)w;
+        }
+}

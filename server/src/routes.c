@@ -1,0 +1,443 @@
+/* routes.c — the endpoints. One table maps paths to routes and allowed methods; the
+ * generic checks (CORS preflight, bearer token, 404, 405, content type, body size,
+ * draining) run in one place before a route's handler. */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "csv.h"
+#include "http_internal.h"
+#include "openapi.h"
+#include "presets.h"
+#include "statics.h"
+#include "strbuf.h"
+
+#define PREDICTIONS "/v1/predictions"
+#define MAX_WAIT_S 30.0
+
+typedef enum MHD_Result (*route_fn)(rid_req *r);
+
+static enum MHD_Result h_submit(rid_req *r);
+static enum MHD_Result h_predict(rid_req *r);
+static enum MHD_Result h_job(rid_req *r);
+static enum MHD_Result h_presets(rid_req *r);
+static enum MHD_Result h_openapi(rid_req *r);
+static enum MHD_Result h_healthz(rid_req *r);
+static enum MHD_Result h_readyz(rid_req *r);
+static enum MHD_Result h_metrics(rid_req *r);
+static enum MHD_Result h_static(rid_req *r);
+
+#define M_READ (RID_M_GET | RID_M_HEAD | RID_M_OPTIONS)
+
+static const struct route_def {
+    const char *path;
+    rid_route id;
+    unsigned methods;
+    int needs_token;
+    route_fn fn;
+} routes[] = {
+    {PREDICTIONS, RID_ROUTE_PREDICTIONS, RID_M_POST | RID_M_OPTIONS, 1, h_submit},
+    {"/v1/predict", RID_ROUTE_PREDICT, RID_M_POST | RID_M_OPTIONS, 1, h_predict},
+    {"/v1/presets", RID_ROUTE_PRESETS, M_READ, 1, h_presets},
+    {"/openapi.json", RID_ROUTE_OPENAPI, M_READ, 1, h_openapi},
+    {"/healthz", RID_ROUTE_HEALTHZ, M_READ, 0, h_healthz},
+    {"/readyz", RID_ROUTE_READYZ, M_READ, 1, h_readyz},
+    {"/metrics", RID_ROUTE_METRICS, M_READ, 1, h_metrics},
+};
+#define N_ROUTES (sizeof routes / sizeof routes[0])
+
+static const struct route_def job_route = {PREDICTIONS "/{id}", RID_ROUTE_PREDICTION,
+                                           M_READ | RID_M_DELETE, 1, h_job};
+static const struct route_def static_route = {"/", RID_ROUTE_STATIC, M_READ, 0, h_static};
+static const struct route_def other_route = {"", RID_ROUTE_OTHER, 0, 1, NULL};
+
+static const struct route_def *route_of(const rid_req *r)
+{
+    if (r->route == RID_ROUTE_PREDICTION)
+        return &job_route;
+    if (r->route == RID_ROUTE_STATIC)
+        return &static_route;
+    for (size_t i = 0; i < N_ROUTES; i++)
+        if (routes[i].id == r->route)
+            return &routes[i];
+    return &other_route;
+}
+
+void rid_route_classify(rid_req *r)
+{
+    const char *u = r->url;
+    r->route = RID_ROUTE_OTHER;
+    for (size_t i = 0; i < N_ROUTES; i++)
+        if (strcmp(u, routes[i].path) == 0)
+            r->route = routes[i].id;
+    size_t n = strlen(PREDICTIONS "/");
+    if (r->route == RID_ROUTE_OTHER && strncmp(u, PREDICTIONS "/", n) == 0 && u[n] &&
+        strlen(u + n) < sizeof r->id && !strchr(u + n, '/')) {
+        r->route = RID_ROUTE_PREDICTION;
+        snprintf(r->id, sizeof r->id, "%s", u + n);
+    }
+    if (r->route == RID_ROUTE_OTHER && strncmp(u, "/v1/", 4) != 0 && rid_statics_enabled(r->h))
+        r->route = RID_ROUTE_STATIC;
+    if (r->route == RID_ROUTE_OTHER && strcmp(u, "/") == 0)
+        r->route = RID_ROUTE_STATIC; /* index document without --static-dir */
+    r->allowed = route_of(r)->methods;
+}
+
+static const char *header(const rid_req *r, const char *name)
+{
+    return MHD_lookup_connection_value(r->c, MHD_HEADER_KIND, name);
+}
+
+static int is_json_type(const char *ct)
+{
+    if (!ct)
+        return 0;
+    while (*ct == ' ')
+        ct++;
+    size_t n = strlen("application/json");
+    return strncasecmp(ct, "application/json", n) == 0 &&
+           (ct[n] == '\0' || ct[n] == ';' || ct[n] == ' ');
+}
+
+static int wants_csv(const rid_req *r)
+{
+    const char *a = header(r, MHD_HTTP_HEADER_ACCEPT);
+    return a && strstr(a, "text/csv") && !strstr(a, "application/json");
+}
+
+/* CORS preflight, or a plain OPTIONS: 204 with Allow (and the CORS grants). */
+static enum MHD_Result h_options(rid_req *r)
+{
+    char allow[64];
+    rid_allow_string(r->allowed, allow, sizeof allow);
+    const char *origin = header(r, "Origin");
+    const char *req_method = header(r, "Access-Control-Request-Method");
+    if (origin && req_method && !r->origin[0])
+        return rid_problem(r, 403, "Forbidden", "", "origin %.200s is not allowed (--cors-origin)",
+                           origin);
+    if (!r->origin[0] || !req_method)
+        return rid_respond(r, 204, NULL, (char *)"", 0, MHD_RESPMEM_PERSISTENT,
+                           MHD_HTTP_HEADER_ALLOW, allow, NULL);
+    return rid_respond(r, 204, NULL, (char *)"", 0, MHD_RESPMEM_PERSISTENT,
+                       MHD_HTTP_HEADER_ALLOW, allow, "Access-Control-Allow-Methods", allow,
+                       "Access-Control-Allow-Headers", "Authorization, Content-Type, Accept",
+                       "Access-Control-Max-Age", "600", NULL);
+}
+
+/* The checks every request passes, on the first call (body requests) or the final one.
+ * Returns 1 and queues the refusal in *ret when the request stops here. */
+static int generic_checks(rid_req *r, enum MHD_Result *ret, int with_body)
+{
+    const struct route_def *rt = route_of(r);
+    if (r->method == RID_M_OPTIONS && rt->methods) {
+        *ret = h_options(r);
+        return 1;
+    }
+    if (rt->needs_token && !rid_token_ok(r->h->cfg, header(r, MHD_HTTP_HEADER_AUTHORIZATION))) {
+        *ret = rid_problem(r, 401, "Unauthorized", "",
+                           "a valid Authorization: Bearer <token> header is required");
+        return 1;
+    }
+    if (!rt->methods) {
+        *ret = rid_problem(r, 404, "Not Found", "", "no resource at %.200s", r->url);
+        return 1;
+    }
+    if (!(rt->methods & r->method)) {
+        *ret = rid_problem(r, 405, "Method Not Allowed", "", "%.200s does not accept this method",
+                           rt->path);
+        return 1;
+    }
+    if (r->method != RID_M_POST)
+        return 0;
+    if (!is_json_type(header(r, MHD_HTTP_HEADER_CONTENT_TYPE))) {
+        *ret = rid_problem(r, 415, "Unsupported Media Type", "",
+                           "the body must be sent as Content-Type: application/json");
+        return 1;
+    }
+    const char *cl = header(r, MHD_HTTP_HEADER_CONTENT_LENGTH);
+    if ((cl && strtoull(cl, NULL, 10) > r->h->cfg->max_body_bytes) || r->too_big) {
+        *ret = rid_problem(r, 413, "Content Too Large", "",
+                           "the body exceeds --max-body-bytes = %zu bytes",
+                           r->h->cfg->max_body_bytes);
+        return 1;
+    }
+    if (with_body && rid_jobs_draining(r->h->jobs)) {
+        *ret = rid_respond_503(r, 1);
+        return 1;
+    }
+    return 0;
+}
+
+enum MHD_Result rid_route_precheck(rid_req *r, int *refused)
+{
+    enum MHD_Result ret = MHD_YES;
+    *refused = generic_checks(r, &ret, 1);
+    return ret;
+}
+
+enum MHD_Result rid_route_dispatch(rid_req *r)
+{
+    enum MHD_Result ret = MHD_YES;
+    if (generic_checks(r, &ret, 0))
+        return ret;
+    return route_of(r)->fn(r);
+}
+
+/* ---- job bodies --------------------------------------------------------------------- */
+
+static void put_problem(rid_strbuf *b, const ri_api_problem *pb)
+{
+    json_t *p = ri_api_problem_json(pb);
+    char *s = p ? ri_api_dumps(p) : NULL;
+    json_decref(p);
+    sb_puts(b, s ? s : "null");
+    free(s);
+}
+
+/* {"id","status","progress":{done,total}[,"cancel_requested"][,"result"|"error"]}; the
+ * stored result bytes are spliced in as they are (no re-serialisation). */
+static char *status_body(const rid_job *j, const rid_job_view *v, size_t *len)
+{
+    rid_strbuf b = {0};
+    sb_printf(&b, "{\"id\":\"%s\",\"status\":\"%s\",\"progress\":{\"done\":%zu,\"total\":%zu}",
+              rid_job_id(j), rid_job_state_name(v->state), v->done, v->total);
+    if (v->cancel_requested && !rid_job_state_final(v->state))
+        sb_puts(&b, ",\"cancel_requested\":true");
+    if (v->result) {
+        sb_puts(&b, ",\"result\":");
+        sb_append(&b, v->result->data, v->result->len);
+    } else if (v->state == RID_JOB_FAILED || v->state == RID_JOB_CANCELLED) {
+        sb_puts(&b, ",\"error\":");
+        put_problem(&b, &v->problem);
+    }
+    sb_puts(&b, "}");
+    return sb_take(&b, len);
+}
+
+static enum MHD_Result send_csv(rid_req *r, const rid_blob *result)
+{
+    const char *table = MHD_lookup_connection_value(r->c, MHD_GET_ARGUMENT_KIND, "table");
+    json_error_t jerr;
+    json_t *doc = json_loadb(result->data, result->len, 0, &jerr);
+    char tables[512];
+    size_t len = 0;
+    char *csv = doc ? rid_csv_render(doc, table ? table : "scalars", &len, tables, sizeof tables)
+                    : NULL;
+    json_decref(doc);
+    if (!csv)
+        return rid_problem(r, 404, "Not Found", "/table",
+                           "no CSV table '%.100s'; available: %s", table ? table : "scalars",
+                           tables);
+    return rid_respond(r, 200, "text/csv; charset=utf-8", csv, len, MHD_RESPMEM_MUST_FREE,
+                       "X-Tables", tables, NULL);
+}
+
+static enum MHD_Result send_status(rid_req *r, rid_job *j, unsigned status, int with_location)
+{
+    rid_job_view v;
+    rid_job_view_get(r->h->jobs, j, &v);
+    enum MHD_Result ret;
+    if (r->csv && v.result) {
+        ret = send_csv(r, v.result);
+    } else if (r->csv && !rid_job_state_final(v.state)) {
+        ret = rid_problem(r, 409, "Conflict", "",
+                          "the job is %s: a CSV result exists only when it is done",
+                          rid_job_state_name(v.state));
+    } else {
+        size_t len;
+        char *s = status_body(j, &v, &len);
+        char loc[80];
+        snprintf(loc, sizeof loc, PREDICTIONS "/%s", rid_job_id(j));
+        ret = s ? rid_respond(r, status, "application/json", s, len, MHD_RESPMEM_MUST_FREE,
+                              with_location ? MHD_HTTP_HEADER_LOCATION : NULL, loc, NULL)
+                : rid_problem(r, 500, "Internal error", "", "out of memory");
+    }
+    rid_blob_unref(&v.result);
+    return ret;
+}
+
+/* The synchronous answer: exactly the bytes the CLI prints for the same request. */
+static enum MHD_Result send_sync(rid_req *r)
+{
+    rid_job_view v;
+    rid_job_view_get(r->h->jobs, r->job, &v);
+    enum MHD_Result ret;
+    if (v.result && r->csv) {
+        ret = send_csv(r, v.result);
+    } else if (v.result) {
+        char *copy = malloc(v.result->len + 1);
+        if (copy)
+            memcpy(copy, v.result->data, v.result->len + 1);
+        ret = copy ? rid_respond(r, 200, "application/json", copy, v.result->len,
+                                 MHD_RESPMEM_MUST_FREE, NULL)
+                   : rid_problem(r, 500, "Internal error", "", "out of memory");
+    } else if (rid_job_state_final(v.state)) {
+        ret = rid_problem_pb(r, &v.problem);
+    } else { /* the wait ended without a result: shutdown or the safety timeout */
+        rid_jobs_cancel(r->h->jobs, r->job);
+        ret = rid_jobs_draining(r->h->jobs)
+                  ? rid_respond_503(r, 1)
+                  : rid_problem(r, 503, "Service Unavailable", "",
+                                "the computation did not finish in time");
+    }
+    rid_blob_unref(&v.result);
+    return ret;
+}
+
+static void wake(void *ctx) { MHD_resume_connection(ctx); }
+
+/* Suspends the connection and waits for r->job; 1 if the wait was registered (answer on
+ * resume), 0 if the job is already final (answer now). */
+static int start_wait(rid_req *r, double timeout_s)
+{
+    MHD_suspend_connection(r->c);
+    r->phase = PH_WAITING;
+    if (rid_jobs_wait(r->h->jobs, &r->waiter, r->job, timeout_s, wake, r->c) == 0)
+        return 1;
+    MHD_resume_connection(r->c); /* resumed at once; the handler runs again */
+    return 1;
+}
+
+enum MHD_Result rid_route_resumed(rid_req *r)
+{
+    if (r->sync)
+        return send_sync(r);
+    return send_status(r, r->job, 200, 0);
+}
+
+static enum MHD_Result parse_and_submit(rid_req *r, int listed, size_t max_cases)
+{
+    ri_request *rq = NULL;
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    if (ri_api_parse(r->body ? r->body : "", r->len, &rq, &pb) != 0)
+        return rid_problem_pb(r, &pb);
+    size_t n = ri_request_case_count(rq);
+    if (n > max_cases) {
+        ri_request_free(&rq);
+        if (!listed)
+            return rid_problem(r, 422, "Too many cases", "",
+                               "POST /v1/predict computes at most %zu cases (this request has "
+                               "%zu); use POST /v1/predictions",
+                               max_cases, n);
+        return rid_problem(r, 422, "Too many cases", "",
+                           "a job may have at most %zu cases (this request has %zu)", max_cases,
+                           n);
+    }
+    switch (rid_jobs_submit(r->h->jobs, rq, listed, &r->job)) {
+    case RID_SUBMIT_OK:
+        return MHD_YES;
+    case RID_SUBMIT_FULL:
+        return rid_respond_503(r, 0);
+    case RID_SUBMIT_DRAINING:
+        return rid_respond_503(r, 1);
+    default:
+        return rid_problem(r, 500, "Internal error", "", "out of memory");
+    }
+}
+
+static enum MHD_Result h_submit(rid_req *r)
+{
+    enum MHD_Result ret = parse_and_submit(r, 1, r->h->cfg->max_cases);
+    if (!r->job)
+        return ret;
+    return send_status(r, r->job, 202, 1);
+}
+
+static enum MHD_Result h_predict(rid_req *r)
+{
+    r->sync = 1;
+    r->csv = wants_csv(r);
+    enum MHD_Result ret = parse_and_submit(r, 0, r->h->cfg->sync_max_cases);
+    if (!r->job)
+        return ret;
+    start_wait(r, 2 * r->h->cfg->job_deadline_s + 60.0);
+    return MHD_YES;
+}
+
+static int parse_wait(rid_req *r, double *wait_s)
+{
+    const char *w = MHD_lookup_connection_value(r->c, MHD_GET_ARGUMENT_KIND, "wait_s");
+    *wait_s = 0;
+    if (!w)
+        return 0;
+    char *end;
+    errno = 0;
+    *wait_s = strtod(w, &end);
+    return (end == w || *end || errno || !(*wait_s >= 0 && *wait_s <= MAX_WAIT_S)) ? -1 : 0;
+}
+
+static enum MHD_Result h_job(rid_req *r)
+{
+    double wait_s;
+    if (r->method != RID_M_DELETE && parse_wait(r, &wait_s) != 0)
+        return rid_problem(r, 422, "Invalid request", "/wait_s",
+                           "wait_s must be a number of seconds in [0, %g]", MAX_WAIT_S);
+    r->job = rid_jobs_find(r->h->jobs, r->id);
+    if (!r->job)
+        return rid_problem(r, 404, "Not Found", "",
+                           "no job %.40s (unknown, or expired under the retention limits)",
+                           r->id);
+    r->csv = wants_csv(r);
+    if (r->method == RID_M_DELETE) {
+        rid_job_state st = rid_jobs_cancel(r->h->jobs, r->job);
+        if (st == RID_JOB_DONE || st == RID_JOB_FAILED)
+            return rid_problem(r, 409, "Conflict", "", "the job is already %s",
+                               rid_job_state_name(st));
+        r->csv = 0;
+        return send_status(r, r->job, st == RID_JOB_CANCELLED ? 200 : 202, 0);
+    }
+    if (wait_s > 0 && start_wait(r, wait_s))
+        return MHD_YES;
+    return send_status(r, r->job, 200, 0);
+}
+
+/* ---- small documents --------------------------------------------------------------- */
+
+static enum MHD_Result h_presets(rid_req *r)
+{
+    return rid_respond_json(r, 200, rid_presets_json(), NULL);
+}
+
+static enum MHD_Result h_openapi(rid_req *r)
+{
+    return rid_respond(r, 200, "application/json", (char *)rid_openapi_json,
+                       rid_openapi_json_len, MHD_RESPMEM_PERSISTENT, NULL);
+}
+
+static enum MHD_Result h_healthz(rid_req *r)
+{
+    static const char ok[] = "{\"status\":\"ok\"}";
+    return rid_respond(r, 200, "application/json", (char *)ok, sizeof ok - 1,
+                       MHD_RESPMEM_PERSISTENT, NULL);
+}
+
+static enum MHD_Result h_readyz(rid_req *r)
+{
+    static const char ok[] = "{\"status\":\"ready\"}";
+    if (rid_jobs_draining(r->h->jobs))
+        return rid_respond_503(r, 1);
+    return rid_respond(r, 200, "application/json", (char *)ok, sizeof ok - 1,
+                       MHD_RESPMEM_PERSISTENT, NULL);
+}
+
+static enum MHD_Result h_metrics(rid_req *r)
+{
+    rid_gauges g;
+    rid_strbuf b = {0};
+    rid_jobs_gauges(r->h->jobs, &g);
+    rid_metrics_render(&b, &g);
+    size_t len;
+    char *s = sb_take(&b, &len);
+    if (!s)
+        return rid_problem(r, 500, "Internal error", "", "out of memory");
+    return rid_respond(r, 200, "text/plain; version=0.0.4; charset=utf-8", s, len,
+                       MHD_RESPMEM_MUST_FREE, NULL);
+}
+
+static enum MHD_Result h_static(rid_req *r)
+{
+    return rid_statics_serve(r);
+}
