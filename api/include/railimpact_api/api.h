@@ -20,14 +20,15 @@ extern "C" {
 
 /* An RFC 9457 problem: status 400 (malformed JSON), 422 (invalid values), 500, ... */
 typedef struct ri_api_problem {
-    int status;          /* HTTP status it maps to */
-    char title[96];      /* short, fixed per kind: "Invalid request", "Malformed JSON" */
-    char detail[512];    /* what is wrong, with the value */
-    char pointer[256];   /* JSON path of the field, e.g. "/vehicle/speed_kmh" ("" if none) */
-    int line, column;    /* for malformed JSON (1-based), 0 otherwise */
+    int status;        /* HTTP status it maps to */
+    char title[96];    /* short, fixed per kind: "Invalid request", "Malformed JSON" */
+    char detail[512];  /* what is wrong, with the value */
+    char pointer[256]; /* JSON path of the field, e.g. "/vehicle/speed_kmh" ("" if none) */
+    int line, column;  /* for malformed JSON (1-based), 0 otherwise */
 } ri_api_problem;
 
-/* {"type": "about:blank" or a doc URL, "title", "status", "detail", "field", "line", "column"}. */
+/* {"type": "about:blank" or a doc URL, "title", "status", "detail", "field", "line", "column"}.
+ */
 json_t *ri_api_problem_json(const ri_api_problem *pb);
 
 typedef struct ri_request ri_request; /* opaque, immutable after parse; shareable */
@@ -57,6 +58,10 @@ json_t *ri_api_response(const ri_request *rq, json_t *cases);
 
 /* Whole request → response in one call (the CLI uses this). NULL on failure (*pb). */
 json_t *ri_api_predict(const char *body, size_t len, ri_api_problem *pb);
+
+/* Process exit status for a failure, shared by the CLI and the tests: 2 for an invalid
+ * request (status 400 or 422), 1 for a computation failure (any other status). */
+int ri_api_exit_code(const ri_api_problem *pb);
 
 /* Serialisation used by both CLI and server: compact, keys in insertion order,
  * reals with up to 10 significant digits. Caller frees with free(). */

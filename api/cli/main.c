@@ -1,0 +1,139 @@
+/* railimpact — command-line front end of the JSON contract.
+ *
+ *   railimpact predict [FILE]   request from FILE (or stdin) → response JSON on stdout
+ *   railimpact --help | --version
+ *
+ * Design: a thin shell over ri_api_predict() and ri_api_dumps(), so the CLI prints exactly
+ * what the server serves. Exit status: 0 success; 2 invalid request (the problem JSON on
+ * stderr, nothing on stdout); 1 computation failure (problem on stderr); 2 for bad usage. */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "railimpact_api/api.h"
+
+#ifndef RI_VERSION
+#define RI_VERSION "unknown"
+#endif
+
+#define MAX_REQUEST_BYTES (64u << 20)
+
+static void usage(FILE *to)
+{
+    fputs(
+        "usage: railimpact predict [FILE]\n"
+        "       railimpact --help | --version\n"
+        "\n"
+        "Reads a railimpact v1 request (JSON) from FILE, or from standard input when FILE is\n"
+        "absent or \"-\", predicts the wheel/rail impact at the rail joint it describes and\n"
+        "writes the response JSON to standard output.\n"
+        "\n"
+        "Exit status: 0 success; 1 computation failure; 2 invalid request or bad usage.\n"
+        "Errors are RFC 9457 problem JSON on standard error. See docs/api.md.\n",
+        to);
+}
+
+/* Reads all of f into a malloc'ed buffer; NULL on error (errno set, or EFBIG). */
+static char *read_all(FILE *f, size_t *len)
+{
+    size_t cap = 1 << 16, n = 0;
+    char *buf = malloc(cap);
+    while (buf) {
+        n += fread(buf + n, 1, cap - n, f);
+        if (ferror(f)) {
+            break;
+        }
+        if (n < cap) {
+            *len = n;
+            return buf;
+        }
+        if (cap >= MAX_REQUEST_BYTES) {
+            errno = EFBIG;
+            break;
+        }
+        char *nb = realloc(buf, cap * 2);
+        if (!nb) {
+            break;
+        }
+        buf = nb;
+        cap *= 2;
+    }
+    free(buf);
+    return NULL;
+}
+
+static void print_problem(const ri_api_problem *pb)
+{
+    json_t *j = ri_api_problem_json(pb);
+    char *s = j ? ri_api_dumps(j) : NULL;
+    if (s) {
+        fprintf(stderr, "%s\n", s);
+    } else {
+        fprintf(stderr, "railimpact: %s\n", pb->detail);
+    }
+    free(s);
+    json_decref(j);
+}
+
+/* A problem of our own (I/O, usage), printed like the library's. */
+static int fail(int status, const char *fmt, const char *arg)
+{
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    pb.status = status;
+    snprintf(pb.title, sizeof pb.title, "%s", status == 400 ? "Bad input" : "I/O error");
+    snprintf(pb.detail, sizeof pb.detail, fmt, arg);
+    print_problem(&pb);
+    return status >= 500 ? 1 : 2;
+}
+
+static int predict(const char *path)
+{
+    const int from_stdin = !path || strcmp(path, "-") == 0;
+    FILE *f = from_stdin ? stdin : fopen(path, "rb");
+    if (!f) {
+        return fail(400, "cannot open the request file: %s", strerror(errno));
+    }
+    size_t len = 0;
+    char *body = read_all(f, &len);
+    if (!from_stdin) {
+        fclose(f);
+    }
+    if (!body) {
+        return fail(400, "cannot read the request: %s", strerror(errno));
+    }
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    json_t *resp = ri_api_predict(body, len, &pb);
+    free(body);
+    if (!resp) {
+        print_problem(&pb);
+        return ri_api_exit_code(&pb);
+    }
+    char *s = ri_api_dumps(resp);
+    json_decref(resp);
+    if (!s) {
+        return fail(500, "%s", "out of memory serialising the response");
+    }
+    const int ok = fputs(s, stdout) >= 0 && fputc('\n', stdout) != EOF && fflush(stdout) == 0;
+    free(s);
+    return ok ? 0 : 1;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
+        usage(stdout);
+        return 0;
+    }
+    if (argc >= 2 && strcmp(argv[1], "--version") == 0) {
+        printf("railimpact %s (request contract v1)\n", RI_VERSION);
+        return 0;
+    }
+    if (argc >= 2 && argc <= 3 && strcmp(argv[1], "predict") == 0) {
+        return predict(argc == 3 ? argv[2] : NULL);
+    }
+    usage(stderr);
+    return 2;
+}

@@ -1,0 +1,190 @@
+/* problem.c — RFC 9457 problems, JSON pointers, checked JSON building, serialisation.
+ *
+ * Design: every error path of the JSON layer goes through ri_api_fail(), which fills a
+ * caller-owned ri_api_problem with a fixed title per status; the pointer is built with
+ * RFC 6901 escaping. JSON output goes through the ri_jb_* helpers, which check every
+ * jansson return and refuse non-finite numbers (jansson would silently drop the key). */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "api_internal.h"
+
+static const char *problem_title(int status)
+{
+    switch (status) {
+    case 400:
+        return "Malformed JSON";
+    case 422:
+        return "Invalid request";
+    case 503:
+        return "Computation cancelled";
+    default:
+        return "Computation failed";
+    }
+}
+
+int ri_api_fail(ri_api_problem *pb, int status, const char *pointer, const char *fmt, ...)
+{
+    if (!pb) {
+        return -1;
+    }
+    memset(pb, 0, sizeof *pb);
+    pb->status = status;
+    snprintf(pb->title, sizeof pb->title, "%s", problem_title(status));
+    snprintf(pb->pointer, sizeof pb->pointer, "%s", pointer ? pointer : "");
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(pb->detail, sizeof pb->detail, fmt, ap);
+    va_end(ap);
+    return -1;
+}
+
+json_t *ri_api_problem_json(const ri_api_problem *pb)
+{
+    if (!pb) {
+        return NULL;
+    }
+    json_t *o = json_object();
+    ri_jb b = {0};
+    if (!o) {
+        return NULL;
+    }
+    ri_jb_str(&b, o, "type", "about:blank");
+    ri_jb_str(&b, o, "title", pb->title);
+    ri_jb_int(&b, o, "status", pb->status);
+    ri_jb_str(&b, o, "detail", pb->detail);
+    if (pb->pointer[0] || pb->status == 422) {
+        ri_jb_str(&b, o, "field", pb->pointer);
+    }
+    if (pb->line > 0) {
+        ri_jb_int(&b, o, "line", pb->line);
+        ri_jb_int(&b, o, "column", pb->column);
+    }
+    if (b.failed) {
+        json_decref(o);
+        return NULL;
+    }
+    return o;
+}
+
+void ri_api_ptr_key(char *out, size_t n, const char *base, const char *key)
+{
+    size_t k = (size_t)snprintf(out, n, "%s/", base);
+    for (const char *c = key; *c && k + 3 < n; c++) {
+        if (*c == '~' || *c == '/') {
+            out[k++] = '~';
+            out[k++] = *c == '~' ? '0' : '1';
+        } else {
+            out[k++] = *c;
+        }
+    }
+    if (k < n) {
+        out[k] = '\0';
+    }
+}
+
+void ri_api_ptr_index(char *out, size_t n, const char *base, size_t i)
+{
+    snprintf(out, n, "%s/%zu", base, i);
+}
+
+void ri_jb_fail(ri_jb *b, int why, const char *key)
+{
+    if (!b->failed) {
+        b->failed = why;
+        snprintf(b->what, sizeof b->what, "%s", key ? key : "");
+    }
+}
+
+void ri_jb_set(ri_jb *b, json_t *obj, const char *key, json_t *val)
+{
+    if (b->failed || !obj) {
+        json_decref(val);
+        return;
+    }
+    if (!val || json_object_set_new(obj, key, val) != 0) {
+        ri_jb_fail(b, 1, key); /* set_new stole val even on failure */
+    }
+}
+
+void ri_jb_num(ri_jb *b, json_t *obj, const char *key, double v)
+{
+    if (b->failed) {
+        return;
+    }
+    if (!isfinite(v)) {
+        ri_jb_fail(b, 2, key);
+        return;
+    }
+    ri_jb_set(b, obj, key, json_real(v));
+}
+
+void ri_jb_int(ri_jb *b, json_t *obj, const char *key, long long v)
+{
+    if (!b->failed) {
+        ri_jb_set(b, obj, key, json_integer((json_int_t)v));
+    }
+}
+
+void ri_jb_bool(ri_jb *b, json_t *obj, const char *key, int v)
+{
+    if (!b->failed) {
+        ri_jb_set(b, obj, key, json_boolean(v));
+    }
+}
+
+void ri_jb_str(ri_jb *b, json_t *obj, const char *key, const char *s)
+{
+    if (!b->failed) {
+        ri_jb_set(b, obj, key, json_string(s));
+    }
+}
+
+json_t *ri_jb_object(ri_jb *b)
+{
+    json_t *o = b->failed ? NULL : json_object();
+    if (!o) {
+        ri_jb_fail(b, 1, "object");
+    }
+    return o;
+}
+
+json_t *ri_jb_array(ri_jb *b, const char *key, const double *x, size_t n, double scale,
+                    const unsigned char *skip)
+{
+    if (b->failed) {
+        return NULL;
+    }
+    json_t *a = json_array();
+    if (!a) {
+        ri_jb_fail(b, 1, key);
+        return NULL;
+    }
+    for (size_t i = 0; i < n; i++) {
+        json_t *v;
+        if (skip && skip[i]) {
+            v = json_null();
+        } else {
+            const double y = x[i] * scale;
+            if (!isfinite(y)) {
+                ri_jb_fail(b, 2, key);
+                json_decref(a);
+                return NULL;
+            }
+            v = json_real(y);
+        }
+        if (json_array_append_new(a, v) != 0) {
+            ri_jb_fail(b, 1, key);
+            json_decref(a);
+            return NULL;
+        }
+    }
+    return a;
+}
+
+char *ri_api_dumps(const json_t *v)
+{
+    return v ? json_dumps(v, JSON_COMPACT | JSON_REAL_PRECISION(10)) : NULL;
+}

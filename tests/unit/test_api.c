@@ -1,0 +1,500 @@
+/* test_api.c — the v1 request contract: validation errors name the field (JSON pointer)
+ * and the value, the resolved model has every default, units convert at the edge, the
+ * sweep grid is ordered as documented, problems serialise as RFC 9457. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "../../api/src/api_internal.h"
+#include "railimpact_api/api.h"
+
+#define FIG7_JOINT                                                                             \
+    "\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"height_difference_mm\": 1, "           \
+    "\"dip_depth_mm\": 10, \"dip_length_m\": 0.5}"
+
+/* Parses body; asserts failure with status and pointer; returns the problem. */
+static ri_api_problem expect_error(const char *body, int status, const char *pointer)
+{
+    ri_request *rq = (ri_request *)0x1;
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    const int rc = ri_api_parse(body, strlen(body), &rq, &pb);
+    print_message("%d %s at \"%s\": %s\n", pb.status, pb.title, pb.pointer, pb.detail);
+    assert_int_equal(rc, -1);
+    assert_null(rq);
+    assert_int_equal(pb.status, status);
+    assert_string_equal(pb.pointer, pointer);
+    assert_true(strlen(pb.detail) > 0);
+    return pb;
+}
+
+static ri_request *expect_ok(const char *body)
+{
+    ri_request *rq = NULL;
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    if (ri_api_parse(body, strlen(body), &rq, &pb) != 0) {
+        fail_msg("unexpected %d at \"%s\": %s", pb.status, pb.pointer, pb.detail);
+    }
+    assert_non_null(rq);
+    return rq;
+}
+
+static void test_missing_speed(void **state)
+{
+    (void)state;
+    ri_api_problem pb = expect_error("{" FIG7_JOINT ", \"vehicle\": {\"static_load_kn\": 100}}",
+                                     422, "/vehicle/speed_kmh");
+    assert_non_null(strstr(pb.detail, "speed_kmh"));
+    expect_error("{" FIG7_JOINT "}", 422, "/vehicle/speed_kmh");
+}
+
+static void test_negative_and_large_speed(void **state)
+{
+    (void)state;
+    ri_api_problem pb = expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": -80}}", 422,
+                                     "/vehicle/speed_kmh");
+    assert_non_null(strstr(pb.detail, "-80")); /* the value is in the message */
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 0}}", 422,
+                 "/vehicle/speed_kmh");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 500.5}}", 422,
+                 "/vehicle/speed_kmh");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speeds_kmh\": [20, 30, 40, -1]}}", 422,
+                 "/vehicle/speeds_kmh/3");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speeds_kmh\": []}}", 422,
+                 "/vehicle/speeds_kmh");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80, \"speeds_kmh\": [80]}}",
+                 422, "/vehicle/speeds_kmh");
+    /* so slow that the dipped stretch would take more than the time cap */
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speeds_kmh\": [80, 0.01]}}", 422,
+                 "/vehicle/speeds_kmh/1");
+}
+
+static void test_malformed_json(void **state)
+{
+    (void)state;
+    /* a NaN literal is not JSON: 400 with the position */
+    ri_api_problem pb =
+        expect_error("{" FIG7_JOINT ",\n \"vehicle\": {\"speed_kmh\": NaN}}", 400, "");
+    assert_int_equal(pb.line, 2);
+    assert_true(pb.column > 1);
+    assert_string_equal(pb.title, "Malformed JSON");
+    pb = expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80, \"speed_kmh\": 90}}",
+                      400, "");
+    assert_non_null(strstr(pb.detail, "duplicate"));
+    pb = expect_error("", 400, "");
+    assert_int_equal(pb.line, 1);
+    expect_error("{\"joint\": ", 400, "");
+    expect_error("[1, 2]", 422, "");
+}
+
+static void test_joint_errors(void **state)
+{
+    (void)state;
+    expect_error("{\"vehicle\": {\"speed_kmh\": 80}}", 422, "/joint");
+    expect_error("{\"joint\": {\"gap_mm\": 7}, \"vehicle\": {\"speed_kmh\": 80}}", 422,
+                 "/joint/type");
+    expect_error("{\"joint\": {\"type\": \"round\"}, \"vehicle\": {\"speed_kmh\": 80}}", 422,
+                 "/joint/type");
+    expect_error(
+        "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"height_difference_mm\": 1, "
+        "\"dip_length_m\": 0.5}, \"vehicle\": {\"speed_kmh\": 80}}",
+        422, "/joint/dip_depth_mm");
+    /* a dip deeper than sensible */
+    ri_api_problem pb = expect_error(
+        "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"height_difference_mm\": 1, "
+        "\"dip_depth_mm\": 45, \"dip_length_m\": 0.5}, \"vehicle\": {\"speed_kmh\": 80}}",
+        422, "/joint/dip_depth_mm");
+    assert_non_null(strstr(pb.detail, "45"));
+    expect_error("{\"joint\": {\"type\": \"flat\", \"gap_mm\": 7, \"height_difference_mm\": 1, "
+                 "\"dip_length_m\": 0.5}, \"vehicle\": {\"speed_kmh\": 80}}",
+                 422, "/joint/dip_length_m");
+    expect_error(
+        "{\"joint\": {\"type\": \"flat\", \"gap_mm\": -1, \"height_difference_mm\": 1}, "
+        "\"vehicle\": {\"speed_kmh\": 80}}",
+        422, "/joint/gap_mm");
+    expect_error("{\"joint\": {\"type\": \"flat\", \"gap_mm\": 7, \"height_difference_mm\": 1, "
+                 "\"profile\": {}}, \"vehicle\": {\"speed_kmh\": 80}}",
+                 422, "/joint/profile");
+}
+
+#define PROFILE(X, Y)                                                                          \
+    "{\"joint\": {\"type\": \"profile\", \"gap_mm\": 7, \"profile\": {\"x_m\": " X             \
+    ", \"dip_mm\": " Y "}}, \"vehicle\": {\"speed_kmh\": 80}}"
+
+static void test_profile_errors(void **state)
+{
+    (void)state;
+    expect_error(PROFILE("[-0.5, -0.1, -0.2, 0.1, 0.5]", "[0, 5, 4, 4, 0]"), 422,
+                 "/joint/profile/x_m/2");
+    expect_error(PROFILE("[-0.5, 0.5]", "[0, 0]"), 422, "/joint/profile/x_m");
+    expect_error(PROFILE("[-0.5, -0.1, 0.1, 0.5]", "[0, 5, 4]"), 422, "/joint/profile/dip_mm");
+    expect_error(PROFILE("[-0.5, -0.001, 0.1, 0.5]", "[0, 5, 4, 0]"), 422,
+                 "/joint/profile/x_m/1"); /* inside the 7 mm gap */
+    expect_error(PROFILE("[-0.5, -0.3, -0.1, 0.5]", "[0, 1, 5, 0]"), 422,
+                 "/joint/profile/x_m"); /* one point after the gap */
+    expect_error(PROFILE("[-0.5, -0.1, 0.1, 0.5]", "[0, 5, 4, 90]"), 422,
+                 "/joint/profile/dip_mm/3");
+    expect_error(PROFILE("[-0.5, \"a\", 0.1, 0.5]", "[0, 5, 4, 0]"), 422,
+                 "/joint/profile/x_m/1");
+    expect_error(
+        "{\"joint\": {\"type\": \"profile\", \"gap_mm\": 7, \"height_difference_mm\": 1,"
+        " \"profile\": {\"x_m\": [-0.5, -0.1, 0.1, 0.5], \"dip_mm\": [0, 5, 4, 0]}}, "
+        "\"vehicle\": {\"speed_kmh\": 80}}",
+        422, "/joint/height_difference_mm");
+}
+
+static void test_unknown_fields_and_types(void **state)
+{
+    (void)state;
+    ri_api_problem pb = expect_error(
+        "{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"colour\": 1}", 422, "/colour");
+    assert_non_null(strstr(pb.detail, "colour"));
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed\": 80}}", 422, "/vehicle/speed");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"track\": {\"rail\": "
+                 "{\"youngs_modulus\": 2e11}}}",
+                 422, "/track/rail/youngs_modulus");
+    expect_error("{" FIG7_JOINT
+                 ", \"vehicle\": {\"speed_kmh\": 80}, \"output\": {\"a/b~c\": 1}}",
+                 422, "/output/a~1b~0c"); /* RFC 6901 escaping */
+    pb = expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": \"80\"}}", 422,
+                      "/vehicle/speed_kmh");
+    assert_non_null(strstr(pb.detail, "a string"));
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"output\": {\"history\": "
+                 "\"yes\"}}",
+                 422, "/output/history");
+    expect_error("{\"joint\": [1], \"vehicle\": {\"speed_kmh\": 80}}", 422, "/joint");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": 80}", 422, "/vehicle");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80, \"static_load_kn\": null}}",
+                 422, "/vehicle/static_load_kn");
+}
+
+static void test_ranges(void **state)
+{
+    (void)state;
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80, \"static_load_kn\": 0}}",
+                 422, "/vehicle/static_load_kn");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80, \"static_load_kn\": 1001}}",
+                 422, "/vehicle/static_load_kn");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80, \"wheel_radius_m\": 2}}",
+                 422, "/vehicle/wheel_radius_m");
+    expect_error("{" FIG7_JOINT
+                 ", \"vehicle\": {\"speed_kmh\": 80, \"wheel_damping_ns_per_m\": "
+                 "0}}",
+                 422, "/vehicle/wheel_damping_ns_per_m");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"output\": "
+                 "{\"sample_rate_hz\": 999}}",
+                 422, "/output/sample_rate_hz");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"output\": "
+                 "{\"sample_rate_hz\": 200001}}",
+                 422, "/output/sample_rate_hz");
+    expect_error("{" FIG7_JOINT
+                 ", \"vehicle\": {\"speed_kmh\": 80}, \"solver\": {\"rtol\": 0.1}}",
+                 422, "/solver/rtol");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"track\": {\"rail\": "
+                 "{\"density_kg_per_m3\": -7850}}}",
+                 422, "/track/rail/density_kg_per_m3");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"track\": {\"preset\": "
+                 "\"best\"}}",
+                 422, "/track/preset");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"track\": {\"preset\": "
+                 "\"table1\", \"pad\": {\"loss_factor\": 0.2}}}",
+                 422, "/track/pad");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"track\": "
+                 "{\"receptance_fit\": {\"a\": [1, 2, 3], \"b\": [1, 2, 3, 4]}}}",
+                 422, "/track/receptance_fit/a");
+    /* a1 < 0: a pole in the right half-plane */
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"track\": "
+                 "{\"receptance_fit\": {\"a\": [-1.82e3, 1.33e7, 8.50e9, 4.51e12], "
+                 "\"b\": [3.25e-6, 3.78e-2, 3.28e1, 8.27e4]}}}",
+                 422, "/track/receptance_fit");
+}
+
+static void test_sweep_errors(void **state)
+{
+    (void)state;
+    /* 11 x 10 x 10 = 1100 cases > 1000 */
+    expect_error("{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"dip_length_m\": 1}, "
+                 "\"sweep\": {\"height_difference_mm\": "
+                 "[0,1,2,3,4,5,6,7,8,9,10], \"dip_depth_mm\": [1,2,3,4,5,6,7,8,9,10], "
+                 "\"speeds_kmh\": [10,20,30,40,50,60,70,80,90,100]}}",
+                 422, "/sweep");
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"sweep\": "
+                 "{\"height_difference_mm\": [0, 1]}}",
+                 422, "/sweep/height_difference_mm"); /* also given in /joint */
+    expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"sweep\": "
+                 "{\"speeds_kmh\": [50, 80]}}",
+                 422, "/sweep/speeds_kmh");
+    expect_error(
+        "{\"joint\": {\"type\": \"flat\", \"gap_mm\": 7, \"height_difference_mm\": 1}, "
+        "\"vehicle\": {\"speed_kmh\": 80}, \"sweep\": {\"dip_depth_mm\": [5, 10]}}",
+        422, "/sweep/dip_depth_mm");
+    expect_error(
+        "{\"joint\": {\"type\": \"flat\", \"gap_mm\": 7}, \"vehicle\": {\"speed_kmh\": 80},"
+        " \"sweep\": {\"height_difference_mm\": [0, 1, 30]}}",
+        422, "/sweep/height_difference_mm/2");
+    expect_error("{" FIG7_JOINT
+                 ", \"vehicle\": {\"speed_kmh\": 80}, \"sweep\": {\"colour\": [1]}}",
+                 422, "/sweep/colour");
+    /* history of 1000 cases at 200 kHz is over the sample limit */
+    char body[4096];
+    int k = snprintf(body, sizeof body, "{" FIG7_JOINT ", \"vehicle\": {\"speeds_kmh\": [");
+    for (int i = 0; i < 100; i++) {
+        k += snprintf(body + k, sizeof body - (size_t)k, "%s%d", i ? "," : "", 20 + i);
+    }
+    snprintf(body + k, sizeof body - (size_t)k,
+             "]}, \"output\": {\"sample_rate_hz\": 200000}, \"sweep\": {\"static_load_kn\": "
+             "[50, 100]}}");
+    expect_error(body, 422, "/output/history");
+}
+
+static json_t *model_of(ri_request *rq)
+{
+    json_t *cases = json_array();
+    json_t *resp = ri_api_response(rq, cases);
+    json_decref(cases);
+    assert_non_null(resp);
+    json_t *m = json_incref(json_object_get(resp, "model"));
+    json_decref(resp);
+    return m;
+}
+
+static double num_at(json_t *o, const char *a, const char *b)
+{
+    json_t *v = json_object_get(json_object_get(o, a), b);
+    if (!json_is_number(v)) {
+        fail_msg("no number at %s/%s", a, b);
+    }
+    return json_number_value(v);
+}
+
+static void test_defaults_filled(void **state)
+{
+    (void)state;
+    ri_request *rq = expect_ok("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}}");
+    assert_int_equal(ri_request_case_count(rq), 1);
+    json_t *m = model_of(rq);
+    json_t *veh = json_object_get(m, "vehicle");
+    assert_true(num_at(m, "vehicle", "speed_kmh") == 80.0);
+    assert_true(num_at(m, "vehicle", "static_load_kn") == 100.0);
+    assert_true(num_at(m, "vehicle", "wheel_radius_m") == 0.46);
+    assert_true(num_at(m, "vehicle", "unsprung_mass_kg") == 600.0);
+    assert_true(num_at(m, "vehicle", "wheel_stiffness_n_per_m") == 4.59e9);
+    assert_true(num_at(m, "vehicle", "wheel_damping_ns_per_m") == 1.66e4);
+    assert_true(num_at(m, "vehicle", "hertz_constant_n_per_m1_5") == 9.37e10);
+    assert_int_equal(json_object_size(veh), 7);
+    assert_true(num_at(m, "joint", "gap_mm") == 7.0);
+    assert_true(num_at(m, "joint", "dip_length_m") == 0.5);
+    assert_true(json_is_true(json_object_get(json_object_get(m, "output"), "history")));
+    assert_true(json_is_false(json_object_get(json_object_get(m, "output"), "geometry")));
+    assert_true(num_at(m, "output", "sample_rate_hz") == 20000.0);
+    assert_true(num_at(m, "solver", "rtol") == 1e-7);
+
+    json_t *tr = json_object_get(m, "track");
+    assert_string_equal(json_string_value(json_object_get(tr, "source")), "preset");
+    assert_string_equal(json_string_value(json_object_get(tr, "preset")), "wu-thompson-2003");
+    json_t *par = json_object_get(tr, "parameters");
+    size_t n = 0;
+    const char *key;
+    json_t *grp;
+    json_object_foreach(par, key, grp)
+    {
+        n += json_object_size(grp);
+    }
+    assert_int_equal(n, 12); /* all of Table 1's track parameters, with units in the names */
+    assert_true(num_at(par, "rail", "youngs_modulus_n_per_m2") == 2.1e11);
+    assert_true(num_at(par, "sleeper", "mass_kg_per_m") == 270.0);
+    assert_true(num_at(par, "ballast", "loss_factor") == 1.0);
+    json_t *fit = json_object_get(tr, "receptance_fit");
+    assert_string_equal(json_string_value(json_object_get(fit, "origin")), "published");
+    assert_true(json_real_value(json_array_get(json_object_get(fit, "a"), 0)) == 1.82e3);
+    assert_true(json_real_value(json_array_get(json_object_get(fit, "b"), 3)) == 8.27e4);
+    assert_true(json_real_value(json_array_get(json_object_get(fit, "band_hz"), 1)) == 5000.0);
+    assert_true(json_is_number(json_object_get(fit, "max_error_db")));
+    json_decref(m);
+    ri_request_free(&rq);
+    assert_null(rq);
+}
+
+static void test_units_at_the_edge(void **state)
+{
+    (void)state;
+    ri_request *rq = expect_ok("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80, "
+                               "\"static_load_kn\": 50, \"wheel_radius_m\": 0.45}}");
+    ri_sim_config cfg;
+    ri_api_case_config(rq, 0, &cfg);
+    assert_true(fabs(cfg.V - 22.2222222222) < 1e-9); /* 80 km/h */
+    assert_true(cfg.W == 5e4);                       /* 50 kN */
+    assert_true(cfg.wheel.r == 0.45 && cfg.wheel.M == 600.0 && cfg.wheel.C_H == 9.37e10);
+    assert_true(cfg.sample_rate == 20000.0 && cfg.rtol == 1e-7);
+    assert_true(cfg.track.a[3] == 4.51e12);
+    const ri_joint *j = &rq->geoms[0].joint;
+    assert_true(fabs(j->w - 7e-3) < 1e-15 && fabs(j->h - 1e-3) < 1e-15);
+    assert_true(fabs(j->d - 10e-3) < 1e-15 && j->L == 0.5);
+    assert_true(rq->geoms[0].r == 0.45);
+    json_t *m = model_of(rq);
+    assert_true(num_at(m, "vehicle", "speed_kmh") == 80.0); /* echoed in km/h */
+    assert_true(num_at(m, "vehicle", "static_load_kn") == 50.0);
+    json_decref(m);
+    ri_request_free(&rq);
+}
+
+static void test_sweep_grid_order(void **state)
+{
+    (void)state;
+    ri_request *rq = expect_ok(
+        "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"dip_length_m\": 1}, "
+        "\"vehicle\": {\"speeds_kmh\": [50, 100, 150]}, \"output\": {\"history\": false}, "
+        "\"sweep\": {\"height_difference_mm\": [0, 1, 2, 3], \"dip_depth_mm\": [5, 10]}}");
+    assert_int_equal(ri_request_case_count(rq), 24);
+    assert_int_equal(rq->n_geoms, 8); /* trajectories shared by the three speeds */
+    double v[RI_F_COUNT];
+    size_t g;
+    /* the first sweep key varies slowest, the vehicle's speed list fastest */
+    ri_api_case_values(rq, 0, v, &g);
+    assert_true(v[RI_F_H] == 0 && v[RI_F_D] == 5 && v[RI_F_SPEED] == 50 && g == 0);
+    ri_api_case_values(rq, 1, v, &g);
+    assert_true(v[RI_F_H] == 0 && v[RI_F_D] == 5 && v[RI_F_SPEED] == 100 && g == 0);
+    ri_api_case_values(rq, 3, v, &g);
+    assert_true(v[RI_F_H] == 0 && v[RI_F_D] == 10 && v[RI_F_SPEED] == 50 && g == 1);
+    ri_api_case_values(rq, 23, v, &g);
+    assert_true(v[RI_F_H] == 3 && v[RI_F_D] == 10 && v[RI_F_SPEED] == 150 && g == 7);
+    for (size_t i = 0; i < 24; i++) {
+        ri_api_case_values(rq, i, v, &g);
+        const ri_joint *j = &rq->geoms[g].joint;
+        assert_true(fabs(j->h - v[RI_F_H] * 1e-3) < 1e-15 &&
+                    fabs(j->d - v[RI_F_D] * 1e-3) < 1e-15);
+    }
+    json_t *m = model_of(rq);
+    json_t *sw = json_object_get(m, "sweep");
+    assert_int_equal(json_object_size(sw), 2);
+    assert_null(json_object_get(json_object_get(m, "joint"), "height_difference_mm"));
+    assert_int_equal(
+        json_array_size(json_object_get(json_object_get(m, "vehicle"), "speeds_kmh")), 3);
+    json_decref(m);
+    ri_request_free(&rq);
+}
+
+static void test_track_sources(void **state)
+{
+    (void)state;
+    ri_request *rq = expect_ok("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"track\": "
+                               "{\"pad\": {\"stiffness_n_per_m2\": 3.5e8}}}");
+    assert_int_equal(rq->track_source, RI_TRACK_SRC_PARAMETERS);
+    assert_int_equal(rq->fit_origin, RI_FIT_FITTED);
+    assert_true(rq->track.k_p == 3.5e8 && rq->track.k_b == 8.33e7); /* rest from Table 1 */
+    ri_request_free(&rq);
+    rq = expect_ok("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, \"track\": "
+                   "{\"receptance_fit\": {\"a\": [1.82e3, 1.33e7, 8.50e9, 4.51e12], "
+                   "\"b\": [3.25e-6, 3.78e-2, 3.28e1, 8.27e4]}}}");
+    assert_int_equal(rq->track_source, RI_TRACK_SRC_USER);
+    json_t *m = model_of(rq);
+    json_t *fit = json_object_get(json_object_get(m, "track"), "receptance_fit");
+    assert_string_equal(json_string_value(json_object_get(fit, "origin")), "user");
+    ri_request_free(&rq);
+    /* the user's copy of the published coefficients has the published error report */
+    rq = expect_ok("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}}");
+    json_t *m2 = model_of(rq);
+    json_t *fit2 = json_object_get(json_object_get(m2, "track"), "receptance_fit");
+    assert_true(json_number_value(json_object_get(fit, "max_error_db")) ==
+                json_number_value(json_object_get(fit2, "max_error_db")));
+    json_decref(m);
+    json_decref(m2);
+    ri_request_free(&rq);
+}
+
+static void test_problem_json(void **state)
+{
+    (void)state;
+    ri_api_problem pb = expect_error("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": -1}}", 422,
+                                     "/vehicle/speed_kmh");
+    json_t *j = ri_api_problem_json(&pb);
+    assert_string_equal(json_string_value(json_object_get(j, "type")), "about:blank");
+    assert_int_equal(json_integer_value(json_object_get(j, "status")), 422);
+    assert_string_equal(json_string_value(json_object_get(j, "field")), "/vehicle/speed_kmh");
+    assert_null(json_object_get(j, "line"));
+    assert_int_equal(ri_api_exit_code(&pb), 2);
+    json_decref(j);
+    pb = expect_error("{\n\n  x", 400, "");
+    j = ri_api_problem_json(&pb);
+    assert_int_equal(json_integer_value(json_object_get(j, "line")), 3);
+    assert_int_equal(ri_api_exit_code(&pb), 2);
+    json_decref(j);
+    pb.status = 500;
+    assert_int_equal(ri_api_exit_code(&pb), 1);
+}
+
+static void test_nonfinite_never_dropped(void **state)
+{
+    (void)state;
+    ri_jb b = {0};
+    json_t *o = json_object();
+    ri_jb_num(&b, o, "ok", 1.0);
+    ri_jb_num(&b, o, "peak_force_kn", NAN);
+    ri_jb_num(&b, o, "later", 2.0);
+    assert_int_equal(b.failed, 2);
+    assert_string_equal(b.what, "peak_force_kn");
+    const double x[3] = {1.0, INFINITY, 2.0};
+    ri_jb c = {0};
+    assert_null(ri_jb_array(&c, "force_kn", x, 3, 1.0, NULL));
+    assert_int_equal(c.failed, 2);
+    json_decref(o);
+}
+
+static int stop_now(void *ctx)
+{
+    (void)ctx;
+    return 1;
+}
+
+static void test_run_case_cancel_and_reuse(void **state)
+{
+    (void)state;
+    ri_request *rq = expect_ok("{" FIG7_JOINT ", \"vehicle\": {\"speed_kmh\": 80}, "
+                               "\"output\": {\"history\": false}}");
+    ri_api_worker *wk = ri_api_worker_new();
+    assert_non_null(wk);
+    json_t *c = NULL;
+    ri_api_problem pb;
+    assert_int_equal(ri_api_run_case(rq, 0, wk, stop_now, NULL, &c, &pb), -1);
+    assert_null(c);
+    assert_int_equal(pb.status, 503);
+    /* the same worker computes the case afterwards; out-of-range index is refused */
+    assert_int_equal(ri_api_run_case(rq, 0, wk, NULL, NULL, &c, &pb), 0);
+    assert_non_null(c);
+    assert_true(json_number_value(json_object_get(c, "peak_force_ratio")) > 1.0);
+    json_decref(c);
+    assert_int_equal(ri_api_run_case(rq, 1, wk, NULL, NULL, &c, &pb), -1);
+    ri_api_worker_free(&wk);
+    assert_null(wk);
+    ri_request_free(&rq);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_missing_speed),
+        cmocka_unit_test(test_negative_and_large_speed),
+        cmocka_unit_test(test_malformed_json),
+        cmocka_unit_test(test_joint_errors),
+        cmocka_unit_test(test_profile_errors),
+        cmocka_unit_test(test_unknown_fields_and_types),
+        cmocka_unit_test(test_ranges),
+        cmocka_unit_test(test_sweep_errors),
+        cmocka_unit_test(test_defaults_filled),
+        cmocka_unit_test(test_units_at_the_edge),
+        cmocka_unit_test(test_sweep_grid_order),
+        cmocka_unit_test(test_track_sources),
+        cmocka_unit_test(test_problem_json),
+        cmocka_unit_test(test_nonfinite_never_dropped),
+        cmocka_unit_test(test_run_case_cancel_and_reuse),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
