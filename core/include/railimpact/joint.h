@@ -46,6 +46,29 @@ typedef struct ri_joint {
     size_t profile_n;
 } ri_joint;
 
+/* Physical ranges accepted by ri_joint_check() / ri_trajectory_new() (SI units):
+ *   gap width w        0 <= w <= 0.1 m
+ *   height difference  |h| <= 0.02 m                      (dipped, flat)
+ *   dip depth d        0 <= d <= 0.03 m; deeper is not physically sensible (dipped)
+ *   dip length L       0.05 <= L <= 5 m and L > w/2        (dipped)
+ *   wheel radius r     0.2 <= r <= 0.8 m                   (ri_trajectory_new)
+ *   profile            4 <= n <= 100000 finite points, |y| <= 0.05 m, z strictly
+ *                      increasing, none inside the gap (|z| < w/2), >= 2 on each side,
+ *                      z_{n-1} - z_0 <= 20 m.
+ * For a profile, x_o is measured from the rail level at z -> -inf (profile_y[0]), so
+ * x_o(-inf) = 0 and x_o(+inf) = profile_y[n-1] - profile_y[0]; ri_joint_surface()
+ * returns the raw interpolated profile_y. */
+#define RI_JOINT_W_MAX 0.1
+#define RI_JOINT_H_MAX 0.02
+#define RI_JOINT_D_MAX 0.03
+#define RI_JOINT_L_MIN 0.05
+#define RI_JOINT_L_MAX 5.0
+#define RI_JOINT_R_MIN 0.2
+#define RI_JOINT_R_MAX 0.8
+#define RI_JOINT_PROFILE_N_MAX 100000
+#define RI_JOINT_PROFILE_Y_MAX 0.05
+#define RI_JOINT_PROFILE_SPAN_MAX 20.0
+
 /* Checks a joint; RI_OK or RI_ERR_INPUT with a message naming the quantity. */
 int ri_joint_check(const ri_joint *j, ri_error *err);
 

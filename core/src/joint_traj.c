@@ -1,0 +1,789 @@
+/* joint_traj.c — the wheel-centre trajectory x_o(z) over a joint (section 2, eqs 1-4).
+ *
+ * x_o(z) = min over supported s of g(z, s) = y(s) + k(s - z), k(u) = r - sqrt(r^2 - u^2):
+ * the lower envelope of the rolling circle. Tangential contact (eq. 1), pivoting about a
+ * corner (eqs 2, 4) and the wide gap (eq. 3) are all local minima of g in s; the global
+ * minimum switches between them at kinks.
+ *
+ * Design. k is convex, so g is a Monge array and the contact s*(z) is non-decreasing.
+ *  1. The surface (both sides, corners s = +-w/2 exactly, profile knots, dip ends) is
+ *     sampled every RI_DS; only |s - z| <= U = sqrt(2 r (y_max - y_min + k(w/2))) matters.
+ *  2. A base grid of z nodes (fine near the gap, coarse far away, plus the images z =
+ *     s + r sin(atan y'(s)) of the surface's curvature breaks and of the corners) gets its
+ *     discrete row minima by monotone divide and conquer, O((N + M) log N).
+ *  3. A sweep follows the current contact branch (downhill walk on the samples + safeguarded
+ *     Newton on dg/ds = 0, clamped to the side, so corners are exact). When the global
+ *     minimum sits in another basin, the kink is located by Illinois regula falsi on the
+ *     difference of the two branches (backtracking over nodes the discrete search
+ *     misjudged, recursing if a third branch undercuts at the kink), and stored as two
+ *     nodes at the same z (left and right branch).
+ *  4. Node values are exact minima; slopes are exact by the envelope theorem,
+ *     dx_o/dz = (z - s*) / sqrt(r^2 - (s* - z)^2). Evaluation is piecewise cubic Hermite.
+ * The object is immutable after ri_trajectory_new(); evaluation is re-entrant. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "joint_surface.h"
+#include "railimpact/joint.h"
+
+#define RI_DS 1.0e-3      /* surface sample spacing, m */
+#define RI_H_NEAR 4.0e-3  /* node spacing near the gap, m */
+#define RI_H_FAR 25.0e-3  /* node spacing elsewhere, m */
+#define RI_TOL_SAME 1e-10 /* two refined contacts closer than this are one branch, m */
+#define RI_TOL_F 1e-15    /* value margin for "strictly lower", m */
+#define RI_TOL_FAR 1e-12  /* departure from the far field that defines the extent, m */
+#define RI_MAX_POP 16     /* backtracking depth over misjudged nodes */
+
+struct ri_trajectory {
+    ri_surface S;
+    double *pz, *py, *pm; /* owned copies of the profile and its PCHIP slopes */
+    double r, U;
+    size_t ns; /* surface samples, sorted by s; side of each */
+    double *ss, *sy;
+    unsigned char *sside;
+    size_t nn; /* nodes (kinks appear twice) */
+    double *nz, *nx, *nd;
+    size_t nk;
+    double *kz;
+    double z_begin, z_end, x_end;
+};
+
+typedef struct contact {
+    double s;     /* contact point on the rail, m */
+    double f;     /* x_o at this z on this branch, m */
+    double slope; /* dx_o/dz */
+    size_t j;     /* nearest sample of the branch's basin */
+} contact;
+
+/* k(u) = r - sqrt(r^2 - u^2) without cancellation */
+static double kern(double u, double r)
+{
+    return u * u / (r + sqrt((r - u) * (r + u)));
+}
+
+static double sample_g(const ri_trajectory *T, double z, size_t j)
+{
+    const double u = T->ss[j] - z;
+    return fabs(u) < T->r ? T->sy[j] + kern(u, T->r) : INFINITY;
+}
+
+static int same_side(const ri_trajectory *T, size_t j, size_t k)
+{
+    return T->sside[j] == T->sside[k];
+}
+
+/* Downhill walk on the samples of one side from j to a discrete local minimum. */
+static size_t walk(const ri_trajectory *T, double z, size_t j)
+{
+    double g0 = sample_g(T, z, j);
+    while (!isfinite(g0)) { /* only when U is close to r: step towards z */
+        const size_t k = T->ss[j] < z ? j + 1 : j - 1;
+        if (k >= T->ns || !same_side(T, j, k)) {
+            return j;
+        }
+        j = k;
+        g0 = sample_g(T, z, j);
+    }
+    for (;;) {
+        if (j + 1 < T->ns && same_side(T, j, j + 1)) {
+            const double g1 = sample_g(T, z, j + 1);
+            if (g1 < g0) {
+                j++;
+                g0 = g1;
+                continue;
+            }
+        }
+        if (j > 0 && same_side(T, j, j - 1)) {
+            const double g1 = sample_g(T, z, j - 1);
+            if (g1 < g0) {
+                j--;
+                g0 = g1;
+                continue;
+            }
+        }
+        return j;
+    }
+}
+
+/* dg/ds and d2g/ds2 at s on one side */
+static void dg(const ri_trajectory *T, int side, double z, double s, double *d1, double *d2)
+{
+    double y, yp, ypp;
+    ri_surface_eval(&T->S, side, s, &y, &yp, &ypp);
+    const double u = s - z, q = sqrt((T->r - u) * (T->r + u));
+    *d1 = yp + u / q;
+    *d2 = ypp + T->r * T->r / (q * q * q);
+}
+
+/* Minimum of g(z, .) on [a, b] (one side): boundary, or root of dg/ds by safeguarded Newton. */
+static double newton_min(const ri_trajectory *T, int side, double z, double a, double b,
+                         double s)
+{
+    double fa, fb, dd;
+    dg(T, side, z, a, &fa, &dd);
+    if (fa >= 0.0) {
+        return a;
+    }
+    dg(T, side, z, b, &fb, &dd);
+    if (fb <= 0.0) {
+        return b;
+    }
+    if (!(s > a && s < b)) {
+        s = 0.5 * (a + b);
+    }
+    for (int it = 0; it < 100; it++) {
+        double f, f2;
+        dg(T, side, z, s, &f, &f2);
+        if (f == 0.0) {
+            return s;
+        }
+        if (f < 0.0) {
+            a = s;
+        } else {
+            b = s;
+        }
+        double sn = s - f / f2;
+        if (!(f2 > 0.0) || !(sn > a && sn < b)) {
+            sn = 0.5 * (a + b);
+        }
+        if (fabs(sn - s) <= 1e-15 * (1.0 + fabs(s)) || b - a <= 1e-15 * (1.0 + fabs(s))) {
+            return sn;
+        }
+        s = sn;
+    }
+    return s;
+}
+
+static contact make_contact(const ri_trajectory *T, double z, double s, size_t j)
+{
+    double y, yp, ypp;
+    ri_surface_eval(&T->S, T->sside[j], s, &y, &yp, &ypp);
+    const double u = s - z, q = sqrt((T->r - u) * (T->r + u));
+    contact c = {s, y + kern(u, T->r), -u / q, j};
+    return c;
+}
+
+/* The local minimum of the basin around sample j (bracket = neighbouring samples). */
+static contact refine(const ri_trajectory *T, double z, size_t j)
+{
+    const double lim = T->r * (1.0 - 1e-12);
+    double a = j > 0 && same_side(T, j, j - 1) ? T->ss[j - 1] : T->ss[j];
+    double b = j + 1 < T->ns && same_side(T, j, j + 1) ? T->ss[j + 1] : T->ss[j];
+    a = fmax(a, z - lim);
+    b = fmin(b, z + lim);
+    const double s = a < b ? newton_min(T, T->sside[j], z, a, b, T->ss[j]) : T->ss[j];
+    return make_contact(T, z, s, j);
+}
+
+static contact follow(const ri_trajectory *T, double z, const contact *c)
+{
+    return refine(T, z, walk(T, z, c->j));
+}
+
+static int same(const contact *a, const contact *b)
+{
+    return fabs(a->s - b->s) <= RI_TOL_SAME;
+}
+
+/* first sample with s >= x */
+static size_t lower_bound(const double *v, size_t n, double x)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (v[mid] < x) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
+static size_t argmin_range(const ri_trajectory *T, double z, size_t c0, size_t c1)
+{
+    size_t lo = lower_bound(T->ss, T->ns, z - T->U);
+    size_t hi = lower_bound(T->ss, T->ns, z + T->U);
+    lo = lo < c0 ? c0 : lo;
+    hi = hi > c1 + 1 ? c1 + 1 : hi;
+    if (lo >= hi) {
+        return lo > c1 ? c1 : lo;
+    }
+    size_t best = lo;
+    double bv = sample_g(T, z, lo);
+    for (size_t c = lo + 1; c < hi; c++) {
+        const double v = sample_g(T, z, c);
+        if (v < bv) {
+            bv = v;
+            best = c;
+        }
+    }
+    return best;
+}
+
+static contact global_min(const ri_trajectory *T, double z)
+{
+    return refine(T, z, argmin_range(T, z, 0, T->ns - 1));
+}
+
+/* Row minima of the Monge array g(z_i, s_j) by monotone divide and conquer. */
+static void dc_argmin(const ri_trajectory *T, const double *z, size_t *arg, size_t r0,
+                      size_t r1, size_t c0, size_t c1)
+{
+    while (r0 < r1) {
+        const size_t mid = r0 + (r1 - r0) / 2;
+        const size_t best = argmin_range(T, z[mid], c0, c1);
+        arg[mid] = best;
+        dc_argmin(T, z, arg, r0, mid, c0, best);
+        r0 = mid + 1;
+        c0 = best;
+    }
+}
+
+/* ---- growable arrays ---- */
+
+typedef struct bnode {
+    double z;
+    contact c;
+    int kink;
+} bnode;
+
+typedef struct builder {
+    const ri_trajectory *T;
+    bnode *v;
+    size_t n, cap;
+    int fail;
+} builder;
+
+static void push(builder *B, double z, const contact *c, int kink)
+{
+    if (B->n == B->cap) {
+        const size_t cap = B->cap ? 2 * B->cap : 256;
+        bnode *v = realloc(B->v, cap * sizeof *v);
+        if (!v) {
+            B->fail = 1;
+            return;
+        }
+        B->v = v;
+        B->cap = cap;
+    }
+    B->v[B->n].z = z;
+    B->v[B->n].c = *c;
+    B->v[B->n].kink = kink;
+    B->n++;
+}
+
+static double branch_gap(const ri_trajectory *T, double z, const contact *a, const contact *b)
+{
+    const contact ca = follow(T, z, a), cb = follow(T, z, b);
+    return ca.f - cb.f;
+}
+
+/* Where branch A (best at lo) and branch C (best at hi) cross: Illinois regula falsi. */
+static double crossing(const ri_trajectory *T, double lo, const contact *A, double hi,
+                       const contact *C)
+{
+    double a = lo, b = hi;
+    double fa = branch_gap(T, a, A, C), fb = branch_gap(T, b, A, C);
+    if (fa >= 0.0) {
+        return a;
+    }
+    if (fb <= 0.0) {
+        return b;
+    }
+    int last = 0;
+    for (int it = 0; it < 200 && b - a > 1e-14 * (1.0 + fabs(a)); it++) {
+        double c = b - fb * (b - a) / (fb - fa);
+        if (!(c > a && c < b)) {
+            c = 0.5 * (a + b);
+        }
+        const double fc = branch_gap(T, c, A, C);
+        if (fc == 0.0) {
+            return c;
+        }
+        if (fc < 0.0) {
+            a = c;
+            fa = fc;
+            if (last < 0) {
+                fb *= 0.5;
+            }
+            last = -1;
+        } else {
+            b = c;
+            fb = fc;
+            if (last > 0) {
+                fa *= 0.5;
+            }
+            last = 1;
+        }
+    }
+    return 0.5 * (a + b);
+}
+
+/* Kink(s) between branch A (best at lo) and C (best at hi); a third branch that undercuts
+ * both at the crossing is resolved recursively (single-crossing property of Monge rows). */
+static void resolve(builder *B, double lo, const contact *A, double hi, const contact *C,
+                    int depth)
+{
+    const ri_trajectory *T = B->T;
+    const double zk = crossing(T, lo, A, hi, C);
+    const contact Ak = follow(T, zk, A), Ck = follow(T, zk, C);
+    if (depth < 24) {
+        const contact M = global_min(T, zk);
+        if (!same(&M, &Ak) && !same(&M, &Ck) && M.f < fmin(Ak.f, Ck.f) - RI_TOL_F) {
+            resolve(B, lo, A, zk, &M, depth + 1);
+            const contact Mk = follow(T, zk, &M);
+            if (B->n && B->v[B->n - 1].z < zk) {
+                push(B, zk, &Mk, 0);
+            }
+            resolve(B, zk, &M, hi, C, depth + 1);
+            return;
+        }
+    }
+    push(B, zk, &Ak, 1);
+    push(B, zk, &Ck, 1);
+}
+
+/* One base node: continue the current branch, or jump (with a located kink) to the basin of
+ * the discrete global minimum when that is strictly lower. */
+static void sweep_node(builder *B, double z, size_t jg)
+{
+    const ri_trajectory *T = B->T;
+    const contact A = follow(T, z, &B->v[B->n - 1].c);
+    const contact G = refine(T, z, jg);
+    if (same(&A, &G) || G.f >= A.f - RI_TOL_F) {
+        push(B, z, &A, 0);
+        return;
+    }
+    double popped[RI_MAX_POP];
+    size_t np = 0;
+    while (B->n > 1 && np < RI_MAX_POP && !B->v[B->n - 1].kink) {
+        const bnode *L = &B->v[B->n - 1];
+        const contact Gl = follow(T, L->z, &G);
+        if (same(&Gl, &L->c) || Gl.f >= L->c.f - RI_TOL_F) {
+            break;
+        }
+        popped[np++] = L->z; /* G was already lower there: that node was misjudged */
+        B->n--;
+    }
+    const bnode L = B->v[B->n - 1];
+    resolve(B, L.z, &L.c, z, &G, 0);
+    while (np > 0) {
+        const double zp = popped[--np];
+        if (zp > B->v[B->n - 1].z) {
+            const contact c = follow(T, zp, &G);
+            push(B, zp, &c, 0);
+        }
+    }
+    push(B, z, &G, 0);
+}
+
+/* ---- grids ---- */
+
+typedef struct dvec {
+    double *v;
+    size_t n, cap;
+} dvec;
+
+static int dvec_push(dvec *a, double x)
+{
+    if (a->n == a->cap) {
+        const size_t cap = a->cap ? 2 * a->cap : 1024;
+        double *v = realloc(a->v, cap * sizeof *v);
+        if (!v) {
+            return -1;
+        }
+        a->v = v;
+        a->cap = cap;
+    }
+    a->v[a->n++] = x;
+    return 0;
+}
+
+/* Uniform points on [a, b] with spacing <= h, both ends included, merged with the sorted
+ * extra points inside [a, b]; duplicates closer than 1e-9 m are dropped. */
+static int grid_merge(dvec *out, size_t first, double a, double b, double h, const double *ex,
+                      size_t nex)
+{
+    const size_t m = b > a ? (size_t)ceil((b - a) / h) : 0;
+    size_t k = 0, e = 0;
+    while (e < nex && ex[e] < a) {
+        e++;
+    }
+    while (k <= m || (e < nex && ex[e] <= b)) {
+        const double u = k <= m ? (k == m ? b : a + (b - a) * (double)k / (double)m) : INFINITY;
+        const double x = e < nex && ex[e] <= b && ex[e] < u ? ex[e++] : (k++, u);
+        if (out->n <= first || x > out->v[out->n - 1] + 1e-9) {
+            if (dvec_push(out, x)) {
+                return -1;
+            }
+        }
+    }
+    return 0;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* z = s + r sin(atan y'(s)): where a tangent contact at s puts the wheel centre (eq. 1) */
+static double tangent_image(const ri_trajectory *T, int side, double s)
+{
+    double y, yp, ypp;
+    ri_surface_eval(&T->S, side, s, &y, &yp, &ypp);
+    return s + T->r * yp / sqrt(1.0 + yp * yp);
+}
+
+/* The surface's special points on one side (corner, dip end, knots), sorted. */
+static int side_breaks(const ri_trajectory *T, int side, dvec *out)
+{
+    const ri_surface *S = &T->S;
+    const double corner = side == RI_SIDE_BEFORE ? -0.5 * S->w : 0.5 * S->w;
+    if (S->type == RI_JOINT_PROFILE) {
+        const size_t k0 = side == RI_SIDE_BEFORE ? 0 : S->nl;
+        const size_t k1 = side == RI_SIDE_BEFORE ? S->nl : S->n;
+        if (side == RI_SIDE_AFTER && dvec_push(out, corner)) {
+            return -1;
+        }
+        for (size_t k = k0; k < k1; k++) {
+            if (dvec_push(out, S->z[k])) {
+                return -1;
+            }
+        }
+        return side == RI_SIDE_BEFORE ? dvec_push(out, corner) : 0;
+    }
+    const double Lend = side == RI_SIDE_BEFORE ? -S->L : S->L;
+    if (S->d > 0.0 && side == RI_SIDE_BEFORE && dvec_push(out, Lend)) {
+        return -1;
+    }
+    if (dvec_push(out, corner)) {
+        return -1;
+    }
+    return S->d > 0.0 && side == RI_SIDE_AFTER ? dvec_push(out, Lend) : 0;
+}
+
+static int build_samples(ri_trajectory *T, double s_lo, double s_hi)
+{
+    dvec s = {0}, br = {0};
+    size_t n_before = 0;
+    int rc = 0;
+    for (int side = RI_SIDE_BEFORE; side <= RI_SIDE_AFTER && !rc; side++) {
+        br.n = 0;
+        const double a = side == RI_SIDE_BEFORE ? s_lo : 0.5 * T->S.w;
+        const double b = side == RI_SIDE_BEFORE ? -0.5 * T->S.w : s_hi;
+        rc = side_breaks(T, side, &br) || grid_merge(&s, s.n, a, b, RI_DS, br.v, br.n);
+        if (side == RI_SIDE_BEFORE) {
+            n_before = s.n;
+        }
+    }
+    free(br.v);
+    if (rc) {
+        free(s.v);
+        return -1;
+    }
+    T->ns = s.n;
+    T->ss = s.v;
+    T->sy = malloc(s.n * sizeof *T->sy);
+    T->sside = malloc(s.n);
+    if (!T->sy || !T->sside) {
+        return -1;
+    }
+    for (size_t j = 0; j < s.n; j++) {
+        const int side = j < n_before ? RI_SIDE_BEFORE : RI_SIDE_AFTER;
+        double yp, ypp;
+        T->sside[j] = (unsigned char)side;
+        ri_surface_eval(&T->S, side, T->ss[j], &T->sy[j], &yp, &ypp);
+    }
+    return 0;
+}
+
+/* Base z nodes on [zlo, zhi]: fine near the gap, coarse far away, plus break images. */
+static int build_base(const ri_trajectory *T, double zlo, double zhi, dvec *z)
+{
+    dvec im = {0}, br = {0};
+    int rc = 0;
+    for (int side = RI_SIDE_BEFORE; side <= RI_SIDE_AFTER && !rc; side++) {
+        br.n = 0;
+        rc = side_breaks(T, side, &br);
+        for (size_t k = 0; k < br.n && !rc; k++) {
+            const double zi = tangent_image(T, side, br.v[k]);
+            if (zi > zlo && zi < zhi) {
+                rc = dvec_push(&im, zi);
+            }
+        }
+    }
+    free(br.v);
+    if (!rc && im.n) {
+        qsort(im.v, im.n, sizeof *im.v, cmp_double);
+    }
+    const double n0 = fmax(zlo, -0.5 * T->S.w - T->U), n1 = fmin(zhi, 0.5 * T->S.w + T->U);
+    rc = rc || grid_merge(z, 0, zlo, n0, RI_H_FAR, im.v, im.n) ||
+         grid_merge(z, 0, n0, n1, RI_H_NEAR, im.v, im.n) ||
+         grid_merge(z, 0, n1, zhi, RI_H_FAR, im.v, im.n);
+    free(im.v);
+    return rc;
+}
+
+static int sweep(ri_trajectory *T, const dvec *z)
+{
+    size_t *arg = malloc(z->n * sizeof *arg);
+    builder B = {T, NULL, 0, 0, 0};
+    if (!arg) {
+        return -1;
+    }
+    dc_argmin(T, z->v, arg, 0, z->n, 0, T->ns - 1);
+    const contact c0 = refine(T, z->v[0], arg[0]);
+    push(&B, z->v[0], &c0, 0);
+    for (size_t i = 1; i < z->n && !B.fail; i++) {
+        sweep_node(&B, z->v[i], arg[i]);
+    }
+    free(arg);
+    T->nn = B.n;
+    T->nz = malloc(B.n * sizeof *T->nz);
+    T->nx = malloc(B.n * sizeof *T->nx);
+    T->nd = malloc(B.n * sizeof *T->nd);
+    T->kz = malloc((B.n / 2 + 1) * sizeof *T->kz);
+    if (B.fail || !T->nz || !T->nx || !T->nd || !T->kz) {
+        free(B.v);
+        return -1;
+    }
+    T->nk = 0;
+    for (size_t i = 0; i < B.n; i++) {
+        T->nz[i] = B.v[i].z;
+        T->nx[i] = B.v[i].c.f;
+        T->nd[i] = B.v[i].c.slope;
+        if (B.v[i].kink && i + 1 < B.n && B.v[i + 1].kink && B.v[i + 1].z == B.v[i].z) {
+            T->kz[T->nk++] = B.v[i].z;
+            i++;
+            T->nz[i] = B.v[i].z;
+            T->nx[i] = B.v[i].c.f;
+            T->nd[i] = B.v[i].c.slope;
+        }
+    }
+    free(B.v);
+    return 0;
+}
+
+/* Bisection for the edge of the disturbed stretch between a quiet z and a disturbed one. */
+static double departure(const ri_trajectory *T, double quiet, double loud, double far)
+{
+    for (int it = 0; it < 60; it++) {
+        const double mid = 0.5 * (quiet + loud);
+        if (fabs(global_min(T, mid).f - far) > RI_TOL_FAR) {
+            loud = mid;
+        } else {
+            quiet = mid;
+        }
+    }
+    return 0.5 * (quiet + loud);
+}
+
+static void find_extent(ri_trajectory *T)
+{
+    size_t i0 = 0, i1 = T->nn;
+    while (i0 < T->nn && fabs(T->nx[i0]) <= RI_TOL_FAR) {
+        i0++;
+    }
+    while (i1 > 0 && fabs(T->nx[i1 - 1] - T->x_end) <= RI_TOL_FAR) {
+        i1--;
+    }
+    if (i0 == T->nn || i1 == 0) { /* nothing happens (x_o = 0 everywhere) */
+        T->z_begin = T->z_end = 0.0;
+        return;
+    }
+    T->z_begin = i0 == 0 ? T->nz[0] : departure(T, T->nz[i0 - 1], T->nz[i0], 0.0);
+    T->z_end =
+        i1 == T->nn ? T->nz[T->nn - 1] : departure(T, T->nz[i1], T->nz[i1 - 1], T->x_end);
+}
+
+static int copy_profile(ri_trajectory *T, const ri_joint *j)
+{
+    const size_t n = j->profile_n;
+    T->pz = malloc(n * sizeof *T->pz);
+    T->py = malloc(n * sizeof *T->py);
+    T->pm = malloc(n * sizeof *T->pm);
+    if (!T->pz || !T->py || !T->pm) {
+        return -1;
+    }
+    memcpy(T->pz, j->profile_z, n * sizeof *T->pz);
+    memcpy(T->py, j->profile_y, n * sizeof *T->py);
+    ri_joint jc = *j;
+    jc.profile_z = T->pz;
+    jc.profile_y = T->py;
+    ri_surface_init(&T->S, &jc, NULL);
+    const size_t nl = T->S.nl;
+    for (size_t k = 0; k < n; k++) {
+        const int before = k < nl;
+        const size_t off = before ? 0 : nl, m = before ? nl : n - nl;
+        T->pm[k] = ri_pchip_slope(T->pz + off, T->py + off, m, k - off, before, !before);
+    }
+    T->S.m = T->pm;
+    return 0;
+}
+
+static int build(ri_trajectory *T, const ri_joint *j)
+{
+    if (j->type == RI_JOINT_PROFILE) {
+        if (copy_profile(T, j)) {
+            return -1;
+        }
+    } else {
+        ri_surface_init(&T->S, j, NULL);
+    }
+    const ri_surface *S = &T->S;
+    double ymin, ymax;
+    ri_surface_range(S, &ymin, &ymax);
+    T->U = 1.02 * sqrt(2.0 * T->r * (ymax - ymin + kern(0.5 * S->w, T->r))) + 2.0 * RI_DS;
+    double zA = -0.5 * S->w, zB = 0.5 * S->w;
+    if (S->type == RI_JOINT_PROFILE) {
+        zA = S->z[0];
+        zB = S->z[S->n - 1];
+    } else if (S->d > 0.0) {
+        zA = -S->L;
+        zB = S->L;
+    }
+    const double zlo = zA - T->U, zhi = zB + T->U;
+    T->x_end = -S->h;
+    if (build_samples(T, zlo - T->U, zhi + T->U)) {
+        return -1;
+    }
+    dvec z = {0};
+    const int rc = build_base(T, zlo, zhi, &z) || sweep(T, &z);
+    free(z.v);
+    if (rc) {
+        return -1;
+    }
+    find_extent(T);
+    return 0;
+}
+
+int ri_trajectory_new(const ri_joint *j, double r, ri_trajectory **out, ri_error *err)
+{
+    if (!out) {
+        return ri_error_set(err, RI_ERR_NULL, "output trajectory pointer is NULL");
+    }
+    *out = NULL;
+    const int rc = ri_joint_check(j, err);
+    if (rc) {
+        return rc;
+    }
+    if (!(isfinite(r) && r >= RI_JOINT_R_MIN && r <= RI_JOINT_R_MAX)) {
+        return ri_error_set(err, RI_ERR_INPUT, "wheel radius r must be in [%g, %g] m (got %g)",
+                            RI_JOINT_R_MIN, RI_JOINT_R_MAX, r);
+    }
+    ri_trajectory *T = calloc(1, sizeof *T);
+    if (!T) {
+        return ri_error_set(err, RI_ERR_NOMEM, "out of memory for the trajectory");
+    }
+    T->r = r;
+    if (build(T, j)) {
+        ri_trajectory_free(&T);
+        return ri_error_set(err, RI_ERR_NOMEM, "out of memory building the trajectory");
+    }
+    *out = T;
+    return RI_OK;
+}
+
+void ri_trajectory_free(ri_trajectory **p)
+{
+    if (!p || !*p) {
+        return;
+    }
+    ri_trajectory *T = *p;
+    free(T->pz);
+    free(T->py);
+    free(T->pm);
+    free(T->ss);
+    free(T->sy);
+    free(T->sside);
+    free(T->nz);
+    free(T->nx);
+    free(T->nd);
+    free(T->kz);
+    free(T);
+    *p = NULL;
+}
+
+/* interval i with nz[i] <= z < nz[i+1]; the cursor makes monotone sweeps O(1) */
+static size_t locate(const ri_trajectory *T, double z, size_t *cursor)
+{
+    size_t i = cursor && *cursor + 1 < T->nn ? *cursor : 0;
+    for (int steps = 0; steps < 8; steps++) {
+        if (z < T->nz[i]) {
+            i--;
+        } else if (z >= T->nz[i + 1]) {
+            i++;
+        } else {
+            return i;
+        }
+    }
+    size_t lo = 0, hi = T->nn; /* first node > z */
+    while (lo < hi) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (T->nz[mid] <= z) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo - 1;
+}
+
+double ri_trajectory_eval(const ri_trajectory *T, double z, double *slope, size_t *cursor)
+{
+    if (!(z >= T->nz[0])) {
+        if (slope) {
+            *slope = 0.0;
+        }
+        return 0.0;
+    }
+    if (z >= T->nz[T->nn - 1]) {
+        if (slope) {
+            *slope = 0.0;
+        }
+        return T->x_end;
+    }
+    const size_t i = locate(T, z, cursor);
+    if (cursor) {
+        *cursor = i;
+    }
+    const double h = T->nz[i + 1] - T->nz[i], t = (z - T->nz[i]) / h;
+    const double x0 = T->nx[i], x1 = T->nx[i + 1], m0 = h * T->nd[i], m1 = h * T->nd[i + 1];
+    const double dx = x1 - x0;
+    const double c2 = 3.0 * dx - 2.0 * m0 - m1, c3 = m0 + m1 - 2.0 * dx;
+    if (slope) {
+        *slope = (m0 + t * (2.0 * c2 + 3.0 * t * c3)) / h;
+    }
+    return x0 + t * (m0 + t * (c2 + t * c3));
+}
+
+size_t ri_trajectory_kinks(const ri_trajectory *T, const double **z)
+{
+    *z = T->kz;
+    return T->nk;
+}
+
+void ri_trajectory_extent(const ri_trajectory *T, double *z_begin, double *z_end,
+                          double *x_o_end)
+{
+    if (z_begin) {
+        *z_begin = T->z_begin;
+    }
+    if (z_end) {
+        *z_end = T->z_end;
+    }
+    if (x_o_end) {
+        *x_o_end = T->x_end;
+    }
+}
+
+double ri_trajectory_contact(const ri_trajectory *T, double z)
+{
+    if (z <= T->ss[0] + T->U || z >= T->ss[T->ns - 1] - T->U) {
+        return z; /* far field: the rail is level, contact right below the centre */
+    }
+    return global_min(T, z).s;
+}
