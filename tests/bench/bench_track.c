@@ -1,14 +1,16 @@
 /* bench_track — wall time of one rational fit (ri_rational_fit, eq. (5)) and of one
- * receptance, Table 1 track, 50–5000 Hz. Prints figures; asserts nothing. */
+ * receptance, Table 1 track, 50–5000 Hz, in process CPU time. Prints figures; asserts
+ * nothing. */
 #include <stdio.h>
 #include <time.h>
 
 #include "railimpact/track.h"
 
+/* CPU time of this process: the team's machine is shared, wall time is not stable. */
 static double now_ms(void)
 {
     struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
     return 1e3 * (double)t.tv_sec + 1e-6 * (double)t.tv_nsec;
 }
 
