@@ -510,14 +510,17 @@ function wire() {
   form.addEventListener('keydown', (ev) => {
     if (ev.key === 'Enter' && (ev.ctrlKey || ev.metaKey)) run();
   });
-  form.addEventListener('change', (ev) => {
-    syncVisibility();
+  // a field's error goes while it is being edited (on input, not on change: a change fires
+  // on blur, and removing the message then would move the control the user is clicking)
+  form.addEventListener('input', (ev) => {
     const f = ev.target.closest('.row, .col, .sweep');
-    if (f) {
-      f.querySelectorAll('[aria-invalid]').forEach((e) => e.removeAttribute('aria-invalid'));
-      const n = f.nextElementSibling;
-      if (n && n.classList.contains('field-error')) n.remove();
-    }
+    if (!f) return;
+    f.querySelectorAll('[aria-invalid]').forEach((e) => e.removeAttribute('aria-invalid'));
+    const n = f.nextElementSibling;
+    if (n && n.classList.contains('field-error')) n.remove();
+  });
+  form.addEventListener('change', () => {
+    syncVisibility();
     saveUrl();
   });
   $('profile-file').addEventListener('change', async (ev) => {

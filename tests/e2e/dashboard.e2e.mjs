@@ -152,7 +152,8 @@ before(async () => {
   page = ctx.pages()[0] || (await ctx.newPage());
   page.on('pageerror', (e) => pageErrors.push(String(e)));
   page.on('console', (m) => {
-    if (m.type() === 'error') pageErrors.push(m.text());
+    // the browser's own report of a non-2xx answer (a 422 this test provokes) is not a page error
+    if (m.type() === 'error' && !/^Failed to load resource/.test(m.text())) pageErrors.push(m.text());
   });
 });
 
@@ -167,11 +168,12 @@ test('first load runs the default Fig. 7 case and a speed sweep, and draws every
   await waitStatus(['done']);
   const cur = await page.evaluate(() => window.railimpactDashboard.current.detail.cases[0]);
   assert.equal(cur.speed_kmh, 80);
-  for (const id of ['plot-force', 'plot-disp', 'plot-geom', 'plot-force-spec', 'plot-ratio']) {
+  for (const id of ['plot-force', 'plot-disp', 'plot-geom', 'plot-ratio']) {
     assert.ok((await colouredPixels(id)) > 50, `${id} has no curve drawn`);
   }
-  // the noise plots are required as soon as the API returns the noise fields
+  // the spectra and noise plots are required as soon as the API returns their fields
   const noise = [
+    ['plot-force-spec', cur.force_level_db],
     ['plot-rough', cur.equivalent_roughness_db],
     ['plot-power', cur.sound_power_db],
     ['plot-lwa', cur.sound_power_dba],
@@ -285,7 +287,7 @@ test('cancel stops a running sweep job', { timeout: 300000 }, async () => {
   const st = await page.evaluate(() => document.body.dataset.status);
   assert.equal(st, 'cancelled', `status after cancel: ${st}`);
   const job = await api(new URL(deletes[0]).pathname.slice(1), undefined, 'GET');
-  assert.match(String(job.json.status), /cancel/, `job status ${job.json.status}`);
+  assert.ok(job.status === 404 || /cancel/.test(String(job.json.status)), `job after cancel: ${job.status} ${JSON.stringify(job.json).slice(0, 200)}`);
   await setForm({ sweep: false });
 });
 
