@@ -64,6 +64,7 @@ void ri_spectrum_opts_default(ri_spectrum_opts *o)
     o->t_start = 0.0;
     o->min_lines = RI_SPECTRUM_MIN_LINES_DEFAULT;
     o->f_max = 0.0;
+    o->tail_tol = RI_SPECTRUM_TAIL_TOL_DEFAULT;
 }
 
 /* ------------------------------------------------------------ line integration */
@@ -137,7 +138,8 @@ typedef struct window {
     size_t n_win; /* samples in the window */
     size_t n_fft;
     double f_max;
-    int status; /* RI_OK or RI_WINDOW_EXTENDED */
+    double e_dropped; /* sum of (f - W)^2 over the record samples after the window */
+    int status;       /* RI_OK or RI_WINDOW_EXTENDED */
 } window;
 
 static int check_inputs(const ri_force_record *rec, const ri_spectrum_opts *o, ri_error *err)
@@ -155,6 +157,37 @@ static int check_inputs(const ri_force_record *rec, const ri_spectrum_opts *o, r
                             "spectrum: T = %g s, t_start = %g s, f_max = %g Hz", o->T,
                             o->t_start, o->f_max);
     return RI_OK;
+}
+
+/* The window rule: at least n_req samples from j0; longer (RI_WINDOW_EXTENDED) only as far
+ * as needed to keep all but a fraction tail_tol of the dynamic energy of the record from
+ * j0 on. Sets n_win, status and e_dropped (energy sum of the samples left out). -1 if
+ * a sample is not finite. */
+static int window_length(const ri_force_record *rec, window *w, size_t n_req, double tail_tol)
+{
+    const long n = (long)rec->n, first = w->j0 > 0 ? w->j0 : 0;
+    double e_total = 0.0;
+    for (long j = first; j < n; j++)
+        e_total += (rec->f[j] - rec->W) * (rec->f[j] - rec->W);
+    if (!isfinite(e_total))
+        return -1;
+    const long j_end_req = w->j0 + (long)n_req; /* first sample after the requested window */
+    double tail = 0.0;
+    long j = n - 1;
+    for (; j >= j_end_req && j >= first; j--) {
+        const double v = rec->f[j] - rec->W;
+        if (tail + v * v > tail_tol * e_total)
+            break; /* sample j must be in the window */
+        tail += v * v;
+    }
+    w->e_dropped = tail;
+    w->n_win = n_req;
+    w->status = RI_OK;
+    if (j >= j_end_req) {
+        w->n_win = (size_t)(j + 1 - w->j0);
+        w->status = RI_WINDOW_EXTENDED;
+    }
+    return 0;
 }
 
 static int plan_window(const ri_force_record *rec, const ri_spectrum_opts *o, window *w,
@@ -175,13 +208,9 @@ static int plan_window(const ri_force_record *rec, const ri_spectrum_opts *o, wi
                             "spectrum: window of %g s at %g s with dt = %g s", T, o->t_start,
                             rec->dt);
     w->j0 = (long)j0;
-    w->n_win = (size_t)n_req;
-    w->status = RI_OK;
-    const long n_after = (long)rec->n - w->j0; /* record samples from the window start on */
-    if (n_after > (long)w->n_win) {
-        w->n_win = (size_t)n_after;
-        w->status = RI_WINDOW_EXTENDED;
-    }
+    const double tail_tol = o->tail_tol > 0.0 ? o->tail_tol : RI_SPECTRUM_TAIL_TOL_DEFAULT;
+    if (window_length(rec, w, (size_t)n_req, tail_tol) < 0)
+        return ri_error_set(err, RI_ERR_NUMERIC, "spectrum: non-finite force sample");
     const double bw0 = ri_band_upper(0) - ri_band_lower(0);
     double n_res = ceil((double)min_lines / (bw0 * rec->dt));
     if (n_res > 1e9)
@@ -325,6 +354,7 @@ int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_sp
     res->n_lines = n_lines;
     res->df = df;
     res->ms_F = ms;
+    res->ms_dropped = w.e_dropped / (double)w.n_win;
     res->F = ws->X;
     ri_lines_to_bands(ws->X, n_lines, df, res->T, 1.0, res->L_F);
     if (model != NULL) {

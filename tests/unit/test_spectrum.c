@@ -303,19 +303,30 @@ static void padding_convergence(void **state)
     ri_spectrum_free(&ws);
 }
 
-/* Window rule: t_start picks the nearest sample; samples before the record count as W;
- * a record longer than T lengthens the window (RI_WINDOW_EXTENDED) and keeps the event's
- * energy (mean square x T is invariant); a shift of the event inside the window leaves the
- * band levels unchanged. */
+/* Window rule: t_start picks the nearest sample; samples before the record count as W; a
+ * shift of the event inside the window leaves the band levels unchanged; a settled tail
+ * after T is left out (and reported) while it holds less than tail_tol of the energy; an
+ * event that goes on beyond T lengthens the window (RI_WINDOW_EXTENDED) just enough. */
+static double two_doublets(double t, const double *p)
+{
+    return gauss_doublet(t, p) + gauss_doublet(t - p[3], p);
+}
+
+static double doublet_and_tail(double t, const double *p)
+{
+    return gauss_doublet(t, p) + (t > 0.05 ? p[3] * sin(2 * pi * 60 * t) : 0.0);
+}
+
 static void window_rule(void **state)
 {
     (void)state;
     ri_spectrum *ws = NULL;
     assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
     const double fs = 50000.0;
-    const double p[3] = {3e4, 0.03, 5e-5}; /* spectrum well above roundoff to 11 kHz */
+    const double p[4] = {3e4, 0.03, 5e-5, 0.14}; /* spectrum well above roundoff to 11 kHz */
     double *f = make_record(gauss_doublet, p, 5000, fs, 0.0); /* 0.1 s, zero beyond */
     ri_spectrum_result a = run(ws, f, 5000, fs, 0.0, 0.0, 0, NULL, RI_OK);
+    assert_true(a.ms_dropped == 0.0);
     double La[RI_BANDS_N];
     memcpy(La, a.L_F, sizeof La);
     /* window starting 10 ms before the record: same event, 10 ms later in the window */
@@ -323,17 +334,56 @@ static void window_rule(void **state)
     assert_true(fabs(b.t_w + 0.01) < 1e-12 && fabs(b.T - 0.125) < 1e-12);
     for (size_t i = 0; i < RI_BANDS_N; i++)
         assert_true(fabs(b.L_F[i] - La[i]) < 1e-6);
-    /* a record of 0.2 s: the window grows to 0.2 s, levels fall by 10 lg(0.2/0.125) */
-    double *g = make_record(gauss_doublet, p, 10000, fs, 0.0);
-    ri_spectrum_result c = run(ws, g, 10000, fs, 0.0, 0.0, 0, NULL, RI_WINDOW_EXTENDED);
-    assert_true(fabs(c.T - 0.2) < 1e-12 && c.n_win == 10000);
-    assert_true(fabs(c.ms_F * c.T - a.ms_F * a.T) < 1e-9 * a.ms_F * a.T);
-    for (size_t i = 0; i < RI_BANDS_N; i++)
-        assert_true(fabs(c.L_F[i] - (La[i] - 10 * log10(0.2 / 0.125))) < 1e-3);
-    /* a window starting late inside the record keeps the rest of the record in it */
-    ri_spectrum_result d = run(ws, g, 10000, fs, 0.0, 0.01, 0, NULL, RI_WINDOW_EXTENDED);
-    assert_true(fabs(d.T - 0.19) < 1e-12 && fabs(d.t_w - 0.01) < 1e-12);
     free(f);
+
+    /* a 0.3 s record whose tail after 0.125 s is 60 Hz at 3 N: ~1e-4 of the energy, below
+     * tail_tol = 1e-3: the window stays 0.125 s and reports what it left out */
+    const double q[4] = {3e4, 0.03, 5e-5, 3.0};
+    double *g = make_record(doublet_and_tail, q, 15000, fs, 0.0);
+    ri_spectrum_result c = run(ws, g, 15000, fs, 0.0, 0.0, 0, NULL, RI_OK);
+    assert_true(fabs(c.T - 0.125) < 1e-12);
+    const double tail_ms = 0.5 * 9.0 * (0.3 - 0.125) / 0.125; /* (A^2/2) t_tail / T */
+    assert_true(fabs(c.ms_dropped / tail_ms - 1.0) < 0.01);
+    assert_true(c.ms_dropped < 1e-3 * (c.ms_F + c.ms_dropped));
+    free(g);
+
+    /* a second doublet 0.14 s later (at 0.17 s): the window grows to hold it, no more */
+    g = make_record(two_doublets, p, 15000, fs, 0.0);
+    ri_spectrum_result d = run(ws, g, 15000, fs, 0.0, 0.0, 0, NULL, RI_WINDOW_EXTENDED);
+    assert_true(d.T > 0.17 && d.T < 0.1702); /* second pulse centred at 0.17 s */
+    assert_true(d.ms_dropped <= 1e-3 * (d.ms_F + d.ms_dropped));
+    assert_true(d.ms_dropped > 0.5e-3 * (d.ms_F + d.ms_dropped)); /* just enough */
+    /* a tiny tail_tol keeps the whole record */
+    ri_force_record rec = {g, 15000, 1 / fs, 0.0, W0};
+    ri_spectrum_opts o;
+    ri_spectrum_opts_default(&o);
+    o.tail_tol = 1e-300;
+    ri_spectrum_result e;
+    assert_int_equal(ri_spectrum_compute(ws, &rec, &o, NULL, &e, NULL), RI_WINDOW_EXTENDED);
+    assert_true(e.ms_dropped <= 1e-300 * e.ms_F && e.T > 0.14);
+    /* two equal pulses tau = 0.14 s (7000 samples) apart, whole record kept: F_e(f) = F_a(f) (1
+     * + e^{-i 2 pi f tau}) line by line, and the band levels are those of that spectrum over
+     * T_e */
+    ri_spectrum *ws2 = NULL;
+    assert_int_equal(ri_spectrum_new(&ws2, NULL), RI_OK);
+    double *f1 = make_record(gauss_doublet, p, 5000, fs, 0.0);
+    ri_spectrum_result a2 = run(ws2, f1, 5000, fs, 0.0, 0.0, 0, NULL, RI_OK);
+    assert_true(a2.n_fft == e.n_fft);
+    double complex *Fe = malloc(a2.n_lines * sizeof *Fe);
+    double peak = 0.0, dev = 0.0;
+    for (size_t k = 0; k < a2.n_lines; k++) {
+        Fe[k] = a2.F[k] * (1.0 + cexp(-I * 2 * pi * k * a2.df * 0.14));
+        peak = fmax(peak, cabs(Fe[k]));
+        dev = fmax(dev, cabs(e.F[k] - Fe[k]));
+    }
+    assert_true(dev < 1e-12 * peak);
+    double Le[RI_BANDS_N];
+    ri_lines_to_bands(Fe, a2.n_lines, a2.df, e.T, 1.0, Le);
+    for (size_t i = 0; i < RI_BANDS_N; i++)
+        assert_true(fabs(e.L_F[i] - Le[i]) < 1e-9);
+    free(Fe);
+    free(f1);
+    ri_spectrum_free(&ws2);
     free(g);
     ri_spectrum_free(&ws);
 }

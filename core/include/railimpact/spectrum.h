@@ -112,8 +112,9 @@ void ri_lines_to_bands(const double complex *X, size_t n, double df, double T, d
 
 /* ---------------------------------------------------------------- force spectrum */
 
-#define RI_SPECTRUM_T_DEFAULT 0.125      /* s, the paper's window (section 4) */
-#define RI_SPECTRUM_MIN_LINES_DEFAULT 16 /* lines in the 50 Hz band (zero padding) */
+#define RI_SPECTRUM_T_DEFAULT 0.125       /* s, the paper's window (section 4) */
+#define RI_SPECTRUM_TAIL_TOL_DEFAULT 1e-3 /* energy fraction a window may leave out */
+#define RI_SPECTRUM_MIN_LINES_DEFAULT 16  /* lines in the 50 Hz band (zero padding) */
 
 /* The contact force record: uniform samples f[k] at t = t0 + k dt. Borrowed. */
 typedef struct ri_force_record {
@@ -131,9 +132,12 @@ typedef struct ri_spectrum_opts {
     double f_max;     /* highest frequency needed, Hz (0: upper edge of the 10 kHz band,
                        * 11.22 kHz). The record's Nyquist frequency must reach it, and
                        * R_eq is evaluated up to it. Use ri_band_upper(range.hi). */
+    double tail_tol;  /* window rule: the window is lengthened beyond T only to keep all
+                       * but this fraction of the record's dynamic energy (default if 0) */
 } ri_spectrum_opts;
 
-/* T = 0.125 s, t_start = 0, min_lines = RI_SPECTRUM_MIN_LINES_DEFAULT, f_max = 0. */
+/* T = 0.125 s, t_start = 0, min_lines = RI_SPECTRUM_MIN_LINES_DEFAULT, f_max = 0,
+ * tail_tol = RI_SPECTRUM_TAIL_TOL_DEFAULT. */
 void ri_spectrum_opts_default(ri_spectrum_opts *o);
 
 /* The linear models of eq. (9), the same as the time-domain ones. Borrowed. */
@@ -146,14 +150,15 @@ typedef struct ri_eq9_model {
 /* Results. Arrays are owned by the workspace: valid until the next compute call on it or
  * ri_spectrum_free. */
 typedef struct ri_spectrum_result {
-    double T;       /* window used, s (>= requested T; longer when RI_WINDOW_EXTENDED) */
-    double t_w;     /* time of the first window sample, s (the phase reference) */
-    double dt;      /* s */
-    size_t n_win;   /* samples in the window, T = n_win dt */
-    size_t n_fft;   /* transform length after zero padding */
-    size_t n_lines; /* lines k = 0 ... n_fft/2, f_k = k df */
-    double df;      /* Hz, 1 / (n_fft dt) */
-    double ms_F;    /* mean square of f - W over the window, N^2 (time domain) */
+    double T;          /* window used, s (>= requested T; longer when RI_WINDOW_EXTENDED) */
+    double t_w;        /* time of the first window sample, s (the phase reference) */
+    double dt;         /* s */
+    size_t n_win;      /* samples in the window, T = n_win dt */
+    size_t n_fft;      /* transform length after zero padding */
+    size_t n_lines;    /* lines k = 0 ... n_fft/2, f_k = k df */
+    double df;         /* Hz, 1 / (n_fft dt) */
+    double ms_F;       /* mean square of f - W over the window, N^2 (time domain) */
+    double ms_dropped; /* sum of (f - W)^2 dt after the window / T, N^2 (<= tail_tol of all) */
     double L_F[RI_BANDS_N]; /* force band levels, dB re 1 N */
     double L_R[RI_BANDS_N]; /* equivalent roughness band levels, dB re 1 um (NaN if no model) */
     const double complex *F; /* F(f_k), N s, n_lines (borrowed from the workspace) */
@@ -172,8 +177,11 @@ void ri_spectrum_free(ri_spectrum **p); /* NULLs *p; NULL and *p == NULL allowed
 /* Force spectrum and, if model != NULL, the equivalent roughness of eq. (9).
  * Band levels whose band is not covered by the lines are NaN (L_R above f_max).
  * Window: [t_w, t_w + T) with t_w the sample nearest t_start; samples before t0 or after
- * the record count as f = W. If the record extends beyond t_start + T the window is
- * lengthened to the end of the record and RI_WINDOW_EXTENDED (> 0) is returned.
+ * the record count as f = W (the force has settled). If the record after t_start + T holds
+ * more than tail_tol of the record's dynamic energy (sum of (f - W)^2 from t_w on), the
+ * window is lengthened just enough to keep all but tail_tol of it and RI_WINDOW_EXTENDED
+ * (> 0) is returned; the levels are then averages over the longer T. What is left out
+ * is reported as ms_dropped.
  * rec, o and model are borrowed; res is filled (its arrays borrowed from ws). */
 int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_spectrum_opts *o,
                         const ri_eq9_model *model, ri_spectrum_result *res, ri_error *err);
