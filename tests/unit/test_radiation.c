@@ -14,7 +14,9 @@
 #include <string.h>
 
 #include "radiation_impl.h"
+#include "railimpact/joint.h"
 #include "railimpact/radiation.h"
+#include "railimpact/sim.h"
 #include "railimpact/spectrum.h"
 
 #define PI 3.14159265358979323846
@@ -383,6 +385,258 @@ static void impact_roughness_energy(void **state)
                      RI_ERR_INPUT);
 }
 
+/* ---------------------------------------------------------------- section 5, whole chain */
+
+/* The joints of Figs 13 and 16: 7 mm gap, dip 5 or 10 mm over 0.5 m each side, height
+ * difference h (> 0 step-up), 100 kN (and 50 kN for Fig. 15); speeds 50 ... 200 km/h.
+ * Chain: trajectory -> time-domain interaction (sim.h) -> force spectrum and equivalent
+ * roughness (spectrum.h, eq. 9) -> radiation (CNOSSOS model, pinned-joint corrections).
+ * Levels are re-referred to the paper's 0.125 s window: L_0.125 = L_T + 10 lg(T / 0.125)
+ * (same energy; the spectrum module lengthens T when the record is longer). */
+#define N_SPEEDS 4
+static const double speeds_kmh[N_SPEEDS] = {50.0, 80.0, 125.0, 200.0};
+enum { J5_0, J5_UP1, J5_UP2, J5_DN1, J10_0, J10_UP1, J10_UP2, J10_DN1, J5_UP1_50KN, N_JOINTS };
+static const struct {
+    double d, h, W;
+    const char *name;
+} joints[N_JOINTS] = {
+    {0.005, 0.0, 100e3, "5 mm dip, h = 0"},
+    {0.005, 0.001, 100e3, "5 mm dip, 1 mm up"},
+    {0.005, 0.002, 100e3, "5 mm dip, 2 mm up"},
+    {0.005, -0.001, 100e3, "5 mm dip, 1 mm down"},
+    {0.010, 0.0, 100e3, "10 mm dip, h = 0"},
+    {0.010, 0.001, 100e3, "10 mm dip, 1 mm up"},
+    {0.010, 0.002, 100e3, "10 mm dip, 2 mm up"},
+    {0.010, -0.001, 100e3, "10 mm dip, 1 mm down"},
+    {0.005, 0.001, 50e3, "5 mm dip, 1 mm up, 50 kN"},
+};
+
+struct sweep {
+    double LA[N_JOINTS][N_SPEEDS]; /* dB(A) per wheel, 0.125 s */
+    double rolling[N_SPEEDS];      /* dB(A) per wheel, cast iron + rail E, 100 kN */
+    double L_R[RI_BANDS_N], T;     /* Fig. 7 joint (10 mm, 1 mm up) at 80 km/h */
+};
+
+static int chain_case(size_t jn, double kmh, ri_sim *sim, ri_spectrum *sp, struct sweep *sw,
+                      double *LA)
+{
+    ri_joint j = {0};
+    j.type = RI_JOINT_DIPPED;
+    j.w = 0.007;
+    j.h = joints[jn].h;
+    j.d = joints[jn].d;
+    j.L = 0.5;
+    const double W = joints[jn].W;
+    ri_error err;
+    ri_trajectory *traj = NULL;
+    ri_sim_config c;
+    ri_sim_config_default(&c);
+    c.V = kmh / 3.6;
+    c.W = W;
+    c.sample_rate = RI_SPECTRUM_FS_DEFAULT;
+    ri_sim_result r = {0};
+    int rc = ri_trajectory_new(&j, c.wheel.r, &traj, &err);
+    if (rc >= 0) {
+        rc = ri_sim_run(sim, &c, traj, &r, &err);
+    }
+    ri_trajectory_free(&traj);
+    if (rc < 0) {
+        print_error("%s at %g km/h: %s\n", joints[jn].name, kmh, err.msg);
+        return rc;
+    }
+    const ri_force_record rec = {r.f, r.n, r.dt, r.t0, W};
+    ri_spectrum_opts o;
+    ri_spectrum_opts_default(&o);
+    o.t_start = r.t0;
+    const ri_eq9_model eq9 = {&c.wheel, &c.track, W};
+    ri_spectrum_result s;
+    rc = ri_spectrum_compute(sp, &rec, &o, &eq9, &s, &err);
+    ri_sim_result_free(&r);
+    ri_radiation_model *m = NULL;
+    ri_radiation_config rcfg;
+    ri_radiation_config_default(&rcfg);
+    rcfg.W = W;
+    if (rc >= 0) {
+        rc = ri_radiation_model_new(&rcfg, &m, &err);
+    }
+    ri_radiation_result res;
+    if (rc >= 0) {
+        rc = ri_radiation_predict(m, s.L_R, ri_band_range_all(), &res, &err);
+    }
+    ri_radiation_model_free(&m);
+    if (rc < 0) {
+        print_error("%s at %g km/h: %s\n", joints[jn].name, kmh, err.msg);
+        return rc;
+    }
+    *LA = res.LA_total + 10.0 * log10(s.T / 0.125);
+    if (jn == J10_UP1 && kmh == 80.0) {
+        memcpy(sw->L_R, s.L_R, sizeof sw->L_R);
+        sw->T = s.T;
+    }
+    return RI_OK;
+}
+
+static int sweep_setup(void **state)
+{
+    static struct sweep sw;
+    ri_sim *sim = NULL;
+    ri_spectrum *sp = NULL;
+    int rc = ri_sim_new(&sim, NULL);
+    if (rc >= 0) {
+        rc = ri_spectrum_new(&sp, NULL);
+    }
+    for (size_t jn = 0; jn < N_JOINTS && rc >= 0; jn++) {
+        for (size_t k = 0; k < N_SPEEDS && rc >= 0; k++) {
+            rc = chain_case(jn, speeds_kmh[k], sim, sp, &sw, &sw.LA[jn][k]);
+        }
+    }
+    ri_sim_free(&sim);
+    ri_spectrum_free(&sp);
+    ri_radiation_model *m = NULL;
+    ri_radiation_config c;
+    ri_radiation_config_default(&c);
+    if (rc >= 0) {
+        rc = ri_radiation_model_new(&c, &m, NULL);
+    }
+    for (size_t k = 0; k < N_SPEEDS && rc >= 0; k++) {
+        ri_rolling_config q;
+        ri_rolling_config_default(&q, speeds_kmh[k] / 3.6);
+        ri_radiation_result r;
+        rc = ri_rolling_noise(m, &q, &r, NULL);
+        sw.rolling[k] = r.LA_total;
+    }
+    ri_radiation_model_free(&m);
+    if (rc < 0) {
+        return -1;
+    }
+    print_message("L_WA per wheel (0.125 s), km/h:        50     80    125    200\n");
+    for (size_t jn = 0; jn < N_JOINTS; jn++) {
+        print_message("  %-26s %6.1f %6.1f %6.1f %6.1f\n", joints[jn].name, sw.LA[jn][0],
+                      sw.LA[jn][1], sw.LA[jn][2], sw.LA[jn][3]);
+    }
+    print_message("  %-26s %6.1f %6.1f %6.1f %6.1f\n", "rolling (cast iron, E)", sw.rolling[0],
+                  sw.rolling[1], sw.rolling[2], sw.rolling[3]);
+    *state = &sw;
+    return 0;
+}
+
+static double slope_lgV(const double *L)
+{
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (size_t k = 0; k < N_SPEEDS; k++) {
+        const double x = log10(speeds_kmh[k]);
+        sx += x;
+        sy += L[k];
+        sxx += x * x;
+        sxy += x * L[k];
+    }
+    return (N_SPEEDS * sxy - sx * sy) / (N_SPEEDS * sxx - sx * sx);
+}
+
+/* "For the lightly dipped rail (5 mm dip) with a step-up joint, the predicted noise level
+ * steadily increases at a rate of approximately 20 lg V"; "the rate of increase for a
+ * step-down joint is not as high". Measured 18.6 (1 mm up), 20.6 (2 mm up), 12.5 (1 mm
+ * down) lg V. Tolerance: 15 ... 25 for step-up; step-down at least 3 lg V lower. */
+static void single_joint_20lgV(void **state)
+{
+    const struct sweep *sw = *state;
+    const double up1 = slope_lgV(sw->LA[J5_UP1]), up2 = slope_lgV(sw->LA[J5_UP2]);
+    const double dn1 = slope_lgV(sw->LA[J5_DN1]);
+    print_message("slopes: 1 mm up %.1f, 2 mm up %.1f, 1 mm down %.1f lg V\n", up1, up2, dn1);
+    assert_true(up1 > 15.0 && up1 < 25.0);
+    assert_true(up2 > 15.0 && up2 < 25.0);
+    assert_true(dn1 < up1 - 3.0);
+}
+
+/* "for the lightly dipped rail, the noise radiation increases significantly by up to 8 dB
+ * when the step-up size increases from 0 to 2 mm, whereas for the more deeply dipped rail
+ * (10 mm) it remains almost unchanged when the step-up size increases from 0 to 1 mm, and
+ * increases only by at most 3 dB between 1 mm to 2 mm"; "the results for the 10 mm dip are
+ * similar for both step-up and step-down joints". Tolerances: 5 mm: 0 -> 2 mm between 5 and
+ * 10 dB (measured 8.2 ... 8.7); 10 mm: |0 -> 1 mm| < 1 dB, 1 -> 2 mm <= 3.5 dB, |up - down|
+ * < 1.5 dB. */
+static void step_height_effects(void **state)
+{
+    const struct sweep *sw = *state;
+    for (size_t k = 0; k < N_SPEEDS; k++) {
+        const double d5 = sw->LA[J5_UP2][k] - sw->LA[J5_0][k];
+        assert_true(d5 > 5.0 && d5 < 10.0);
+        assert_true(fabs(sw->LA[J10_UP1][k] - sw->LA[J10_0][k]) < 1.0);
+        const double d10 = sw->LA[J10_UP2][k] - sw->LA[J10_UP1][k];
+        assert_true(d10 > -0.5 && d10 <= 3.5);
+        assert_true(fabs(sw->LA[J10_UP1][k] - sw->LA[J10_DN1][k]) < 1.5);
+    }
+    /* "the increase of the noise radiation versus speed is very limited after about
+     * 100 km/h for the more deeply dipped rail": 125 -> 200 km/h adds less than half of
+     * the 50 -> 125 km/h rise (same lg V span within 2 %) */
+    const double *L = sw->LA[J10_UP1];
+    assert_true(L[3] - L[2] < 0.5 * (L[2] - L[0]));
+}
+
+/* "the equivalent noise from the dipped rail joints considered is found to be 0 - 10 dB
+ * higher than that from rolling noise" (18 m between joints), and it "increases at a rate
+ * of 30 lg V". Tolerance: -1 ... 11 dB for all eight 100 kN joints at all speeds; slope of
+ * the 5 mm / 1 mm step-up equivalent level 25 ... 35 lg V. */
+static void equivalent_level_vs_rolling(void **state)
+{
+    const struct sweep *sw = *state;
+    double Leq[N_SPEEDS];
+    double lo = INFINITY, hi = -INFINITY;
+    for (size_t jn = 0; jn < J5_UP1_50KN; jn++) {
+        for (size_t k = 0; k < N_SPEEDS; k++) {
+            const double V = speeds_kmh[k] / 3.6;
+            const double e = ri_level_eq_joints(sw->LA[jn][k], 0.125, V, 18.0) - sw->rolling[k];
+            lo = fmin(lo, e);
+            hi = fmax(hi, e);
+            if (jn == J5_UP1) {
+                Leq[k] = sw->LA[jn][k] + 10.0 * log10(0.125 * V / 18.0);
+            }
+        }
+    }
+    const double s = slope_lgV(Leq);
+    print_message("equivalent level - rolling noise: %.1f ... %.1f dB; L_eq slope %.1f lg V\n",
+                  lo, hi, s);
+    assert_true(lo > -1.0 && hi < 11.0);
+    assert_true(s > 25.0 && s < 35.0);
+}
+
+/* Fig. 15: "the noise level can be seen to increase slightly at the speeds up to 120 km/h
+ * as the wheel load is reduced, and to reduce at high speeds ... by about 5 dB for the
+ * lightly dipped rail joint". 50 kN - 100 kN: 0 ... +3 dB at 50 and 80 km/h, -3 ... -8 dB at
+ * 200 km/h (measured +0.8, +1.0, -5.2). */
+static void wheel_load_effect(void **state)
+{
+    const struct sweep *sw = *state;
+    for (size_t k = 0; k < 2; k++) {
+        const double d = sw->LA[J5_UP1_50KN][k] - sw->LA[J5_UP1][k];
+        assert_true(d > 0.0 && d < 3.0);
+    }
+    const double d200 = sw->LA[J5_UP1_50KN][3] - sw->LA[J5_UP1][3];
+    assert_true(d200 < -3.0 && d200 > -8.0);
+}
+
+/* The Fig. 7 joint as a CNOSSOS impact roughness (80 km/h, n_l = 0.01 1/m) beside G-4:
+ * the deep dip gives more long-wavelength roughness than the directive's average joint; in
+ * 10 ... 80 mm (the bands that drive 300 Hz - 2 kHz at 80 km/h) they agree within 6 dB. */
+static void impact_roughness_vs_g4(void **state)
+{
+    const struct sweep *sw = *state;
+    double imp[RI_WAVEBANDS_N];
+    size_t a, b;
+    assert_int_equal(ri_impact_roughness(sw->L_R, ri_band_range_all(), sw->T, 80.0 / 3.6, 0.01,
+                                         imp, &a, &b, NULL),
+                     RI_OK);
+    const double *g4 = ri_cnossos_column(RI_CNOSSOS_G4, 0, NULL);
+    for (size_t j = a; j <= b; j++) {
+        const double lam = ri_waveband_nominal(j);
+        print_message("  impact roughness %6.1f mm: ours %6.1f dB, G-4 %6.1f dB\n", lam * 1e3,
+                      imp[j], g4[j]);
+        if (lam >= 0.0099 && lam <= 0.081) {
+            assert_true(fabs(imp[j] - g4[j]) < 6.0);
+        }
+    }
+}
+
 /* ---------------------------------------------------------------- inputs */
 
 static void bad_inputs(void **state)
@@ -446,5 +700,11 @@ int main(void)
         cmocka_unit_test(impact_roughness_energy),
         cmocka_unit_test(bad_inputs),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    const struct CMUnitTest chain[] = {
+        cmocka_unit_test(single_joint_20lgV),          cmocka_unit_test(step_height_effects),
+        cmocka_unit_test(equivalent_level_vs_rolling), cmocka_unit_test(wheel_load_effect),
+        cmocka_unit_test(impact_roughness_vs_g4),
+    };
+    const int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    return failed + cmocka_run_group_tests(chain, sweep_setup, NULL);
 }
