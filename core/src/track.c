@@ -141,9 +141,15 @@ struct wave {
     double complex s, U, Phi, shear;
 };
 
+/* The wavenumber of s^2 = x bounded towards +z: Re(s) <= 0. */
+static double complex bounded_root(double complex x)
+{
+    return -csqrt(x);
+}
+
 static void wave_shape(const struct beam *bm, double complex x, struct wave *w)
 {
-    const double complex s = -csqrt(x); /* Re(s) <= 0: bounded towards +z */
+    const double complex s = bounded_root(x);
     const double complex r1a = bm->P - bm->GAk * x, r1b = bm->GAk * s;
     const double complex r2a = -bm->GAk * s, r2b = bm->Q - bm->EI * x;
     w->s = s;
@@ -273,7 +279,7 @@ int ri_track_wavenumbers(const ri_track_params *p, double f_hz, double complex s
     if (dispersion_roots(&bm, x) != RI_OK) {
         return ri_error_set(err, RI_ERR_NUMERIC, "track wavenumbers at %g Hz failed", f_hz);
     }
-    const double complex s0 = -csqrt(x[0]), s1 = -csqrt(x[1]); /* as in wave_shape() */
+    const double complex s0 = bounded_root(x[0]), s1 = bounded_root(x[1]);
     const int swap = fabs(creal(s1)) < fabs(creal(s0));
     s[0] = swap ? s1 : s0;
     s[1] = swap ? s0 : s1;

@@ -258,6 +258,49 @@ static void high_frequency_shear_asymptote(void **state)
     }
 }
 
+/* ri_track_wavenumbers: each s is a root of det(A8) (the quadratic in s^2 residual is
+ * rounding-level against its largest term), Re s < 0, least attenuated first; and at
+ * high frequency the two waves become the shear wave s = -i w sqrt(rho A / (G* A kappa))
+ * and the rotary wave s = -i w sqrt(rho / E*) (relative error O(w^-2) from the
+ * foundation and the coupling). */
+static void wavenumbers_are_bounded_roots(void **state)
+{
+    (void)state;
+    ri_track_params p;
+    ri_track_params_table1(&p);
+    for (double f = 10.0; f < 2e4; f *= 1.3) {
+        double complex s[2];
+        assert_int_equal(ri_track_wavenumbers(&p, f, s, NULL), RI_OK);
+        const double w = 2.0 * PI * f;
+        const double complex EI = p.E * (1.0 + I * p.eta_r) * p.I_area;
+        const double complex GAk = p.G * (1.0 + I * p.eta_r) * p.A * p.kappa;
+        const double complex kp = p.k_p * (1.0 + I * p.eta_p), kb = p.k_b * (1.0 + I * p.eta_b);
+        const double complex kf = kp * (kb - p.m_s * w * w) / (kp + kb - p.m_s * w * w);
+        const double complex P = kf - p.rho * p.A * w * w, Q = GAk - p.rho * p.I_area * w * w;
+        for (int j = 0; j < 2; j++) {
+            const double complex x = s[j] * s[j];
+            const double complex t2 = GAk * EI * x * x,
+                                 t1 = (GAk * p.rho * p.I_area * w * w - P * EI) * x;
+            const double scale = cabs(t2) + cabs(t1) + cabs(P * Q);
+            assert_true(cabs(t2 + t1 + P * Q) < 1e-12 * scale);
+            assert_true(creal(s[j]) < 0.0);
+        }
+        assert_true(fabs(creal(s[0])) <= fabs(creal(s[1])));
+    }
+    double complex s[2];
+    const double w = 2.0 * PI * 1e5;
+    assert_int_equal(ri_track_wavenumbers(&p, 1e5, s, NULL), RI_OK);
+    const double complex GAk = p.G * (1.0 + I * p.eta_r) * p.A * p.kappa;
+    const double complex ks = -I * w * csqrt(p.rho * p.A / GAk);
+    const double complex kr = -I * w * csqrt(p.rho / (p.E * (1.0 + I * p.eta_r)));
+    /* the rotary wave has the smaller |s|, so for equal loss it is the less attenuated;
+     * measured at 100 kHz: 1.5e-3 (rotary) and 2e-4 (shear), shrinking 4x per octave */
+    assert_true(cabs(s[0] / kr - 1.0) < 5e-3);
+    assert_true(cabs(s[1] / ks - 1.0) < 1e-3);
+    assert_int_equal(ri_track_wavenumbers(&p, -1.0, s, NULL), RI_ERR_INPUT);
+    assert_int_equal(ri_track_wavenumbers(&p, 100.0, NULL, NULL), RI_ERR_NULL);
+}
+
 static void bad_arguments_rejected(void **state)
 {
     (void)state;
@@ -288,6 +331,7 @@ int main(void)
         cmocka_unit_test(continuous_through_cut_on),
         cmocka_unit_test(jointed_softer_at_low_frequency),
         cmocka_unit_test(high_frequency_shear_asymptote),
+        cmocka_unit_test(wavenumbers_are_bounded_roots),
         cmocka_unit_test(bad_arguments_rejected),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
