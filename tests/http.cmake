@@ -1,0 +1,30 @@
+# Black-box HTTP tests of railimpactd: every tests/http/test_*.c is a cmocka program that
+# starts the real daemon on port 0 and talks libcurl to 127.0.0.1 (tests/http/http_harness.c).
+if(RI_TESTS AND CMOCKA_FOUND AND TARGET railimpactd)
+  find_package(CURL)
+  if(NOT CURL_FOUND)
+    message(WARNING "libcurl not found: HTTP tests are not built")
+    return()
+  endif()
+  add_library(ri_http_harness STATIC ${CMAKE_CURRENT_SOURCE_DIR}/http/http_harness.c)
+  target_link_libraries(ri_http_harness PUBLIC CURL::libcurl PkgConfig::JANSSON PRIVATE ri_warnings)
+  target_compile_definitions(ri_http_harness PRIVATE RID_DAEMON_PATH="$<TARGET_FILE:railimpactd>")
+  target_include_directories(ri_http_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/http)
+  file(GLOB RI_HTTP_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/http/test_*.c)
+  foreach(src ${RI_HTTP_TESTS})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE ri_http_harness PkgConfig::CMOCKA Threads::Threads
+                                          ri_warnings)
+    # POSIX + mkstemp/popen/fdopen
+    target_compile_definitions(${name} PRIVATE _XOPEN_SOURCE=700
+                               RI_TEST_DATA_DIR="${RI_TEST_DATA_DIR}")
+    if(TARGET railimpact_cli)
+      target_compile_definitions(${name} PRIVATE RI_CLI_PATH="$<TARGET_FILE:railimpact_cli>")
+      add_dependencies(${name} railimpact_cli)
+    endif()
+    add_dependencies(${name} railimpactd)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES TIMEOUT 300 LABELS http)
+  endforeach()
+endif()

@@ -1,0 +1,280 @@
+/* http_harness.c — see http_harness.h. The daemon's stdout is a pipe read with poll() up
+ * to a deadline; its stderr is inherited so ctest shows the daemon's log on failure. */
+#include "http_harness.h"
+
+#include <curl/curl.h>
+#include <errno.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#define START_TIMEOUT_MS 20000
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int read_port(int fd, unsigned *port)
+{
+    char line[256];
+    size_t n = 0;
+    double end = now_s() + START_TIMEOUT_MS / 1000.0;
+    while (n + 1 < sizeof line && now_s() < end) {
+        struct pollfd p = {fd, POLLIN, 0};
+        if (poll(&p, 1, 200) <= 0)
+            continue;
+        ssize_t k = read(fd, line + n, 1);
+        if (k <= 0)
+            return -1;
+        if (line[n] == '\n')
+            break;
+        n++;
+    }
+    line[n] = '\0';
+    const char *colon = strrchr(line, ':');
+    if (strncmp(line, "listening on ", 13) != 0 || !colon)
+        return -1;
+    *port = (unsigned)strtoul(colon + 1, NULL, 10);
+    return *port ? 0 : -1;
+}
+
+int ht_start(ht_daemon *d, const char *const *args)
+{
+    const char *argv[64];
+    size_t k = 0;
+    int fds[2];
+    argv[k++] = RID_DAEMON_PATH;
+    argv[k++] = "--listen";
+    argv[k++] = "127.0.0.1";
+    argv[k++] = "--port";
+    argv[k++] = "0";
+    for (size_t i = 0; args && args[i] && k < 63; i++)
+        argv[k++] = args[i];
+    argv[k] = NULL;
+    if (pipe(fds) != 0)
+        return -1;
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid < 0)
+        return -1;
+    if (pid == 0) {
+        dup2(fds[1], STDOUT_FILENO);
+        close(fds[0]);
+        close(fds[1]);
+        execv(argv[0], (char *const *)argv);
+        _exit(127);
+    }
+    close(fds[1]);
+    d->pid = pid;
+    int rc = read_port(fds[0], &d->port);
+    close(fds[0]);
+    if (rc != 0) {
+        ht_stop(d, SIGKILL, 5);
+        return -1;
+    }
+    snprintf(d->base, sizeof d->base, "http://127.0.0.1:%u", d->port);
+    return 0;
+}
+
+int ht_stop(ht_daemon *d, int sig, double timeout_s)
+{
+    int status = 0;
+    if (d->pid <= 0)
+        return -1;
+    kill(d->pid, sig);
+    double end = now_s() + timeout_s;
+    for (;;) {
+        pid_t w = waitpid(d->pid, &status, WNOHANG);
+        if (w == d->pid)
+            break;
+        if (now_s() > end) {
+            kill(d->pid, SIGKILL);
+            waitpid(d->pid, &status, 0);
+            d->pid = 0;
+            return -1;
+        }
+        const struct timespec ts = {0, 20 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+    d->pid = 0;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+typedef struct buf {
+    char *p;
+    size_t n;
+} buf;
+
+static size_t on_data(char *ptr, size_t size, size_t nmemb, void *ud)
+{
+    buf *b = ud;
+    size_t n = size * nmemb;
+    char *q = realloc(b->p, b->n + n + 1);
+    if (!q)
+        return 0;
+    memcpy(q + b->n, ptr, n);
+    b->p = q;
+    b->n += n;
+    b->p[b->n] = '\0';
+    return n;
+}
+
+typedef struct src {
+    const char *p;
+    size_t left;
+} src;
+
+static size_t on_read(char *ptr, size_t size, size_t nmemb, void *ud)
+{
+    src *s = ud;
+    size_t n = size * nmemb;
+    if (n > s->left)
+        n = s->left;
+    if (n > 65536)
+        n = 65536;
+    memcpy(ptr, s->p, n);
+    s->p += n;
+    s->left -= n;
+    return n;
+}
+
+int ht_request(const ht_daemon *d, const char *method, const char *path,
+               const char *const *headers, const char *body, size_t len, unsigned flags,
+               ht_resp *out)
+{
+    char url[512];
+    buf b = {NULL, 0}, h = {NULL, 0};
+    src s = {body, len};
+    struct curl_slist *hl = NULL;
+    memset(out, 0, sizeof *out);
+    snprintf(url, sizeof url, "%s%s", d->base, path);
+    CURL *c = curl_easy_init();
+    if (!c)
+        return -1;
+    curl_easy_setopt(c, CURLOPT_URL, url);
+    curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
+    curl_easy_setopt(c, CURLOPT_TIMEOUT, 120L);
+    curl_easy_setopt(c, CURLOPT_CONNECTTIMEOUT, 10L);
+    curl_easy_setopt(c, CURLOPT_NOPROXY, "*");
+    curl_easy_setopt(c, CURLOPT_WRITEFUNCTION, on_data);
+    curl_easy_setopt(c, CURLOPT_WRITEDATA, &b);
+    curl_easy_setopt(c, CURLOPT_HEADERFUNCTION, on_data);
+    curl_easy_setopt(c, CURLOPT_HEADERDATA, &h);
+    for (size_t i = 0; headers && headers[i]; i++)
+        hl = curl_slist_append(hl, headers[i]);
+    if (flags & HT_EXPECT)
+        hl = curl_slist_append(hl, "Expect: 100-continue");
+    if (flags & HT_NO_EXPECT)
+        hl = curl_slist_append(hl, "Expect:");
+    if (flags & HT_CHUNKED)
+        hl = curl_slist_append(hl, "Transfer-Encoding: chunked");
+    if (strcmp(method, "HEAD") == 0) {
+        curl_easy_setopt(c, CURLOPT_NOBODY, 1L);
+    } else if (body && (flags & HT_CHUNKED)) {
+        curl_easy_setopt(c, CURLOPT_POST, 1L);
+        curl_easy_setopt(c, CURLOPT_READFUNCTION, on_read);
+        curl_easy_setopt(c, CURLOPT_READDATA, &s);
+    } else if (body) {
+        curl_easy_setopt(c, CURLOPT_POSTFIELDS, body);
+        curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)len);
+    }
+    if (strcmp(method, "GET") != 0 && strcmp(method, "HEAD") != 0 &&
+        !(strcmp(method, "POST") == 0 && body))
+        curl_easy_setopt(c, CURLOPT_CUSTOMREQUEST, method);
+    curl_easy_setopt(c, CURLOPT_HTTPHEADER, hl);
+    curl_easy_perform(c); /* a send error after an early answer still leaves the answer */
+    curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &out->status);
+    curl_slist_free_all(hl);
+    curl_easy_cleanup(c);
+    out->body = b.p ? b.p : calloc(1, 1);
+    out->len = b.n;
+    out->headers = h.p ? h.p : calloc(1, 1);
+    return out->status ? 0 : -1;
+}
+
+void ht_resp_free(ht_resp *r)
+{
+    free(r->body);
+    free(r->headers);
+    memset(r, 0, sizeof *r);
+}
+
+int ht_header(const ht_resp *r, const char *name, char *out, size_t n)
+{
+    size_t k = strlen(name);
+    const char *last = NULL;
+    for (const char *p = r->headers; p && *p;) { /* the last header block wins (100) */
+        if (strncasecmp(p, name, k) == 0 && p[k] == ':')
+            last = p + k + 1;
+        const char *nl = strchr(p, '\n');
+        p = nl ? nl + 1 : NULL;
+    }
+    if (!last)
+        return -1;
+    while (*last == ' ')
+        last++;
+    size_t m = strcspn(last, "\r\n");
+    if (m >= n)
+        m = n - 1;
+    memcpy(out, last, m);
+    out[m] = '\0';
+    return 0;
+}
+
+json_t *ht_json(const ht_resp *r)
+{
+    json_error_t e;
+    return json_loadb(r->body, r->len, 0, &e);
+}
+
+int ht_post_json(const ht_daemon *d, const char *path, const char *body, ht_resp *out)
+{
+    const char *h[] = {"Content-Type: application/json", NULL};
+    return ht_request(d, "POST", path, h, body, strlen(body), 0, out);
+}
+
+char *ht_read_file(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    buf b = {NULL, 0};
+    char tmp[65536];
+    size_t n;
+    while ((n = fread(tmp, 1, sizeof tmp, f)) > 0)
+        if (on_data(tmp, 1, n, &b) != n)
+            break;
+    fclose(f);
+    if (len)
+        *len = b.n;
+    return b.p ? b.p : calloc(1, 1);
+}
+
+json_t *ht_wait_final(const ht_daemon *d, const char *id, int tries)
+{
+    char path[128];
+    snprintf(path, sizeof path, "/v1/predictions/%s?wait_s=5", id);
+    for (int i = 0; i < tries; i++) {
+        ht_resp r;
+        if (ht_request(d, "GET", path, NULL, NULL, 0, 0, &r) != 0 || r.status != 200) {
+            ht_resp_free(&r);
+            return NULL;
+        }
+        json_t *j = ht_json(&r);
+        ht_resp_free(&r);
+        const char *st = json_string_value(json_object_get(j, "status"));
+        if (st && (!strcmp(st, "done") || !strcmp(st, "failed") || !strcmp(st, "cancelled")))
+            return j;
+        json_decref(j);
+    }
+    return NULL;
+}
