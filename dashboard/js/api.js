@@ -27,15 +27,33 @@ async function readBody(res) {
   }
 }
 
+// Bearer token for a railimpactd started with --token: kept in this tab's sessionStorage,
+// never in the URL.
+const TOKEN_KEY = 'railimpact.token';
+let token = (typeof sessionStorage !== 'undefined' && sessionStorage.getItem(TOKEN_KEY)) || '';
+export function setToken(t) {
+  token = t || '';
+  try {
+    if (token) sessionStorage.setItem(TOKEN_KEY, token);
+    else sessionStorage.removeItem(TOKEN_KEY);
+  } catch {
+    /* storage disabled: the token lasts as long as the page */
+  }
+}
+export const getToken = () => token;
+
 async function call(method, url, body, { signal, timeoutMs = 120000 } = {}) {
   const ctl = new AbortController();
   const timer = setTimeout(() => ctl.abort(new Error(`no answer from ${url} within ${timeoutMs / 1000} s`)), timeoutMs);
   const onAbort = () => ctl.abort(signal.reason);
   if (signal) signal.addEventListener('abort', onAbort, { once: true });
   try {
+    const headers = { Accept: 'application/json' };
+    if (body !== undefined) headers['Content-Type'] = 'application/json';
+    if (token) headers.Authorization = `Bearer ${token}`;
     const res = await fetch(url, {
       method,
-      headers: body === undefined ? { Accept: 'application/json' } : { 'Content-Type': 'application/json', Accept: 'application/json' },
+      headers,
       body: body === undefined ? undefined : JSON.stringify(body),
       signal: ctl.signal,
     });

@@ -4,8 +4,8 @@
 // job to v1/predictions with a progress bar and a cancel button. Pinned runs stay on every
 // plot, dashed, for comparison. The whole view (form values that differ from the defaults,
 // the pinned runs) lives in the URL fragment, so a link reproduces it.
-import { ApiError, predict, presets, startJob } from './api.js';
-import { DEFAULTS, buildRequest, decodeView, describe, encodeView, fieldForPointer, normalise, sweepSpeeds } from './model.js';
+import { ApiError, getToken, predict, presets, setToken, startJob } from './api.js';
+import { DEFAULTS, FAMILY_FIELDS, buildRequest, decodeView, describe, encodeView, fieldForPointer, normalise, sweepSpeeds } from './model.js';
 import { contactLossTotal, historyCsv, spectraCsv, summaryCsv } from './export.js';
 import { PALETTE, chart, resizeAll } from './plots.js';
 
@@ -54,6 +54,9 @@ function syncVisibility() {
   form.querySelector('.only-dipped').hidden = t !== 'dipped';
   form.querySelector('.only-profile').hidden = t !== 'profile';
   form.querySelector('.sweep').hidden = !form.elements.sweep.checked;
+  const fam = FAMILY_FIELDS[form.elements.family_field.value];
+  form.elements.family_values.disabled = !fam;
+  $('family-unit').textContent = fam ? fam[1] : '';
 }
 
 function clearErrors() {
@@ -87,14 +90,18 @@ function markField(key, message) {
 }
 
 function showProblem(e, what) {
-  if (e instanceof ApiError) {
+  if (e instanceof ApiError && e.status === 401) {
+    $('access').hidden = false;
+    markField('token', getToken() ? 'The server did not accept this token.' : 'Enter the token this server was started with, then Run.');
+    banner(`${what}: ${e.message}`);
+  } else if (e instanceof ApiError) {
     const key = fieldForPointer(e.field);
     const text = e.problem.detail || e.message;
     if (!markField(key, text)) banner(`${what}: ${text}${e.field ? ` (at ${e.field})` : ''}`);
     else banner(`${what}: the server rejected a value — see the marked field.`);
-  } else if (e && e.profileError) {
-    markField('profile_csv', e.message);
-    banner(`${what}: the profile could not be read — see the marked field.`);
+  } else if (e && e.fieldKey) {
+    markField(e.fieldKey, e.message);
+    banner(`${what}: a value could not be read — see the marked field.`);
   } else {
     banner(`${what}: ${e && e.message ? e.message : e}`);
   }
@@ -108,14 +115,19 @@ function requestsFor(s) {
   try {
     detail = buildRequest(s, { ...opts, history: true, geometry: true });
   } catch (e) {
-    e.profileError = true;
+    e.fieldKey = 'profile_csv';
     throw e;
   }
   if (!app.caps.analysis) delete detail.analysis;
   let sweep = null;
   if (s.sweep) {
     const speeds = sweepSpeeds(s);
-    sweep = buildRequest(s, { ...opts, speeds: speeds.length ? speeds : [], history: false, geometry: false });
+    try {
+      sweep = buildRequest(s, { ...opts, speeds: speeds.length ? speeds : [], history: false, geometry: false, family: true });
+    } catch (e) {
+      e.fieldKey = 'family_values';
+      throw e;
+    }
     if (!app.caps.analysis) delete sweep.analysis;
   }
   return { detail, sweep };
@@ -152,7 +164,7 @@ function onProgress(done, total) {
   const p = $('progress');
   p.max = Math.max(total, 1);
   p.value = Math.min(done, total);
-  $('progress-text').textContent = `${done} / ${total} speeds`;
+  $('progress-text').textContent = `${done} / ${total} cases`;
   $('job').dataset.done = String(done);
   $('job').dataset.total = String(total);
 }
@@ -192,8 +204,8 @@ async function compute(s, token, { quiet = false } = {}) {
   }
   if (requests.sweep) {
     if (!quiet) {
-      setStatus(`Speed sweep: ${requests.sweep.vehicle.speeds_kmh.length} speeds…`, 'running');
-      onProgress(0, requests.sweep.vehicle.speeds_kmh.length);
+      setStatus(`Speed sweep: ${requests.sweep.vehicle.speeds_kmh.length} speeds${requests.sweep.sweep ? ` × ${Object.values(requests.sweep.sweep)[0].length} curves` : ''}…`, 'running');
+      onProgress(0, requests.sweep.vehicle.speeds_kmh.length * (requests.sweep.sweep ? Object.values(requests.sweep.sweep)[0].length : 1));
       showJob(true);
     }
     try {
@@ -210,6 +222,10 @@ async function run({ pushUrl = true } = {}) {
   const token = ++app.token;
   if (app.job) app.job.cancel();
   clearErrors();
+  if (!$('access').hidden) {
+    setToken($('token').value.trim());
+    if (presetsFailed) loadPresets();
+  }
   const s = readForm();
   if (pushUrl) saveUrl(s);
   $('run').disabled = false;
@@ -219,7 +235,7 @@ async function run({ pushUrl = true } = {}) {
     app.current = r;
     render();
     const n = r.sweep ? r.sweep.cases.length : 0;
-    setStatus(`Done: ${describe(s)}${n ? `; sweep of ${n} speeds` : ''}.`, 'done');
+    setStatus(`Done: ${describe(s)}${n ? `; sweep of ${n} cases` : ''}.`, 'done');
   } catch (e) {
     if (token !== app.token) return;
     if (e && e.cancelled) {
@@ -345,7 +361,8 @@ function bandsCurves(rs, pick, allSpeeds) {
       const y = pick(c);
       if (!Array.isArray(c.bands_hz) || !Array.isArray(y)) return;
       const color = allSpeeds && r === app.current ? PALETTE[j % PALETTE.length] : PALETTE[i % PALETTE.length];
-      curves.push({ label: `${runName(r, i)}, ${c.speed_kmh} km/h`, x: c.bands_hz, y, color, dash: dashOf(i), points: true });
+      const fam = familyText(r, familyValue(r, c));
+      curves.push({ label: `${runName(r, i)}, ${c.speed_kmh} km/h${fam ? `, ${fam}` : ''}`, x: c.bands_hz, y, color, dash: dashOf(i), points: true });
     });
   });
   return curves;
@@ -387,13 +404,39 @@ function renderSpectra(rs) {
   if (!tb.rows.length) tb.insertRow().insertCell().textContent = 'n/a';
 }
 
+// The value of the run's second sweep axis in case c, or undefined.
+function familyValue(r, c) {
+  const f = r.state.family_field;
+  return f && r.sweep && c.parameters ? c.parameters[f] : undefined;
+}
+
+function familyText(r, v) {
+  const f = FAMILY_FIELDS[r.state.family_field];
+  return f && v !== undefined ? `${f[0]} ${v} ${f[1]}` : '';
+}
+
+// Cases of run r grouped by the second sweep axis (one group without one), in order.
+function families(r) {
+  const groups = new Map();
+  for (const c of sweepCases(r)) {
+    const v = familyValue(r, c);
+    if (!groups.has(v)) groups.set(v, []);
+    groups.get(v).push(c);
+  }
+  return [...groups.entries()];
+}
+
 function renderSweep(rs) {
   const fs = { label: 'train speed, km/h', unit: 'km/h', digits: 0 };
   const by = (pick, name) =>
-    rs.map((r, i) => {
-      const cs = sweepCases(r).filter((c) => Number.isFinite(pick(c)));
-      return { label: `${name}${runName(r, i)}`, x: cs.map((c) => c.speed_kmh), y: cs.map(pick), color: PALETTE[i % PALETTE.length], dash: dashOf(i), points: true };
-    }).filter((c) => c.x.length);
+    rs.flatMap((r, i) =>
+      families(r).map(([v, group], j, all) => {
+        const cs = group.filter((c) => Number.isFinite(pick(c)));
+        const fam = familyText(r, v);
+        const color = all.length > 1 ? PALETTE[(i + j) % PALETTE.length] : PALETTE[i % PALETTE.length];
+        return { label: `${name}${runName(r, i)}${fam ? `, ${fam}` : ''}`, x: cs.map((c) => c.speed_kmh), y: cs.map(pick), color, dash: dashOf(i), points: true };
+      }),
+    ).filter((c) => c.x.length);
   const rolling = () => {
     const cs = app.current ? sweepCases(app.current).filter((c) => Number.isFinite(c.rolling_noise_dba)) : [];
     return cs.length ? [{ label: 'rolling noise (this run)', x: cs.map((c) => c.speed_kmh), y: cs.map((c) => c.rolling_noise_dba), color: '#888', dash: [3, 3], points: true }] : [];
@@ -413,7 +456,9 @@ function renderRunsTable(rs) {
     sw.innerHTML = `<svg width="28" height="8"><line x1="0" y1="4" x2="28" y2="4" stroke="${PALETTE[i % PALETTE.length]}" stroke-width="2" stroke-dasharray="${(dashOf(i) || []).join(',')}"/></svg>`;
     tr.insertCell().textContent = `${runName(r, i)}: ${r.label}`;
     const cs = sweepCases(r);
-    tr.insertCell().textContent = cs.length > 1 ? `${cs[0].speed_kmh}–${cs[cs.length - 1].speed_kmh} km/h (${cs.length})` : `${r.state.speed_kmh} km/h`;
+    const sp = cs.map((c) => c.speed_kmh).filter(Number.isFinite);
+    const nf = families(r).length;
+    tr.insertCell().textContent = cs.length > 1 ? `${Math.min(...sp)}–${Math.max(...sp)} km/h (${cs.length} cases${nf > 1 ? `, ${nf} curves` : ''})` : `${r.state.speed_kmh} km/h`;
     const c = detailCase(r);
     tr.insertCell().textContent = c ? fixed(c.peak_force_ratio, 3) : '–';
   });
@@ -469,26 +514,53 @@ function listOf(v) {
   return [];
 }
 
-function fillDatalist(id, items) {
-  const dl = $(id);
-  dl.replaceChildren(...items.map((it) => new Option(typeof it === 'string' ? '' : it.description || '', typeof it === 'string' ? it : it.name || it.id)));
+let presetDescriptions = {};
+function showPresetInfo() {
+  $('preset-info').textContent = presetDescriptions[form.elements.preset.value] || '';
 }
 
+// Options of a select from a list of names (or {id|name, description}); the first option
+// ("server default", value "") and the current value are kept.
+function fillSelect(name, items) {
+  const sel = form.elements[name];
+  const keep = sel.value;
+  const first = sel.options[0];
+  const opts = items.map((it) => {
+    const v = typeof it === 'string' ? it : it.id || it.name;
+    const o = new Option(v, v);
+    if (it.description) o.title = it.description;
+    return o;
+  });
+  sel.replaceChildren(first, ...opts);
+  if (keep && ![...sel.options].some((o) => o.value === keep)) sel.add(new Option(keep, keep));
+  sel.value = keep;
+}
+
+let presetsFailed = false;
 async function loadPresets() {
   try {
     const p = await presets();
-    const tracks = listOf(p && (p.track_presets || p.tracks || p.presets || (p.track && (p.track.presets || p.track)) || p));
+    presetsFailed = false;
+    $('preset-info').textContent = '';
+    const tracks = listOf(p && (p.tracks || p.track_presets || p.presets || p));
     const sel = form.elements.preset;
     const keep = sel.value;
-    const names = tracks.map((t) => (typeof t === 'string' ? t : t.name || t.id)).filter(Boolean);
+    const nameOf = (t) => (typeof t === 'string' ? t : t.id || t.name);
+    const names = tracks.map(nameOf).filter(Boolean);
     if (names.length) {
-      sel.replaceChildren(...names.map((n, i) => new Option(typeof tracks[i] === 'object' && tracks[i].description ? `${n} — ${tracks[i].description}` : n, n)));
+      sel.replaceChildren(...tracks.filter(nameOf).map((t) => {
+        const o = new Option(nameOf(t), nameOf(t));
+        if (t.description) o.title = t.description;
+        return o;
+      }));
       sel.value = names.includes(keep) ? keep : names[0];
+      presetDescriptions = Object.fromEntries(tracks.filter(nameOf).map((t) => [nameOf(t), t.description || '']));
+      showPresetInfo();
     }
-    const rad = (p && p.radiation) || {};
-    fillDatalist('track-types', listOf(rad.track_types || rad.track_type));
-    fillDatalist('wheel-roughness', listOf(rad.wheel_roughness));
-    fillDatalist('rail-roughness', listOf(rad.rail_roughness));
+    const rad = (p && (p.radiation || p.cnossos)) || {};
+    fillSelect('track_type', listOf(rad.track_types || rad.track_type));
+    fillSelect('wheel_roughness', listOf(rad.wheel_roughness_classes || rad.wheel_roughness));
+    fillSelect('rail_roughness', listOf(rad.rail_roughness_classes || rad.rail_roughness));
     if (Array.isArray(rad.models)) {
       const m = form.elements.rad_model;
       const v = m.value;
@@ -496,6 +568,7 @@ async function loadPresets() {
       m.value = v;
     }
   } catch (e) {
+    presetsFailed = true;
     $('preset-info').textContent = `Presets could not be listed (${e.message}); the default preset is used.`;
   }
 }
@@ -521,6 +594,7 @@ function wire() {
   });
   form.addEventListener('change', () => {
     syncVisibility();
+    showPresetInfo();
     saveUrl();
   });
   $('profile-file').addEventListener('change', async (ev) => {

@@ -36,12 +36,17 @@ export const SUMMARY_COLUMNS = [
 ];
 
 // runs: [{label, cases}] → one row per case.
+// Swept parameters other than the speed (a case's "parameters") become columns too.
 export function summaryCsv(runs) {
-  const header = ['run', ...SUMMARY_COLUMNS.map(([h]) => h)];
+  const params = new Set();
+  for (const run of runs) for (const c of run.cases) Object.keys(c.parameters || {}).forEach((k) => k !== 'speed_kmh' && params.add(k));
+  const plist = [...params];
+  const header = ['run', ...SUMMARY_COLUMNS.slice(0, 1).map(([h]) => h), ...plist, ...SUMMARY_COLUMNS.slice(1).map(([h]) => h)];
+  const val = (c, f) => (typeof f === 'function' ? f(c) : get(c, f));
   const rows = [];
   for (const run of runs) {
     for (const c of run.cases) {
-      rows.push([run.label, ...SUMMARY_COLUMNS.map(([, f]) => (typeof f === 'function' ? f(c) : get(c, f)))]);
+      rows.push([run.label, c.speed_kmh, ...plist.map((k) => c.parameters?.[k]), ...SUMMARY_COLUMNS.slice(1).map(([, f]) => val(c, f))]);
     }
   }
   return table(header, rows);

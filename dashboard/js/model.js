@@ -29,7 +29,20 @@ export const DEFAULTS = Object.freeze({
   rail_roughness: '',
   window_s: 0.125,
   joint_spacing_m: 18,
+  family_field: '',
+  family_values: '',
 });
+
+// Second sweep axis of the vs-speed plots (one curve per value, as in Figs 8, 9, 13, 15):
+// the request's "sweep" member name → label and unit.
+export const FAMILY_FIELDS = Object.freeze({
+  height_difference_mm: ['height difference', 'mm'],
+  dip_depth_mm: ['dip depth', 'mm'],
+  dip_length_m: ['dip length', 'm'],
+  gap_mm: ['gap', 'mm'],
+  static_load_kn: ['static load', 'kN'],
+});
+const FAMILY_GROUP = { height_difference_mm: 'joint', dip_depth_mm: 'joint', dip_length_m: 'joint', gap_mm: 'joint', static_load_kn: 'vehicle' };
 
 const NUMERIC = new Set(Object.keys(DEFAULTS).filter((k) => typeof DEFAULTS[k] === 'number'));
 const BOOLEAN = new Set(Object.keys(DEFAULTS).filter((k) => typeof DEFAULTS[k] === 'boolean'));
@@ -55,6 +68,7 @@ export const POINTERS = Object.freeze({
   rail_roughness: '/radiation/rail_roughness',
   window_s: '/analysis/window_s',
   joint_spacing_m: '/analysis/joint_spacing_m',
+  family_values: '/sweep',
 });
 
 // The state key whose field shows a problem at `pointer`: the longest POINTERS entry that
@@ -63,7 +77,7 @@ export const POINTERS = Object.freeze({
 export function fieldForPointer(pointer) {
   if (typeof pointer !== 'string' || pointer === '') return null;
   let p = pointer;
-  if (p.startsWith('/sweep/speed_kmh')) p = '/vehicle/speeds_kmh';
+  if (/^\/sweep\/speeds?_kmh(\/|$)/.test(p)) p = '/vehicle/speeds_kmh';
   let best = null;
   let bestLen = -1;
   for (const [key, ptr] of Object.entries(POINTERS)) {
@@ -133,6 +147,15 @@ function put(obj, key, v) {
   if (typeof v === 'number' ? Number.isFinite(v) : v !== '' && v != null) obj[key] = v;
 }
 
+// The values of the second sweep axis: numbers separated by commas, semicolons or spaces.
+export function parseList(text) {
+  const cells = String(text).split(/[\s,;]+/).filter((c) => c !== '');
+  const out = cells.map(Number);
+  const bad = cells.find((c, i) => !Number.isFinite(out[i]));
+  if (bad !== undefined) throw new Error(`"${bad}" is not a number; give values separated by commas`);
+  return out;
+}
+
 // The v1 request for form state s. opts.speeds: a list → vehicle.speeds_kmh, else the
 // single s.speed_kmh; opts.history / opts.geometry select the bulky outputs. Blank optional
 // fields are left out so the server's defaults apply. A NaN left in a required numeric field
@@ -158,6 +181,10 @@ export function buildRequest(s, opts = {}) {
   put(vehicle, 'wheel_radius_m', s.wheel_radius_m);
   put(vehicle, 'unsprung_mass_kg', s.unsprung_mass_kg);
   const req = { joint, vehicle };
+  if (opts.family && s.family_field && FAMILY_FIELDS[s.family_field] && String(s.family_values).trim() !== '') {
+    req.sweep = { [s.family_field]: parseList(s.family_values) };
+    delete req[FAMILY_GROUP[s.family_field]][s.family_field];
+  }
   if (s.preset) req.track = { preset: s.preset };
   req.output = { history: !!opts.history, geometry: !!opts.geometry };
   const analysis = {};

@@ -82,6 +82,7 @@ export function chart(el, spec) {
   const old = charts.get(el.id);
   if (old) old.destroy();
   charts.delete(el.id);
+  el.uplot = null;
   el.replaceChildren();
   const curves = (spec.curves || []).filter((c) => Array.isArray(c.x) && Array.isArray(c.y) && c.x.length > 0);
   if (curves.length === 0) {
@@ -123,6 +124,7 @@ export function chart(el, spec) {
   };
   const u = new uPlot(opts, data, el);
   charts.set(el.id, u);
+  el.uplot = u; // for the end-to-end test (scales after a zoom)
   el.dataset.drawn = 'true';
   return u;
 }

@@ -12,7 +12,7 @@
 // Usage: node tests/e2e/dashboard.e2e.mjs --railimpactd PATH [--dashboard DIR]
 // Every wait is bounded; the whole run is bounded by RI_E2E_TIMEOUT_S (default 420 s).
 import { spawn } from 'node:child_process';
-import { mkdirSync, mkdtempSync, rmSync, copyFileSync } from 'node:fs';
+import { copyFileSync, mkdirSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -48,11 +48,12 @@ let ctx;
 let page;
 let profileDir;
 const offsite = [];
+const origins = new Set(); // the railimpactd servers this test started
 const pageErrors = [];
 
-function startServer() {
+function startServer(extra = []) {
   return new Promise((ok, fail) => {
-    const p = spawn(RAILIMPACTD, ['--listen', '127.0.0.1', '--port', '0', '--static-dir', DASHBOARD], { stdio: ['ignore', 'pipe', 'pipe'] });
+    const p = spawn(RAILIMPACTD, ['--listen', '127.0.0.1', '--port', '0', '--static-dir', DASHBOARD, ...extra], { stdio: ['ignore', 'pipe', 'pipe'] });
     let out = '';
     const timer = setTimeout(() => fail(new Error(`railimpactd printed no "listening on" within 20 s:\n${out}`)), 20000);
     const onData = (d) => {
@@ -88,6 +89,7 @@ async function api(path, body, method = 'POST') {
 
 async function shot(name) {
   const file = join(ARTIFACTS, `${name}.png`);
+  await page.evaluate(() => window.scrollTo(0, 0)); // the header and the form are sticky
   await page.screenshot({ path: file, fullPage: true, timeout: 30000 });
   if (UPDATE_SHOTS) {
     const dir = join(repo, 'docs', 'screenshots');
@@ -144,10 +146,10 @@ before(async () => {
     timeout: 60000,
   });
   ctx.setDefaultTimeout(30000);
-  const origin = new URL(base).origin;
+  origins.add(new URL(base).origin);
   ctx.on('request', (r) => {
     const u = r.url();
-    if (!u.startsWith(origin) && !/^(data|blob|about):/.test(u)) offsite.push(u);
+    if (!/^(data|blob|about):/.test(u) && !origins.has(new URL(u).origin)) offsite.push(u);
   });
   page = ctx.pages()[0] || (await ctx.newPage());
   page.on('pageerror', (e) => pageErrors.push(String(e)));
@@ -206,6 +208,52 @@ test('the Fig. 7 case shows the peak ratio the API returns for the same request'
   for (const id of ['plot-force', 'plot-disp', 'plot-geom']) assert.ok((await colouredPixels(id)) > 50, `${id} not drawn`);
   console.log(`# Fig. 7 at 80 km/h: page ${shown}, API ${want}`);
   await shot('dashboard-fig7');
+});
+
+test('hovering a plot reads values out; dragging zooms; double-click resets', { timeout: 60000 }, async () => {
+  const over = page.locator('#plot-force .u-over');
+  const box = await over.boundingBox();
+  assert.ok(box && box.width > 100, 'no plot area');
+  const before = await page.evaluate(() => {
+    const u = document.getElementById('plot-force').uplot;
+    return [u.scales.x.min, u.scales.x.max];
+  });
+  await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.5);
+  const value = page.locator('#plot-force .u-legend .u-series').nth(1).locator('.u-value');
+  await page.waitForFunction((el) => /kN$/.test(el.textContent), await value.elementHandle(), { timeout: 5000 });
+  const xs = page.locator('#plot-force .u-legend .u-series').nth(0).locator('.u-value');
+  assert.match(await xs.textContent(), /s$/);
+  await page.mouse.move(box.x + box.width * 0.3, box.y + box.height * 0.5);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width * 0.45, box.y + box.height * 0.5, { steps: 5 });
+  await page.mouse.up();
+  const zoomed = await page.evaluate(() => {
+    const u = document.getElementById('plot-force').uplot;
+    return [u.scales.x.min, u.scales.x.max];
+  });
+  assert.ok(zoomed[0] > before[0] && zoomed[1] < before[1], `zoom ${before} -> ${zoomed}`);
+  // the displacement plot shares the time cursor but keeps its own zoom
+  await over.dblclick({ position: { x: box.width * 0.5, y: box.height * 0.5 } });
+  const reset = await page.evaluate(() => {
+    const u = document.getElementById('plot-force').uplot;
+    return [u.scales.x.min, u.scales.x.max];
+  });
+  assert.deepEqual(reset, before);
+});
+
+test('the CSV summary download holds the case the page shows', { timeout: 60000 }, async () => {
+  const [dl] = await Promise.all([page.waitForEvent('download', { timeout: 15000 }), page.click('#dl-csv-summary')]);
+  const text = readFileSync(await dl.path(), 'utf8');
+  const [head, row] = text.trim().split('\n');
+  const cols = head.split(',');
+  const cells = row.split(/,(?=(?:[^"]*"[^"]*")*[^"]*$)/);
+  const ratio = Number(cells[cols.indexOf('peak_force_ratio')]);
+  const exact = Number(await page.locator('[data-testid=peak-ratio]').getAttribute('data-value'));
+  assert.equal(Number(cells[cols.indexOf('speed_kmh')]), 80);
+  assert.equal(ratio, exact);
+  const [jdl] = await Promise.all([page.waitForEvent('download', { timeout: 15000 }), page.click('#dl-json')]);
+  const j = JSON.parse(readFileSync(await jdl.path(), 'utf8'));
+  assert.equal(j.runs[0].detail.cases[0].peak_force_ratio, exact);
 });
 
 test('a link reproduces the view', { timeout: 120000 }, async () => {
@@ -289,6 +337,40 @@ test('cancel stops a running sweep job', { timeout: 300000 }, async () => {
   const job = await api(new URL(deletes[0]).pathname.slice(1), undefined, 'GET');
   assert.ok(job.status === 404 || /cancel/.test(String(job.json.status)), `job after cancel: ${job.status} ${JSON.stringify(job.json).slice(0, 200)}`);
   await setForm({ sweep: false });
+});
+
+test('a second sweep axis draws one curve per value (Fig. 8 style)', { timeout: 240000 }, async () => {
+  await setForm({ sweep: true, sweep_from: 40, sweep_to: 200, sweep_step: 40, family_field: 'height_difference_mm', family_values: '0, 2' });
+  await page.click('#run');
+  await waitStatus(['done', 'error', 'cancelled'], 200000);
+  assert.equal(await page.evaluate(() => document.body.dataset.status), 'done', await page.locator('#banner').textContent());
+  const series = await page.evaluate(() => document.getElementById('plot-ratio').uplot.series.slice(1).map((s) => s.label));
+  assert.deepEqual(series, ['this run, height difference 0 mm', 'this run, height difference 2 mm']);
+  const cases = await page.evaluate(() => window.railimpactDashboard.current.sweep.cases.map((c) => c.parameters));
+  assert.equal(cases.length, 10);
+  await shot('dashboard-family');
+  await setForm({ family_values: '', family_field: '', sweep: false });
+});
+
+test('a server started with --token asks for the token and then works', { timeout: 120000 }, async () => {
+  const secret = 'e2e-secret-token';
+  const { proc, url } = await startServer(['--token', secret]);
+  origins.add(new URL(url).origin);
+  const p2 = await ctx.newPage();
+  try {
+    await p2.goto(`${url}#sweep=false`, { waitUntil: 'load', timeout: 30000 });
+    await p2.waitForFunction(() => document.body.dataset.status === 'error', null, { timeout: 60000, polling: 100 });
+    assert.equal(await p2.locator('#access').isVisible(), true);
+    assert.match(await p2.locator('label.row:has(#token) + .field-error').textContent(), /token/);
+    await p2.fill('#token', secret);
+    await p2.click('#run');
+    await p2.waitForFunction(() => ['done', 'error'].includes(document.body.dataset.status), null, { timeout: 60000, polling: 100 });
+    assert.equal(await p2.evaluate(() => document.body.dataset.status), 'done');
+    assert.doesNotMatch(p2.url(), new RegExp(secret), 'the token leaked into the URL');
+  } finally {
+    await p2.close();
+    proc.kill('SIGTERM');
+  }
 });
 
 test('no request left the server origin and the page logged no error', () => {

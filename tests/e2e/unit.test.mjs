@@ -88,3 +88,25 @@ test('CSV exports: one row per case, empty cells for absent noise fields, quoted
   assert.equal(spec[0], 'run,speed_kmh,band_hz,force_level_db,equivalent_roughness_db,sound_power_db_wheel,sound_power_db_total');
   assert.equal(spec[2], '"a, ""b""",80,63,148,,81,91');
 });
+
+test('a second sweep axis moves its field from the joint into "sweep"', () => {
+  const s = normalise({ ...DEFAULTS, family_field: 'height_difference_mm', family_values: '0, 1 2;-1' });
+  const r = buildRequest(s, { speeds: [50, 100], family: true });
+  assert.deepEqual(r.sweep, { height_difference_mm: [0, 1, 2, -1] });
+  assert.equal(r.joint.height_difference_mm, undefined);
+  assert.equal(r.joint.dip_depth_mm, 10);
+  const load = buildRequest(normalise({ ...DEFAULTS, family_field: 'static_load_kn', family_values: '50,100' }), { family: true });
+  assert.deepEqual(load.sweep, { static_load_kn: [50, 100] });
+  assert.equal(load.vehicle.static_load_kn, undefined);
+  assert.equal(buildRequest(s).sweep, undefined); // the detail request has no second axis
+  assert.throws(() => buildRequest(normalise({ ...s, family_values: '1, x' }), { family: true }), /"x" is not a number/);
+  assert.equal(fieldForPointer('/sweep/dip_depth_mm'), 'family_values');
+  assert.equal(fieldForPointer('/sweep/speeds_kmh/2'), 'sweep_from');
+});
+
+test('swept parameters become summary columns', () => {
+  const runs = [{ label: 'r', cases: [{ speed_kmh: 50, parameters: { speed_kmh: 50, height_difference_mm: 2 }, peak_force_ratio: 1.5 }] }];
+  const [head, row] = summaryCsv(runs).trim().split('\n');
+  assert.ok(head.startsWith('run,speed_kmh,height_difference_mm,peak_force_kn,peak_force_ratio'), head);
+  assert.ok(row.startsWith('r,50,2,,1.5'), row);
+});
