@@ -209,7 +209,7 @@ static void decay_rate_table1(void **state)
 /* Track component of the two models for Table 1 and the same roughness. They share the
  * receptances but not the radiation: CNOSSOS G-3a (mono-block, medium pads, measured /
  * TWINS-derived average track) against rail cylinder + sleeper piston (docs/radiation.md).
- * Measured differences physics - CNOSSOS: band-wise -7.4 ... +6.8 dB over 100-2000 Hz
+ * Measured differences physics - CNOSSOS: band-wise -7.4 ... +6.7 dB over 100-2000 Hz
  * (sleeper region 160-250 Hz high, pad stop band 400-500 Hz low); A-weighted track power
  * +0.9 dB (-30 lg f roughness) and +1.2 dB (rolling roughness, 100 km/h).
  * Tolerances: 8 dB band-wise, 2 dB A-weighted. */
@@ -247,7 +247,8 @@ static void physics_vs_cnossos_track(void **state)
 
 /* The pinned joint in the physics model is the semi-infinite rail, whose contact velocity
  * is the infinite one times C1 C2 at every frequency (eqs 10, 11), so the band powers differ
- * by C1 C2 up to the within-band variation of the factors (0.5 dB measured bound 0.3). */
+ * by C1 C2 up to the within-band variation of the factors (tolerance 0.5 dB, measured 0.15 dB).
+ */
 static void physics_joint_is_c1c2(void **state)
 {
     (void)state;
