@@ -30,7 +30,7 @@
 #define FREE_DIV 20.0       /* free-flight step cap: shortest track period / 20 */
 #define TWO_PI 6.283185307179586476925286766559
 
-#define RI_SIM_DEFAULT_RTOL 1e-7
+#define RI_SIM_DEFAULT_RTOL 1e-5
 
 /* What the ladder coefficients depend on. */
 typedef struct ladder_key {
@@ -716,11 +716,30 @@ static int attempt_contact(run *r, int *advanced)
     return rc;
 }
 
+/* Free-flight step: the motion is exact, but the output and the re-contact check use
+ * the cubic Hermite of x_r, whose error on mode k is ~ h^4 |p_k|^4 |resw_k q_k| / 384;
+ * keep it below rtol delta0, and h below T_min / FREE_DIV. */
+static int free_rung(run *r)
+{
+    double s = 0.0;
+    for (int k = 0; k < r->m.n_modes; k++) {
+        const double p2 = r->m.p_re[k] * r->m.p_re[k] + r->m.p_im[k] * r->m.p_im[k];
+        const double a = hypot(r->m.r_re[k], r->m.r_im[k]) * hypot(r->y.q_re[k], r->y.q_im[k]);
+        s += p2 * p2 * a;
+    }
+    const double bound = 384.0 * r->cfg->rtol * r->m.delta0;
+    if (s <= 0.0 || s * pow(r->h_free, 4.0) <= bound) {
+        return r->k_free;
+    }
+    const int k = rung_for(r, sqrt(sqrt(bound / s)));
+    return k > r->k_free ? k : r->k_free;
+}
+
 /* One step in free flight (exact). */
 static int attempt_free(run *r)
 {
     plan p;
-    make_plan(r, r->k_free, 0, &p);
+    make_plan(r, free_rung(r), 0, &p);
     trial T;
     trial_free(r, p.cf, &T);
     if (!isfinite(T.d) || !isfinite(T.y.v)) {

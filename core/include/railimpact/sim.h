@@ -30,7 +30,7 @@ typedef struct ri_sim_config {
     ri_wheel wheel;        /* eq. (6), (7) */
     ri_rational track;     /* eq. (5) */
     double sample_rate;    /* output grid, Hz (default 20000 if 0) */
-    double rtol;           /* integrator tolerance (default 1e-7 if 0) */
+    double rtol;           /* integrator tolerance (default 1e-5 if 0; docs/time-domain.md) */
     double lead_in;        /* m of travel simulated before the disturbance begins (0.1 if 0) */
     double min_duration;   /* s: simulate at least this long from the start (0: none) */
     double settle_tol;     /* |f - W| / W below which the force counts as settled (1e-4 if 0) */

@@ -1,0 +1,616 @@
+/* Time-domain interaction (eqs 5–7): laws the integrator must obey.
+ * Static equilibrium, impulse balance, the linear (eq. 8) limit, exactness of the
+ * linear propagation, convergence order, event location, determinism of the cached
+ * workspace, config validation and the status codes. Tolerances are explained at
+ * each assertion. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <complex.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "railimpact/sim.h"
+#include "sim_impl.h"
+
+#define PI 3.141592653589793
+
+static ri_trajectory *traj(ri_joint_type type, double w, double h, double d, double L)
+{
+    ri_joint j;
+    memset(&j, 0, sizeof j);
+    j.type = type;
+    j.w = w;
+    j.h = h;
+    j.d = d;
+    j.L = L;
+    ri_trajectory *t = NULL;
+    ri_error err;
+    const int rc = ri_trajectory_new(&j, 0.46, &t, &err);
+    if (rc != RI_OK) {
+        print_error("ri_trajectory_new: %s\n", err.msg);
+    }
+    assert_int_equal(rc, RI_OK);
+    return t;
+}
+
+/* The paper's Fig. 7 joint: w = 7 mm, h = +1 mm, d = 10 mm, L = 0.5 m. */
+static ri_trajectory *fig7(void)
+{
+    return traj(RI_JOINT_DIPPED, 0.007, 0.001, 0.010, 0.5);
+}
+
+static void config(ri_sim_config *c, double kmh)
+{
+    ri_sim_config_default(c);
+    c->V = kmh / 3.6;
+    c->W = 1e5;
+}
+
+static int run(ri_sim *ws, const ri_sim_config *c, const ri_trajectory *t, ri_sim_result *res)
+{
+    ri_error err;
+    const int rc = ri_sim_run(ws, c, t, res, &err);
+    if (rc < 0) {
+        print_error("ri_sim_run: %s\n", err.msg);
+    }
+    return rc;
+}
+
+/* ---------------------------------------------------------------- static */
+
+/* No disturbance (flat, w = 0, h = 0): f = W throughout, x_w = x_r = 0. */
+static void static_equilibrium(void **state)
+{
+    (void)state;
+    ri_trajectory *t = traj(RI_JOINT_FLAT, 0.0, 0.0, 0.0, 0.5);
+    ri_sim *ws = NULL;
+    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    ri_sim_config c;
+    config(&c, 100.0);
+    c.min_duration = 0.05;
+    ri_sim_result res;
+    assert_int_equal(run(ws, &c, t, &res), RI_OK);
+    assert_true(res.n > 500);
+    for (size_t i = 0; i < res.n; i++) {
+        assert_true(fabs(res.f[i] - c.W) <= 1e-9 * c.W);
+        assert_true(fabs(res.x_w[i]) <= 1e-15 && fabs(res.x_r[i]) <= 1e-15);
+    }
+    assert_true(fabs(res.peak_f - c.W) <= 1e-9 * c.W && fabs(res.min_f - c.W) <= 1e-9 * c.W);
+    assert_int_equal(res.n_loss, 0);
+    ri_sim_result_free(&res);
+    ri_sim_free(&ws);
+    ri_trajectory_free(&t);
+}
+
+/* ---------------------------------------------------------------- impulse */
+
+static double trapz_force_excess(const ri_sim_result *res, double W)
+{
+    double s = 0.0;
+    for (size_t i = 0; i + 1 < res->n; i++) {
+        s += 0.5 * (res->f[i] + res->f[i + 1] - 2.0 * W) * res->dt;
+    }
+    return s;
+}
+
+/* M dv/dt = W - f and the wheel starts and ends at rest, so the integral of (f - W)
+ * over the run vanishes; the wheel ends displaced by the step, x_w -> x_o_end. The
+ * impulse of the impact itself is of order W * 10 ms (the loss of contact), i.e.
+ * 1e3 N s. Measured |J| / (W T) ~ 6e-6 to 8e-6 (0.14-0.18 N s: the trapezoid rule on
+ * the 20 kHz grid across the ~1 ms impact, and the settling residue); the tolerance
+ * 3e-5 W T (~0.7 N s, < 1e-3 of the impact impulse) catches any lost or spurious
+ * impulse. */
+static void impulse_balance(void **state)
+{
+    (void)state;
+    ri_trajectory *t = fig7();
+    ri_sim *ws = NULL;
+    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    const double kmh[] = {80.0, 160.0};
+    for (int i = 0; i < 2; i++) {
+        ri_sim_config c;
+        config(&c, kmh[i]);
+        ri_sim_result res;
+        assert_int_equal(run(ws, &c, t, &res), RI_OK);
+        const double T = (double)(res.n - 1) * res.dt;
+        const double J = trapz_force_excess(&res, c.W);
+        print_message(
+            "impulse %g km/h: int (f - W) dt = %.4g N s, W T = %.4g N s (ratio %.2e)\n", kmh[i],
+            J, c.W * T, J / (c.W * T));
+        assert_true(fabs(J) <= 3e-5 * c.W * T);
+        double zb, ze, xo_end;
+        ri_trajectory_extent(t, &zb, &ze, &xo_end);
+        assert_true(fabs(res.x_w[res.n - 1] - xo_end) <= 1e-3 * fabs(xo_end));
+        ri_sim_result_free(&res);
+    }
+    ri_sim_free(&ws);
+    ri_trajectory_free(&t);
+}
+
+/* ---------------------------------------------------------------- linear limit */
+
+static double complex dft(const double *x, double offset, const ri_sim_result *res, double om)
+{
+    double complex s = 0.0;
+    for (size_t i = 0; i < res->n; i++) {
+        s += (x[i] - offset) * cexp(-I * om * res->t[i]);
+    }
+    return s * res->dt;
+}
+
+/* A 1 um dip (L = 0.1 m, no gap, no step): the response is linear in x_o, so
+ * F(w) = -X_o(w) / (alpha_W + alpha_C + alpha_R) (eq. 8) with alpha_W the wheel
+ * receptance of eq. (6) as published (the receptance to a downward force; the
+ * contact force pushes the wheel up, hence x_w = -alpha_W f), alpha_C = 1/k_H at W
+ * and alpha_R = H_r(i w) of eq. (5). Checked by a direct DFT of the records at
+ * 10 Hz - 1 kHz wherever |X_o| is within 1/30 of its maximum. Error budget: the
+ * non-linearity of eq. (7) (~ (delta - delta0) / (4 delta0) ~ 1e-4 on the force,
+ * and more where the linear spectrum is small), and the rectangle-rule DFT of the
+ * 200 kHz records (at 20 kHz this alone gave 5 % at 10 Hz, where the impulse
+ * nearly cancels). Measured: <= 6.5e-4; tolerance 2e-3. A sign or convention
+ * error in any of the three receptances gives O(1) differences. */
+static void linear_limit_eq8(void **state)
+{
+    (void)state;
+    ri_trajectory *t = traj(RI_JOINT_DIPPED, 0.0, 0.0, 1e-6, 0.1);
+    ri_sim *ws = NULL;
+    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    ri_sim_config c;
+    config(&c, 108.0);
+    c.rtol = 1e-9;        /* absolute scale rtol * delta0 ~ 1e-13 m << the 1 um input */
+    c.settle_tol = 1e-9;  /* do not truncate the small response */
+    c.min_duration = 0.4; /* ~ 20 decay times of the wheel-on-track mode */
+    c.sample_rate = 2e5;  /* see the error budget above */
+    ri_sim_result res;
+    assert_true(run(ws, &c, t, &res) >= 0);
+    const double kH = ri_hertz_stiffness(&c.wheel, c.W);
+    const double fr[] = {10, 20, 40, 60, 80, 100, 150, 200, 300, 400, 550, 700, 1000};
+    const size_t nf = sizeof fr / sizeof fr[0];
+    double complex Xo[16];
+    double xmax = 0.0;
+    for (size_t i = 0; i < nf; i++) {
+        Xo[i] = dft(res.x_o, 0.0, &res, 2.0 * PI * fr[i]);
+        xmax = fmax(xmax, cabs(Xo[i]));
+    }
+    int checked = 0;
+    for (size_t i = 0; i < nf; i++) {
+        const double om = 2.0 * PI * fr[i];
+        if (cabs(Xo[i]) < xmax / 30.0) {
+            continue;
+        }
+        const double complex F = dft(res.f, c.W, &res, om);
+        const double complex aW = ri_wheel_receptance(&c.wheel, om);
+        const double complex aR = ri_rational_eval(&c.track, I * om);
+        const double complex Fl = -Xo[i] / (aW + 1.0 / kH + aR); /* eq. (8) */
+        const double rel = cabs(F - Fl) / cabs(Fl);
+        print_message(
+            "linear %6.0f Hz: |F| %.4e  |F_lin| %.4e  rel.diff %.2e  phase %+.4f rad\n", fr[i],
+            cabs(F), cabs(Fl), rel, carg(F / Fl));
+        assert_true(rel < 2e-3);
+        checked++;
+    }
+    assert_true(checked >= 6);
+    ri_sim_result_free(&res);
+    ri_sim_free(&ws);
+    ri_trajectory_free(&t);
+}
+
+/* ---------------------------------------------------------------- step pieces */
+
+/* phi1, phi2 against their defining formulas in long double, and continuity across
+ * the switch between series and closed form (|z| = 0.5). */
+static void phi_functions(void **state)
+{
+    (void)state;
+    const double complex zs[] = {1e-9,           -1e-4,        0.3 + 0.2 * I,  -0.49,
+                                 0.51 * I,       -0.5001,      -3.0 + 2.0 * I, -40.0,
+                                 -0.2 + 3.0 * I, 2.0 - 1.0 * I};
+    for (size_t i = 0; i < sizeof zs / sizeof zs[0]; i++) {
+        double complex p1, p2;
+        ri_sim_phi(zs[i], &p1, &p2);
+        const long double complex z = zs[i];
+        long double complex r1, r2;
+        if (cabsl(z) < 1e-3L) { /* short series in long double */
+            r1 = 1.0L + z / 2.0L + z * z / 6.0L + z * z * z / 24.0L;
+            r2 = 0.5L + z / 6.0L + z * z / 24.0L + z * z * z / 120.0L;
+        } else {
+            r1 = (cexpl(z) - 1.0L) / z;
+            r2 = (cexpl(z) - 1.0L - z) / (z * z);
+        }
+        assert_true(cabs(p1 - (double complex)r1) <= 1e-14 * cabs((double complex)r1));
+        assert_true(cabs(p2 - (double complex)r2) <= 1e-13 * cabs((double complex)r2));
+    }
+}
+
+/* The propagation is exact for a force linear in time: in free flight (g = -W
+ * constant) one step of h equals 64 steps of h/64 to rounding. */
+static void exponential_step_is_exact(void **state)
+{
+    (void)state;
+    ri_sim_config c;
+    config(&c, 100.0);
+    ri_sim_model m;
+    assert_int_equal(ri_sim_model_init(&m, &c.wheel, &c.track, c.W, NULL), RI_OK);
+    ri_sim_state y0;
+    memset(&y0, 0, sizeof y0);
+    y0.v = 0.01;
+    y0.e = 1e-7;
+    y0.q_re[0] = 1e-3;
+    y0.q_im[1] = -2e-3;
+    const double h = 2e-3;
+    ri_sim_coef big, small;
+    ri_sim_coef_make(&m, h, &big);
+    ri_sim_coef_make(&m, h / 64.0, &small);
+    ri_sim_state yb, ys = y0, tmp;
+    double g;
+    (void)ri_sim_step(&m, &big, &y0, -c.W, 0.0, 0, 0.0, &yb, &g);
+    assert_true(g == -c.W);
+    for (int i = 0; i < 64; i++) {
+        (void)ri_sim_step(&m, &small, &ys, -c.W, 0.0, 0, 0.0, &tmp, &g);
+        ys = tmp;
+    }
+    /* free fall of the mass (M dv/dt = W) and the relaxing spring node, exactly */
+    const double x_ex = y0.v * h + c.W * h * h / (2.0 * m.M);
+    const double v_ex = y0.v + c.W * h / m.M;
+    const double E = exp(m.lambda_e * h);
+    const double e_ex = y0.e * E + (c.W / m.c) * (E - 1.0) / m.lambda_e;
+    assert_true(fabs(yb.xM - x_ex) <= 1e-14 * fabs(x_ex));
+    assert_true(fabs(yb.v - v_ex) <= 1e-14 * fabs(v_ex));
+    assert_true(fabs(yb.e - e_ex) <= 1e-13 * fabs(e_ex));
+    assert_true(fabs(ys.xM - x_ex) <= 1e-12 * fabs(x_ex));
+    assert_true(fabs(ys.e - e_ex) <= 1e-12 * fabs(e_ex));
+    for (int k = 0; k < m.n_modes; k++) {
+        const double scale = fabs(yb.q_re[k]) + fabs(yb.q_im[k]);
+        assert_true(fabs(yb.q_re[k] - ys.q_re[k]) <= 1e-12 * scale);
+        assert_true(fabs(yb.q_im[k] - ys.q_im[k]) <= 1e-12 * scale);
+    }
+}
+
+/* The implicit end force: delta + bC psi(delta) = a is solved to rounding for contact
+ * compliances from tiny to huge, both signs, any guess. */
+static void hertz_solve_residual(void **state)
+{
+    (void)state;
+    const double as[] = {1e-4, 3e-4, -2e-5, 1e-9, -1e-12};
+    const double bCs[] = {1e-3, 1.0, 30.0, 1e4, 1e7};
+    const double guesses[] = {0.0, 1e-4, -1.0, 5e-5};
+    for (size_t i = 0; i < 5; i++) {
+        for (size_t j = 0; j < 5; j++) {
+            for (size_t k = 0; k < 4; k++) {
+                const double a = as[i], bC = bCs[j];
+                const double d = ri_sim_hertz_solve(a, bC, guesses[k]);
+                const double G = d + bC * d * sqrt(fabs(d)) - a;
+                assert_true(d * a >= 0.0 && fabs(d) <= fabs(a));
+                assert_true(fabs(G) <= 1e-14 * fabs(a));
+            }
+        }
+    }
+}
+
+/* ---------------------------------------------------------------- convergence */
+
+static double peak_ratio(ri_sim *ws, const ri_trajectory *t, double kmh, double rtol)
+{
+    ri_sim_config c;
+    config(&c, kmh);
+    c.rtol = rtol;
+    ri_sim_result res;
+    assert_true(run(ws, &c, t, &res) >= 0);
+    const double p = res.peak_f / c.W;
+    ri_sim_result_free(&res);
+    return p;
+}
+
+/* Fig. 7 cases. (a) At the default rtol, halving it moves the peak by < 1e-4
+ * (relative). (b) Against a reference at rtol = 1e-10 the peak error falls by about
+ * a decade per decade of rtol: the controller keeps the second-order estimate at
+ * rtol (h ~ rtol^(1/3)) and the extrapolated result is third order, so the global
+ * error goes as h^3 ~ rtol^1. Accepted observed orders: 0.6-1.6 per decade, over
+ * rtol = 1e-3 .. 1e-5. */
+static void convergence_order(void **state)
+{
+    (void)state;
+    ri_trajectory *t = fig7();
+    ri_sim *ws = NULL;
+    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    ri_sim_config c;
+    ri_sim_config_default(&c);
+    const double kmh[] = {80.0, 160.0};
+    for (int i = 0; i < 2; i++) {
+        const double p1 = peak_ratio(ws, t, kmh[i], c.rtol);
+        const double p2 = peak_ratio(ws, t, kmh[i], 0.5 * c.rtol);
+        print_message("%g km/h: peak/W %.9f (rtol %g), %.9f (rtol/2): change %.2e\n", kmh[i],
+                      p1, c.rtol, p2, fabs(p1 - p2) / p2);
+        assert_true(fabs(p1 - p2) <= 1e-4 * p2);
+        const double ref = peak_ratio(ws, t, kmh[i], 1e-10);
+        double e[3];
+        for (int k = 0; k < 3; k++) {
+            const double rtol = 1e-3 * pow(10.0, -k);
+            e[k] = fabs(peak_ratio(ws, t, kmh[i], rtol) - ref) / ref;
+            print_message("  rtol %.0e: peak error %.3e\n", rtol, e[k]);
+        }
+        for (int k = 0; k < 2; k++) {
+            const double order = log10(e[k] / e[k + 1]);
+            print_message("  observed order %.2f\n", order);
+            assert_true(order > 0.6 && order < 1.6);
+        }
+        assert_true(e[2] < 1e-5);
+    }
+    ri_sim_free(&ws);
+    ri_trajectory_free(&t);
+}
+
+/* ---------------------------------------------------------------- events */
+
+static double sample_delta(const ri_sim_result *res, double delta0, size_t i)
+{
+    return delta0 + res->x_w[i] - res->x_r[i] - res->x_o[i];
+}
+
+/* Quadratic interpolation of a record through the three samples nearest to t. */
+static double interp(const ri_sim_result *res, const double *x, double t)
+{
+    double u = (t - res->t0) / res->dt;
+    size_t i = (size_t)floor(u + 0.5);
+    i = i < 1 ? 1 : (i > res->n - 2 ? res->n - 2 : i);
+    u -= (double)i;
+    return x[i] + 0.5 * u * (x[i + 1] - x[i - 1]) +
+           0.5 * u * u * (x[i + 1] - 2.0 * x[i] + x[i - 1]);
+}
+
+/* delta at time t: x_w and x_r (smooth) interpolated from the records, x_o exact
+ * (its curvature jumps at the nodes of the trajectory, which would spoil the
+ * interpolation). */
+static double delta_at(const ri_sim_result *res, const ri_trajectory *tr, double V,
+                       double delta0, double t)
+{
+    return delta0 + interp(res, res->x_w, t) - interp(res, res->x_r, t) -
+           ri_trajectory_eval(tr, V * t, NULL, NULL);
+}
+
+/* Fig. 7 at 160 km/h, 1 MHz output. At every located loss and re-contact delta = 0:
+ * x_w, x_r interpolated from the records (x_o exact); the residual, divided by the
+ * rate d(delta)/dt there, is the implied error of the event time, asserted below
+ * 2e-9 s (1/500 of the sample interval: the interpolation across the event, where
+ * delta'' changes like t^(1/2), is the limit; the locator itself stops at 1e-12 s).
+ * Intervals are ordered and disjoint; samples inside an interval carry f = 0 and
+ * delta <= 0; samples outside carry f > 0 except within one sample of an event. */
+static void events_on_delta_zero(void **state)
+{
+    (void)state;
+    ri_trajectory *t = fig7();
+    ri_sim *ws = NULL;
+    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    ri_sim_config c;
+    config(&c, 160.0);
+    c.sample_rate = 1e6;
+    c.rtol = 1e-9; /* the records themselves must be accurate to << 1e-6 delta0 */
+    ri_sim_result res;
+    assert_int_equal(run(ws, &c, t, &res), RI_OK);
+    const double delta0 = ri_hertz_deflection(&c.wheel, c.W);
+    assert_true(res.n_loss >= 2);
+    assert_int_equal(res.n_events, 2 * (long)res.n_loss);
+    for (size_t k = 0; k < res.n_loss; k++) {
+        const ri_interval *L = &res.loss[k];
+        assert_true(L->start < L->end);
+        if (k > 0) {
+            assert_true(res.loss[k - 1].end < L->start);
+        }
+        const double te[2] = {L->start, L->end};
+        for (int e = 0; e < 2; e++) {
+            const double d = delta_at(&res, t, c.V, delta0, te[e]);
+            const double rate = (delta_at(&res, t, c.V, delta0, te[e] + 2e-6) -
+                                 delta_at(&res, t, c.V, delta0, te[e] - 2e-6)) /
+                                4e-6;
+            print_message("loss %zu %s at %.9f s: delta/delta0 %.2e, rate %.3g m/s -> %.2e s\n",
+                          k, e ? "end" : "start", te[e], d / delta0, rate, fabs(d / rate));
+            assert_true(fabs(d) <= 1e-4 * delta0);
+            assert_true(fabs(d / rate) <= 2e-9);
+        }
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < res.n; i++) {
+        const double ti = res.t[i];
+        while (k < res.n_loss && res.loss[k].end + res.dt < ti) {
+            k++;
+        }
+        const int near = k < res.n_loss && (fabs(ti - res.loss[k].start) <= res.dt ||
+                                            fabs(ti - res.loss[k].end) <= res.dt);
+        const int inside = k < res.n_loss && ti > res.loss[k].start && ti < res.loss[k].end;
+        if (near) {
+            continue;
+        }
+        if (inside) {
+            assert_true(res.f[i] == 0.0 && sample_delta(&res, delta0, i) <= 0.0);
+        } else {
+            assert_true(res.f[i] > 0.0);
+        }
+    }
+    ri_sim_result_free(&res);
+    ri_sim_free(&ws);
+    ri_trajectory_free(&t);
+}
+
+/* ---------------------------------------------------------------- workspace */
+
+static int same_result(const ri_sim_result *a, const ri_sim_result *b)
+{
+    return a->n == b->n && a->peak_f == b->peak_f && a->peak_t == b->peak_t &&
+           a->n_loss == b->n_loss && a->n_steps == b->n_steps &&
+           memcmp(a->f, b->f, a->n * sizeof *a->f) == 0 &&
+           memcmp(a->x_w, b->x_w, a->n * sizeof *a->x_w) == 0;
+}
+
+/* The coefficient cache and the buffers are reused across runs: the same case gives
+ * bit-identical results before and after other cases, and in a fresh workspace. */
+static void workspace_reuse_is_deterministic(void **state)
+{
+    (void)state;
+    ri_trajectory *t = fig7();
+    ri_sim *ws = NULL, *ws2 = NULL;
+    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    assert_int_equal(ri_sim_new(&ws2, NULL), RI_OK);
+    ri_sim_config c160, c40;
+    config(&c160, 160.0);
+    config(&c40, 40.0);
+    c40.W = 5e4;
+    c40.rtol = 1e-6;
+    ri_sim_result a, b, x, a2;
+    assert_int_equal(run(ws, &c160, t, &a), RI_OK);
+    assert_int_equal(run(ws, &c40, t, &b), RI_OK);
+    c40.wheel.K *= 2.0; /* a different ladder */
+    assert_int_equal(run(ws, &c40, t, &x), RI_OK);
+    assert_int_equal(run(ws, &c160, t, &a2), RI_OK);
+    assert_true(same_result(&a, &a2));
+    ri_sim_result_free(&a2);
+    assert_int_equal(run(ws2, &c160, t, &a2), RI_OK);
+    assert_true(same_result(&a, &a2));
+    assert_false(same_result(&a, &b));
+    ri_sim_result_free(&a);
+    ri_sim_result_free(&a2);
+    ri_sim_result_free(&b);
+    ri_sim_result_free(&x);
+    ri_sim_free(&ws);
+    ri_sim_free(&ws2);
+    assert_null(ws);
+    ri_sim_free(&ws); /* idempotent */
+    ri_trajectory_free(&t);
+}
+
+/* ---------------------------------------------------------------- API */
+
+static void expect_input_error(ri_sim *ws, const ri_sim_config *c, const ri_trajectory *t,
+                               const char *field)
+{
+    ri_sim_result res;
+    memset(&res, 0xff, sizeof res);
+    ri_error err;
+    assert_int_equal(ri_sim_run(ws, c, t, &res, &err), RI_ERR_INPUT);
+    assert_int_equal(err.code, RI_ERR_INPUT);
+    if (!strstr(err.msg, field)) {
+        print_error("message '%s' does not name '%s'\n", err.msg, field);
+    }
+    assert_non_null(strstr(err.msg, field));
+    assert_int_equal(res.n, 0);
+    assert_null(res.f);
+    ri_sim_result_free(&res);
+}
+
+static void config_validation(void **state)
+{
+    (void)state;
+    ri_trajectory *t = fig7();
+    ri_sim *ws = NULL;
+    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    ri_sim_config c;
+    ri_sim_config_default(&c);
+    assert_true(c.V == 0.0 && c.W == 0.0);
+    assert_true(c.sample_rate == 20000.0 && c.lead_in == 0.1 && c.settle_tol == 1e-4);
+    assert_true(c.max_duration == 5.0 && c.max_steps == 2000000 && c.wheel.M == 600.0);
+    expect_input_error(ws, &c, t, "V");
+    config(&c, 160.0);
+    c.V = 151.0;
+    expect_input_error(ws, &c, t, "V");
+    config(&c, 160.0);
+    c.W = 2e6;
+    expect_input_error(ws, &c, t, "W");
+    config(&c, 160.0);
+    c.sample_rate = 100.0;
+    expect_input_error(ws, &c, t, "sample_rate");
+    config(&c, 160.0);
+    c.rtol = 0.1;
+    expect_input_error(ws, &c, t, "rtol");
+    config(&c, 160.0);
+    c.wheel.c = -1.0;
+    expect_input_error(ws, &c, t, "damping");
+    config(&c, 160.0);
+    c.min_duration = 10.0;
+    expect_input_error(ws, &c, t, "min_duration");
+    config(&c, 160.0);
+    c.track.a[0] = NAN;
+    expect_input_error(ws, &c, t, "a1");
+    ri_sim_result res;
+    ri_error err;
+    assert_int_equal(ri_sim_run(ws, &c, NULL, &res, &err), RI_ERR_NULL);
+    assert_int_equal(ri_sim_run(NULL, &c, t, &res, &err), RI_ERR_NULL);
+    config(&c, 160.0);
+    c.track.a[1] = -1e7; /* a pole in the right half-plane */
+    assert_true(ri_sim_run(ws, &c, t, &res, &err) < 0);
+    ri_sim_result zero;
+    memset(&zero, 0, sizeof zero);
+    ri_sim_result_free(&zero);
+    ri_sim_result_free(NULL);
+    ri_sim_free(&ws);
+    ri_trajectory_free(&t);
+}
+
+static int stop_now(void *ctx)
+{
+    (*(int *)ctx)++;
+    return 1;
+}
+
+/* Step budget, cancellation, duration cap (informational, with a usable result)
+ * and the output grid. */
+static void status_codes_and_grid(void **state)
+{
+    (void)state;
+    ri_trajectory *t = fig7();
+    ri_sim *ws = NULL;
+    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    ri_sim_config c;
+    ri_sim_result res;
+    ri_error err;
+    config(&c, 160.0);
+    c.max_steps = 50;
+    assert_int_equal(ri_sim_run(ws, &c, t, &res, &err), RI_ERR_STEP_BUDGET);
+    assert_non_null(strstr(err.msg, "max_steps"));
+    config(&c, 160.0);
+    int polls = 0;
+    c.should_stop = stop_now;
+    c.stop_ctx = &polls;
+    assert_int_equal(ri_sim_run(ws, &c, t, &res, &err), RI_ERR_CANCELLED);
+    assert_int_equal(polls, 1);
+    config(&c, 160.0);
+    c.max_duration = 0.02;
+    assert_int_equal(ri_sim_run(ws, &c, t, &res, &err), RI_NOT_SETTLED);
+    double zb, ze, xe;
+    ri_trajectory_extent(t, &zb, &ze, &xe);
+    const double t_start = (zb - c.lead_in) / c.V;
+    assert_true(res.t0 >= t_start && res.t0 - res.dt < t_start);
+    assert_true(fabs(res.t0 * 20000.0 - round(res.t0 * 20000.0)) < 1e-6);
+    assert_true(res.dt == 1.0 / 20000.0);
+    assert_true(res.n >= 399 && res.n <= 401); /* 0.02 s at 20 kHz */
+    for (size_t i = 0; i < res.n; i++) {
+        assert_true(fabs(res.t[i] - (res.t0 + (double)i * res.dt)) < 1e-12);
+    }
+    assert_true(res.settled_t >= res.t[res.n - 1]);
+    ri_sim_result_free(&res);
+    ri_sim_free(&ws);
+    ri_trajectory_free(&t);
+}
+
+/* ---------------------------------------------------------------- registry */
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(static_equilibrium),
+        cmocka_unit_test(impulse_balance),
+        cmocka_unit_test(linear_limit_eq8),
+        cmocka_unit_test(phi_functions),
+        cmocka_unit_test(exponential_step_is_exact),
+        cmocka_unit_test(hertz_solve_residual),
+        cmocka_unit_test(convergence_order),
+        cmocka_unit_test(events_on_delta_zero),
+        cmocka_unit_test(workspace_reuse_is_deterministic),
+        cmocka_unit_test(config_validation),
+        cmocka_unit_test(status_codes_and_grid),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
