@@ -11,6 +11,7 @@
 #include <cmocka.h>
 #include <complex.h>
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 
 #include "radiation_impl.h"
@@ -638,6 +639,53 @@ static void impact_roughness_vs_g4(void **state)
     }
 }
 
+/* ---------------------------------------------------------------- re-entrancy */
+
+/* One model shared read-only by four threads: every thread's results equal the serial
+ * ones bit for bit (no hidden mutable state). */
+struct worker {
+    const ri_radiation_model *m;
+    double LA[8];
+    int rc;
+};
+
+static void *worker_run(void *arg)
+{
+    struct worker *w = arg;
+    double L[RI_BANDS_N];
+    paper_like_roughness(L);
+    w->rc = RI_OK;
+    for (int k = 0; k < 8 && w->rc == RI_OK; k++) {
+        ri_radiation_result r;
+        ri_rolling_config q;
+        ri_rolling_config_default(&q, (50.0 + 20.0 * k) / 3.6);
+        w->rc = (k % 2) ? ri_rolling_noise(w->m, &q, &r, NULL)
+                        : ri_radiation_predict(w->m, L, ri_band_range_all(), &r, NULL);
+        w->LA[k] = r.LA_total;
+    }
+    return NULL;
+}
+
+static void shared_model_threads(void **state)
+{
+    (void)state;
+    ri_radiation_model *m = model(RI_RADIATION_PHYSICS, 1, 100e3);
+    struct worker serial = {m, {0}, 0}, w[4];
+    worker_run(&serial);
+    assert_int_equal(serial.rc, RI_OK);
+    pthread_t th[4];
+    for (int t = 0; t < 4; t++) {
+        w[t] = (struct worker){m, {0}, -1};
+        assert_int_equal(pthread_create(&th[t], NULL, worker_run, &w[t]), 0);
+    }
+    for (int t = 0; t < 4; t++) {
+        assert_int_equal(pthread_join(th[t], NULL), 0);
+        assert_int_equal(w[t].rc, RI_OK);
+        assert_memory_equal(w[t].LA, serial.LA, sizeof serial.LA);
+    }
+    ri_radiation_model_free(&m);
+}
+
 /* ---------------------------------------------------------------- inputs */
 
 static void bad_inputs(void **state)
@@ -700,6 +748,7 @@ int main(void)
         cmocka_unit_test(rolling_low_speed_bands),
         cmocka_unit_test(impact_roughness_energy),
         cmocka_unit_test(bad_inputs),
+        cmocka_unit_test(shared_model_threads),
     };
     const struct CMUnitTest chain[] = {
         cmocka_unit_test(single_joint_20lgV),          cmocka_unit_test(step_height_effects),
