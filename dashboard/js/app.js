@@ -244,8 +244,9 @@ async function run({ pushUrl = true } = {}) {
       return;
     }
     showProblem(e, 'Could not compute');
-    setStatus('Failed — see the message above the form.', 'error');
+    setStatus(app.current ? 'Failed — see the message above the form. The plots show the last run that succeeded.' : 'Failed — see the message above the form.', 'error');
     render();
+    document.body.dataset.stale = app.current ? 'true' : 'false';
   }
 }
 
@@ -475,6 +476,7 @@ function renderCaseSelect() {
 }
 
 function render() {
+  document.body.dataset.stale = 'false';
   const rs = runs();
   renderCards(detailCase(app.current));
   renderTime(rs);
