@@ -15,6 +15,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "railimpact/joint.h"
+#include "railimpact/sim.h"
 #include "railimpact/spectrum.h"
 
 static const double pi = 3.14159265358979323846;
@@ -535,6 +537,167 @@ static void threads_share_plans(void **state)
     free(f);
 }
 
+/* ---------------------------------------------------------------- with the simulator */
+
+typedef struct sim_case {
+    ri_sim_result r;
+    ri_sim_config c;
+    ri_spectrum_result s; /* force and R_eq (arrays borrowed from the workspace) */
+} sim_case;
+
+/* Runs the time-domain model for a dipped joint at kmh and takes the spectrum of the whole
+ * record from its start (0.1 m of travel before the disturbance). */
+static void sim_and_spectrum(ri_sim *sim, ri_spectrum *ws, double w, double h, double d,
+                             double kmh, sim_case *out)
+{
+    ri_joint j = {RI_JOINT_DIPPED, w, h, d, 0.5, NULL, NULL, 0};
+    ri_sim_config_default(&out->c);
+    out->c.V = kmh / 3.6;
+    out->c.W = W0;
+    out->c.sample_rate = RI_SPECTRUM_FS_DEFAULT;
+    ri_trajectory *tr = NULL;
+    ri_error err = {0, ""};
+    assert_int_equal(ri_trajectory_new(&j, out->c.wheel.r, &tr, &err), RI_OK);
+    int rc = ri_sim_run(sim, &out->c, tr, &out->r, &err);
+    if (rc < 0)
+        print_error("sim: %s\n", err.msg);
+    assert_true(rc >= 0);
+    ri_trajectory_free(&tr);
+    ri_force_record rec = {out->r.f, out->r.n, out->r.dt, out->r.t0, W0};
+    ri_spectrum_opts o;
+    ri_spectrum_opts_default(&o);
+    o.t_start = out->r.t0;
+    ri_eq9_model m = {&out->c.wheel, &out->c.track, W0};
+    rc = ri_spectrum_compute(ws, &rec, &o, &m, &out->s, &err);
+    if (rc < 0)
+        print_error("spectrum: %s\n", err.msg);
+    assert_int_equal(rc, RI_OK); /* the paper's cases fit in 0.125 s */
+}
+
+/* Least-squares slope of L (dB) against lg f over the bands [lo, hi], dB per decade. */
+static double slope_per_decade(const double *L, size_t lo, size_t hi)
+{
+    double sx = 0, sy = 0, sxx = 0, sxy = 0, n = 0;
+    for (size_t i = lo; i <= hi; i++) {
+        double x = log10(ri_band_centre(i));
+        sx += x, sy += L[i], sxx += x * x, sxy += x * L[i], n += 1;
+    }
+    return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+/* Linear limit of eq. (9): for a disturbance small enough that the Hertz spring is nearly
+ * linear (0.1 mm dip over 0.5 m each side, no gap or step: the dynamic force stays within
+ * 2.8-9 % of W), the equivalent roughness is the excitation x_o(Vt) itself. Band levels
+ * agree within 0.1 dB in every band, except 0.5 dB in the 10 kHz band at 50 km/h, where
+ * x_o is 85 dB below its 50 Hz level and the Hertz nonlinearity's products show. */
+static void linear_limit_roughness_is_excitation(void **state)
+{
+    (void)state;
+    ri_sim *sim = NULL;
+    ri_spectrum *ws = NULL, *wx = NULL;
+    assert_int_equal(ri_sim_new(&sim, NULL), RI_OK);
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    assert_int_equal(ri_spectrum_new(&wx, NULL), RI_OK);
+    const double speeds[] = {50, 80, 120, 200};
+    for (size_t q = 0; q < 4; q++) {
+        sim_case k;
+        sim_and_spectrum(sim, ws, 0.0, 0.0, 1e-4, speeds[q], &k);
+        ri_force_record rx = {k.r.x_o, k.r.n, k.r.dt, k.r.t0, 0.0};
+        ri_spectrum_opts o;
+        ri_spectrum_opts_default(&o);
+        o.t_start = k.r.t0;
+        ri_spectrum_result sx;
+        assert_int_equal(ri_spectrum_compute(wx, &rx, &o, NULL, &sx, NULL), RI_OK);
+        double Lx[RI_BANDS_N], worst = 0.0;
+        ri_lines_to_bands(sx.F, sx.n_lines, sx.df, sx.T, 1e-6, Lx); /* dB re 1 um */
+        for (size_t i = 0; i < RI_BANDS_N; i++) {
+            const double dev = k.s.L_R[i] - Lx[i];
+            const double tol = (q == 0 && i == 23) ? 0.5 : 0.1;
+            worst = fmax(worst, fabs(dev));
+            if (!(fabs(dev) < tol))
+                print_error("%g km/h band %g: L_R %.3f, x_o %.3f dB re 1 um\n", speeds[q],
+                            ri_band_nominal(i), k.s.L_R[i], Lx[i]);
+            assert_true(fabs(dev) < tol);
+        }
+        print_message("linear limit %3.0f km/h: max |L_R - L_xo| = %.3f dB\n", speeds[q],
+                      worst);
+        ri_sim_result_free(&k.r);
+    }
+    ri_spectrum_free(&wx);
+    ri_spectrum_free(&ws);
+    ri_sim_free(&sim);
+}
+
+/* Figs 10 and 12: w = 7 mm, 1 mm step-up and step-down, 5 and 10 mm dips over 0.5 m each
+ * side, 50/80/120/200 km/h, W = 100 kN. Section 4: the force spectrum generally decreases
+ * with frequency, has local peaks at about 240 Hz and troughs at about 550 Hz, and
+ * increases with speed. Section 5: the equivalent roughness falls at about 30 dB/decade. */
+static void fig10_fig12_spectra(void **state)
+{
+    (void)state;
+    ri_sim *sim = NULL;
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_sim_new(&sim, NULL), RI_OK);
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    const double dips[] = {5e-3, 10e-3}, steps[] = {1e-3, -1e-3}, speeds[] = {50, 80, 120, 200};
+    double sum_up = 0.0;
+    int n_up = 0;
+    for (size_t a = 0; a < 2; a++) {
+        for (size_t b = 0; b < 2; b++) {
+            double prev[RI_BANDS_N], prev_sum = -INFINITY;
+            for (size_t q = 0; q < 4; q++) {
+                sim_case k;
+                sim_and_spectrum(sim, ws, 7e-3, steps[b], dips[a], speeds[q], &k);
+                const double *LF = k.s.L_F, *LR = k.s.L_R;
+                /* falls with frequency */
+                const double sF = slope_per_decade(LF, 0, RI_BANDS_N - 1);
+                assert_true(sF < -10.0);
+                assert_true(LF[23] < LF[0] - 30.0);
+                /* local peak near 240 Hz (max of 100-400 Hz in the 200 or 250 Hz band),
+                 * local trough near 550 Hz (min of 315-1000 Hz in the 500 or 630 Hz band) */
+                size_t pk = 3, tr = 8;
+                for (size_t i = 3; i <= 9; i++)
+                    pk = LF[i] > LF[pk] ? i : pk;
+                for (size_t i = 8; i <= 13; i++)
+                    tr = LF[i] < LF[tr] ? i : tr;
+                assert_true(pk == 6 || pk == 7);
+                assert_true(tr == 10 || tr == 11);
+                /* rises with speed: the band sum and most bands */
+                const double sum = ri_level_sum(LF, RI_BANDS_N);
+                int n_rise = 0;
+                for (size_t i = 0; i < RI_BANDS_N && q > 0; i++)
+                    n_rise += LF[i] > prev[i];
+                if (q > 0) {
+                    assert_true(sum > prev_sum);
+                    assert_true(n_rise >= 18);
+                }
+                /* equivalent roughness slope */
+                const double sR = slope_per_decade(LR, 0, RI_BANDS_N - 1);
+                assert_true(sR > -35.0 && sR < -25.0);
+                if (steps[b] > 0) { /* Fig. 12: step-up */
+                    sum_up += sR;
+                    n_up++;
+                }
+                print_message(
+                    "dip %2.0f mm step %+2.0f mm %3.0f km/h: peak %.2f W, L_F %.1f dB "
+                    "(50 Hz %.1f, 10 kHz %.1f), slope F %.1f, R %.1f dB/dec, "
+                    "peak %g Hz, trough %g Hz, %d bands up\n",
+                    dips[a] * 1e3, steps[b] * 1e3, speeds[q], k.r.peak_f / W0, sum, LF[0],
+                    LF[23], sF, sR, ri_band_nominal(pk), ri_band_nominal(tr), n_rise);
+                memcpy(prev, LF, sizeof prev);
+                prev_sum = sum;
+                ri_sim_result_free(&k.r);
+            }
+        }
+    }
+    const double mean_up = sum_up / n_up;
+    print_message("Fig. 12 (step-up) mean R_eq slope %.1f dB/decade (paper: about -30)\n",
+                  mean_up);
+    assert_true(fabs(mean_up + 30.0) < 3.0);
+    ri_spectrum_free(&ws);
+    ri_sim_free(&sim);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -547,6 +710,8 @@ int main(void)
         cmocka_unit_test(bad_input),
         cmocka_unit_test(roughness_round_trip),
         cmocka_unit_test(threads_share_plans),
+        cmocka_unit_test(linear_limit_roughness_is_excitation),
+        cmocka_unit_test(fig10_fig12_spectra),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

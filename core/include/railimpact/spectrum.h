@@ -114,7 +114,7 @@ void ri_lines_to_bands(const double complex *X, size_t n, double df, double T, d
 
 #define RI_SPECTRUM_T_DEFAULT 0.125       /* s, the paper's window (section 4) */
 #define RI_SPECTRUM_TAIL_TOL_DEFAULT 1e-3 /* energy fraction a window may leave out */
-#define RI_SPECTRUM_MIN_LINES_DEFAULT 16  /* lines in the 50 Hz band (zero padding) */
+#define RI_SPECTRUM_MIN_LINES_DEFAULT 15  /* lines in the 50 Hz band (zero padding) */
 
 /* The contact force record: uniform samples f[k] at t = t0 + k dt. Borrowed. */
 typedef struct ri_force_record {
@@ -189,7 +189,7 @@ int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_sp
 /* Sampling: the top band's upper edge is 11.22 kHz; records should be sampled at
  * >= RI_SPECTRUM_FS_MIN (2 x 11.22 kHz) and by default at RI_SPECTRUM_FS_DEFAULT. */
 #define RI_SPECTRUM_FS_MIN 22440.0
-#define RI_SPECTRUM_FS_DEFAULT 50000.0
+#define RI_SPECTRUM_FS_DEFAULT 100000.0
 
 #ifdef __cplusplus
 }
