@@ -11,7 +11,9 @@
 #include <stddef.h>
 
 #include "railimpact/joint.h"
+#include "railimpact/radiation.h"
 #include "railimpact/sim.h"
+#include "railimpact/spectrum.h"
 #include "railimpact/track.h"
 #include "railimpact_api/api.h"
 
@@ -26,6 +28,13 @@
 #define RI_API_FIT_F_HI 5000.0
 #define RI_API_GEOMETRY_MAX_POINTS 4001
 #define RI_API_GEOMETRY_STEP_M 0.5e-3
+
+/* Checked JSON building: the first failure (allocation, non-finite value) is recorded in
+ * the builder and every later call is a no-op. */
+typedef struct ri_jb {
+    int failed;     /* 0 ok, 1 allocation, 2 non-finite value */
+    char what[128]; /* the key of the failing value */
+} ri_jb;
 
 typedef enum ri_field {
     RI_F_GAP = 0,
@@ -117,6 +126,23 @@ struct ri_request {
     double sample_rate; /* Hz */
     double rtol;
 
+    int sample_rate_given;
+
+    /* issue 3: "analysis" and "radiation" (acoustic.c); acoustic = either was given */
+    int acoustic;
+    double window_s;      /* analysis window T, s */
+    ri_band_range bands;  /* analysis bands */
+    double joint_spacing; /* m */
+    ri_radiation_mode rad_mode;
+    ri_cnossos_track track_type; /* resolved G-3a column */
+    int track_type_auto;
+    double wheel_diam_mm; /* if wheel_diam_given */
+    int wheel_diam_given;
+    ri_cnossos_wheel_rough wheel_rough;
+    ri_cnossos_rail_rough rail_rough;
+    ri_radiation_model **rad; /* owned, one per wheel/load sub-grid point */
+    size_t n_rad;
+
     ri_geom *geoms; /* owned, n_geoms */
     size_t n_geoms;
 
@@ -125,7 +151,61 @@ struct ri_request {
 
 struct ri_api_worker {
     ri_sim *sim;
+    ri_spectrum *spec;
 };
+
+/* Warnings of one case, in the order they arose. */
+#define RI_API_MAX_WARNINGS 4
+typedef struct ri_api_warnings {
+    char w[RI_API_MAX_WARNINGS][320];
+    size_t n;
+} ri_api_warnings;
+
+void ri_api_warn(ri_api_warnings *ws, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+
+/* ---- acoustic.c: the analysis / radiation extension (issue 3) */
+
+/* Parses "analysis" and "radiation" (either may be NULL) into rq, and settles the output
+ * sample rate they need. Call after the track and output are parsed. */
+int ri_api_parse_acoustic(ri_request *rq, const json_t *analysis, const json_t *radiation,
+                          ri_api_problem *pb);
+/* One radiation model per wheel/load sub-grid point (after the cases are known). */
+int ri_api_build_radiation(ri_request *rq, ri_api_problem *pb);
+void ri_api_free_radiation(ri_request *rq);
+/* "analysis" and "radiation" members of the model (no-op unless rq->acoustic). */
+void ri_api_acoustic_model(const ri_request *rq, json_t *model, ri_jb *b);
+
+/* The acoustic results of one case. */
+typedef struct ri_api_acoustic {
+    ri_spectrum_result sp;
+    ri_radiation_result rad;
+    ri_radiation_result roll;
+    int roll_ok;
+    double leq; /* dB(A) */
+    double L_imp[RI_WAVEBANDS_N];
+    size_t j_lo, j_hi;
+    int imp_ok;
+} ri_api_acoustic;
+
+/* Computes them from the simulated force of case i; failures are problems (500),
+ * partial coverage is a warning. */
+int ri_api_acoustic_compute(const ri_request *rq, ri_api_worker *wk, size_t i,
+                            const ri_sim_config *cfg, const ri_sim_result *res,
+                            ri_api_acoustic *ac, ri_api_warnings *ws, ri_api_problem *pb);
+/* Appends the acoustic members of a case. */
+void ri_api_acoustic_json(const ri_request *rq, const ri_api_acoustic *ac, json_t *o, ri_jb *b);
+
+/* Sub-grids: the cases that share what depends only on some fields (a trajectory depends
+ * on the geometric fields, a radiation model on the wheel and load) share one index. */
+typedef int (*ri_field_set)(ri_field f);
+int ri_api_field_geometric(ri_field f);
+int ri_api_field_wheel(ri_field f); /* static load and the wheel fields */
+size_t ri_api_subgrid_count(const ri_request *rq, ri_field_set in);
+size_t ri_api_subgrid_index(const ri_request *rq, size_t i, ri_field_set in);
+/* Field values of sub-grid point g (base values elsewhere). */
+void ri_api_subgrid_values(const ri_request *rq, size_t g, ri_field_set in,
+                           double v[RI_F_COUNT]);
 
 /* The value of every field for case i (JSON units) and its geometry index. */
 void ri_api_case_values(const ri_request *rq, size_t i, double v[RI_F_COUNT], size_t *geom);
@@ -142,6 +222,23 @@ void ri_api_case_config(const ri_request *rq, size_t i, ri_sim_config *cfg);
 /* Builds the "model" object of a parsed request. NULL on allocation failure. */
 json_t *ri_api_build_model(const ri_request *rq);
 
+/* Validation helpers (parse.c): each returns 0, or -1 with a 422 problem naming ptr. */
+const char *ri_api_json_kind(const json_t *v); /* "a string", "an object", ... */
+int ri_api_want_type(const json_t *v, int ok, const char *what, const char *ptr,
+                     ri_api_problem *pb);
+int ri_api_want_object(const json_t *v, const char *ptr, ri_api_problem *pb);
+/* Rejects any key of obj not in allowed[0..n), with the pointer of that key. */
+int ri_api_check_keys(json_t *obj, const char *ptr, const char *const *allowed, size_t n,
+                      ri_api_problem *pb);
+int ri_api_get_number(const json_t *v, const char *ptr, double *out, ri_api_problem *pb);
+int ri_api_get_bool(const json_t *v, const char *ptr, int *out, ri_api_problem *pb);
+/* x in [lo, hi] (lo excluded if lo_open), finite. */
+int ri_api_check_range(double x, double lo, double hi, int lo_open, const char *unit,
+                       const char *ptr, ri_api_problem *pb);
+/* A list of min_n..max_n numbers; *out malloc'ed (caller frees). */
+int ri_api_get_number_list(const json_t *v, const char *ptr, size_t min_n, size_t max_n,
+                           double **out, size_t *n, ri_api_problem *pb);
+
 /* Problem helpers: fill *pb (if non-NULL) and return -1. */
 int ri_api_fail(ri_api_problem *pb, int status, const char *pointer, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
@@ -150,12 +247,7 @@ int ri_api_fail(ri_api_problem *pb, int status, const char *pointer, const char 
 void ri_api_ptr_key(char *out, size_t n, const char *base, const char *key);
 void ri_api_ptr_index(char *out, size_t n, const char *base, size_t i);
 
-/* Checked JSON building: the first failure (allocation, non-finite value) is recorded in
- * the builder and every later call is a no-op. */
-typedef struct ri_jb {
-    int failed;     /* 0 ok, 1 allocation, 2 non-finite value */
-    char what[128]; /* the key of the failing value */
-} ri_jb;
+/* Checked JSON building (the ri_jb_* functions below). */
 
 /* Records a failure (why: 1 allocation, 2 non-finite) unless one is recorded already. */
 void ri_jb_fail(ri_jb *b, int why, const char *key);
@@ -166,6 +258,10 @@ void ri_jb_str(ri_jb *b, json_t *obj, const char *key, const char *s);
 /* Steals val (NULL is recorded as an allocation failure). */
 void ri_jb_set(ri_jb *b, json_t *obj, const char *key, json_t *val);
 /* Array of x[i] * scale; if skip != NULL, entries with skip[i] != 0 become null. */
+/* Number, or null for -inf (a level of zero energy); NaN still fails. */
+void ri_jb_level(ri_jb *b, json_t *obj, const char *key, double v);
+/* Levels L[lo..hi] as an array, -inf as null. */
+json_t *ri_jb_levels(ri_jb *b, const char *key, const double *L, size_t lo, size_t hi);
 json_t *ri_jb_array(ri_jb *b, const char *key, const double *x, size_t n, double scale,
                     const unsigned char *skip);
 /* New object, recorded as an allocation failure if NULL. */

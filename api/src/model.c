@@ -160,6 +160,7 @@ json_t *ri_api_build_model(const ri_request *rq)
     }
     ri_jb_set(&b, m, "output", output_json(rq, &b));
     ri_jb_set(&b, m, "solver", solver_json(rq, &b));
+    ri_api_acoustic_model(rq, m, &b);
     ri_jb_int(&b, m, "case_count", (long long)rq->n_cases);
     if (b.failed) {
         json_decref(m);

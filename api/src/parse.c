@@ -72,7 +72,7 @@ typedef struct pctx {
 
 /* ---------- generic checks ---------- */
 
-static const char *json_kind(const json_t *v)
+const char *ri_api_json_kind(const json_t *v)
 {
     switch (json_typeof(v)) {
     case JSON_OBJECT:
@@ -92,18 +92,18 @@ static const char *json_kind(const json_t *v)
     }
 }
 
-static int want_type(const json_t *v, int ok, const char *what, const char *ptr,
+int ri_api_want_type(const json_t *v, int ok, const char *what, const char *ptr,
                      ri_api_problem *pb)
 {
     if (ok) {
         return 0;
     }
-    return ri_api_fail(pb, 422, ptr, "%s must be %s (got %s)", ptr, what, json_kind(v));
+    return ri_api_fail(pb, 422, ptr, "%s must be %s (got %s)", ptr, what, ri_api_json_kind(v));
 }
 
-static int want_object(const json_t *v, const char *ptr, ri_api_problem *pb)
+int ri_api_want_object(const json_t *v, const char *ptr, ri_api_problem *pb)
 {
-    return want_type(v, json_is_object(v), "an object", ptr, pb);
+    return ri_api_want_type(v, json_is_object(v), "an object", ptr, pb);
 }
 
 static int in_list(const char *key, const char *const *list, size_t n)
@@ -126,7 +126,7 @@ static void join_list(char *out, size_t n, const char *const *list, size_t k)
 }
 
 /* Rejects any key of obj that is not in allowed[0..n). */
-static int check_keys(json_t *obj, const char *ptr, const char *const *allowed, size_t n,
+int ri_api_check_keys(json_t *obj, const char *ptr, const char *const *allowed, size_t n,
                       ri_api_problem *pb)
 {
     const char *key;
@@ -144,25 +144,25 @@ static int check_keys(json_t *obj, const char *ptr, const char *const *allowed, 
     return 0;
 }
 
-static int get_number(const json_t *v, const char *ptr, double *out, ri_api_problem *pb)
+int ri_api_get_number(const json_t *v, const char *ptr, double *out, ri_api_problem *pb)
 {
-    if (want_type(v, json_is_number(v), "a number", ptr, pb)) {
+    if (ri_api_want_type(v, json_is_number(v), "a number", ptr, pb)) {
         return -1;
     }
     *out = json_number_value(v);
     return 0;
 }
 
-static int get_bool(const json_t *v, const char *ptr, int *out, ri_api_problem *pb)
+int ri_api_get_bool(const json_t *v, const char *ptr, int *out, ri_api_problem *pb)
 {
-    if (want_type(v, json_is_boolean(v), "true or false", ptr, pb)) {
+    if (ri_api_want_type(v, json_is_boolean(v), "true or false", ptr, pb)) {
         return -1;
     }
     *out = json_is_true(v);
     return 0;
 }
 
-static int check_range(double x, double lo, double hi, int lo_open, const char *unit,
+int ri_api_check_range(double x, double lo, double hi, int lo_open, const char *unit,
                        const char *ptr, ri_api_problem *pb)
 {
     const int low_ok = lo_open ? x > lo : x >= lo;
@@ -176,14 +176,14 @@ static int check_range(double x, double lo, double hi, int lo_open, const char *
 static int check_field(ri_field f, double x, const char *ptr, ri_api_problem *pb)
 {
     const ri_field_def *d = &ri_api_fields[f];
-    return check_range(x, d->lo, d->hi, d->lo_open, d->unit, ptr, pb);
+    return ri_api_check_range(x, d->lo, d->hi, d->lo_open, d->unit, ptr, pb);
 }
 
 /* A non-empty array of at most max_n numbers; *out is malloc'ed (caller frees). */
-static int get_number_list(const json_t *v, const char *ptr, size_t min_n, size_t max_n,
+int ri_api_get_number_list(const json_t *v, const char *ptr, size_t min_n, size_t max_n,
                            double **out, size_t *n, ri_api_problem *pb)
 {
-    if (want_type(v, json_is_array(v), "an array of numbers", ptr, pb)) {
+    if (ri_api_want_type(v, json_is_array(v), "an array of numbers", ptr, pb)) {
         return -1;
     }
     const size_t k = json_array_size(v);
@@ -202,7 +202,7 @@ static int get_number_list(const json_t *v, const char *ptr, size_t min_n, size_
     for (size_t i = 0; i < k; i++) {
         char p[PTR_LEN];
         ri_api_ptr_index(p, sizeof p, ptr, i);
-        if (get_number(json_array_get(v, i), p, &x[i], pb)) {
+        if (ri_api_get_number(json_array_get(v, i), p, &x[i], pb)) {
             free(x);
             return -1;
         }
@@ -242,7 +242,8 @@ static int parse_profile(pctx *c, const json_t *p, const char *ptr)
     ri_request *rq = c->rq;
     static const char *const keys[] = {"x_m", "dip_mm"};
     char px[PTR_LEN], py[PTR_LEN];
-    if (want_object(p, ptr, c->pb) || check_keys((json_t *)p, ptr, keys, 2, c->pb)) {
+    if (ri_api_want_object(p, ptr, c->pb) ||
+        ri_api_check_keys((json_t *)p, ptr, keys, 2, c->pb)) {
         return -1;
     }
     ri_api_ptr_key(px, sizeof px, ptr, "x_m");
@@ -253,10 +254,10 @@ static int parse_profile(pctx *c, const json_t *p, const char *ptr)
     }
     const size_t min_n = 2 * RI_API_MIN_PROFILE_SIDE;
     size_t nx = 0, ny = 0;
-    if (get_number_list(jx, px, min_n, RI_API_MAX_PROFILE_POINTS, &rq->profile_x_m, &nx,
-                        c->pb) ||
-        get_number_list(jy, py, min_n, RI_API_MAX_PROFILE_POINTS, &rq->profile_dip_mm, &ny,
-                        c->pb)) {
+    if (ri_api_get_number_list(jx, px, min_n, RI_API_MAX_PROFILE_POINTS, &rq->profile_x_m, &nx,
+                               c->pb) ||
+        ri_api_get_number_list(jy, py, min_n, RI_API_MAX_PROFILE_POINTS, &rq->profile_dip_mm,
+                               &ny, c->pb)) {
         return -1;
     }
     rq->profile_n = nx;
@@ -267,8 +268,8 @@ static int parse_profile(pctx *c, const json_t *p, const char *ptr)
     for (size_t i = 0; i < nx; i++) {
         char pi[PTR_LEN];
         ri_api_ptr_index(pi, sizeof pi, px, i);
-        if (check_range(rq->profile_x_m[i], -0.5 * RI_JOINT_PROFILE_SPAN_MAX,
-                        0.5 * RI_JOINT_PROFILE_SPAN_MAX, 0, "m", pi, c->pb)) {
+        if (ri_api_check_range(rq->profile_x_m[i], -0.5 * RI_JOINT_PROFILE_SPAN_MAX,
+                               0.5 * RI_JOINT_PROFILE_SPAN_MAX, 0, "m", pi, c->pb)) {
             return -1;
         }
         if (i > 0 && !(rq->profile_x_m[i] > rq->profile_x_m[i - 1])) {
@@ -277,8 +278,8 @@ static int parse_profile(pctx *c, const json_t *p, const char *ptr)
                                rq->profile_x_m[i], rq->profile_x_m[i - 1]);
         }
         ri_api_ptr_index(pi, sizeof pi, py, i);
-        if (check_range(rq->profile_dip_mm[i], -RI_JOINT_PROFILE_Y_MAX * 1e3,
-                        RI_JOINT_PROFILE_Y_MAX * 1e3, 0, "mm", pi, c->pb)) {
+        if (ri_api_check_range(rq->profile_dip_mm[i], -RI_JOINT_PROFILE_Y_MAX * 1e3,
+                               RI_JOINT_PROFILE_Y_MAX * 1e3, 0, "mm", pi, c->pb)) {
             return -1;
         }
     }
@@ -329,7 +330,7 @@ static int parse_joint_type(pctx *c, const json_t *j)
                            "missing required field /joint/type (\"dipped\", \"flat\" or "
                            "\"profile\")");
     }
-    if (want_type(t, json_is_string(t), "a string", "/joint/type", c->pb)) {
+    if (ri_api_want_type(t, json_is_string(t), "a string", "/joint/type", c->pb)) {
         return -1;
     }
     for (int k = 0; k < 3; k++) {
@@ -357,7 +358,7 @@ static int parse_group_scalars(pctx *c, const json_t *obj, const char *group, co
         if (!field_applies(c->rq->type, (ri_field)f)) {
             return not_applicable(p, c->rq->type, c->pb);
         }
-        if (get_number(v, p, &c->rq->base[f], c->pb) ||
+        if (ri_api_get_number(v, p, &c->rq->base[f], c->pb) ||
             check_field((ri_field)f, c->rq->base[f], p, c->pb)) {
             return -1;
         }
@@ -373,8 +374,9 @@ static int parse_joint(pctx *c, const json_t *j)
     if (!j) {
         return ri_api_fail(c->pb, 422, "/joint", "missing required field /joint");
     }
-    if (want_object(j, "/joint", c->pb) || check_keys((json_t *)j, "/joint", keys, 6, c->pb) ||
-        parse_joint_type(c, j) || parse_group_scalars(c, j, "joint", "/joint")) {
+    if (ri_api_want_object(j, "/joint", c->pb) ||
+        ri_api_check_keys((json_t *)j, "/joint", keys, 6, c->pb) || parse_joint_type(c, j) ||
+        parse_group_scalars(c, j, "joint", "/joint")) {
         return -1;
     }
     const json_t *p = json_object_get(j, "profile");
@@ -403,8 +405,8 @@ static int parse_vehicle(pctx *c, const json_t *v)
     if (!v) {
         return 0;
     }
-    if (want_object(v, "/vehicle", c->pb) ||
-        check_keys((json_t *)v, "/vehicle", keys, n, c->pb)) {
+    if (ri_api_want_object(v, "/vehicle", c->pb) ||
+        ri_api_check_keys((json_t *)v, "/vehicle", keys, n, c->pb)) {
         return -1;
     }
     c->speeds = json_object_get(v, "speeds_kmh");
@@ -420,7 +422,7 @@ static int add_axis(pctx *c, ri_field f, const json_t *v, const char *ptr, int f
 {
     ri_request *rq = c->rq;
     ri_axis *a = &rq->axes[rq->n_axes];
-    if (get_number_list(v, ptr, 1, RI_API_MAX_CASES, &a->v, &a->n, c->pb)) {
+    if (ri_api_get_number_list(v, ptr, 1, RI_API_MAX_CASES, &a->v, &a->n, c->pb)) {
         return -1;
     }
     a->field = f;
@@ -463,8 +465,8 @@ static int parse_sweep(pctx *c, const json_t *s)
     if (!s) {
         return 0;
     }
-    if (want_object(s, "/sweep", c->pb) ||
-        check_keys((json_t *)s, "/sweep", keys, RI_F_COUNT, c->pb)) {
+    if (ri_api_want_object(s, "/sweep", c->pb) ||
+        ri_api_check_keys((json_t *)s, "/sweep", keys, RI_F_COUNT, c->pb)) {
         return -1;
     }
     const char *key;
@@ -533,7 +535,8 @@ static int parse_track_group(pctx *c, const json_t *g, const char *group)
             keys[n++] = ri_api_track_fields[i].key;
         }
     }
-    if (want_object(g, ptr, c->pb) || check_keys((json_t *)g, ptr, keys, n, c->pb)) {
+    if (ri_api_want_object(g, ptr, c->pb) ||
+        ri_api_check_keys((json_t *)g, ptr, keys, n, c->pb)) {
         return -1;
     }
     for (size_t i = 0; i < RI_API_N_TRACK_FIELDS; i++) {
@@ -545,7 +548,7 @@ static int parse_track_group(pctx *c, const json_t *g, const char *group)
             continue;
         }
         ri_api_ptr_key(p, sizeof p, ptr, tf->key);
-        if (get_number(v, p, &x, c->pb)) {
+        if (ri_api_get_number(v, p, &x, c->pb)) {
             return -1;
         }
         /* the core's range for this quantity alone: Table 1 with just this value changed */
@@ -566,8 +569,8 @@ static int parse_fit_coeffs(pctx *c, const json_t *f)
 {
     static const char *const keys[] = {"a", "b"};
     ri_rational *h = &c->rq->fit;
-    if (want_object(f, "/track/receptance_fit", c->pb) ||
-        check_keys((json_t *)f, "/track/receptance_fit", keys, 2, c->pb)) {
+    if (ri_api_want_object(f, "/track/receptance_fit", c->pb) ||
+        ri_api_check_keys((json_t *)f, "/track/receptance_fit", keys, 2, c->pb)) {
         return -1;
     }
     for (int k = 0; k < 2; k++) {
@@ -579,7 +582,7 @@ static int parse_fit_coeffs(pctx *c, const json_t *f)
         if (!v) {
             return ri_api_fail(c->pb, 422, p, "missing required field %s (4 coefficients)", p);
         }
-        if (get_number_list(v, p, 4, 4, &x, &n, c->pb)) {
+        if (ri_api_get_number_list(v, p, 4, 4, &x, &n, c->pb)) {
             return -1;
         }
         memcpy(k == 0 ? h->a : h->b, x, 4 * sizeof *x);
@@ -605,7 +608,7 @@ static int parse_track_preset(pctx *c, const json_t *t, const json_t *p)
 {
     const char *key;
     json_t *v;
-    if (want_type(p, json_is_string(p), "a string", "/track/preset", c->pb)) {
+    if (ri_api_want_type(p, json_is_string(p), "a string", "/track/preset", c->pb)) {
         return -1;
     }
     json_object_foreach((json_t *)t, key, v)
@@ -664,8 +667,8 @@ static int parse_track(pctx *c, const json_t *t)
     rq->preset = track_presets[0];
     rq->fit_origin = RI_FIT_PUBLISHED;
     if (t) {
-        if (want_object(t, "/track", c->pb) ||
-            check_keys((json_t *)t, "/track", keys, 6, c->pb)) {
+        if (ri_api_want_object(t, "/track", c->pb) ||
+            ri_api_check_keys((json_t *)t, "/track", keys, 6, c->pb)) {
             return -1;
         }
         const json_t *p = json_object_get(t, "preset");
@@ -708,24 +711,26 @@ static int parse_output(pctx *c, const json_t *o)
     if (!o) {
         return 0;
     }
-    if (want_object(o, "/output", c->pb) ||
-        check_keys((json_t *)o, "/output", keys, 3, c->pb)) {
+    if (ri_api_want_object(o, "/output", c->pb) ||
+        ri_api_check_keys((json_t *)o, "/output", keys, 3, c->pb)) {
         return -1;
     }
     const json_t *v;
     if ((v = json_object_get(o, "history")) &&
-        get_bool(v, "/output/history", &rq->history, c->pb)) {
+        ri_api_get_bool(v, "/output/history", &rq->history, c->pb)) {
         return -1;
     }
     if ((v = json_object_get(o, "geometry")) &&
-        get_bool(v, "/output/geometry", &rq->geometry, c->pb)) {
+        ri_api_get_bool(v, "/output/geometry", &rq->geometry, c->pb)) {
         return -1;
     }
-    if ((v = json_object_get(o, "sample_rate_hz")) &&
-        (get_number(v, "/output/sample_rate_hz", &rq->sample_rate, c->pb) ||
-         check_range(rq->sample_rate, 1000.0, 200000.0, 0, "Hz", "/output/sample_rate_hz",
-                     c->pb))) {
-        return -1;
+    if ((v = json_object_get(o, "sample_rate_hz"))) {
+        if (ri_api_get_number(v, "/output/sample_rate_hz", &rq->sample_rate, c->pb) ||
+            ri_api_check_range(rq->sample_rate, 1000.0, 200000.0, 0, "Hz",
+                               "/output/sample_rate_hz", c->pb)) {
+            return -1;
+        }
+        rq->sample_rate_given = 1;
     }
     return 0;
 }
@@ -738,13 +743,13 @@ static int parse_solver(pctx *c, const json_t *s)
         return 0;
     }
     const json_t *v;
-    if (want_object(s, "/solver", c->pb) ||
-        check_keys((json_t *)s, "/solver", keys, 1, c->pb)) {
+    if (ri_api_want_object(s, "/solver", c->pb) ||
+        ri_api_check_keys((json_t *)s, "/solver", keys, 1, c->pb)) {
         return -1;
     }
     if ((v = json_object_get(s, "rtol")) &&
-        (get_number(v, "/solver/rtol", &c->rq->rtol, c->pb) ||
-         check_range(c->rq->rtol, 1e-10, 1e-3, 0, "", "/solver/rtol", c->pb))) {
+        (ri_api_get_number(v, "/solver/rtol", &c->rq->rtol, c->pb) ||
+         ri_api_check_range(c->rq->rtol, 1e-10, 1e-3, 0, "", "/solver/rtol", c->pb))) {
         return -1;
     }
     return 0;
@@ -752,35 +757,65 @@ static int parse_solver(pctx *c, const json_t *s)
 
 /* ---------- cases and geometries ---------- */
 
-void ri_api_case_values(const ri_request *rq, size_t i, double v[RI_F_COUNT], size_t *geom)
+int ri_api_field_geometric(ri_field f)
+{
+    return ri_api_fields[f].geometric;
+}
+
+int ri_api_field_wheel(ri_field f)
+{
+    return f >= RI_F_LOAD && f <= RI_F_CH;
+}
+
+/* Mixed-radix index of case i over the axes whose field is in the set (last fastest). */
+size_t ri_api_subgrid_index(const ri_request *rq, size_t i, ri_field_set in)
 {
     size_t g = 0, stride = 1, rest = i;
-    memcpy(v, rq->base, sizeof rq->base);
     for (size_t k = rq->n_axes; k-- > 0;) {
         const ri_axis *a = &rq->axes[k];
         const size_t idx = rest % a->n;
         rest /= a->n;
-        v[a->field] = a->v[idx];
-        if (ri_api_fields[a->field].geometric) {
+        if (in(a->field)) {
             g += idx * stride;
             stride *= a->n;
         }
     }
-    if (geom) {
-        *geom = g;
-    }
+    return g;
 }
 
-/* Field values of geometry g (the inverse of the geometric part of ri_api_case_values). */
-static void geom_values(const ri_request *rq, size_t g, double v[RI_F_COUNT])
+size_t ri_api_subgrid_count(const ri_request *rq, ri_field_set in)
+{
+    size_t n = 1;
+    for (size_t k = 0; k < rq->n_axes; k++) {
+        n *= in(rq->axes[k].field) ? rq->axes[k].n : 1;
+    }
+    return n;
+}
+
+void ri_api_subgrid_values(const ri_request *rq, size_t g, ri_field_set in,
+                           double v[RI_F_COUNT])
 {
     memcpy(v, rq->base, sizeof rq->base);
     for (size_t k = rq->n_axes; k-- > 0;) {
         const ri_axis *a = &rq->axes[k];
-        if (ri_api_fields[a->field].geometric) {
+        if (in(a->field)) {
             v[a->field] = a->v[g % a->n];
             g /= a->n;
         }
+    }
+}
+
+void ri_api_case_values(const ri_request *rq, size_t i, double v[RI_F_COUNT], size_t *geom)
+{
+    size_t rest = i;
+    memcpy(v, rq->base, sizeof rq->base);
+    for (size_t k = rq->n_axes; k-- > 0;) {
+        const ri_axis *a = &rq->axes[k];
+        v[a->field] = a->v[rest % a->n];
+        rest /= a->n;
+    }
+    if (geom) {
+        *geom = ri_api_subgrid_index(rq, i, ri_api_field_geometric);
     }
 }
 
@@ -800,7 +835,7 @@ static int build_geom(pctx *c, size_t g)
     ri_geom *gm = &rq->geoms[g];
     double v[RI_F_COUNT];
     ri_error err = {0};
-    geom_values(rq, g, v);
+    ri_api_subgrid_values(rq, g, ri_api_field_geometric, v);
     gm->joint = (ri_joint){.type = rq->type,
                            .w = v[RI_F_GAP] * 1e-3,
                            .h = rq->type == RI_JOINT_PROFILE ? 0.0 : v[RI_F_H] * 1e-3,
@@ -851,12 +886,7 @@ static void speed_pointer(const ri_request *rq, double v, char p[PTR_LEN])
 static int build_cases(pctx *c)
 {
     ri_request *rq = c->rq;
-    rq->n_geoms = 1;
-    for (size_t k = 0; k < rq->n_axes; k++) {
-        if (ri_api_fields[rq->axes[k].field].geometric) {
-            rq->n_geoms *= rq->axes[k].n;
-        }
-    }
+    rq->n_geoms = ri_api_subgrid_count(rq, ri_api_field_geometric);
     rq->geoms = calloc(rq->n_geoms, sizeof *rq->geoms);
     if (!rq->geoms) {
         return ri_api_fail(c->pb, 500, "", "out of memory");
@@ -918,6 +948,7 @@ void ri_request_free(ri_request **p)
         ri_trajectory_free(&rq->geoms[g].traj);
     }
     free(rq->geoms);
+    ri_api_free_radiation(rq);
     free(rq->profile_x_m);
     free(rq->profile_dip_mm);
     free(rq->profile_z);
@@ -932,22 +963,25 @@ size_t ri_request_case_count(const ri_request *rq)
     return rq ? rq->n_cases : 0;
 }
 
-static const char *const top_keys[] = {"joint",  "vehicle", "track",
-                                       "output", "sweep",   "solver"};
+static const char *const top_keys[] = {"joint", "vehicle", "track",    "output",
+                                       "sweep", "solver",  "analysis", "radiation"};
 
 static int parse_all(pctx *c, json_t *root)
 {
     if (!json_is_object(root)) {
         return ri_api_fail(c->pb, 422, "", "the request must be a JSON object (got %s)",
-                           json_kind(root));
+                           ri_api_json_kind(root));
     }
-    if (check_keys(root, "", top_keys, 6, c->pb) ||
+    if (ri_api_check_keys(root, "", top_keys, 8, c->pb) ||
         parse_joint(c, json_object_get(root, "joint")) ||
         parse_vehicle(c, json_object_get(root, "vehicle")) ||
         parse_sweep(c, json_object_get(root, "sweep")) || resolve_required(c) ||
         parse_track(c, json_object_get(root, "track")) ||
         parse_output(c, json_object_get(root, "output")) ||
-        parse_solver(c, json_object_get(root, "solver")) || build_cases(c)) {
+        parse_solver(c, json_object_get(root, "solver")) ||
+        ri_api_parse_acoustic(c->rq, json_object_get(root, "analysis"),
+                              json_object_get(root, "radiation"), c->pb) ||
+        build_cases(c) || ri_api_build_radiation(c->rq, c->pb)) {
         return -1;
     }
     c->rq->model = ri_api_build_model(c->rq);

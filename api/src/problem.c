@@ -142,6 +142,39 @@ void ri_jb_str(ri_jb *b, json_t *obj, const char *key, const char *s)
     }
 }
 
+void ri_jb_level(ri_jb *b, json_t *obj, const char *key, double v)
+{
+    if (isinf(v) && v < 0.0) {
+        ri_jb_set(b, obj, key, json_null());
+    } else {
+        ri_jb_num(b, obj, key, v);
+    }
+}
+
+json_t *ri_jb_levels(ri_jb *b, const char *key, const double *L, size_t lo, size_t hi)
+{
+    unsigned char zero[64] = {0};
+    const size_t n = hi >= lo ? hi - lo + 1 : 0;
+    if (n > sizeof zero) {
+        ri_jb_fail(b, 1, key);
+        return NULL;
+    }
+    for (size_t i = 0; i < n; i++) {
+        zero[i] = (unsigned char)(isinf(L[lo + i]) && L[lo + i] < 0.0);
+    }
+    return ri_jb_array(b, key, L + lo, n, 1.0, zero);
+}
+
+void ri_api_warn(ri_api_warnings *ws, const char *fmt, ...)
+{
+    if (ws->n < RI_API_MAX_WARNINGS) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(ws->w[ws->n++], sizeof ws->w[0], fmt, ap);
+        va_end(ap);
+    }
+}
+
 json_t *ri_jb_object(ri_jb *b)
 {
     json_t *o = b->failed ? NULL : json_object();

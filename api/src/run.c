@@ -15,9 +15,8 @@
 ri_api_worker *ri_api_worker_new(void)
 {
     ri_api_worker *wk = calloc(1, sizeof *wk);
-    if (wk && ri_sim_new(&wk->sim, NULL) < 0) {
-        free(wk);
-        return NULL;
+    if (wk && (ri_sim_new(&wk->sim, NULL) < 0 || ri_spectrum_new(&wk->spec, NULL) < 0)) {
+        ri_api_worker_free(&wk);
     }
     return wk;
 }
@@ -26,6 +25,7 @@ void ri_api_worker_free(ri_api_worker **p)
 {
     if (p && *p) {
         ri_sim_free(&(*p)->sim);
+        ri_spectrum_free(&(*p)->spec);
         free(*p);
         *p = NULL;
     }
@@ -155,9 +155,25 @@ static json_t *contact_loss_json(const ri_sim_result *res, ri_jb *b)
     return a;
 }
 
-static json_t *case_json(const ri_request *rq, const double v[RI_F_COUNT], size_t g,
-                         const ri_sim_result *res, int rc, const ri_sim_config *cfg, ri_jb *b)
+static json_t *warnings_json(const ri_api_warnings *ws, ri_jb *b)
 {
+    json_t *a = b->failed ? NULL : json_array();
+    for (size_t k = 0; a && k < ws->n; k++) {
+        if (json_array_append_new(a, json_string(ws->w[k])) != 0) {
+            json_decref(a);
+            a = NULL;
+        }
+    }
+    return a;
+}
+
+static json_t *case_json(const ri_request *rq, size_t i, const ri_sim_result *res, int rc,
+                         const ri_sim_config *cfg, const ri_api_acoustic *ac,
+                         const ri_api_warnings *ws, ri_jb *b)
+{
+    double v[RI_F_COUNT];
+    size_t g;
+    ri_api_case_values(rq, i, v, &g);
     json_t *o = ri_jb_object(b);
     json_t *solver;
     ri_jb_set(b, o, "parameters", parameters_json(rq, v, b));
@@ -170,24 +186,17 @@ static json_t *case_json(const ri_request *rq, const double v[RI_F_COUNT], size_
     ri_jb_set(b, o, "contact_loss", contact_loss_json(res, b));
     ri_jb_num(b, o, "settled_time_s", res->settled_t);
     ri_jb_str(b, o, "status", rc == RI_NOT_SETTLED ? "not_settled" : "ok");
-    if (rc == RI_NOT_SETTLED) {
-        char w[256];
-        snprintf(w, sizeof w,
-                 "the contact force had not settled to within %g of the static load when the "
-                 "simulation stopped at t = %.4g s",
-                 cfg->settle_tol, res->n ? res->t[res->n - 1] : 0.0);
-        json_t *ws = b->failed ? NULL : json_array();
-        if (ws && json_array_append_new(ws, json_string(w)) != 0) {
-            json_decref(ws);
-            ws = NULL;
-        }
-        ri_jb_set(b, o, "warnings", ws);
+    if (ws->n) {
+        ri_jb_set(b, o, "warnings", warnings_json(ws, b));
     }
     solver = ri_jb_object(b);
     ri_jb_int(b, solver, "steps", res->n_steps);
     ri_jb_int(b, solver, "rejected_steps", res->n_rejected);
     ri_jb_int(b, solver, "events", res->n_events);
     ri_jb_set(b, o, "solver", solver);
+    if (ac) {
+        ri_api_acoustic_json(rq, ac, o, b);
+    }
     if (rq->history) {
         ri_jb_set(b, o, "history", history_json(res, b));
     }
@@ -223,6 +232,8 @@ int ri_api_run_case(const ri_request *rq, size_t i, ri_api_worker *wk, ri_api_st
     ri_sim_config cfg;
     ri_sim_result res;
     ri_error err = {0};
+    ri_api_warnings ws = {.n = 0};
+    ri_api_acoustic ac;
     memset(&res, 0, sizeof res);
     ri_api_case_values(rq, i, v, &g);
     ri_api_case_config(rq, i, &cfg);
@@ -232,8 +243,18 @@ int ri_api_run_case(const ri_request *rq, size_t i, ri_api_worker *wk, ri_api_st
     if (rc < 0) {
         return sim_problem(rc, &err, i, v[RI_F_SPEED], pb);
     }
+    if (rc == RI_NOT_SETTLED) {
+        ri_api_warn(&ws,
+                    "the contact force had not settled to within %g of the static load when "
+                    "the simulation stopped at t = %.4g s",
+                    cfg.settle_tol, res.n ? res.t[res.n - 1] : 0.0);
+    }
+    if (rq->acoustic && ri_api_acoustic_compute(rq, wk, i, &cfg, &res, &ac, &ws, pb) < 0) {
+        ri_sim_result_free(&res);
+        return -1;
+    }
     ri_jb b = {0};
-    *case_out = case_json(rq, v, g, &res, rc, &cfg, &b);
+    *case_out = case_json(rq, i, &res, rc, &cfg, rq->acoustic ? &ac : NULL, &ws, &b);
     ri_sim_result_free(&res);
     if (b.failed == 2) {
         return ri_api_fail(pb, 500, "",

@@ -448,6 +448,85 @@ static void test_nonfinite_never_dropped(void **state)
     json_decref(o);
 }
 
+#define VEH80 ", \"vehicle\": {\"speed_kmh\": 80}"
+
+static void test_acoustic_validation(void **state)
+{
+    (void)state;
+    expect_error("{" FIG7_JOINT VEH80 ", \"analysis\": 1}", 422, "/analysis");
+    expect_error("{" FIG7_JOINT VEH80 ", \"analysis\": {\"window\": 1}}", 422,
+                 "/analysis/window");
+    expect_error("{" FIG7_JOINT VEH80 ", \"analysis\": {\"window_s\": 5}}", 422,
+                 "/analysis/window_s");
+    expect_error("{" FIG7_JOINT VEH80 ", \"analysis\": {\"bands_hz\": [50]}}", 422,
+                 "/analysis/bands_hz");
+    expect_error("{" FIG7_JOINT VEH80 ", \"analysis\": {\"bands_hz\": [1000, 100]}}", 422,
+                 "/analysis/bands_hz");
+    expect_error("{" FIG7_JOINT VEH80 ", \"analysis\": {\"bands_hz\": [60, 10000]}}", 422,
+                 "/analysis/bands_hz");
+    expect_error("{" FIG7_JOINT VEH80 ", \"analysis\": {\"joint_spacing_m\": 0}}", 422,
+                 "/analysis/joint_spacing_m");
+    expect_error("{" FIG7_JOINT VEH80 ", \"radiation\": {\"model\": \"twins\"}}", 422,
+                 "/radiation/model");
+    expect_error("{" FIG7_JOINT VEH80 ", \"radiation\": {\"track_type\": \"slab\"}}", 422,
+                 "/radiation/track_type");
+    expect_error("{" FIG7_JOINT VEH80 ", \"radiation\": {\"wheel_roughness\": 3}}", 422,
+                 "/radiation/wheel_roughness");
+    expect_error("{" FIG7_JOINT VEH80 ", \"radiation\": {\"rail_roughness\": \"B\"}}", 422,
+                 "/radiation/rail_roughness");
+    expect_error("{" FIG7_JOINT VEH80 ", \"radiation\": {\"wheel_diameter_mm\": 100}}", 422,
+                 "/radiation/wheel_diameter_mm");
+    expect_error("{" FIG7_JOINT VEH80 ", \"radiation\": {\"colour\": 1}}", 422,
+                 "/radiation/colour");
+    /* 20 kHz cannot resolve the 10 kHz band; 12.5 kHz is enough up to 5 kHz */
+    expect_error("{" FIG7_JOINT VEH80 ", \"analysis\": {}, \"output\": {\"sample_rate_hz\": "
+                 "20000}}",
+                 422, "/output/sample_rate_hz");
+    ri_request *rq = expect_ok("{" FIG7_JOINT VEH80 ", \"analysis\": {\"bands_hz\": [50, "
+                               "5000]}, \"output\": {\"sample_rate_hz\": 12500}}");
+    ri_request_free(&rq);
+}
+
+static void test_acoustic_defaults_and_sharing(void **state)
+{
+    (void)state;
+    ri_request *rq = expect_ok("{" FIG7_JOINT VEH80 ", \"radiation\": {}}");
+    assert_true(rq->acoustic);
+    assert_true(rq->sample_rate == RI_SPECTRUM_FS_DEFAULT); /* raised for the analysis */
+    json_t *m = model_of(rq);
+    assert_true(num_at(m, "analysis", "window_s") == 0.125);
+    assert_true(num_at(m, "analysis", "joint_spacing_m") == 18.0);
+    json_t *bands = json_object_get(json_object_get(m, "analysis"), "bands_hz");
+    assert_true(json_number_value(json_array_get(bands, 0)) == 50.0);
+    assert_true(json_number_value(json_array_get(bands, 1)) == 10000.0);
+    json_t *rad = json_object_get(m, "radiation");
+    assert_string_equal(json_string_value(json_object_get(rad, "model")), "cnossos");
+    assert_string_equal(json_string_value(json_object_get(rad, "wheel_roughness")),
+                        "cast_iron");
+    assert_string_equal(json_string_value(json_object_get(rad, "rail_roughness")), "E");
+    assert_true(num_at(m, "radiation", "wheel_diameter_mm") == 920.0); /* 2 x 0.46 m */
+    json_decref(m);
+    ri_request_free(&rq);
+    /* no analysis: the plain default rate, no acoustic members */
+    rq = expect_ok("{" FIG7_JOINT VEH80 "}");
+    assert_false(rq->acoustic);
+    assert_true(rq->sample_rate == 20000.0);
+    m = model_of(rq);
+    assert_null(json_object_get(m, "analysis"));
+    json_decref(m);
+    ri_request_free(&rq);
+    /* one radiation model per static load, shared by the speeds */
+    rq = expect_ok("{" FIG7_JOINT ", \"vehicle\": {\"speeds_kmh\": [50, 100, 150]}, "
+                   "\"sweep\": {\"static_load_kn\": [50, 100]}, \"analysis\": {}, "
+                   "\"output\": {\"history\": false}}");
+    assert_int_equal(ri_request_case_count(rq), 6);
+    assert_int_equal(rq->n_rad, 2);
+    assert_int_equal(rq->n_geoms, 1);
+    assert_int_equal(ri_api_subgrid_index(rq, 2, ri_api_field_wheel), 0);
+    assert_int_equal(ri_api_subgrid_index(rq, 3, ri_api_field_wheel), 1);
+    ri_request_free(&rq);
+}
+
 static int stop_now(void *ctx)
 {
     (void)ctx;
@@ -494,6 +573,8 @@ int main(void)
         cmocka_unit_test(test_track_sources),
         cmocka_unit_test(test_problem_json),
         cmocka_unit_test(test_nonfinite_never_dropped),
+        cmocka_unit_test(test_acoustic_validation),
+        cmocka_unit_test(test_acoustic_defaults_and_sharing),
         cmocka_unit_test(test_run_case_cancel_and_reuse),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -9,6 +9,7 @@
  *      {"pointer": P, "length": n}              v(P) is an array (or object) of size n
  *      {"pointer": P, "absent": true}           nothing at P
  *      {"pointer": P, "greater_than": Q}        v(P) > v(Q) (numbers; for trends)
+ *      {"pointer": P, "minus": Q, ...}          value/min/max apply to v(P) - v(Q)
  *   {"exit": 2, "status": 422, "error_pointer": P, "line": n}   the request must fail so
  *      (status, line optional); exit is ri_api_exit_code() — what the CLI would return.
  * The "why" member of a check is a comment that is printed when the check fails. */
@@ -95,22 +96,29 @@ static void run_check(const char *name, json_t *resp, json_t *chk)
     if (!v) {
         fail_msg("%s: nothing at %s", name, ptr);
     }
+    double x = json_number_value(v);
+    if ((e = json_object_get(chk, "minus"))) {
+        json_t *w = pointer_get(resp, json_string_value(e));
+        if (!json_is_number(v) || !json_is_number(w)) {
+            fail_msg("%s: %s or %s is not a number", name, ptr, json_string_value(e));
+        }
+        x -= json_number_value(w);
+        print_message("      difference %s - %s\n", ptr, json_string_value(e));
+    }
     if ((e = json_object_get(chk, "value"))) {
-        const double x = json_number_value(v), want = json_number_value(e);
+        const double want = json_number_value(e);
         const double tol = json_number_value(json_object_get(chk, "tol"));
         print_message("      got %.6g, want %.6g ± %.3g\n", x, want, tol);
         assert_true(json_is_number(v));
         assert_true(fabs(x - want) <= tol);
     }
     if ((e = json_object_get(chk, "min"))) {
-        print_message("      got %.6g, want >= %.6g\n", json_number_value(v),
-                      json_number_value(e));
-        assert_true(json_is_number(v) && json_number_value(v) >= json_number_value(e));
+        print_message("      got %.6g, want >= %.6g\n", x, json_number_value(e));
+        assert_true(json_is_number(v) && x >= json_number_value(e));
     }
     if ((e = json_object_get(chk, "max"))) {
-        print_message("      got %.6g, want <= %.6g\n", json_number_value(v),
-                      json_number_value(e));
-        assert_true(json_is_number(v) && json_number_value(v) <= json_number_value(e));
+        print_message("      got %.6g, want <= %.6g\n", x, json_number_value(e));
+        assert_true(json_is_number(v) && x <= json_number_value(e));
     }
     if ((e = json_object_get(chk, "equals"))) {
         assert_true(json_equal(v, e));
