@@ -527,6 +527,105 @@ static void test_acoustic_defaults_and_sharing(void **state)
     ri_request_free(&rq);
 }
 
+/* Fig. 7 request with one joint or vehicle field set to x. */
+static void request_with(char *buf, size_t n, const char *group, const char *key, double x)
+{
+    const char *joint[] = {"gap_mm", "height_difference_mm", "dip_depth_mm", "dip_length_m"};
+    const double jv[] = {7, 1, 10, 0.5};
+    int k = snprintf(buf, n, "{\"joint\": {\"type\": \"dipped\"");
+    for (int i = 0; i < 4; i++) {
+        const int mine = strcmp(group, "joint") == 0 && strcmp(key, joint[i]) == 0;
+        k += snprintf(buf + k, n - (size_t)k, ", \"%s\": %.17g", joint[i], mine ? x : jv[i]);
+    }
+    if (strcmp(group, "vehicle") == 0 && strcmp(key, "speed_kmh") != 0) {
+        snprintf(buf + k, n - (size_t)k,
+                 "}, \"vehicle\": {\"speed_kmh\": 80, \"%s\": %.17g}, \"output\": "
+                 "{\"history\": false}}",
+                 key, x);
+    } else {
+        snprintf(buf + k, n - (size_t)k,
+                 "}, \"vehicle\": {\"speed_kmh\": %.17g}, \"output\": {\"history\": "
+                 "false}}",
+                 strcmp(key, "speed_kmh") == 0 ? x : 80.0);
+    }
+}
+
+static int parses(const char *body, ri_api_problem *pb)
+{
+    ri_request *rq = NULL;
+    const int rc = ri_api_parse(body, strlen(body), &rq, pb);
+    ri_request_free(&rq);
+    return rc == 0;
+}
+
+/* GET /v1/presets offers exactly what the parser accepts: every listed choice parses, and
+ * every listed range is the parser's (its ends accepted, just outside rejected). */
+static void test_presets_match_parser(void **state)
+{
+    (void)state;
+    json_t *p = ri_api_presets();
+    assert_non_null(p);
+    char body[2048];
+    ri_api_problem pb;
+    size_t i;
+    json_t *v;
+    json_array_foreach(json_object_get(p, "tracks"), i, v)
+    {
+        snprintf(body, sizeof body, "{" FIG7_JOINT VEH80 ", \"track\": {\"preset\": \"%s\"}}",
+                 json_string_value(json_object_get(v, "id")));
+        assert_true(parses(body, &pb));
+    }
+    const char *lists[][2] = {{"track_types", "track_type"},
+                              {"wheel_roughness", "wheel_roughness"},
+                              {"rail_roughness", "rail_roughness"}};
+    json_t *rad = json_object_get(p, "radiation");
+    for (size_t l = 0; l < 3; l++) {
+        json_array_foreach(json_object_get(rad, lists[l][0]), i, v)
+        {
+            snprintf(body, sizeof body,
+                     "{" FIG7_JOINT VEH80 ", \"radiation\": {\"%s\": \"%s\"}}", lists[l][1],
+                     json_string_value(v));
+            if (!parses(body, &pb)) {
+                fail_msg("%s = %s: %s", lists[l][1], json_string_value(v), pb.detail);
+            }
+        }
+    }
+    json_array_foreach(json_object_get(rad, "models"), i, v)
+    {
+        snprintf(body, sizeof body,
+                 "{" FIG7_JOINT VEH80 ", \"radiation\": {\"model\": \"%s\"}}",
+                 json_string_value(json_object_get(v, "name")));
+        assert_true(parses(body, &pb));
+    }
+    const char *ptr;
+    json_object_foreach(json_object_get(json_object_get(p, "limits"), "fields"), ptr, v)
+    {
+        char group[16], key[64];
+        assert_int_equal(sscanf(ptr, "/%15[^/]/%63s", group, key), 2);
+        const double lo = json_number_value(json_object_get(v, "min"));
+        const double hi = json_number_value(json_object_get(v, "max"));
+        const double eps = 1e-6 * (hi - lo);
+        request_with(body, sizeof body, group, key, hi);
+        if (!parses(body, &pb)) {
+            fail_msg("%s at its max %g: %s", ptr, hi, pb.detail);
+        }
+        request_with(body, sizeof body, group, key, hi + eps);
+        assert_false(parses(body, &pb));
+        assert_string_equal(pb.pointer, ptr);
+        request_with(body, sizeof body, group, key, lo);
+        if (json_is_true(json_object_get(v, "min_exclusive"))) {
+            assert_false(parses(body, &pb));
+            assert_string_equal(pb.pointer, ptr);
+        } else if (!parses(body, &pb)) {
+            fail_msg("%s at its min %g: %s", ptr, lo, pb.detail);
+        }
+        request_with(body, sizeof body, group, key, lo - eps);
+        assert_false(parses(body, &pb));
+        assert_string_equal(pb.pointer, ptr);
+    }
+    json_decref(p);
+}
+
 static int stop_now(void *ctx)
 {
     (void)ctx;
@@ -575,6 +674,7 @@ int main(void)
         cmocka_unit_test(test_nonfinite_never_dropped),
         cmocka_unit_test(test_acoustic_validation),
         cmocka_unit_test(test_acoustic_defaults_and_sharing),
+        cmocka_unit_test(test_presets_match_parser),
         cmocka_unit_test(test_run_case_cancel_and_reuse),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

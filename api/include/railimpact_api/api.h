@@ -59,6 +59,14 @@ json_t *ri_api_response(const ri_request *rq, json_t *cases);
 /* Whole request → response in one call (the CLI uses this). NULL on failure (*pb). */
 json_t *ri_api_predict(const char *body, size_t len, ri_api_problem *pb);
 
+/* The choices and limits a client may use, from the tables the parser validates against
+ * (served as GET /v1/presets): {"tracks": [{"id", "description", "parameters",
+ * "receptance_fit"?}], "wheels": [...], "joint_types": [...], "radiation": {"models",
+ * "track_types", "wheel_roughness", "rail_roughness", "wheel_diameters_mm"}, "analysis":
+ * {"bands_hz", "defaults"}, "limits": {"max_cases", ..., "fields": {pointer: {"unit",
+ * "min", "min_exclusive", "max", "default"?}}}}. New reference; NULL if out of memory. */
+json_t *ri_api_presets(void);
+
 /* Process exit status for a failure, shared by the CLI and the tests: 2 for an invalid
  * request (status 400 or 422), 1 for a computation failure (any other status). */
 int ri_api_exit_code(const ri_api_problem *pb);
