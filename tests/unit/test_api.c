@@ -2,6 +2,7 @@
  * and the value, the resolved model has every default, units convert at the edge, the
  * sweep grid is ordered as documented, problems serialise as RFC 9457. */
 #include <math.h>
+#include <pthread.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -626,6 +627,117 @@ static void test_presets_match_parser(void **state)
     json_decref(p);
 }
 
+/* Cases run concurrently on separate workers give the same bytes as one after the other:
+ * the parsed request (track fit, trajectories, radiation models) is shared read-only. */
+#define N_THREADS 3
+typedef struct par_job {
+    const ri_request *rq;
+    size_t first;
+    char *out[8];
+    int rc;
+} par_job;
+
+static void *run_every_third(void *arg)
+{
+    par_job *j = arg;
+    ri_api_worker *wk = ri_api_worker_new();
+    j->rc = wk ? 0 : -1;
+    for (size_t i = j->first; wk && i < ri_request_case_count(j->rq); i += N_THREADS) {
+        json_t *c = NULL;
+        ri_api_problem pb;
+        j->rc |= ri_api_run_case(j->rq, i, wk, NULL, NULL, &c, &pb);
+        j->out[i] = c ? ri_api_dumps(c) : NULL;
+        json_decref(c);
+    }
+    ri_api_worker_free(&wk);
+    return NULL;
+}
+
+static void test_concurrent_cases(void **state)
+{
+    (void)state;
+    ri_request *rq = expect_ok(
+        "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"dip_depth_mm\": 5, "
+        "\"dip_length_m\": 1}, \"vehicle\": {\"speeds_kmh\": [60, 120]}, \"sweep\": "
+        "{\"height_difference_mm\": [0, 1, 2]}, \"analysis\": {}, \"output\": {\"history\": "
+        "false}}");
+    const size_t n = ri_request_case_count(rq);
+    assert_int_equal(n, 6);
+    par_job seq = {.rq = rq, .first = 0};
+    ri_api_worker *wk = ri_api_worker_new();
+    for (size_t i = 0; i < n; i++) {
+        json_t *c = NULL;
+        ri_api_problem pb;
+        assert_int_equal(ri_api_run_case(rq, i, wk, NULL, NULL, &c, &pb), 0);
+        seq.out[i] = ri_api_dumps(c);
+        json_decref(c);
+    }
+    ri_api_worker_free(&wk);
+    par_job jobs[N_THREADS];
+    pthread_t th[N_THREADS];
+    for (size_t t = 0; t < N_THREADS; t++) {
+        jobs[t] = (par_job){.rq = rq, .first = t};
+        assert_int_equal(pthread_create(&th[t], NULL, run_every_third, &jobs[t]), 0);
+    }
+    for (size_t t = 0; t < N_THREADS; t++) {
+        pthread_join(th[t], NULL);
+        assert_int_equal(jobs[t].rc, 0);
+    }
+    for (size_t i = 0; i < n; i++) {
+        char *par = jobs[i % N_THREADS].out[i];
+        assert_non_null(par);
+        assert_string_equal(par, seq.out[i]);
+        free(par);
+        free(seq.out[i]);
+    }
+    ri_request_free(&rq);
+}
+
+/* Any corruption of a valid request (a byte deleted or replaced) either still parses or
+ * gives a 400/422 problem with a detail and a well-formed pointer; never a crash. */
+static void test_corrupted_requests(void **state)
+{
+    (void)state;
+    const char *good = "{" FIG7_JOINT ", \"vehicle\": {\"speeds_kmh\": [40, 80], "
+                       "\"static_load_kn\": 90}, \"output\": {\"history\": false, "
+                       "\"sample_rate_hz\": 20000}, \"track\": {\"pad\": {\"loss_factor\": "
+                       "0.3}}}";
+    const size_t n = strlen(good);
+    const char repl[] = {'\0', '9', '}', '"', '-', 'e'};
+    char buf[512];
+    size_t ok = 0, bad = 0;
+    assert_true(n < sizeof buf);
+    for (size_t r = 0; r < sizeof repl; r++) {
+        for (size_t k = 0; k < n; k++) {
+            size_t len = n;
+            memcpy(buf, good, n);
+            if (repl[r] == '\0') {
+                memmove(buf + k, buf + k + 1, n - k - 1); /* delete byte k */
+                len--;
+            } else {
+                buf[k] = repl[r];
+            }
+            ri_request *rq = NULL;
+            ri_api_problem pb;
+            memset(&pb, 0, sizeof pb);
+            if (ri_api_parse(buf, len, &rq, &pb) == 0) {
+                assert_non_null(rq);
+                ok++;
+            } else {
+                assert_null(rq);
+                assert_true(pb.status == 400 || pb.status == 422);
+                assert_true(pb.detail[0] != '\0');
+                assert_true(pb.pointer[0] == '\0' || pb.pointer[0] == '/');
+                assert_true(pb.status != 400 || pb.line >= 1);
+                bad++;
+            }
+            ri_request_free(&rq);
+        }
+    }
+    print_message("%zu corrupted requests parsed, %zu rejected\n", ok, bad);
+    assert_true(bad > ok); /* most corruptions must be caught */
+}
+
 static int stop_now(void *ctx)
 {
     (void)ctx;
@@ -675,6 +787,8 @@ int main(void)
         cmocka_unit_test(test_acoustic_validation),
         cmocka_unit_test(test_acoustic_defaults_and_sharing),
         cmocka_unit_test(test_presets_match_parser),
+        cmocka_unit_test(test_concurrent_cases),
+        cmocka_unit_test(test_corrupted_requests),
         cmocka_unit_test(test_run_case_cancel_and_reuse),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
