@@ -299,6 +299,33 @@ function card(id, text, value) {
   if (value !== undefined) el.dataset.value = String(value);
 }
 
+function renderWarnings(rs) {
+  const box = $('warnings');
+  const items = [];
+  rs.forEach((r, i) => {
+    const cases = [...(detailCase(r) ? [detailCase(r)] : []), ...(r.sweep && Array.isArray(r.sweep.cases) ? r.sweep.cases : [])];
+    for (const c of cases) {
+      for (const w of Array.isArray(c.warnings) ? c.warnings : []) items.push(`${runName(r, i)}, ${c.speed_kmh} km/h: ${w}`);
+      if (c.status && c.status !== 'ok' && !(c.warnings || []).length) items.push(`${runName(r, i)}, ${c.speed_kmh} km/h: status ${c.status}`);
+    }
+  });
+  const uniq = [...new Set(items)];
+  box.hidden = uniq.length === 0;
+  box.replaceChildren();
+  if (!uniq.length) return;
+  const d = document.createElement('details');
+  const sm = document.createElement('summary');
+  sm.textContent = `${uniq.length} warning${uniq.length > 1 ? 's' : ''} from the server`;
+  const ul = document.createElement('ul');
+  for (const w of uniq.slice(0, 50)) {
+    const li = document.createElement('li');
+    li.textContent = w;
+    ul.append(li);
+  }
+  d.append(sm, ul);
+  box.append(d);
+}
+
 function renderCards(c) {
   const has = (v) => Number.isFinite(v);
   card('v-peak', c && has(c.peak_force_kn) ? `${fixed(c.peak_force_kn, 1)} kN` : '–');
@@ -336,8 +363,10 @@ function renderTime(rs) {
   const intervals = cur && Array.isArray(cur.contact_loss) ? cur.contact_loss.map((iv) => ({ start: iv.start_s, end: iv.end_s })) : [];
   const peak = cur ? { x: cur.peak_time_s, y: cur.peak_force_kn, text: `peak ${fixed(cur.peak_force_kn, 1)} kN = ${fixed(cur.peak_force_ratio, 2)} × static` } : null;
   const W = app.current ? app.current.state.static_load_kn : NaN;
+  const t0 = cur ? cur.analysis_window_start_s : undefined;
+  const win = Number.isFinite(t0) && Number.isFinite(cur.analysis_window_s) ? { start: t0, end: t0 + cur.analysis_window_s, text: `analysis window ${fixed(cur.analysis_window_s, 3)} s` } : null;
   const empty = 'No history in the response (output.history).';
-  chart($('plot-force'), { x: { label: 'time, s', unit: 's', digits: 4 }, y: { label: 'contact force, kN', unit: 'kN', digits: 1 }, curves: forceCurves, marks: { peak, intervals, hline: W }, sync: 'time', empty, height: 280 });
+  chart($('plot-force'), { x: { label: 'time, s', unit: 's', digits: 4 }, y: { label: 'contact force, kN', unit: 'kN', digits: 1 }, curves: forceCurves, marks: { peak, intervals, hline: W, window: win }, sync: 'time', empty, height: 280 });
   chart($('plot-disp'), { x: { label: 'time, s', unit: 's', digits: 4 }, y: { label: 'displacement, mm (down +)', unit: 'mm', digits: 3, invert: true }, curves: dispCurves, marks: { intervals }, sync: 'time', empty, height: 280 });
 }
 
@@ -373,7 +402,7 @@ function renderSpectra(rs) {
   const all = $('all-speeds').checked;
   const fx = { label: '1/3-octave band centre, Hz', unit: 'Hz', digits: 0, log: true };
   chart($('plot-force-spec'), { x: fx, y: { label: 'force level, dB re 1 N', unit: 'dB', digits: 1 }, curves: bandsCurves(rs, (c) => c.force_level_db, all), empty: 'No force spectrum in the response.' });
-  chart($('plot-rough'), { x: fx, y: { label: 'equivalent roughness, dB re 1 µm', unit: 'dB', digits: 1 }, curves: bandsCurves(rs, (c) => c.equivalent_roughness_db, all), empty: 'No equivalent roughness in the response (noise fields not available yet).' });
+  chart($('plot-rough'), { x: fx, y: { label: 'roughness, dB re 1 µm', unit: 'dB', digits: 1 }, curves: bandsCurves(rs, (c) => c.equivalent_roughness_db, all), empty: 'No equivalent roughness in the response (noise fields not available yet).' });
 
   const curves = [];
   const cur = detailCase(app.current);
@@ -387,7 +416,15 @@ function renderSpectra(rs) {
     const c = detailCase(r);
     if (c && c.sound_power_db && Array.isArray(c.sound_power_db.total)) curves.push({ label: `total (${runName(r, i)})`, x: c.bands_hz, y: c.sound_power_db.total, color: '#111', dash: dashOf(i), points: true });
   });
-  chart($('plot-power'), { x: fx, y: { label: 'sound power level, dB re 1 pW', unit: 'dB', digits: 1 }, curves, empty: 'No sound power in the response (noise fields not available yet).' });
+  const imp = [];
+  rs.forEach((r, i) => {
+    const c = detailCase(r);
+    const g = c && c.cnossos_impact_roughness_db;
+    if (g && Array.isArray(g.wavelength_mm)) imp.push({ label: `${runName(r, i)}, ${c.speed_kmh} km/h`, x: g.wavelength_mm, y: g.level_db, color: PALETTE[i % PALETTE.length], dash: dashOf(i), points: true });
+  });
+  chart($('plot-impact'), { x: { label: 'wavelength, mm', unit: 'mm', digits: 1, log: true }, y: { label: 'L_R,IMPACT, dB re 1 µm', unit: 'dB', digits: 1 }, curves: imp, empty: 'No CNOSSOS-EU impact roughness in the response.' });
+
+  chart($('plot-power'), { x: fx, y: { label: 'L_W, dB re 1 pW', unit: 'dB', digits: 1 }, curves, empty: 'No sound power in the response (noise fields not available yet).' });
 
   const tb = $('dba-table').tBodies[0];
   tb.replaceChildren();
@@ -444,8 +481,8 @@ function renderSweep(rs) {
   };
   const hint = 'Tick "Speed sweep" and run to fill this plot.';
   chart($('plot-ratio'), { x: fs, y: { label: 'peak force / static load', unit: '', digits: 3 }, curves: by((c) => c.peak_force_ratio, ''), empty: hint });
-  chart($('plot-lwa'), { x: fs, y: { label: 'L_WA over window, dB(A) re 1 pW', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.sound_power_dba && c.sound_power_dba.total, 'impact, '), ...rolling()], empty: 'No A-weighted levels in the response (noise fields not available yet).' });
-  chart($('plot-leq'), { x: fs, y: { label: 'L_WA,eq, dB(A) re 1 pW', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.equivalent_continuous_dba, 'impact, '), ...rolling()], empty: 'No equivalent continuous levels in the response (noise fields not available yet).' });
+  chart($('plot-lwa'), { x: fs, y: { label: 'L_WA, dB(A) re 1 pW', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.sound_power_dba && c.sound_power_dba.total, 'impact, '), ...rolling()], empty: 'No A-weighted levels in the response (noise fields not available yet).' });
+  chart($('plot-leq'), { x: fs, y: { label: 'L_WA,eq, dB(A)', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.equivalent_continuous_dba, 'impact, '), ...rolling()], empty: 'No equivalent continuous levels in the response (noise fields not available yet).' });
 }
 
 function renderRunsTable(rs) {
@@ -479,6 +516,7 @@ function render() {
   document.body.dataset.stale = 'false';
   const rs = runs();
   renderCards(detailCase(app.current));
+  renderWarnings(rs);
   renderTime(rs);
   renderGeometry(rs);
   renderSpectra(rs);
@@ -560,9 +598,9 @@ async function loadPresets() {
       showPresetInfo();
     }
     const rad = (p && (p.radiation || p.cnossos)) || {};
+    // the CNOSSOS-EU G-3a track columns are the request's track_type values; the roughness
+    // choices are the request's own short names, fixed in index.html
     fillSelect('track_type', listOf(rad.track_types || rad.track_type));
-    fillSelect('wheel_roughness', listOf(rad.wheel_roughness_classes || rad.wheel_roughness));
-    fillSelect('rail_roughness', listOf(rad.rail_roughness_classes || rad.rail_roughness));
     if (Array.isArray(rad.models)) {
       const m = form.elements.rad_model;
       const v = m.value;

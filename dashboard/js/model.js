@@ -28,6 +28,8 @@ export const DEFAULTS = Object.freeze({
   wheel_roughness: '',
   rail_roughness: '',
   window_s: 0.125,
+  bands_lo: '',
+  bands_hi: '',
   joint_spacing_m: 18,
   family_field: '',
   family_values: '',
@@ -67,6 +69,7 @@ export const POINTERS = Object.freeze({
   wheel_roughness: '/radiation/wheel_roughness',
   rail_roughness: '/radiation/rail_roughness',
   window_s: '/analysis/window_s',
+  bands_lo: '/analysis/bands_hz',
   joint_spacing_m: '/analysis/joint_spacing_m',
   family_values: '/sweep',
 });
@@ -189,6 +192,9 @@ export function buildRequest(s, opts = {}) {
   req.output = { history: !!opts.history, geometry: !!opts.geometry };
   const analysis = {};
   put(analysis, 'window_s', s.window_s);
+  const lo = String(s.bands_lo).trim();
+  const hi = String(s.bands_hi).trim();
+  if (lo !== '' || hi !== '') analysis.bands_hz = [lo === '' ? null : Number(lo), hi === '' ? null : Number(hi)];
   put(analysis, 'joint_spacing_m', s.joint_spacing_m);
   if (Object.keys(analysis).length) req.analysis = analysis;
   if (opts.radiation !== false) {

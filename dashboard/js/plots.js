@@ -36,6 +36,27 @@ function drawMarkers(u, marks) {
   ctx.beginPath();
   ctx.rect(left, top, width, height);
   ctx.clip();
+  if (marks.window && Number.isFinite(marks.window.start) && Number.isFinite(marks.window.end)) {
+    const x0 = u.valToPos(marks.window.start, 'x', true);
+    const x1 = u.valToPos(marks.window.end, 'x', true);
+    ctx.fillStyle = 'rgba(31, 95, 168, 0.07)';
+    ctx.fillRect(Math.min(x0, x1), top, Math.abs(x1 - x0), height);
+    ctx.strokeStyle = 'rgba(31, 95, 168, 0.5)';
+    ctx.lineWidth = px;
+    ctx.setLineDash([2 * px, 3 * px]);
+    for (const x of [x0, x1]) {
+      ctx.beginPath();
+      ctx.moveTo(x, top);
+      ctx.lineTo(x, top + height);
+      ctx.stroke();
+    }
+    ctx.setLineDash([]);
+    ctx.fillStyle = 'rgba(31, 95, 168, 0.9)';
+    ctx.font = `${11 * px}px sans-serif`;
+    ctx.textAlign = 'right';
+    ctx.textBaseline = 'top';
+    ctx.fillText(marks.window.text || 'analysis window', Math.max(x0, x1) - 4 * px, top + 4 * px);
+  }
   for (const iv of marks.intervals || []) {
     const x0 = u.valToPos(iv.start, 'x', true);
     const x1 = u.valToPos(iv.end, 'x', true);

@@ -180,6 +180,7 @@ test('first load runs the default Fig. 7 case and a speed sweep, and draws every
     ['plot-power', cur.sound_power_db],
     ['plot-lwa', cur.sound_power_dba],
     ['plot-leq', cur.equivalent_continuous_dba],
+    ['plot-impact', cur.cnossos_impact_roughness_db],
   ];
   for (const [id, field] of noise) {
     if (field !== undefined) assert.ok((await colouredPixels(id)) > 50, `${id} has no curve drawn`);

@@ -110,3 +110,12 @@ test('swept parameters become summary columns', () => {
   assert.ok(head.startsWith('run,speed_kmh,height_difference_mm,peak_force_kn,peak_force_ratio'), head);
   assert.ok(row.startsWith('r,50,2,,1.5'), row);
 });
+
+test('analysis bands are sent as [lo, hi] only when given', () => {
+  assert.equal(buildRequest(DEFAULTS).analysis.bands_hz, undefined);
+  assert.deepEqual(buildRequest(normalise({ ...DEFAULTS, bands_lo: '50', bands_hi: '5000' })).analysis.bands_hz, [50, 5000]);
+  assert.deepEqual(buildRequest(normalise({ ...DEFAULTS, bands_lo: '100' })).analysis.bands_hz, [100, null]);
+  assert.equal(fieldForPointer('/analysis/bands_hz/1'), 'bands_lo');
+  const r = buildRequest(normalise({ ...DEFAULTS, wheel_diameter_mm: '840', wheel_roughness: 'disc' }));
+  assert.deepEqual(r.radiation, { model: 'cnossos', wheel_diameter_mm: 840, wheel_roughness: 'disc' });
+});
