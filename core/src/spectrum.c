@@ -12,7 +12,7 @@
  * track H_r(i omega) of eq. (5), the models of the time-domain simulation.
  * The workspace owns all arrays; it grows and never shrinks. The total receptance per line
  * is kept between calls while the models and the line grid do not change (it costs more
- * than the transform: ~17 ns per line, 18 000 lines at 50 kHz). */
+ * than the transform: ~17 ns per line, ~15 000 lines up to 11.2 kHz). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
