@@ -28,6 +28,7 @@
 #define KINK_MIN_GAP 1e-13  /* s: breakpoints closer than this are merged */
 #define CONTACT_DIV 5.0     /* contact step cap: shortest track period / 5 */
 #define FREE_DIV 20.0       /* free-flight step cap: shortest track period / 20 */
+#define J_MAX_COUNT 28      /* rung changes -19 .. +8 of the controller */
 #define TWO_PI 6.283185307179586476925286766559
 
 #define RI_SIM_DEFAULT_RTOL 1e-5
@@ -59,6 +60,7 @@ typedef struct pt {
 typedef struct trial {
     ri_sim_state y;
     double g, d, err;
+    double xo, dxo; /* x_o and d x_o/dt at the end (slope on the right) */
 } trial;
 
 typedef struct run {
@@ -83,6 +85,7 @@ typedef struct run {
     double peak_d, peak_t, min_d, min_t;
     double settle_start;
     long attempts, n_steps, n_rej, n_events;
+    double thr[J_MAX_COUNT]; /* controller thresholds */
 } run;
 
 static const double ladder_base[LADDER_PER_OCTAVE] = {
@@ -310,9 +313,9 @@ static double xo_at(run *r, double t, double *dxo, size_t *cur)
     return xo;
 }
 
-/* Step-end point; left_slope: the x_o slope is taken just left of a kink at t. */
-static void make_point(run *r, double t, const ri_sim_state *y, double g, double xo,
-                       int left_slope, pt *p)
+/* Point at time t for state y, force perturbation g, x_o and its rate dxo. */
+static void make_point(const run *r, double t, const ri_sim_state *y, double g, double xo,
+                       double dxo, pt *p)
 {
     p->t = t;
     p->xw = ri_sim_xw(y);
@@ -320,11 +323,16 @@ static void make_point(run *r, double t, const ri_sim_state *y, double g, double
     p->dxw = ri_sim_dxw(&r->m, y, g);
     p->dxr = ri_sim_dxr(&r->m, y, g);
     p->xo = xo;
+    p->dxo = dxo;
+}
+
+/* d x_o/dt just left of a kink at t (ri_trajectory_eval gives the right slope). */
+static double left_rate(run *r, double t)
+{
     double slope = 0.0;
     const double z = r->V * t;
-    const double zq = left_slope ? z - 1e-9 * (1.0 + fabs(z)) : z;
-    (void)ri_trajectory_eval(r->traj, zq, &slope, &r->cur);
-    p->dxo = r->V * slope;
+    (void)ri_trajectory_eval(r->traj, z - 1e-9 * (1.0 + fabs(z)), &slope, &r->cur);
+    return r->V * slope;
 }
 
 static double pt_delta(const run *r, const pt *p)
@@ -395,9 +403,10 @@ static void trial_contact(run *r, const ri_sim_coef *cf, const ri_sim_coef *ch, 
 {
     const double h = cf->h, t = r->a.t;
     const double d_a = pt_delta(r, &r->a), dd_a = pt_ddelta(&r->a);
-    double dxo;
-    const double xo_m = xo_at(r, t + 0.5 * h, &dxo, &r->cur);
-    const double xo_1 = xo_at(r, t + h, &dxo, &r->cur);
+    double dxo_m;
+    const double xo_m = xo_at(r, t + 0.5 * h, &dxo_m, &r->cur);
+    const double xo_1 = xo_at(r, t + h, &T->dxo, &r->cur);
+    T->xo = xo_1;
     ri_sim_state yf, ym, yh;
     double gf, gm, gh;
     /* half steps first; each Newton starts from the best prediction at hand */
@@ -426,8 +435,8 @@ static void trial_contact(run *r, const ri_sim_coef *cf, const ri_sim_coef *ch, 
 /* Free flight (f = 0): exact. */
 static void trial_free(run *r, const ri_sim_coef *cf, trial *T)
 {
-    double dxo;
-    const double xo_1 = xo_at(r, r->a.t + cf->h, &dxo, &r->cur);
+    const double xo_1 = xo_at(r, r->a.t + cf->h, &T->dxo, &r->cur);
+    T->xo = xo_1;
     double g1;
     T->d = ri_sim_step(&r->m, cf, &r->y, -r->m.W, xo_1, 0, 0.0, &T->y, &g1);
     T->g = -r->m.W;
@@ -519,8 +528,21 @@ typedef struct extrema {
 static void step_extrema(const run *r, const pt *a, const pt *b, extrema *x)
 {
     const double h = b->t - a->t;
-    hermite_extrema(pt_delta(r, a), pt_ddelta(a) * h, pt_delta(r, b), pt_ddelta(b) * h,
-                    &x->umax, &x->dmax, &x->umin, &x->dmin);
+    const double y0 = pt_delta(r, a), y1 = pt_delta(r, b);
+    const double s0 = pt_ddelta(a) * h, s1 = pt_ddelta(b) * h;
+    /* H - chord = h10 (s0 - D) + h11 (s1 - D) with |h10|, |h11| <= 4/27: if that bound
+     * shows no new extremum and no crossing of zero, the end points suffice */
+    const double D = y1 - y0, B = (4.0 / 27.0) * (fabs(s0 - D) + fabs(s1 - D));
+    const double hi = fmax(y0, y1) + B, lo = fmin(y0, y1) - B;
+    const int needed = r->contact ? (hi > r->peak_d || lo < r->min_d || lo < 0.0) : hi > 0.0;
+    if (needed) {
+        hermite_extrema(y0, s0, y1, s1, &x->umax, &x->dmax, &x->umin, &x->dmin);
+        return;
+    }
+    x->umax = y1 > y0 ? 1.0 : 0.0;
+    x->dmax = fmax(y0, y1);
+    x->umin = y1 < y0 ? 1.0 : 0.0;
+    x->dmin = fmin(y0, y1);
 }
 
 static void track_extrema(run *r, const pt *a, const pt *b, const extrema *x)
@@ -540,9 +562,7 @@ static void track_extrema(run *r, const pt *a, const pt *b, const extrema *x)
 /* The point at the end of trial T, at t_end; at a kink the x_o slope is the left one. */
 static void end_point(run *r, const trial *T, double t_end, int at_kink, pt *b)
 {
-    double dxo;
-    const double xo = xo_at(r, t_end, &dxo, &r->cur);
-    make_point(r, t_end, &T->y, T->g, xo, at_kink, b);
+    make_point(r, t_end, &T->y, T->g, T->xo, at_kink ? left_rate(r, t_end) : T->dxo, b);
 }
 
 /* Makes trial T (ending at point b) the current state. x: the extrema of delta over
@@ -592,13 +612,34 @@ static int start_event(run *r, int to_contact)
 
 /* ---------------------------------------------------------------- stepping */
 
-static double step_factor(double err)
+/* The controller h_new = h min(2, max(0.2, 0.9 err^(-1/3))) snapped down to the
+ * ladder, as a change of rung: the largest j in [J_MIN, J_MAX] with 2^(j/8) <= the
+ * factor, i.e. err <= 0.729 2^(-3j/8) (thresholds tabulated, no cbrt/log2 per step). */
+#define J_MAX LADDER_PER_OCTAVE /* factor 2 */
+#define J_MIN (-19)             /* 2^(-19/8) = 0.19 <= 0.2 */
+
+static void controller_init(run *r)
 {
-    if (!(err > 0.0)) {
-        return 2.0;
+    for (int j = J_MIN; j <= J_MAX; j++) {
+        r->thr[j - J_MIN] = 0.729 * exp2(-3.0 * j / LADDER_PER_OCTAVE);
     }
-    const double f = 0.9 / cbrt(err);
-    return f > 2.0 ? 2.0 : (f < 0.2 ? 0.2 : f);
+}
+
+static int rung_change(const run *r, double err)
+{
+    for (int j = J_MAX; j > J_MIN; j--) {
+        if (err <= r->thr[j - J_MIN]) {
+            return j;
+        }
+    }
+    return J_MIN;
+}
+
+static int clamp_rung(int k)
+{
+    return k < 0
+               ? 0
+               : (k > LADDER_N - 1 - LADDER_PER_OCTAVE ? LADDER_N - 1 - LADDER_PER_OCTAVE : k);
 }
 
 static double next_break(run *r, int *is_kink)
@@ -703,16 +744,16 @@ static int attempt_contact(run *r, int *advanced)
     if (!isfinite(T.err) || !isfinite(T.d) || !isfinite(T.y.v)) {
         return RI_ERR_NUMERIC;
     }
-    const double fac = step_factor(T.err);
+    const int j = rung_change(r, T.err);
     *advanced = T.err <= 1.0;
     if (!*advanced) {
         r->n_rej++;
-        r->k = rung_for(r, p.h * fac);
+        /* a cut step is off the ladder: snap from its own length */
+        r->k = p.cut ? clamp_rung(rung_for(r, p.h) - j) : clamp_rung(r->k - j);
         return RI_OK;
     }
-    const double h_basis = p.cut ? ladder_h(r, r->k) : p.h;
     const int rc = finish_step(r, &p, &T);
-    r->k = rung_for(r, h_basis * fac);
+    r->k = clamp_rung(r->k - j); /* a cut step keeps the rung it was cut from */
     return rc;
 }
 
@@ -818,6 +859,8 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     r->h_free = fmin(T_min, 4e-3) / FREE_DIV;
     r->k_free = rung_for(r, r->h_free);
     ladder_prepare(r);
+    /* the implicit solve is kept 1e4 times below the step error tolerance */
+    r->m.newton_tol = 1e-4 * cfg->rtol * r->m.delta0;
     double z_begin, z_end, xo_end;
     ri_trajectory_extent(traj, &z_begin, &z_end, &xo_end);
     r->t_start = (z_begin - cfg->lead_in) / r->V;
@@ -827,10 +870,11 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     r->i0 = (long)ceil(r->t_start * cfg->sample_rate - 1e-9);
     r->contact = 1;
     r->k = 2 * LADDER_PER_OCTAVE;
+    controller_init(r);
     r->settle_start = -1.0;
     double dxo;
     const double xo = xo_at(r, r->t_start, &dxo, &r->cur);
-    make_point(r, r->t_start, &r->y, 0.0, xo, 0, &r->a);
+    make_point(r, r->t_start, &r->y, 0.0, xo, dxo, &r->a);
     r->peak_d = r->min_d = pt_delta(r, &r->a);
     r->peak_t = r->min_t = r->t_start;
     return RI_OK;

@@ -22,9 +22,10 @@ typedef struct ri_sim_model {
     int n_modes;     /* integrated modes (one per conjugate pair) */
     double p_re[RI_SIM_MAX_MODES], p_im[RI_SIM_MAX_MODES];
     double r_re[RI_SIM_MAX_MODES], r_im[RI_SIM_MAX_MODES]; /* resw */
-    double delta0;    /* static Hertz deflection (W / C_H)^(2/3), m */
-    double H0;        /* H_r(0), m/N */
-    double omega_max; /* largest |Im p_k|, rad/s */
+    double delta0;     /* static Hertz deflection (W / C_H)^(2/3), m */
+    double H0;         /* H_r(0), m/N */
+    double omega_max;  /* largest |Im p_k|, rad/s */
+    double newton_tol; /* m: accuracy of the implicit end deflection (0: to rounding) */
 } ri_sim_model;
 
 /* Exact propagation coefficients for one step size h (force linear over the step):
@@ -63,8 +64,10 @@ double ri_sim_dxw(const ri_sim_model *m, const ri_sim_state *y, double g);
 double ri_sim_dxr(const ri_sim_model *m, const ri_sim_state *y, double g);
 
 /* Root of delta + bC psi(delta) = a, psi(d) = d |d|^(1/2) (monotone, C^1): safeguarded
- * Newton in the bracket between 0 and a, started at guess if it lies inside. */
-double ri_sim_hertz_solve(double a, double bC, double guess);
+ * Newton in the bracket between 0 and a, started at guess if it lies inside. Stops
+ * when the error bound of the quadratic phase is below tol (m), or at rounding
+ * (tol = 0: always to ~1e-15 relative). */
+double ri_sim_hertz_solve(double a, double bC, double guess, double tol);
 
 /* One step of c->h from y0 (force perturbation g0) onto x_o1 = x_o at the step end.
  * contact != 0: g1 solved implicitly with the sign-extended Hertz law; otherwise

@@ -149,7 +149,7 @@ double ri_sim_dxr(const ri_sim_model *m, const ri_sim_state *y, double g)
     return d;
 }
 
-double ri_sim_hertz_solve(double a, double bC, double guess)
+double ri_sim_hertz_solve(double a, double bC, double guess, double tol)
 {
     if (a == 0.0) {
         return 0.0;
@@ -174,9 +174,11 @@ double ri_sim_hertz_solve(double a, double bC, double guess)
         }
         const double step = fabs(dn - d);
         d = dn;
-        /* in the quadratic phase the error after a step is below 0.25 step^2 / |d|
-         * (|G''| / 2G' <= 0.25 / |d|), so step < 3e-8 |d| leaves < 1e-15 |d| */
-        if (step <= 3e-8 * fabs(d) || hi - lo <= 4.0 * DBL_EPSILON * fabs(d)) {
+        /* in the quadratic phase (step << |d|) the error after a step is below
+         * 0.25 step^2 / |d|, since |G''| / 2G' <= 0.25 / |d| */
+        const double ad = fabs(d);
+        if (step <= 3e-8 * ad || (step <= 1e-3 * ad && 0.25 * step * step <= tol * ad) ||
+            hi - lo <= 4.0 * DBL_EPSILON * ad) {
             break;
         }
     }
@@ -204,7 +206,7 @@ double ri_sim_step(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_sta
     double d, g;
     if (contact) {
         /* f1 = W + g1 = C_H psi(delta1): delta1 + beta C_H psi(delta1) = alpha + beta W */
-        d = ri_sim_hertz_solve(alpha + c->beta * m->W, c->beta * m->C_H, guess);
+        d = ri_sim_hertz_solve(alpha + c->beta * m->W, c->beta * m->C_H, guess, m->newton_tol);
         g = m->C_H * d * sqrt(fabs(d)) - m->W; /* eq. (7), sign-extended */
     } else {
         g = -m->W;

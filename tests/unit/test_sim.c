@@ -283,7 +283,7 @@ static void hertz_solve_residual(void **state)
         for (size_t j = 0; j < 5; j++) {
             for (size_t k = 0; k < 4; k++) {
                 const double a = as[i], bC = bCs[j];
-                const double d = ri_sim_hertz_solve(a, bC, guesses[k]);
+                const double d = ri_sim_hertz_solve(a, bC, guesses[k], 0.0);
                 const double G = d + bC * d * sqrt(fabs(d)) - a;
                 assert_true(d * a >= 0.0 && fabs(d) <= fabs(a));
                 assert_true(fabs(G) <= 1e-14 * fabs(a));

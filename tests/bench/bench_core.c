@@ -1,0 +1,135 @@
+/* bench_core — CPU time of the time-domain interaction (core/src/sim.c).
+ *
+ * Cases: the two Fig. 7 runs (dipped joint, w = 7 mm, h = +1 mm, d = 10 mm, L = 0.5 m,
+ * W = 100 kN, 80 and 160 km/h) and a 19-speed sweep 20-200 km/h over the same joint
+ * (one trajectory shared by all speeds, one workspace), at the default rtol. Each
+ * case is repeated until it has used >= 0.3 s of CPU (CLOCK_PROCESS_CPUTIME_ID) and
+ * the mean per run is printed, with the best of three such batches. Also printed:
+ * the self-convergence of the peak force (default rtol against rtol/10).
+ * Target: < 1 ms per case on one core.
+ *
+ * Usage: bench_core [min_seconds_per_batch]   (default 0.3) */
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "railimpact/sim.h"
+
+static double cpu_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static void config(ri_sim_config *c, double kmh, double rtol)
+{
+    ri_sim_config_default(c);
+    c->V = kmh / 3.6;
+    c->W = 1e5;
+    if (rtol > 0.0) {
+        c->rtol = rtol;
+    }
+}
+
+/* Runs the case once; returns the peak force (N), or -1 on error. */
+static double run_once(ri_sim *ws, const ri_trajectory *t, double kmh, double rtol, long *steps)
+{
+    ri_sim_config c;
+    config(&c, kmh, rtol);
+    ri_sim_result r;
+    ri_error err;
+    const int rc = ri_sim_run(ws, &c, t, &r, &err);
+    if (rc < 0) {
+        fprintf(stderr, "ri_sim_run %g km/h: %s\n", kmh, err.msg);
+        return -1.0;
+    }
+    const double p = r.peak_f;
+    if (steps) {
+        *steps = r.n_steps + r.n_rejected;
+    }
+    ri_sim_result_free(&r);
+    return p;
+}
+
+/* Seconds of CPU per call of the speed list (best of three batches of >= min_s). */
+static double time_cases(ri_sim *ws, const ri_trajectory *t, const double *kmh, int n,
+                         double min_s)
+{
+    double best = 1e30;
+    for (int batch = 0; batch < 3; batch++) {
+        long reps = 0;
+        const double t0 = cpu_now();
+        double el = 0.0;
+        do {
+            for (int i = 0; i < n; i++) {
+                if (run_once(ws, t, kmh[i], 0.0, NULL) < 0.0) {
+                    return -1.0;
+                }
+            }
+            reps++;
+            el = cpu_now() - t0;
+        } while (el < min_s || reps < 5);
+        const double per = el / (double)reps;
+        best = per < best ? per : best;
+    }
+    return best;
+}
+
+int main(int argc, char **argv)
+{
+    const double min_s = argc > 1 ? atof(argv[1]) : 0.3;
+    ri_joint j = {.type = RI_JOINT_DIPPED, .w = 0.007, .h = 0.001, .d = 0.010, .L = 0.5};
+    ri_trajectory *t = NULL;
+    ri_sim *ws = NULL;
+    ri_error err;
+    if (ri_trajectory_new(&j, 0.46, &t, &err) != RI_OK || ri_sim_new(&ws, &err) != RI_OK) {
+        fprintf(stderr, "setup: %s\n", err.msg);
+        return 1;
+    }
+    ri_sim_config c;
+    ri_sim_config_default(&c);
+    printf("bench_core: Fig. 7 joint, W = 100 kN, default rtol = %g, output %g Hz\n", c.rtol,
+           c.sample_rate);
+    printf("%-22s %12s %10s %14s %16s\n", "case", "ms/case", "steps", "peak/W",
+           "|dpeak| rtol/10");
+    const double fig7[2] = {80.0, 160.0};
+    for (int i = 0; i < 2; i++) {
+        long steps = 0;
+        const double p = run_once(ws, t, fig7[i], 0.0, &steps);
+        const double p10 = run_once(ws, t, fig7[i], 0.1 * c.rtol, NULL);
+        const double s = time_cases(ws, t, &fig7[i], 1, min_s);
+        if (p < 0.0 || p10 < 0.0 || s < 0.0) {
+            return 1;
+        }
+        printf("Fig. 7 %5.0f km/h       %12.3f %10ld %14.6f %16.2e\n", fig7[i], 1e3 * s, steps,
+               p / 1e5, (p - p10) / p10);
+    }
+    double sweep[19];
+    double worst = 0.0;
+    long steps_total = 0;
+    for (int i = 0; i < 19; i++) {
+        sweep[i] = 20.0 + 10.0 * i;
+        long steps = 0;
+        const double p = run_once(ws, t, sweep[i], 0.0, &steps);
+        const double p10 = run_once(ws, t, sweep[i], 0.1 * c.rtol, NULL);
+        if (p < 0.0 || p10 < 0.0) {
+            return 1;
+        }
+        const double e = (p - p10) / p10;
+        worst = e * e > worst * worst ? e : worst;
+        steps_total += steps;
+    }
+    const double s = time_cases(ws, t, sweep, 19, min_s);
+    if (s < 0.0) {
+        return 1;
+    }
+    printf("sweep 20-200 km/h (19)  %12.3f %10ld %14s %16.2e\n", 1e3 * s / 19.0,
+           steps_total / 19, "-", worst);
+    printf("(ms/case: mean CPU per run, best of 3 batches; steps: accepted + rejected;\n"
+           " |dpeak|: relative change of the peak force from rtol to rtol/10, worst of the "
+           "sweep)\n");
+    ri_sim_free(&ws);
+    ri_trajectory_free(&t);
+    return 0;
+}
