@@ -131,6 +131,16 @@ static void parseval(void **state)
     assert_true(fabs(r.ms_F / ms - 1.0) < 1e-12);
     double all = ri_lines_mean_square(r.F, r.n_lines, r.df, r.T, 0.0, 0.5 * fs);
     assert_true(fabs(all / ms - 1.0) < 1e-9);
+    /* lines against a direct DFT: F(f_k) = dt sum_m x_m e^{-i 2 pi f_k m dt} */
+    const size_t lines[] = {0, 1, 66, 1311, 14700, r.n_lines - 1};
+    for (size_t q = 0; q < sizeof lines / sizeof lines[0]; q++) {
+        double complex d = 0.0;
+        for (size_t m = 0; m < n; m++)
+            d += (f[m] - W0) *
+                 cexp(-I * 2 * pi * (double)lines[q] * (double)m / (double)r.n_fft);
+        d *= 1.0 / fs;
+        assert_true(cabs(r.F[lines[q]] - d) < 1e-9 * (cabs(d) + 1e-3 * sqrt(ms) * r.T));
+    }
     /* the bands of a contiguous split add up */
     double split = ri_lines_mean_square(r.F, r.n_lines, r.df, r.T, 0.0, 1234.567) +
                    ri_lines_mean_square(r.F, r.n_lines, r.df, r.T, 1234.567, 0.5 * fs);
