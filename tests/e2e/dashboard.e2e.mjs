@@ -132,6 +132,7 @@ const FIG7 = {
   track: { preset: 'wu-thompson-2003' },
   output: { history: false },
 };
+let fig7Ratio = NaN; // the API's peak ratio of FIG7, once fetched
 const FIG7_FORM = { type: 'dipped', gap_mm: 7, h_mm: 1, step: 'up', dip_depth_mm: 10, dip_length_m: 0.5, speed_kmh: 80, static_load_kn: 100, sweep: false };
 
 before(async () => {
@@ -201,6 +202,7 @@ test('the Fig. 7 case shows the peak ratio the API returns for the same request'
   const r = await api('v1/predict', FIG7);
   assert.equal(r.status, 200, JSON.stringify(r.json));
   const want = r.json.cases[0].peak_force_ratio;
+  fig7Ratio = want;
   assert.ok(Number.isFinite(want) && want > 1, `API peak ratio ${want}`);
   assert.ok(Math.abs(Number(shown) - want) <= 0.0005 + 1e-12, `page shows ${shown}, API says ${want}`);
   assert.ok(Math.abs(exact - want) <= 1e-9 * want, `page holds ${exact}, API says ${want}`);
@@ -271,6 +273,59 @@ test('a link reproduces the view', { timeout: 120000 }, async () => {
   } finally {
     await p2.close();
   }
+});
+
+test('a pinned run stays on the plots and travels with the link', { timeout: 180000 }, async () => {
+  await page.click('#pin');
+  await setForm({ speed_kmh: 120 });
+  await page.click('#run');
+  await waitStatus(['done', 'error']);
+  assert.equal(await page.evaluate(() => document.body.dataset.status), 'done');
+  const labels = () => page.evaluate(() => document.getElementById('plot-force').uplot.series.slice(1).map((x) => x.label));
+  assert.deepEqual(await labels(), ['force (this run, 120 km/h)', 'force (pin 1, 80 km/h)']);
+  assert.equal(await page.locator('#runs-table tbody tr').count(), 2);
+  const p2 = await ctx.newPage();
+  try {
+    await p2.goto(page.url(), { waitUntil: 'load', timeout: 30000 });
+    await p2.waitForFunction(() => document.body.dataset.status === 'done', null, { timeout: 120000, polling: 100 });
+    assert.equal(await p2.locator('#runs-table tbody tr').count(), 2);
+    const l2 = await p2.evaluate(() => document.getElementById('plot-force').uplot.series.slice(1).map((x) => x.label));
+    assert.deepEqual(l2, await labels());
+  } finally {
+    await p2.close();
+  }
+  await page.click('#clear-pins');
+  await setForm({ speed_kmh: 80 });
+  assert.equal(await page.locator('#runs-table tbody tr').count(), 1);
+  assert.doesNotMatch(page.url(), /pin=/);
+});
+
+test('a measured profile loaded from a CSV file runs and draws its geometry', { timeout: 120000 }, async () => {
+  // the Fig. 7 dip sampled every 10 mm, as a measured file would give it (x_m, dip_mm)
+  const lines = ['x_m,dip_mm'];
+  for (let i = -60; i <= 60; i++) {
+    const x = i / 100;
+    if (Math.abs(x) < 0.0035) continue;
+    const u = Math.max(0, 1 - Math.abs(x) / 0.5);
+    lines.push(`${x.toFixed(2)},${(10 * u * u - (x > 0 ? 1 : 0)).toFixed(4)}`);
+  }
+  await setForm({ type: 'profile' });
+  await page.setInputFiles('#profile-file', { name: 'joint.csv', mimeType: 'text/csv', buffer: Buffer.from(lines.join('\n')) });
+  await page.waitForFunction(() => document.querySelector('[name=profile_csv]').value.startsWith('x_m,dip_mm'), null, { timeout: 5000 });
+  await page.click('#run');
+  await waitStatus(['done', 'error']);
+  assert.equal(await page.evaluate(() => document.body.dataset.status), 'done', await page.locator('#banner').textContent());
+  const model = await page.evaluate(() => window.railimpactDashboard.current.detail.model.joint);
+  assert.equal(model.type, 'profile');
+  assert.equal(model.profile.x_m.length, lines.length - 1);
+  assert.ok((await colouredPixels('plot-geom')) > 50, 'geometry not drawn');
+  const ratio = Number(await page.locator('[data-testid=peak-ratio]').getAttribute('data-value'));
+  assert.ok(ratio > 1, `peak ratio ${ratio}`);
+  console.log(`# measured-profile copy of the Fig. 7 joint: peak ratio ${ratio} (analytic joint: ${fig7Ratio})`);
+  // the same joint, sampled every 10 mm, must behave like the analytic one (a flipped dip
+  // sign or a mangled column would not)
+  assert.ok(Math.abs(ratio / fig7Ratio - 1) < 0.05, `profile ${ratio} vs analytic ${fig7Ratio}`);
+  await setForm({ type: 'dipped' });
 });
 
 test('a rejected value is marked at its field with the server message', { timeout: 60000 }, async () => {
