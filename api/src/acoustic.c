@@ -98,7 +98,7 @@ static int parse_track_type(ri_request *rq, const json_t *v, ri_api_problem *pb)
     if (strcmp(json_string_value(v), "auto") == 0) {
         return 0;
     }
-    int col;
+    int col = 0;
     ri_error err = {0};
     if (ri_cnossos_column_find(RI_CNOSSOS_G3A, json_string_value(v), &col, &err) != RI_OK) {
         return ri_api_fail(pb, 422, ptr, "%s must be \"auto\" or a CNOSSOS-EU G-3a column: %s",
@@ -114,7 +114,7 @@ static int parse_radiation(ri_request *rq, const json_t *r, ri_api_problem *pb)
     static const char *const keys[] = {"model", "track_type", "wheel_diameter_mm",
                                        "wheel_roughness", "rail_roughness"};
     const json_t *v;
-    int k;
+    int k = 0;
     rq->rad_mode = RI_RADIATION_CNOSSOS;
     rq->track_type_auto = 1;
     rq->track_type = ri_cnossos_track_select(
