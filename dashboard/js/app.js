@@ -84,6 +84,8 @@ function markField(key, message) {
   msg.setAttribute('role', 'alert');
   msg.textContent = message;
   row.after(msg);
+  const det = row.closest('details');
+  if (det) det.open = true;
   const fs = row.closest('fieldset');
   if (fs) fs.scrollIntoView({ block: 'nearest' });
   return true;

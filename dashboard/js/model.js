@@ -21,6 +21,9 @@ export const DEFAULTS = Object.freeze({
   static_load_kn: 100,
   wheel_radius_m: 0.46,
   unsprung_mass_kg: 600,
+  wheel_stiffness_n_per_m: '',
+  wheel_damping_ns_per_m: '',
+  hertz_constant_n_per_m1_5: '',
   preset: 'wu-thompson-2003',
   rad_model: 'cnossos',
   track_type: '',
@@ -62,6 +65,9 @@ export const POINTERS = Object.freeze({
   static_load_kn: '/vehicle/static_load_kn',
   wheel_radius_m: '/vehicle/wheel_radius_m',
   unsprung_mass_kg: '/vehicle/unsprung_mass_kg',
+  wheel_stiffness_n_per_m: '/vehicle/wheel_stiffness_n_per_m',
+  wheel_damping_ns_per_m: '/vehicle/wheel_damping_ns_per_m',
+  hertz_constant_n_per_m1_5: '/vehicle/hertz_constant_n_per_m1_5',
   preset: '/track',
   rad_model: '/radiation/model',
   track_type: '/radiation/track_type',
@@ -150,6 +156,13 @@ function put(obj, key, v) {
   if (typeof v === 'number' ? Number.isFinite(v) : v !== '' && v != null) obj[key] = v;
 }
 
+// An optional number typed as text (blank: left out, server default). What does not read
+// as a number is sent as typed, so the server names the field in its message.
+function putNumber(obj, key, v) {
+  const t = String(v ?? '').trim();
+  if (t !== '') obj[key] = Number.isFinite(Number(t)) ? Number(t) : t;
+}
+
 // The values of the second sweep axis: numbers separated by commas, semicolons or spaces.
 export function parseList(text) {
   const cells = String(text).split(/[\s,;]+/).filter((c) => c !== '');
@@ -183,6 +196,9 @@ export function buildRequest(s, opts = {}) {
   vehicle.static_load_kn = num(s.static_load_kn);
   put(vehicle, 'wheel_radius_m', s.wheel_radius_m);
   put(vehicle, 'unsprung_mass_kg', s.unsprung_mass_kg);
+  putNumber(vehicle, 'wheel_stiffness_n_per_m', s.wheel_stiffness_n_per_m);
+  putNumber(vehicle, 'wheel_damping_ns_per_m', s.wheel_damping_ns_per_m);
+  putNumber(vehicle, 'hertz_constant_n_per_m1_5', s.hertz_constant_n_per_m1_5);
   const req = { joint, vehicle };
   if (opts.family && s.family_field && FAMILY_FIELDS[s.family_field] && String(s.family_values).trim() !== '') {
     req.sweep = { [s.family_field]: parseList(s.family_values) };
@@ -201,8 +217,7 @@ export function buildRequest(s, opts = {}) {
     const radiation = {};
     put(radiation, 'model', s.rad_model);
     put(radiation, 'track_type', s.track_type);
-    const dia = String(s.wheel_diameter_mm).trim();
-    if (dia !== '') radiation.wheel_diameter_mm = Number.isFinite(Number(dia)) ? Number(dia) : dia;
+    putNumber(radiation, 'wheel_diameter_mm', s.wheel_diameter_mm);
     put(radiation, 'wheel_roughness', s.wheel_roughness);
     put(radiation, 'rail_roughness', s.rail_roughness);
     if (Object.keys(radiation).length) req.radiation = radiation;

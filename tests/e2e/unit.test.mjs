@@ -119,3 +119,11 @@ test('analysis bands are sent as [lo, hi] only when given', () => {
   const r = buildRequest(normalise({ ...DEFAULTS, wheel_diameter_mm: '840', wheel_roughness: 'disc' }));
   assert.deepEqual(r.radiation, { model: 'cnossos', wheel_diameter_mm: 840, wheel_roughness: 'disc' });
 });
+
+test('optional wheel-model numbers are sent only when typed, as numbers', () => {
+  assert.equal(buildRequest(DEFAULTS).vehicle.wheel_stiffness_n_per_m, undefined);
+  const r = buildRequest(normalise({ ...DEFAULTS, wheel_stiffness_n_per_m: ' 5e9 ', hertz_constant_n_per_m1_5: 'abc' }));
+  assert.equal(r.vehicle.wheel_stiffness_n_per_m, 5e9);
+  assert.equal(r.vehicle.hertz_constant_n_per_m1_5, 'abc'); // the server names the field
+  assert.equal(fieldForPointer('/vehicle/hertz_constant_n_per_m1_5'), 'hertz_constant_n_per_m1_5');
+});
