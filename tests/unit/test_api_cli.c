@@ -116,6 +116,7 @@ static void test_cli_success_matches_library(void **state)
     (void)state;
     check_case("fig7_80kmh");
     check_case("flat_step_up");
+    check_case("acoustic_physics_model");
 }
 
 static void test_cli_errors_match_library(void **state)
