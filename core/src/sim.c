@@ -29,6 +29,7 @@
 #define CONTACT_DIV 5.0     /* contact step cap: shortest track period / 5 */
 #define FREE_DIV 20.0       /* free-flight step cap: shortest track period / 20 */
 #define J_MAX_COUNT 28      /* rung changes -19 .. +8 of the controller */
+#define GRAZE 1e-3          /* in-step crossings shallower than GRAZE rtol delta0 are ignored */
 #define TWO_PI 6.283185307179586476925286766559
 
 #define RI_SIM_DEFAULT_RTOL 1e-5
@@ -688,8 +689,11 @@ static double probe_inside(run *r, double h, const extrema *x, int to_neg, trial
 {
     const double u = to_neg ? x->umin : x->umax;
     const double dv = to_neg ? x->dmin : x->dmax;
+    /* a crossing deeper than GRAZE rtol delta0 is looked for: shallower ones carry
+     * forces below ~1e-9 W, and probing them could make grazing contact chatter */
+    const double depth = GRAZE * r->cfg->rtol * r->m.delta0;
     *crossed = 0;
-    if (!(u > 0.0 && u < 1.0) || (to_neg ? dv >= 0.0 : dv <= 0.0)) {
+    if (!(u > 0.0 && u < 1.0) || (to_neg ? dv >= -depth : dv <= depth)) {
         return h;
     }
     trial Tm;
