@@ -752,6 +752,9 @@ static int attempt_contact(run *r, int *advanced)
     *advanced = T.err <= 1.0;
     if (!*advanced) {
         r->n_rej++;
+        if (r->k >= LADDER_N - 1 - LADDER_PER_OCTAVE) {
+            return RI_ERR_NUMERIC; /* rejected at the smallest step (~3e-16 s) */
+        }
         /* a cut step is off the ladder: snap from its own length */
         r->k = p.cut ? clamp_rung(rung_for(r, p.h) - j) : clamp_rung(r->k - j);
         return RI_OK;
@@ -959,7 +962,8 @@ int ri_sim_run(ri_sim *ws, const ri_sim_config *cfg_in, const ri_trajectory *tra
         case RI_ERR_CANCELLED:
             return ri_error_set(err, rc, "sim: cancelled at t = %g s", r.a.t);
         case RI_ERR_NUMERIC:
-            return ri_error_set(err, rc, "sim: non-finite state at t = %g s", r.a.t);
+            return ri_error_set(
+                err, rc, "sim: non-finite state or step size underflow at t = %g s", r.a.t);
         default:
             return ri_error_set(err, rc, "sim: %s", ri_status_text(rc));
         }

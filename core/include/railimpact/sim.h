@@ -64,8 +64,10 @@ typedef struct ri_sim_result {
     double min_f, min_t;   /* minimum contact force (N) and when (s) */
     ri_interval *loss;     /* loss-of-contact intervals, in time order */
     size_t n_loss;
-    double settled_t;      /* s: time after which |f - W| <= settle_tol W */
-    long n_steps, n_rejected, n_events;
+    double settled_t;      /* s: start of the final settled window (docs/time-domain.md:
+                            * past the joint, |f - W| <= settle_tol W, wheel and rail at rest,
+                            * held 20 ms); the end time if RI_NOT_SETTLED */
+    long n_steps, n_rejected, n_events; /* accepted, rejected steps; losses + re-contacts */
 } ri_sim_result;
 
 typedef struct ri_sim ri_sim; /* per-worker workspace; not shared between threads */
@@ -74,7 +76,10 @@ int ri_sim_new(ri_sim **out, ri_error *err);
 void ri_sim_free(ri_sim **p);
 
 /* Runs one case. traj is borrowed (read-only; may be shared between threads).
- * On success (>= 0) *res is filled and owned by the caller; on error it is left empty. */
+ * On success (>= 0) *res is filled and owned by the caller; on error it is left empty.
+ * RI_NOT_SETTLED (informational): max_duration reached first, the result is complete.
+ * Errors: RI_ERR_NULL, RI_ERR_INPUT (config, message names the field), RI_ERR_UNSTABLE
+ * (track poles), RI_ERR_STEP_BUDGET, RI_ERR_CANCELLED, RI_ERR_NUMERIC, RI_ERR_NOMEM. */
 int ri_sim_run(ri_sim *ws, const ri_sim_config *cfg, const ri_trajectory *traj,
                ri_sim_result *res, ri_error *err);
 
