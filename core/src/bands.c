@@ -101,7 +101,7 @@ int ri_band_index(double f_hz, size_t *i, ri_error *err)
 
 int ri_band_range_from_hz(double lo_hz, double hi_hz, ri_band_range *r, ri_error *err)
 {
-    size_t lo, hi;
+    size_t lo = 0, hi = 0;
     if (r == NULL)
         return ri_error_set(err, RI_ERR_NULL, "ri_band_range_from_hz: r is NULL");
     int rc = ri_band_index(lo_hz, &lo, err);
