@@ -230,7 +230,6 @@ async function run({ pushUrl = true } = {}) {
   }
   const s = readForm();
   if (pushUrl) saveUrl(s);
-  $('run').disabled = false;
   try {
     const r = await compute(s, token);
     if (!r) return;
@@ -663,6 +662,7 @@ function wire() {
         if (!r) return;
         r.state = { ...r.state, sweep: readForm().sweep };
         r.sweep = keepSweep;
+        if (keepSweep && app.current) r.requests = { ...r.requests, sweep: app.current.requests.sweep };
         app.current = r;
         saveUrl();
         render();
