@@ -35,6 +35,11 @@ const TOTAL_S = Number(process.env.RI_E2E_TIMEOUT_S || 420);
 
 const { chromium } = createRequire(join(DASHBOARD, 'package.json'))('playwright-core');
 
+// Every railimpactd this test started; stopped on the way out, however the run ends.
+const servers = new Set();
+const stopServers = () => servers.forEach((p) => p.exitCode === null && p.kill('SIGKILL'));
+process.on('exit', stopServers);
+
 // Hard stop for the whole run, whatever hangs.
 const killer = setTimeout(() => {
   console.error(`e2e: still running after ${TOTAL_S} s; giving up`);
@@ -54,6 +59,7 @@ const pageErrors = [];
 function startServer(extra = []) {
   return new Promise((ok, fail) => {
     const p = spawn(RAILIMPACTD, ['--listen', '127.0.0.1', '--port', '0', '--static-dir', DASHBOARD, ...extra], { stdio: ['ignore', 'pipe', 'pipe'] });
+    servers.add(p);
     let out = '';
     const timer = setTimeout(() => fail(new Error(`railimpactd printed no "listening on" within 20 s:\n${out}`)), 20000);
     const onData = (d) => {
