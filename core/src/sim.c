@@ -6,13 +6,12 @@
  * h_max 2^(-k/8) whose coefficients are cached in the workspace (reused across runs
  * with the same wheel, track and h_max); steps cut short by a kink of x_o or by an
  * event use coefficients computed on the fly. Two regimes: CONTACT (implicit Hertz
- * force, error-controlled) and FREE (f = 0, exact; step capped at 1/20 of the
- * shortest track period and checked by the cubic Hermite of delta for a brief
- * re-contact). Loss of contact and re-contact are located by Illinois iteration on
- * the step length and stepped onto exactly. Output samples, peaks and minima come
- * from the cubic Hermite interpolants of x_w, x_r (and delta) on accepted steps,
- * with exact end derivatives. See docs/time-domain.md. */
-#include <float.h>
+ * force, error-controlled, step capped at 1/5 of the shortest track period) and
+ * FREE (f = 0, exact; step capped at 1/20 of that period and by the accuracy of the
+ * Hermite output, and checked by the cubic Hermite of delta for a brief re-contact). Loss of
+ * contact and re-contact are located by Illinois iteration on the step length and stepped onto
+ * exactly. Output samples, peaks and minima come from the cubic Hermite interpolants of x_w,
+ * x_r (and delta) on accepted steps, with exact end derivatives. See docs/time-domain.md. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

@@ -345,6 +345,138 @@ static void convergence_order(void **state)
     ri_trajectory_free(&t);
 }
 
+/* ---------------------------------------------------------------- reference */
+
+/* An independent reference: the same equations (eqs 5-7) in absolute coordinates, the
+ * track in controllable canonical form straight from a_i, b_i (not via the poles),
+ * integrated by classical RK4 with a fixed step of 1e-7 s (|h lambda| <= 0.04 for the
+ * stiffest eigenvalue, -(K + k_H)/c). */
+typedef struct ref_state {
+    double xM, v, e, z[4];
+} ref_state;
+
+typedef struct ref_model {
+    const ri_sim_config *c;
+    const ri_trajectory *t;
+    size_t cur;
+} ref_model;
+
+static double ref_force(const ref_model *m, const ref_state *s, double t, double *xr)
+{
+    const ri_rational *tr = &m->c->track;
+    *xr = tr->b[3] * s->z[0] + tr->b[2] * s->z[1] + tr->b[1] * s->z[2] + tr->b[0] * s->z[3];
+    size_t cur = m->cur;
+    const double xo = ri_trajectory_eval(m->t, m->c->V * t, NULL, &cur);
+    const double d = s->xM + s->e - *xr - xo;
+    return d > 0.0 ? m->c->wheel.C_H * pow(d, 1.5) : 0.0; /* eq. (7) */
+}
+
+static void ref_rhs(const ref_model *m, const ref_state *s, double t, ref_state *ds)
+{
+    const ri_rational *tr = &m->c->track;
+    const ri_wheel *w = &m->c->wheel;
+    double xr;
+    const double f = ref_force(m, s, t, &xr);
+    ds->xM = s->v;
+    ds->v = (m->c->W - f) / w->M;
+    ds->e = -(w->K * s->e + f) / w->c;
+    ds->z[0] = s->z[1];
+    ds->z[1] = s->z[2];
+    ds->z[2] = s->z[3];
+    ds->z[3] =
+        f - tr->a[3] * s->z[0] - tr->a[2] * s->z[1] - tr->a[1] * s->z[2] - tr->a[0] * s->z[3];
+}
+
+static void ref_axpy(const ref_state *y, double h, const ref_state *k, ref_state *out)
+{
+    const double *py = &y->xM, *pk = &k->xM;
+    double *po = &out->xM;
+    for (int i = 0; i < 7; i++) {
+        po[i] = py[i] + h * pk[i];
+    }
+}
+
+static void ref_rk4(const ref_model *m, ref_state *y, double t, double h)
+{
+    ref_state k1, k2, k3, k4, tmp;
+    ref_rhs(m, y, t, &k1);
+    ref_axpy(y, 0.5 * h, &k1, &tmp);
+    ref_rhs(m, &tmp, t + 0.5 * h, &k2);
+    ref_axpy(y, 0.5 * h, &k2, &tmp);
+    ref_rhs(m, &tmp, t + 0.5 * h, &k3);
+    ref_axpy(y, h, &k3, &tmp);
+    ref_rhs(m, &tmp, t + h, &k4);
+    double *py = &y->xM;
+    const double *a = &k1.xM, *b = &k2.xM, *c = &k3.xM, *d = &k4.xM;
+    for (int i = 0; i < 7; i++) {
+        py[i] += h / 6.0 * (a[i] + 2.0 * b[i] + 2.0 * c[i] + d[i]);
+    }
+}
+
+/* Fig. 7 at 80 and 160 km/h up to 40 ms (the impact, the losses of contact and the
+ * second impact): the recorded force matches the reference at every sample to
+ * 5e-5 W (measured ~1e-5 W at the default rtol: the step error tolerance plus the
+ * Hermite interpolation), the wheel displacement to 1e-3 delta0, and the located peak
+ * the reference's largest 1e-7 s sample to 1e-5 (relative). */
+static void matches_independent_rk4(void **state)
+{
+    (void)state;
+    ri_trajectory *t = fig7();
+    ri_sim *ws = NULL;
+    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    const double kmh[] = {80.0, 160.0};
+    for (int k = 0; k < 2; k++) {
+        ri_sim_config c;
+        config(&c, kmh[k]);
+        ri_sim_result res;
+        assert_int_equal(run(ws, &c, t, &res), RI_OK);
+        const double delta0 = ri_hertz_deflection(&c.wheel, c.W);
+        const ri_rational *tr = &c.track;
+        ref_model m = {&c, t, 0};
+        ref_state y = {0};
+        y.z[0] = c.W / tr->a[3]; /* static: z1 = W / a4, x_r = W b4 / a4 = H_r(0) W */
+        const double xr0 = tr->b[3] * y.z[0];
+        y.e = -c.W / c.wheel.K;
+        y.xM = delta0 + xr0 - y.e;
+        double zb, ze, xe;
+        ri_trajectory_extent(t, &zb, &ze, &xe);
+        const double t_start = (zb - c.lead_in) / c.V, h = 1e-7;
+        double tt = t_start, peak = 0.0, err_f = 0.0, err_w = 0.0;
+        /* run up to the first sample, then 500 RK4 steps per 50 us sample */
+        const long n0 = (long)floor((res.t0 - t_start) / h);
+        for (long i = 0; i < n0; i++) {
+            ref_rk4(&m, &y, tt, h);
+            tt = t_start + (double)(i + 1) * h;
+        }
+        ref_rk4(&m, &y, tt, res.t0 - tt);
+        tt = res.t0;
+        for (size_t i = 0; i < res.n && res.t[i] <= 0.04; i++) {
+            if (i > 0) {
+                for (int j = 0; j < 500; j++) {
+                    ref_rk4(&m, &y, tt, res.dt / 500.0);
+                    tt = res.t[i - 1] + (double)(j + 1) * res.dt / 500.0;
+                    double xr;
+                    peak = fmax(peak, ref_force(&m, &y, tt, &xr));
+                }
+                tt = res.t[i];
+            }
+            double xr;
+            const double f = ref_force(&m, &y, tt, &xr);
+            err_f = fmax(err_f, fabs(f - res.f[i]));
+            err_w = fmax(err_w, fabs(y.xM + y.e - delta0 - xr0 - res.x_w[i]));
+        }
+        print_message("%g km/h vs RK4: max |df| = %.2e W, max |dx_w| = %.2e delta0, peak %.7f "
+                      "vs %.7f W\n",
+                      kmh[k], err_f / c.W, err_w / delta0, res.peak_f / c.W, peak / c.W);
+        assert_true(err_f <= 5e-5 * c.W);
+        assert_true(err_w <= 1e-3 * delta0);
+        assert_true(fabs(res.peak_f - peak) <= 1e-5 * peak);
+        ri_sim_result_free(&res);
+    }
+    ri_sim_free(&ws);
+    ri_trajectory_free(&t);
+}
+
 /* ---------------------------------------------------------------- events */
 
 static double sample_delta(const ri_sim_result *res, double delta0, size_t i)
@@ -607,6 +739,7 @@ int main(void)
         cmocka_unit_test(exponential_step_is_exact),
         cmocka_unit_test(hertz_solve_residual),
         cmocka_unit_test(convergence_order),
+        cmocka_unit_test(matches_independent_rk4),
         cmocka_unit_test(events_on_delta_zero),
         cmocka_unit_test(workspace_reuse_is_deterministic),
         cmocka_unit_test(config_validation),
