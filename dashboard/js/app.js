@@ -513,9 +513,21 @@ function renderCaseSelect() {
   if (r) sel.value = String(r.state.speed_kmh);
 }
 
+function renderModel() {
+  const m = app.current && app.current.detail && app.current.detail.model;
+  $('model-json').textContent = m ? JSON.stringify(m, null, 1) : '';
+  const fit = m && m.track && m.track.receptance_fit;
+  const info = [presetDescriptions[form.elements.preset.value] || ''];
+  if (fit && Number.isFinite(fit.max_error_db)) {
+    info.push(`eq. (5) fit (${fit.origin}) vs the full track model: max ${fixed(fit.max_error_db, 1)} dB at ${fixed(fit.max_error_at_hz, 0)} Hz, rms ${fixed(fit.rms_error_db, 1)} dB.`);
+  }
+  $('preset-info').textContent = info.filter(Boolean).join(' ');
+}
+
 function render() {
   document.body.dataset.stale = 'false';
   const rs = runs();
+  renderModel();
   renderCards(detailCase(app.current));
   renderWarnings(rs);
   renderTime(rs);
