@@ -111,18 +111,24 @@ int ht_stop(ht_daemon *d, int sig, double timeout_s)
 
 typedef struct buf {
     char *p;
-    size_t n;
+    size_t n, cap;
 } buf;
 
 static size_t on_data(char *ptr, size_t size, size_t nmemb, void *ud)
 {
     buf *b = ud;
     size_t n = size * nmemb;
-    char *q = realloc(b->p, b->n + n + 1);
-    if (!q)
-        return 0;
-    memcpy(q + b->n, ptr, n);
-    b->p = q;
+    if (b->n + n + 1 > b->cap) { /* geometric growth: results can be tens of MB */
+        size_t cap = b->cap ? 2 * b->cap : 65536;
+        while (cap < b->n + n + 1)
+            cap *= 2;
+        char *q = realloc(b->p, cap);
+        if (!q)
+            return 0;
+        b->p = q;
+        b->cap = cap;
+    }
+    memcpy(b->p + b->n, ptr, n);
     b->n += n;
     b->p[b->n] = '\0';
     return n;
@@ -152,7 +158,7 @@ int ht_request(const ht_daemon *d, const char *method, const char *path,
                ht_resp *out)
 {
     char url[512];
-    buf b = {NULL, 0}, h = {NULL, 0};
+    buf b = {NULL, 0, 0}, h = {NULL, 0, 0};
     src s = {body, len};
     struct curl_slist *hl = NULL;
     memset(out, 0, sizeof *out);
@@ -247,7 +253,7 @@ char *ht_read_file(const char *path, size_t *len)
     FILE *f = fopen(path, "rb");
     if (!f)
         return NULL;
-    buf b = {NULL, 0};
+    buf b = {NULL, 0, 0};
     char tmp[65536];
     size_t n;
     while ((n = fread(tmp, 1, sizeof tmp, f)) > 0)

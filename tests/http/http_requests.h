@@ -17,6 +17,6 @@
 #define HT_BIG                                                                              \
     "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[40,50,60,70,80,90,100,110,120,130,140,150," \
     "160,170,180,190,200,210,220]},\"sweep\":{\"static_load_kn\":[50,60,70,80,90,100,110,"  \
-    "120,130,140]},\"output\":{\"history\":true}}"
+    "120,130,140]},\"output\":{\"history\":false}}"
 
 #endif
