@@ -174,6 +174,8 @@ double ri_pchip_slope(const double *x, const double *y, size_t n, size_t k, int 
     return (w1 + w2) / (w1 / d0 + w2 / d1);
 }
 
+#define RI_KNOT_EPS 1e-12 /* m */
+
 static size_t find_interval(const double *x, size_t n, double s)
 {
     size_t lo = 0, hi = n - 1; /* x[lo] <= s < x[hi] */
@@ -195,11 +197,13 @@ static void profile_eval(const ri_surface *S, int side, double s, double *y, dou
     const size_t n = side == RI_SIDE_BEFORE ? S->nl : S->n - S->nl;
     const double *x = S->z + off, *v = S->y + off;
     *yp = *ypp = 0.0;
-    if (s <= x[0]) {
+    /* at an end knot the interpolant's one-sided slope applies; RI_KNOT_EPS absorbs the
+     * rounding of knots placed at the corners s = +-w/2 */
+    if (s < x[0] - RI_KNOT_EPS) {
         *y = v[0];
         return;
     }
-    if (s >= x[n - 1]) {
+    if (s > x[n - 1] + RI_KNOT_EPS) {
         *y = v[n - 1];
         return;
     }

@@ -39,7 +39,8 @@ struct ri_trajectory {
     ri_surface S;
     double *pz, *py, *pm; /* owned copies of the profile and its PCHIP slopes */
     double r, U;
-    size_t ns; /* surface samples, sorted by s; side of each */
+    double emargin; /* bound on the error of a sampled minimum, m */
+    size_t ns;      /* surface samples, sorted by s; side of each */
     double *ss, *sy;
     unsigned char *sside;
     size_t nn; /* nodes (kinks appear twice) */
@@ -222,9 +223,32 @@ static size_t argmin_range(const ri_trajectory *T, double z, size_t c0, size_t c
     return best;
 }
 
+static int discrete_local_min(const ri_trajectory *T, double z, size_t c, double gc)
+{
+    return !(c > 0 && same_side(T, c, c - 1) && sample_g(T, z, c - 1) < gc) &&
+           !(c + 1 < T->ns && same_side(T, c, c + 1) && sample_g(T, z, c + 1) < gc);
+}
+
+/* Global minimum at z: every discrete basin whose sampled value is within the sampling
+ * error (T->emargin) of the best one is refined, so near-ties at kinks are decided on the
+ * continuous surface. */
 static contact global_min(const ri_trajectory *T, double z)
 {
-    return refine(T, z, argmin_range(T, z, 0, T->ns - 1));
+    const size_t lo = lower_bound(T->ss, T->ns, z - T->U);
+    const size_t hi = lower_bound(T->ss, T->ns, z + T->U);
+    const size_t jb = argmin_range(T, z, 0, T->ns - 1);
+    contact best = refine(T, z, jb);
+    const double gb = sample_g(T, z, jb);
+    for (size_t c = lo; c < hi; c++) {
+        const double gc = sample_g(T, z, c);
+        if (c != jb && gc <= gb + T->emargin && discrete_local_min(T, z, c, gc)) {
+            const contact k = refine(T, z, c);
+            if (k.f < best.f) {
+                best = k;
+            }
+        }
+    }
+    return best;
 }
 
 /* Row minima of the Monge array g(z_i, s_j) by monotone divide and conquer. */
@@ -329,6 +353,10 @@ static void resolve(builder *B, double lo, const contact *A, double hi, const co
     const ri_trajectory *T = B->T;
     const double zk = crossing(T, lo, A, hi, C);
     const contact Ak = follow(T, zk, A), Ck = follow(T, zk, C);
+    if (same(&Ak, &Ck)) { /* w = 0: the contact passes continuously from rail to rail */
+        push(B, zk, &Ck, 0);
+        return;
+    }
     if (depth < 24) {
         const contact M = global_min(T, zk);
         if (!same(&M, &Ak) && !same(&M, &Ck) && M.f < fmin(Ak.f, Ck.f) - RI_TOL_F) {
@@ -408,16 +436,22 @@ static int grid_merge(dvec *out, size_t first, double a, double b, double h, con
 {
     const size_t m = b > a ? (size_t)ceil((b - a) / h) : 0;
     size_t k = 0, e = 0;
+    int last_extra = 0;
     while (e < nex && ex[e] < a) {
         e++;
     }
     while (k <= m || (e < nex && ex[e] <= b)) {
         const double u = k <= m ? (k == m ? b : a + (b - a) * (double)k / (double)m) : INFINITY;
-        const double x = e < nex && ex[e] <= b && ex[e] < u ? ex[e++] : (k++, u);
+        const int extra = e < nex && ex[e] <= b && ex[e] < u;
+        const double x = extra ? ex[e++] : (k++, u);
         if (out->n <= first || x > out->v[out->n - 1] + 1e-9) {
             if (dvec_push(out, x)) {
                 return -1;
             }
+            last_extra = extra;
+        } else if (extra && !last_extra) { /* a special point replaces a uniform one */
+            out->v[out->n - 1] = x;
+            last_extra = 1;
         }
     }
     return 0;
@@ -570,7 +604,7 @@ static int sweep(ri_trajectory *T, const dvec *z)
 /* Bisection for the edge of the disturbed stretch between a quiet z and a disturbed one. */
 static double departure(const ri_trajectory *T, double quiet, double loud, double far)
 {
-    for (int it = 0; it < 60; it++) {
+    for (int it = 0; it < 48; it++) {
         const double mid = 0.5 * (quiet + loud);
         if (fabs(global_min(T, mid).f - far) > RI_TOL_FAR) {
             loud = mid;
@@ -624,6 +658,24 @@ static int copy_profile(ri_trajectory *T, const ri_joint *j)
     return 0;
 }
 
+/* 4 x (d2g/ds2)_max ds^2 / 8: a sampled minimum exceeds the true one by at most a quarter
+ * of this. */
+static double sampling_margin(const ri_trajectory *T)
+{
+    const ri_surface *S = &T->S;
+    const double u = fmin(T->U, 0.9 * T->r);
+    double ypp = S->type == RI_JOINT_DIPPED ? 2.0 * S->d / (S->L * S->L) : 0.0;
+    for (size_t k = 0; k < S->n; k++) {
+        const int side = k < S->nl ? RI_SIDE_BEFORE : RI_SIDE_AFTER;
+        double y, yp, y2a, y2b;
+        ri_surface_eval(S, side, S->z[k] - 1e-12, &y, &yp, &y2a);
+        ri_surface_eval(S, side, S->z[k] + 1e-12, &y, &yp, &y2b);
+        ypp = fmax(ypp, fmax(fabs(y2a), fabs(y2b)));
+    }
+    const double q = sqrt(T->r * T->r - u * u);
+    return 0.5 * (T->r * T->r / (q * q * q) + ypp) * RI_DS * RI_DS;
+}
+
 static int build(ri_trajectory *T, const ri_joint *j)
 {
     if (j->type == RI_JOINT_PROFILE) {
@@ -637,6 +689,7 @@ static int build(ri_trajectory *T, const ri_joint *j)
     double ymin, ymax;
     ri_surface_range(S, &ymin, &ymax);
     T->U = 1.02 * sqrt(2.0 * T->r * (ymax - ymin + kern(0.5 * S->w, T->r))) + 2.0 * RI_DS;
+    T->emargin = sampling_margin(T);
     double zA = -0.5 * S->w, zB = 0.5 * S->w;
     if (S->type == RI_JOINT_PROFILE) {
         zA = S->z[0];

@@ -1,0 +1,810 @@
+/* Wheel-centre trajectory over a joint (section 2, eqs 1-4, Figs 2-4).
+ *
+ * References used here are independent of the library's algorithm:
+ *  - closed forms per contact stage for dipped and flat joints (tangential contact, eq. 1
+ *    in its exact form; pivoting about a corner, eqs 2-4), assembled into the exact
+ *    envelope min(before-side, after-side) with the stage transitions solved by bisection;
+ *  - a brute-force minimisation of y(s) + r - sqrt(r^2 - (s - z)^2) over a dense s grid
+ *    with golden-section refinement, using only ri_joint_surface().
+ * Run with RI_TRAJ_VERBOSE=1 to print the measured figures (thresholds, gap effect). */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "railimpact/joint.h"
+
+#define R_WHEEL 0.46 /* Table 1 */
+#define TOL 1e-9     /* target accuracy of x_o, m */
+
+static int verbose(void)
+{
+    return getenv("RI_TRAJ_VERBOSE") != NULL;
+}
+
+static ri_joint dipped(double w, double h, double d, double L)
+{
+    ri_joint j = {RI_JOINT_DIPPED, w, h, d, L, NULL, NULL, 0};
+    return j;
+}
+
+static ri_joint flat(double w, double h)
+{
+    ri_joint j = {RI_JOINT_FLAT, w, h, 0.0, 0.5, NULL, NULL, 0};
+    return j;
+}
+
+static ri_trajectory *make(const ri_joint *j, double r)
+{
+    ri_trajectory *t = NULL;
+    ri_error err;
+    const int rc = ri_trajectory_new(j, r, &t, &err);
+    if (rc != RI_OK) {
+        fprintf(stderr, "ri_trajectory_new: %s\n", err.msg);
+    }
+    assert_int_equal(rc, RI_OK);
+    assert_non_null(t);
+    return t;
+}
+
+static double kern(double u, double r)
+{
+    return u * u / (r + sqrt((r - u) * (r + u)));
+}
+
+static double xo(const ri_trajectory *t, double z)
+{
+    return ri_trajectory_eval(t, z, NULL, NULL);
+}
+
+/* ---------- closed forms for a dipped (or flat, d = 0) joint ---------- */
+
+typedef struct cf {
+    double w, h, d, L, r;
+} cf;
+
+static cf cf_of(const ri_joint *j, double r)
+{
+    cf c = {j->w, j->h, j->type == RI_JOINT_DIPPED ? j->d : 0.0, j->L, r};
+    return c;
+}
+
+/* rail before (side 0) / after (side 1) the gap and its slope */
+static double rail(const cf *c, int side, double s, double *slope)
+{
+    const double a = fabs(s), q = a < c->L ? 1.0 - a / c->L : 0.0;
+    *slope = (side ? -2.0 : 2.0) * c->d * q / c->L;
+    return (side ? -c->h : 0.0) + c->d * q * q;
+}
+
+/* eq. (1), exact: the circle tangent to the rail at s has its centre at
+ * z_o = s + r sin(theta), x_o = y(s) + r (1 - cos theta), tan(theta) = y'(s). */
+static double tangent_z(const cf *c, int side, double s, double *x)
+{
+    double yp;
+    const double y = rail(c, side, s, &yp), th = atan(yp);
+    if (x) {
+        *x = y + c->r * (1.0 - cos(th));
+    }
+    return s + c->r * sin(th);
+}
+
+/* eqs (2)-(4): pivoting about the corner of one side */
+static double corner_arc(const cf *c, int side, double z)
+{
+    const double zc = side ? 0.5 * c->w : -0.5 * c->w;
+    double yp;
+    return rail(c, side, zc, &yp) + kern(z - zc, c->r);
+}
+
+/* The envelope of one side: tangential where the tangent point lies on the rail,
+ * else the corner arc. stage: 0 tangential, 1 corner. */
+static double side_env(const cf *c, int side, double z, int *stage)
+{
+    const double zc = side ? 0.5 * c->w : -0.5 * c->w;
+    const double Zc = tangent_z(c, side, zc, NULL);
+    if (side ? z < Zc : z > Zc) {
+        *stage = 1;
+        return corner_arc(c, side, z);
+    }
+    double lo = side ? zc : z - c->r, hi = side ? z + c->r : zc; /* Z(s) increases with s */
+    for (int it = 0; it < 200; it++) {
+        const double mid = 0.5 * (lo + hi);
+        if (tangent_z(c, side, mid, NULL) < z) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    double x;
+    tangent_z(c, side, 0.5 * (lo + hi), &x);
+    *stage = 0;
+    return x;
+}
+
+static double cf_env(const cf *c, double z)
+{
+    int s0, s1;
+    return fmin(side_env(c, 0, z, &s0), side_env(c, 1, z, &s1));
+}
+
+/* Where the contact jumps from the side before to the side after; the stages there. */
+static double cf_kink(const cf *c, int *stage_before, int *stage_after)
+{
+    double lo = -0.5 * c->w - 0.2, hi = 0.5 * c->w + 0.2;
+    for (int it = 0; it < 200; it++) {
+        const double mid = 0.5 * (lo + hi);
+        int a, b;
+        if (side_env(c, 0, mid, &a) < side_env(c, 1, mid, &b)) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    const double zk = 0.5 * (lo + hi);
+    side_env(c, 0, zk, stage_before);
+    side_env(c, 1, zk, stage_after);
+    return zk;
+}
+
+static const char *situation(int stage_before, int stage_after)
+{
+    if (!stage_before && !stage_after) {
+        return "(a) tangential on both rails";
+    }
+    if (stage_before && stage_after) {
+        return "(c) both corners";
+    }
+    return "(b) tangential on one rail, pivot about the other's corner";
+}
+
+/* ---------- brute force on the surface ---------- */
+
+static double brute_side(const ri_joint *j, double r, double z, double a, double b,
+                         double *s_best)
+{
+    const double step = 5e-5;
+    double best = INFINITY, sb = a;
+    const int n = (int)ceil((b - a) / step);
+    for (int i = 0; i <= n; i++) {
+        const double s = i == n ? b : a + (b - a) * i / n;
+        double y;
+        if (ri_joint_surface(j, s, &y) == 0 && fabs(s - z) < r) {
+            const double g = y + kern(s - z, r);
+            if (g < best) {
+                best = g;
+                sb = s;
+            }
+        }
+    }
+    double lo = fmax(a, sb - step), hi = fmin(b, sb + step);
+    for (int it = 0; it < 120; it++) {
+        const double m1 = hi - 0.6180339887498949 * (hi - lo);
+        const double m2 = lo + 0.6180339887498949 * (hi - lo);
+        double y1, y2;
+        ri_joint_surface(j, m1, &y1);
+        ri_joint_surface(j, m2, &y2);
+        if (y1 + kern(m1 - z, r) < y2 + kern(m2 - z, r)) {
+            hi = m2;
+        } else {
+            lo = m1;
+        }
+    }
+    const double s = 0.5 * (lo + hi);
+    double y;
+    ri_joint_surface(j, s, &y);
+    if (y + kern(s - z, r) < best) {
+        best = y + kern(s - z, r);
+        sb = s;
+    }
+    *s_best = sb;
+    return best;
+}
+
+/* min over the supported s within |s - z| <= W */
+static double brute(const ri_joint *j, double r, double W, double z, double *s_best)
+{
+    double sa, sb;
+    const double a = z - W, b = z + W;
+    double xa = INFINITY, xb = INFINITY;
+    if (a <= -0.5 * j->w) {
+        xa = brute_side(j, r, z, a, fmin(b, -0.5 * j->w), &sa);
+    }
+    if (b >= 0.5 * j->w) {
+        xb = brute_side(j, r, z, fmax(a, 0.5 * j->w), b, &sb);
+    }
+    *s_best = xa <= xb ? sa : sb;
+    return fmin(xa, xb);
+}
+
+static double window(double dy, double w, double r)
+{
+    return sqrt(2.0 * r * (dy + kern(0.5 * w, r))) + 2e-3;
+}
+
+/* ---------- tests ---------- */
+
+/* (a): for a rail point s with slope y'(s), the exact eq. (1) centre lies on the envelope,
+ * the reported contact is s and the slope is tan(theta) = y'(s). */
+static void tangential_contact_exact_eq1(void **state)
+{
+    (void)state;
+    const ri_joint j = dipped(0.007, 0.002, 0.010, 0.5);
+    const cf c = cf_of(&j, R_WHEEL);
+    ri_trajectory *t = make(&j, R_WHEEL);
+    const double pts[] = {-0.45, -0.3, -0.2, -0.1, -0.05, 0.05, 0.1, 0.2, 0.3, 0.45};
+    for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
+        const int side = pts[i] > 0.0;
+        double x, yp, slope;
+        const double z = tangent_z(&c, side, pts[i], &x);
+        rail(&c, side, pts[i], &yp);
+        assert_true(fabs(ri_trajectory_eval(t, z, &slope, NULL) - x) < TOL);
+        assert_true(fabs(slope - yp) < 1e-7);
+        assert_true(fabs(ri_trajectory_contact(t, z) - pts[i]) < 1e-7);
+    }
+    ri_trajectory_free(&t);
+    assert_null(t);
+}
+
+/* Every dipped/flat joint: the library equals the stage-wise closed forms (eqs 1-4)
+ * everywhere, and its single kink is where the contact jumps between the rails. */
+static void check_against_closed_forms(const ri_joint *j, const char *name)
+{
+    const cf c = cf_of(j, R_WHEEL);
+    ri_trajectory *t = make(j, R_WHEEL);
+    double err = 0.0;
+    for (double z = -0.6; z <= 0.6; z += 3.7e-4) {
+        err = fmax(err, fabs(xo(t, z) - cf_env(&c, z)));
+    }
+    for (double z = -0.06; z <= 0.06; z += 1.3e-5) {
+        err = fmax(err, fabs(xo(t, z) - cf_env(&c, z)));
+    }
+    int sb, sa;
+    const double zk = cf_kink(&c, &sb, &sa);
+    const double *kz;
+    const size_t nk = ri_trajectory_kinks(t, &kz);
+    if (verbose()) {
+        printf("  %-40s max|x_o - closed form| = %.2e m, kink at %+.6f mm: %s\n", name, err,
+               1e3 * zk, situation(sb, sa));
+    }
+    assert_true(err < TOL);
+    if (fabs(c.h) > 0.0 || c.d > 0.0 || c.w > 0.0) {
+        assert_int_equal(nk, 1);
+        assert_true(fabs(kz[0] - zk) < 1e-9);
+    }
+    ri_trajectory_free(&t);
+}
+
+static void closed_forms_all_situations(void **state)
+{
+    (void)state;
+    const struct {
+        ri_joint j;
+        const char *name;
+    } cases[] = {
+        {dipped(0.007, 0.002, 0.005, 0.5), "Fig. 3: w 7 mm, h 2 mm, d 5 mm"},
+        {dipped(0.007, 0.002, 0.010, 0.5), "Fig. 3: w 7 mm, h 2 mm, d 10 mm"},
+        {dipped(0.007, -0.002, 0.005, 0.5), "step-down: w 7 mm, h -2 mm, d 5 mm"},
+        {dipped(0.007, 0.001, 0.010, 0.5), "Fig. 7: w 7 mm, h 1 mm, d 10 mm"},
+        {dipped(0.007, 0.0, 0.005, 0.5), "w 7 mm, h 0, d 5 mm"},
+        {dipped(0.040, 0.0, 0.005, 0.5), "wide: w 40 mm, h 0, d 5 mm"},
+        {dipped(0.050, 0.001, 0.005, 0.5), "wide: w 50 mm, h 1 mm, d 5 mm"},
+        {dipped(0.0, 0.002, 0.003, 0.3), "no gap: w 0, h 2 mm, d 3 mm"},
+        {flat(0.007, 0.002), "flat step-up: w 7 mm, h 2 mm"},
+        {flat(0.007, -0.002), "flat step-down: w 7 mm, h -2 mm"},
+        {flat(0.060, 0.001), "flat wide (Fig. 4a): w 60 mm, h 1 mm"},
+        {flat(0.010, 0.0), "flat gap only: w 10 mm"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        check_against_closed_forms(&cases[i].j, cases[i].name);
+    }
+}
+
+/* The paper's Fig. 3 cases: which situation they are (closed forms, not naming). The
+ * paper calls the 10 mm dip situation (a) and the 5 mm dip (b). With dips of 0.5 m each
+ * side and r = 0.46 m both are (b): the wheel leaves the lower rail tangentially and
+ * pivots about the corner of the higher rail (26 mm of travel for the 5 mm dip, 10 mm for
+ * the 10 mm dip) before tangential contact resumes. The 1 mm step of Fig. 7 is (a). */
+static void fig3_situations(void **state)
+{
+    (void)state;
+    const double d[] = {0.005, 0.010};
+    for (int i = 0; i < 2; i++) {
+        const ri_joint j = dipped(0.007, 0.002, d[i], 0.5);
+        const cf c = cf_of(&j, R_WHEEL);
+        int sb, sa;
+        const double zk = cf_kink(&c, &sb, &sa);
+        const double z_tan = tangent_z(&c, 1, 0.5 * c.w, NULL); /* end of the pivot */
+        if (verbose()) {
+            printf("  Fig. 3, d = %2.0f mm: jump at z = %+.3f mm, %s; pivot stage %.3f mm\n",
+                   1e3 * d[i], 1e3 * zk, situation(sb, sa), sa ? 1e3 * (z_tan - zk) : 0.0);
+        }
+        assert_int_equal(sb, 0);
+        assert_int_equal(sa, 1);
+        assert_true(z_tan > zk); /* a pivot stage of positive length */
+        ri_trajectory *t = make(&j, R_WHEEL);
+        if (sa) { /* eq. (2) over the pivot stage, and the contact is the corner */
+            for (int k = 1; k < 20; k++) {
+                const double z = zk + (z_tan - zk) * k / 20.0;
+                assert_true(fabs(xo(t, z) - corner_arc(&c, 1, z)) < TOL);
+                assert_true(fabs(ri_trajectory_contact(t, z) - 0.5 * c.w) < 1e-12);
+            }
+        }
+        ri_trajectory_free(&t);
+    }
+}
+
+/* eq. (4), flat step-up: x_o = r(1 - cos theta2) - h at z = w/2 - r sin theta2 for
+ * phi >= theta2 >= 0, phi = acos(1 - |h|/r); the wheel first touches the corner at
+ * z = w/2 - r sin(phi) = w/2 - sqrt(r^2 - (r - h)^2): the kink. */
+static void flat_step_up_eq4(void **state)
+{
+    (void)state;
+    const double w = 0.007, h = 0.002, r = R_WHEEL;
+    const ri_joint j = flat(w, h);
+    ri_trajectory *t = make(&j, r);
+    const double phi = acos(1.0 - fabs(h) / r);
+    for (int k = 0; k <= 40; k++) {
+        const double th = phi * k / 40.0, z = 0.5 * w - r * sin(th);
+        assert_true(fabs(xo(t, z) - (r * (1.0 - cos(th)) - h)) < TOL);
+    }
+    const double *kz;
+    assert_int_equal(ri_trajectory_kinks(t, &kz), 1);
+    assert_true(fabs(kz[0] - (0.5 * w - sqrt(r * r - (r - h) * (r - h)))) < 1e-10);
+    assert_true(fabs(kz[0] - (0.5 * w - r * sin(phi))) < 1e-10);
+    for (double z = -0.3; z < kz[0]; z += 1e-3) {
+        assert_true(fabs(xo(t, z)) < 1e-15);
+    }
+    for (double z = 0.5 * w; z < 0.3; z += 1e-3) {
+        assert_true(fabs(xo(t, z) + h) < 1e-15);
+    }
+    double zb, ze, xe;
+    ri_trajectory_extent(t, &zb, &ze, &xe);
+    assert_true(fabs(zb - kz[0]) < 1e-9);
+    assert_true(ze < 0.5 * w && ze > 0.5 * w - 3e-6); /* k(u) > 1e-12 for u > 1e-6 */
+    assert_true(xe == -h);
+    /* slopes at the kink: 0 on the left, -tan(phi) on the right */
+    double sl, sr;
+    ri_trajectory_eval(t, kz[0] - 1e-9, &sl, NULL);
+    ri_trajectory_eval(t, kz[0], &sr, NULL);
+    assert_true(fabs(sl) < 1e-6);
+    assert_true(fabs(sr + tan(phi)) < 1e-6);
+    ri_trajectory_free(&t);
+}
+
+/* eq. (4), flat step-down: x_o = r(1 - cos theta2) at z = -w/2 + r sin theta2 for
+ * 0 <= theta2 <= phi, pivoting about the corner before the gap, landing at theta2 = phi. */
+static void flat_step_down_eq4(void **state)
+{
+    (void)state;
+    const double w = 0.007, h = -0.002, r = R_WHEEL;
+    const ri_joint j = flat(w, h);
+    ri_trajectory *t = make(&j, r);
+    const double phi = acos(1.0 - fabs(h) / r);
+    for (int k = 0; k < 40; k++) {
+        const double th = phi * k / 40.0, z = -0.5 * w + r * sin(th);
+        assert_true(fabs(xo(t, z) - r * (1.0 - cos(th))) < TOL);
+        assert_true(fabs(ri_trajectory_contact(t, z) + 0.5 * w) < 1e-12);
+    }
+    const double *kz;
+    assert_int_equal(ri_trajectory_kinks(t, &kz), 1);
+    assert_true(fabs(kz[0] - (-0.5 * w + r * sin(phi))) < 1e-10);
+    assert_true(fabs(xo(t, kz[0] + 1e-3) + h) < 1e-15);
+    double zb, ze, xe;
+    ri_trajectory_extent(t, &zb, &ze, &xe);
+    assert_true(zb > -0.5 * w && zb < -0.5 * w + 3e-6);
+    assert_true(fabs(ze - kz[0]) < 1e-9);
+    assert_true(xe == -h);
+    ri_trajectory_free(&t);
+}
+
+/* (c), eq. (3): a wide gap with the wheel on both corners. With h = 0 the symmetric
+ * position rests on both corners: x_o(0) = y(w/2) + r - sqrt(r^2 - w^2/4). */
+static void wide_gap_eq3(void **state)
+{
+    (void)state;
+    const ri_joint j = dipped(0.040, 0.0, 0.005, 0.5);
+    const cf c = cf_of(&j, R_WHEEL);
+    ri_trajectory *t = make(&j, R_WHEEL);
+    double yp;
+    const double yc = rail(&c, 0, -0.02, &yp);
+    assert_true(fabs(xo(t, 0.0) - (yc + R_WHEEL - sqrt(R_WHEEL * R_WHEEL - 0.02 * 0.02))) <
+                TOL);
+    const double *kz;
+    assert_int_equal(ri_trajectory_kinks(t, &kz), 1);
+    assert_true(fabs(kz[0]) < 1e-12);
+    const double z0 = tangent_z(&c, 0, -0.02, NULL), z1 = tangent_z(&c, 1, 0.02, NULL);
+    assert_true(z0 < 0.0 && z1 > 0.0); /* the corner stages exist */
+    for (int k = 0; k <= 20; k++) {
+        const double za = z0 * k / 20.0, zb = z1 * k / 20.0;
+        assert_true(fabs(xo(t, za) - corner_arc(&c, 0, za)) < TOL);
+        assert_true(fabs(xo(t, zb) - corner_arc(&c, 1, zb)) < TOL);
+    }
+    ri_trajectory_free(&t);
+    /* h = 1 mm, w = 50 mm: the arcs about (-w/2, y1) and (w/2, y2) cross at the kink */
+    const ri_joint j2 = dipped(0.050, 0.001, 0.005, 0.5);
+    const cf c2 = cf_of(&j2, R_WHEEL);
+    t = make(&j2, R_WHEEL);
+    double lo = -0.025, hi = 0.025;
+    for (int it = 0; it < 200; it++) {
+        const double mid = 0.5 * (lo + hi);
+        if (corner_arc(&c2, 0, mid) < corner_arc(&c2, 1, mid)) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    assert_int_equal(ri_trajectory_kinks(t, &kz), 1);
+    assert_true(fabs(kz[0] - 0.5 * (lo + hi)) < 1e-10);
+    assert_true(fabs(ri_trajectory_contact(t, kz[0] - 1e-6) + 0.025) < 1e-12);
+    assert_true(fabs(ri_trajectory_contact(t, kz[0] + 1e-6) - 0.025) < 1e-12);
+    ri_trajectory_free(&t);
+}
+
+/* Situation (c) holds when the wheel at the symmetric position (h = 0) touches the rail
+ * before the gap at its corner, not tangentially; then x_o(0) is the two-corner value. */
+static int rests_on_corners(double w, double d)
+{
+    const ri_joint j = dipped(w, 0.0, d, 0.5);
+    const cf c = cf_of(&j, R_WHEEL);
+    ri_trajectory *t = make(&j, R_WHEEL);
+    const int on_corner = ri_trajectory_contact(t, -1e-12) >= -0.5 * w - 1e-15;
+    if (on_corner) {
+        assert_true(fabs(xo(t, 0.0) - corner_arc(&c, 0, 0.0)) < TOL);
+    } else {
+        assert_true(xo(t, 0.0) < corner_arc(&c, 0, 0.0));
+    }
+    ri_trajectory_free(&t);
+    return on_corner;
+}
+
+/* Section 2: situation (c) needs a gap above about 20 mm for a 5 mm dip and about 35 mm
+ * for a 10 mm dip (h = 0; dips 0.5 m each side). Bisection on w with the library; the
+ * analytic threshold solves (w/2)/sqrt(r^2 - w^2/4) = y'(-w/2). */
+static void situation_c_thresholds(void **state)
+{
+    (void)state;
+    const double d[] = {0.005, 0.010}, paper[] = {0.020, 0.035};
+    for (int i = 0; i < 2; i++) {
+        double lo = 0.001, hi = 0.099;
+        assert_false(rests_on_corners(lo, d[i]));
+        assert_true(rests_on_corners(hi, d[i]));
+        while (hi - lo > 1e-6) {
+            const double mid = 0.5 * (lo + hi);
+            if (rests_on_corners(mid, d[i])) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        const double wt = 0.5 * (lo + hi);
+        double a = 0.001, b = 0.099; /* analytic */
+        for (int it = 0; it < 100; it++) {
+            const double m = 0.5 * (a + b), u = 0.5 * m;
+            const double slope = 2.0 * d[i] * (1.0 - u / 0.5) / 0.5;
+            if (u / sqrt(R_WHEEL * R_WHEEL - u * u) < slope) {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        if (verbose()) {
+            printf("  situation (c) threshold, d = %2.0f mm: w = %.3f mm (analytic %.3f mm, "
+                   "paper ~%.0f mm)\n",
+                   1e3 * d[i], 1e3 * wt, 1e3 * 0.5 * (a + b), 1e3 * paper[i]);
+        }
+        assert_true(fabs(wt - paper[i]) <= 0.003);
+        assert_true(fabs(wt - 0.5 * (a + b)) < 2e-6);
+    }
+}
+
+/* Fig. 3: the gap width matters little below about 20 mm compared with the step size.
+ * Removing support can only lift the wheel, so x_o(w = 20 mm) >= x_o(w = 5 mm) everywhere.
+ * Widening the gap from w1 to w2 moves each rail end by (w2 - w1)/2 along a trajectory
+ * whose slope is at most S = max|dx_o/dz| (the pivot slope at the jump), so the change is
+ * at most S (w2 - w1)/2 (about 0.7 mm for h = 2 mm). Measured: 0.41 mm (5 mm dip) and
+ * 0.33 mm (10 mm dip), i.e. at most about a fifth of the 2 mm that the step itself moves
+ * x_o by; asserted: < h/4. */
+static void fig3_gap_width_matters_little(void **state)
+{
+    (void)state;
+    const double d[] = {0.005, 0.010}, h = 0.002, w1 = 0.005, w2 = 0.020;
+    for (int i = 0; i < 2; i++) {
+        const ri_joint ja = dipped(w1, h, d[i], 0.5), jb = dipped(w2, h, d[i], 0.5);
+        const ri_joint j0 = dipped(0.007, 0.0, d[i], 0.5), j2 = dipped(0.007, h, d[i], 0.5);
+        ri_trajectory *ta = make(&ja, R_WHEEL), *tb = make(&jb, R_WHEEL);
+        ri_trajectory *t0 = make(&j0, R_WHEEL), *t2 = make(&j2, R_WHEEL);
+        double gap = 0.0, step = 0.0, step_local = 0.0;
+        for (double z = -0.6; z <= 0.6; z += 1e-5) {
+            const double dg = xo(tb, z) - xo(ta, z);
+            assert_true(dg >= -2.0 * TOL);
+            gap = fmax(gap, dg);
+            step = fmax(step, fabs(xo(t2, z) - xo(t0, z)));
+            if (fabs(z) < 0.05) {
+                step_local = fmax(step_local, fabs(xo(t2, z) - xo(t0, z) + (z > 0) * h));
+            }
+        }
+        double S = 0.0;
+        for (double z = -0.1; z <= 0.1; z += 1e-5) {
+            double sl;
+            ri_trajectory_eval(tb, z, &sl, NULL);
+            S = fmax(S, fabs(sl));
+        }
+        const double bound = S * 0.5 * (w2 - w1);
+        if (verbose()) {
+            printf(
+                "  Fig. 3, d = %2.0f mm: max x_o(w=20mm) - x_o(w=5mm) = %.4f mm = %.1f %% of "
+                "h (bound %.4f mm); step h=2mm vs 0 changes x_o by up to %.3f mm "
+                "(%.3f mm beyond the offset)\n",
+                1e3 * d[i], 1e3 * gap, 100.0 * gap / h, 1e3 * bound, 1e3 * step,
+                1e3 * step_local);
+        }
+        assert_true(gap <= bound);
+        assert_true(gap < 0.25 * h);
+        assert_true(step >= h - TOL);
+        ri_trajectory_free(&ta);
+        ri_trajectory_free(&tb);
+        ri_trajectory_free(&t0);
+        ri_trajectory_free(&t2);
+    }
+}
+
+/* A step-down is the mirror image of the step-up: y_down(s) = y_up(-s) + h, hence
+ * x_o,down(z) = x_o,up(-z) + h (h of the step-up), and the kinks mirror. */
+static void step_down_mirrors_step_up(void **state)
+{
+    (void)state;
+    const ri_joint up[] = {dipped(0.007, 0.002, 0.005, 0.5), dipped(0.007, 0.001, 0.010, 0.5),
+                           dipped(0.050, 0.001, 0.005, 0.5), flat(0.007, 0.002)};
+    for (size_t i = 0; i < sizeof up / sizeof up[0]; i++) {
+        ri_joint dn = up[i];
+        dn.h = -up[i].h;
+        ri_trajectory *tu = make(&up[i], R_WHEEL), *td = make(&dn, R_WHEEL);
+        for (double z = -0.6; z <= 0.6; z += 1.7e-4) {
+            assert_true(fabs(xo(td, z) - (xo(tu, -z) + up[i].h)) < 2.0 * TOL);
+        }
+        const double *ku, *kd;
+        const size_t nu = ri_trajectory_kinks(tu, &ku), nd = ri_trajectory_kinks(td, &kd);
+        assert_int_equal(nu, nd);
+        for (size_t k = 0; k < nu; k++) {
+            assert_true(fabs(kd[k] + ku[nu - 1 - k]) < 1e-10);
+        }
+        double zbu, zeu, xeu, zbd, zed, xed;
+        ri_trajectory_extent(tu, &zbu, &zeu, &xeu);
+        ri_trajectory_extent(td, &zbd, &zed, &xed);
+        assert_true(xed == -xeu);
+        ri_trajectory_free(&tu);
+        ri_trajectory_free(&td);
+    }
+}
+
+/* w = 0, h = 0, d = 0: the rail is straight and x_o is identically 0 with no kink. */
+static void plain_rail_is_zero(void **state)
+{
+    (void)state;
+    const ri_joint js[] = {flat(0.0, 0.0), dipped(0.0, 0.0, 0.0, 0.5)};
+    for (int i = 0; i < 2; i++) {
+        ri_trajectory *t = make(&js[i], R_WHEEL);
+        for (double z = -1.0; z <= 1.0; z += 1e-3) {
+            double s;
+            assert_true(fabs(ri_trajectory_eval(t, z, &s, NULL)) < 1e-15);
+            assert_true(fabs(s) < 1e-12);
+        }
+        const double *kz;
+        assert_int_equal(ri_trajectory_kinks(t, &kz), 0);
+        ri_trajectory_free(&t);
+    }
+}
+
+/* Envelope properties against a brute-force minimisation: |x_o - brute| <= 1e-9,
+ * x_o <= y(z) where the rail is supported (the point below is a candidate),
+ * x_o >= min y, the contact is non-decreasing (Monge), slopes = finite differences of the
+ * brute-force envelope away from kinks. */
+static void envelope_properties(void **state)
+{
+    (void)state;
+    const ri_joint js[] = {dipped(0.007, 0.002, 0.005, 0.5), dipped(0.007, -0.002, 0.010, 0.5),
+                           dipped(0.030, 0.0, 0.010, 0.5), flat(0.020, 0.001),
+                           dipped(0.007, 0.002, 0.030, 0.2)};
+    for (size_t i = 0; i < sizeof js / sizeof js[0]; i++) {
+        ri_trajectory *t = make(&js[i], R_WHEEL);
+        const double W = window(js[i].d + fabs(js[i].h), js[i].w, R_WHEEL);
+        const double ymin = fmin(0.0, -js[i].h);
+        const double *kz;
+        const size_t nk = ri_trajectory_kinks(t, &kz);
+        double err = 0.0, serr = 0.0, s_prev = -INFINITY;
+        size_t cur = 0;
+        for (double z = -0.25; z <= 0.25; z += 2.3e-4) {
+            double s_b, slope, y;
+            const double x = ri_trajectory_eval(t, z, &slope, &cur);
+            err = fmax(err, fabs(x - brute(&js[i], R_WHEEL, W, z, &s_b)));
+            if (ri_joint_surface(&js[i], z, &y) == 0) {
+                assert_true(x <= y + 1e-12);
+            }
+            assert_true(x >= ymin - 1e-12);
+            const double s = ri_trajectory_contact(t, z);
+            assert_true(s >= s_prev);
+            s_prev = s;
+            int near_kink = 0;
+            for (size_t k = 0; k < nk; k++) {
+                near_kink |= fabs(z - kz[k]) < 1e-4;
+            }
+            if (!near_kink) {
+                const double e = 1e-5;
+                const double fd = (brute(&js[i], R_WHEEL, W, z + e, &s_b) -
+                                   brute(&js[i], R_WHEEL, W, z - e, &s_b)) /
+                                  (2.0 * e);
+                serr = fmax(serr, fabs(fd - slope));
+            }
+        }
+        if (verbose()) {
+            printf("  joint %zu: max|x_o - brute force| = %.2e m, max|slope - FD| = %.2e\n", i,
+                   err, serr);
+        }
+        assert_true(err < TOL);
+        assert_true(serr < 1e-6);
+        ri_trajectory_free(&t);
+    }
+}
+
+/* Evaluation: the cursor gives the same numbers as random access; at a kink the slope is
+ * the right-hand one; outside the grid the far-field values. */
+static void eval_cursor_and_kink_slope(void **state)
+{
+    (void)state;
+    const ri_joint j = dipped(0.007, 0.002, 0.005, 0.5);
+    ri_trajectory *t = make(&j, R_WHEEL);
+    size_t cur = 0;
+    for (double z = -1.0; z <= 1.0; z += 7.1e-5) {
+        double s1, s2;
+        const double a = ri_trajectory_eval(t, z, &s1, &cur);
+        const double b = ri_trajectory_eval(t, z, &s2, NULL);
+        assert_true(a == b && s1 == s2);
+    }
+    for (double z = 1.0; z >= -1.0; z -= 3.3e-3) { /* backwards with the cursor too */
+        assert_true(ri_trajectory_eval(t, z, NULL, &cur) == xo(t, z));
+    }
+    const double *kz;
+    assert_int_equal(ri_trajectory_kinks(t, &kz), 1);
+    double sk, sr, sl;
+    ri_trajectory_eval(t, kz[0], &sk, NULL);
+    ri_trajectory_eval(t, kz[0] + 1e-10, &sr, NULL);
+    ri_trajectory_eval(t, kz[0] - 1e-10, &sl, NULL);
+    assert_true(fabs(sk - sr) < 1e-8);
+    assert_true(fabs(sl - sr) > 1e-3);
+    assert_true(xo(t, -5.0) == 0.0 && xo(t, 5.0) == -j.h);
+    double zb, ze, xe;
+    ri_trajectory_extent(t, &zb, &ze, &xe);
+    assert_true(zb > -0.5 && zb < -0.5 + 1e-4); /* the dip starts at -L */
+    assert_true(ze < 0.5 && ze > 0.5 - 1e-4);
+    assert_true(xe == -j.h);
+    assert_true(fabs(xo(t, zb - 1e-7)) <= 1e-12 && fabs(xo(t, zb + 1e-5)) > 1e-12);
+    ri_trajectory_free(&t);
+}
+
+/* A profile sampled from a dipped joint reproduces its trajectory. The envelope is
+ * 1-Lipschitz in the sup norm of the surface, so the trajectories differ by at most the
+ * largest PCHIP interpolation error of the surface; both are checked. */
+static void profile_reproduces_dipped(void **state)
+{
+    (void)state;
+    const ri_joint jd = dipped(0.007, 0.002, 0.010, 0.5);
+    enum { NS = 101, NP = 2 * NS + 4 };
+    double pz[NP], py[NP];
+    const cf c = cf_of(&jd, R_WHEEL);
+    size_t n = 0;
+    double yp;
+    pz[n] = -0.8;
+    py[n++] = 0.0;
+    for (int k = 0; k < NS; k++) { /* -L .. -w/2, 5 mm apart */
+        pz[n] = -0.5 + (0.5 - 0.0035) * k / (NS - 1.0);
+        py[n] = rail(&c, 0, pz[n], &yp);
+        n++;
+    }
+    for (int k = NS - 1; k >= 0; k--) {
+        pz[n] = 0.5 - (0.5 - 0.0035) * k / (NS - 1.0);
+        py[n] = rail(&c, 1, pz[n], &yp);
+        n++;
+    }
+    pz[n] = 0.8;
+    py[n++] = -0.002;
+    const ri_joint jp = {RI_JOINT_PROFILE, 0.007, 0.0, 0.0, 0.0, pz, py, n};
+    assert_int_equal(ri_joint_check(&jp, NULL), RI_OK);
+    ri_trajectory *td = make(&jd, R_WHEEL), *tp = make(&jp, R_WHEEL);
+    double dy = 0.0, dx = 0.0;
+    for (double z = -0.8; z <= 0.8; z += 1e-4) {
+        double y1, y2;
+        if (ri_joint_surface(&jd, z, &y1) == 0) {
+            assert_int_equal(ri_joint_surface(&jp, z, &y2), 0);
+            dy = fmax(dy, fabs(y1 - y2));
+        }
+        dx = fmax(dx, fabs(xo(td, z) - xo(tp, z)));
+    }
+    if (verbose()) {
+        printf("  profile (5 mm spacing) vs dipped: max|dy| = %.2e m, max|dx_o| = %.2e m\n", dy,
+               dx);
+    }
+    assert_true(dx <= dy + 2.0 * TOL);
+    assert_true(dx < 2e-6);
+    const double *k1, *k2;
+    assert_int_equal(ri_trajectory_kinks(tp, &k2), 1);
+    ri_trajectory_kinks(td, &k1);
+    assert_true(fabs(k1[0] - k2[0]) < 1e-4);
+    double zb, ze, xe;
+    ri_trajectory_extent(tp, &zb, &ze, &xe);
+    assert_true(fabs(xe + 0.002) < 1e-15);
+    ri_trajectory_free(&td);
+    ri_trajectory_free(&tp);
+}
+
+/* Profile x_o is measured from the rail level at -infinity (profile_y[0]). */
+static void profile_offset_is_far_level(void **state)
+{
+    (void)state;
+    const double pz[] = {-0.3, -0.1, -0.01, 0.01, 0.1, 0.3};
+    const double py[] = {0.004, 0.005, 0.007, 0.006, 0.004, 0.003};
+    const ri_joint j = {RI_JOINT_PROFILE, 0.01, 0.0, 0.0, 0.0, pz, py, 6};
+    ri_trajectory *t = make(&j, R_WHEEL);
+    assert_true(xo(t, -2.0) == 0.0);
+    assert_true(fabs(xo(t, 2.0) - (0.003 - 0.004)) < 1e-15);
+    double y, zb, ze, xe;
+    ri_joint_surface(&j, -0.3, &y);
+    assert_true(y == 0.004);
+    ri_trajectory_extent(t, &zb, &ze, &xe);
+    assert_true(fabs(xe + 0.001) < 1e-15);
+    assert_true(zb > -0.3 - 1e-9 && zb < -0.3 + 1e-3); /* the rail dips from z = -0.3 */
+    assert_true(ze < 0.3 + 1e-9 && ze > 0.3 - 1e-3);
+    for (double z = -0.5; z <= 0.5; z += 1e-3) { /* x_o <= y(z) - y(-inf) */
+        if (ri_joint_surface(&j, z, &y) == 0) {
+            assert_true(xo(t, z) <= y - 0.004 + 1e-12);
+        }
+    }
+    ri_trajectory_free(&t);
+}
+
+static void trajectory_rejects_bad_input(void **state)
+{
+    (void)state;
+    ri_trajectory *t = NULL;
+    ri_error err;
+    const ri_joint j = dipped(0.007, 0.002, 0.005, 0.5);
+    assert_int_equal(ri_trajectory_new(&j, 0.1, &t, &err), RI_ERR_INPUT);
+    assert_non_null(strstr(err.msg, "wheel radius"));
+    assert_null(t);
+    assert_int_equal(ri_trajectory_new(&j, NAN, &t, &err), RI_ERR_INPUT);
+    assert_int_equal(ri_trajectory_new(NULL, 0.46, &t, &err), RI_ERR_NULL);
+    assert_int_equal(ri_trajectory_new(&j, 0.46, NULL, &err), RI_ERR_NULL);
+    const ri_joint bad = dipped(0.007, 0.002, 0.05, 0.5);
+    assert_int_equal(ri_trajectory_new(&bad, 0.46, &t, &err), RI_ERR_INPUT);
+    assert_non_null(strstr(err.msg, "dip depth"));
+    ri_trajectory_free(&t);
+    ri_trajectory_free(NULL);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(tangential_contact_exact_eq1),
+        cmocka_unit_test(closed_forms_all_situations),
+        cmocka_unit_test(fig3_situations),
+        cmocka_unit_test(flat_step_up_eq4),
+        cmocka_unit_test(flat_step_down_eq4),
+        cmocka_unit_test(wide_gap_eq3),
+        cmocka_unit_test(situation_c_thresholds),
+        cmocka_unit_test(fig3_gap_width_matters_little),
+        cmocka_unit_test(step_down_mirrors_step_up),
+        cmocka_unit_test(plain_rail_is_zero),
+        cmocka_unit_test(envelope_properties),
+        cmocka_unit_test(eval_cursor_and_kink_slope),
+        cmocka_unit_test(profile_reproduces_dipped),
+        cmocka_unit_test(profile_offset_is_far_level),
+        cmocka_unit_test(trajectory_rejects_bad_input),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
