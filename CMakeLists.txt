@@ -37,6 +37,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/CMakeLists.txt)
   add_subdirectory(server)
 endif()
 
+# The dashboard's npm packages (uPlot), from its lock file.
+include(${CMAKE_CURRENT_SOURCE_DIR}/dashboard/deps.cmake)
+
 if(RI_TESTS OR RI_BENCH)
   enable_testing()
   add_subdirectory(tests)

@@ -19,7 +19,7 @@ build: deps
 	cmake --build $(BUILD) -j$(JOBS)
 
 run: build
-	./$(BUILD)/server/railimpactd --listen 127.0.0.1 --port $(PORT)
+	./$(BUILD)/server/railimpactd --listen 127.0.0.1 --port $(PORT) --static-dir dashboard
 
 # ASan + UBSan build, whole suite through ctest.
 test: deps-test
