@@ -509,7 +509,7 @@ static void situation_c_thresholds(void **state)
  * Widening the gap from w1 to w2 moves each rail end by (w2 - w1)/2 along a trajectory
  * whose slope is at most S = max|dx_o/dz| (the pivot slope at the jump), so the change is
  * at most S (w2 - w1)/2 (about 0.7 mm for h = 2 mm). Measured: 0.41 mm (5 mm dip) and
- * 0.33 mm (10 mm dip), i.e. at most about a fifth of the 2 mm that the step itself moves
+ * 0.18 mm (10 mm dip), i.e. at most about a fifth of the 2 mm that the step itself moves
  * x_o by; asserted: < h/4. */
 static void fig3_gap_width_matters_little(void **state)
 {
@@ -520,15 +520,12 @@ static void fig3_gap_width_matters_little(void **state)
         const ri_joint j0 = dipped(0.007, 0.0, d[i], 0.5), j2 = dipped(0.007, h, d[i], 0.5);
         ri_trajectory *ta = make(&ja, R_WHEEL), *tb = make(&jb, R_WHEEL);
         ri_trajectory *t0 = make(&j0, R_WHEEL), *t2 = make(&j2, R_WHEEL);
-        double gap = 0.0, step = 0.0, step_local = 0.0;
+        double gap = 0.0, step = 0.0;
         for (double z = -0.6; z <= 0.6; z += 1e-5) {
             const double dg = xo(tb, z) - xo(ta, z);
             assert_true(dg >= -2.0 * TOL);
             gap = fmax(gap, dg);
             step = fmax(step, fabs(xo(t2, z) - xo(t0, z)));
-            if (fabs(z) < 0.05) {
-                step_local = fmax(step_local, fabs(xo(t2, z) - xo(t0, z) + (z > 0) * h));
-            }
         }
         double S = 0.0;
         for (double z = -0.1; z <= 0.1; z += 1e-5) {
@@ -540,10 +537,9 @@ static void fig3_gap_width_matters_little(void **state)
         if (verbose()) {
             printf(
                 "  Fig. 3, d = %2.0f mm: max x_o(w=20mm) - x_o(w=5mm) = %.4f mm = %.1f %% of "
-                "h (bound %.4f mm); step h=2mm vs 0 changes x_o by up to %.3f mm "
-                "(%.3f mm beyond the offset)\n",
-                1e3 * d[i], 1e3 * gap, 100.0 * gap / h, 1e3 * bound, 1e3 * step,
-                1e3 * step_local);
+                "h (bound S (w2 - w1)/2 = %.4f mm); the step h = 2 mm vs 0 moves x_o by up "
+                "to %.3f mm\n",
+                1e3 * d[i], 1e3 * gap, 100.0 * gap / h, 1e3 * bound, 1e3 * step);
         }
         assert_true(gap <= bound);
         assert_true(gap < 0.25 * h);
