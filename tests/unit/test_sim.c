@@ -227,6 +227,56 @@ static void phi_functions(void **state)
     }
 }
 
+/* int_0^h e^{lambda (h - s)} w(s) ds for the hat weights w = 1 - s/h (i0) and s/h (i1),
+ * by Simpson's rule on 20000 intervals over the part where e^{lambda (h - s)} > e^-60. */
+static void ramp_integrals(double complex lambda, double h, double complex *i0,
+                           double complex *i1)
+{
+    const int n = 20000;
+    const double lo = fmax(0.0, h + 60.0 / creal(lambda)), len = h - lo;
+    *i0 = *i1 = 0.0;
+    for (int i = 0; i <= n; i++) {
+        const double s = lo + len * i / n, wgt = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+        const double complex e = cexp(lambda * (h - s)) * wgt * len / (3.0 * n);
+        *i0 += e * (1.0 - s / h);
+        *i1 += e * (s / h);
+    }
+}
+
+/* The coefficients propagate a force LINEAR in time exactly: the weights of g0 and g1
+ * equal the convolution integrals of the mode with the two hat functions. */
+static void coefficients_integrate_linear_force(void **state)
+{
+    (void)state;
+    ri_sim_config c;
+    config(&c, 100.0);
+    ri_sim_model m;
+    assert_int_equal(ri_sim_model_init(&m, &c.wheel, &c.track, c.W, NULL), RI_OK);
+    const double hs[] = {1e-7, 3e-5, 4e-4, 5e-3};
+    for (size_t i = 0; i < 4; i++) {
+        ri_sim_coef cf;
+        ri_sim_coef_make(&m, hs[i], &cf);
+        double complex i0, i1;
+        ramp_integrals(m.lambda_e, hs[i], &i0, &i1);
+        /* tolerance relative to int e^{lambda u} du = i0 + i1 (the quadrature's scale) */
+        double scale = fabs(creal(i0)) + fabs(creal(i1));
+        assert_true(fabs(cf.ae * m.c - creal(i0)) <= 1e-10 * scale);
+        assert_true(fabs(cf.be * m.c - creal(i1)) <= 1e-10 * scale);
+        for (int k = 0; k < m.n_modes; k++) {
+            ramp_integrals(m.p_re[k] + I * m.p_im[k], hs[i], &i0, &i1);
+            const double complex a = cf.aq_re[k] + I * cf.aq_im[k];
+            const double complex b = cf.bq_re[k] + I * cf.bq_im[k];
+            scale = cabs(i0) + cabs(i1);
+            assert_true(cabs(a - i0) <= 1e-10 * scale);
+            assert_true(cabs(b - i1) <= 1e-10 * scale);
+        }
+        /* the mass: x gets h^2/3M of g0 and h^2/6M of g1, v gets h/2M of each */
+        assert_true(fabs(cf.m3 - hs[i] * hs[i] / (3.0 * m.M)) <= 1e-15 * cf.m3);
+        assert_true(fabs(cf.m6 - hs[i] * hs[i] / (6.0 * m.M)) <= 1e-15 * cf.m6);
+        assert_true(cf.beta > 0.0);
+    }
+}
+
 /* The propagation is exact for a force linear in time: in free flight (g = -W
  * constant) one step of h equals 64 steps of h/64 to rounding. */
 static void exponential_step_is_exact(void **state)
@@ -737,6 +787,7 @@ int main(void)
         cmocka_unit_test(linear_limit_eq8),
         cmocka_unit_test(phi_functions),
         cmocka_unit_test(exponential_step_is_exact),
+        cmocka_unit_test(coefficients_integrate_linear_force),
         cmocka_unit_test(hertz_solve_residual),
         cmocka_unit_test(convergence_order),
         cmocka_unit_test(matches_independent_rk4),
