@@ -25,17 +25,17 @@ extern "C" {
 #endif
 
 typedef struct ri_sim_config {
-    double V;              /* train speed, m/s (> 0) */
-    double W;              /* static contact force, N (> 0) */
-    ri_wheel wheel;        /* eq. (6), (7) */
-    ri_rational track;     /* eq. (5) */
-    double sample_rate;    /* output grid, Hz (default 20000 if 0) */
-    double rtol;           /* integrator tolerance (default 1e-5 if 0; docs/time-domain.md) */
-    double lead_in;        /* m of travel simulated before the disturbance begins (0.1 if 0) */
-    double min_duration;   /* s: simulate at least this long from the start (0: none) */
-    double settle_tol;     /* |f - W| / W below which the force counts as settled (1e-4 if 0) */
-    double max_duration;   /* s: hard cap on simulated time (default 5 s if 0) */
-    long max_steps;        /* step budget (default 2,000,000 if 0) */
+    double V;            /* train speed, m/s (> 0) */
+    double W;            /* static contact force, N (> 0) */
+    ri_wheel wheel;      /* eq. (6), (7) */
+    ri_rational track;   /* eq. (5) */
+    double sample_rate;  /* output grid, Hz (default 20000 if 0) */
+    double rtol;         /* integrator tolerance (default 1e-5 if 0; docs/time-domain.md) */
+    double lead_in;      /* m of travel simulated before the disturbance begins (0.1 if 0) */
+    double min_duration; /* s: simulate at least this long from the start (0: none) */
+    double settle_tol;   /* |f - W| / W below which the force counts as settled (1e-4 if 0) */
+    double max_duration; /* s: hard cap on simulated time (default 5 s if 0) */
+    long max_steps;      /* step budget (default 2,000,000 if 0) */
     /* Optional cancellation: checked every few hundred steps; non-zero return stops the
      * run with RI_ERR_CANCELLED. Called from the computing thread. */
     int (*should_stop)(void *ctx);
@@ -53,20 +53,20 @@ typedef struct ri_interval {
 /* All arrays are owned by the result and released by ri_sim_result_free() (t, f, x_w,
  * x_r and x_o share one allocation whose base is t: never free() them one by one). */
 typedef struct ri_sim_result {
-    size_t n;          /* samples on the uniform grid t_i = t0 + i dt */
-    double t0, dt;     /* s */
-    double *t;         /* s */
-    double *f;         /* contact force, N */
-    double *x_w;       /* wheel displacement at the contact, m, rel. to static */
-    double *x_r;       /* rail displacement at the contact, m, rel. to static */
-    double *x_o;       /* excitation x_o(V t), m */
+    size_t n;              /* samples on the uniform grid t_i = t0 + i dt */
+    double t0, dt;         /* s */
+    double *t;             /* s */
+    double *f;             /* contact force, N */
+    double *x_w;           /* wheel displacement at the contact, m, rel. to static */
+    double *x_r;           /* rail displacement at the contact, m, rel. to static */
+    double *x_o;           /* excitation x_o(V t), m */
     double peak_f, peak_t; /* maximum contact force (N) and when (s), located between steps */
     double min_f, min_t;   /* minimum contact force (N) and when (s) */
     ri_interval *loss;     /* loss-of-contact intervals, in time order */
     size_t n_loss;
-    double settled_t;      /* s: start of the final settled window (docs/time-domain.md:
-                            * past the joint, |f - W| <= settle_tol W, wheel and rail at rest,
-                            * held 20 ms); the end time if RI_NOT_SETTLED */
+    double settled_t; /* s: start of the final settled window (docs/time-domain.md:
+                       * past the joint, |f - W| <= settle_tol W, wheel and rail at rest,
+                       * held 20 ms); the end time if RI_NOT_SETTLED */
     long n_steps, n_rejected, n_events; /* accepted, rejected steps; losses + re-contacts */
 } ri_sim_result;
 
