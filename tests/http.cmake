@@ -28,3 +28,10 @@ if(RI_TESTS AND CMOCKA_FOUND AND TARGET railimpactd)
     set_tests_properties(${name} PROPERTIES TIMEOUT 300 LABELS http)
   endforeach()
 endif()
+
+# The load benchmark (tests/bench/bench_load.c, built with -DRI_BENCH=ON) talks libcurl.
+if(TARGET bench_load)
+  find_package(CURL REQUIRED)
+  target_link_libraries(bench_load PRIVATE CURL::libcurl)
+  target_compile_definitions(bench_load PRIVATE _XOPEN_SOURCE=700)
+endif()

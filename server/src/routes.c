@@ -371,7 +371,7 @@ static int parse_wait(rid_req *r, double *wait_s)
 
 static enum MHD_Result h_job(rid_req *r)
 {
-    double wait_s;
+    double wait_s = 0;
     if (r->method != RID_M_DELETE && parse_wait(r, &wait_s) != 0)
         return rid_problem(r, 422, "Invalid request", "/wait_s",
                            "wait_s must be a number of seconds in [0, %g]", MAX_WAIT_S);

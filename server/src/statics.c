@@ -57,7 +57,9 @@ enum MHD_Result rid_statics_serve(rid_req *r)
     if (strstr(rel, "..") || strlen(h->static_root) + strlen(rel) >= PATH_MAX)
         return not_found(r);
     char want[PATH_MAX], real[PATH_MAX];
-    snprintf(want, sizeof want, "%s%s", h->static_root, rel);
+    int w = snprintf(want, sizeof want, "%s%s", h->static_root, rel);
+    if (w < 0 || (size_t)w >= sizeof want)
+        return not_found(r);
     size_t n = strlen(h->static_root);
     if (!realpath(want, real) || strncmp(real, h->static_root, n) != 0 || real[n] != '/')
         return not_found(r);

@@ -1,0 +1,331 @@
+/* bench_load.c — load generator for a running railimpactd (libcurl multi, keep-alive).
+ *
+ *   bench_load [--url http://127.0.0.1:8080] [--duration 10] [--concurrency 16]
+ *              [--rate 0] [--scenario all|fig7|fig7-history|sweep19] [--token T] [--pid P]
+ *
+ * Scenarios: fig7 = POST /v1/predict, the Fig. 7 joint at 80 km/h without history;
+ * fig7-history = the same with the 20 kHz history; sweep19 = POST /v1/predictions with 19
+ * speeds (40-220 km/h), then GET ?wait_s=30 until done (latency = whole job).
+ * --rate 0 is closed loop (as fast as `concurrency` clients go: throughput); --rate R
+ * sends R requests/s on a fixed schedule (open loop; latency is measured from the
+ * scheduled time, so a stalled server is not hidden). --pid P prints the daemon's VmRSS
+ * every 10 s and at the end (memory should stay flat). Prints throughput and latency
+ * percentiles per scenario. Not run by CI (the targets are for 2 cores; docs/server.md). */
+#include <curl/curl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define JOINT                                                                               \
+    "\"joint\":{\"type\":\"dipped\",\"gap_mm\":7,\"height_difference_mm\":1,"               \
+    "\"dip_depth_mm\":10,\"dip_length_m\":0.5}"
+
+typedef struct scenario {
+    const char *name, *path, *body;
+    int job; /* 1: asynchronous job, poll until done */
+} scenario;
+
+static const scenario scenarios[] = {
+    {"fig7", "/v1/predict",
+     "{" JOINT ",\"vehicle\":{\"speed_kmh\":80},\"output\":{\"history\":false}}", 0},
+    {"fig7-history", "/v1/predict",
+     "{" JOINT ",\"vehicle\":{\"speed_kmh\":80},\"output\":{\"history\":true}}", 0},
+    {"sweep19", "/v1/predictions",
+     "{" JOINT ",\"vehicle\":{\"speeds_kmh\":[40,50,60,70,80,90,100,110,120,130,140,150,160,"
+     "170,180,190,200,210,220]},\"output\":{\"history\":false}}",
+     1},
+};
+
+typedef struct opts {
+    const char *url, *which, *token;
+    double duration, rate;
+    int concurrency;
+    long pid;
+} opts;
+
+typedef struct slot {
+    CURL *e;
+    struct curl_slist *hdr;
+    char *buf;
+    size_t len, cap;
+    double t0;
+    int busy, phase; /* phase 1: polling a job */
+    char url[256];
+} slot;
+
+typedef struct stats {
+    double *lat;
+    size_t n, cap;
+    size_t errors;
+} stats;
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static size_t on_data(char *p, size_t sz, size_t nm, void *ud)
+{
+    slot *s = ud;
+    size_t n = sz * nm;
+    if (s->len + n + 1 > s->cap) {
+        size_t cap = s->cap ? 2 * s->cap : 65536;
+        while (cap < s->len + n + 1)
+            cap *= 2;
+        char *q = realloc(s->buf, cap);
+        if (!q)
+            return 0;
+        s->buf = q;
+        s->cap = cap;
+    }
+    memcpy(s->buf + s->len, p, n);
+    s->len += n;
+    s->buf[s->len] = '\0';
+    return n;
+}
+
+static void record(stats *st, double v)
+{
+    if (st->n == st->cap) {
+        st->cap = st->cap ? 2 * st->cap : 4096;
+        st->lat = realloc(st->lat, st->cap * sizeof *st->lat);
+    }
+    st->lat[st->n++] = v;
+}
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double pct(const stats *st, double p)
+{
+    if (st->n == 0)
+        return 0;
+    size_t k = (size_t)(p / 100.0 * (double)(st->n - 1) + 0.5);
+    return st->lat[k];
+}
+
+static long rss_kb(long pid)
+{
+    char path[64], line[256];
+    long kb = -1;
+    snprintf(path, sizeof path, "/proc/%ld/status", pid);
+    FILE *f = fopen(path, "r");
+    while (f && fgets(line, sizeof line, f))
+        if (strncmp(line, "VmRSS:", 6) == 0)
+            kb = strtol(line + 6, NULL, 10);
+    if (f)
+        fclose(f);
+    return kb;
+}
+
+static void start(CURLM *m, slot *s, const opts *o, const scenario *sc, const char *path,
+                  int post)
+{
+    s->len = 0;
+    snprintf(s->url, sizeof s->url, "%s%s", o->url, path);
+    curl_easy_setopt(s->e, CURLOPT_URL, s->url);
+    curl_easy_setopt(s->e, CURLOPT_HTTPGET, 1L);
+    if (post) {
+        curl_easy_setopt(s->e, CURLOPT_POSTFIELDS, sc->body);
+        curl_easy_setopt(s->e, CURLOPT_POSTFIELDSIZE, (long)strlen(sc->body));
+    }
+    curl_multi_add_handle(m, s->e);
+    s->busy = 1;
+}
+
+/* A response arrived: returns 1 when the logical request is complete. */
+static int finish(CURLM *m, slot *s, const opts *o, const scenario *sc, stats *st, long code)
+{
+    curl_multi_remove_handle(m, s->e);
+    if (!sc->job || (s->phase == 1 && code == 200 && strstr(s->buf, "\"status\":\"done\""))) {
+        if (code == 200)
+            record(st, now_s() - s->t0);
+        else
+            st->errors++;
+        return 1;
+    }
+    if (s->phase == 0 && code == 202) {
+        const char *p = strstr(s->buf, "\"id\":\"");
+        char path[128];
+        if (!p) {
+            st->errors++;
+            return 1;
+        }
+        snprintf(path, sizeof path, "/v1/predictions/%.32s?wait_s=30", p + 6);
+        s->phase = 1;
+        start(m, s, o, sc, path, 0);
+        return 0;
+    }
+    if (s->phase == 1 && code == 200 && !strstr(s->buf, "\"status\":\"failed\"") &&
+        !strstr(s->buf, "\"status\":\"cancelled\"")) {
+        start(m, s, o, sc, strstr(s->url, "/v1/"), 0); /* still running: wait again */
+        return 0;
+    }
+    st->errors++;
+    return 1;
+}
+
+static void run(const opts *o, const scenario *sc)
+{
+    CURLM *m = curl_multi_init();
+    slot *slots = calloc((size_t)o->concurrency, sizeof *slots);
+    stats st = {0};
+    char auth[300];
+    snprintf(auth, sizeof auth, "Authorization: Bearer %s", o->token ? o->token : "");
+    for (int i = 0; i < o->concurrency; i++) {
+        slot *s = &slots[i];
+        s->e = curl_easy_init();
+        s->hdr = curl_slist_append(NULL, "Content-Type: application/json");
+        s->hdr = curl_slist_append(s->hdr, "Expect:");
+        if (o->token)
+            s->hdr = curl_slist_append(s->hdr, auth);
+        curl_easy_setopt(s->e, CURLOPT_HTTPHEADER, s->hdr);
+        curl_easy_setopt(s->e, CURLOPT_WRITEFUNCTION, on_data);
+        curl_easy_setopt(s->e, CURLOPT_WRITEDATA, s);
+        curl_easy_setopt(s->e, CURLOPT_NOSIGNAL, 1L);
+        curl_easy_setopt(s->e, CURLOPT_TIMEOUT, 120L);
+        curl_easy_setopt(s->e, CURLOPT_NOPROXY, "*");
+        curl_easy_setopt(s->e, CURLOPT_PRIVATE, s);
+    }
+    long rss0 = o->pid ? rss_kb(o->pid) : -1;
+    double t_start = now_s(), t_end = t_start + o->duration, next = t_start, next_rss = t_start + 10;
+    size_t in_flight = 0, late = 0;
+    for (;;) {
+        double t = now_s();
+        for (int i = 0; i < o->concurrency && t < t_end; i++) {
+            slot *s = &slots[i];
+            if (s->busy || (o->rate > 0 && next > t))
+                continue;
+            s->t0 = o->rate > 0 ? next : t;
+            if (o->rate > 0)
+                next += 1.0 / o->rate;
+            s->phase = 0;
+            start(m, s, o, sc, sc->path, 1);
+            in_flight++;
+        }
+        if (o->rate > 0 && next < t - 1.0)
+            late++; /* the client itself cannot keep up */
+        if (t >= t_end && in_flight == 0)
+            break;
+        int still;
+        curl_multi_perform(m, &still);
+        CURLMsg *msg;
+        int left;
+        while ((msg = curl_multi_info_read(m, &left))) {
+            if (msg->msg != CURLMSG_DONE)
+                continue;
+            slot *s;
+            long code = 0;
+            curl_easy_getinfo(msg->easy_handle, CURLINFO_PRIVATE, (char **)&s);
+            curl_easy_getinfo(msg->easy_handle, CURLINFO_RESPONSE_CODE, &code);
+            if (msg->data.result != CURLE_OK)
+                code = 0;
+            if (finish(m, s, o, sc, &st, code)) {
+                s->busy = 0;
+                in_flight--;
+            }
+        }
+        curl_multi_poll(m, NULL, 0, 1, NULL);
+        if (o->pid && now_s() > next_rss) {
+            printf("  %-13s t=%4.0f s  rss=%ld kB\n", sc->name, now_s() - t_start, rss_kb(o->pid));
+            next_rss += 10;
+        }
+    }
+    double wall = now_s() - t_start;
+    qsort(st.lat, st.n, sizeof *st.lat, cmp);
+    printf("%-13s %s conc=%d rate=%s%.0f: %zu ok, %zu errors in %.1f s = %.1f /s; latency ms "
+           "p50 %.2f p90 %.2f p99 %.2f max %.2f",
+           sc->name, sc->job ? "jobs" : "requests", o->concurrency, o->rate > 0 ? "" : "max ",
+           o->rate, st.n, st.errors, wall, (double)st.n / wall, 1e3 * pct(&st, 50),
+           1e3 * pct(&st, 90), 1e3 * pct(&st, 99), 1e3 * pct(&st, 100));
+    if (late)
+        printf(" (client fell behind the schedule)");
+    if (o->pid)
+        printf("; rss %ld -> %ld kB", rss0, rss_kb(o->pid));
+    printf("\n");
+    fflush(stdout);
+    for (int i = 0; i < o->concurrency; i++) {
+        curl_easy_cleanup(slots[i].e);
+        curl_slist_free_all(slots[i].hdr);
+        free(slots[i].buf);
+    }
+    free(slots);
+    free(st.lat);
+    curl_multi_cleanup(m);
+}
+
+static int reachable(const char *url)
+{
+    char u[300];
+    long code = 0;
+    snprintf(u, sizeof u, "%s/healthz", url);
+    CURL *e = curl_easy_init();
+    curl_easy_setopt(e, CURLOPT_URL, u);
+    curl_easy_setopt(e, CURLOPT_NOBODY, 1L);
+    curl_easy_setopt(e, CURLOPT_TIMEOUT, 2L);
+    curl_easy_setopt(e, CURLOPT_NOPROXY, "*");
+    if (curl_easy_perform(e) == CURLE_OK)
+        curl_easy_getinfo(e, CURLINFO_RESPONSE_CODE, &code);
+    curl_easy_cleanup(e);
+    return code == 200;
+}
+
+static int parse(opts *o, int argc, char **argv)
+{
+    *o = (opts){"http://127.0.0.1:8080", "all", NULL, 10, 0, 16, 0};
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--help") || !v) {
+            printf("usage: bench_load [--url U] [--duration S] [--concurrency N] [--rate R]\n"
+                   "                  [--scenario all|fig7|fig7-history|sweep19] [--token T]"
+                   " [--pid P]\n");
+            return strcmp(a, "--help") ? -1 : 1;
+        }
+        i++;
+        if (!strcmp(a, "--url"))
+            o->url = v;
+        else if (!strcmp(a, "--duration"))
+            o->duration = atof(v);
+        else if (!strcmp(a, "--concurrency"))
+            o->concurrency = atoi(v);
+        else if (!strcmp(a, "--rate"))
+            o->rate = atof(v);
+        else if (!strcmp(a, "--scenario"))
+            o->which = v;
+        else if (!strcmp(a, "--token"))
+            o->token = v;
+        else if (!strcmp(a, "--pid"))
+            o->pid = atol(v);
+        else
+            return -1;
+    }
+    return o->concurrency > 0 && o->duration > 0 ? 0 : -1;
+}
+
+int main(int argc, char **argv)
+{
+    opts o;
+    int rc = parse(&o, argc, argv);
+    if (rc != 0)
+        return rc > 0 ? 0 : 2;
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+    if (!reachable(o.url)) {
+        printf("bench_load: no railimpactd answers at %s/healthz; start one (make run) and "
+               "rerun, e.g. bench_load --duration 60 --pid $(pidof railimpactd)\n",
+               o.url);
+        curl_global_cleanup();
+        return 0;
+    }
+    printf("bench_load against %s, %.0f s per scenario\n", o.url, o.duration);
+    for (size_t i = 0; i < sizeof scenarios / sizeof scenarios[0]; i++)
+        if (!strcmp(o.which, "all") || !strcmp(o.which, scenarios[i].name))
+            run(&o, &scenarios[i]);
+    curl_global_cleanup();
+    return 0;
+}
