@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "api_internal.h"
+#include "railimpact/sim.h"
 #include "railimpact/wheel.h"
 
 #define PTR_LEN 256
@@ -738,7 +739,9 @@ static int parse_output(pctx *c, const json_t *o)
 static int parse_solver(pctx *c, const json_t *s)
 {
     static const char *const keys[] = {"rtol"};
-    c->rq->rtol = 1e-7;
+    ri_sim_config dflt;
+    ri_sim_config_default(&dflt); /* the core's default tolerance (peak force to ~1e-6) */
+    c->rq->rtol = dflt.rtol;
     if (!s) {
         return 0;
     }

@@ -296,7 +296,9 @@ static void test_defaults_filled(void **state)
     assert_true(json_is_true(json_object_get(json_object_get(m, "output"), "history")));
     assert_true(json_is_false(json_object_get(json_object_get(m, "output"), "geometry")));
     assert_true(num_at(m, "output", "sample_rate_hz") == 20000.0);
-    assert_true(num_at(m, "solver", "rtol") == 1e-7);
+    ri_sim_config core_default;
+    ri_sim_config_default(&core_default);
+    assert_true(num_at(m, "solver", "rtol") == core_default.rtol);
 
     json_t *tr = json_object_get(m, "track");
     assert_string_equal(json_string_value(json_object_get(tr, "source")), "preset");
@@ -334,7 +336,9 @@ static void test_units_at_the_edge(void **state)
     assert_true(fabs(cfg.V - 22.2222222222) < 1e-9); /* 80 km/h */
     assert_true(cfg.W == 5e4);                       /* 50 kN */
     assert_true(cfg.wheel.r == 0.45 && cfg.wheel.M == 600.0 && cfg.wheel.C_H == 9.37e10);
-    assert_true(cfg.sample_rate == 20000.0 && cfg.rtol == 1e-7);
+    ri_sim_config core_default;
+    ri_sim_config_default(&core_default);
+    assert_true(cfg.sample_rate == 20000.0 && cfg.rtol == core_default.rtol);
     assert_true(cfg.track.a[3] == 4.51e12);
     const ri_joint *j = &rq->geoms[0].joint;
     assert_true(fabs(j->w - 7e-3) < 1e-15 && fabs(j->h - 1e-3) < 1e-15);
