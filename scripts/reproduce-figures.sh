@@ -130,6 +130,12 @@ def warn(d):
             print("  warning %s: %s" % (c["parameters"], w))
 
 
+m = load("fig07")["model"]
+print("# Figures of Wu & Thompson (2003), recomputed\n")
+print("Output of `scripts/reproduce-figures.sh` (railimpact %s, contract %s, solver rtol %g; "
+      "Table 1 wheel and track, published eq. (5) coefficients, r = %g m).\n"
+      % (m["version"], m["contract"], m["solver"]["rtol"], m["vehicle"]["wheel_radius_m"]))
+
 # ---------------------------------------------------------------- Fig. 3
 print("## Fig. 3: rail surface y and wheel-centre trajectory x_o (mm, positive down)\n")
 d = load("fig03")
