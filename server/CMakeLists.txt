@@ -25,9 +25,3 @@ target_link_libraries(railimpactd PRIVATE railimpact_api PkgConfig::MHD PkgConfi
 # realpath() and sigtimedwait() need the X/Open extension level.
 target_compile_definitions(railimpactd PRIVATE _XOPEN_SOURCE=700)
 
-# Use the API layer's presets document once it exports one.
-file(STRINGS ${PROJECT_SOURCE_DIR}/api/include/railimpact_api/api.h RID_API_PRESETS
-     REGEX "ri_api_presets[ ]*\\(")
-if(RID_API_PRESETS)
-  target_compile_definitions(railimpactd PRIVATE RID_HAVE_API_PRESETS=1)
-endif()

@@ -45,7 +45,7 @@ static const opt_def opts[] = {
     {"retain-seconds", OPT_UINT, OFF(retain_seconds), 0, 1, 1e7,
      "seconds a finished job is kept (default 3600)"},
     {"job-deadline-s", OPT_DOUBLE, OFF(job_deadline_s), 0, 0.001, 86400,
-     "wall-time budget of a job from acceptance (default 120)"},
+     "wall-time budget of a job from its first case (default 120)"},
     {"drain-timeout-s", OPT_DOUBLE, OFF(drain_timeout_s), 0, 0, 3600,
      "on SIGTERM, time given to accepted jobs (default 8)"},
     {"connection-timeout-s", OPT_UINT, OFF(conn_timeout_s), 0, 1, 3600,
@@ -57,7 +57,8 @@ static const opt_def opts[] = {
     {"token", STR(token), 0, 0, "require Authorization: Bearer <token> (default: none)"},
     {"cors-origin", OPT_ORIGINS, 0, 0, 0, 0,
      "allowed CORS origin; repeatable or comma list; * for any (default: none)"},
-    {"static-dir", STR(static_dir), 0, 0, "directory served at / and /static/ (default: none)"},
+    {"static-dir", STR(static_dir), 0, 0,
+     "dashboard files served at / and other non-API paths (default: none)"},
 };
 #define N_OPTS (sizeof opts / sizeof opts[0])
 

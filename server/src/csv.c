@@ -232,8 +232,9 @@ static void group_columns(const json_t *g, int kind, cols *c)
         return;
     }
     const json_t *el;
-    json_array_foreach(g, i, el) json_object_foreach((json_t *)el, key, v) if (
-        !json_is_array(v) && !json_is_object(v)) col_index(c, key);
+    json_array_foreach(g, i, el)
+        json_object_foreach((json_t *)el, key, v) if (!json_is_array(v) && !json_is_object(v))
+            col_index(c, key);
 }
 
 static size_t group_rows(const json_t *g, int kind, const cols *c)

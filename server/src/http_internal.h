@@ -57,9 +57,8 @@ enum MHD_Result rid_respond(rid_req *r, unsigned status, const char *ctype, char
                             size_t len, enum MHD_ResponseMemoryMode mode, ...);
 enum MHD_Result rid_respond_json(rid_req *r, unsigned status, json_t *v /* stolen */, ...);
 /* application/problem+json; header pairs may follow (NULL-terminated). */
-enum MHD_Result rid_problem(rid_req *r, unsigned status, const char *title,
-                            const char *pointer, const char *fmt, ...)
-    __attribute__((format(printf, 5, 6)));
+enum MHD_Result rid_problem(rid_req *r, unsigned status, const char *title, const char *pointer,
+                            const char *fmt, ...) __attribute__((format(printf, 5, 6)));
 enum MHD_Result rid_problem_pb(rid_req *r, const ri_api_problem *pb);
 enum MHD_Result rid_respond_503(rid_req *r, int draining);
 
@@ -69,8 +68,8 @@ void rid_allow_string(unsigned methods, char *out, size_t n);
 
 /* routes.c ---------------------------------------------------------------------------- */
 
-enum MHD_Result rid_route_dispatch(rid_req *r);    /* final call */
-enum MHD_Result rid_route_resumed(rid_req *r);     /* after a wait ended */
+enum MHD_Result rid_route_dispatch(rid_req *r); /* final call */
+enum MHD_Result rid_route_resumed(rid_req *r);  /* after a wait ended */
 /* Early check on the first call of a request with a body: returns a status to refuse it
  * with now (413, 415, 503, 401, 405, 404) or 0 to go on. */
 enum MHD_Result rid_route_precheck(rid_req *r, int *refused);

@@ -36,16 +36,16 @@ struct rid_job {
     json_t *cases;  /* array of case objects (null until computed); owned until finalised */
     size_t total, next_case, finished, done_ok;
     rid_job_state state;
-    atomic_int cancel;    /* DELETE or shutdown */
-    int cancel_shutdown;  /* the cancel came from the drain */
-    atomic_int halt;      /* a case failed: problem holds the first failure */
+    atomic_int cancel;   /* DELETE or shutdown */
+    int cancel_shutdown; /* the cancel came from the drain */
+    atomic_int halt;     /* a case failed: problem holds the first failure */
     int deadline_hit;
     ri_api_problem problem;
     double t_accept, t_start, deadline, t_final;
     rid_blob *result; /* when DONE */
     int listed, in_queue;
-    rid_job *qnext;        /* queue */
-    rid_job *hnext;        /* hash chain */
+    rid_job *qnext;         /* queue */
+    rid_job *hnext;         /* hash chain */
     rid_job *fprev, *fnext; /* finished list */
 };
 
@@ -78,7 +78,10 @@ const char *rid_job_state_name(rid_job_state s)
     return (unsigned)s < 5 ? state_names[s] : "unknown";
 }
 
-int rid_job_state_final(rid_job_state s) { return s >= RID_JOB_DONE; }
+int rid_job_state_final(rid_job_state s)
+{
+    return s >= RID_JOB_DONE;
+}
 
 double rid_now(void)
 {
@@ -151,7 +154,10 @@ static rid_job *job_ref(rid_job *j)
     return j;
 }
 
-const char *rid_job_id(const rid_job *j) { return j->id; }
+const char *rid_job_id(const rid_job *j)
+{
+    return j->id;
+}
 
 static int make_id(char id[33])
 {
@@ -198,7 +204,10 @@ static void table_remove(rid_jobs *e, rid_job *j)
     }
 }
 
-static size_t job_bytes(const rid_job *j) { return j->result ? j->result->len : 0; }
+static size_t job_bytes(const rid_job *j)
+{
+    return j->result ? j->result->len : 0;
+}
 
 /* Removes the oldest finished job; returns it (the table's reference passes to the
  * caller, who drops it after unlocking) or NULL if none. */
@@ -452,7 +461,8 @@ static void record_failure(rid_jobs *e, rid_job *j, int stopped, const ri_api_pr
     atomic_store(&j->halt, 1);
     if (stopped) {
         char d[200];
-        snprintf(d, sizeof d, "the job exceeded its wall-time budget of %g s (--job-deadline-s)",
+        snprintf(d, sizeof d,
+                 "the job exceeded its wall-time budget of %g s (--job-deadline-s)",
                  e->cfg.job_deadline_s);
         problem_set(&j->problem, 422, "Deadline exceeded", d);
     } else {
@@ -777,9 +787,15 @@ rid_job_state rid_jobs_cancel(rid_jobs *e, rid_job *j)
     return st;
 }
 
-int rid_jobs_draining(rid_jobs *e) { return atomic_load(&e->draining); }
+int rid_jobs_draining(rid_jobs *e)
+{
+    return atomic_load(&e->draining);
+}
 
-void rid_jobs_set_draining(rid_jobs *e) { atomic_store(&e->draining, 1); }
+void rid_jobs_set_draining(rid_jobs *e)
+{
+    atomic_store(&e->draining, 1);
+}
 
 /* Waits (mu held) until no job is active or the monotonic deadline passes. */
 static void wait_idle(rid_jobs *e, double deadline, int cuttable)

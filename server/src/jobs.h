@@ -68,9 +68,9 @@ const char *rid_job_id(const rid_job *j); /* 32 hex digits, valid while referenc
 
 typedef struct rid_job_view {
     rid_job_state state;
-    size_t done, total;   /* cases computed / cases in the request */
-    int cancel_requested; /* DELETE seen while running */
-    rid_blob *result;     /* new reference when DONE, else NULL */
+    size_t done, total;     /* cases computed / cases in the request */
+    int cancel_requested;   /* DELETE seen while running */
+    rid_blob *result;       /* new reference when DONE, else NULL */
     ri_api_problem problem; /* when FAILED or CANCELLED */
 } rid_job_view;
 

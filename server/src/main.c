@@ -101,7 +101,8 @@ int main(int argc, char **argv)
     int sig = 0;
     while (sigwait(&set, &sig) != 0) {
     }
-    fprintf(stderr, "railimpactd: signal %d, draining (up to %g s)\n", sig, cfg.drain_timeout_s);
+    fprintf(stderr, "railimpactd: signal %d, draining (up to %g s)\n", sig,
+            cfg.drain_timeout_s);
     drain(jobs, cfg.drain_timeout_s, &set);
     rid_jobs_release_waiters(jobs);
     rid_http_stop(&http, 2.0);

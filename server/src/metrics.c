@@ -6,8 +6,8 @@
 
 #include <stdatomic.h>
 
-static const unsigned status_slots[] = {200, 202, 204, 400, 401, 403, 404, 405, 406,
-                                        409, 413, 415, 422, 431, 500, 503};
+static const unsigned status_slots[] = {200, 202, 204, 400, 401, 403, 404, 405,
+                                        406, 409, 413, 415, 422, 431, 500, 503};
 #define N_SLOTS (sizeof status_slots / sizeof status_slots[0])
 
 static const double buckets[] = {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25,
@@ -15,15 +15,18 @@ static const double buckets[] = {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0
 #define N_BUCKETS (sizeof buckets / sizeof buckets[0])
 
 static const char *const route_names[RID_ROUTE_COUNT] = {
-    "/v1/predictions", "/v1/predictions/{id}", "/v1/predict", "/v1/presets", "/openapi.json",
-    "/healthz",        "/readyz",              "/metrics",    "static",      "other"};
+    "/v1/predictions", "/v1/predictions/{id}",
+    "/v1/predict",     "/v1/presets",
+    "/openapi.json",   "/healthz",
+    "/readyz",         "/metrics",
+    "static",          "other"};
 static const char *const outcome_names[RID_OUT_COUNT] = {"done", "failed", "cancelled"};
 static const char *const reject_names[RID_REJ_COUNT] = {"queue_full", "draining"};
 
 static struct {
     atomic_ulong requests[RID_ROUTE_COUNT][N_SLOTS + 1]; /* last: other codes */
     atomic_ulong jobs[RID_OUT_COUNT];
-    atomic_ulong hist[N_BUCKETS];    /* non-cumulative; cumulated when rendered */
+    atomic_ulong hist[N_BUCKETS]; /* non-cumulative; cumulated when rendered */
     atomic_ulong hist_count, hist_sum_us;
     atomic_ulong cases;
     atomic_ulong rejects[RID_REJ_COUNT];
@@ -59,7 +62,10 @@ void rid_metrics_job(rid_job_outcome o, double seconds)
     atomic_fetch_add(&M.hist_sum_us, (unsigned long)(seconds > 0 ? seconds * 1e6 : 0));
 }
 
-void rid_metrics_cases(unsigned long n) { atomic_fetch_add(&M.cases, n); }
+void rid_metrics_cases(unsigned long n)
+{
+    atomic_fetch_add(&M.cases, n);
+}
 
 void rid_metrics_reject(rid_reject why)
 {
@@ -84,7 +90,8 @@ static void render_requests(rid_strbuf *b)
                 sb_printf(b, "railimpactd_http_requests_total{route=\"%s\",code=\"%u\"} %lu\n",
                           route_names[r], status_slots[s], v);
             else
-                sb_printf(b, "railimpactd_http_requests_total{route=\"%s\",code=\"other\"} %lu\n",
+                sb_printf(b,
+                          "railimpactd_http_requests_total{route=\"%s\",code=\"other\"} %lu\n",
                           route_names[r], v);
         }
 }
@@ -104,7 +111,8 @@ static void render_jobs(rid_strbuf *b)
     unsigned long cum = 0;
     for (size_t i = 0; i < N_BUCKETS; i++) {
         cum += atomic_load(&M.hist[i]);
-        sb_printf(b, "railimpactd_job_duration_seconds_bucket{le=\"%g\"} %lu\n", buckets[i], cum);
+        sb_printf(b, "railimpactd_job_duration_seconds_bucket{le=\"%g\"} %lu\n", buckets[i],
+                  cum);
     }
     unsigned long count = atomic_load(&M.hist_count);
     sb_printf(b, "railimpactd_job_duration_seconds_bucket{le=\"+Inf\"} %lu\n", count);
@@ -134,7 +142,7 @@ void rid_metrics_render(rid_strbuf *b, const rid_gauges *g)
     gauge(b, "railimpactd_workers_busy", "Workers computing a case now.", g->workers_busy);
     gauge(b, "railimpactd_jobs_retained", "Jobs held in memory (any state).", g->jobs_retained);
     gauge(b, "railimpactd_retained_result_bytes", "Bytes of results held.", g->retained_bytes);
-    gauge(b, "railimpactd_waiting_requests", "Requests waiting for a job (wait_s, /v1/predict).",
-          g->waiters);
+    gauge(b, "railimpactd_waiting_requests",
+          "Requests waiting for a job (wait_s, /v1/predict).", g->waiters);
     gauge(b, "railimpactd_draining", "1 after SIGTERM.", (size_t)(g->draining != 0));
 }

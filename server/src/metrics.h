@@ -35,7 +35,7 @@ typedef enum rid_reject { RID_REJ_QUEUE_FULL = 0, RID_REJ_DRAINING, RID_REJ_COUN
 
 void rid_metrics_request(rid_route r, unsigned status);
 void rid_metrics_job(rid_job_outcome o, double seconds); /* acceptance → final state */
-void rid_metrics_cases(unsigned long n);                /* cases computed successfully */
+void rid_metrics_cases(unsigned long n);                 /* cases computed successfully */
 void rid_metrics_reject(rid_reject why);
 
 /* Live values sampled by the caller at render time. */

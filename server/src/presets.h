@@ -4,8 +4,7 @@
 
 #include <jansson.h>
 
-/* New reference, or NULL on allocation failure. Uses ri_api_presets() when the API layer
- * provides it (RID_HAVE_API_PRESETS), else builds the document from the core headers. */
+/* New reference to the API layer's presets document, or NULL on allocation failure. */
 json_t *rid_presets_json(void);
 
 #endif

@@ -94,8 +94,8 @@ static enum MHD_Result problem_send(rid_req *r, const ri_api_problem *pb, const 
         return rid_respond(r, 500, "application/problem+json", (char *)plain_500,
                            strlen(plain_500), MHD_RESPMEM_PERSISTENT, NULL);
     unsigned status = pb->status >= 400 && pb->status <= 599 ? (unsigned)pb->status : 500;
-    return rid_respond(r, status, "application/problem+json", s, len, MHD_RESPMEM_MUST_FREE,
-                       h1, v1, h2, v2, NULL);
+    return rid_respond(r, status, "application/problem+json", s, len, MHD_RESPMEM_MUST_FREE, h1,
+                       v1, h2, v2, NULL);
 }
 
 static void fill_problem(ri_api_problem *pb, unsigned status, const char *title,
@@ -108,8 +108,8 @@ static void fill_problem(ri_api_problem *pb, unsigned status, const char *title,
     vsnprintf(pb->detail, sizeof pb->detail, fmt, ap);
 }
 
-enum MHD_Result rid_problem(rid_req *r, unsigned status, const char *title,
-                            const char *pointer, const char *fmt, ...)
+enum MHD_Result rid_problem(rid_req *r, unsigned status, const char *title, const char *pointer,
+                            const char *fmt, ...)
 {
     ri_api_problem pb;
     va_list ap;

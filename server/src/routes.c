@@ -115,8 +115,8 @@ static enum MHD_Result h_options(rid_req *r)
     const char *origin = header(r, "Origin");
     const char *req_method = header(r, "Access-Control-Request-Method");
     if (origin && req_method && !r->origin[0])
-        return rid_problem(r, 403, "Forbidden", "", "origin %.200s is not allowed (--cors-origin)",
-                           origin);
+        return rid_problem(r, 403, "Forbidden", "",
+                           "origin %.200s is not allowed (--cors-origin)", origin);
     if (!r->origin[0] || !req_method)
         return rid_respond(r, 204, NULL, (char *)"", 0, MHD_RESPMEM_PERSISTENT,
                            MHD_HTTP_HEADER_ALLOW, allow, NULL);
@@ -145,8 +145,8 @@ static int generic_checks(rid_req *r, enum MHD_Result *ret, int with_body)
         return 1;
     }
     if (!(rt->methods & r->method)) {
-        *ret = rid_problem(r, 405, "Method Not Allowed", "", "%.200s does not accept this method",
-                           rt->path);
+        *ret = rid_problem(r, 405, "Method Not Allowed", "",
+                           "%.200s does not accept this method", rt->path);
         return 1;
     }
     if (r->method != RID_M_POST)
@@ -223,8 +223,9 @@ static enum MHD_Result send_csv(rid_req *r, const rid_blob *result)
     json_t *doc = json_loadb(result->data, result->len, 0, &jerr);
     char tables[512];
     size_t len = 0;
-    char *csv = doc ? rid_csv_render(doc, table ? table : "scalars", &len, tables, sizeof tables)
-                    : NULL;
+    char *csv =
+        doc ? rid_csv_render(doc, table ? table : "scalars", &len, tables, sizeof tables)
+            : NULL;
     json_decref(doc);
     if (!csv)
         return rid_problem(r, 404, "Not Found", "/table",
@@ -286,7 +287,10 @@ static enum MHD_Result send_sync(rid_req *r)
     return ret;
 }
 
-static void wake(void *ctx) { MHD_resume_connection(ctx); }
+static void wake(void *ctx)
+{
+    MHD_resume_connection(ctx);
+}
 
 /* Suspends the connection and waits for r->job; 1 if the wait was registered (answer on
  * resume), 0 if the job is already final (answer now). */

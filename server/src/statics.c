@@ -13,17 +13,25 @@
 
 #include "statics.h"
 
-int rid_statics_enabled(const rid_http *h) { return h->static_root[0] != '\0'; }
+int rid_statics_enabled(const rid_http *h)
+{
+    return h->static_root[0] != '\0';
+}
 
 static const char *mime_of(const char *path)
 {
     static const struct {
         const char *ext, *type;
-    } t[] = {{".html", "text/html; charset=utf-8"}, {".js", "text/javascript; charset=utf-8"},
-             {".mjs", "text/javascript; charset=utf-8"}, {".css", "text/css; charset=utf-8"},
-             {".json", "application/json"},            {".svg", "image/svg+xml"},
-             {".png", "image/png"},                    {".ico", "image/x-icon"},
-             {".txt", "text/plain; charset=utf-8"},    {".map", "application/json"},
+    } t[] = {{".html", "text/html; charset=utf-8"},
+             {".js", "text/javascript; charset=utf-8"},
+             {".mjs", "text/javascript; charset=utf-8"},
+             {".css", "text/css; charset=utf-8"},
+             {".json", "application/json"},
+             {".svg", "image/svg+xml"},
+             {".png", "image/png"},
+             {".ico", "image/x-icon"},
+             {".txt", "text/plain; charset=utf-8"},
+             {".map", "application/json"},
              {".woff2", "font/woff2"}};
     const char *dot = strrchr(path, '.');
     for (size_t i = 0; dot && i < sizeof t / sizeof t[0]; i++)

@@ -34,7 +34,10 @@ void sb_append(rid_strbuf *b, const char *s, size_t n)
     b->data[b->len] = '\0';
 }
 
-void sb_puts(rid_strbuf *b, const char *s) { sb_append(b, s, strlen(s)); }
+void sb_puts(rid_strbuf *b, const char *s)
+{
+    sb_append(b, s, strlen(s));
+}
 
 void sb_printf(rid_strbuf *b, const char *fmt, ...)
 {

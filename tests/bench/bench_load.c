@@ -17,8 +17,8 @@
 #include <string.h>
 #include <time.h>
 
-#define JOINT                                                                               \
-    "\"joint\":{\"type\":\"dipped\",\"gap_mm\":7,\"height_difference_mm\":1,"               \
+#define JOINT                                                                                  \
+    "\"joint\":{\"type\":\"dipped\",\"gap_mm\":7,\"height_difference_mm\":1,"                  \
     "\"dip_depth_mm\":10,\"dip_length_m\":0.5}"
 
 typedef struct scenario {
@@ -194,7 +194,8 @@ static void run(const opts *o, const scenario *sc)
         curl_easy_setopt(s->e, CURLOPT_PRIVATE, s);
     }
     long rss0 = o->pid ? rss_kb(o->pid) : -1;
-    double t_start = now_s(), t_end = t_start + o->duration, next = t_start, next_rss = t_start + 10;
+    double t_start = now_s(), t_end = t_start + o->duration, next = t_start,
+           next_rss = t_start + 10;
     size_t in_flight = 0, late = 0;
     for (;;) {
         double t = now_s();
@@ -233,7 +234,8 @@ static void run(const opts *o, const scenario *sc)
         }
         curl_multi_poll(m, NULL, 0, 1, NULL);
         if (o->pid && now_s() > next_rss) {
-            printf("  %-13s t=%4.0f s  rss=%ld kB\n", sc->name, now_s() - t_start, rss_kb(o->pid));
+            printf("  %-13s t=%4.0f s  rss=%ld kB\n", sc->name, now_s() - t_start,
+                   rss_kb(o->pid));
             next_rss += 10;
         }
     }

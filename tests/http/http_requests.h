@@ -2,21 +2,21 @@
 #ifndef RI_HTTP_REQUESTS_H
 #define RI_HTTP_REQUESTS_H
 
-#define HT_JOINT                                                                            \
-    "\"joint\":{\"type\":\"dipped\",\"gap_mm\":7,\"height_difference_mm\":1,"               \
+#define HT_JOINT                                                                               \
+    "\"joint\":{\"type\":\"dipped\",\"gap_mm\":7,\"height_difference_mm\":1,"                  \
     "\"dip_depth_mm\":10,\"dip_length_m\":0.5}"
 
 /* Fig. 7 at 80 km/h, no history. */
 #define HT_FIG7 "{" HT_JOINT ",\"vehicle\":{\"speed_kmh\":80},\"output\":{\"history\":false}}"
 
 /* Three speeds with history. */
-#define HT_SWEEP3                                                                           \
+#define HT_SWEEP3                                                                              \
     "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[60,120,160]},\"output\":{\"history\":true}}"
 
 /* 19 speeds x 10 loads = 190 cases: long enough to be caught queued or running. */
-#define HT_BIG                                                                              \
-    "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[40,50,60,70,80,90,100,110,120,130,140,150," \
-    "160,170,180,190,200,210,220]},\"sweep\":{\"static_load_kn\":[50,60,70,80,90,100,110,"  \
+#define HT_BIG                                                                                 \
+    "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[40,50,60,70,80,90,100,110,120,130,140,150,"    \
+    "160,170,180,190,200,210,220]},\"sweep\":{\"static_load_kn\":[50,60,70,80,90,100,110,"     \
     "120,130,140]},\"output\":{\"history\":false}}"
 
 #endif

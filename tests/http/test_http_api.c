@@ -108,7 +108,8 @@ static void t_presets(void **state)
                          "wu-thompson-2003");
     assert_true(found);
     assert_true(json_array_size(json_object_get(j, "wheels")) >= 1);
-    assert_true(json_array_size(json_object_get(json_object_get(j, "cnossos"), "track_types")) >= 1);
+    assert_true(
+        json_array_size(json_object_get(json_object_get(j, "radiation"), "track_types")) >= 1);
     json_decref(j);
 }
 
@@ -149,18 +150,17 @@ static void t_openapi_contract(void **state)
         if (!strchr(path, '{') && json_object_get(item, "get")) {
             ht_resp r; /* every documented GET path without parameters exists */
             assert_int_equal(ht_request(&D, "GET", path, NULL, NULL, 0, 0, &r), 0);
-            assert_true(json_object_get(json_object_get(json_object_get(item, "get"),
-                                                        "responses"),
-                                        "200") != NULL);
+            assert_true(
+                json_object_get(json_object_get(json_object_get(item, "get"), "responses"),
+                                "200") != NULL);
             assert_int_not_equal(r.status, 404);
             ht_resp_free(&r);
         }
         json_object_foreach(item, method, op)
         {
             json_t *exs = json_object_get(
-                json_object_get(
-                    json_object_get(json_object_get(op, "requestBody"), "content"),
-                    "application/json"),
+                json_object_get(json_object_get(json_object_get(op, "requestBody"), "content"),
+                                "application/json"),
                 "examples");
             json_t *responses = json_object_get(op, "responses");
             json_object_foreach(exs, name, ex)
@@ -361,14 +361,13 @@ static void t_errors(void **state)
     ht_resp_free(&r);
 
     const char *text[] = {"Content-Type: text/plain", NULL};
-    assert_int_equal(ht_request(&D, "POST", "/v1/predictions", text, HT_FIG7, strlen(HT_FIG7), 0,
-                                &r),
-                     0);
+    assert_int_equal(
+        ht_request(&D, "POST", "/v1/predictions", text, HT_FIG7, strlen(HT_FIG7), 0, &r), 0);
     assert_problem(&r, 415, NULL);
     ht_resp_free(&r);
-    assert_int_equal(ht_request(&D, "POST", "/v1/predictions", NULL, HT_FIG7, strlen(HT_FIG7), 0,
-                                &r),
-                     0); /* curl's default form type */
+    assert_int_equal(
+        ht_request(&D, "POST", "/v1/predictions", NULL, HT_FIG7, strlen(HT_FIG7), 0, &r),
+        0); /* curl's default form type */
     assert_problem(&r, 415, NULL);
     ht_resp_free(&r);
 
@@ -442,14 +441,15 @@ static void t_metrics(void **state)
     assert_int_equal(r.status, 200);
     assert_int_equal(ht_header(&r, "Content-Type", ct, sizeof ct), 0);
     assert_int_equal(strncmp(ct, "text/plain; version=0.0.4", 25), 0);
-    const char *want[] = {"railimpactd_http_requests_total{route=\"/healthz\",code=\"200\"} ",
-                          "railimpactd_http_requests_total{route=\"/v1/predictions\",code=\"202\"} ",
-                          "railimpactd_job_duration_seconds_bucket{le=\"+Inf\"} ",
-                          "railimpactd_job_duration_seconds_count ",
-                          "railimpactd_queue_depth ",
-                          "railimpactd_workers_busy ",
-                          "railimpactd_cases_computed_total ",
-                          "# TYPE railimpactd_job_duration_seconds histogram\n"};
+    const char *want[] = {
+        "railimpactd_http_requests_total{route=\"/healthz\",code=\"200\"} ",
+        "railimpactd_http_requests_total{route=\"/v1/predictions\",code=\"202\"} ",
+        "railimpactd_job_duration_seconds_bucket{le=\"+Inf\"} ",
+        "railimpactd_job_duration_seconds_count ",
+        "railimpactd_queue_depth ",
+        "railimpactd_workers_busy ",
+        "railimpactd_cases_computed_total ",
+        "# TYPE railimpactd_job_duration_seconds histogram\n"};
     for (size_t i = 0; i < sizeof want / sizeof want[0]; i++)
         if (!strstr(r.body, want[i]))
             fail_msg("metrics lack %s", want[i]);
@@ -479,11 +479,16 @@ int main(void)
 {
     curl_global_init(CURL_GLOBAL_DEFAULT);
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(t_health),        cmocka_unit_test(t_presets),
-        cmocka_unit_test(t_presets_usable), cmocka_unit_test(t_openapi_contract),
-        cmocka_unit_test(t_async_flow),    cmocka_unit_test(t_sync_and_cli),
-        cmocka_unit_test(t_sync_limit),    cmocka_unit_test(t_errors),
-        cmocka_unit_test(t_too_large),     cmocka_unit_test(t_metrics),
+        cmocka_unit_test(t_health),
+        cmocka_unit_test(t_presets),
+        cmocka_unit_test(t_presets_usable),
+        cmocka_unit_test(t_openapi_contract),
+        cmocka_unit_test(t_async_flow),
+        cmocka_unit_test(t_sync_and_cli),
+        cmocka_unit_test(t_sync_limit),
+        cmocka_unit_test(t_errors),
+        cmocka_unit_test(t_too_large),
+        cmocka_unit_test(t_metrics),
         cmocka_unit_test(t_index_and_options),
     };
     int rc = cmocka_run_group_tests(tests, setup, teardown);

@@ -24,7 +24,8 @@
 static char *body_for_speed(int i)
 {
     char *b = malloc(512);
-    snprintf(b, 512, "{" HT_JOINT ",\"vehicle\":{\"speed_kmh\":%d},\"output\":{\"history\":false}}",
+    snprintf(b, 512,
+             "{" HT_JOINT ",\"vehicle\":{\"speed_kmh\":%d},\"output\":{\"history\":false}}",
              40 + 5 * i);
     return b;
 }
@@ -312,8 +313,10 @@ int main(void)
 {
     curl_global_init(CURL_GLOBAL_DEFAULT);
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(t_concurrent_clients), cmocka_unit_test(t_queue_full),
-        cmocka_unit_test(t_cancel),             cmocka_unit_test(t_drain),
+        cmocka_unit_test(t_concurrent_clients),
+        cmocka_unit_test(t_queue_full),
+        cmocka_unit_test(t_cancel),
+        cmocka_unit_test(t_drain),
         cmocka_unit_test(t_drain_timeout),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);

@@ -25,8 +25,13 @@ static ht_daemon D;
 static int setup(void **state)
 {
     (void)state;
-    const char *args[] = {"--token",       TOKEN, "--cors-origin", ORIGIN ",http://other.example",
-                          "--static-dir", RI_TEST_DATA_DIR "/http/static", NULL};
+    const char *args[] = {"--token",
+                          TOKEN,
+                          "--cors-origin",
+                          ORIGIN ",http://other.example",
+                          "--static-dir",
+                          RI_TEST_DATA_DIR "/http/static",
+                          NULL};
     return ht_start(&D, args);
 }
 
@@ -66,9 +71,8 @@ static void t_token(void **state)
     assert_int_equal(status_of("GET", "/healthz", none, NULL), 200);
     assert_int_equal(status_of("POST", "/v1/predict", none, HT_FIG7), 401);
     assert_int_equal(status_of("POST", "/v1/predictions", bad, HT_FIG7), 401);
-    assert_int_equal(status_of("GET", "/v1/predictions/0123456789abcdef0123456789abcdef", none,
-                               NULL),
-                     401);
+    assert_int_equal(
+        status_of("GET", "/v1/predictions/0123456789abcdef0123456789abcdef", none, NULL), 401);
     assert_int_equal(status_of("POST", "/v1/predict", good, HT_FIG7), 200);
     /* unknown paths do not reveal themselves without the token */
     assert_int_equal(status_of("GET", "/v1/nothing", none, NULL), 401);
