@@ -27,13 +27,19 @@
 #include "joint_surface.h"
 #include "railimpact/joint.h"
 
-#define RI_DS 1.0e-3      /* surface sample spacing, m */
-#define RI_H_NEAR 4.0e-3  /* node spacing near the gap, m */
-#define RI_H_FAR 25.0e-3  /* node spacing elsewhere, m */
-#define RI_TOL_SAME 1e-10 /* two refined contacts closer than this are one branch, m */
-#define RI_TOL_F 1e-15    /* value margin for "strictly lower", m */
-#define RI_TOL_FAR 1e-12  /* departure from the far field that defines the extent, m */
-#define RI_MAX_POP 16     /* backtracking depth over misjudged nodes */
+#define RI_DS 1.0e-3        /* surface sample spacing, m */
+#define RI_H_NEAR 4.0e-3    /* node spacing near the gap, m */
+#define RI_H_FAR 25.0e-3    /* node spacing elsewhere, m */
+#define RI_TOL_SAME 1e-10   /* two refined contacts closer than this are one branch, m */
+#define RI_TOL_F 1e-15      /* value margin for "strictly lower", m */
+#define RI_TOL_FAR 1e-12    /* departure from the far field that defines the extent, m */
+#define RI_MAX_POP 16       /* backtracking depth over misjudged nodes */
+#define RI_TOL_VERIFY 1e-10 /* accepted Hermite error at an interval's midpoint, m */
+#define RI_KINK_DZ 1e-6     /* an interval this short that still fails holds a kink, m */
+#define RI_LOCAL_DS 1e-4    /* Newton bracket half-width for branch continuation, m */
+#define RI_SUB 4            /* minimum samples per profile knot interval */
+#define RI_DS_MIN 1e-4      /* ... unless that makes them closer than this, m */
+#define RI_IMAGE_DS 1e-3    /* profile knots closer than this get no node of their own, m */
 
 struct ri_trajectory {
     ri_surface S;
@@ -43,8 +49,8 @@ struct ri_trajectory {
     size_t ns;      /* surface samples, sorted by s; side of each */
     double *ss, *sy;
     unsigned char *sside;
-    size_t nn; /* nodes (kinks appear twice) */
-    double *nz, *nx, *nd;
+    size_t nn;                  /* nodes (kinks appear twice) */
+    double *nz, *nx, *nd, *ncs; /* z, x_o, dx_o/dz, contact s* */
     size_t nk;
     double *kz;
     double z_begin, z_end, x_end;
@@ -169,12 +175,26 @@ static contact make_contact(const ri_trajectory *T, double z, double s, size_t j
 static contact refine(const ri_trajectory *T, double z, size_t j)
 {
     const double lim = T->r * (1.0 - 1e-12);
-    double a = j > 0 && same_side(T, j, j - 1) ? T->ss[j - 1] : T->ss[j];
-    double b = j + 1 < T->ns && same_side(T, j, j + 1) ? T->ss[j + 1] : T->ss[j];
-    a = fmax(a, z - lim);
-    b = fmin(b, z + lim);
-    const double s = a < b ? newton_min(T, T->sside[j], z, a, b, T->ss[j]) : T->ss[j];
-    return make_contact(T, z, s, j);
+    const int side = T->sside[j];
+    contact best = make_contact(T, z, T->ss[j], j);
+    /* candidates: the sample itself (a corner or a slope break can be the minimum) and an
+     * interior minimum of each neighbouring sample interval */
+    for (int dir = -1; dir <= 1; dir += 2) {
+        const size_t k = dir < 0 ? j - 1 : j + 1;
+        if ((dir < 0 && j == 0) || k >= T->ns || !same_side(T, j, k)) {
+            continue;
+        }
+        const double a = fmax(fmin(T->ss[j], T->ss[k]), z - lim);
+        const double b = fmin(fmax(T->ss[j], T->ss[k]), z + lim);
+        if (!(a < b)) {
+            continue;
+        }
+        const contact c = make_contact(T, z, newton_min(T, side, z, a, b, 0.5 * (a + b)), j);
+        if (c.f < best.f) {
+            best = c;
+        }
+    }
+    return best;
 }
 
 static contact follow(const ri_trajectory *T, double z, const contact *c)
@@ -194,6 +214,21 @@ static size_t lower_bound(const double *v, size_t n, double x)
     while (lo < hi) {
         const size_t mid = lo + (hi - lo) / 2;
         if (v[mid] < x) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
+/* first sample with s > x */
+static size_t upper_bound(const double *v, size_t n, double x)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (v[mid] <= x) {
             lo = mid + 1;
         } else {
             hi = mid;
@@ -223,32 +258,51 @@ static size_t argmin_range(const ri_trajectory *T, double z, size_t c0, size_t c
     return best;
 }
 
-static int discrete_local_min(const ri_trajectory *T, double z, size_t c, double gc)
+/* The minimum of g(z, .) on the sample interval [s_k, s_k+1] (one side) if interior. */
+static int interval_min(const ri_trajectory *T, double z, size_t k, contact *c)
 {
-    return !(c > 0 && same_side(T, c, c - 1) && sample_g(T, z, c - 1) < gc) &&
-           !(c + 1 < T->ns && same_side(T, c, c + 1) && sample_g(T, z, c + 1) < gc);
+    const double lim = T->r * (1.0 - 1e-12);
+    const double a = fmax(T->ss[k], z - lim), b = fmin(T->ss[k + 1], z + lim);
+    if (!(a < b)) {
+        return 0;
+    }
+    *c = make_contact(T, z, newton_min(T, T->sside[k], z, a, b, 0.5 * (a + b)), k);
+    return 1;
 }
 
-/* Global minimum at z: every discrete basin whose sampled value is within the sampling
- * error (T->emargin) of the best one is refined, so near-ties at kinks are decided on the
- * continuous surface. */
-static contact global_min(const ri_trajectory *T, double z)
+/* Global minimum at z: every sample interval whose end values are within the sampling
+ * error (T->emargin) of the best sample is minimised, so near-ties at kinks and narrow
+ * basins of bumpy profiles are decided on the continuous surface. */
+static contact global_min_in(const ri_trajectory *T, double z, double s_lo, double s_hi)
 {
-    const size_t lo = lower_bound(T->ss, T->ns, z - T->U);
-    const size_t hi = lower_bound(T->ss, T->ns, z + T->U);
-    const size_t jb = argmin_range(T, z, 0, T->ns - 1);
+    size_t lo = lower_bound(T->ss, T->ns, fmax(z - T->U, s_lo));
+    size_t hi = upper_bound(T->ss, T->ns, fmin(z + T->U, s_hi));
+    lo = lo > 0 ? lo - 1 : lo; /* one sample beyond each end */
+    hi = hi < T->ns ? hi + 1 : hi;
+    if (lo + 1 >= hi) {
+        lo = lower_bound(T->ss, T->ns, z - T->U);
+        hi = lower_bound(T->ss, T->ns, z + T->U);
+    }
+    const size_t jb = argmin_range(T, z, lo, hi - 1);
     contact best = refine(T, z, jb);
-    const double gb = sample_g(T, z, jb);
-    for (size_t c = lo; c < hi; c++) {
-        const double gc = sample_g(T, z, c);
-        if (c != jb && gc <= gb + T->emargin && discrete_local_min(T, z, c, gc)) {
-            const contact k = refine(T, z, c);
-            if (k.f < best.f) {
-                best = k;
-            }
+    const double gb = sample_g(T, z, jb) + T->emargin;
+    double g0 = lo < hi ? sample_g(T, z, lo) : INFINITY;
+    for (size_t k = lo; k + 1 < hi; k++) {
+        const double g1 = sample_g(T, z, k + 1);
+        contact c;
+        if (same_side(T, k, k + 1) && fmin(g0, g1) <= gb && interval_min(T, z, k, &c) &&
+            c.f < best.f) {
+            best = c;
         }
+        g0 = g1;
     }
     return best;
+}
+
+/* Monge: s*(z) is non-decreasing, so between two nodes it lies between their contacts. */
+static contact global_min(const ri_trajectory *T, double z)
+{
+    return global_min_in(T, z, -INFINITY, INFINITY);
 }
 
 /* Row minima of the Monge array g(z_i, s_j) by monotone divide and conquer. */
@@ -298,18 +352,38 @@ static void push(builder *B, double z, const contact *c, int kink)
     B->n++;
 }
 
-static double branch_gap(const ri_trajectory *T, double z, const contact *a, const contact *b)
+/* A branch continued to z: by the sample walk (large steps) or by Newton near the last
+ * contact point (tiny steps, where the walk could slide over a sub-sample barrier). */
+typedef contact (*branch_fn)(const ri_trajectory *T, double z, const contact *c);
+
+static contact local_branch(const ri_trajectory *T, double z, const contact *c)
 {
-    const contact ca = follow(T, z, a), cb = follow(T, z, b);
+    const double lim = T->r * (1.0 - 1e-12);
+    const int side = T->sside[c->j];
+    double a = c->s - RI_LOCAL_DS, b = c->s + RI_LOCAL_DS;
+    if (side == RI_SIDE_BEFORE) {
+        b = fmin(b, -0.5 * T->S.w);
+    } else {
+        a = fmax(a, 0.5 * T->S.w);
+    }
+    a = fmax(a, z - lim);
+    b = fmin(b, z + lim);
+    return make_contact(T, z, newton_min(T, side, z, a, b, c->s), c->j);
+}
+
+static double branch_gap(const ri_trajectory *T, branch_fn br, double z, const contact *a,
+                         const contact *b)
+{
+    const contact ca = br(T, z, a), cb = br(T, z, b);
     return ca.f - cb.f;
 }
 
 /* Where branch A (best at lo) and branch C (best at hi) cross: Illinois regula falsi. */
-static double crossing(const ri_trajectory *T, double lo, const contact *A, double hi,
-                       const contact *C)
+static double crossing(const ri_trajectory *T, branch_fn br, double lo, const contact *A,
+                       double hi, const contact *C)
 {
     double a = lo, b = hi;
-    double fa = branch_gap(T, a, A, C), fb = branch_gap(T, b, A, C);
+    double fa = branch_gap(T, br, a, A, C), fb = branch_gap(T, br, b, A, C);
     if (fa >= 0.0) {
         return a;
     }
@@ -322,7 +396,7 @@ static double crossing(const ri_trajectory *T, double lo, const contact *A, doub
         if (!(c > a && c < b)) {
             c = 0.5 * (a + b);
         }
-        const double fc = branch_gap(T, c, A, C);
+        const double fc = branch_gap(T, br, c, A, C);
         if (fc == 0.0) {
             return c;
         }
@@ -351,7 +425,7 @@ static void resolve(builder *B, double lo, const contact *A, double hi, const co
                     int depth)
 {
     const ri_trajectory *T = B->T;
-    const double zk = crossing(T, lo, A, hi, C);
+    const double zk = crossing(T, follow, lo, A, hi, C);
     const contact Ak = follow(T, zk, A), Ck = follow(T, zk, C);
     if (same(&Ak, &Ck)) { /* w = 0: the contact passes continuously from rail to rail */
         push(B, zk, &Ck, 0);
@@ -499,6 +573,39 @@ static int side_breaks(const ri_trajectory *T, int side, dvec *out)
     return S->d > 0.0 && side == RI_SIDE_AFTER ? dvec_push(out, Lend) : 0;
 }
 
+/* Samples on [a, b]: every break point, and each stretch between consecutive breaks cut
+ * into max(nmin, ceil(length / RI_DS)) equal pieces (a profile's knot intervals get at
+ * least RI_SUB pieces so that the basins of a bumpy profile show in the samples). */
+static int subdivide(dvec *out, double a, double b, const double *br, size_t nbr, int nmin)
+{
+    double prev = a;
+    const size_t first = out->n;
+    if (dvec_push(out, a)) {
+        return -1;
+    }
+    for (size_t k = 0; k <= nbr; k++) {
+        const double next = k < nbr ? br[k] : b;
+        if (next <= prev + 1e-9 || next > b) {
+            continue;
+        }
+        const double len = (k == nbr ? b : next) - prev;
+        const size_t m_ds = (size_t)ceil(len / RI_DS), m_min = (size_t)ceil(len / RI_DS_MIN);
+        const size_t m_sub = (size_t)nmin < m_min ? (size_t)nmin : m_min;
+        const size_t m = m_ds > m_sub ? m_ds : m_sub;
+        for (size_t i = 1; i <= m; i++) {
+            if (dvec_push(out, i == m ? next : prev + len * (double)i / (double)m)) {
+                return -1;
+            }
+        }
+        prev = next;
+    }
+    if (out->v[out->n - 1] < b - 1e-9 || out->n == first + 1) {
+        return dvec_push(out, b);
+    }
+    out->v[out->n - 1] = b; /* a break within 1e-9 of the end: the end itself */
+    return 0;
+}
+
 static int build_samples(ri_trajectory *T, double s_lo, double s_hi)
 {
     dvec s = {0}, br = {0};
@@ -508,7 +615,8 @@ static int build_samples(ri_trajectory *T, double s_lo, double s_hi)
         br.n = 0;
         const double a = side == RI_SIDE_BEFORE ? s_lo : 0.5 * T->S.w;
         const double b = side == RI_SIDE_BEFORE ? -0.5 * T->S.w : s_hi;
-        rc = side_breaks(T, side, &br) || grid_merge(&s, s.n, a, b, RI_DS, br.v, br.n);
+        rc = side_breaks(T, side, &br) ||
+             subdivide(&s, a, b, br.v, br.n, T->S.type == RI_JOINT_PROFILE ? RI_SUB : 1);
         if (side == RI_SIDE_BEFORE) {
             n_before = s.n;
         }
@@ -542,10 +650,13 @@ static int build_base(const ri_trajectory *T, double zlo, double zhi, dvec *z)
     for (int side = RI_SIDE_BEFORE; side <= RI_SIDE_AFTER && !rc; side++) {
         br.n = 0;
         rc = side_breaks(T, side, &br);
+        double last = -INFINITY;
         for (size_t k = 0; k < br.n && !rc; k++) {
             const double zi = tangent_image(T, side, br.v[k]);
-            if (zi > zlo && zi < zhi) {
+            const int corner = fabs(br.v[k]) == 0.5 * T->S.w;
+            if (zi > zlo && zi < zhi && (corner || br.v[k] >= last + RI_IMAGE_DS)) {
                 rc = dvec_push(&im, zi);
+                last = br.v[k];
             }
         }
     }
@@ -559,6 +670,54 @@ static int build_base(const ri_trajectory *T, double zlo, double zhi, dvec *z)
          grid_merge(z, 0, n1, zhi, RI_H_FAR, im.v, im.n);
     free(im.v);
     return rc;
+}
+
+static double hermite(const bnode *a, const bnode *b, double z)
+{
+    const double h = b->z - a->z, t = (z - a->z) / h;
+    const double m0 = h * a->c.slope, m1 = h * b->c.slope, dx = b->c.f - a->c.f;
+    const double c2 = 3.0 * dx - 2.0 * m0 - m1, c3 = m0 + m1 - 2.0 * dx;
+    return a->c.f + t * (m0 + t * (c2 + t * c3));
+}
+
+/* Accept the interval (a, b] if the Hermite cubic matches the exact envelope at its
+ * midpoint; else split it, and once it is shorter than RI_KINK_DZ locate the kink the
+ * sweep missed (a barrier between two basins finer than the samples). */
+static void verify(builder *V, const bnode *a, const bnode *b, int depth)
+{
+    const ri_trajectory *T = V->T;
+    const double mid = 0.5 * (a->z + b->z);
+    const contact M = global_min_in(T, mid, a->c.s, b->c.s);
+    if (fabs(hermite(a, b, mid) - M.f) <= RI_TOL_VERIFY || depth > 60) {
+        push(V, b->z, &b->c, b->kink);
+        return;
+    }
+    if (b->z - a->z < RI_KINK_DZ) {
+        const double zk = crossing(T, local_branch, a->z, &a->c, b->z, &b->c);
+        const contact Ak = local_branch(T, zk, &a->c), Bk = local_branch(T, zk, &b->c);
+        if (!same(&Ak, &Bk) && zk > a->z && zk < b->z) {
+            push(V, zk, &Ak, 1);
+            push(V, zk, &Bk, 1);
+        }
+        push(V, b->z, &b->c, b->kink);
+        return;
+    }
+    const bnode m = {mid, M, 0};
+    verify(V, a, &m, depth + 1);
+    verify(V, &m, b, depth + 1);
+}
+
+static void verify_all(builder *V, const builder *B)
+{
+    push(V, B->v[0].z, &B->v[0].c, B->v[0].kink);
+    for (size_t i = 1; i < B->n && !V->fail; i++) {
+        const bnode *a = &B->v[i - 1], *b = &B->v[i];
+        if (b->z == a->z) {
+            push(V, b->z, &b->c, b->kink); /* the two sides of a kink */
+        } else {
+            verify(V, a, b, 0);
+        }
+    }
 }
 
 static int sweep(ri_trajectory *T, const dvec *z)
@@ -575,12 +734,19 @@ static int sweep(ri_trajectory *T, const dvec *z)
         sweep_node(&B, z->v[i], arg[i]);
     }
     free(arg);
+    builder V = {T, NULL, 0, 0, 0};
+    if (!B.fail) {
+        verify_all(&V, &B);
+    }
+    free(B.v);
+    B = V;
     T->nn = B.n;
     T->nz = malloc(B.n * sizeof *T->nz);
     T->nx = malloc(B.n * sizeof *T->nx);
     T->nd = malloc(B.n * sizeof *T->nd);
+    T->ncs = malloc(B.n * sizeof *T->ncs);
     T->kz = malloc((B.n / 2 + 1) * sizeof *T->kz);
-    if (B.fail || !T->nz || !T->nx || !T->nd || !T->kz) {
+    if (B.fail || !T->nz || !T->nx || !T->nd || !T->ncs || !T->kz) {
         free(B.v);
         return -1;
     }
@@ -589,12 +755,14 @@ static int sweep(ri_trajectory *T, const dvec *z)
         T->nz[i] = B.v[i].z;
         T->nx[i] = B.v[i].c.f;
         T->nd[i] = B.v[i].c.slope;
+        T->ncs[i] = B.v[i].c.s;
         if (B.v[i].kink && i + 1 < B.n && B.v[i + 1].kink && B.v[i + 1].z == B.v[i].z) {
             T->kz[T->nk++] = B.v[i].z;
             i++;
             T->nz[i] = B.v[i].z;
             T->nx[i] = B.v[i].c.f;
             T->nd[i] = B.v[i].c.slope;
+            T->ncs[i] = B.v[i].c.s;
         }
     }
     free(B.v);
@@ -602,11 +770,13 @@ static int sweep(ri_trajectory *T, const dvec *z)
 }
 
 /* Bisection for the edge of the disturbed stretch between a quiet z and a disturbed one. */
-static double departure(const ri_trajectory *T, double quiet, double loud, double far)
+static double departure(const ri_trajectory *T, size_t iq, size_t il, double far)
 {
+    double quiet = T->nz[iq], loud = T->nz[il];
+    const double s_lo = fmin(T->ncs[iq], T->ncs[il]), s_hi = fmax(T->ncs[iq], T->ncs[il]);
     for (int it = 0; it < 48; it++) {
         const double mid = 0.5 * (quiet + loud);
-        if (fabs(global_min(T, mid).f - far) > RI_TOL_FAR) {
+        if (fabs(global_min_in(T, mid, s_lo, s_hi).f - far) > RI_TOL_FAR) {
             loud = mid;
         } else {
             quiet = mid;
@@ -628,9 +798,8 @@ static void find_extent(ri_trajectory *T)
         T->z_begin = T->z_end = 0.0;
         return;
     }
-    T->z_begin = i0 == 0 ? T->nz[0] : departure(T, T->nz[i0 - 1], T->nz[i0], 0.0);
-    T->z_end =
-        i1 == T->nn ? T->nz[T->nn - 1] : departure(T, T->nz[i1], T->nz[i1 - 1], T->x_end);
+    T->z_begin = i0 == 0 ? T->nz[0] : departure(T, i0 - 1, i0, 0.0);
+    T->z_end = i1 == T->nn ? T->nz[T->nn - 1] : departure(T, i1, i1 - 1, T->x_end);
 }
 
 static int copy_profile(ri_trajectory *T, const ri_joint *j)
@@ -755,6 +924,7 @@ void ri_trajectory_free(ri_trajectory **p)
     free(T->nz);
     free(T->nx);
     free(T->nd);
+    free(T->ncs);
     free(T->kz);
     free(T);
     *p = NULL;
@@ -838,5 +1008,9 @@ double ri_trajectory_contact(const ri_trajectory *T, double z)
     if (z <= T->ss[0] + T->U || z >= T->ss[T->ns - 1] - T->U) {
         return z; /* far field: the rail is level, contact right below the centre */
     }
-    return global_min(T, z).s;
+    if (z < T->nz[0] || z >= T->nz[T->nn - 1]) {
+        return global_min(T, z).s;
+    }
+    const size_t i = locate(T, z, NULL);
+    return global_min_in(T, z, T->ncs[i], T->ncs[i + 1]).s;
 }
