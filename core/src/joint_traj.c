@@ -45,8 +45,8 @@ struct ri_trajectory {
     ri_surface S;
     double *pz, *py, *pm; /* owned copies of the profile and its PCHIP slopes */
     double r, U;
-    double emargin; /* bound on the error of a sampled minimum, m */
-    size_t ns;      /* surface samples, sorted by s; side of each */
+    double *cb; /* per sample interval: how far g can dip below its end values, m */
+    size_t ns;  /* surface samples, sorted by s; side of each */
     double *ss, *sy;
     unsigned char *sside;
     size_t nn;                  /* nodes (kinks appear twice) */
@@ -285,13 +285,12 @@ static contact global_min_in(const ri_trajectory *T, double z, double s_lo, doub
     }
     const size_t jb = argmin_range(T, z, lo, hi - 1);
     contact best = refine(T, z, jb);
-    const double gb = sample_g(T, z, jb) + T->emargin;
     double g0 = lo < hi ? sample_g(T, z, lo) : INFINITY;
     for (size_t k = lo; k + 1 < hi; k++) {
         const double g1 = sample_g(T, z, k + 1);
         contact c;
-        if (same_side(T, k, k + 1) && fmin(g0, g1) <= gb && interval_min(T, z, k, &c) &&
-            c.f < best.f) {
+        if (same_side(T, k, k + 1) && fmin(g0, g1) - T->cb[k] <= best.f &&
+            interval_min(T, z, k, &c) && c.f < best.f) {
             best = c;
         }
         g0 = g1;
@@ -606,6 +605,30 @@ static int subdivide(dvec *out, double a, double b, const double *br, size_t nbr
     return 0;
 }
 
+/* cb[k] = (max d2g/ds2 on [s_k, s_k+1]) len^2 / 8: g on the interval is at least
+ * min(g_k, g_k+1) - cb[k]. y'' is linear (PCHIP) or constant (dip) between samples; the
+ * kernel's curvature r^2 / (r^2 - u^2)^(3/2) is bounded for |u| <= U. */
+static int dip_bounds(ri_trajectory *T)
+{
+    T->cb = malloc(T->ns * sizeof *T->cb);
+    if (!T->cb) {
+        return -1;
+    }
+    const double u = fmin(T->U, 0.95 * T->r), q = sqrt(T->r * T->r - u * u);
+    const double kmax = T->r * T->r / (q * q * q);
+    for (size_t k = 0; k + 1 < T->ns; k++) {
+        const double len = T->ss[k + 1] - T->ss[k], e = 1e-9 * len;
+        double y, yp, y2a = 0.0, y2b = 0.0;
+        if (same_side(T, k, k + 1)) {
+            ri_surface_eval(&T->S, T->sside[k], T->ss[k] + e, &y, &yp, &y2a);
+            ri_surface_eval(&T->S, T->sside[k], T->ss[k + 1] - e, &y, &yp, &y2b);
+        }
+        T->cb[k] = 0.125 * len * len * (fmax(fabs(y2a), fabs(y2b)) + kmax) * 1.01 + 1e-15;
+    }
+    T->cb[T->ns - 1] = 0.0;
+    return 0;
+}
+
 static int build_samples(ri_trajectory *T, double s_lo, double s_hi)
 {
     dvec s = {0}, br = {0};
@@ -639,7 +662,7 @@ static int build_samples(ri_trajectory *T, double s_lo, double s_hi)
         T->sside[j] = (unsigned char)side;
         ri_surface_eval(&T->S, side, T->ss[j], &T->sy[j], &yp, &ypp);
     }
-    return 0;
+    return dip_bounds(T);
 }
 
 /* Base z nodes on [zlo, zhi]: fine near the gap, coarse far away, plus break images. */
@@ -827,24 +850,6 @@ static int copy_profile(ri_trajectory *T, const ri_joint *j)
     return 0;
 }
 
-/* 4 x (d2g/ds2)_max ds^2 / 8: a sampled minimum exceeds the true one by at most a quarter
- * of this. */
-static double sampling_margin(const ri_trajectory *T)
-{
-    const ri_surface *S = &T->S;
-    const double u = fmin(T->U, 0.9 * T->r);
-    double ypp = S->type == RI_JOINT_DIPPED ? 2.0 * S->d / (S->L * S->L) : 0.0;
-    for (size_t k = 0; k < S->n; k++) {
-        const int side = k < S->nl ? RI_SIDE_BEFORE : RI_SIDE_AFTER;
-        double y, yp, y2a, y2b;
-        ri_surface_eval(S, side, S->z[k] - 1e-12, &y, &yp, &y2a);
-        ri_surface_eval(S, side, S->z[k] + 1e-12, &y, &yp, &y2b);
-        ypp = fmax(ypp, fmax(fabs(y2a), fabs(y2b)));
-    }
-    const double q = sqrt(T->r * T->r - u * u);
-    return 0.5 * (T->r * T->r / (q * q * q) + ypp) * RI_DS * RI_DS;
-}
-
 static int build(ri_trajectory *T, const ri_joint *j)
 {
     if (j->type == RI_JOINT_PROFILE) {
@@ -858,7 +863,6 @@ static int build(ri_trajectory *T, const ri_joint *j)
     double ymin, ymax;
     ri_surface_range(S, &ymin, &ymax);
     T->U = 1.02 * sqrt(2.0 * T->r * (ymax - ymin + kern(0.5 * S->w, T->r))) + 2.0 * RI_DS;
-    T->emargin = sampling_margin(T);
     double zA = -0.5 * S->w, zB = 0.5 * S->w;
     if (S->type == RI_JOINT_PROFILE) {
         zA = S->z[0];
@@ -921,6 +925,7 @@ void ri_trajectory_free(ri_trajectory **p)
     free(T->ss);
     free(T->sy);
     free(T->sside);
+    free(T->cb);
     free(T->nz);
     free(T->nx);
     free(T->nd);
