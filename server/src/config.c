@@ -30,6 +30,8 @@ static const opt_def opts[] = {
     {"port", OPT_UINT, OFF(port), 0, 0, 65535, "TCP port (default 8080; 0 picks a free one)"},
     {"workers", OPT_UINT, OFF(workers), 0, 1, 256, "case-computing threads (default: cores)"},
     {"http-threads", OPT_UINT, OFF(http_threads), 0, 1, 64, "HTTP polling threads (default 2)"},
+    {"parse-threads", OPT_UINT, OFF(parse_threads), 0, 1, 64,
+     "request-parsing threads, off the HTTP threads (default 2)"},
     {"queue-capacity", OPT_UINT, OFF(queue_capacity), 0, 1, 1e6,
      "jobs waiting for a worker before 503 (default 64)"},
     {"max-body-bytes", OPT_SIZE, OFF(max_body_bytes), 0, 64, 1e9,
@@ -70,6 +72,7 @@ static void defaults(rid_config *c)
     c->port = 8080;
     c->workers = ncpu > 0 ? (unsigned)ncpu : 1;
     c->http_threads = 2;
+    c->parse_threads = 2;
     c->queue_capacity = 64;
     c->max_body_bytes = 1u << 20;
     c->max_cases = 1000;

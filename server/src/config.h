@@ -12,6 +12,7 @@ typedef struct rid_config {
     unsigned port;                      /* 0: pick a free port */
     unsigned workers;                   /* case-computing threads; default = number of cores */
     unsigned http_threads;              /* MHD polling threads (thread pool); default 2 */
+    unsigned parse_threads;             /* request parsing threads; default 2 */
     unsigned queue_capacity;            /* jobs waiting for a worker; default 64 */
     size_t max_body_bytes;              /* default 1 MiB */
     size_t max_cases;                   /* cases per asynchronous job; default 1000 */

@@ -188,8 +188,15 @@ rid_http *rid_http_start(const rid_config *cfg, rid_jobs *jobs, unsigned *bound_
     }
     h->cfg = cfg;
     h->jobs = jobs;
+    h->parser = rid_pool_new(cfg->parse_threads, cfg->conn_limit);
+    if (!h->parser) {
+        fprintf(stderr, "railimpactd: cannot start the parsing threads\n");
+        free(h);
+        return NULL;
+    }
     if (cfg->static_dir[0] && !realpath(cfg->static_dir, h->static_root)) {
         fprintf(stderr, "railimpactd: --static-dir %s: %s\n", cfg->static_dir, strerror(errno));
+        rid_pool_free(&h->parser);
         free(h);
         return NULL;
     }
@@ -205,6 +212,7 @@ rid_http *rid_http_start(const rid_config *cfg, rid_jobs *jobs, unsigned *bound_
                             MHD_OPTION_NOTIFY_COMPLETED, completed, h, MHD_OPTION_END);
     if (!h->d) {
         fprintf(stderr, "railimpactd: cannot listen on %s:%u\n", cfg->listen, cfg->port);
+        rid_pool_free(&h->parser);
         free(h);
         return NULL;
     }
@@ -218,6 +226,7 @@ void rid_http_stop(rid_http **ph, double grace_s)
     rid_http *h = *ph;
     if (!h)
         return;
+    rid_pool_close(h->parser); /* pending parses answer (their jobs are refused: draining) */
     MHD_socket fd = MHD_quiesce_daemon(h->d);
     double end = rid_now() + grace_s;
     while (rid_now() < end) {
@@ -231,6 +240,7 @@ void rid_http_stop(rid_http **ph, double grace_s)
     MHD_stop_daemon(h->d);
     if (fd != MHD_INVALID_SOCKET)
         close(fd);
+    rid_pool_free(&h->parser);
     free(h);
     *ph = NULL;
 }

@@ -10,6 +10,7 @@
 #include "http.h"
 #include "jobs.h"
 #include "metrics.h"
+#include "pool.h"
 
 enum rid_method {
     RID_M_GET = 1,
@@ -26,9 +27,21 @@ struct rid_http {
     struct MHD_Daemon *d;
     int v6;
     char static_root[4096]; /* realpath of --static-dir, "" if none */
+    rid_pool *parser;       /* ri_api_parse runs here, never on an HTTP thread */
 };
 
 typedef enum rid_phase { PH_NEW = 0, PH_BODY, PH_WAITING, PH_RESPONDED } rid_phase;
+
+/* What a suspended request answers when it is resumed. */
+typedef enum rid_pending {
+    PEND_NONE = 0,
+    PEND_BUSY,    /* the parse pool was full or closed: 503 */
+    PEND_PROBLEM, /* problem in pb (parse or validation) */
+    PEND_REFUSED, /* submit_rc says why (queue full, draining, memory) */
+    PEND_ASYNC,   /* job accepted: 202 */
+    PEND_SYNC,    /* POST /v1/predict: the result */
+    PEND_STATUS   /* GET ...?wait_s: the status */
+} rid_pending;
 
 /* Per-request context (*con_cls), freed by the completed callback. */
 typedef struct rid_req {
@@ -45,6 +58,10 @@ typedef struct rid_req {
     int too_big;
     rid_job *job; /* reference while waiting */
     rid_waiter waiter;
+    rid_task task; /* parsing on the pool */
+    rid_pending pending;
+    ri_api_problem pb;
+    rid_submit submit_rc;
     int sync; /* POST /v1/predict */
     int csv;  /* Accept: text/csv */
 } rid_req;
@@ -60,6 +77,9 @@ enum MHD_Result rid_respond_json(rid_req *r, unsigned status, json_t *v /* stole
 enum MHD_Result rid_problem(rid_req *r, unsigned status, const char *title, const char *pointer,
                             const char *fmt, ...) __attribute__((format(printf, 5, 6)));
 enum MHD_Result rid_problem_pb(rid_req *r, const ri_api_problem *pb);
+/* Fills *pb without answering (for work done off the HTTP threads). */
+void rid_problem_fill(ri_api_problem *pb, unsigned status, const char *title, const char *fmt,
+                      ...) __attribute__((format(printf, 4, 5)));
 enum MHD_Result rid_respond_503(rid_req *r, int draining);
 
 int rid_origin_allowed(const rid_config *cfg, const char *origin);

@@ -129,6 +129,15 @@ enum MHD_Result rid_problem(rid_req *r, unsigned status, const char *title, cons
     return problem_send(r, &pb, h, v, NULL, NULL);
 }
 
+void rid_problem_fill(ri_api_problem *pb, unsigned status, const char *title, const char *fmt,
+                      ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fill_problem(pb, status, title, "", fmt, ap);
+    va_end(ap);
+}
+
 enum MHD_Result rid_problem_pb(rid_req *r, const ri_api_problem *pb)
 {
     return problem_send(r, pb, NULL, NULL, NULL, NULL);

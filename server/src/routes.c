@@ -292,73 +292,100 @@ static void wake(void *ctx)
     MHD_resume_connection(ctx);
 }
 
-/* Suspends the connection and waits for r->job; 1 if the wait was registered (answer on
- * resume), 0 if the job is already final (answer now). */
-static int start_wait(rid_req *r, double timeout_s)
+static double sync_wait_s(const rid_req *r)
+{
+    return 2 * r->h->cfg->job_deadline_s +
+           60.0; /* a safety net: the job deadline comes first */
+}
+
+/* GET ...?wait_s: suspends the connection, then waits for r->job (suspending before
+ * registering: a resume can never precede its suspend). */
+static void start_wait(rid_req *r, double timeout_s)
 {
     MHD_suspend_connection(r->c);
     r->phase = PH_WAITING;
-    if (rid_jobs_wait(r->h->jobs, &r->waiter, r->job, timeout_s, wake, r->c) == 0)
-        return 1;
-    MHD_resume_connection(r->c); /* resumed at once; the handler runs again */
-    return 1;
+    r->pending = PEND_STATUS;
+    if (rid_jobs_wait(r->h->jobs, &r->waiter, r->job, timeout_s, wake, r->c) != 0)
+        MHD_resume_connection(r->c); /* already final: the handler runs again at once */
 }
 
 enum MHD_Result rid_route_resumed(rid_req *r)
 {
-    if (r->sync)
+    switch (r->pending) {
+    case PEND_BUSY:
+        return rid_respond_503(r, rid_jobs_draining(r->h->jobs));
+    case PEND_PROBLEM:
+        return rid_problem_pb(r, &r->pb);
+    case PEND_REFUSED:
+        if (r->submit_rc == RID_SUBMIT_NOMEM)
+            return rid_problem(r, 500, "Internal error", "", "out of memory");
+        return rid_respond_503(r, r->submit_rc == RID_SUBMIT_DRAINING);
+    case PEND_ASYNC:
+        return send_status(r, r->job, 202, 1);
+    case PEND_SYNC:
         return send_sync(r);
-    return send_status(r, r->job, 200, 0);
+    default:
+        return send_status(r, r->job, 200, 0);
+    }
 }
 
-static enum MHD_Result parse_and_submit(rid_req *r, int listed, size_t max_cases)
+/* On a parse thread, while the connection is suspended: parse and validate the body,
+ * submit the job, then resume the connection (or, for /v1/predict, leave it suspended
+ * until the job ends). */
+static void parse_task(rid_task *t)
 {
+    rid_req *r = (rid_req *)((char *)t - offsetof(rid_req, task));
+    size_t max_cases = r->sync ? r->h->cfg->sync_max_cases : r->h->cfg->max_cases;
     ri_request *rq = NULL;
-    ri_api_problem pb;
-    memset(&pb, 0, sizeof pb);
-    if (ri_api_parse(r->body ? r->body : "", r->len, &rq, &pb) != 0)
-        return rid_problem_pb(r, &pb);
-    size_t n = ri_request_case_count(rq);
-    if (n > max_cases) {
-        ri_request_free(&rq);
-        if (!listed)
-            return rid_problem(r, 422, "Too many cases", "",
-                               "POST /v1/predict computes at most %zu cases (this request has "
-                               "%zu); use POST /v1/predictions",
-                               max_cases, n);
-        return rid_problem(r, 422, "Too many cases", "",
-                           "a job may have at most %zu cases (this request has %zu)", max_cases,
-                           n);
+    memset(&r->pb, 0, sizeof r->pb);
+    r->pending = PEND_PROBLEM;
+    if (ri_api_parse(r->body ? r->body : "", r->len, &rq, &r->pb) == 0) {
+        size_t n = ri_request_case_count(rq);
+        if (n > max_cases) {
+            ri_request_free(&rq);
+            if (r->sync)
+                rid_problem_fill(&r->pb, 422, "Too many cases",
+                                 "POST /v1/predict computes at most %zu cases (this request "
+                                 "has %zu); use POST /v1/predictions",
+                                 max_cases, n);
+            else
+                rid_problem_fill(&r->pb, 422, "Too many cases",
+                                 "a job may have at most %zu cases (this request has %zu)",
+                                 max_cases, n);
+        } else {
+            r->submit_rc = rid_jobs_submit(r->h->jobs, rq, !r->sync, &r->job);
+            r->pending = r->submit_rc != RID_SUBMIT_OK ? PEND_REFUSED
+                                                       : (r->sync ? PEND_SYNC : PEND_ASYNC);
+        }
     }
-    switch (rid_jobs_submit(r->h->jobs, rq, listed, &r->job)) {
-    case RID_SUBMIT_OK:
-        return MHD_YES;
-    case RID_SUBMIT_FULL:
-        return rid_respond_503(r, 0);
-    case RID_SUBMIT_DRAINING:
-        return rid_respond_503(r, 1);
-    default:
-        return rid_problem(r, 500, "Internal error", "", "out of memory");
-    }
+    if (r->pending == PEND_SYNC &&
+        rid_jobs_wait(r->h->jobs, &r->waiter, r->job, sync_wait_s(r), wake, r->c) == 0)
+        return; /* resumed when the job ends */
+    MHD_resume_connection(r->c);
+}
+
+/* POST: the body is parsed on the pool (never on an HTTP thread). */
+static enum MHD_Result start_parse(rid_req *r, int sync)
+{
+    r->sync = sync;
+    r->csv = sync && wants_csv(r);
+    r->task.run = parse_task;
+    MHD_suspend_connection(r->c);
+    r->phase = PH_WAITING;
+    r->pending = PEND_BUSY;
+    if (rid_pool_submit(r->h->parser, &r->task) != 0)
+        MHD_resume_connection(r->c); /* full or closed: answered 503 at once */
+    return MHD_YES;
 }
 
 static enum MHD_Result h_submit(rid_req *r)
 {
-    enum MHD_Result ret = parse_and_submit(r, 1, r->h->cfg->max_cases);
-    if (!r->job)
-        return ret;
-    return send_status(r, r->job, 202, 1);
+    return start_parse(r, 0);
 }
 
 static enum MHD_Result h_predict(rid_req *r)
 {
-    r->sync = 1;
-    r->csv = wants_csv(r);
-    enum MHD_Result ret = parse_and_submit(r, 0, r->h->cfg->sync_max_cases);
-    if (!r->job)
-        return ret;
-    start_wait(r, 2 * r->h->cfg->job_deadline_s + 60.0);
-    return MHD_YES;
+    return start_parse(r, 1);
 }
 
 static int parse_wait(rid_req *r, double *wait_s)
@@ -393,8 +420,10 @@ static enum MHD_Result h_job(rid_req *r)
         r->csv = 0;
         return send_status(r, r->job, st == RID_JOB_CANCELLED ? 200 : 202, 0);
     }
-    if (wait_s > 0 && start_wait(r, wait_s))
+    if (wait_s > 0) {
+        start_wait(r, wait_s);
         return MHD_YES;
+    }
     return send_status(r, r->job, 200, 0);
 }
 
