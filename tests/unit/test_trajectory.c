@@ -166,44 +166,68 @@ static const char *situation(int stage_before, int stage_after)
 
 /* ---------- brute force on the surface ---------- */
 
-static double brute_side(const ri_joint *j, double r, double z, double a, double b,
-                         double *s_best)
+static double g_at(const ri_joint *j, double r, double z, double s)
 {
-    const double step = 5e-5;
-    double best = INFINITY, sb = a;
-    const int n = (int)ceil((b - a) / step);
-    for (int i = 0; i <= n; i++) {
-        const double s = i == n ? b : a + (b - a) * i / n;
-        double y;
-        if (ri_joint_surface(j, s, &y) == 0 && fabs(s - z) < r) {
-            const double g = y + kern(s - z, r);
-            if (g < best) {
-                best = g;
-                sb = s;
-            }
-        }
-    }
-    double lo = fmax(a, sb - step), hi = fmin(b, sb + step);
+    double y;
+    ri_joint_surface(j, s, &y);
+    return y + kern(s - z, r);
+}
+
+/* golden section on [lo, hi] */
+static double golden(const ri_joint *j, double r, double z, double lo, double hi, double *s)
+{
     for (int it = 0; it < 120; it++) {
         const double m1 = hi - 0.6180339887498949 * (hi - lo);
         const double m2 = lo + 0.6180339887498949 * (hi - lo);
-        double y1, y2;
-        ri_joint_surface(j, m1, &y1);
-        ri_joint_surface(j, m2, &y2);
-        if (y1 + kern(m1 - z, r) < y2 + kern(m2 - z, r)) {
+        if (g_at(j, r, z, m1) < g_at(j, r, z, m2)) {
             hi = m2;
         } else {
             lo = m1;
         }
     }
-    const double s = 0.5 * (lo + hi);
-    double y;
-    ri_joint_surface(j, s, &y);
-    if (y + kern(s - z, r) < best) {
-        best = y + kern(s - z, r);
-        sb = s;
+    *s = 0.5 * (lo + hi);
+    return g_at(j, r, z, *s);
+}
+
+/* dense scan of [a, b], then golden refinement around the four lowest discrete minima */
+static double brute_side(const ri_joint *j, double r, double z, double a, double b,
+                         double *s_best)
+{
+    enum { K = 4 };
+    const double step = 5e-5;
+    double kv[K], ks[K];
+    for (int q = 0; q < K; q++) {
+        kv[q] = INFINITY;
+        ks[q] = a;
     }
-    *s_best = sb;
+    const int n = (int)ceil((b - a) / step);
+    double gm = INFINITY, g0 = INFINITY, s0 = a;
+    for (int i = 0; i <= n + 1; i++) {
+        const double s = i >= n ? b : a + (b - a) * i / n;
+        const double g = i <= n && fabs(s - z) < r ? g_at(j, r, z, s) : INFINITY;
+        if (g0 <= gm && g0 <= g && g0 < kv[K - 1]) { /* s0 is a discrete local minimum */
+            int q = K - 1;
+            while (q > 0 && kv[q - 1] > g0) {
+                kv[q] = kv[q - 1];
+                ks[q] = ks[q - 1];
+                q--;
+            }
+            kv[q] = g0;
+            ks[q] = s0;
+        }
+        gm = g0;
+        g0 = g;
+        s0 = s;
+    }
+    double best = INFINITY;
+    for (int q = 0; q < K && isfinite(kv[q]); q++) {
+        double s;
+        const double v = golden(j, r, z, fmax(a, ks[q] - step), fmin(b, ks[q] + step), &s);
+        if (fmin(v, kv[q]) < best) {
+            best = fmin(v, kv[q]);
+            *s_best = v < kv[q] ? s : ks[q];
+        }
+    }
     return best;
 }
 
@@ -764,6 +788,58 @@ static void profile_offset_is_far_level(void **state)
     ri_trajectory_free(&t);
 }
 
+/* A bumpy measured-like profile (50 um noise every 2 mm on a 6 mm dip): the wheel bridges
+ * the small hollows, so the contact jumps within each rail too (many kinks). The library
+ * still matches the brute-force envelope within 1e-9 m and the envelope laws hold. */
+static void bumpy_profile_matches_brute_force(void **state)
+{
+    (void)state;
+    enum { NP = 600 };
+    static double pz[NP], py[NP];
+    uint32_t seed = 12345u;
+    size_t n = 0;
+    const double w = 0.007, amp = 5e-5;
+    for (int side = 0; side < 2; side++) {
+        for (int k = 0; k < NP / 2; k++) {
+            const double z = side ? 0.5 * w + 0.002 * k : -0.5 * w - 0.002 * (NP / 2 - 1 - k);
+            const double q = fabs(z) < 0.5 ? 1.0 - fabs(z) / 0.5 : 0.0;
+            seed = seed * 1664525u + 1013904223u; /* LCG: reproducible noise */
+            pz[n] = z;
+            py[n++] = (side ? -0.001 : 0.0) + 0.006 * q * q + amp * (seed / 4294967296.0 - 0.5);
+        }
+    }
+    const ri_joint j = {RI_JOINT_PROFILE, w, 0.0, 0.0, 0.0, pz, py, n};
+    ri_trajectory *t = make(&j, R_WHEEL);
+    const double *kz;
+    const size_t nk = ri_trajectory_kinks(t, &kz);
+    double err = 0.0, s_prev = -INFINITY;
+    for (double z = -0.12; z <= 0.12; z += 2.3e-4) {
+        double sb, y;
+        const double ref = brute(&j, R_WHEEL, 0.1, z, &sb) - py[0];
+        const double x = xo(t, z);
+        err = fmax(err, fabs(x - ref));
+        if (verbose() && fabs(x - ref) > 1e-10) {
+            printf("    z %.6f x %.12f brute %.12f s %.6f brute s %.6f\n", z, x, ref,
+                   ri_trajectory_contact(t, z), sb);
+        }
+        if (ri_joint_surface(&j, z, &y) == 0) {
+            assert_true(x <= y - py[0] + 1e-12);
+        }
+        const double s = ri_trajectory_contact(t, z);
+        assert_true(s >= s_prev);
+        s_prev = s;
+    }
+    for (size_t k = 1; k < nk; k++) {
+        assert_true(kz[k] >= kz[k - 1]);
+    }
+    if (verbose()) {
+        printf("  bumpy profile: %zu kinks, max|x_o - brute force| = %.2e m\n", nk, err);
+    }
+    assert_true(nk > 20);
+    assert_true(err < TOL);
+    ri_trajectory_free(&t);
+}
+
 static void trajectory_rejects_bad_input(void **state)
 {
     (void)state;
@@ -800,6 +876,7 @@ int main(void)
         cmocka_unit_test(eval_cursor_and_kink_slope),
         cmocka_unit_test(profile_reproduces_dipped),
         cmocka_unit_test(profile_offset_is_far_level),
+        cmocka_unit_test(bumpy_profile_matches_brute_force),
         cmocka_unit_test(trajectory_rejects_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
