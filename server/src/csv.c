@@ -137,7 +137,7 @@ static void walk(const json_t *o, const char *base, visit_fn fn, void *ctx)
             group = 1;
         else if (is_object_array(v))
             fn(ctx, 2, p, v);
-        else if (!json_is_array(v) || is_scalar_array(v))
+        else if (!json_is_array(v) || (json_array_size(v) > 0 && is_scalar_array(v)))
             fn(ctx, 0, p, v);
     }
     if (group)

@@ -3,7 +3,7 @@
  * Tables (RFC 4180, header row, CRLF-free "\n" lines):
  *   "scalars"   one row per case: "case" then every scalar of the case object, by its
  *               dotted path (parameters.speed_kmh, solver.steps, ...); arrays of strings
- *               are joined with "; ".
+ *               are joined with "; "; empty arrays are left out.
  *   <path>      an object holding numeric arrays (history, geometry, spectra, ...), in
  *               long format: one row per (case, index), a column per array.
  *   <path>      an array of objects (contact_loss): one row per (case, element).
