@@ -47,16 +47,24 @@ static int get_enum(const json_t *v, const char *ptr, const char *const *names, 
 
 static int parse_analysis(ri_request *rq, const json_t *a, ri_api_problem *pb)
 {
-    static const char *const keys[] = {"window_s", "bands_hz", "joint_spacing_m"};
+    static const char *const keys[] = {"window_s", "bands_hz", "joint_spacing_m",
+                                       "sample_rate_hz"};
     const json_t *v;
     rq->window_s = RI_SPECTRUM_T_DEFAULT;
     rq->bands = ri_band_range_all();
     rq->joint_spacing = 18.0;
+    rq->analysis_rate = RI_SPECTRUM_FS_DEFAULT;
     if (!a) {
         return 0;
     }
     if (ri_api_want_object(a, "/analysis", pb) ||
-        ri_api_check_keys((json_t *)a, "/analysis", keys, 3, pb)) {
+        ri_api_check_keys((json_t *)a, "/analysis", keys, 4, pb)) {
+        return -1;
+    }
+    if ((v = json_object_get(a, "sample_rate_hz")) &&
+        (ri_api_get_number(v, "/analysis/sample_rate_hz", &rq->analysis_rate, pb) ||
+         ri_api_check_range(rq->analysis_rate, RI_API_MIN_SAMPLE_RATE, RI_API_MAX_SAMPLE_RATE,
+                            0, "Hz", "/analysis/sample_rate_hz", pb))) {
         return -1;
     }
     if ((v = json_object_get(a, "window_s")) &&
@@ -171,15 +179,13 @@ int ri_api_parse_acoustic(ri_request *rq, const json_t *analysis, const json_t *
     if (!rq->acoustic) {
         return 0;
     }
-    if (!rq->sample_rate_given) {
-        rq->sample_rate = RI_SPECTRUM_FS_DEFAULT;
-    }
+    /* the simulation runs at the analysis rate; output.sample_rate_hz is the history's */
     const double need = 2.0 * ri_band_upper(rq->bands.hi);
-    if (rq->sample_rate < need) {
-        return ri_api_fail(pb, 422, "/output/sample_rate_hz",
-                           "/output/sample_rate_hz must be >= %.0f Hz (twice the upper edge of "
-                           "the %g Hz band) for the analysis (got %g)",
-                           need, ri_band_nominal(rq->bands.hi), rq->sample_rate);
+    if (rq->analysis_rate < need) {
+        return ri_api_fail(pb, 422, "/analysis/sample_rate_hz",
+                           "/analysis/sample_rate_hz must be >= %.0f Hz (twice the upper edge "
+                           "of the %g Hz band, the highest in /analysis/bands_hz) (got %g)",
+                           need, ri_band_nominal(rq->bands.hi), rq->analysis_rate);
     }
     return 0;
 }
@@ -202,11 +208,7 @@ int ri_api_build_radiation(ri_request *rq, ri_api_problem *pb)
         ri_radiation_config_default(&c);
         c.mode = rq->rad_mode;
         c.track = rq->track;
-        c.wheel = (ri_wheel){.M = v[RI_F_MASS],
-                             .K = v[RI_F_K],
-                             .c = v[RI_F_C],
-                             .C_H = v[RI_F_CH],
-                             .r = v[RI_F_RADIUS]};
+        c.wheel = ri_api_wheel_of(v);
         c.W = v[RI_F_LOAD] * ri_api_fields[RI_F_LOAD].to_si;
         c.track_type = rq->track_type;
         c.wheel_diam = rq->wheel_diam_given
@@ -239,6 +241,7 @@ void ri_api_acoustic_model(const ri_request *rq, json_t *model, ri_jb *b)
     ri_jb_num(b, a, "window_s", rq->window_s);
     ri_jb_set(b, a, "bands_hz", ri_jb_array(b, "bands_hz", band, 2, 1.0, NULL));
     ri_jb_num(b, a, "joint_spacing_m", rq->joint_spacing);
+    ri_jb_num(b, a, "sample_rate_hz", rq->analysis_rate);
     ri_jb_set(b, model, "analysis", a);
 
     json_t *r = ri_jb_object(b);

@@ -24,6 +24,8 @@
 #define RI_API_MAX_HISTORY_SAMPLES 5000000.0 /* summed over the cases of one request */
 #define RI_API_SETTLE_ALLOWANCE_S 0.5        /* simulated beyond the disturbed stretch */
 #define RI_API_MAX_DURATION_S 60.0           /* per case (the core's cap) */
+#define RI_API_MIN_SAMPLE_RATE 1000.0        /* Hz, output and analysis rates */
+#define RI_API_MAX_SAMPLE_RATE 200000.0
 #define RI_API_FIT_F_LO 50.0
 #define RI_API_FIT_F_HI 5000.0
 #define RI_API_GEOMETRY_MAX_POINTS 4001
@@ -123,14 +125,13 @@ struct ri_request {
     ri_fit_report fit_report;
 
     int history, geometry;
-    double sample_rate; /* Hz */
+    double sample_rate; /* Hz: output.sample_rate_hz, the rate of the returned history */
     double rtol;
-
-    int sample_rate_given;
 
     /* issue 3: "analysis" and "radiation" (acoustic.c); acoustic = either was given */
     int acoustic;
     double window_s;      /* analysis window T, s */
+    double analysis_rate; /* Hz: analysis.sample_rate_hz, the simulation rate with it */
     ri_band_range bands;  /* analysis bands */
     double joint_spacing; /* m */
     ri_radiation_mode rad_mode;
@@ -166,8 +167,9 @@ void ri_api_warn(ri_api_warnings *ws, const char *fmt, ...)
 
 /* ---- acoustic.c: the analysis / radiation extension (issue 3) */
 
-/* Parses "analysis" and "radiation" (either may be NULL) into rq, and settles the output
- * sample rate they need. Call after the track and output are parsed. */
+/* Parses "analysis" and "radiation" (either may be NULL) into rq, including the rate the
+ * cases are then simulated at (analysis.sample_rate_hz). Call after the track and output are
+ * parsed. */
 int ri_api_parse_acoustic(ri_request *rq, const json_t *analysis, const json_t *radiation,
                           ri_api_problem *pb);
 /* One radiation model per wheel/load sub-grid point (after the cases are known). */
@@ -196,6 +198,23 @@ int ri_api_acoustic_compute(const ri_request *rq, ri_api_worker *wk, size_t i,
 /* Appends the acoustic members of a case. */
 void ri_api_acoustic_json(const ri_request *rq, const ri_api_acoustic *ac, json_t *o, ri_jb *b);
 
+/* ---- history.c: the returned history on its own grid */
+
+/* Channels of the history (SI units); borrowed from the simulated record, or from buf. */
+typedef struct ri_api_history {
+    size_t n;
+    const double *t, *f, *x_w, *x_r, *x_o;
+    double *buf; /* owned (NULL when the channels are the record's own) */
+} ri_api_history;
+
+/* The history of a case on the grid t_k = k / fs from its record res, simulated with cfg
+ * on traj (all borrowed; res must outlive *h). Exact decimation where t_k is a sample of
+ * res, cubic interpolation otherwise (history.c gives the accuracy). 0, or -1 when out of
+ * memory. Release with ri_api_history_free(). */
+int ri_api_history_make(const ri_sim_result *res, const ri_sim_config *cfg,
+                        const ri_trajectory *traj, double fs, ri_api_history *h);
+void ri_api_history_free(ri_api_history *h);
+
 /* Sub-grids: the cases that share what depends only on some fields (a trajectory depends
  * on the geometric fields, a radiation model on the wheel and load) share one index. */
 typedef int (*ri_field_set)(ri_field f);
@@ -206,6 +225,15 @@ size_t ri_api_subgrid_index(const ri_request *rq, size_t i, ri_field_set in);
 /* Field values of sub-grid point g (base values elsewhere). */
 void ri_api_subgrid_values(const ri_request *rq, size_t g, ri_field_set in,
                            double v[RI_F_COUNT]);
+
+/* The wheel of eqs (6), (7) from field values (JSON units, which are SI for the wheel). */
+ri_wheel ri_api_wheel_of(const double v[RI_F_COUNT]);
+
+/* "dipped", "flat", "profile", indexed by ri_joint_type. */
+extern const char *const ri_api_joint_type_names[3];
+
+/* The twelve track parameters of p in the request's nested form {"rail": {...}, ...}. */
+json_t *ri_api_track_params_json(const ri_track_params *p, ri_jb *b);
 
 /* The value of every field for case i (JSON units) and its geometry index. */
 void ri_api_case_values(const ri_request *rq, size_t i, double v[RI_F_COUNT], size_t *geom);
@@ -218,6 +246,12 @@ double ri_api_case_duration(const ri_request *rq, const double v[RI_F_COUNT], si
 /* The core configuration of case i (SI units): what ri_api_run_case() passes to ri_sim_run(),
  * without the stop callback. */
 void ri_api_case_config(const ri_request *rq, size_t i, ri_sim_config *cfg);
+
+/* Runs case i with the configuration cfg (borrowed; normally ri_api_case_config's, which is
+ * what ri_api_run_case() does after checking its arguments) into *case_out (new
+ * reference). 0, or -1 with *pb. */
+int ri_api_run_config(const ri_request *rq, size_t i, ri_api_worker *wk,
+                      const ri_sim_config *cfg, json_t **case_out, ri_api_problem *pb);
 
 /* Builds the "model" object of a parsed request. NULL on allocation failure. */
 json_t *ri_api_build_model(const ri_request *rq);

@@ -12,8 +12,6 @@
 #define RI_VERSION "unknown"
 #endif
 
-static const char *const joint_type_names[] = {"dipped", "flat", "profile"};
-
 static int axis_of(const ri_request *rq, ri_field f)
 {
     for (size_t k = 0; k < rq->n_axes; k++) {
@@ -37,7 +35,7 @@ static void group_scalars(const ri_request *rq, const char *group, json_t *o, ri
 static json_t *joint_json(const ri_request *rq, ri_jb *b)
 {
     json_t *o = ri_jb_object(b);
-    ri_jb_str(b, o, "type", joint_type_names[rq->type]);
+    ri_jb_str(b, o, "type", ri_api_joint_type_names[rq->type]);
     group_scalars(rq, "joint", o, b);
     if (rq->type == RI_JOINT_PROFILE) {
         json_t *p = ri_jb_object(b);
@@ -58,23 +56,6 @@ static json_t *vehicle_json(const ri_request *rq, ri_jb *b)
         ri_jb_set(b, o, "speeds_kmh", ri_jb_array(b, "speeds_kmh", a->v, a->n, 1.0, NULL));
     }
     group_scalars(rq, "vehicle", o, b);
-    return o;
-}
-
-static json_t *track_parameters_json(const ri_request *rq, ri_jb *b)
-{
-    json_t *o = ri_jb_object(b);
-    for (size_t g = 0; g < RI_API_N_TRACK_GROUPS; g++) {
-        json_t *grp = ri_jb_object(b);
-        for (size_t i = 0; i < RI_API_N_TRACK_FIELDS; i++) {
-            const ri_track_field *tf = &ri_api_track_fields[i];
-            if (strcmp(tf->group, ri_api_track_groups[g]) == 0) {
-                ri_jb_num(b, grp, tf->key,
-                          *(const double *)((const char *)&rq->track + tf->off));
-            }
-        }
-        ri_jb_set(b, o, ri_api_track_groups[g], grp);
-    }
     return o;
 }
 
@@ -103,7 +84,7 @@ static json_t *track_json(const ri_request *rq, ri_jb *b)
     if (rq->preset) {
         ri_jb_str(b, o, "preset", rq->preset);
     }
-    ri_jb_set(b, o, "parameters", track_parameters_json(rq, b));
+    ri_jb_set(b, o, "parameters", ri_api_track_params_json(&rq->track, b));
     ri_jb_set(b, o, "receptance_fit", fit_json(rq, b));
     return o;
 }

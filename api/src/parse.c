@@ -230,12 +230,12 @@ static int field_applies(ri_joint_type t, ri_field f)
     }
 }
 
-static const char *const joint_type_names[] = {"dipped", "flat", "profile"};
+const char *const ri_api_joint_type_names[3] = {"dipped", "flat", "profile"};
 
 static int not_applicable(const char *ptr, ri_joint_type t, ri_api_problem *pb)
 {
     return ri_api_fail(pb, 422, ptr, "%s does not apply to a %s joint", ptr,
-                       joint_type_names[t]);
+                       ri_api_joint_type_names[t]);
 }
 
 static int parse_profile(pctx *c, const json_t *p, const char *ptr)
@@ -335,7 +335,7 @@ static int parse_joint_type(pctx *c, const json_t *j)
         return -1;
     }
     for (int k = 0; k < 3; k++) {
-        if (strcmp(json_string_value(t), joint_type_names[k]) == 0) {
+        if (strcmp(json_string_value(t), ri_api_joint_type_names[k]) == 0) {
             c->rq->type = (ri_joint_type)k;
             return 0;
         }
@@ -518,7 +518,7 @@ static int resolve_required(pctx *c)
                                "/vehicle/speeds_kmh, or /sweep/speeds_kmh)");
         }
         return ri_api_fail(c->pb, 422, p, "missing required field %s for a %s joint", p,
-                           joint_type_names[rq->type]);
+                           ri_api_joint_type_names[rq->type]);
     }
     return 0;
 }
@@ -727,11 +727,10 @@ static int parse_output(pctx *c, const json_t *o)
     }
     if ((v = json_object_get(o, "sample_rate_hz"))) {
         if (ri_api_get_number(v, "/output/sample_rate_hz", &rq->sample_rate, c->pb) ||
-            ri_api_check_range(rq->sample_rate, 1000.0, 200000.0, 0, "Hz",
-                               "/output/sample_rate_hz", c->pb)) {
+            ri_api_check_range(rq->sample_rate, RI_API_MIN_SAMPLE_RATE, RI_API_MAX_SAMPLE_RATE,
+                               0, "Hz", "/output/sample_rate_hz", c->pb)) {
             return -1;
         }
-        rq->sample_rate_given = 1;
     }
     return 0;
 }
@@ -806,6 +805,15 @@ void ri_api_subgrid_values(const ri_request *rq, size_t g, ri_field_set in,
             g /= a->n;
         }
     }
+}
+
+ri_wheel ri_api_wheel_of(const double v[RI_F_COUNT])
+{
+    return (ri_wheel){.M = v[RI_F_MASS],
+                      .K = v[RI_F_K],
+                      .c = v[RI_F_C],
+                      .C_H = v[RI_F_CH],
+                      .r = v[RI_F_RADIUS]};
 }
 
 void ri_api_case_values(const ri_request *rq, size_t i, double v[RI_F_COUNT], size_t *geom)
@@ -907,11 +915,7 @@ static int build_cases(pctx *c)
         size_t g;
         ri_error err = {0};
         ri_api_case_values(rq, i, v, &g);
-        const ri_wheel w = {.M = v[RI_F_MASS],
-                            .K = v[RI_F_K],
-                            .c = v[RI_F_C],
-                            .C_H = v[RI_F_CH],
-                            .r = v[RI_F_RADIUS]};
+        const ri_wheel w = ri_api_wheel_of(v);
         if (ri_wheel_check(&w, &err) != RI_OK) {
             return ri_api_fail(c->pb, 422, "/vehicle", "/vehicle: %s", err.msg);
         }

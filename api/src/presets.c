@@ -8,7 +8,7 @@
 
 #include "api_internal.h"
 
-static json_t *track_parameters(const ri_track_params *p, ri_jb *b)
+json_t *ri_api_track_params_json(const ri_track_params *p, ri_jb *b)
 {
     json_t *o = ri_jb_object(b);
     for (size_t g = 0; g < RI_API_N_TRACK_GROUPS; g++) {
@@ -31,7 +31,7 @@ static json_t *track_preset(const char *id, const char *description, int publish
     json_t *o = ri_jb_object(b);
     ri_jb_str(b, o, "id", id);
     ri_jb_str(b, o, "description", description);
-    ri_jb_set(b, o, "parameters", track_parameters(&p, b));
+    ri_jb_set(b, o, "parameters", ri_api_track_params_json(&p, b));
     if (published) {
         ri_rational h;
         ri_rational_wu_thompson_2003(&h);
@@ -122,6 +122,7 @@ static json_t *analysis(ri_jb *b)
     ri_jb_num(b, d, "window_s", RI_SPECTRUM_T_DEFAULT);
     ri_jb_set(b, d, "bands_hz", ri_jb_array(b, "bands_hz", def, 2, 1.0, NULL));
     ri_jb_num(b, d, "joint_spacing_m", 18.0);
+    ri_jb_num(b, d, "sample_rate_hz", RI_SPECTRUM_FS_DEFAULT);
     ri_jb_set(b, o, "defaults", d);
     return o;
 }
@@ -153,7 +154,6 @@ static json_t *limits(ri_jb *b)
 
 json_t *ri_api_presets(void)
 {
-    static const char *const joint_types[] = {"dipped", "flat", "profile"};
     ri_jb b = {0};
     json_t *o = ri_jb_object(&b);
     json_t *tracks = b.failed ? NULL : json_array();
@@ -168,7 +168,7 @@ json_t *ri_api_presets(void)
            &b);
     ri_jb_set(&b, o, "tracks", tracks);
     ri_jb_set(&b, o, "wheels", wheels(&b));
-    ri_jb_set(&b, o, "joint_types", string_list(joint_types, 3, &b));
+    ri_jb_set(&b, o, "joint_types", string_list(ri_api_joint_type_names, 3, &b));
     ri_jb_set(&b, o, "radiation", radiation(&b));
     ri_jb_set(&b, o, "analysis", analysis(&b));
     ri_jb_set(&b, o, "limits", limits(&b));

@@ -39,13 +39,11 @@ void ri_api_case_config(const ri_request *rq, size_t i, ri_sim_config *cfg)
     ri_sim_config_default(cfg);
     cfg->V = v[RI_F_SPEED] * ri_api_fields[RI_F_SPEED].to_si;
     cfg->W = v[RI_F_LOAD] * ri_api_fields[RI_F_LOAD].to_si;
-    cfg->wheel = (ri_wheel){.M = v[RI_F_MASS],
-                            .K = v[RI_F_K],
-                            .c = v[RI_F_C],
-                            .C_H = v[RI_F_CH],
-                            .r = v[RI_F_RADIUS]};
+    cfg->wheel = ri_api_wheel_of(v);
     cfg->track = rq->fit;
-    cfg->sample_rate = rq->sample_rate;
+    /* with the analysis the record is simulated at its rate; the history is then
+     * resampled from it (history.c) */
+    cfg->sample_rate = rq->acoustic ? rq->analysis_rate : rq->sample_rate;
     cfg->rtol = rq->rtol;
     cfg->max_duration = ri_api_case_duration(rq, v, g, cfg->lead_in);
 }
@@ -64,18 +62,33 @@ static json_t *parameters_json(const ri_request *rq, const double v[RI_F_COUNT],
     return o;
 }
 
-static json_t *history_json(const ri_sim_result *res, ri_jb *b)
+static json_t *history_json(const ri_api_history *h, ri_jb *b)
 {
     json_t *o = ri_jb_object(b);
-    ri_jb_set(b, o, "time_s", ri_jb_array(b, "time_s", res->t, res->n, 1.0, NULL));
-    ri_jb_set(b, o, "force_kn", ri_jb_array(b, "force_kn", res->f, res->n, 1e-3, NULL));
+    ri_jb_set(b, o, "time_s", ri_jb_array(b, "time_s", h->t, h->n, 1.0, NULL));
+    ri_jb_set(b, o, "force_kn", ri_jb_array(b, "force_kn", h->f, h->n, 1e-3, NULL));
     ri_jb_set(b, o, "wheel_displacement_mm",
-              ri_jb_array(b, "wheel_displacement_mm", res->x_w, res->n, 1e3, NULL));
+              ri_jb_array(b, "wheel_displacement_mm", h->x_w, h->n, 1e3, NULL));
     ri_jb_set(b, o, "rail_displacement_mm",
-              ri_jb_array(b, "rail_displacement_mm", res->x_r, res->n, 1e3, NULL));
-    ri_jb_set(b, o, "excitation_mm",
-              ri_jb_array(b, "excitation_mm", res->x_o, res->n, 1e3, NULL));
+              ri_jb_array(b, "rail_displacement_mm", h->x_r, h->n, 1e3, NULL));
+    ri_jb_set(b, o, "excitation_mm", ri_jb_array(b, "excitation_mm", h->x_o, h->n, 1e3, NULL));
     return o;
+}
+
+/* The history of case i on its grid (output.sample_rate_hz), from the record. */
+static void case_history(const ri_request *rq, size_t g, const ri_sim_config *cfg,
+                         const ri_sim_result *res, json_t *o, ri_jb *b)
+{
+    ri_api_history h;
+    if (b->failed) {
+        return;
+    }
+    if (ri_api_history_make(res, cfg, rq->geoms[g].traj, rq->sample_rate, &h) < 0) {
+        ri_jb_fail(b, 1, "history");
+        return;
+    }
+    ri_jb_set(b, o, "history", history_json(&h, b));
+    ri_api_history_free(&h);
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -198,7 +211,7 @@ static json_t *case_json(const ri_request *rq, size_t i, const ri_sim_result *re
         ri_api_acoustic_json(rq, ac, o, b);
     }
     if (rq->history) {
-        ri_jb_set(b, o, "history", history_json(res, b));
+        case_history(rq, g, cfg, res, o, b);
     }
     if (rq->geometry) {
         ri_jb_set(b, o, "geometry", geometry_json(&rq->geoms[g], b));
@@ -217,29 +230,19 @@ static int sim_problem(int rc, const ri_error *err, size_t i, double speed, ri_a
                        ri_status_name(rc), err->msg[0] ? err->msg : ri_status_text(rc));
 }
 
-int ri_api_run_case(const ri_request *rq, size_t i, ri_api_worker *wk, ri_api_stop_fn stop,
-                    void *stop_ctx, json_t **case_out, ri_api_problem *pb)
+int ri_api_run_config(const ri_request *rq, size_t i, ri_api_worker *wk,
+                      const ri_sim_config *cfg, json_t **case_out, ri_api_problem *pb)
 {
-    if (case_out) {
-        *case_out = NULL;
-    }
-    if (!rq || !wk || !case_out || i >= rq->n_cases) {
-        return ri_api_fail(pb, 500, "", "ri_api_run_case: bad arguments (case %zu of %zu)", i,
-                           rq ? rq->n_cases : 0);
-    }
     double v[RI_F_COUNT];
     size_t g;
-    ri_sim_config cfg;
     ri_sim_result res;
     ri_error err = {0};
     ri_api_warnings ws = {.n = 0};
     ri_api_acoustic ac;
     memset(&res, 0, sizeof res);
+    *case_out = NULL;
     ri_api_case_values(rq, i, v, &g);
-    ri_api_case_config(rq, i, &cfg);
-    cfg.should_stop = stop;
-    cfg.stop_ctx = stop_ctx;
-    const int rc = ri_sim_run(wk->sim, &cfg, rq->geoms[g].traj, &res, &err);
+    const int rc = ri_sim_run(wk->sim, cfg, rq->geoms[g].traj, &res, &err);
     if (rc < 0) {
         return sim_problem(rc, &err, i, v[RI_F_SPEED], pb);
     }
@@ -247,14 +250,14 @@ int ri_api_run_case(const ri_request *rq, size_t i, ri_api_worker *wk, ri_api_st
         ri_api_warn(&ws,
                     "the contact force had not settled to within %g of the static load when "
                     "the simulation stopped at t = %.4g s",
-                    cfg.settle_tol, res.n ? res.t[res.n - 1] : 0.0);
+                    cfg->settle_tol, res.n ? res.t[res.n - 1] : 0.0);
     }
-    if (rq->acoustic && ri_api_acoustic_compute(rq, wk, i, &cfg, &res, &ac, &ws, pb) < 0) {
+    if (rq->acoustic && ri_api_acoustic_compute(rq, wk, i, cfg, &res, &ac, &ws, pb) < 0) {
         ri_sim_result_free(&res);
         return -1;
     }
     ri_jb b = {0};
-    *case_out = case_json(rq, i, &res, rc, &cfg, rq->acoustic ? &ac : NULL, &ws, &b);
+    *case_out = case_json(rq, i, &res, rc, cfg, rq->acoustic ? &ac : NULL, &ws, &b);
     ri_sim_result_free(&res);
     if (b.failed == 2) {
         return ri_api_fail(pb, 500, "",
@@ -266,4 +269,21 @@ int ri_api_run_case(const ri_request *rq, size_t i, ri_api_worker *wk, ri_api_st
         return ri_api_fail(pb, 500, "", "case %zu: out of memory building the result", i);
     }
     return 0;
+}
+
+int ri_api_run_case(const ri_request *rq, size_t i, ri_api_worker *wk, ri_api_stop_fn stop,
+                    void *stop_ctx, json_t **case_out, ri_api_problem *pb)
+{
+    if (case_out) {
+        *case_out = NULL;
+    }
+    if (!rq || !wk || !case_out || i >= rq->n_cases) {
+        return ri_api_fail(pb, 500, "", "ri_api_run_case: bad arguments (case %zu of %zu)", i,
+                           rq ? rq->n_cases : 0);
+    }
+    ri_sim_config cfg;
+    ri_api_case_config(rq, i, &cfg);
+    cfg.should_stop = stop;
+    cfg.stop_ctx = stop_ctx;
+    return ri_api_run_config(rq, i, wk, &cfg, case_out, pb);
 }

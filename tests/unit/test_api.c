@@ -484,11 +484,22 @@ static void test_acoustic_validation(void **state)
     expect_error("{" FIG7_JOINT VEH80 ", \"radiation\": {\"colour\": 1}}", 422,
                  "/radiation/colour");
     /* 20 kHz cannot resolve the 10 kHz band; 12.5 kHz is enough up to 5 kHz */
-    expect_error("{" FIG7_JOINT VEH80 ", \"analysis\": {}, \"output\": {\"sample_rate_hz\": "
-                 "20000}}",
-                 422, "/output/sample_rate_hz");
+    ri_api_problem pb =
+        expect_error("{" FIG7_JOINT VEH80 ", \"analysis\": {\"sample_rate_hz\": 20000}}", 422,
+                     "/analysis/sample_rate_hz");
+    assert_non_null(strstr(pb.detail, "22440"));
+    expect_error("{" FIG7_JOINT VEH80 ", \"analysis\": {\"sample_rate_hz\": 1e6}}", 422,
+                 "/analysis/sample_rate_hz");
     ri_request *rq = expect_ok("{" FIG7_JOINT VEH80 ", \"analysis\": {\"bands_hz\": [50, "
-                               "5000]}, \"output\": {\"sample_rate_hz\": 12500}}");
+                               "5000], \"sample_rate_hz\": 12500}}");
+    ri_request_free(&rq);
+    /* the history rate is free of the analysis: 20 kHz (or 5 kHz) with the analysis is fine */
+    rq = expect_ok("{" FIG7_JOINT VEH80
+                   ", \"analysis\": {}, \"output\": {\"sample_rate_hz\": 20000}}");
+    assert_true(rq->sample_rate == 20000.0 && rq->analysis_rate == RI_SPECTRUM_FS_DEFAULT);
+    ri_request_free(&rq);
+    rq = expect_ok("{" FIG7_JOINT VEH80
+                   ", \"analysis\": {}, \"output\": {\"sample_rate_hz\": 5000}}");
     ri_request_free(&rq);
 }
 
@@ -497,8 +508,15 @@ static void test_acoustic_defaults_and_sharing(void **state)
     (void)state;
     ri_request *rq = expect_ok("{" FIG7_JOINT VEH80 ", \"radiation\": {}}");
     assert_true(rq->acoustic);
-    assert_true(rq->sample_rate == RI_SPECTRUM_FS_DEFAULT); /* raised for the analysis */
+    /* the simulation runs at the analysis rate, the history keeps its own default */
+    assert_true(rq->analysis_rate == RI_SPECTRUM_FS_DEFAULT);
+    assert_true(rq->sample_rate == 20000.0);
+    ri_sim_config cfg;
+    ri_api_case_config(rq, 0, &cfg);
+    assert_true(cfg.sample_rate == RI_SPECTRUM_FS_DEFAULT);
     json_t *m = model_of(rq);
+    assert_true(num_at(m, "analysis", "sample_rate_hz") == RI_SPECTRUM_FS_DEFAULT);
+    assert_true(num_at(m, "output", "sample_rate_hz") == 20000.0);
     assert_true(num_at(m, "analysis", "window_s") == 0.125);
     assert_true(num_at(m, "analysis", "joint_spacing_m") == 18.0);
     json_t *bands = json_object_get(json_object_get(m, "analysis"), "bands_hz");
@@ -529,6 +547,129 @@ static void test_acoustic_defaults_and_sharing(void **state)
     assert_int_equal(rq->n_geoms, 1);
     assert_int_equal(ri_api_subgrid_index(rq, 2, ri_api_field_wheel), 0);
     assert_int_equal(ri_api_subgrid_index(rq, 3, ri_api_field_wheel), 1);
+    ri_request_free(&rq);
+}
+
+/* The single case of a request, computed with ri_api_predict (new reference). */
+static json_t *predict_case(const char *body)
+{
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    json_t *resp = ri_api_predict(body, strlen(body), &pb);
+    if (!resp) {
+        fail_msg("unexpected %d at \"%s\": %s", pb.status, pb.pointer, pb.detail);
+    }
+    json_t *c = json_incref(json_array_get(json_object_get(resp, "cases"), 0));
+    json_decref(resp);
+    assert_non_null(c);
+    return c;
+}
+
+/* max |a[i] - b[i]| over the common samples of two history channels; their sizes may
+ * differ by at most `slack` samples at the end. Also the max |b|. */
+static double channel_diff(json_t *ha, json_t *hb, const char *key, size_t slack, double *bmax)
+{
+    json_t *a = json_object_get(ha, key), *b = json_object_get(hb, key);
+    const size_t na = json_array_size(a), nb = json_array_size(b);
+    assert_true(na > 1000 && nb > 1000);
+    assert_true(na <= nb + slack && nb <= na + slack);
+    double d = 0.0;
+    *bmax = 0.0;
+    for (size_t i = 0; i < (na < nb ? na : nb); i++) {
+        const double x = json_number_value(json_array_get(a, i));
+        const double y = json_number_value(json_array_get(b, i));
+        d = fmax(d, fabs(x - y));
+        *bmax = fmax(*bmax, fabs(y));
+    }
+    return d;
+}
+
+/* The history from the analysis run (fine record) against a direct run at the history
+ * rate: the same grid, the same numbers to tol_f of the peak force (and tol_f of the
+ * largest displacement). */
+static void compare_history(const char *with_analysis, const char *direct, size_t slack,
+                            double tol_f)
+{
+    json_t *ca = predict_case(with_analysis), *cb = predict_case(direct);
+    json_t *ha = json_object_get(ca, "history"), *hb = json_object_get(cb, "history");
+    assert_non_null(json_object_get(ca, "force_level_db")); /* the analysis was made */
+    double m, peak;
+    assert_true(channel_diff(ha, hb, "time_s", slack, &m) < 1e-15);
+    const double df = channel_diff(ha, hb, "force_kn", slack, &peak);
+    print_message("history: max |force difference| = %.3g of the peak force (%.6g kN), "
+                  "tolerance %.0e\n",
+                  df / peak, peak, tol_f);
+    assert_true(df <= tol_f * peak);
+    const char *disp[] = {"wheel_displacement_mm", "rail_displacement_mm", "excitation_mm"};
+    for (size_t k = 0; k < 3; k++) {
+        const double dx = channel_diff(ha, hb, disp[k], slack, &m);
+        print_message("        max |%s difference| = %.3g of its max (%.4g mm)\n", disp[k],
+                      dx / m, m);
+        assert_true(dx <= tol_f * m);
+    }
+    /* the peak is located between steps, whatever the sample rate */
+    assert_true(fabs(json_number_value(json_object_get(ca, "peak_force_kn")) -
+                     json_number_value(json_object_get(cb, "peak_force_kn"))) <= 1e-9 * peak);
+    json_decref(ca);
+    json_decref(cb);
+}
+
+/* 100 kHz / 20 kHz is an integer: the history is the fine record decimated, which is the
+ * direct 20 kHz run's own samples (the core's samples are dense output of one integration
+ * whose steps do not depend on the rate) -- equal to rounding. */
+static void test_history_decimated_from_analysis_rate(void **state)
+{
+    (void)state;
+    compare_history("{" FIG7_JOINT VEH80 ", \"analysis\": {}}", "{" FIG7_JOINT VEH80 "}", 0,
+                    1e-12);
+}
+
+/* 100 kHz / 30 kHz is not: cubic interpolation of x_w, x_r, x_o exact, eq. (7) for the
+ * force (history.c); it agrees with a direct 30 kHz run to 1e-4 of the peak force. The
+ * 160 km/h case of Fig. 7 loses contact, so the loss intervals are exercised too. */
+static void test_history_resampled_rate(void **state)
+{
+    (void)state;
+#define OUT30 ", \"output\": {\"sample_rate_hz\": 30000}"
+#define VEH160 ", \"vehicle\": {\"speed_kmh\": 160}"
+    compare_history("{" FIG7_JOINT VEH80 OUT30 ", \"analysis\": {\"sample_rate_hz\": 100000}}",
+                    "{" FIG7_JOINT VEH80 OUT30 "}", 1, 1e-4);
+    compare_history("{" FIG7_JOINT VEH160 OUT30 ", \"analysis\": {}}",
+                    "{" FIG7_JOINT VEH160 OUT30 "}", 1, 1e-4);
+#undef OUT30
+#undef VEH160
+}
+
+/* A case whose simulated time runs out before the force settles is reported as such:
+ * status "not_settled" and a warning, with the results still there. The request cannot
+ * ask for a shorter time than the disturbed stretch + 0.5 s, so the run path is called
+ * with a cap 5 ms past the joint (the P2 ringing lasts tens of ms). */
+static void test_not_settled_reported(void **state)
+{
+    (void)state;
+    ri_request *rq = expect_ok("{" FIG7_JOINT VEH80 ", \"output\": {\"history\": false}}");
+    ri_api_worker *wk = ri_api_worker_new();
+    ri_sim_config cfg;
+    ri_api_problem pb;
+    json_t *c = NULL;
+    double zb, ze, xe;
+    ri_api_case_config(rq, 0, &cfg);
+    ri_trajectory_extent(rq->geoms[0].traj, &zb, &ze, &xe);
+    cfg.max_duration = (ze - zb + cfg.lead_in) / cfg.V + 0.005;
+    assert_int_equal(ri_api_run_config(rq, 0, wk, &cfg, &c, &pb), 0);
+    assert_string_equal(json_string_value(json_object_get(c, "status")), "not_settled");
+    json_t *w = json_object_get(c, "warnings");
+    assert_int_equal(json_array_size(w), 1);
+    print_message("warning: %s\n", json_string_value(json_array_get(w, 0)));
+    assert_non_null(strstr(json_string_value(json_array_get(w, 0)), "had not settled"));
+    assert_true(json_number_value(json_object_get(c, "peak_force_ratio")) > 1.0);
+    json_decref(c);
+    /* the documented cap: the same case settles, no warning */
+    assert_int_equal(ri_api_run_case(rq, 0, wk, NULL, NULL, &c, &pb), 0);
+    assert_string_equal(json_string_value(json_object_get(c, "status")), "ok");
+    assert_null(json_object_get(c, "warnings"));
+    json_decref(c);
+    ri_api_worker_free(&wk);
     ri_request_free(&rq);
 }
 
@@ -790,6 +931,9 @@ int main(void)
         cmocka_unit_test(test_nonfinite_never_dropped),
         cmocka_unit_test(test_acoustic_validation),
         cmocka_unit_test(test_acoustic_defaults_and_sharing),
+        cmocka_unit_test(test_history_decimated_from_analysis_rate),
+        cmocka_unit_test(test_history_resampled_rate),
+        cmocka_unit_test(test_not_settled_reported),
         cmocka_unit_test(test_presets_match_parser),
         cmocka_unit_test(test_concurrent_cases),
         cmocka_unit_test(test_corrupted_requests),
