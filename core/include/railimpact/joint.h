@@ -93,11 +93,14 @@ double ri_trajectory_eval(const ri_trajectory *t, double z, double *slope, size_
 size_t ri_trajectory_kinks(const ri_trajectory *t, const double **z);
 
 /* The disturbed stretch: x_o departs from its far-field values (0 before, x_o_end after)
- * only within [z_begin, z_end]. */
+ * by more than 1e-12 m only within [z_begin, z_end] (x_o_end = -h for dipped/flat joints,
+ * profile_y[n-1] - profile_y[0] for a profile). If x_o is 0 everywhere (w = h = d = 0),
+ * z_begin = z_end = 0. Any pointer may be NULL. */
 void ri_trajectory_extent(const ri_trajectory *t, double *z_begin, double *z_end,
                           double *x_o_end);
 
-/* The contact point s*(z) on the rail (m) for diagnostics and plots. */
+/* The contact point s*(z) on the rail (m) for diagnostics and plots (an exact search,
+ * slower than ri_trajectory_eval). At a kink either of the two points may be returned. */
 double ri_trajectory_contact(const ri_trajectory *t, double z);
 
 #ifdef __cplusplus
