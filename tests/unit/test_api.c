@@ -222,7 +222,7 @@ static void test_sweep_errors(void **state)
 {
     (void)state;
     /* 11 x 10 x 10 = 1100 cases > 1000 */
-    expect_error("{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"dip_length_m\": 1}, "
+    expect_error("{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"dip_length_m\": 0.5}, "
                  "\"sweep\": {\"height_difference_mm\": "
                  "[0,1,2,3,4,5,6,7,8,9,10], \"dip_depth_mm\": [1,2,3,4,5,6,7,8,9,10], "
                  "\"speeds_kmh\": [10,20,30,40,50,60,70,80,90,100]}}",
@@ -355,7 +355,7 @@ static void test_sweep_grid_order(void **state)
 {
     (void)state;
     ri_request *rq = expect_ok(
-        "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"dip_length_m\": 1}, "
+        "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"dip_length_m\": 0.5}, "
         "\"vehicle\": {\"speeds_kmh\": [50, 100, 150]}, \"output\": {\"history\": false}, "
         "\"sweep\": {\"height_difference_mm\": [0, 1, 2, 3], \"dip_depth_mm\": [5, 10]}}");
     assert_int_equal(ri_request_case_count(rq), 24);
@@ -803,7 +803,7 @@ static void test_concurrent_cases(void **state)
     (void)state;
     ri_request *rq = expect_ok(
         "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"dip_depth_mm\": 5, "
-        "\"dip_length_m\": 1}, \"vehicle\": {\"speeds_kmh\": [60, 120]}, \"sweep\": "
+        "\"dip_length_m\": 0.5}, \"vehicle\": {\"speeds_kmh\": [60, 120]}, \"sweep\": "
         "{\"height_difference_mm\": [0, 1, 2]}, \"analysis\": {}, \"output\": {\"history\": "
         "false}}");
     const size_t n = ri_request_case_count(rq);
