@@ -309,6 +309,64 @@ static void t_drain_timeout(void **state)
     free(id);
 }
 
+/* --retain-count 1: finishing a second job evicts the first (404), the second stays. */
+static void t_retention(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "1", "--retain-count", "1", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    char *a = submit_id(&d, HT_FIG7);
+    json_decref(ht_wait_final(&d, a, 60));
+    char *b = submit_id(&d, HT_FIG7);
+    json_t *j = ht_wait_final(&d, b, 60);
+    assert_non_null(j);
+    json_decref(j);
+    char path[128];
+    ht_resp r;
+    snprintf(path, sizeof path, "/v1/predictions/%s", a);
+    assert_int_equal(ht_request(&d, "GET", path, NULL, NULL, 0, 0, &r), 0);
+    assert_int_equal(r.status, 404);
+    ht_resp_free(&r);
+    snprintf(path, sizeof path, "/v1/predictions/%s", b);
+    assert_int_equal(ht_request(&d, "GET", path, NULL, NULL, 0, 0, &r), 0);
+    assert_int_equal(r.status, 200);
+    ht_resp_free(&r);
+    free(a);
+    free(b);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
+/* A job that exceeds --job-deadline-s fails with a 422 problem naming the budget; the
+ * synchronous endpoint answers that problem directly. */
+static void t_deadline(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "1", "--job-deadline-s", "0.001", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    char *id = submit_id(&d, HT_BIG);
+    json_t *j = ht_wait_final(&d, id, 60);
+    assert_non_null(j);
+    char *st = status_of(j);
+    assert_string_equal(st, "failed");
+    json_t *err = json_object_get(j, "error");
+    assert_int_equal(json_integer_value(json_object_get(err, "status")), 422);
+    assert_non_null(
+        strstr(json_string_value(json_object_get(err, "detail")), "--job-deadline-s"));
+    free(st);
+    json_decref(j);
+    free(id);
+    ht_resp r;
+    const char *eight = "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[40,60,80,100,120,140,160,"
+                        "180]},\"output\":{\"history\":true}}";
+    assert_int_equal(ht_post_json(&d, "/v1/predict", eight, &r), 0);
+    assert_int_equal(r.status, 422);
+    assert_non_null(strstr(r.body, "Deadline exceeded"));
+    ht_resp_free(&r);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
 int main(void)
 {
     curl_global_init(CURL_GLOBAL_DEFAULT);
@@ -318,6 +376,8 @@ int main(void)
         cmocka_unit_test(t_cancel),
         cmocka_unit_test(t_drain),
         cmocka_unit_test(t_drain_timeout),
+        cmocka_unit_test(t_retention),
+        cmocka_unit_test(t_deadline),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     curl_global_cleanup();
