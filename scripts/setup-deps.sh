@@ -5,6 +5,8 @@
 set -eu
 what=${1:-build}
 pkgs="build-essential cmake pkg-config libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev"
+# tests/bench/bench_load.c (make bench) is a libcurl client
+pkgs="$pkgs libcurl4-openssl-dev"
 # dashboard (npm ci in dashboard/): Debian's nodejs/npm only where no node/npm is on PATH
 command -v node >/dev/null 2>&1 || pkgs="$pkgs nodejs"
 command -v npm >/dev/null 2>&1 || pkgs="$pkgs npm"
