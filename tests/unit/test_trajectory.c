@@ -169,8 +169,7 @@ static const char *situation(int stage_before, int stage_after)
 static double g_at(const ri_joint *j, double r, double z, double s)
 {
     double y;
-    ri_joint_surface(j, s, &y);
-    return y + kern(s - z, r);
+    return ri_joint_surface(j, s, &y) == 0 ? y + kern(s - z, r) : INFINITY;
 }
 
 /* golden section on [lo, hi] */
