@@ -18,32 +18,9 @@
 
 #define PTR_LEN 256
 
-static const char *const rad_models[] = {"cnossos", "physics"};
-static const char *const wheel_roughs[] = {"cast_iron", "composite", "disc"};
-static const char *const rail_roughs[] = {"E", "M"};
-
-/* A string member that must be one of names[0..n); *idx receives its index. */
-static int get_enum(const json_t *v, const char *ptr, const char *const *names, size_t n,
-                    int *idx, ri_api_problem *pb)
-{
-    if (ri_api_want_type(v, json_is_string(v), "a string", ptr, pb)) {
-        return -1;
-    }
-    for (size_t k = 0; k < n; k++) {
-        if (strcmp(json_string_value(v), names[k]) == 0) {
-            *idx = (int)k;
-            return 0;
-        }
-    }
-    char list[256] = "";
-    size_t used = 0;
-    for (size_t k = 0; k < n && used < sizeof list; k++) {
-        used += (size_t)snprintf(list + used, sizeof list - used, "%s\"%s\"", k ? ", " : "",
-                                 names[k]);
-    }
-    return ri_api_fail(pb, 422, ptr, "%s must be one of %s (got \"%s\")", ptr, list,
-                       json_string_value(v));
-}
+const char *const ri_api_rad_model_names[2] = {"cnossos", "physics"};
+const char *const ri_api_wheel_rough_names[3] = {"cast_iron", "composite", "disc"};
+const char *const ri_api_rail_rough_names[2] = {"E", "M"};
 
 static int parse_analysis(ri_request *rq, const json_t *a, ri_api_problem *pb)
 {
@@ -138,7 +115,7 @@ static int parse_radiation(ri_request *rq, const json_t *r, ri_api_problem *pb)
         return -1;
     }
     if ((v = json_object_get(r, "model"))) {
-        if (get_enum(v, "/radiation/model", rad_models, 2, &k, pb)) {
+        if (ri_api_get_enum(v, "/radiation/model", ri_api_rad_model_names, 2, &k, pb)) {
             return -1;
         }
         rq->rad_mode = (ri_radiation_mode)k;
@@ -155,13 +132,15 @@ static int parse_radiation(ri_request *rq, const json_t *r, ri_api_problem *pb)
         rq->wheel_diam_given = 1;
     }
     if ((v = json_object_get(r, "wheel_roughness"))) {
-        if (get_enum(v, "/radiation/wheel_roughness", wheel_roughs, 3, &k, pb)) {
+        if (ri_api_get_enum(v, "/radiation/wheel_roughness", ri_api_wheel_rough_names, 3, &k,
+                            pb)) {
             return -1;
         }
         rq->wheel_rough = (ri_cnossos_wheel_rough)k;
     }
     if ((v = json_object_get(r, "rail_roughness"))) {
-        if (get_enum(v, "/radiation/rail_roughness", rail_roughs, 2, &k, pb)) {
+        if (ri_api_get_enum(v, "/radiation/rail_roughness", ri_api_rail_rough_names, 2, &k,
+                            pb)) {
             return -1;
         }
         rq->rail_rough = (ri_cnossos_rail_rough)k;
@@ -245,15 +224,15 @@ void ri_api_acoustic_model(const ri_request *rq, json_t *model, ri_jb *b)
     ri_jb_set(b, model, "analysis", a);
 
     json_t *r = ri_jb_object(b);
-    ri_jb_str(b, r, "model", rad_models[rq->rad_mode]);
+    ri_jb_str(b, r, "model", ri_api_rad_model_names[rq->rad_mode]);
     ri_jb_str(b, r, "track_type", ri_cnossos_column_name(RI_CNOSSOS_G3A, (int)rq->track_type));
     if (rq->wheel_diam_given) {
         ri_jb_num(b, r, "wheel_diameter_mm", rq->wheel_diam_mm);
     } else if (rq->given[RI_F_RADIUS] == 1) {
         ri_jb_num(b, r, "wheel_diameter_mm", 2e3 * rq->base[RI_F_RADIUS]);
     }
-    ri_jb_str(b, r, "wheel_roughness", wheel_roughs[rq->wheel_rough]);
-    ri_jb_str(b, r, "rail_roughness", rail_roughs[rq->rail_rough]);
+    ri_jb_str(b, r, "wheel_roughness", ri_api_wheel_rough_names[rq->wheel_rough]);
+    ri_jb_str(b, r, "rail_roughness", ri_api_rail_rough_names[rq->rail_rough]);
     ri_jb_num(b, r, "sleeper_spacing_m", RI_SLEEPER_SPACING_DEFAULT);
     ri_jb_bool(b, r, "joint_correction", 1);
     ri_jb_set(b, model, "radiation", r);

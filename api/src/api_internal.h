@@ -229,8 +229,15 @@ void ri_api_subgrid_values(const ri_request *rq, size_t g, ri_field_set in,
 /* The wheel of eqs (6), (7) from field values (JSON units, which are SI for the wheel). */
 ri_wheel ri_api_wheel_of(const double v[RI_F_COUNT]);
 
-/* "dipped", "flat", "profile", indexed by ri_joint_type. */
+/* The names a request may use, in the order of their enums (what the parser accepts and
+ * GET /v1/presets lists): joint types (ri_joint_type), track presets (the first is the
+ * default, with the published coefficients), radiation models (ri_radiation_mode), wheel
+ * and rail roughness classes (ri_cnossos_wheel_rough, ri_cnossos_rail_rough). */
 extern const char *const ri_api_joint_type_names[3];
+extern const char *const ri_api_track_preset_names[2];
+extern const char *const ri_api_rad_model_names[2];
+extern const char *const ri_api_wheel_rough_names[3];
+extern const char *const ri_api_rail_rough_names[2];
 
 /* The twelve track parameters of p in the request's nested form {"rail": {...}, ...}. */
 json_t *ri_api_track_params_json(const ri_track_params *p, ri_jb *b);
@@ -265,6 +272,9 @@ int ri_api_want_object(const json_t *v, const char *ptr, ri_api_problem *pb);
 int ri_api_check_keys(json_t *obj, const char *ptr, const char *const *allowed, size_t n,
                       ri_api_problem *pb);
 int ri_api_get_number(const json_t *v, const char *ptr, double *out, ri_api_problem *pb);
+/* A string that must be one of names[0..n); *idx receives its index. */
+int ri_api_get_enum(const json_t *v, const char *ptr, const char *const *names, size_t n,
+                    int *idx, ri_api_problem *pb);
 int ri_api_get_bool(const json_t *v, const char *ptr, int *out, ri_api_problem *pb);
 /* x in [lo, hi] (lo excluded if lo_open), finite. */
 int ri_api_check_range(double x, double lo, double hi, int lo_open, const char *unit,
@@ -298,6 +308,11 @@ void ri_jb_level(ri_jb *b, json_t *obj, const char *key, double v);
 json_t *ri_jb_levels(ri_jb *b, const char *key, const double *L, size_t lo, size_t hi);
 json_t *ri_jb_array(ri_jb *b, const char *key, const double *x, size_t n, double scale,
                     const unsigned char *skip);
+/* Appends v (stolen) to the array a; records a failure if a is NULL or anything fails.
+ * Returns a. */
+json_t *ri_jb_append(ri_jb *b, json_t *a, json_t *v);
+/* o if nothing failed; otherwise releases o and returns NULL. */
+json_t *ri_jb_finish(ri_jb *b, json_t *o);
 /* New object, recorded as an allocation failure if NULL. */
 json_t *ri_jb_object(ri_jb *b);
 

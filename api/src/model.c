@@ -143,11 +143,7 @@ json_t *ri_api_build_model(const ri_request *rq)
     ri_jb_set(&b, m, "solver", solver_json(rq, &b));
     ri_api_acoustic_model(rq, m, &b);
     ri_jb_int(&b, m, "case_count", (long long)rq->n_cases);
-    if (b.failed) {
-        json_decref(m);
-        return NULL;
-    }
-    return m;
+    return ri_jb_finish(&b, m);
 }
 
 json_t *ri_api_response(const ri_request *rq, json_t *cases)
@@ -159,11 +155,7 @@ json_t *ri_api_response(const ri_request *rq, json_t *cases)
     json_t *o = ri_jb_object(&b);
     ri_jb_set(&b, o, "model", json_deep_copy(rq->model));
     ri_jb_set(&b, o, "cases", json_incref(cases));
-    if (b.failed) {
-        json_decref(o);
-        return NULL;
-    }
-    return o;
+    return ri_jb_finish(&b, o);
 }
 
 int ri_api_exit_code(const ri_api_problem *pb)

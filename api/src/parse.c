@@ -107,23 +107,43 @@ int ri_api_want_object(const json_t *v, const char *ptr, ri_api_problem *pb)
     return ri_api_want_type(v, json_is_object(v), "an object", ptr, pb);
 }
 
-static int in_list(const char *key, const char *const *list, size_t n)
+/* Index of key in list[0..n), or -1. */
+static int list_index(const char *key, const char *const *list, size_t n)
 {
     for (size_t i = 0; i < n; i++) {
         if (strcmp(key, list[i]) == 0) {
-            return 1;
+            return (int)i;
         }
     }
-    return 0;
+    return -1;
 }
 
-static void join_list(char *out, size_t n, const char *const *list, size_t k)
+/* list[0..k) joined by ", ", each in double quotes if quote. */
+static void join_list(char *out, size_t n, const char *const *list, size_t k, int quote)
 {
     size_t used = 0;
     out[0] = '\0';
     for (size_t i = 0; i < k && used < n; i++) {
-        used += (size_t)snprintf(out + used, n - used, "%s%s", i ? ", " : "", list[i]);
+        used += (size_t)snprintf(out + used, n - used, quote ? "%s\"%s\"" : "%s%s",
+                                 i ? ", " : "", list[i]);
     }
+}
+
+int ri_api_get_enum(const json_t *v, const char *ptr, const char *const *names, size_t n,
+                    int *idx, ri_api_problem *pb)
+{
+    if (ri_api_want_type(v, json_is_string(v), "a string", ptr, pb)) {
+        return -1;
+    }
+    const int k = list_index(json_string_value(v), names, n);
+    if (k >= 0) {
+        *idx = k;
+        return 0;
+    }
+    char list[256];
+    join_list(list, sizeof list, names, n, 1);
+    return ri_api_fail(pb, 422, ptr, "%s must be one of %s (got \"%s\")", ptr, list,
+                       json_string_value(v));
 }
 
 /* Rejects any key of obj that is not in allowed[0..n). */
@@ -134,10 +154,10 @@ int ri_api_check_keys(json_t *obj, const char *ptr, const char *const *allowed, 
     json_t *v;
     json_object_foreach(obj, key, v)
     {
-        if (!in_list(key, allowed, n)) {
+        if (list_index(key, allowed, n) < 0) {
             char p[PTR_LEN], names[400];
             ri_api_ptr_key(p, sizeof p, ptr, key);
-            join_list(names, sizeof names, allowed, n);
+            join_list(names, sizeof names, allowed, n, 0);
             return ri_api_fail(pb, 422, p, "unknown field \"%s\" in %s (allowed: %s)", key,
                                ptr[0] ? ptr : "the request", names);
         }
@@ -331,18 +351,12 @@ static int parse_joint_type(pctx *c, const json_t *j)
                            "missing required field /joint/type (\"dipped\", \"flat\" or "
                            "\"profile\")");
     }
-    if (ri_api_want_type(t, json_is_string(t), "a string", "/joint/type", c->pb)) {
+    int k = 0;
+    if (ri_api_get_enum(t, "/joint/type", ri_api_joint_type_names, 3, &k, c->pb)) {
         return -1;
     }
-    for (int k = 0; k < 3; k++) {
-        if (strcmp(json_string_value(t), ri_api_joint_type_names[k]) == 0) {
-            c->rq->type = (ri_joint_type)k;
-            return 0;
-        }
-    }
-    return ri_api_fail(c->pb, 422, "/joint/type",
-                       "/joint/type must be \"dipped\", \"flat\" or \"profile\" (got \"%s\")",
-                       json_string_value(t));
+    c->rq->type = (ri_joint_type)k;
+    return 0;
 }
 
 /* Scalars of one group ("joint" or "vehicle") present in obj. */
@@ -603,7 +617,7 @@ static int parse_fit_coeffs(pctx *c, const json_t *f)
     return 0;
 }
 
-static const char *const track_presets[] = {"wu-thompson-2003", "table1"};
+const char *const ri_api_track_preset_names[2] = {"wu-thompson-2003", "table1"};
 
 static int parse_track_preset(pctx *c, const json_t *t, const json_t *p)
 {
@@ -621,16 +635,13 @@ static int parse_track_preset(pctx *c, const json_t *t, const json_t *p)
                                ptr);
         }
     }
-    for (size_t k = 0; k < 2; k++) {
-        if (strcmp(json_string_value(p), track_presets[k]) == 0) {
-            c->rq->preset = track_presets[k];
-            c->rq->fit_origin = k == 0 ? RI_FIT_PUBLISHED : RI_FIT_FITTED;
-            return 0;
-        }
+    int k = 0;
+    if (ri_api_get_enum(p, "/track/preset", ri_api_track_preset_names, 2, &k, c->pb)) {
+        return -1;
     }
-    return ri_api_fail(c->pb, 422, "/track/preset",
-                       "/track/preset must be \"wu-thompson-2003\" or \"table1\" (got \"%s\")",
-                       json_string_value(p));
+    c->rq->preset = ri_api_track_preset_names[k];
+    c->rq->fit_origin = k == 0 ? RI_FIT_PUBLISHED : RI_FIT_FITTED;
+    return 0;
 }
 
 /* The coefficients in use and their comparison with the full model over 50–5000 Hz. */
@@ -665,7 +676,7 @@ static int parse_track(pctx *c, const json_t *t)
     ri_request *rq = c->rq;
     ri_track_params_table1(&rq->track);
     rq->track_source = RI_TRACK_SRC_PRESET;
-    rq->preset = track_presets[0];
+    rq->preset = ri_api_track_preset_names[0];
     rq->fit_origin = RI_FIT_PUBLISHED;
     if (t) {
         if (ri_api_want_object(t, "/track", c->pb) ||

@@ -43,23 +43,11 @@ static json_t *track_preset(const char *id, const char *description, int publish
     return o;
 }
 
-/* Appends v (stolen) to a; records a failure instead if anything is missing. */
-static json_t *append(json_t *a, json_t *v, ri_jb *b)
-{
-    if (b->failed || !a) {
-        json_decref(v);
-        ri_jb_fail(b, 1, "array");
-    } else if (json_array_append_new(a, v) != 0) {
-        ri_jb_fail(b, 1, "array");
-    }
-    return a;
-}
-
 static json_t *string_list(const char *const *s, size_t n, ri_jb *b)
 {
     json_t *a = b->failed ? NULL : json_array();
     for (size_t k = 0; k < n; k++) {
-        append(a, json_string(s[k]), b);
+        ri_jb_append(b, a, json_string(s[k]));
     }
     return a;
 }
@@ -74,33 +62,33 @@ static json_t *wheels(ri_jb *b)
         ri_jb_num(b, v, ri_api_fields[f].key, ri_api_fields[f].def);
     }
     ri_jb_set(b, o, "vehicle", v);
-    return append(a, o, b);
+    return ri_jb_append(b, a, o);
 }
 
 static json_t *radiation(ri_jb *b)
 {
-    static const char *const models[][2] = {
-        {"cnossos", "wheel and track from the CNOSSOS-EU G-3b / G-3a transfer functions"},
-        {"physics", "track from rail and sleeper radiation physics, wheel from G-3b"}};
-    static const char *const wheel_r[] = {"cast_iron", "composite", "disc"};
-    static const char *const rail_r[] = {"E", "M"};
+    static const char *const descriptions[2] = {
+        [RI_RADIATION_CNOSSOS] =
+            "wheel and track from the CNOSSOS-EU G-3b / G-3a transfer functions",
+        [RI_RADIATION_PHYSICS] =
+            "track from rail and sleeper radiation physics, wheel from G-3b"};
     json_t *o = ri_jb_object(b);
     json_t *m = b->failed ? NULL : json_array();
     for (size_t k = 0; k < 2; k++) {
         json_t *e = ri_jb_object(b);
-        ri_jb_str(b, e, "name", models[k][0]);
-        ri_jb_str(b, e, "description", models[k][1]);
-        append(m, e, b);
+        ri_jb_str(b, e, "name", ri_api_rad_model_names[k]);
+        ri_jb_str(b, e, "description", descriptions[k]);
+        ri_jb_append(b, m, e);
     }
     ri_jb_set(b, o, "models", m);
     json_t *t = b->failed ? NULL : json_array();
-    append(t, json_string("auto"), b);
+    ri_jb_append(b, t, json_string("auto"));
     for (int c = 0; c < ri_cnossos_column_count(RI_CNOSSOS_G3A); c++) {
-        append(t, json_string(ri_cnossos_column_name(RI_CNOSSOS_G3A, c)), b);
+        ri_jb_append(b, t, json_string(ri_cnossos_column_name(RI_CNOSSOS_G3A, c)));
     }
     ri_jb_set(b, o, "track_types", t);
-    ri_jb_set(b, o, "wheel_roughness", string_list(wheel_r, 3, b));
-    ri_jb_set(b, o, "rail_roughness", string_list(rail_r, 2, b));
+    ri_jb_set(b, o, "wheel_roughness", string_list(ri_api_wheel_rough_names, 3, b));
+    ri_jb_set(b, o, "rail_roughness", string_list(ri_api_rail_rough_names, 2, b));
     double d[RI_CNOSSOS_WHEEL_DIAM_COUNT];
     for (int k = 0; k < RI_CNOSSOS_WHEEL_DIAM_COUNT; k++) {
         d[k] = 1e3 * ri_cnossos_wheel_diam_value((ri_cnossos_wheel_diam)k);
@@ -154,27 +142,21 @@ static json_t *limits(ri_jb *b)
 
 json_t *ri_api_presets(void)
 {
+    static const char *const descriptions[2] = {
+        "Table 1 track with the published eq. (5) coefficients (the default)",
+        "Table 1 track, eq. (5) fitted to Appendix A over 50-5000 Hz"};
     ri_jb b = {0};
     json_t *o = ri_jb_object(&b);
     json_t *tracks = b.failed ? NULL : json_array();
-    append(tracks,
-           track_preset("wu-thompson-2003",
-                        "Table 1 track with the published eq. (5) coefficients (the default)",
-                        1, &b),
-           &b);
-    append(tracks,
-           track_preset("table1", "Table 1 track, eq. (5) fitted to Appendix A over 50-5000 Hz",
-                        0, &b),
-           &b);
+    for (int k = 0; k < 2; k++) { /* the first preset has the published coefficients */
+        ri_jb_append(&b, tracks,
+                     track_preset(ri_api_track_preset_names[k], descriptions[k], k == 0, &b));
+    }
     ri_jb_set(&b, o, "tracks", tracks);
     ri_jb_set(&b, o, "wheels", wheels(&b));
     ri_jb_set(&b, o, "joint_types", string_list(ri_api_joint_type_names, 3, &b));
     ri_jb_set(&b, o, "radiation", radiation(&b));
     ri_jb_set(&b, o, "analysis", analysis(&b));
     ri_jb_set(&b, o, "limits", limits(&b));
-    if (b.failed) {
-        json_decref(o);
-        return NULL;
-    }
-    return o;
+    return ri_jb_finish(&b, o);
 }

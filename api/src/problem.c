@@ -62,11 +62,7 @@ json_t *ri_api_problem_json(const ri_api_problem *pb)
         ri_jb_int(&b, o, "line", pb->line);
         ri_jb_int(&b, o, "column", pb->column);
     }
-    if (b.failed) {
-        json_decref(o);
-        return NULL;
-    }
-    return o;
+    return ri_jb_finish(&b, o);
 }
 
 void ri_api_ptr_key(char *out, size_t n, const char *base, const char *key)
@@ -173,6 +169,26 @@ void ri_api_warn(ri_api_warnings *ws, const char *fmt, ...)
         vsnprintf(ws->w[ws->n++], sizeof ws->w[0], fmt, ap);
         va_end(ap);
     }
+}
+
+json_t *ri_jb_append(ri_jb *b, json_t *a, json_t *v)
+{
+    if (b->failed || !a) {
+        json_decref(v);
+        ri_jb_fail(b, 1, "array");
+    } else if (json_array_append_new(a, v) != 0) {
+        ri_jb_fail(b, 1, "array");
+    }
+    return a;
+}
+
+json_t *ri_jb_finish(ri_jb *b, json_t *o)
+{
+    if (b->failed) {
+        json_decref(o);
+        return NULL;
+    }
+    return o;
 }
 
 json_t *ri_jb_object(ri_jb *b)

@@ -156,28 +156,22 @@ static json_t *geometry_json(const ri_geom *gm, ri_jb *b)
 static json_t *contact_loss_json(const ri_sim_result *res, ri_jb *b)
 {
     json_t *a = b->failed ? NULL : json_array();
-    for (size_t k = 0; a && k < res->n_loss; k++) {
+    for (size_t k = 0; k < res->n_loss; k++) {
         json_t *iv = ri_jb_object(b);
         ri_jb_num(b, iv, "start_s", res->loss[k].start);
         ri_jb_num(b, iv, "end_s", res->loss[k].end);
-        if (b->failed || json_array_append_new(a, iv) != 0) {
-            json_decref(a);
-            a = NULL;
-        }
+        ri_jb_append(b, a, iv);
     }
-    return a;
+    return ri_jb_finish(b, a);
 }
 
 static json_t *warnings_json(const ri_api_warnings *ws, ri_jb *b)
 {
     json_t *a = b->failed ? NULL : json_array();
-    for (size_t k = 0; a && k < ws->n; k++) {
-        if (json_array_append_new(a, json_string(ws->w[k])) != 0) {
-            json_decref(a);
-            a = NULL;
-        }
+    for (size_t k = 0; k < ws->n; k++) {
+        ri_jb_append(b, a, json_string(ws->w[k]));
     }
-    return a;
+    return ri_jb_finish(b, a);
 }
 
 static json_t *case_json(const ri_request *rq, size_t i, const ri_sim_result *res, int rc,
@@ -216,11 +210,7 @@ static json_t *case_json(const ri_request *rq, size_t i, const ri_sim_result *re
     if (rq->geometry) {
         ri_jb_set(b, o, "geometry", geometry_json(&rq->geoms[g], b));
     }
-    if (b->failed) {
-        json_decref(o);
-        return NULL;
-    }
-    return o;
+    return ri_jb_finish(b, o);
 }
 
 static int sim_problem(int rc, const ri_error *err, size_t i, double speed, ri_api_problem *pb)
