@@ -839,6 +839,40 @@ static void bumpy_profile_matches_brute_force(void **state)
     ri_trajectory_free(&t);
 }
 
+/* Random dipped and flat joints over the whole validated range (fixed seed): the
+ * library matches the brute-force envelope within 1e-9 m. */
+static void random_joints_match_brute_force(void **state)
+{
+    (void)state;
+    uint32_t seed = 2024u;
+    double worst = 0.0;
+    for (int c = 0; c < 12; c++) {
+        double u[6];
+        for (int k = 0; k < 6; k++) {
+            seed = seed * 1664525u + 1013904223u;
+            u[k] = seed / 4294967296.0;
+        }
+        const double w = c % 4 == 0 ? 0.0 : 0.1 * u[0];
+        ri_joint j = c % 3 == 0 ? flat(w, 0.04 * u[1] - 0.02)
+                                : dipped(w, 0.04 * u[1] - 0.02, 0.03 * u[2],
+                                         fmax(0.05, 0.5 * w + 1e-3) + 2.0 * u[3]);
+        const double r = 0.2 + 0.6 * u[4];
+        ri_trajectory *t = make(&j, r);
+        const double W = window(j.d + fabs(j.h), j.w, r);
+        double err = 0.0, sb;
+        for (int k = 0; k < 40; k++) {
+            const double z = -0.12 + 0.24 * (k + u[5]) / 40.0;
+            err = fmax(err, fabs(xo(t, z) - brute(&j, r, W, z, &sb)));
+        }
+        worst = fmax(worst, err);
+        ri_trajectory_free(&t);
+    }
+    if (verbose()) {
+        printf("  12 random joints: max|x_o - brute force| = %.2e m\n", worst);
+    }
+    assert_true(worst < TOL);
+}
+
 static void trajectory_rejects_bad_input(void **state)
 {
     (void)state;
@@ -876,6 +910,7 @@ int main(void)
         cmocka_unit_test(profile_reproduces_dipped),
         cmocka_unit_test(profile_offset_is_far_level),
         cmocka_unit_test(bumpy_profile_matches_brute_force),
+        cmocka_unit_test(random_joints_match_brute_force),
         cmocka_unit_test(trajectory_rejects_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
