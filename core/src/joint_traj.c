@@ -7,7 +7,9 @@
  *
  * Design. k is convex, so g is a Monge array and the contact s*(z) is non-decreasing.
  *  1. The surface (both sides, corners s = +-w/2 exactly, profile knots, dip ends) is
- *     sampled every RI_DS; only |s - z| <= U = sqrt(2 r (y_max - y_min + k(w/2))) matters.
+ *     sampled every RI_DS (profile knot intervals at least RI_SUB times); only
+ *     |s - z| <= U = sqrt(2 r (y_max - y_min + k(w/2))) matters. Per sample interval,
+ *     cb bounds how far g can dip below its end values (from max g'').
  *  2. A base grid of z nodes (fine near the gap, coarse far away, plus the images z =
  *     s + r sin(atan y'(s)) of the surface's curvature breaks and of the corners) gets its
  *     discrete row minima by monotone divide and conquer, O((N + M) log N).
@@ -17,7 +19,11 @@
  *     difference of the two branches (backtracking over nodes the discrete search
  *     misjudged, recursing if a third branch undercuts at the kink), and stored as two
  *     nodes at the same z (left and right branch).
- *  4. Node values are exact minima; slopes are exact by the envelope theorem,
+ *  4. Every Hermite interval is checked at its midpoint against the exact envelope
+ *     (search limited to the contacts of its nodes, by monotonicity; every sample interval
+ *     cb allows is minimised) and split until it passes; an interval < RI_KINK_DZ that
+ *     still fails holds a kink the sweep missed (a barrier finer than the samples).
+ *  5. Node values are exact minima; slopes are exact by the envelope theorem,
  *     dx_o/dz = (z - s*) / sqrt(r^2 - (s* - z)^2). Evaluation is piecewise cubic Hermite.
  * The object is immutable after ri_trajectory_new(); evaluation is re-entrant. */
 #include <math.h>
