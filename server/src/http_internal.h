@@ -72,6 +72,8 @@ typedef struct rid_req {
  * Content-Type and the extra header pairs (NULL-terminated name, value list). */
 enum MHD_Result rid_respond(rid_req *r, unsigned status, const char *ctype, char *body,
                             size_t len, enum MHD_ResponseMemoryMode mode, ...);
+/* Sends the bytes of b without copying; consumes the caller's reference. */
+enum MHD_Result rid_respond_blob(rid_req *r, unsigned status, const char *ctype, rid_blob *b);
 enum MHD_Result rid_respond_json(rid_req *r, unsigned status, json_t *v /* stolen */, ...);
 /* application/problem+json; header pairs may follow (NULL-terminated). */
 enum MHD_Result rid_problem(rid_req *r, unsigned status, const char *title, const char *pointer,

@@ -105,20 +105,24 @@ static struct timespec abs_time(double t_mono)
 
 void rid_blob_unref(rid_blob **b)
 {
-    if (*b && atomic_fetch_sub(&(*b)->refs, 1) == 1)
+    if (*b && atomic_fetch_sub(&(*b)->refs, 1) == 1) {
+        free((*b)->data);
         free(*b);
+    }
     *b = NULL;
 }
 
-static rid_blob *blob_new(const char *s, size_t n)
+/* Takes s (malloc'd, NUL-terminated), also on failure. */
+static rid_blob *blob_new(char *s)
 {
-    rid_blob *b = malloc(sizeof *b + n + 1);
-    if (!b)
+    rid_blob *b = s ? malloc(sizeof *b) : NULL;
+    if (!b) {
+        free(s);
         return NULL;
+    }
     atomic_init(&b->refs, 1);
-    b->len = n;
-    memcpy(b->data, s, n);
-    b->data[n] = '\0';
+    b->len = strlen(s);
+    b->data = s;
     return b;
 }
 
@@ -381,8 +385,7 @@ static rid_job_state build_final(rid_job *j, rid_blob **result, ri_api_problem *
     json_t *resp = ri_api_response(j->rq, j->cases);
     char *s = resp ? ri_api_dumps(resp) : NULL;
     json_decref(resp);
-    *result = s ? blob_new(s, strlen(s)) : NULL;
-    free(s);
+    *result = blob_new(s);
     if (!*result) {
         problem_set(pb, 500, "Internal error", "the response could not be assembled");
         return RID_JOB_FAILED;

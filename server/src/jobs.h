@@ -30,7 +30,7 @@ int rid_job_state_final(rid_job_state s);
 typedef struct rid_blob {
     atomic_uint refs;
     size_t len;
-    char data[]; /* NUL-terminated */
+    char *data; /* NUL-terminated, owned (from ri_api_dumps) */
 } rid_blob;
 
 void rid_blob_unref(rid_blob **b);

@@ -20,15 +20,9 @@ static void add_cors(struct MHD_Response *resp, const rid_req *r)
                             "Location, Retry-After, X-Tables, WWW-Authenticate");
 }
 
-static enum MHD_Result respond_v(rid_req *r, unsigned status, const char *ctype, char *body,
-                                 size_t len, enum MHD_ResponseMemoryMode mode, va_list ap)
+static enum MHD_Result queue_v(rid_req *r, unsigned status, const char *ctype,
+                               struct MHD_Response *resp, va_list ap)
 {
-    struct MHD_Response *resp = MHD_create_response_from_buffer(len, body, mode);
-    if (!resp) {
-        if (mode == MHD_RESPMEM_MUST_FREE)
-            free(body);
-        return MHD_NO;
-    }
     if (ctype)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, ctype);
     for (;;) {
@@ -48,6 +42,45 @@ static enum MHD_Result respond_v(rid_req *r, unsigned status, const char *ctype,
         rid_metrics_request(r->route, status);
     }
     return ret;
+}
+
+static enum MHD_Result respond_v(rid_req *r, unsigned status, const char *ctype, char *body,
+                                 size_t len, enum MHD_ResponseMemoryMode mode, va_list ap)
+{
+    struct MHD_Response *resp = MHD_create_response_from_buffer(len, body, mode);
+    if (!resp) {
+        if (mode == MHD_RESPMEM_MUST_FREE)
+            free(body);
+        return MHD_NO;
+    }
+    return queue_v(r, status, ctype, resp, ap);
+}
+
+static void blob_release(void *cls)
+{
+    rid_blob *b = cls;
+    rid_blob_unref(&b);
+}
+
+static enum MHD_Result queue(rid_req *r, unsigned status, const char *ctype,
+                             struct MHD_Response *resp, ...)
+{
+    va_list ap;
+    va_start(ap, resp);
+    enum MHD_Result ret = queue_v(r, status, ctype, resp, ap);
+    va_end(ap);
+    return ret;
+}
+
+enum MHD_Result rid_respond_blob(rid_req *r, unsigned status, const char *ctype, rid_blob *b)
+{
+    struct MHD_Response *resp = MHD_create_response_from_buffer_with_free_callback_cls(
+        b->len, b->data, blob_release, b);
+    if (!resp) {
+        rid_blob_unref(&b);
+        return MHD_NO;
+    }
+    return queue(r, status, ctype, resp, NULL);
 }
 
 enum MHD_Result rid_respond(rid_req *r, unsigned status, const char *ctype, char *body,

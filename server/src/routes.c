@@ -268,12 +268,8 @@ static enum MHD_Result send_sync(rid_req *r)
     if (v.result && r->csv) {
         ret = send_csv(r, v.result);
     } else if (v.result) {
-        char *copy = malloc(v.result->len + 1);
-        if (copy)
-            memcpy(copy, v.result->data, v.result->len + 1);
-        ret = copy ? rid_respond(r, 200, "application/json", copy, v.result->len,
-                                 MHD_RESPMEM_MUST_FREE, NULL)
-                   : rid_problem(r, 500, "Internal error", "", "out of memory");
+        ret = rid_respond_blob(r, 200, "application/json", v.result);
+        v.result = NULL; /* consumed */
     } else if (rid_job_state_final(v.state)) {
         ret = rid_problem_pb(r, &v.problem);
     } else { /* the wait ended without a result: shutdown or the safety timeout */
