@@ -106,14 +106,19 @@ int ri_joint_check(const ri_joint *j, ri_error *err)
     return RI_OK;
 }
 
-/* Number of profile points before the gap (z <= 0; see check_profile). */
+/* Number of profile points before the gap (z <= 0; see check_profile), by bisection. */
 static size_t profile_before(const ri_joint *j)
 {
-    size_t k = 0;
-    while (k < j->profile_n && j->profile_z[k] <= 0.0) {
-        k++;
+    size_t lo = 0, hi = j->profile_n;
+    while (lo < hi) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (j->profile_z[mid] <= 0.0) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
     }
-    return k;
+    return lo;
 }
 
 void ri_surface_init(ri_surface *s, const ri_joint *j, const double *m)
@@ -198,8 +203,8 @@ static void profile_eval(const ri_surface *S, int side, double s, double *y, dou
     const double *x = S->z + off, *v = S->y + off;
     *yp = *ypp = 0.0;
     /* at an end knot the interpolant's one-sided slope applies; RI_KNOT_EPS absorbs the
-     * rounding of knots placed at the corners s = +-w/2 */
-    if (s < x[0] - RI_KNOT_EPS) {
+     * rounding of knots placed at the corners s = +-w/2; n < 2 only if unchecked */
+    if (n < 2 || s < x[0] - RI_KNOT_EPS) {
         *y = v[0];
         return;
     }
@@ -268,8 +273,14 @@ int ri_joint_surface(const ri_joint *j, double z, double *y)
     if (a < 0.5 * j->w) {
         return 1;
     }
+    if (j->type == RI_JOINT_PROFILE && (!j->profile_z || !j->profile_y || j->profile_n < 2)) {
+        return RI_ERR_INPUT; /* too broken to interpolate; ri_joint_check() says why */
+    }
     ri_surface S;
     ri_surface_init(&S, j, NULL);
+    if (j->type == RI_JOINT_PROFILE && (S.nl == 0 || S.nl == S.n)) {
+        return RI_ERR_INPUT;
+    }
     double yb, yp, ypp;
     if (z < 0.0 || (z == 0.0 && j->w > 0.0)) {
         ri_surface_eval(&S, RI_SIDE_BEFORE, z, &yb, &yp, &ypp);

@@ -126,6 +126,14 @@ static void profile_validation_names_problem(void **state)
     const double z2[] = {-0.3, 0.01, 0.1, 0.3, 0.4}, y2[] = {0, 0, 0, 0, 0};
     ri_joint few = {RI_JOINT_PROFILE, 0.01, 0.0, 0.0, 0.0, z2, y2, 5};
     rejects(&few, "at least 2 points on each side");
+    double v;
+    assert_int_equal(ri_joint_surface(&few, -0.3, &v), 0); /* still evaluable */
+    few.profile_z = z2 + 1;                                /* nothing before the gap */
+    few.profile_n = 4;
+    rejects(&few, "at least 2 points on each side");
+    assert_int_equal(ri_joint_surface(&few, -0.3, &v), RI_ERR_INPUT);
+    assert_int_equal(ri_joint_surface(&few, 0.1, NULL), RI_ERR_NULL);
+    few.profile_z = z2;
     few.profile_n = 3;
     rejects(&few, "profile_n");
     y[1] = 0.06;

@@ -72,7 +72,9 @@ typedef struct ri_joint {
 /* Checks a joint; RI_OK or RI_ERR_INPUT with a message naming the quantity. */
 int ri_joint_check(const ri_joint *j, ri_error *err);
 
-/* Surface y(z) (m, positive down); returns 0 and sets *y, or 1 if z lies in the gap. */
+/* Surface y(z) (m, positive down); returns 0 and sets *y, or 1 if z lies in the gap.
+ * RI_ERR_NULL for NULL arguments, RI_ERR_INPUT for a profile without points on both sides.
+ * O(log n) for a profile; the joint should have passed ri_joint_check(). */
 int ri_joint_surface(const ri_joint *j, double z, double *y);
 
 typedef struct ri_trajectory ri_trajectory; /* opaque, immutable once built */
