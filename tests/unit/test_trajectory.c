@@ -363,6 +363,43 @@ static void fig3_situations(void **state)
     }
 }
 
+/* The step-up above which the jump lands on the corner of the higher rail (situation b)
+ * rather than tangentially (a), w = 7 mm: found by bisection on the closed forms, and the
+ * library's contact just after its kink agrees on both sides of it. */
+static void situation_b_step_threshold(void **state)
+{
+    (void)state;
+    const double d[] = {0.005, 0.010};
+    for (int i = 0; i < 2; i++) {
+        double lo = 1e-6, hi = 0.01;
+        for (int it = 0; it < 60; it++) {
+            const double mid = 0.5 * (lo + hi);
+            const ri_joint j = dipped(0.007, mid, d[i], 0.5);
+            const cf c = cf_of(&j, R_WHEEL);
+            int sb, sa;
+            cf_kink(&c, &sb, &sa);
+            if (sa) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        if (verbose()) {
+            printf("  w = 7 mm, d = %2.0f mm: situation (b) for a step-up h > %.4f mm\n",
+                   1e3 * d[i], 1e3 * hi);
+        }
+        for (int side = 0; side < 2; side++) {
+            const ri_joint j = dipped(0.007, side ? hi * 1.001 : lo * 0.999, d[i], 0.5);
+            ri_trajectory *t = make(&j, R_WHEEL);
+            const double *kz;
+            assert_int_equal(ri_trajectory_kinks(t, &kz), 1);
+            const double s = ri_trajectory_contact(t, kz[0] + 1e-9);
+            assert_true(side ? s == 0.5 * j.w : s > 0.5 * j.w + 1e-7);
+            ri_trajectory_free(&t);
+        }
+    }
+}
+
 /* eq. (4), flat step-up: x_o = r(1 - cos theta2) - h at z = w/2 - r sin theta2 for
  * phi >= theta2 >= 0, phi = acos(1 - |h|/r); the wheel first touches the corner at
  * z = w/2 - r sin(phi) = w/2 - sqrt(r^2 - (r - h)^2): the kink. */
@@ -898,6 +935,7 @@ int main(void)
         cmocka_unit_test(tangential_contact_exact_eq1),
         cmocka_unit_test(closed_forms_all_situations),
         cmocka_unit_test(fig3_situations),
+        cmocka_unit_test(situation_b_step_threshold),
         cmocka_unit_test(flat_step_up_eq4),
         cmocka_unit_test(flat_step_down_eq4),
         cmocka_unit_test(wide_gap_eq3),
