@@ -763,10 +763,11 @@ static int sweep(ri_trajectory *T, const dvec *z)
         sweep_node(&B, z->v[i], arg[i]);
     }
     free(arg);
-    builder V = {T, NULL, 0, 0, 0};
+    builder V = {T, NULL, 0, 0, B.fail};
     if (!B.fail) {
         verify_all(&V, &B);
     }
+    V.fail |= V.n < 2;
     free(B.v);
     B = V;
     T->nn = B.n;
