@@ -337,6 +337,7 @@ typedef struct builder {
     bnode *v;
     size_t n, cap;
     int fail;
+    size_t budget; /* interval splits the verification may still make */
 } builder;
 
 static void push(builder *B, double z, const contact *c, int kink)
@@ -717,7 +718,7 @@ static void verify(builder *V, const bnode *a, const bnode *b, int depth)
     const ri_trajectory *T = V->T;
     const double mid = 0.5 * (a->z + b->z);
     const contact M = global_min_in(T, mid, a->c.s, b->c.s);
-    if (fabs(hermite(a, b, mid) - M.f) <= RI_TOL_VERIFY || depth > 60) {
+    if (fabs(hermite(a, b, mid) - M.f) <= RI_TOL_VERIFY || depth > 60 || V->budget == 0) {
         push(V, b->z, &b->c, b->kink);
         return;
     }
@@ -732,6 +733,7 @@ static void verify(builder *V, const bnode *a, const bnode *b, int depth)
         return;
     }
     const bnode m = {mid, M, 0};
+    V->budget--;
     verify(V, a, &m, depth + 1);
     verify(V, &m, b, depth + 1);
 }
@@ -752,7 +754,7 @@ static void verify_all(builder *V, const builder *B)
 static int sweep(ri_trajectory *T, const dvec *z)
 {
     size_t *arg = malloc(z->n * sizeof *arg);
-    builder B = {T, NULL, 0, 0, 0};
+    builder B = {T, NULL, 0, 0, 0, 0};
     if (!arg) {
         return -1;
     }
@@ -763,7 +765,7 @@ static int sweep(ri_trajectory *T, const dvec *z)
         sweep_node(&B, z->v[i], arg[i]);
     }
     free(arg);
-    builder V = {T, NULL, 0, 0, B.fail};
+    builder V = {T, NULL, 0, 0, B.fail, 64 * B.n + 100000};
     if (!B.fail) {
         verify_all(&V, &B);
     }
