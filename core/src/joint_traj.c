@@ -806,7 +806,7 @@ static double departure(const ri_trajectory *T, size_t iq, size_t il, double far
 {
     double quiet = T->nz[iq], loud = T->nz[il];
     const double s_lo = fmin(T->ncs[iq], T->ncs[il]), s_hi = fmax(T->ncs[iq], T->ncs[il]);
-    for (int it = 0; it < 48; it++) {
+    for (int it = 0; it < 36; it++) { /* 25 mm / 2^36 < 1e-12 m */
         const double mid = 0.5 * (quiet + loud);
         if (fabs(global_min_in(T, mid, s_lo, s_hi).f - far) > RI_TOL_FAR) {
             loud = mid;
