@@ -566,11 +566,12 @@ static void situation_c_thresholds(void **state)
 
 /* Fig. 3: the gap width matters little below about 20 mm compared with the step size.
  * Removing support can only lift the wheel, so x_o(w = 20 mm) >= x_o(w = 5 mm) everywhere.
- * Widening the gap from w1 to w2 moves each rail end by (w2 - w1)/2 along a trajectory
- * whose slope is at most S = max|dx_o/dz| (the pivot slope at the jump), so the change is
- * at most S (w2 - w1)/2 (about 0.7 mm for h = 2 mm). Measured: 0.41 mm (5 mm dip) and
- * 0.18 mm (10 mm dip), i.e. at most about a fifth of the 2 mm that the step itself moves
- * x_o by; asserted: < h/4. */
+ * Widening the gap from w1 to w2 moves the rail end the wheel jumps to by (w2 - w1)/2;
+ * shifting one side's envelope by that much changes it by at most its slope times the
+ * shift, so the change is of order S (w2 - w1)/2 with S = max|dx_o/dz| (the pivot slope at
+ * the jump; an estimate, not a proof: the dip itself is not shifted): about 0.6 mm here.
+ * Measured: 0.41 mm (5 mm dip) and 0.18 mm (10 mm dip), i.e. at most about a fifth of the
+ * 2 mm that the step itself moves x_o by. Asserted: below the estimate, and < h/4. */
 static void fig3_gap_width_matters_little(void **state)
 {
     (void)state;
