@@ -13,7 +13,10 @@ void ri_wheel_table1(ri_wheel *w)
     w->r = 0.46;
 }
 
-static int positive_finite(double x) { return isfinite(x) && x > 0.0; }
+static int positive_finite(double x)
+{
+    return isfinite(x) && x > 0.0;
+}
 
 int ri_wheel_check(const ri_wheel *w, ri_error *err)
 {
@@ -45,7 +48,10 @@ double complex ri_wheel_receptance(const ri_wheel *w, double omega)
     return -num / den;
 }
 
-double ri_hertz_deflection(const ri_wheel *w, double W) { return pow(W / w->C_H, 2.0 / 3.0); }
+double ri_hertz_deflection(const ri_wheel *w, double W)
+{
+    return pow(W / w->C_H, 2.0 / 3.0);
+}
 
 /* d f / d delta of eq. (7) at f = W. */
 double ri_hertz_stiffness(const ri_wheel *w, double W)

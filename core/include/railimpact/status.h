@@ -13,18 +13,19 @@ extern "C" {
 #endif
 
 /* X(symbol, value, text) */
-#define RI_STATUS_LIST(X)                                                                    \
-    X(RI_OK, 0, "success")                                                                   \
-    X(RI_WINDOW_EXTENDED, 1, "the event is longer than the analysis window; window lengthened") \
-    X(RI_NOT_SETTLED, 2, "the force had not settled when the duration budget ran out")      \
-    X(RI_ERR_NULL, -1, "a required argument is NULL")                                        \
-    X(RI_ERR_INPUT, -2, "an input value is out of its valid range")                          \
-    X(RI_ERR_NOMEM, -3, "out of memory")                                                     \
-    X(RI_ERR_STEP_BUDGET, -4, "the integrator exhausted its step budget")                    \
-    X(RI_ERR_FIT, -5, "the rational fit of the track receptance failed")                     \
-    X(RI_ERR_NUMERIC, -6, "a computation produced a non-finite value")                       \
-    X(RI_ERR_UNSTABLE, -7, "the track model has a pole in the right half-plane")             \
-    X(RI_ERR_CANCELLED, -8, "the computation was cancelled by the caller")                   \
+#define RI_STATUS_LIST(X)                                                                      \
+    X(RI_OK, 0, "success")                                                                     \
+    X(RI_WINDOW_EXTENDED, 1,                                                                   \
+      "the event is longer than the analysis window; window lengthened")                       \
+    X(RI_NOT_SETTLED, 2, "the force had not settled when the duration budget ran out")         \
+    X(RI_ERR_NULL, -1, "a required argument is NULL")                                          \
+    X(RI_ERR_INPUT, -2, "an input value is out of its valid range")                            \
+    X(RI_ERR_NOMEM, -3, "out of memory")                                                       \
+    X(RI_ERR_STEP_BUDGET, -4, "the integrator exhausted its step budget")                      \
+    X(RI_ERR_FIT, -5, "the rational fit of the track receptance failed")                       \
+    X(RI_ERR_NUMERIC, -6, "a computation produced a non-finite value")                         \
+    X(RI_ERR_UNSTABLE, -7, "the track model has a pole in the right half-plane")               \
+    X(RI_ERR_CANCELLED, -8, "the computation was cancelled by the caller")                     \
     X(RI_ERR_LINALG, -9, "a linear-algebra routine failed")
 
 enum ri_status {

@@ -16,19 +16,19 @@ extern "C" {
 #endif
 
 typedef struct ri_track_params {
-    double E;     /* Young's modulus of rail, N/m^2 */
-    double G;     /* shear modulus, N/m^2 */
-    double rho;   /* density, kg/m^3 */
-    double eta_r; /* rail loss factor */
-    double A;     /* cross-section area, m^2 */
+    double E;      /* Young's modulus of rail, N/m^2 */
+    double G;      /* shear modulus, N/m^2 */
+    double rho;    /* density, kg/m^3 */
+    double eta_r;  /* rail loss factor */
+    double A;      /* cross-section area, m^2 */
     double I_area; /* area moment of inertia I of the paper, m^4 (not named I: <complex.h>
                     * defines I as the imaginary unit, which made `double I;` a syntax error) */
-    double kappa; /* shear coefficient */
-    double k_p;   /* pad stiffness per unit length, N/m^2 */
-    double eta_p; /* pad loss factor */
-    double m_s;   /* sleeper mass per unit length (half sleeper, per rail), kg/m */
-    double k_b;   /* ballast stiffness per unit length, N/m^2 */
-    double eta_b; /* ballast loss factor */
+    double kappa;  /* shear coefficient */
+    double k_p;    /* pad stiffness per unit length, N/m^2 */
+    double eta_p;  /* pad loss factor */
+    double m_s;    /* sleeper mass per unit length (half sleeper, per rail), kg/m */
+    double k_b;    /* ballast stiffness per unit length, N/m^2 */
+    double eta_b;  /* ballast loss factor */
 } ri_track_params;
 
 /* Table 1 of Wu & Thompson (2003). */
@@ -71,10 +71,10 @@ int ri_rational_modes(const ri_rational *h, double complex p[4], double complex 
                       ri_error *err);
 
 typedef struct ri_fit_report {
-    double f_lo, f_hi;      /* band of the comparison, Hz */
-    double max_err_db;      /* max over the band of |20 lg |H_fit / H_full|| */
-    double f_max_err;       /* frequency of that maximum, Hz */
-    double rms_err_db;      /* rms of the dB error over log-spaced frequencies */
+    double f_lo, f_hi; /* band of the comparison, Hz */
+    double max_err_db; /* max over the band of |20 lg |H_fit / H_full|| */
+    double f_max_err;  /* frequency of that maximum, Hz */
+    double rms_err_db; /* rms of the dB error over log-spaced frequencies */
     double max_phase_err_deg;
 } ri_fit_report;
 
