@@ -197,15 +197,18 @@ static void put_problem(rid_strbuf *b, const ri_api_problem *pb)
 }
 
 /* {"id","status","progress":{done,total}[,"cancel_requested"][,"result"|"error"]}; the
- * stored result bytes are spliced in as they are (no re-serialisation). */
-static char *status_body(const rid_job *j, const rid_job_view *v, size_t *len)
+ * stored result bytes are spliced in as they are (no re-serialisation). The 202 of a
+ * submission (brief = 1) never carries the result: GET the Location for it. */
+static char *status_body(const rid_job *j, const rid_job_view *v, int brief, size_t *len)
 {
     rid_strbuf b = {0};
     sb_printf(&b, "{\"id\":\"%s\",\"status\":\"%s\",\"progress\":{\"done\":%zu,\"total\":%zu}",
               rid_job_id(j), rid_job_state_name(v->state), v->done, v->total);
     if (v->cancel_requested && !rid_job_state_final(v->state))
         sb_puts(&b, ",\"cancel_requested\":true");
-    if (v->result) {
+    if (brief) {
+        /* nothing more */
+    } else if (v->result) {
         sb_puts(&b, ",\"result\":");
         sb_append(&b, v->result->data, v->result->len);
     } else if (v->state == RID_JOB_FAILED || v->state == RID_JOB_CANCELLED) {
@@ -248,7 +251,7 @@ static enum MHD_Result send_status(rid_req *r, rid_job *j, unsigned status, int 
                           rid_job_state_name(v.state));
     } else {
         size_t len;
-        char *s = status_body(j, &v, &len);
+        char *s = status_body(j, &v, with_location, &len);
         char loc[80];
         snprintf(loc, sizeof loc, PREDICTIONS "/%s", rid_job_id(j));
         ret = s ? rid_respond(r, status, "application/json", s, len, MHD_RESPMEM_MUST_FREE,
