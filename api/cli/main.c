@@ -35,6 +35,16 @@ static void usage(FILE *to)
 }
 
 /* Reads all of f into a malloc'ed buffer; NULL on error (errno set, or EFBIG). */
+/* errno's text in buf (owned by the caller): the POSIX strerror_r, since strerror may
+ * share a static buffer between threads. */
+static const char *errno_text(int e, char *buf, size_t n)
+{
+    if (strerror_r(e, buf, n) != 0) {
+        snprintf(buf, n, "error %d", e);
+    }
+    return buf;
+}
+
 static char *read_all(FILE *f, size_t *len)
 {
     size_t cap = 1 << 16, n = 0;
@@ -92,16 +102,20 @@ static int predict(const char *path)
 {
     const int from_stdin = !path || strcmp(path, "-") == 0;
     FILE *f = from_stdin ? stdin : fopen(path, "rb");
+    char msg[128];
     if (!f) {
-        return fail(400, "cannot open the request file: %s", strerror(errno));
+        return fail(400, "cannot open the request file: %s",
+                    errno_text(errno, msg, sizeof msg));
     }
     size_t len = 0;
     char *body = read_all(f, &len);
+    const int read_errno = errno; /* fclose may change errno */
     if (!from_stdin) {
         fclose(f);
     }
     if (!body) {
-        return fail(400, "cannot read the request: %s", strerror(errno));
+        return fail(400, "cannot read the request: %s",
+                    errno_text(read_errno, msg, sizeof msg));
     }
     ri_api_problem pb;
     memset(&pb, 0, sizeof pb);

@@ -175,7 +175,7 @@ int ri_api_build_radiation(ri_request *rq, ri_api_problem *pb)
         return 0;
     }
     rq->n_rad = ri_api_subgrid_count(rq, ri_api_field_wheel);
-    rq->rad = calloc(rq->n_rad, sizeof *rq->rad);
+    rq->rad = calloc(rq->n_rad, sizeof(ri_radiation_model *)); /* an array of pointers */
     if (!rq->rad) {
         return ri_api_fail(pb, 500, "", "out of memory");
     }

@@ -9,6 +9,7 @@
  * and one ri_trajectory per distinct geometry, so the request is read-only afterwards and
  * ri_api_run_case() may run on many threads at once. */
 #include <math.h>
+#include <pthread.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -273,7 +274,7 @@ static int parse_profile(pctx *c, const json_t *p, const char *ptr)
     if (!jx || !jy) {
         return ri_api_fail(c->pb, 422, jx ? py : px, "missing required field %s", jx ? py : px);
     }
-    const size_t min_n = 2 * RI_API_MIN_PROFILE_SIDE;
+    const size_t min_n = (size_t)2 * RI_API_MIN_PROFILE_SIDE;
     size_t nx = 0, ny = 0;
     if (ri_api_get_number_list(jx, px, min_n, RI_API_MAX_PROFILE_POINTS, &rq->profile_x_m, &nx,
                                c->pb) ||
@@ -304,6 +305,9 @@ static int parse_profile(pctx *c, const json_t *p, const char *ptr)
             return -1;
         }
     }
+    /* False positive: the analyzer does not see that ri_api_fail (problem.c) always
+     * returns -1, so nx >= min_n > 0 here. */
+    /* NOLINTNEXTLINE(clang-analyzer-optin.portability.UnixAPI) */
     rq->profile_z = malloc(nx * sizeof *rq->profile_z);
     rq->profile_y = malloc(nx * sizeof *rq->profile_y);
     if (!rq->profile_z || !rq->profile_y) {
@@ -600,6 +604,9 @@ static int parse_fit_coeffs(pctx *c, const json_t *f)
         if (ri_api_get_number_list(v, p, 4, 4, &x, &n, c->pb)) {
             return -1;
         }
+        /* False positive: ri_api_fail (problem.c) always returns -1, so x is set (4 numbers)
+         * when ri_api_get_number_list returns 0. */
+        /* NOLINTNEXTLINE(clang-analyzer-core.NonNullParamChecker) */
         memcpy(k == 0 ? h->a : h->b, x, 4 * sizeof *x);
         free(x);
     }
@@ -644,7 +651,43 @@ static int parse_track_preset(pctx *c, const json_t *t, const json_t *p)
     return 0;
 }
 
-/* The coefficients in use and their comparison with the full model over 50–5000 Hz. */
+/* eq. (5) coefficients for the origin (published, fitted or the user's, already in *fit) and
+ * their comparison with the full model over 50–5000 Hz. */
+static int compute_fit(ri_fit_origin origin, const ri_track_params *p, ri_rational *fit,
+                       ri_fit_report *rep, ri_error *err)
+{
+    if (origin == RI_FIT_FITTED) {
+        return ri_rational_fit(p, RI_API_FIT_F_LO, RI_API_FIT_F_HI, fit, rep, err);
+    }
+    if (origin == RI_FIT_PUBLISHED) {
+        ri_rational_wu_thompson_2003(fit);
+    }
+    return ri_rational_compare(fit, p, RI_API_FIT_F_LO, RI_API_FIT_F_HI, rep, err);
+}
+
+/* The two track presets are fixed models: their fit and its comparison (about 0.4 ms and
+ * 2 ms) are computed once per process and shared read-only afterwards. */
+typedef struct preset_fit {
+    ri_rational fit;
+    ri_fit_report rep;
+    ri_error err;
+    int rc;
+} preset_fit;
+
+static preset_fit preset_fits[2]; /* index = preset (0 published, 1 fitted) */
+static pthread_once_t preset_fits_once = PTHREAD_ONCE_INIT;
+
+static void preset_fits_init(void)
+{
+    ri_track_params p;
+    ri_track_params_table1(&p);
+    for (int k = 0; k < 2; k++) {
+        preset_fit *pf = &preset_fits[k];
+        pf->rc = compute_fit(k == 0 ? RI_FIT_PUBLISHED : RI_FIT_FITTED, &p, &pf->fit, &pf->rep,
+                             &pf->err);
+    }
+}
+
 static int resolve_track_fit(pctx *c)
 {
     ri_request *rq = c->rq;
@@ -653,15 +696,15 @@ static int resolve_track_fit(pctx *c)
         return ri_api_fail(c->pb, 422, "/track", "/track: %s", err.msg);
     }
     int rc;
-    if (rq->fit_origin == RI_FIT_FITTED) {
-        rc = ri_rational_fit(&rq->track, RI_API_FIT_F_LO, RI_API_FIT_F_HI, &rq->fit,
-                             &rq->fit_report, &err);
+    if (rq->track_source == RI_TRACK_SRC_PRESET) {
+        pthread_once(&preset_fits_once, preset_fits_init);
+        const preset_fit *pf = &preset_fits[rq->fit_origin == RI_FIT_PUBLISHED ? 0 : 1];
+        rq->fit = pf->fit;
+        rq->fit_report = pf->rep;
+        err = pf->err;
+        rc = pf->rc;
     } else {
-        if (rq->fit_origin == RI_FIT_PUBLISHED) {
-            ri_rational_wu_thompson_2003(&rq->fit);
-        }
-        rc = ri_rational_compare(&rq->fit, &rq->track, RI_API_FIT_F_LO, RI_API_FIT_F_HI,
-                                 &rq->fit_report, &err);
+        rc = compute_fit(rq->fit_origin, &rq->track, &rq->fit, &rq->fit_report, &err);
     }
     if (rc < 0) {
         return ri_api_fail(c->pb, 422, "/track", "/track: %s", err.msg);

@@ -38,8 +38,9 @@ size_t ri_bands_count(void)
 
 double ri_band_centre(size_t i)
 {
-    if (i >= RI_BANDS_N)
+    if (i >= RI_BANDS_N) {
         return NAN;
+    }
     return 1000.0 * pow(10.0, (RI_BAND_X_FIRST + (double)i) / 10.0);
 }
 
@@ -69,10 +70,12 @@ static double a_weighting_raw(double f)
 
 double ri_a_weighting(double f_hz)
 {
-    if (!(f_hz >= 0.0))
+    if (!(f_hz >= 0.0)) {
         return NAN;
-    if (f_hz == 0.0)
+    }
+    if (f_hz == 0.0) {
         return -INFINITY;
+    }
     return a_weighting_raw(f_hz) - a_weighting_raw(1000.0);
 }
 
@@ -83,8 +86,9 @@ double ri_band_a_weight(size_t i)
 
 int ri_band_index(double f_hz, size_t *i, ri_error *err)
 {
-    if (i == NULL)
+    if (i == NULL) {
         return ri_error_set(err, RI_ERR_NULL, "ri_band_index: i is NULL");
+    }
     if (isfinite(f_hz) && f_hz > 0.0) {
         double x = 10.0 * log10(f_hz / 1000.0) - RI_BAND_X_FIRST;
         double k = floor(x + 0.5);
@@ -102,17 +106,21 @@ int ri_band_index(double f_hz, size_t *i, ri_error *err)
 int ri_band_range_from_hz(double lo_hz, double hi_hz, ri_band_range *r, ri_error *err)
 {
     size_t lo = 0, hi = 0;
-    if (r == NULL)
+    if (r == NULL) {
         return ri_error_set(err, RI_ERR_NULL, "ri_band_range_from_hz: r is NULL");
+    }
     int rc = ri_band_index(lo_hz, &lo, err);
-    if (rc < 0)
+    if (rc < 0) {
         return rc;
+    }
     rc = ri_band_index(hi_hz, &hi, err);
-    if (rc < 0)
+    if (rc < 0) {
         return rc;
-    if (lo > hi)
+    }
+    if (lo > hi) {
         return ri_error_set(err, RI_ERR_INPUT, "bands_hz: lower band %g Hz above upper %g Hz",
                             lo_hz, hi_hz);
+    }
     r->lo = lo;
     r->hi = hi;
     return RI_OK;
@@ -120,8 +128,9 @@ int ri_band_range_from_hz(double lo_hz, double hi_hz, ri_band_range *r, ri_error
 
 double ri_waveband_centre(size_t j)
 {
-    if (j >= RI_WAVEBANDS_N)
+    if (j >= RI_WAVEBANDS_N) {
         return NAN;
+    }
     return 1e-3 * pow(10.0, (33.0 - (double)j) / 10.0);
 }
 
@@ -135,16 +144,18 @@ double ri_waveband_nominal(size_t j)
 double ri_level_sum(const double *L, size_t n)
 {
     double e = 0.0;
-    for (size_t k = 0; k < n; k++)
+    for (size_t k = 0; k < n; k++) {
         e += pow(10.0, L[k] / 10.0);
+    }
     return 10.0 * log10(e);
 }
 
 double ri_level_a_weighted(const double L[RI_BANDS_N], ri_band_range r)
 {
     double e = 0.0;
-    for (size_t i = r.lo; i <= r.hi && i < RI_BANDS_N; i++)
+    for (size_t i = r.lo; i <= r.hi && i < RI_BANDS_N; i++) {
         e += pow(10.0, (L[i] + ri_band_a_weight(i)) / 10.0);
+    }
     return 10.0 * log10(e);
 }
 
@@ -195,8 +206,9 @@ static double overlap(double a0, double a1, double b0, double b1)
 static double covered(const band_set *s, double lo, double hi)
 {
     double c = 0.0;
-    for (size_t k = 0; k < s->n; k++)
+    for (size_t k = 0; k < s->n; k++) {
         c += overlap(s->lo[k], s->hi[k], lo, hi);
+    }
     return c;
 }
 
@@ -205,17 +217,19 @@ static int resample(const band_set *src, const double *L_src, const band_set *ds
 {
     for (size_t m = 0; m < dst->n; m++) {
         double width = dst->hi[m] - dst->lo[m];
-        if (covered(src, dst->lo[m], dst->hi[m]) < width * (1.0 - 1e-9))
+        if (covered(src, dst->lo[m], dst->hi[m]) < width * (1.0 - 1e-9)) {
             return ri_error_set(err, RI_ERR_INPUT,
                                 "target band %.4g-%.4g Hz not covered by the source bands",
                                 pow(10.0, dst->lo[m]), pow(10.0, dst->hi[m]));
+        }
     }
     for (size_t m = 0; m < dst->n; m++) {
         double e = 0.0;
         for (size_t k = 0; k < src->n; k++) {
             double w = overlap(src->lo[k], src->hi[k], dst->lo[m], dst->hi[m]);
-            if (w > 0.0)
+            if (w > 0.0) {
                 e += pow(10.0, L_src[k] / 10.0) * w / (src->hi[k] - src->lo[k]);
+            }
         }
         L_dst[m] = 10.0 * log10(e);
     }
@@ -224,10 +238,12 @@ static int resample(const band_set *src, const double *L_src, const band_set *ds
 
 static int check_resample_args(const void *a, const void *b, double V, ri_error *err)
 {
-    if (a == NULL || b == NULL)
+    if (a == NULL || b == NULL) {
         return ri_error_set(err, RI_ERR_NULL, "band resampling: NULL level array");
-    if (!(isfinite(V) && V > 0.0))
+    }
+    if (!(isfinite(V) && V > 0.0)) {
         return ri_error_set(err, RI_ERR_INPUT, "band resampling: speed V = %g m/s", V);
+    }
     return RI_OK;
 }
 
@@ -235,21 +251,24 @@ int ri_wave_to_freq_bands(const double L_lambda[RI_WAVEBANDS_N], double V, ri_ba
                           double L_f[RI_BANDS_N], ri_error *err)
 {
     int rc = check_resample_args(L_lambda, L_f, V, err);
-    if (rc < 0)
+    if (rc < 0) {
         return rc;
-    if (r.lo > r.hi || r.hi >= RI_BANDS_N)
+    }
+    if (r.lo > r.hi || r.hi >= RI_BANDS_N) {
         return ri_error_set(err, RI_ERR_INPUT, "band range [%zu, %zu]", r.lo, r.hi);
+    }
     band_set src, dst;
     wave_set(&src, V, 0, RI_WAVEBANDS_N - 1);
     freq_set(&dst, r.lo, r.hi);
     ri_error e = {0, ""};
     rc = resample(&src, L_lambda, &dst, L_f + r.lo, &e);
-    if (rc < 0)
+    if (rc < 0) {
         /* full 50 Hz - 10 kHz needs 7.94 <= V <= 100 m/s (28.6 - 360 km/h) */
         ri_error_set(err, rc,
                      "%s at V = %g m/s (the 35 wavelength bands cover 50 Hz-10 kHz "
                      "for 7.94 <= V <= 100 m/s)",
                      e.msg, V);
+    }
     return rc;
 }
 
@@ -257,11 +276,13 @@ int ri_freq_to_wave_bands(const double L_f[RI_BANDS_N], ri_band_range rf, double
                           size_t j_hi, double L_lambda[RI_WAVEBANDS_N], ri_error *err)
 {
     int rc = check_resample_args(L_f, L_lambda, V, err);
-    if (rc < 0)
+    if (rc < 0) {
         return rc;
-    if (rf.lo > rf.hi || rf.hi >= RI_BANDS_N || j_lo > j_hi || j_hi >= RI_WAVEBANDS_N)
+    }
+    if (rf.lo > rf.hi || rf.hi >= RI_BANDS_N || j_lo > j_hi || j_hi >= RI_WAVEBANDS_N) {
         return ri_error_set(err, RI_ERR_INPUT, "band ranges [%zu, %zu], [%zu, %zu]", rf.lo,
                             rf.hi, j_lo, j_hi);
+    }
     band_set src, dst;
     freq_set(&src, rf.lo, rf.hi);
     wave_set(&dst, V, j_lo, j_hi);

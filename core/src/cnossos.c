@@ -111,12 +111,12 @@ double ri_cnossos_pad_stiffness(const ri_track_params *p, double d)
 
 /* Pad classes of the 2021/1226 track descriptor (digit 3, dynamic stiffness):
  * soft 150–250, medium 250–800, hard 800–1000 MN/m; values outside go to the end classes. */
-ri_cnossos_pad_class ri_cnossos_pad_class_of(double s)
+ri_cnossos_pad_class ri_cnossos_pad_class_of(double pad_stiffness_N_per_m)
 {
-    if (s < 250e6) {
+    if (pad_stiffness_N_per_m < 250e6) {
         return RI_CNOSSOS_PAD_SOFT;
     }
-    return s <= 800e6 ? RI_CNOSSOS_PAD_MEDIUM : RI_CNOSSOS_PAD_HARD;
+    return pad_stiffness_N_per_m <= 800e6 ? RI_CNOSSOS_PAD_MEDIUM : RI_CNOSSOS_PAD_HARD;
 }
 
 ri_cnossos_track ri_cnossos_track_select(ri_cnossos_sleeper s, double pad_stiffness)

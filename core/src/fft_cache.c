@@ -28,10 +28,11 @@ static fftw_plan make_plan(ri_fft_kind kind, size_t n)
     fftw_complex *c = fftw_malloc(sizeof(fftw_complex) * (n / 2 + 1));
     fftw_plan p = NULL;
     if (r != NULL && c != NULL) {
-        if (kind == RI_FFT_R2C)
+        if (kind == RI_FFT_R2C) {
             p = fftw_plan_dft_r2c_1d((int)n, r, c, FFTW_ESTIMATE);
-        else
+        } else {
             p = fftw_plan_dft_c2r_1d((int)n, c, r, FFTW_ESTIMATE);
+        }
     }
     fftw_free(r);
     fftw_free(c);
@@ -40,17 +41,21 @@ static fftw_plan make_plan(ri_fft_kind kind, size_t n)
 
 fftw_plan ri_fft_plan(ri_fft_kind kind, size_t n)
 {
-    if (n < 2 || n > (size_t)INT32_MAX)
+    if (n < 2 || n > (size_t)INT32_MAX) {
         return NULL;
+    }
     fftw_plan p = NULL;
     pthread_mutex_lock(&fft_lock);
-    for (size_t k = 0; k < n_cached && p == NULL; k++)
-        if (cache[k].kind == kind && cache[k].n == n)
+    for (size_t k = 0; k < n_cached && p == NULL; k++) {
+        if (cache[k].kind == kind && cache[k].n == n) {
             p = cache[k].plan;
+        }
+    }
     if (p == NULL && n_cached < RI_FFT_CACHE_MAX) {
         p = make_plan(kind, n);
-        if (p != NULL)
+        if (p != NULL) {
             cache[n_cached++] = (plan_entry){kind, n, p};
+        }
     }
     pthread_mutex_unlock(&fft_lock);
     return p;
@@ -66,8 +71,9 @@ void *ri_fft_malloc(size_t bytes)
 
 void ri_fft_free(void *p)
 {
-    if (p == NULL)
+    if (p == NULL) {
         return;
+    }
     pthread_mutex_lock(&fft_lock);
     fftw_free(p);
     pthread_mutex_unlock(&fft_lock);
@@ -77,12 +83,15 @@ size_t ri_fft_good_size(size_t n)
 {
     const size_t limit = (size_t)1 << 30;
     for (size_t p2 = 1; p2 <= limit; p2 *= 2) {
-        if (p2 >= n)
+        if (p2 >= n) {
             return p2;
-        if (5 * (p2 / 4) >= n && p2 >= 4)
+        }
+        if (5 * (p2 / 4) >= n && p2 >= 4) {
             return 5 * (p2 / 4);
-        if (3 * (p2 / 2) >= n && p2 >= 2)
+        }
+        if (3 * (p2 / 2) >= n && p2 >= 2) {
             return 3 * (p2 / 2);
+        }
     }
     return 0;
 }

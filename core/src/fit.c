@@ -28,6 +28,16 @@ void ri_rational_wu_thompson_2003(ri_rational *h)
     *h = pub;
 }
 
+int ri_rational_equal(const ri_rational *x, const ri_rational *y)
+{
+    for (size_t i = 0; i < 4; i++) {
+        if (x->a[i] != y->a[i] || x->b[i] != y->b[i]) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 double complex ri_rational_den(const ri_rational *h, double complex s)
 {
     return (((s + h->a[0]) * s + h->a[1]) * s + h->a[2]) * s + h->a[3];
@@ -570,8 +580,8 @@ static void lm_refine(struct fit_data *d, ri_rational *h)
 /* Two complex starting pole pairs at 1/3 and 2/3 of the log band, damping 1 %. */
 static void vf_start(double f_lo, double f_hi, double complex a[4])
 {
-    for (int k = 0; k < 2; k++) {
-        const double beta = 2.0 * RI_TRACK_PI * f_lo * pow(f_hi / f_lo, (k + 1) / 3.0);
+    for (size_t k = 0; k < 2; k++) {
+        const double beta = 2.0 * RI_TRACK_PI * f_lo * pow(f_hi / f_lo, (double)(k + 1) / 3.0);
         a[2 * k] = -0.01 * beta + I * beta;
         a[2 * k + 1] = conj(a[2 * k]);
     }

@@ -311,6 +311,7 @@ static contact global_min(const ri_trajectory *T, double z)
 }
 
 /* Row minima of the Monge array g(z_i, s_j) by monotone divide and conquer. */
+/* NOLINTNEXTLINE(misc-no-recursion): depth log2(rows); the right half is a loop */
 static void dc_argmin(const ri_trajectory *T, const double *z, size_t *arg, size_t r0,
                       size_t r1, size_t c0, size_t c1)
 {
@@ -427,6 +428,7 @@ static double crossing(const ri_trajectory *T, branch_fn br, double lo, const co
 
 /* Kink(s) between branch A (best at lo) and C (best at hi); a third branch that undercuts
  * both at the crossing is resolved recursively (single-crossing property of Monge rows). */
+/* NOLINTNEXTLINE(misc-no-recursion): bounded, depth < 24 */
 static void resolve(builder *B, double lo, const contact *A, double hi, const contact *C,
                     int depth)
 {
@@ -713,6 +715,7 @@ static double hermite(const bnode *a, const bnode *b, double z)
 /* Accept the interval (a, b] if the Hermite cubic matches the exact envelope at its
  * midpoint; else split it, and once it is shorter than RI_KINK_DZ locate the kink the
  * sweep missed (a barrier between two basins finer than the samples). */
+/* NOLINTNEXTLINE(misc-no-recursion): bounded, depth <= 61 and the split budget */
 static void verify(builder *V, const bnode *a, const bnode *b, int depth)
 {
     const ri_trajectory *T = V->T;
@@ -772,13 +775,17 @@ static int sweep(ri_trajectory *T, const dvec *z)
     V.fail |= V.n < 2;
     free(B.v);
     B = V;
+    if (B.fail) { /* before allocating: B.n may be 0 and malloc(0) may return NULL */
+        free(B.v);
+        return -1;
+    }
     T->nn = B.n;
     T->nz = malloc(B.n * sizeof *T->nz);
     T->nx = malloc(B.n * sizeof *T->nx);
     T->nd = malloc(B.n * sizeof *T->nd);
     T->ncs = malloc(B.n * sizeof *T->ncs);
     T->kz = malloc((B.n / 2 + 1) * sizeof *T->kz);
-    if (B.fail || !T->nz || !T->nx || !T->nd || !T->ncs || !T->kz) {
+    if (!T->nz || !T->nx || !T->nd || !T->ncs || !T->kz) {
         free(B.v);
         return -1;
     }
@@ -945,7 +952,7 @@ void ri_trajectory_free(ri_trajectory **p)
 }
 
 /* interval i with nz[i] <= z < nz[i+1]; the cursor makes monotone sweeps O(1) */
-static size_t locate(const ri_trajectory *T, double z, size_t *cursor)
+static size_t locate(const ri_trajectory *T, double z, const size_t *cursor)
 {
     size_t i = cursor && *cursor + 1 < T->nn ? *cursor : 0;
     for (int steps = 0; steps < 8; steps++) {

@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "sim_impl.h"
+#include "track_impl.h"
 
 #define LADDER_PER_OCTAVE 8
 #define LADDER_N (LADDER_PER_OCTAVE * 40 + 1)
@@ -256,17 +257,17 @@ static int check_config(const ri_sim_config *c, ri_error *err)
 
 /* ---------------------------------------------------------------- ladder */
 
+static int ladder_key_equal(const ladder_key *x, const ladder_key *y)
+{
+    return x->M == y->M && x->K == y->K && x->c == y->c && x->h_max == y->h_max &&
+           ri_rational_equal(&x->track, &y->track);
+}
+
 static void ladder_prepare(run *r)
 {
     ri_sim *ws = r->ws;
-    ladder_key key;
-    memset(&key, 0, sizeof key);
-    key.M = r->m.M;
-    key.K = r->m.K;
-    key.c = r->m.c;
-    key.h_max = r->h_max;
-    key.track = r->cfg->track;
-    if (!ws->key_valid || memcmp(&key, &ws->key, sizeof key) != 0) {
+    const ladder_key key = {r->m.M, r->m.K, r->m.c, r->h_max, r->cfg->track};
+    if (!ws->key_valid || !ladder_key_equal(&key, &ws->key)) {
         memset(ws->ladder_ok, 0, sizeof ws->ladder_ok);
         ws->key = key;
         ws->key_valid = 1;

@@ -19,6 +19,7 @@
 
 #include "fft_cache.h"
 #include "railimpact/spectrum.h"
+#include "track_impl.h"
 
 static const double two_pi = 6.28318530717958647692;
 
@@ -38,18 +39,21 @@ struct ri_spectrum {
 
 int ri_spectrum_new(ri_spectrum **out, ri_error *err)
 {
-    if (out == NULL)
+    if (out == NULL) {
         return ri_error_set(err, RI_ERR_NULL, "ri_spectrum_new: out is NULL");
+    }
     *out = calloc(1, sizeof **out);
-    if (*out == NULL)
+    if (*out == NULL) {
         return ri_error_set(err, RI_ERR_NOMEM, "ri_spectrum_new: workspace");
+    }
     return RI_OK;
 }
 
 void ri_spectrum_free(ri_spectrum **p)
 {
-    if (p == NULL || *p == NULL)
+    if (p == NULL || *p == NULL) {
         return;
+    }
     ri_fft_free((*p)->x);
     ri_fft_free((*p)->X);
     free((*p)->R);
@@ -85,21 +89,24 @@ static double power_at(const double complex *X, size_t k, double df, double f)
 static size_t interval_of(double f, double df, size_t n)
 {
     double k = floor(f / df);
-    if (k < 0.0)
+    if (k < 0.0) {
         return 0;
+    }
     return k >= (double)(n - 2) ? n - 2 : (size_t)k;
 }
 
 double ri_lines_mean_square(const double complex *X, size_t n, double df, double T, double f_a,
                             double f_b)
 {
-    if (X == NULL || n < 2 || !(df > 0.0) || !(T > 0.0))
+    if (X == NULL || n < 2 || !(df > 0.0) || !(T > 0.0)) {
         return NAN;
+    }
     const double f_top = (double)(n - 1) * df;
     f_a = f_a < 0.0 ? 0.0 : (f_a > f_top ? f_top : f_a);
     f_b = f_b < 0.0 ? 0.0 : (f_b > f_top ? f_top : f_b);
-    if (!(f_b > f_a))
+    if (!(f_b > f_a)) {
         return 0.0;
+    }
     size_t ka = interval_of(f_a, df, n), kb = interval_of(f_b, df, n);
     double p_a = power_at(X, ka, df, f_a), p_b = power_at(X, kb, df, f_b);
     double s;
@@ -108,8 +115,9 @@ double ri_lines_mean_square(const double complex *X, size_t n, double df, double
     } else {
         s = 0.5 * (p_a + line_power(X, ka + 1)) * ((double)(ka + 1) * df - f_a);
         double inner = 0.0;
-        for (size_t k = ka + 1; k < kb; k++)
+        for (size_t k = ka + 1; k < kb; k++) {
             inner += line_power(X, k) + line_power(X, k + 1);
+        }
         s += 0.5 * df * inner;
         s += 0.5 * (line_power(X, kb) + p_b) * (f_b - (double)kb * df);
     }
@@ -144,18 +152,22 @@ typedef struct window {
 
 static int check_inputs(const ri_force_record *rec, const ri_spectrum_opts *o, ri_error *err)
 {
-    if (rec == NULL || o == NULL || rec->f == NULL)
+    if (rec == NULL || o == NULL || rec->f == NULL) {
         return ri_error_set(err, RI_ERR_NULL, "spectrum: record, its samples or opts is NULL");
-    if (rec->n < 1)
+    }
+    if (rec->n < 1) {
         return ri_error_set(err, RI_ERR_INPUT, "spectrum: empty force record");
-    if (!(isfinite(rec->dt) && rec->dt > 0.0) || !isfinite(rec->t0) || !isfinite(rec->W))
+    }
+    if (!(isfinite(rec->dt) && rec->dt > 0.0) || !isfinite(rec->t0) || !isfinite(rec->W)) {
         return ri_error_set(err, RI_ERR_INPUT, "spectrum: dt = %g s, t0 = %g s, W = %g N",
                             rec->dt, rec->t0, rec->W);
+    }
     if (!(o->T >= 0.0 && isfinite(o->T)) || !isfinite(o->t_start) ||
-        !(o->f_max >= 0.0 && isfinite(o->f_max)))
+        !(o->f_max >= 0.0 && isfinite(o->f_max))) {
         return ri_error_set(err, RI_ERR_INPUT,
                             "spectrum: T = %g s, t_start = %g s, f_max = %g Hz", o->T,
                             o->t_start, o->f_max);
+    }
     return RI_OK;
 }
 
@@ -167,17 +179,20 @@ static int window_length(const ri_force_record *rec, window *w, size_t n_req, do
 {
     const long n = (long)rec->n, first = w->j0 > 0 ? w->j0 : 0;
     double e_total = 0.0;
-    for (long j = first; j < n; j++)
+    for (long j = first; j < n; j++) {
         e_total += (rec->f[j] - rec->W) * (rec->f[j] - rec->W);
-    if (!isfinite(e_total))
+    }
+    if (!isfinite(e_total)) {
         return -1;
+    }
     const long j_end_req = w->j0 + (long)n_req; /* first sample after the requested window */
     double tail = 0.0;
     long j = n - 1;
     for (; j >= j_end_req && j >= first; j--) {
         const double v = rec->f[j] - rec->W;
-        if (tail + v * v > tail_tol * e_total)
+        if (tail + v * v > tail_tol * e_total) {
             break; /* sample j must be in the window */
+        }
         tail += v * v;
     }
     w->e_dropped = tail;
@@ -196,37 +211,43 @@ static int plan_window(const ri_force_record *rec, const ri_spectrum_opts *o, wi
     const double T = o->T > 0.0 ? o->T : RI_SPECTRUM_T_DEFAULT;
     const size_t min_lines = o->min_lines > 0 ? o->min_lines : RI_SPECTRUM_MIN_LINES_DEFAULT;
     w->f_max = o->f_max > 0.0 ? o->f_max : ri_band_upper(RI_BANDS_N - 1);
-    if (w->f_max > 0.5 / rec->dt)
+    if (w->f_max > 0.5 / rec->dt) {
         return ri_error_set(err, RI_ERR_INPUT,
                             "spectrum: sample rate %g Hz too low for bands up to %g Hz (needs "
                             "> %g Hz)",
                             1.0 / rec->dt, w->f_max, 2.0 * w->f_max);
+    }
     double j0 = floor((o->t_start - rec->t0) / rec->dt + 0.5);
     double n_req = floor(T / rec->dt + 0.5);
-    if (fabs(j0) > 1e12 || n_req > 1e9 || n_req < 1.0)
+    if (fabs(j0) > 1e12 || n_req > 1e9 || n_req < 1.0) {
         return ri_error_set(err, RI_ERR_INPUT,
                             "spectrum: window of %g s at %g s with dt = %g s", T, o->t_start,
                             rec->dt);
+    }
     w->j0 = (long)j0;
     const double tail_tol = o->tail_tol > 0.0 ? o->tail_tol : RI_SPECTRUM_TAIL_TOL_DEFAULT;
-    if (window_length(rec, w, (size_t)n_req, tail_tol) < 0)
+    if (window_length(rec, w, (size_t)n_req, tail_tol) < 0) {
         return ri_error_set(err, RI_ERR_NUMERIC, "spectrum: non-finite force sample");
+    }
     const double bw0 = ri_band_upper(0) - ri_band_lower(0);
     double n_res = ceil((double)min_lines / (bw0 * rec->dt));
-    if (n_res > 1e9)
+    if (n_res > 1e9) {
         return ri_error_set(err, RI_ERR_INPUT, "spectrum: %zu lines per band at dt = %g s",
                             min_lines, rec->dt);
+    }
     size_t need = (size_t)n_res > w->n_win ? (size_t)n_res : w->n_win;
     w->n_fft = ri_fft_good_size(need < 16 ? 16 : need);
-    if (w->n_fft == 0)
+    if (w->n_fft == 0) {
         return ri_error_set(err, RI_ERR_INPUT, "spectrum: transform of %zu points", need);
+    }
     return RI_OK;
 }
 
 static int reserve(ri_spectrum *ws, size_t n_fft, ri_error *err)
 {
-    if (n_fft <= ws->cap_fft)
+    if (n_fft <= ws->cap_fft) {
         return RI_OK;
+    }
     ri_fft_free(ws->x);
     ri_fft_free(ws->X);
     ws->x = ri_fft_malloc(sizeof(double) * n_fft);
@@ -255,8 +276,9 @@ static double fill_window(double *x, const ri_force_record *rec, const window *w
         x[m] = v;
         sum2 += v * v;
     }
-    for (size_t m = w->n_win; m < w->n_fft; m++)
+    for (size_t m = w->n_win; m < w->n_fft; m++) {
         x[m] = 0.0;
+    }
     return isfinite(sum2) ? sum2 / (double)w->n_win : NAN;
 }
 
@@ -264,22 +286,31 @@ static double fill_window(double *x, const ri_force_record *rec, const window *w
 
 static int check_model(const ri_eq9_model *m, ri_error *err)
 {
-    if (m->wheel == NULL || m->track == NULL)
+    if (m->wheel == NULL || m->track == NULL) {
         return ri_error_set(err, RI_ERR_NULL, "eq. (9): wheel or track model is NULL");
+    }
     int rc = ri_wheel_check(m->wheel, err);
-    if (rc < 0)
+    if (rc < 0) {
         return rc;
-    if (!(isfinite(m->W) && m->W > 0.0))
+    }
+    if (!(isfinite(m->W) && m->W > 0.0)) {
         return ri_error_set(err, RI_ERR_INPUT, "eq. (9): static load W = %g N", m->W);
+    }
     return RI_OK;
 }
 
-/* ri_wheel and ri_rational are plain arrays of doubles (no padding): memcmp compares them. */
+static int wheel_equal(const ri_wheel *x, const ri_wheel *y)
+{
+    return x->M == y->M && x->K == y->K && x->c == y->c && x->C_H == y->C_H && x->r == y->r;
+}
+
+/* The cached receptances are valid for the same wheel, track, load and line spacing
+ * (member-wise comparisons of the parameters). */
 static int alpha_cached(const ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df)
 {
     return ws->alpha_n >= n_R && ws->alpha_df == df && ws->alpha_W == m->W &&
-           memcmp(&ws->alpha_wheel, m->wheel, sizeof *m->wheel) == 0 &&
-           memcmp(&ws->alpha_track, m->track, sizeof *m->track) == 0;
+           wheel_equal(&ws->alpha_wheel, m->wheel) &&
+           ri_rational_equal(&ws->alpha_track, m->track);
 }
 
 /* alpha^W + alpha^C + alpha^R on lines 0 ... n_R - 1 (line 0: the wheel mass makes it
@@ -303,49 +334,60 @@ static void total_receptance(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R,
 /* eq. (9) on lines 1 ... n_R - 1; line 0 gets R = 0. */
 static void equivalent_roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df)
 {
-    if (!alpha_cached(ws, m, n_R, df))
+    if (!alpha_cached(ws, m, n_R, df)) {
         total_receptance(ws, m, n_R, df);
+    }
     ws->R[0] = 0.0;
-    for (size_t k = 1; k < n_R; k++)
+    for (size_t k = 1; k < n_R; k++) {
         ws->R[k] = -ws->X[k] * ws->alpha[k]; /* eq. (9) */
+    }
 }
 
 static void clear_result(ri_spectrum_result *res)
 {
     *res = (ri_spectrum_result){0};
-    for (size_t i = 0; i < RI_BANDS_N; i++)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
         res->L_F[i] = res->L_R[i] = NAN;
+    }
 }
 
 int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_spectrum_opts *o,
                         const ri_eq9_model *model, ri_spectrum_result *res, ri_error *err)
 {
-    if (ws == NULL || res == NULL)
+    if (ws == NULL || res == NULL) {
         return ri_error_set(err, RI_ERR_NULL, "spectrum: workspace or result is NULL");
+    }
     clear_result(res);
     window w = {0};
     int rc = check_inputs(rec, o, err);
-    if (rc >= 0 && model != NULL)
+    if (rc >= 0 && model != NULL) {
         rc = check_model(model, err);
-    if (rc >= 0)
+    }
+    if (rc >= 0) {
         rc = plan_window(rec, o, &w, err);
-    if (rc >= 0)
+    }
+    if (rc >= 0) {
         rc = reserve(ws, w.n_fft, err);
-    if (rc < 0)
+    }
+    if (rc < 0) {
         return rc;
+    }
     fftw_plan plan = ri_fft_plan(RI_FFT_R2C, w.n_fft);
-    if (plan == NULL)
+    if (plan == NULL) {
         return ri_error_set(err, RI_ERR_NOMEM, "spectrum: no FFTW plan for %zu points",
                             w.n_fft);
+    }
     const double ms = fill_window(ws->x, rec, &w);
-    if (!isfinite(ms))
+    if (!isfinite(ms)) {
         return ri_error_set(err, RI_ERR_NUMERIC, "spectrum: non-finite force sample");
+    }
     fftw_execute_dft_r2c(plan, ws->x, ws->X);
 
     const size_t n_lines = w.n_fft / 2 + 1;
     const double dt = rec->dt, df = 1.0 / ((double)w.n_fft * dt);
-    for (size_t k = 0; k < n_lines; k++)
+    for (size_t k = 0; k < n_lines; k++) {
         ws->X[k] *= dt; /* F(f_k) = dt X_k, N s */
+    }
     res->T = (double)w.n_win * dt;
     res->t_w = rec->t0 + (double)w.j0 * dt;
     res->dt = dt;

@@ -17,4 +17,8 @@ void ri_track_logspace(double f_lo, double f_hi, size_t n, double *f);
 double complex ri_rational_den(const ri_rational *h, double complex s);
 double complex ri_rational_num(const ri_rational *h, double complex s);
 
+/* 1 if every coefficient of x equals (==) that of y, else 0 (cache keys: a member-wise
+ * comparison, not memcmp, so that +0/-0 match and no object representation is assumed). */
+int ri_rational_equal(const ri_rational *x, const ri_rational *y);
+
 #endif

@@ -53,8 +53,9 @@ static void bands_match_iec_61260(void **state)
         assert_true(fabs(ri_band_centre(i) - iec[i][1]) <= 5.1e-5);
         assert_true(fabs(ri_band_lower(i) - iec[i][2]) <= 5.1e-5);
         assert_true(fabs(ri_band_upper(i) - iec[i][3]) <= 5.1e-5);
-        if (i + 1 < RI_BANDS_N) /* contiguous */
+        if (i + 1 < RI_BANDS_N) { /* contiguous */
             assert_true(fabs(ri_band_upper(i) / ri_band_lower(i + 1) - 1.0) < 1e-14);
+        }
     }
     assert_true(isnan(ri_band_centre(24)) && isnan(ri_band_nominal(99)));
 }
@@ -86,8 +87,9 @@ static void band_index_accepts_nominal_and_exact(void **state)
     }
     ri_error err;
     const double bad[] = {40.0, 55.0, 90.0, 12500.0, 0.0, -50.0, NAN, INFINITY};
-    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++)
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
         assert_int_equal(ri_band_index(bad[k], &i, &err), RI_ERR_INPUT);
+    }
     assert_int_equal(ri_band_index(50.0, NULL, NULL), RI_ERR_NULL);
 
     ri_band_range r;
@@ -125,13 +127,15 @@ static void energetic_sums(void **state)
     /* A flat 0 dB spectrum: L_A = 10 lg sum 10^(A_i/10); with the Table 3 values the
      * sum over 50 Hz ... 10 kHz is 11.73 dB(A) (to the 0.1 dB rounding of the table). */
     double L[RI_BANDS_N] = {0}, e = 0.0;
-    for (size_t i = 0; i < RI_BANDS_N; i++)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
         e += pow(10.0, iec[i][4] / 10.0);
+    }
     const double LA = ri_level_a_weighted(L, ri_band_range_all());
     assert_true(fabs(LA - 10.0 * log10(e)) < 0.02);
     /* a single band at 1 kHz is unweighted; a sub-range ignores the others */
-    for (size_t i = 0; i < RI_BANDS_N; i++)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
         L[i] = i == 13 ? 80.0 : -300.0;
+    }
     ri_band_range r = {13, 13};
     assert_true(fabs(ri_level_a_weighted(L, r) - 80.0) < 1e-12);
     L[0] = 200.0;
@@ -161,17 +165,21 @@ static void resampling_aligned_is_identity(void **state)
 {
     (void)state;
     double Ll[RI_WAVEBANDS_N], Lf[RI_BANDS_N], Lb[RI_WAVEBANDS_N];
-    for (size_t j = 0; j < RI_WAVEBANDS_N; j++)
+    for (size_t j = 0; j < RI_WAVEBANDS_N; j++) {
         Ll[j] = 20.0 * sin(0.7 * (double)j) - (double)j;
+    }
     assert_int_equal(ri_wave_to_freq_bands(Ll, 10.0, ri_band_range_all(), Lf, NULL), RI_OK);
-    for (size_t i = 0; i < RI_BANDS_N; i++)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
         assert_true(fabs(Lf[i] - Ll[i + 10]) < 1e-9);
-    for (size_t j = 0; j < RI_WAVEBANDS_N; j++)
+    }
+    for (size_t j = 0; j < RI_WAVEBANDS_N; j++) {
         Lb[j] = NAN;
+    }
     assert_int_equal(ri_freq_to_wave_bands(Lf, ri_band_range_all(), 10.0, 10, 33, Lb, NULL),
                      RI_OK);
-    for (size_t j = 10; j <= 33; j++)
+    for (size_t j = 10; j <= 33; j++) {
         assert_true(fabs(Lb[j] - Ll[j]) < 1e-9);
+    }
     assert_true(isnan(Lb[9]) && isnan(Lb[34])); /* outside [j_lo, j_hi]: untouched */
 }
 
@@ -182,15 +190,18 @@ static void resampling_conserves_energy(void **state)
     (void)state;
     const double V = 83.0 / 3.6;
     double Ll[RI_WAVEBANDS_N], Lf[RI_BANDS_N];
-    for (size_t j = 0; j < RI_WAVEBANDS_N; j++)
+    for (size_t j = 0; j < RI_WAVEBANDS_N; j++) {
         Ll[j] = 7.0;
+    }
     assert_int_equal(ri_wave_to_freq_bands(Ll, V, ri_band_range_all(), Lf, NULL), RI_OK);
-    for (size_t i = 0; i < RI_BANDS_N; i++)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
         assert_true(fabs(Lf[i] - 7.0) < 1e-9);
+    }
 
     double Lf1[RI_BANDS_N], Lw[RI_WAVEBANDS_N];
-    for (size_t i = 0; i < RI_BANDS_N; i++)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
         Lf1[i] = i == 12 ? 0.0 : -400.0; /* all energy (1) in the 800 Hz band */
+    }
     /* 800 Hz at 23.06 m/s is 28.8 mm; bands 63 ... 12.5 mm span 326-2059 Hz */
     assert_int_equal(ri_freq_to_wave_bands(Lf1, ri_band_range_all(), V, 15, 22, Lw, NULL),
                      RI_OK);

@@ -29,8 +29,9 @@ static double *make_record(signal_fn g, const double *p, size_t n, double fs, do
 {
     double *f = malloc(n * sizeof *f);
     assert_non_null(f);
-    for (size_t k = 0; k < n; k++)
+    for (size_t k = 0; k < n; k++) {
         f[k] = W0 + g(t0 + (double)k / fs, p);
+    }
     return f;
 }
 
@@ -48,8 +49,9 @@ static double half_sine(double t, const double *p)
 static double windowed_tones(double t, const double *p)
 {
     const double T = p[0];
-    if (t < 0.0 || t >= T)
+    if (t < 0.0 || t >= T) {
         return 0.0;
+    }
     const double x = 2 * pi * t / T;
     const double w = 0.35875 - 0.48829 * cos(x) + 0.14128 * cos(2 * x) - 0.01168 * cos(3 * x);
     return w * (3e3 * sin(2 * pi * p[1] * t) + 2e3 * sin(2 * pi * p[2] * t) +
@@ -72,13 +74,15 @@ static ri_spectrum_result run(ri_spectrum *ws, const double *f, size_t n, double
     ri_spectrum_opts o;
     ri_spectrum_opts_default(&o);
     o.t_start = t_start;
-    if (min_lines)
+    if (min_lines) {
         o.min_lines = min_lines;
+    }
     ri_spectrum_result res;
     ri_error err = {0, ""};
     int rc = ri_spectrum_compute(ws, &rec, &o, m, &res, &err);
-    if (rc != expect)
+    if (rc != expect) {
         print_error("rc %d (%s)\n", rc, err.msg);
+    }
     assert_int_equal(rc, expect);
     return res;
 }
@@ -96,13 +100,15 @@ static double exact_band_ms(const double *x, size_t n, double dt, double T, doub
     double s = 0.0;
     for (size_t l = 0; l < n; l++) {
         double r = 0.0;
-        for (size_t m = 0; m + l < n; m++)
+        for (size_t m = 0; m + l < n; m++) {
             r += x[m] * x[m + l];
-        if (l == 0)
+        }
+        if (l == 0) {
             s += r * (fb - fa);
-        else
+        } else {
             s += 2.0 * r * (sin(2 * pi * fb * l * dt) - sin(2 * pi * fa * l * dt)) /
                  (2 * pi * l * dt);
+        }
     }
     return 2.0 / T * dt * dt * s;
 }
@@ -135,9 +141,10 @@ static void parseval(void **state)
     const size_t lines[] = {0, 1, 66, 1311, 14700, r.n_lines - 1};
     for (size_t q = 0; q < sizeof lines / sizeof lines[0]; q++) {
         double complex d = 0.0;
-        for (size_t m = 0; m < n; m++)
+        for (size_t m = 0; m < n; m++) {
             d += (f[m] - W0) *
                  cexp(-I * 2 * pi * (double)lines[q] * (double)m / (double)r.n_fft);
+        }
         d *= 1.0 / fs;
         assert_true(cabs(r.F[lines[q]] - d) < 1e-9 * (cabs(d) + 1e-3 * sqrt(ms) * r.T));
     }
@@ -151,8 +158,9 @@ static void parseval(void **state)
     f = make_record(windowed_tones, p, n, fs, 0.0);
     r = run(ws, f, n, fs, 0.0, 0.0, 0, NULL, RI_OK);
     double sum = 0.0;
-    for (size_t i = 0; i < RI_BANDS_N; i++)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
         sum += band_ms(&r, i);
+    }
     assert_true(fabs(sum / r.ms_F - 1.0) < 1e-6);
     free(f);
     ri_spectrum_free(&ws);
@@ -176,12 +184,15 @@ static void pure_tone(void **state)
     assert_true(fabs(r.ms_F - A * A / 2) < 1e-6 * A * A);
     assert_true(fabs(r.L_F[13] - 10 * log10(A * A / 2)) < 0.1);
     assert_true(r.L_F[13] < 10 * log10(A * A / 2)); /* leakage only removes energy */
-    for (size_t i = 0; i < RI_BANDS_N; i++)
-        if (i != 13)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
+        if (i != 13) {
             assert_true(r.L_F[i] < r.L_F[13] - 20.0);
+        }
+    }
     double *x = malloc(n * sizeof *x);
-    for (size_t k = 0; k < n; k++)
+    for (size_t k = 0; k < n; k++) {
         x[k] = f[k] - W0;
+    }
     for (size_t i = 8; i <= 18; i++) {
         double e = exact_band_ms(x, n, 1 / fs, T, ri_band_lower(i), ri_band_upper(i));
         assert_true(fabs(r.L_F[i] - 10 * log10(e)) < 0.01);
@@ -224,8 +235,9 @@ static double half_sine_F2(double fr, double P, double tau)
 {
     double d = 1 - 4 * fr * fr * tau * tau;
     double num = cos(pi * fr * tau);
-    if (fabs(d) < 1e-9) /* removable singularity at f = 1/(2 tau): |F| = P tau / 2 */
+    if (fabs(d) < 1e-9) { /* removable singularity at f = 1/(2 tau): |F| = P tau / 2 */
         return P * P * tau * tau / 4;
+    }
     double a = 2 * P * tau / pi * num / d;
     return a * a;
 }
@@ -239,8 +251,9 @@ static void half_sine_pulse(void **state)
     const size_t n = 12500; /* 0.125 s */
     const double p[2] = {P, tau};
     double *f = malloc(n * sizeof *f);
-    for (size_t k = 0; k < n; k++)
+    for (size_t k = 0; k < n; k++) {
         f[k] = W0 + half_sine((double)k / fs - t_on, p);
+    }
     ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, 0, NULL, RI_OK);
     /* time domain: mean square P^2 tau / (2 T) */
     assert_true(fabs(r.ms_F / (P * P * tau / (2 * 0.125)) - 1.0) < 1e-6);
@@ -248,13 +261,15 @@ static void half_sine_pulse(void **state)
         const double a = ri_band_lower(i), b = ri_band_upper(i);
         const int m = 2000;
         double s = half_sine_F2(a, P, tau) + half_sine_F2(b, P, tau);
-        for (int k = 1; k < m; k++)
+        for (int k = 1; k < m; k++) {
             s += (k % 2 ? 4 : 2) * half_sine_F2(a + (b - a) * k / m, P, tau);
+        }
         const double ms = 2.0 / 0.125 * s * (b - a) / (3.0 * m);
         const double q = ri_band_upper(i) / fs;
         const double tol = 20 * log10(1 + 1.2 * pi * pi / 3 * q * q) + 0.005;
-        if (fabs(r.L_F[i] - 10 * log10(ms)) >= tol)
+        if (fabs(r.L_F[i] - 10 * log10(ms)) >= tol) {
             print_error("band %zu: %.4f vs %.4f dB\n", i, r.L_F[i], 10 * log10(ms));
+        }
         assert_true(fabs(r.L_F[i] - 10 * log10(ms)) < tol);
     }
     free(f);
@@ -268,8 +283,9 @@ static void half_sine_pulse(void **state)
 static double impact_like(double t, const double *p)
 {
     (void)p;
-    if (t < 0.0)
+    if (t < 0.0) {
         return 0.0;
+    }
     double pulse = t <= 2e-3 ? 2e5 * sin(pi * t / 2e-3) : 0.0;
     return pulse - 4e4 * exp(-t / 0.012) * sin(2 * pi * 240 * t);
 }
@@ -287,9 +303,10 @@ static void padding_convergence(void **state)
         f[k] = W0 + x[k];
     }
     double exact[RI_BANDS_N];
-    for (size_t i = 0; i < 22; i++) /* bands below the 10 kHz Nyquist frequency */
+    for (size_t i = 0; i < 22; i++) { /* bands below the 10 kHz Nyquist frequency */
         exact[i] =
             10 * log10(exact_band_ms(x, n, 1 / fs, T, ri_band_lower(i), ri_band_upper(i)));
+    }
     ri_force_record rec = {f, n, 1 / fs, 0.0, W0};
     double err_prev = 0.0;
     const size_t lines[] = {4, 8, 16, 32};
@@ -301,12 +318,14 @@ static void padding_convergence(void **state)
         ri_spectrum_result r;
         assert_int_equal(ri_spectrum_compute(ws, &rec, &o, NULL, &r, NULL), RI_OK);
         double e = 0.0;
-        for (size_t i = 0; i < 22; i++)
+        for (size_t i = 0; i < 22; i++) {
             e = fmax(e, fabs(r.L_F[i] - exact[i]));
+        }
         print_message("min_lines %2zu: n_fft %zu, df %.3f Hz, max band error %.2e dB\n",
                       lines[q], r.n_fft, r.df, e);
-        if (q > 0)
+        if (q > 0) {
             assert_true(e < err_prev / 2.5); /* second order: ~1/4 per halving of df */
+        }
         err_prev = e;
     }
     assert_true(err_prev < 0.005);
@@ -344,8 +363,9 @@ static void window_rule(void **state)
     /* window starting 10 ms before the record: same event, 10 ms later in the window */
     ri_spectrum_result b = run(ws, f, 5000, fs, 0.0, -0.01, 0, NULL, RI_OK);
     assert_true(fabs(b.t_w + 0.01) < 1e-12 && fabs(b.T - 0.125) < 1e-12);
-    for (size_t i = 0; i < RI_BANDS_N; i++)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
         assert_true(fabs(b.L_F[i] - La[i]) < 1e-6);
+    }
     free(f);
 
     /* a 0.3 s record whose tail after 0.125 s is 60 Hz at 3 N: ~1e-4 of the energy, below
@@ -391,8 +411,9 @@ static void window_rule(void **state)
     assert_true(dev < 1e-12 * peak);
     double Le[RI_BANDS_N];
     ri_lines_to_bands(Fe, a2.n_lines, a2.df, e.T, 1.0, Le);
-    for (size_t i = 0; i < RI_BANDS_N; i++)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
         assert_true(fabs(e.L_F[i] - Le[i]) < 1e-9);
+    }
     free(Fe);
     free(f1);
     ri_spectrum_free(&ws2);
@@ -406,8 +427,9 @@ static void bad_input(void **state)
     ri_spectrum *ws = NULL;
     assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
     double f[100];
-    for (size_t k = 0; k < 100; k++)
+    for (size_t k = 0; k < 100; k++) {
         f[k] = W0;
+    }
     ri_force_record rec = {f, 100, 1 / 50000.0, 0.0, W0};
     ri_spectrum_opts o;
     ri_spectrum_opts_default(&o);
@@ -459,14 +481,16 @@ static void roughness_round_trip(void **state)
     ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, 0, &m, RI_OK);
     assert_non_null(r.R);
     assert_true(r.n_R < r.n_lines && (r.n_R - 1) * r.df > ri_band_upper(23));
-    for (size_t i = 0; i < RI_BANDS_N; i++)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
         assert_true(isfinite(r.L_R[i]));
+    }
 
     const size_t nl = r.n_lines;
     fftw_complex *Fb = fftw_malloc(nl * sizeof *Fb);
     double *xb = fftw_malloc(r.n_fft * sizeof *xb);
-    for (size_t k = 0; k < nl; k++)
+    for (size_t k = 0; k < nl; k++) {
         Fb[k] = (k >= 1 && k < r.n_R) ? -r.R[k] / r.alpha[k] : 0.0;
+    }
     fftw_plan plan = fftw_plan_dft_c2r_1d((int)r.n_fft, Fb, xb, FFTW_ESTIMATE);
     double L_back[RI_BANDS_N];
     ri_lines_to_bands(Fb, nl, r.df, r.T, 1.0, L_back);
@@ -478,8 +502,9 @@ static void roughness_round_trip(void **state)
         err = fmax(err, fabs(x - ref));
     }
     assert_true(err < 1e-9 * p[0]);
-    for (size_t i = 0; i < RI_BANDS_N; i++)
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
         assert_true(fabs(L_back[i] - r.L_F[i]) < 1e-9);
+    }
     fftw_destroy_plan(plan);
     fftw_free(Fb);
     fftw_free(xb);
@@ -537,12 +562,14 @@ static void threads_share_plans(void **state)
         jobs[t] = (job){f, n, fs, (size_t)(16 + 8 * (t % 2)), {0}, -99};
         assert_int_equal(pthread_create(&th[t], NULL, worker, &jobs[t]), 0);
     }
-    for (int t = 0; t < 4; t++)
+    for (int t = 0; t < 4; t++) {
         pthread_join(th[t], NULL);
+    }
     for (int t = 0; t < 4; t++) {
         assert_int_equal(jobs[t].rc, RI_OK);
-        for (size_t i = 0; i < RI_BANDS_N; i++)
+        for (size_t i = 0; i < RI_BANDS_N; i++) {
             assert_true(jobs[t].L[i] == jobs[t % 2].L[i]);
+        }
     }
     free(f);
 }
@@ -563,8 +590,9 @@ static void sim_and_spectrum(ri_sim *sim, ri_spectrum *ws, double w, double h, d
 {
     ri_joint j = {RI_JOINT_DIPPED, w, h, d, 0.5, NULL, NULL, 0};
     ri_sim_config_default(&out->c);
-    if (rtol > 0.0)
+    if (rtol > 0.0) {
         out->c.rtol = rtol;
+    }
     out->c.V = kmh / 3.6;
     out->c.W = W0;
     out->c.sample_rate = RI_SPECTRUM_FS_DEFAULT;
@@ -572,8 +600,9 @@ static void sim_and_spectrum(ri_sim *sim, ri_spectrum *ws, double w, double h, d
     ri_error err = {0, ""};
     assert_int_equal(ri_trajectory_new(&j, out->c.wheel.r, &tr, &err), RI_OK);
     int rc = ri_sim_run(sim, &out->c, tr, &out->r, &err);
-    if (rc < 0)
+    if (rc < 0) {
         print_error("sim: %s\n", err.msg);
+    }
     assert_true(rc >= 0);
     ri_trajectory_free(&tr);
     ri_force_record rec = {out->r.f, out->r.n, out->r.dt, out->r.t0, W0};
@@ -582,8 +611,9 @@ static void sim_and_spectrum(ri_sim *sim, ri_spectrum *ws, double w, double h, d
     o.t_start = out->r.t0;
     ri_eq9_model m = {&out->c.wheel, &out->c.track, W0};
     rc = ri_spectrum_compute(ws, &rec, &o, &m, &out->s, &err);
-    if (rc < 0)
+    if (rc < 0) {
         print_error("spectrum: %s\n", err.msg);
+    }
     assert_int_equal(rc, RI_OK); /* the paper's cases fit in 0.125 s */
 }
 
@@ -634,13 +664,15 @@ static void linear_limit_roughness_is_excitation(void **state)
              * records (100 kHz) and the Hertz products leave ~0.1 dB (0.107 dB at 8 kHz,
              * 80 km/h, measured), so 0.25 dB there; the 10 kHz band at 50 km/h as above. */
             const double tol = (q == 0 && i == 23) ? 0.5 : (Lx[i] > Lx[0] - 60.0 ? 0.1 : 0.25);
-            if (getenv("RI_SPECTRUM_VERBOSE"))
+            if (getenv("RI_SPECTRUM_VERBOSE")) {
                 print_message("  %g km/h %g Hz: %+.3f dB (x_o %.1f dB)\n", speeds[q],
                               ri_band_nominal(i), dev, Lx[i]);
+            }
             worst = fmax(worst, fabs(dev));
-            if (!(fabs(dev) < tol))
+            if (!(fabs(dev) < tol)) {
                 print_error("%g km/h band %g: L_R %.3f, x_o %.3f dB re 1 um\n", speeds[q],
                             ri_band_nominal(i), k.s.L_R[i], Lx[i]);
+            }
             assert_true(fabs(dev) < tol);
         }
         print_message("linear limit %3.0f km/h: max |L_R - L_xo| = %.3f dB\n", speeds[q],
@@ -680,17 +712,20 @@ static void fig10_fig12_spectra(void **state)
                 /* local peak near 240 Hz (max of 100-400 Hz in the 200 or 250 Hz band),
                  * local trough near 550 Hz (min of 315-1000 Hz in the 500 or 630 Hz band) */
                 size_t pk = 3, tr = 8;
-                for (size_t i = 3; i <= 9; i++)
+                for (size_t i = 3; i <= 9; i++) {
                     pk = LF[i] > LF[pk] ? i : pk;
-                for (size_t i = 8; i <= 13; i++)
+                }
+                for (size_t i = 8; i <= 13; i++) {
                     tr = LF[i] < LF[tr] ? i : tr;
+                }
                 assert_true(pk == 6 || pk == 7);
                 assert_true(tr == 10 || tr == 11);
                 /* rises with speed: the band sum and most bands */
                 const double sum = ri_level_sum(LF, RI_BANDS_N);
                 int n_rise = 0;
-                for (size_t i = 0; i < RI_BANDS_N && q > 0; i++)
+                for (size_t i = 0; i < RI_BANDS_N && q > 0; i++) {
                     n_rise += LF[i] > prev[i];
+                }
                 if (q > 0) {
                     assert_true(sum > prev_sum);
                     assert_true(n_rise >= 18);

@@ -29,8 +29,8 @@ extern "C" {
 
 /* ---------------------------------------------------------------- bands */
 
-#define RI_BANDS_N 24       /* one-third-octave bands 50 Hz ... 10 kHz */
-#define RI_BAND_X_FIRST -13 /* IEC band number of band 0 (50 Hz) */
+#define RI_BANDS_N 24         /* one-third-octave bands 50 Hz ... 10 kHz */
+#define RI_BAND_X_FIRST (-13) /* IEC band number of band 0 (50 Hz) */
 
 /* Inclusive range of band indices [lo, hi], 0 <= lo <= hi < RI_BANDS_N. */
 typedef struct ri_band_range {
