@@ -61,7 +61,9 @@ static void check_case(const char *name)
     assert_true(fd >= 0);
     close(fd);
     snprintf(cmd, sizeof cmd, "'%s' predict '%s' 2>'%s'", RI_CLI_PATH, req, errpath);
-    FILE *p = popen(cmd, "r");
+    /* The test runs the installed-style CLI through the shell on purpose (redirection of
+     * stderr); the command is built from the build's own paths, quoted. */
+    FILE *p = popen(cmd, "r"); /* NOLINT(cert-env33-c) */
     assert_non_null(p);
     char *out = slurp(p, &out_len);
     const int status = pclose(p);

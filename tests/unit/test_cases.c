@@ -206,7 +206,8 @@ int main(void)
     char *names[MAX_CASES];
     size_t n = 0;
     struct dirent *de;
-    while ((de = readdir(d)) && n < MAX_CASES) {
+    /* readdir is safe on a stream no other thread uses (POSIX; readdir_r is deprecated) */
+    while ((de = readdir(d)) && n < MAX_CASES) { /* NOLINT(concurrency-mt-unsafe) */
         char p[2048];
         snprintf(p, sizeof p, "%s/%s/request.json", dir, de->d_name);
         FILE *f = de->d_name[0] != '.' ? fopen(p, "rb") : NULL;

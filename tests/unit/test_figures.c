@@ -94,10 +94,12 @@ static void every_figure_request_parses(void **state)
     DIR *dir = opendir(FIG_DIR);
     if (!dir) {
         fail_msg("cannot open %s", FIG_DIR);
+        return;
     }
     int files = 0, bad = 0;
     const struct dirent *e;
-    while ((e = readdir(dir)) != NULL) {
+    /* readdir is safe on a stream no other thread uses (POSIX; readdir_r is deprecated) */
+    while ((e = readdir(dir)) != NULL) { /* NOLINT(concurrency-mt-unsafe) */
         if (!is_request(e->d_name)) {
             continue;
         }

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "railimpact/track.h"
+#include "ri_test_util.h"
 
 /* H_r(s) = sum_k res_k / (s - p_k) at s on and off the imaginary axis. The
  * tolerance 1e-12 is ~1e4 eps: the sum of four terms of similar size, each with a
@@ -19,7 +20,8 @@ static void assert_partial_fractions_match(const ri_rational *h)
     double complex p[4], res[4];
     ri_error err;
     assert_int_equal(ri_rational_modes(h, p, res, &err), RI_OK);
-    for (double f = 1.0; f < 1e5; f *= 1.13) {
+    for (int i_f = 0, n_f = ri_test_geom_n(1.0, 1e5, 1.13, 0); i_f < n_f; i_f++) {
+        const double f = 1.0 * pow(1.13, i_f);
         for (int j = 0; j < 3; j++) {
             const double om = 2.0 * 3.141592653589793 * f;
             const double complex s = (j == 0)   ? I * om

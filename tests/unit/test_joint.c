@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "railimpact/joint.h"
+#include "ri_test_util.h"
 
 static ri_joint dipped(double w, double h, double d, double L)
 {
@@ -88,7 +89,8 @@ static void dipped_surface_formula(void **state)
     (void)state;
     const double w = 0.007, h = 0.002, d = 0.01, L = 0.5;
     const ri_joint j = dipped(w, h, d, L);
-    for (double z = -0.8; z <= 0.8; z += 1.3e-3) {
+    for (int i_z = 0, n_z = ri_test_grid_n(-0.8, 0.8, 1.3e-3, 1); i_z < n_z; i_z++) {
+        const double z = -0.8 + 1.3e-3 * i_z;
         double y;
         const int rc = ri_joint_surface(&j, z, &y);
         if (fabs(z) < 0.5 * w) {
@@ -227,7 +229,8 @@ static void profile_converges_to_dip(void **state)
         }
         const ri_joint jp = {RI_JOINT_PROFILE, 0.007, 0.0, 0.0, 0.0, z, y, (size_t)(2 * m)};
         err[q] = 0.0;
-        for (double s = -0.45; s < 0.45; s += 1e-4) {
+        for (int i_s = 0, n_s = ri_test_grid_n(-0.45, 0.45, 1e-4, 0); i_s < n_s; i_s++) {
+            const double s = -0.45 + 1e-4 * i_s;
             double a, b;
             if (ri_joint_surface(&jd, s, &a) == 0) {
                 ri_joint_surface(&jp, s, &b);

@@ -19,6 +19,7 @@
 #include "railimpact/radiation.h"
 #include "railimpact/sim.h"
 #include "railimpact/spectrum.h"
+#include "ri_test_util.h"
 
 #define PI 3.14159265358979323846
 #define PER_WHEEL 3.010299956639812
@@ -77,13 +78,15 @@ static void paper_like_roughness(double L[RI_BANDS_N])
 static void radiation_ratio_limits(void **state)
 {
     (void)state;
-    for (double ka = 0.002; ka < 0.05; ka *= 2.0) {
+    for (int i_ka = 0, n_ka = ri_test_geom_n(0.002, 0.05, 2.0, 0); i_ka < n_ka; i_ka++) {
+        const double ka = 0.002 * pow(2.0, i_ka);
         const double s = ri_rad_sigma_cylinder(ka);
         assert_true(fabs(s / (0.5 * PI * ka * ka * ka) - 1.0) < 0.01);
         const double p = ri_rad_sigma_piston(ka);
         assert_true(fabs(p / (0.5 * ka * ka) - 1.0) < 0.01);
     }
-    for (double ka = 30.0; ka < 300.0; ka *= 1.7) {
+    for (int i_ka = 0, n_ka = ri_test_geom_n(30.0, 300.0, 1.7, 0); i_ka < n_ka; i_ka++) {
+        const double ka = 30.0 * pow(1.7, i_ka);
         assert_true(fabs(ri_rad_sigma_cylinder(ka) - 1.0) < 0.02);
         /* |J1(x)| <= sqrt(2/(pi x)) asymptotically */
         assert_true(fabs(ri_rad_sigma_piston(ka) - 1.0) <= sqrt(2.0 / (PI * 2.0 * ka)) / ka);
@@ -293,7 +296,9 @@ static void rolling_30lgV(void **state)
         ri_radiation_model *m = model((ri_radiation_mode)mode, 1, 100e3);
         double sx = 0, sy = 0, sxx = 0, sxy = 0;
         int n = 0;
-        for (double kmh = 50.0; kmh <= 200.0 + 1e-9; kmh += 10.0, n++) {
+        for (int i_kmh = 0, n_kmh = ri_test_grid_n(50.0, 200.0, 10.0, 1); i_kmh < n_kmh;
+             i_kmh++, n++) {
+            const double kmh = 50.0 + 10.0 * i_kmh;
             ri_rolling_config rc;
             ri_rolling_config_default(&rc, kmh / 3.6);
             ri_radiation_result r;

@@ -18,6 +18,7 @@
 #include "railimpact/joint.h"
 #include "railimpact/sim.h"
 #include "railimpact/spectrum.h"
+#include "ri_test_util.h"
 
 static const double pi = 3.14159265358979323846;
 static const double W0 = 1e5; /* static load, N */
@@ -106,8 +107,9 @@ static double exact_band_ms(const double *x, size_t n, double dt, double T, doub
         if (l == 0) {
             s += r * (fb - fa);
         } else {
-            s += 2.0 * r * (sin(2 * pi * fb * l * dt) - sin(2 * pi * fa * l * dt)) /
-                 (2 * pi * l * dt);
+            const double ld = (double)l;
+            s += 2.0 * r * (sin(2 * pi * fb * ld * dt) - sin(2 * pi * fa * ld * dt)) /
+                 (2 * pi * ld * dt);
         }
     }
     return 2.0 / T * dt * dt * s;
@@ -130,7 +132,7 @@ static void parseval(void **state)
         s = s * 6364136223846793005ULL + 1442695040888963407ULL;
         double v = ((double)(s >> 11) / 9007199254740992.0 - 0.5) * 2e4;
         f[k] = W0 + v;
-        ms += v * v / n;
+        ms += v * v / (double)n;
     }
     ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, 0, NULL, RI_OK);
     assert_true(fabs(r.T - T) < 1e-12);
@@ -512,7 +514,7 @@ static void roughness_round_trip(void **state)
     /* alpha is the sum of the three receptances; at 50 Hz the wheel mass line dominates */
     const double k_H = ri_hertz_stiffness(&w, W0);
     size_t k = (size_t)(50.0 / r.df);
-    double om = 2 * pi * k * r.df;
+    double om = 2 * pi * (double)k * r.df;
     double complex ref = ri_wheel_receptance(&w, om) + 1 / k_H + ri_rational_eval(&h, I * om);
     assert_true(cabs(r.alpha[k] - ref) < 1e-12 * cabs(ref));
     assert_true(cabs(r.R[k] + r.F[k] * ref) < 1e-12 * cabs(r.R[k]));
@@ -664,7 +666,7 @@ static void linear_limit_roughness_is_excitation(void **state)
              * records (100 kHz) and the Hertz products leave ~0.1 dB (0.107 dB at 8 kHz,
              * 80 km/h, measured), so 0.25 dB there; the 10 kHz band at 50 km/h as above. */
             const double tol = (q == 0 && i == 23) ? 0.5 : (Lx[i] > Lx[0] - 60.0 ? 0.1 : 0.25);
-            if (getenv("RI_SPECTRUM_VERBOSE")) {
+            if (ri_test_verbose("RI_SPECTRUM_VERBOSE")) {
                 print_message("  %g km/h %g Hz: %+.3f dB (x_o %.1f dB)\n", speeds[q],
                               ri_band_nominal(i), dev, Lx[i]);
             }

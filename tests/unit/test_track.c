@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "railimpact/track.h"
+#include "ri_test_util.h"
 
 #define PI 3.14159265358979323846
 
@@ -129,7 +130,8 @@ static void passivity(void **state)
     v[3].k_b = 4e7;
     for (int i = 0; i < 4; i++) {
         for (int kind = RI_TRACK_JOINTED; kind <= RI_TRACK_INFINITE; kind++) {
-            for (double f = 10.0; f <= 1e4; f *= 1.02) {
+            for (int i_f = 0, n_f = ri_test_geom_n(10.0, 1e4, 1.02, 1); i_f < n_f; i_f++) {
+                const double f = 10.0 * pow(1.02, i_f);
                 assert_true(cimag(receptance(&v[i], (ri_track_kind)kind, f)) < 0.0);
             }
         }
@@ -223,7 +225,8 @@ static void jointed_softer_at_low_frequency(void **state)
     (void)state;
     ri_track_params p;
     ri_track_params_table1(&p);
-    for (double f = 10.0; f <= 1e3; f *= 1.05) {
+    for (int i_f = 0, n_f = ri_test_geom_n(10.0, 1e3, 1.05, 1); i_f < n_f; i_f++) {
+        const double f = 10.0 * pow(1.05, i_f);
         const double r = cabs(receptance(&p, RI_TRACK_JOINTED, f)) /
                          cabs(receptance(&p, RI_TRACK_INFINITE, f));
         assert_true(r > 1.6 && r < 2.0);
@@ -243,7 +246,8 @@ static void high_frequency_shear_asymptote(void **state)
     const double complex GAk = p.G * (1.0 + I * p.eta_r) * p.A * p.kappa;
     for (int kind = RI_TRACK_JOINTED; kind <= RI_TRACK_INFINITE; kind++) {
         double prev = 0.0;
-        for (double f = 4e4; f <= 1.3e6; f *= 2.0) {
+        for (int i_f = 0, n_f = ri_test_geom_n(4e4, 1.3e6, 2.0, 1); i_f < n_f; i_f++) {
+            const double f = 4e4 * pow(2.0, i_f);
             const double w = 2.0 * PI * f;
             const double complex ref = 1.0 / (2.0 * I * w * csqrt(GAk * p.rho * p.A));
             const double e = cabs(receptance(&p, (ri_track_kind)kind, f) / ref - 1.0);
@@ -268,7 +272,8 @@ static void wavenumbers_are_bounded_roots(void **state)
     (void)state;
     ri_track_params p;
     ri_track_params_table1(&p);
-    for (double f = 10.0; f < 2e4; f *= 1.3) {
+    for (int i_f = 0, n_f = ri_test_geom_n(10.0, 2e4, 1.3, 0); i_f < n_f; i_f++) {
+        const double f = 10.0 * pow(1.3, i_f);
         double complex s[2];
         assert_int_equal(ri_track_wavenumbers(&p, f, s, NULL), RI_OK);
         const double w = 2.0 * PI * f;

@@ -19,13 +19,14 @@
 #include <string.h>
 
 #include "railimpact/joint.h"
+#include "ri_test_util.h"
 
 #define R_WHEEL 0.46 /* Table 1 */
 #define TOL 1e-9     /* target accuracy of x_o, m */
 
 static int verbose(void)
 {
-    return getenv("RI_TRAJ_VERBOSE") != NULL;
+    return ri_test_verbose("RI_TRAJ_VERBOSE");
 }
 
 static ri_joint dipped(double w, double h, double d, double L)
@@ -233,7 +234,7 @@ static double brute_side(const ri_joint *j, double r, double z, double a, double
 /* min over the supported s within |s - z| <= W */
 static double brute(const ri_joint *j, double r, double W, double z, double *s_best)
 {
-    double sa, sb;
+    double sa = 0.0, sb = 0.0;
     const double a = z - W, b = z + W;
     double xa = INFINITY, xb = INFINITY;
     if (a <= -0.5 * j->w) {
@@ -282,10 +283,12 @@ static void check_against_closed_forms(const ri_joint *j, const char *name)
     const cf c = cf_of(j, R_WHEEL);
     ri_trajectory *t = make(j, R_WHEEL);
     double err = 0.0;
-    for (double z = -0.6; z <= 0.6; z += 3.7e-4) {
+    for (int i_z = 0, n_z = ri_test_grid_n(-0.6, 0.6, 3.7e-4, 1); i_z < n_z; i_z++) {
+        const double z = -0.6 + 3.7e-4 * i_z;
         err = fmax(err, fabs(xo(t, z) - cf_env(&c, z)));
     }
-    for (double z = -0.06; z <= 0.06; z += 1.3e-5) {
+    for (int i_z = 0, n_z = ri_test_grid_n(-0.06, 0.06, 1.3e-5, 1); i_z < n_z; i_z++) {
+        const double z = -0.06 + 1.3e-5 * i_z;
         err = fmax(err, fabs(xo(t, z) - cf_env(&c, z)));
     }
     int sb, sa;
@@ -418,10 +421,12 @@ static void flat_step_up_eq4(void **state)
     assert_int_equal(ri_trajectory_kinks(t, &kz), 1);
     assert_true(fabs(kz[0] - (0.5 * w - sqrt(r * r - (r - h) * (r - h)))) < 1e-10);
     assert_true(fabs(kz[0] - (0.5 * w - r * sin(phi))) < 1e-10);
-    for (double z = -0.3; z < kz[0]; z += 1e-3) {
+    for (int i_z = 0, n_z = ri_test_grid_n(-0.3, kz[0], 1e-3, 0); i_z < n_z; i_z++) {
+        const double z = -0.3 + 1e-3 * i_z;
         assert_true(fabs(xo(t, z)) < 1e-15);
     }
-    for (double z = 0.5 * w; z < 0.3; z += 1e-3) {
+    for (int i_z = 0, n_z = ri_test_grid_n(0.5 * w, 0.3, 1e-3, 0); i_z < n_z; i_z++) {
+        const double z = 0.5 * w + 1e-3 * i_z;
         assert_true(fabs(xo(t, z) + h) < 1e-15);
     }
     double zb, ze, xe;
@@ -582,14 +587,16 @@ static void fig3_gap_width_matters_little(void **state)
         ri_trajectory *ta = make(&ja, R_WHEEL), *tb = make(&jb, R_WHEEL);
         ri_trajectory *t0 = make(&j0, R_WHEEL), *t2 = make(&j2, R_WHEEL);
         double gap = 0.0, step = 0.0;
-        for (double z = -0.6; z <= 0.6; z += 1e-5) {
+        for (int i_z = 0, n_z = ri_test_grid_n(-0.6, 0.6, 1e-5, 1); i_z < n_z; i_z++) {
+            const double z = -0.6 + 1e-5 * i_z;
             const double dg = xo(tb, z) - xo(ta, z);
             assert_true(dg >= -2.0 * TOL);
             gap = fmax(gap, dg);
             step = fmax(step, fabs(xo(t2, z) - xo(t0, z)));
         }
         double S = 0.0;
-        for (double z = -0.1; z <= 0.1; z += 1e-5) {
+        for (int i_z = 0, n_z = ri_test_grid_n(-0.1, 0.1, 1e-5, 1); i_z < n_z; i_z++) {
+            const double z = -0.1 + 1e-5 * i_z;
             double sl;
             ri_trajectory_eval(tb, z, &sl, NULL);
             S = fmax(S, fabs(sl));
@@ -623,7 +630,8 @@ static void step_down_mirrors_step_up(void **state)
         ri_joint dn = up[i];
         dn.h = -up[i].h;
         ri_trajectory *tu = make(&up[i], R_WHEEL), *td = make(&dn, R_WHEEL);
-        for (double z = -0.6; z <= 0.6; z += 1.7e-4) {
+        for (int i_z = 0, n_z = ri_test_grid_n(-0.6, 0.6, 1.7e-4, 1); i_z < n_z; i_z++) {
+            const double z = -0.6 + 1.7e-4 * i_z;
             assert_true(fabs(xo(td, z) - (xo(tu, -z) + up[i].h)) < 2.0 * TOL);
         }
         const double *ku, *kd;
@@ -648,7 +656,8 @@ static void plain_rail_is_zero(void **state)
     const ri_joint js[] = {flat(0.0, 0.0), dipped(0.0, 0.0, 0.0, 0.5)};
     for (int i = 0; i < 2; i++) {
         ri_trajectory *t = make(&js[i], R_WHEEL);
-        for (double z = -1.0; z <= 1.0; z += 1e-3) {
+        for (int i_z = 0, n_z = ri_test_grid_n(-1.0, 1.0, 1e-3, 1); i_z < n_z; i_z++) {
+            const double z = -1.0 + 1e-3 * i_z;
             double s;
             assert_true(fabs(ri_trajectory_eval(t, z, &s, NULL)) < 1e-15);
             assert_true(fabs(s) < 1e-12);
@@ -677,7 +686,8 @@ static void envelope_properties(void **state)
         const size_t nk = ri_trajectory_kinks(t, &kz);
         double err = 0.0, serr = 0.0, s_prev = -INFINITY;
         size_t cur = 0;
-        for (double z = -0.25; z <= 0.25; z += 2.3e-4) {
+        for (int i_z = 0, n_z = ri_test_grid_n(-0.25, 0.25, 2.3e-4, 1); i_z < n_z; i_z++) {
+            const double z = -0.25 + 2.3e-4 * i_z;
             double s_b, slope, y;
             const double x = ri_trajectory_eval(t, z, &slope, &cur);
             err = fmax(err, fabs(x - brute(&js[i], R_WHEEL, W, z, &s_b)));
@@ -718,13 +728,16 @@ static void eval_cursor_and_kink_slope(void **state)
     const ri_joint j = dipped(0.007, 0.002, 0.005, 0.5);
     ri_trajectory *t = make(&j, R_WHEEL);
     size_t cur = 0;
-    for (double z = -1.0; z <= 1.0; z += 7.1e-5) {
+    for (int i_z = 0, n_z = ri_test_grid_n(-1.0, 1.0, 7.1e-5, 1); i_z < n_z; i_z++) {
+        const double z = -1.0 + 7.1e-5 * i_z;
         double s1, s2;
         const double a = ri_trajectory_eval(t, z, &s1, &cur);
         const double b = ri_trajectory_eval(t, z, &s2, NULL);
         assert_true(a == b && s1 == s2);
     }
-    for (double z = 1.0; z >= -1.0; z -= 3.3e-3) { /* backwards with the cursor too */
+    for (int i_z = 0, n_z = ri_test_grid_n(-1.0, 1.0, 3.3e-3, 1); i_z < n_z;
+         i_z++) { /* backwards with the cursor too */
+        const double z = 1.0 - 3.3e-3 * i_z;
         assert_true(ri_trajectory_eval(t, z, NULL, &cur) == xo(t, z));
     }
     const double *kz;
@@ -775,7 +788,8 @@ static void profile_reproduces_dipped(void **state)
     assert_int_equal(ri_joint_check(&jp, NULL), RI_OK);
     ri_trajectory *td = make(&jd, R_WHEEL), *tp = make(&jp, R_WHEEL);
     double dy = 0.0, dx = 0.0;
-    for (double z = -0.8; z <= 0.8; z += 1e-4) {
+    for (int i_z = 0, n_z = ri_test_grid_n(-0.8, 0.8, 1e-4, 1); i_z < n_z; i_z++) {
+        const double z = -0.8 + 1e-4 * i_z;
         double y1, y2;
         if (ri_joint_surface(&jd, z, &y1) == 0) {
             assert_int_equal(ri_joint_surface(&jp, z, &y2), 0);
@@ -817,7 +831,9 @@ static void profile_offset_is_far_level(void **state)
     assert_true(fabs(xe + 0.001) < 1e-15);
     assert_true(zb > -0.3 - 1e-9 && zb < -0.3 + 1e-3); /* the rail dips from z = -0.3 */
     assert_true(ze < 0.3 + 1e-9 && ze > 0.3 - 1e-3);
-    for (double z = -0.5; z <= 0.5; z += 1e-3) { /* x_o <= y(z) - y(-inf) */
+    for (int i_z = 0, n_z = ri_test_grid_n(-0.5, 0.5, 1e-3, 1); i_z < n_z;
+         i_z++) { /* x_o <= y(z) - y(-inf) */
+        const double z = -0.5 + 1e-3 * i_z;
         if (ri_joint_surface(&j, z, &y) == 0) {
             assert_true(xo(t, z) <= y - 0.004 + 1e-12);
         }
@@ -837,8 +853,9 @@ static void bumpy_profile_matches_brute_force(void **state)
     size_t n = 0;
     const double w = 0.007, amp = 5e-5;
     for (int side = 0; side < 2; side++) {
-        for (int k = 0; k < NP / 2; k++) {
-            const double z = side ? 0.5 * w + 0.002 * k : -0.5 * w - 0.002 * (NP / 2 - 1 - k);
+        const int half = NP / 2;
+        for (int k = 0; k < half; k++) {
+            const double z = side ? 0.5 * w + 0.002 * k : -0.5 * w - 0.002 * (half - 1 - k);
             const double q = fabs(z) < 0.5 ? 1.0 - fabs(z) / 0.5 : 0.0;
             seed = seed * 1664525u + 1013904223u; /* LCG: reproducible noise */
             pz[n] = z;
@@ -850,7 +867,8 @@ static void bumpy_profile_matches_brute_force(void **state)
     const double *kz;
     const size_t nk = ri_trajectory_kinks(t, &kz);
     double err = 0.0, s_prev = -INFINITY;
-    for (double z = -0.12; z <= 0.12; z += 2.3e-4) {
+    for (int i_z = 0, n_z = ri_test_grid_n(-0.12, 0.12, 2.3e-4, 1); i_z < n_z; i_z++) {
+        const double z = -0.12 + 2.3e-4 * i_z;
         double sb, y;
         const double ref = brute(&j, R_WHEEL, 0.1, z, &sb) - py[0];
         const double x = xo(t, z);

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "railimpact/wheel.h"
+#include "ri_test_util.h"
 
 /* eq. (6) is a free mass in series with the spring-damper: -1/(M w^2) + 1/(K + i w c). */
 static void wheel_receptance_is_mass_plus_spring(void **state)
@@ -17,7 +18,8 @@ static void wheel_receptance_is_mass_plus_spring(void **state)
     (void)state;
     ri_wheel w;
     ri_wheel_table1(&w);
-    for (double f = 10.0; f < 1e4; f *= 1.7) {
+    for (int i_f = 0, n_f = ri_test_geom_n(10.0, 1e4, 1.7, 0); i_f < n_f; i_f++) {
+        const double f = 10.0 * pow(1.7, i_f);
         const double om = 2.0 * 3.141592653589793 * f;
         const double complex h = ri_wheel_receptance(&w, om);
         const double complex ref = -1.0 / (w.M * om * om) + 1.0 / (w.K + I * om * w.c);

@@ -1,0 +1,60 @@
+/* ri_test_util.h — small helpers shared by the cmocka unit tests (header only, static
+ * inline: each test program is one translation unit).
+ *  - sampling grids with an integer counter (cert-flp30-c: a loop whose count depends on
+ *    the rounding of an accumulated double is fragile): ri_test_grid_n / ri_test_geom_n;
+ *  - ri_test_verbose: opt-in diagnostics from an environment variable;
+ *  - ri_test_trajectory: build a trajectory, printing the library's message on failure. */
+#ifndef RI_TEST_UTIL_H
+#define RI_TEST_UTIL_H
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <math.h>
+#include <stdlib.h>
+
+#include "railimpact/joint.h"
+
+/* Number of points a + i h, i = 0, 1, ..., (h > 0) that are <= b (inclusive != 0) or < b
+ * (inclusive == 0). The 1e-9 step fraction absorbs the rounding of (b - a) / h. */
+static inline int ri_test_grid_n(double a, double b, double h, int inclusive)
+{
+    const double q = (b - a) / h;
+    if (q < 0.0) {
+        return 0;
+    }
+    return inclusive ? (int)floor(q + 1e-9) + 1 : (int)ceil(q - 1e-9);
+}
+
+/* Number of points a r^i, i = 0, 1, ..., (a > 0, r > 1) that are <= b or < b. */
+static inline int ri_test_geom_n(double a, double b, double r, int inclusive)
+{
+    return ri_test_grid_n(0.0, log(b / a), log(r), inclusive);
+}
+
+/* 1 when the environment variable name is set (verbose output of a test). The tests are
+ * single-threaded where they call it. */
+static inline int ri_test_verbose(const char *name)
+{
+    return getenv(name) != NULL; /* NOLINT(concurrency-mt-unsafe): see above */
+}
+
+/* The trajectory of joint j for wheel radius r (m); fails the test with the library's
+ * message if it cannot be built. Owned by the caller (ri_trajectory_free). */
+static inline ri_trajectory *ri_test_trajectory(const ri_joint *j, double r)
+{
+    ri_trajectory *t = NULL;
+    ri_error err;
+    const int rc = ri_trajectory_new(j, r, &t, &err);
+    if (rc != RI_OK) {
+        print_error("ri_trajectory_new: %s\n", err.msg);
+    }
+    assert_int_equal(rc, RI_OK);
+    assert_non_null(t);
+    return t;
+}
+
+#endif
