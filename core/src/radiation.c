@@ -270,16 +270,20 @@ static int check_levels(const double *L, size_t lo, size_t hi, const char *what,
     return RI_OK;
 }
 
+/* The band range r and the equivalent roughness L_req over it (both entry points). */
+static int check_roughness(const double L_req[RI_BANDS_N], ri_band_range r, ri_error *err)
+{
+    const int rc = check_range(r, err);
+    return rc != RI_OK ? rc : check_levels(L_req, r.lo, r.hi, "equivalent roughness", err);
+}
+
 int ri_radiation_predict(const ri_radiation_model *m, const double L_req[RI_BANDS_N],
                          ri_band_range r, ri_radiation_result *res, ri_error *err)
 {
     if (!m || !L_req || !res) {
         return ri_error_set(err, RI_ERR_NULL, "radiation model, roughness or result is NULL");
     }
-    int rc = check_range(r, err);
-    if (rc == RI_OK) {
-        rc = check_levels(L_req, r.lo, r.hi, "equivalent roughness", err);
-    }
+    const int rc = check_roughness(L_req, r, err);
     if (rc != RI_OK) {
         return rc;
     }
@@ -378,10 +382,7 @@ int ri_impact_roughness(const double L_req[RI_BANDS_N], ri_band_range r, double 
     if (!L_req || !L_imp || !j_lo || !j_hi) {
         return ri_error_set(err, RI_ERR_NULL, "impact roughness argument is NULL");
     }
-    int rc = check_range(r, err);
-    if (rc == RI_OK) {
-        rc = check_levels(L_req, r.lo, r.hi, "equivalent roughness", err);
-    }
+    const int rc = check_roughness(L_req, r, err);
     if (rc != RI_OK) {
         return rc;
     }
@@ -411,9 +412,9 @@ int ri_impact_roughness(const double L_req[RI_BANDS_N], ri_band_range r, double 
             err, RI_ERR_INPUT,
             "no wavelength band is covered by the frequency bands at V = %g m/s", V);
     }
-    rc = ri_freq_to_wave_bands(L_f, r, V, a, b, L_imp, err);
-    if (rc != RI_OK) {
-        return rc;
+    const int rc_bands = ri_freq_to_wave_bands(L_f, r, V, a, b, L_imp, err);
+    if (rc_bands != RI_OK) {
+        return rc_bands;
     }
     *j_lo = a;
     *j_hi = b;

@@ -3,7 +3,8 @@
  *  - sampling grids with an integer counter (cert-flp30-c: a loop whose count depends on
  *    the rounding of an accumulated double is fragile): ri_test_grid_n / ri_test_geom_n;
  *  - ri_test_verbose: opt-in diagnostics from an environment variable;
- *  - ri_test_trajectory: build a trajectory, printing the library's message on failure. */
+ *  - ri_test_joint / ri_test_trajectory: a joint, and its trajectory (the test fails with
+ *    the library's message if it cannot be built). */
 #ifndef RI_TEST_UTIL_H
 #define RI_TEST_UTIL_H
 
@@ -40,6 +41,13 @@ static inline int ri_test_geom_n(double a, double b, double r, int inclusive)
 static inline int ri_test_verbose(const char *name)
 {
     return getenv(name) != NULL; /* NOLINT(concurrency-mt-unsafe): see above */
+}
+
+/* A joint of the given type and dimensions (m, as in ri_joint), without a profile. */
+static inline ri_joint ri_test_joint(ri_joint_type type, double w, double h, double d, double L)
+{
+    const ri_joint j = {type, w, h, d, L, NULL, NULL, 0};
+    return j;
 }
 
 /* The trajectory of joint j for wheel radius r (m); fails the test with the library's

@@ -27,27 +27,29 @@ static void near_(double a, double b, double tol, const char *what, int line)
     }
 }
 
-/* Band index of a nominal frequency label (Hz) or wavelength label (m). */
-static size_t fband(double f_nominal)
+/* Index of the band whose nominal label nominal(i), i < n, is label; fails the test if
+ * there is none (what: "band %g Hz" or the like). */
+static size_t band_of(double (*nominal)(size_t), size_t n, double label, const char *what)
 {
-    for (size_t i = 0; i < RI_BANDS_N; i++) {
-        if (fabs(ri_band_nominal(i) - f_nominal) < 1e-6 * f_nominal) {
+    for (size_t i = 0; i < n; i++) {
+        if (fabs(nominal(i) - label) < 1e-6 * label) {
             return i;
         }
     }
-    fail_msg("no band %g Hz", f_nominal);
+    fail_msg("no %s %g", what, label);
     return 0;
+}
+
+/* Band index of a nominal frequency label (Hz) or wavelength label (m). */
+static size_t fband(double f_nominal)
+{
+    return band_of(ri_band_nominal, RI_BANDS_N, f_nominal, "band (Hz)");
 }
 
 static size_t lband(double lambda_nominal_m)
 {
-    for (size_t j = 0; j < RI_WAVEBANDS_N; j++) {
-        if (fabs(ri_waveband_nominal(j) - lambda_nominal_m) < 1e-6 * lambda_nominal_m) {
-            return j;
-        }
-    }
-    fail_msg("no wavelength band %g m", lambda_nominal_m);
-    return 0;
+    return band_of(ri_waveband_nominal, RI_WAVEBANDS_N, lambda_nominal_m,
+                   "wavelength band (m)");
 }
 
 static double value(ri_cnossos_table t, int col, size_t k)

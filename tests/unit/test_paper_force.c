@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "railimpact/sim.h"
+#include "ri_test_util.h"
 
 #define N_SPEED 19 /* 20, 30, ..., 200 km/h */
 #define W_STATIC 1e5
@@ -27,21 +28,8 @@ static double speed_kmh(int i)
 
 static ri_trajectory *traj(ri_joint_type type, double d, double h)
 {
-    ri_joint j;
-    memset(&j, 0, sizeof j);
-    j.type = type;
-    j.w = 0.007;
-    j.h = h;
-    j.d = d;
-    j.L = 0.5;
-    ri_trajectory *t = NULL;
-    ri_error err;
-    const int rc = ri_trajectory_new(&j, 0.46, &t, &err);
-    if (rc != RI_OK) {
-        print_error("ri_trajectory_new: %s\n", err.msg);
-    }
-    assert_int_equal(rc, RI_OK);
-    return t;
+    const ri_joint j = ri_test_joint(type, 0.007, h, d, 0.5);
+    return ri_test_trajectory(&j, 0.46);
 }
 
 static void run(ri_sim *ws, const ri_trajectory *t, double kmh, ri_sim_result *res)

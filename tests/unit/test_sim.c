@@ -15,33 +15,47 @@
 #include <string.h>
 
 #include "railimpact/sim.h"
+#include "ri_test_util.h"
 #include "sim_impl.h"
 
 #define PI 3.141592653589793
 
 static ri_trajectory *traj(ri_joint_type type, double w, double h, double d, double L)
 {
-    ri_joint j;
-    memset(&j, 0, sizeof j);
-    j.type = type;
-    j.w = w;
-    j.h = h;
-    j.d = d;
-    j.L = L;
-    ri_trajectory *t = NULL;
-    ri_error err;
-    const int rc = ri_trajectory_new(&j, 0.46, &t, &err);
-    if (rc != RI_OK) {
-        print_error("ri_trajectory_new: %s\n", err.msg);
-    }
-    assert_int_equal(rc, RI_OK);
-    return t;
+    const ri_joint j = ri_test_joint(type, w, h, d, L);
+    return ri_test_trajectory(&j, 0.46);
 }
 
 /* The paper's Fig. 7 joint: w = 7 mm, h = +1 mm, d = 10 mm, L = 0.5 m. */
 static ri_trajectory *fig7(void)
 {
     return traj(RI_JOINT_DIPPED, 0.007, 0.001, 0.010, 0.5);
+}
+
+/* Most tests run the Fig. 7 joint in one workspace: both are made by the setup and
+ * freed by the teardown (also when an assertion fails). Owned by the fixture. */
+typedef struct fixture {
+    ri_trajectory *t;
+    ri_sim *ws;
+} fixture;
+
+static int fig7_setup(void **state)
+{
+    fixture *fx = calloc(1, sizeof *fx);
+    assert_non_null(fx);
+    *state = fx;
+    fx->t = fig7();
+    assert_int_equal(ri_sim_new(&fx->ws, NULL), RI_OK);
+    return 0;
+}
+
+static int fig7_teardown(void **state)
+{
+    fixture *fx = *state;
+    ri_sim_free(&fx->ws);
+    ri_trajectory_free(&fx->t);
+    free(fx);
+    return 0;
 }
 
 static void config(ri_sim_config *c, double kmh)
@@ -107,10 +121,9 @@ static double trapz_force_excess(const ri_sim_result *res, double W)
  * impulse. */
 static void impulse_balance(void **state)
 {
-    (void)state;
-    ri_trajectory *t = fig7();
-    ri_sim *ws = NULL;
-    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    const fixture *fx = *state;
+    const ri_trajectory *t = fx->t;
+    ri_sim *ws = fx->ws;
     const double kmh[] = {80.0, 160.0};
     for (int i = 0; i < 2; i++) {
         ri_sim_config c;
@@ -128,8 +141,6 @@ static void impulse_balance(void **state)
         assert_true(fabs(res.x_w[res.n - 1] - xo_end) <= 1e-3 * fabs(xo_end));
         ri_sim_result_free(&res);
     }
-    ri_sim_free(&ws);
-    ri_trajectory_free(&t);
 }
 
 /* ---------------------------------------------------------------- linear limit */
@@ -364,10 +375,9 @@ static double peak_ratio(ri_sim *ws, const ri_trajectory *t, double kmh, double 
  * rtol = 1e-3 .. 1e-5. */
 static void convergence_order(void **state)
 {
-    (void)state;
-    ri_trajectory *t = fig7();
-    ri_sim *ws = NULL;
-    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    const fixture *fx = *state;
+    const ri_trajectory *t = fx->t;
+    ri_sim *ws = fx->ws;
     ri_sim_config c;
     ri_sim_config_default(&c);
     const double kmh[] = {80.0, 160.0};
@@ -391,8 +401,6 @@ static void convergence_order(void **state)
         }
         assert_true(e[2] < 1e-5);
     }
-    ri_sim_free(&ws);
-    ri_trajectory_free(&t);
 }
 
 /* ---------------------------------------------------------------- reference */
@@ -470,10 +478,9 @@ static void ref_rk4(const ref_model *m, ref_state *y, double t, double h)
  * the reference's largest 1e-7 s sample to 1e-5 (relative). */
 static void matches_independent_rk4(void **state)
 {
-    (void)state;
-    ri_trajectory *t = fig7();
-    ri_sim *ws = NULL;
-    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    const fixture *fx = *state;
+    const ri_trajectory *t = fx->t;
+    ri_sim *ws = fx->ws;
     const double kmh[] = {80.0, 160.0};
     for (int k = 0; k < 2; k++) {
         ri_sim_config c;
@@ -523,8 +530,6 @@ static void matches_independent_rk4(void **state)
         assert_true(fabs(res.peak_f - peak) <= 1e-5 * peak);
         ri_sim_result_free(&res);
     }
-    ri_sim_free(&ws);
-    ri_trajectory_free(&t);
 }
 
 /* ---------------------------------------------------------------- events */
@@ -564,10 +569,9 @@ static double delta_at(const ri_sim_result *res, const ri_trajectory *tr, double
  * delta <= 0; samples outside carry f > 0 except within one sample of an event. */
 static void events_on_delta_zero(void **state)
 {
-    (void)state;
-    ri_trajectory *t = fig7();
-    ri_sim *ws = NULL;
-    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    const fixture *fx = *state;
+    const ri_trajectory *t = fx->t;
+    ri_sim *ws = fx->ws;
     ri_sim_config c;
     config(&c, 160.0);
     c.sample_rate = 1e6;
@@ -614,8 +618,6 @@ static void events_on_delta_zero(void **state)
         }
     }
     ri_sim_result_free(&res);
-    ri_sim_free(&ws);
-    ri_trajectory_free(&t);
 }
 
 /* ---------------------------------------------------------------- workspace */
@@ -632,10 +634,9 @@ static int same_result(const ri_sim_result *a, const ri_sim_result *b)
  * bit-identical results before and after other cases, and in a fresh workspace. */
 static void workspace_reuse_is_deterministic(void **state)
 {
-    (void)state;
-    ri_trajectory *t = fig7();
-    ri_sim *ws = NULL, *ws2 = NULL;
-    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    fixture *fx = *state;
+    const ri_trajectory *t = fx->t;
+    ri_sim *ws = fx->ws, *ws2 = NULL;
     assert_int_equal(ri_sim_new(&ws2, NULL), RI_OK);
     ri_sim_config c160, c40;
     config(&c160, 160.0);
@@ -657,11 +658,10 @@ static void workspace_reuse_is_deterministic(void **state)
     ri_sim_result_free(&a2);
     ri_sim_result_free(&b);
     ri_sim_result_free(&x);
-    ri_sim_free(&ws);
+    ri_sim_free(&fx->ws);
     ri_sim_free(&ws2);
-    assert_null(ws);
-    ri_sim_free(&ws); /* idempotent */
-    ri_trajectory_free(&t);
+    assert_null(fx->ws);
+    ri_sim_free(&fx->ws); /* idempotent (and once more in the teardown) */
 }
 
 /* ---------------------------------------------------------------- API */
@@ -685,10 +685,9 @@ static void expect_input_error(ri_sim *ws, const ri_sim_config *c, const ri_traj
 
 static void config_validation(void **state)
 {
-    (void)state;
-    ri_trajectory *t = fig7();
-    ri_sim *ws = NULL;
-    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    const fixture *fx = *state;
+    const ri_trajectory *t = fx->t;
+    ri_sim *ws = fx->ws;
     ri_sim_config c;
     ri_sim_config_default(&c);
     assert_true(c.V == 0.0 && c.W == 0.0);
@@ -727,8 +726,6 @@ static void config_validation(void **state)
     memset(&zero, 0, sizeof zero);
     ri_sim_result_free(&zero);
     ri_sim_result_free(NULL);
-    ri_sim_free(&ws);
-    ri_trajectory_free(&t);
 }
 
 static int stop_now(void *ctx)
@@ -741,10 +738,9 @@ static int stop_now(void *ctx)
  * and the output grid. */
 static void status_codes_and_grid(void **state)
 {
-    (void)state;
-    ri_trajectory *t = fig7();
-    ri_sim *ws = NULL;
-    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    const fixture *fx = *state;
+    const ri_trajectory *t = fx->t;
+    ri_sim *ws = fx->ws;
     ri_sim_config c;
     ri_sim_result res;
     ri_error err;
@@ -773,8 +769,6 @@ static void status_codes_and_grid(void **state)
     }
     assert_true(res.settled_t >= res.t[res.n - 1]);
     ri_sim_result_free(&res);
-    ri_sim_free(&ws);
-    ri_trajectory_free(&t);
 }
 
 /* ---------------------------------------------------------------- registry */
@@ -783,18 +777,19 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(static_equilibrium),
-        cmocka_unit_test(impulse_balance),
+        cmocka_unit_test_setup_teardown(impulse_balance, fig7_setup, fig7_teardown),
         cmocka_unit_test(linear_limit_eq8),
         cmocka_unit_test(phi_functions),
         cmocka_unit_test(exponential_step_is_exact),
         cmocka_unit_test(coefficients_integrate_linear_force),
         cmocka_unit_test(hertz_solve_residual),
-        cmocka_unit_test(convergence_order),
-        cmocka_unit_test(matches_independent_rk4),
-        cmocka_unit_test(events_on_delta_zero),
-        cmocka_unit_test(workspace_reuse_is_deterministic),
-        cmocka_unit_test(config_validation),
-        cmocka_unit_test(status_codes_and_grid),
+        cmocka_unit_test_setup_teardown(convergence_order, fig7_setup, fig7_teardown),
+        cmocka_unit_test_setup_teardown(matches_independent_rk4, fig7_setup, fig7_teardown),
+        cmocka_unit_test_setup_teardown(events_on_delta_zero, fig7_setup, fig7_teardown),
+        cmocka_unit_test_setup_teardown(workspace_reuse_is_deterministic, fig7_setup,
+                                        fig7_teardown),
+        cmocka_unit_test_setup_teardown(config_validation, fig7_setup, fig7_teardown),
+        cmocka_unit_test_setup_teardown(status_codes_and_grid, fig7_setup, fig7_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -31,27 +31,12 @@ static int verbose(void)
 
 static ri_joint dipped(double w, double h, double d, double L)
 {
-    ri_joint j = {RI_JOINT_DIPPED, w, h, d, L, NULL, NULL, 0};
-    return j;
+    return ri_test_joint(RI_JOINT_DIPPED, w, h, d, L);
 }
 
 static ri_joint flat(double w, double h)
 {
-    ri_joint j = {RI_JOINT_FLAT, w, h, 0.0, 0.5, NULL, NULL, 0};
-    return j;
-}
-
-static ri_trajectory *make(const ri_joint *j, double r)
-{
-    ri_trajectory *t = NULL;
-    ri_error err;
-    const int rc = ri_trajectory_new(j, r, &t, &err);
-    if (rc != RI_OK) {
-        fprintf(stderr, "ri_trajectory_new: %s\n", err.msg);
-    }
-    assert_int_equal(rc, RI_OK);
-    assert_non_null(t);
-    return t;
+    return ri_test_joint(RI_JOINT_FLAT, w, h, 0.0, 0.5);
 }
 
 static double kern(double u, double r)
@@ -261,7 +246,7 @@ static void tangential_contact_exact_eq1(void **state)
     (void)state;
     const ri_joint j = dipped(0.007, 0.002, 0.010, 0.5);
     const cf c = cf_of(&j, R_WHEEL);
-    ri_trajectory *t = make(&j, R_WHEEL);
+    ri_trajectory *t = ri_test_trajectory(&j, R_WHEEL);
     const double pts[] = {-0.45, -0.3, -0.2, -0.1, -0.05, 0.05, 0.1, 0.2, 0.3, 0.45};
     for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
         const int side = pts[i] > 0.0;
@@ -281,7 +266,7 @@ static void tangential_contact_exact_eq1(void **state)
 static void check_against_closed_forms(const ri_joint *j, const char *name)
 {
     const cf c = cf_of(j, R_WHEEL);
-    ri_trajectory *t = make(j, R_WHEEL);
+    ri_trajectory *t = ri_test_trajectory(j, R_WHEEL);
     double err = 0.0;
     for (int i_z = 0, n_z = ri_test_grid_n(-0.6, 0.6, 3.7e-4, 1); i_z < n_z; i_z++) {
         const double z = -0.6 + 3.7e-4 * i_z;
@@ -354,7 +339,7 @@ static void fig3_situations(void **state)
         assert_int_equal(sb, 0);
         assert_int_equal(sa, 1);
         assert_true(z_tan > zk); /* a pivot stage of positive length */
-        ri_trajectory *t = make(&j, R_WHEEL);
+        ri_trajectory *t = ri_test_trajectory(&j, R_WHEEL);
         if (sa) { /* eq. (2) over the pivot stage, and the contact is the corner */
             for (int k = 1; k < 20; k++) {
                 const double z = zk + (z_tan - zk) * k / 20.0;
@@ -393,7 +378,7 @@ static void situation_b_step_threshold(void **state)
         }
         for (int side = 0; side < 2; side++) {
             const ri_joint j = dipped(0.007, side ? hi * 1.001 : lo * 0.999, d[i], 0.5);
-            ri_trajectory *t = make(&j, R_WHEEL);
+            ri_trajectory *t = ri_test_trajectory(&j, R_WHEEL);
             const double *kz;
             assert_int_equal(ri_trajectory_kinks(t, &kz), 1);
             const double s = ri_trajectory_contact(t, kz[0] + 1e-9);
@@ -411,7 +396,7 @@ static void flat_step_up_eq4(void **state)
     (void)state;
     const double w = 0.007, h = 0.002, r = R_WHEEL;
     const ri_joint j = flat(w, h);
-    ri_trajectory *t = make(&j, r);
+    ri_trajectory *t = ri_test_trajectory(&j, r);
     const double phi = acos(1.0 - fabs(h) / r);
     for (int k = 0; k <= 40; k++) {
         const double th = phi * k / 40.0, z = 0.5 * w - r * sin(th);
@@ -450,7 +435,7 @@ static void flat_step_down_eq4(void **state)
     (void)state;
     const double w = 0.007, h = -0.002, r = R_WHEEL;
     const ri_joint j = flat(w, h);
-    ri_trajectory *t = make(&j, r);
+    ri_trajectory *t = ri_test_trajectory(&j, r);
     const double phi = acos(1.0 - fabs(h) / r);
     for (int k = 0; k < 40; k++) {
         const double th = phi * k / 40.0, z = -0.5 * w + r * sin(th);
@@ -476,7 +461,7 @@ static void wide_gap_eq3(void **state)
     (void)state;
     const ri_joint j = dipped(0.040, 0.0, 0.005, 0.5);
     const cf c = cf_of(&j, R_WHEEL);
-    ri_trajectory *t = make(&j, R_WHEEL);
+    ri_trajectory *t = ri_test_trajectory(&j, R_WHEEL);
     double yp;
     const double yc = rail(&c, 0, -0.02, &yp);
     assert_true(fabs(xo(t, 0.0) - (yc + R_WHEEL - sqrt(R_WHEEL * R_WHEEL - 0.02 * 0.02))) <
@@ -495,7 +480,7 @@ static void wide_gap_eq3(void **state)
     /* h = 1 mm, w = 50 mm: the arcs about (-w/2, y1) and (w/2, y2) cross at the kink */
     const ri_joint j2 = dipped(0.050, 0.001, 0.005, 0.5);
     const cf c2 = cf_of(&j2, R_WHEEL);
-    t = make(&j2, R_WHEEL);
+    t = ri_test_trajectory(&j2, R_WHEEL);
     double lo = -0.025, hi = 0.025;
     for (int it = 0; it < 200; it++) {
         const double mid = 0.5 * (lo + hi);
@@ -518,7 +503,7 @@ static int rests_on_corners(double w, double d)
 {
     const ri_joint j = dipped(w, 0.0, d, 0.5);
     const cf c = cf_of(&j, R_WHEEL);
-    ri_trajectory *t = make(&j, R_WHEEL);
+    ri_trajectory *t = ri_test_trajectory(&j, R_WHEEL);
     const int on_corner = ri_trajectory_contact(t, -1e-12) >= -0.5 * w - 1e-15;
     if (on_corner) {
         assert_true(fabs(xo(t, 0.0) - corner_arc(&c, 0, 0.0)) < TOL);
@@ -584,8 +569,10 @@ static void fig3_gap_width_matters_little(void **state)
     for (int i = 0; i < 2; i++) {
         const ri_joint ja = dipped(w1, h, d[i], 0.5), jb = dipped(w2, h, d[i], 0.5);
         const ri_joint j0 = dipped(0.007, 0.0, d[i], 0.5), j2 = dipped(0.007, h, d[i], 0.5);
-        ri_trajectory *ta = make(&ja, R_WHEEL), *tb = make(&jb, R_WHEEL);
-        ri_trajectory *t0 = make(&j0, R_WHEEL), *t2 = make(&j2, R_WHEEL);
+        ri_trajectory *ta = ri_test_trajectory(&ja, R_WHEEL),
+                      *tb = ri_test_trajectory(&jb, R_WHEEL);
+        ri_trajectory *t0 = ri_test_trajectory(&j0, R_WHEEL),
+                      *t2 = ri_test_trajectory(&j2, R_WHEEL);
         double gap = 0.0, step = 0.0;
         for (int i_z = 0, n_z = ri_test_grid_n(-0.6, 0.6, 1e-5, 1); i_z < n_z; i_z++) {
             const double z = -0.6 + 1e-5 * i_z;
@@ -629,7 +616,8 @@ static void step_down_mirrors_step_up(void **state)
     for (size_t i = 0; i < sizeof up / sizeof up[0]; i++) {
         ri_joint dn = up[i];
         dn.h = -up[i].h;
-        ri_trajectory *tu = make(&up[i], R_WHEEL), *td = make(&dn, R_WHEEL);
+        ri_trajectory *tu = ri_test_trajectory(&up[i], R_WHEEL),
+                      *td = ri_test_trajectory(&dn, R_WHEEL);
         for (int i_z = 0, n_z = ri_test_grid_n(-0.6, 0.6, 1.7e-4, 1); i_z < n_z; i_z++) {
             const double z = -0.6 + 1.7e-4 * i_z;
             assert_true(fabs(xo(td, z) - (xo(tu, -z) + up[i].h)) < 2.0 * TOL);
@@ -655,7 +643,7 @@ static void plain_rail_is_zero(void **state)
     (void)state;
     const ri_joint js[] = {flat(0.0, 0.0), dipped(0.0, 0.0, 0.0, 0.5)};
     for (int i = 0; i < 2; i++) {
-        ri_trajectory *t = make(&js[i], R_WHEEL);
+        ri_trajectory *t = ri_test_trajectory(&js[i], R_WHEEL);
         for (int i_z = 0, n_z = ri_test_grid_n(-1.0, 1.0, 1e-3, 1); i_z < n_z; i_z++) {
             const double z = -1.0 + 1e-3 * i_z;
             double s;
@@ -679,7 +667,7 @@ static void envelope_properties(void **state)
                            dipped(0.030, 0.0, 0.010, 0.5), flat(0.020, 0.001),
                            dipped(0.007, 0.002, 0.030, 0.2)};
     for (size_t i = 0; i < sizeof js / sizeof js[0]; i++) {
-        ri_trajectory *t = make(&js[i], R_WHEEL);
+        ri_trajectory *t = ri_test_trajectory(&js[i], R_WHEEL);
         const double W = window(js[i].d + fabs(js[i].h), js[i].w, R_WHEEL);
         const double ymin = fmin(0.0, -js[i].h);
         const double *kz;
@@ -726,7 +714,7 @@ static void eval_cursor_and_kink_slope(void **state)
 {
     (void)state;
     const ri_joint j = dipped(0.007, 0.002, 0.005, 0.5);
-    ri_trajectory *t = make(&j, R_WHEEL);
+    ri_trajectory *t = ri_test_trajectory(&j, R_WHEEL);
     size_t cur = 0;
     for (int i_z = 0, n_z = ri_test_grid_n(-1.0, 1.0, 7.1e-5, 1); i_z < n_z; i_z++) {
         const double z = -1.0 + 7.1e-5 * i_z;
@@ -786,7 +774,8 @@ static void profile_reproduces_dipped(void **state)
     py[n++] = -0.002;
     const ri_joint jp = {RI_JOINT_PROFILE, 0.007, 0.0, 0.0, 0.0, pz, py, n};
     assert_int_equal(ri_joint_check(&jp, NULL), RI_OK);
-    ri_trajectory *td = make(&jd, R_WHEEL), *tp = make(&jp, R_WHEEL);
+    ri_trajectory *td = ri_test_trajectory(&jd, R_WHEEL),
+                  *tp = ri_test_trajectory(&jp, R_WHEEL);
     double dy = 0.0, dx = 0.0;
     for (int i_z = 0, n_z = ri_test_grid_n(-0.8, 0.8, 1e-4, 1); i_z < n_z; i_z++) {
         const double z = -0.8 + 1e-4 * i_z;
@@ -821,7 +810,7 @@ static void profile_offset_is_far_level(void **state)
     const double pz[] = {-0.3, -0.1, -0.01, 0.01, 0.1, 0.3};
     const double py[] = {0.004, 0.005, 0.007, 0.006, 0.004, 0.003};
     const ri_joint j = {RI_JOINT_PROFILE, 0.01, 0.0, 0.0, 0.0, pz, py, 6};
-    ri_trajectory *t = make(&j, R_WHEEL);
+    ri_trajectory *t = ri_test_trajectory(&j, R_WHEEL);
     assert_true(xo(t, -2.0) == 0.0);
     assert_true(fabs(xo(t, 2.0) - (0.003 - 0.004)) < 1e-15);
     double y, zb, ze, xe;
@@ -863,7 +852,7 @@ static void bumpy_profile_matches_brute_force(void **state)
         }
     }
     const ri_joint j = {RI_JOINT_PROFILE, w, 0.0, 0.0, 0.0, pz, py, n};
-    ri_trajectory *t = make(&j, R_WHEEL);
+    ri_trajectory *t = ri_test_trajectory(&j, R_WHEEL);
     const double *kz;
     const size_t nk = ri_trajectory_kinks(t, &kz);
     double err = 0.0, s_prev = -INFINITY;
@@ -913,7 +902,7 @@ static void random_joints_match_brute_force(void **state)
                                 : dipped(w, 0.04 * u[1] - 0.02, 0.03 * u[2],
                                          fmax(0.05, 0.5 * w + 1e-3) + 2.0 * u[3]);
         const double r = 0.2 + 0.6 * u[4];
-        ri_trajectory *t = make(&j, r);
+        ri_trajectory *t = ri_test_trajectory(&j, r);
         const double W = window(j.d + fabs(j.h), j.w, r);
         double err = 0.0, sb;
         for (int k = 0; k < 40; k++) {
