@@ -78,7 +78,7 @@ static double time_cases(ri_sim *ws, const ri_trajectory *t, const double *kmh, 
 
 int main(int argc, char **argv)
 {
-    const double min_s = argc > 1 ? atof(argv[1]) : 0.3;
+    const double min_s = argc > 1 ? strtod(argv[1], NULL) : 0.3;
     ri_joint j = {.type = RI_JOINT_DIPPED, .w = 0.007, .h = 0.001, .d = 0.010, .L = 0.5};
     ri_trajectory *t = NULL;
     ri_sim *ws = NULL;

@@ -73,11 +73,13 @@ static size_t on_data(char *p, size_t sz, size_t nm, void *ud)
     size_t n = sz * nm;
     if (s->len + n + 1 > s->cap) {
         size_t cap = s->cap ? 2 * s->cap : 65536;
-        while (cap < s->len + n + 1)
+        while (cap < s->len + n + 1) {
             cap *= 2;
+        }
         char *q = realloc(s->buf, cap);
-        if (!q)
+        if (!q) {
             return 0;
+        }
         s->buf = q;
         s->cap = cap;
     }
@@ -104,8 +106,9 @@ static int cmp(const void *a, const void *b)
 
 static double pct(const stats *st, double p)
 {
-    if (st->n == 0)
+    if (st->n == 0) {
         return 0;
+    }
     size_t k = (size_t)(p / 100.0 * (double)(st->n - 1) + 0.5);
     return st->lat[k];
 }
@@ -116,11 +119,14 @@ static long rss_kb(long pid)
     long kb = -1;
     snprintf(path, sizeof path, "/proc/%ld/status", pid);
     FILE *f = fopen(path, "r");
-    while (f && fgets(line, sizeof line, f))
-        if (strncmp(line, "VmRSS:", 6) == 0)
+    while (f && fgets(line, sizeof line, f)) {
+        if (strncmp(line, "VmRSS:", 6) == 0) {
             kb = strtol(line + 6, NULL, 10);
-    if (f)
+        }
+    }
+    if (f) {
         fclose(f);
+    }
     return kb;
 }
 
@@ -144,10 +150,11 @@ static int finish(CURLM *m, slot *s, const opts *o, const scenario *sc, stats *s
 {
     curl_multi_remove_handle(m, s->e);
     if (!sc->job || (s->phase == 1 && code == 200 && strstr(s->buf, "\"status\":\"done\""))) {
-        if (code == 200)
+        if (code == 200) {
             record(st, now_s() - s->t0);
-        else
+        } else {
             st->errors++;
+        }
         return 1;
     }
     if (s->phase == 0 && code == 202) {
@@ -183,8 +190,9 @@ static void run(const opts *o, const scenario *sc)
         s->e = curl_easy_init();
         s->hdr = curl_slist_append(NULL, "Content-Type: application/json");
         s->hdr = curl_slist_append(s->hdr, "Expect:");
-        if (o->token)
+        if (o->token) {
             s->hdr = curl_slist_append(s->hdr, auth);
+        }
         curl_easy_setopt(s->e, CURLOPT_HTTPHEADER, s->hdr);
         curl_easy_setopt(s->e, CURLOPT_WRITEFUNCTION, on_data);
         curl_easy_setopt(s->e, CURLOPT_WRITEDATA, s);
@@ -201,32 +209,38 @@ static void run(const opts *o, const scenario *sc)
         double t = now_s();
         for (int i = 0; i < o->concurrency && t < t_end; i++) {
             slot *s = &slots[i];
-            if (s->busy || (o->rate > 0 && next > t))
+            if (s->busy || (o->rate > 0 && next > t)) {
                 continue;
+            }
             s->t0 = o->rate > 0 ? next : t;
-            if (o->rate > 0)
+            if (o->rate > 0) {
                 next += 1.0 / o->rate;
+            }
             s->phase = 0;
             start(m, s, o, sc, sc->path, 1);
             in_flight++;
         }
-        if (o->rate > 0 && next < t - 1.0)
+        if (o->rate > 0 && next < t - 1.0) {
             late++; /* the client itself cannot keep up */
-        if (t >= t_end && in_flight == 0)
+        }
+        if (t >= t_end && in_flight == 0) {
             break;
+        }
         int still;
         curl_multi_perform(m, &still);
         CURLMsg *msg;
         int left;
         while ((msg = curl_multi_info_read(m, &left))) {
-            if (msg->msg != CURLMSG_DONE)
+            if (msg->msg != CURLMSG_DONE) {
                 continue;
+            }
             slot *s;
             long code = 0;
             curl_easy_getinfo(msg->easy_handle, CURLINFO_PRIVATE, (char **)&s);
             curl_easy_getinfo(msg->easy_handle, CURLINFO_RESPONSE_CODE, &code);
-            if (msg->data.result != CURLE_OK)
+            if (msg->data.result != CURLE_OK) {
                 code = 0;
+            }
             if (finish(m, s, o, sc, &st, code)) {
                 s->busy = 0;
                 in_flight--;
@@ -246,10 +260,12 @@ static void run(const opts *o, const scenario *sc)
            sc->name, sc->job ? "jobs" : "requests", o->concurrency, o->rate > 0 ? "" : "max ",
            o->rate, st.n, st.errors, wall, (double)st.n / wall, 1e3 * pct(&st, 50),
            1e3 * pct(&st, 90), 1e3 * pct(&st, 99), 1e3 * pct(&st, 100));
-    if (late)
+    if (late) {
         printf(" (client fell behind the schedule)");
-    if (o->pid)
+    }
+    if (o->pid) {
         printf("; rss %ld -> %ld kB", rss0, rss_kb(o->pid));
+    }
     printf("\n");
     fflush(stdout);
     for (int i = 0; i < o->concurrency; i++) {
@@ -272,8 +288,9 @@ static int reachable(const char *url)
     curl_easy_setopt(e, CURLOPT_NOBODY, 1L);
     curl_easy_setopt(e, CURLOPT_TIMEOUT, 2L);
     curl_easy_setopt(e, CURLOPT_NOPROXY, "*");
-    if (curl_easy_perform(e) == CURLE_OK)
+    if (curl_easy_perform(e) == CURLE_OK) {
         curl_easy_getinfo(e, CURLINFO_RESPONSE_CODE, &code);
+    }
     curl_easy_cleanup(e);
     return code == 200;
 }
@@ -290,22 +307,23 @@ static int parse(opts *o, int argc, char **argv)
             return strcmp(a, "--help") ? -1 : 1;
         }
         i++;
-        if (!strcmp(a, "--url"))
+        if (!strcmp(a, "--url")) {
             o->url = v;
-        else if (!strcmp(a, "--duration"))
-            o->duration = atof(v);
-        else if (!strcmp(a, "--concurrency"))
-            o->concurrency = atoi(v);
-        else if (!strcmp(a, "--rate"))
-            o->rate = atof(v);
-        else if (!strcmp(a, "--scenario"))
+        } else if (!strcmp(a, "--duration")) {
+            o->duration = strtod(v, NULL);
+        } else if (!strcmp(a, "--concurrency")) {
+            o->concurrency = (int)strtol(v, NULL, 10);
+        } else if (!strcmp(a, "--rate")) {
+            o->rate = strtod(v, NULL);
+        } else if (!strcmp(a, "--scenario")) {
             o->which = v;
-        else if (!strcmp(a, "--token"))
+        } else if (!strcmp(a, "--token")) {
             o->token = v;
-        else if (!strcmp(a, "--pid"))
-            o->pid = atol(v);
-        else
+        } else if (!strcmp(a, "--pid")) {
+            o->pid = strtol(v, NULL, 10);
+        } else {
             return -1;
+        }
     }
     return o->concurrency > 0 && o->duration > 0 ? 0 : -1;
 }
@@ -314,8 +332,9 @@ int main(int argc, char **argv)
 {
     opts o;
     int rc = parse(&o, argc, argv);
-    if (rc != 0)
+    if (rc != 0) {
         return rc > 0 ? 0 : 2;
+    }
     curl_global_init(CURL_GLOBAL_DEFAULT);
     if (!reachable(o.url)) {
         printf("bench_load: no railimpactd answers at %s/healthz; start one (make run) and "
@@ -325,9 +344,11 @@ int main(int argc, char **argv)
         return 0;
     }
     printf("bench_load against %s, %.0f s per scenario\n", o.url, o.duration);
-    for (size_t i = 0; i < sizeof scenarios / sizeof scenarios[0]; i++)
-        if (!strcmp(o.which, "all") || !strcmp(o.which, scenarios[i].name))
+    for (size_t i = 0; i < sizeof scenarios / sizeof scenarios[0]; i++) {
+        if (!strcmp(o.which, "all") || !strcmp(o.which, scenarios[i].name)) {
             run(&o, &scenarios[i]);
+        }
+    }
     curl_global_cleanup();
     return 0;
 }

@@ -18,8 +18,9 @@ static double cpu_seconds(void)
 
 static double impact_like(double t)
 {
-    if (t < 0.0)
+    if (t < 0.0) {
         return 0.0;
+    }
     double pulse = t <= 2e-3 ? 2e5 * sin(pi * t / 2e-3) : 0.0;
     return pulse - 4e4 * exp(-t / 0.012) * sin(2 * pi * 240 * t);
 }
@@ -31,8 +32,9 @@ static void bench(double fs, size_t min_lines, int with_model)
     const double W = 1e5;
     const size_t n = (size_t)(0.125 * fs);
     double *f = malloc(n * sizeof *f);
-    for (size_t k = 0; k < n; k++)
+    for (size_t k = 0; k < n; k++) {
         f[k] = W + impact_like((double)k / fs - 0.01);
+    }
     ri_wheel w;
     ri_wheel_table1(&w);
     ri_rational h;
@@ -47,13 +49,14 @@ static void bench(double fs, size_t min_lines, int with_model)
     if (ri_spectrum_new(&ws, NULL) < 0 ||
         ri_spectrum_compute(ws, &rec, &o, with_model ? &m : NULL, &r, NULL) < 0) {
         fprintf(stderr, "bench_spectrum: compute failed\n");
-        exit(1);
+        exit(1); /* NOLINT(concurrency-mt-unsafe): single-threaded benchmark */
     }
     const int reps = 200;
     double t0 = cpu_seconds();
     for (int k = 0; k < reps; k++) {
-        if (with_model == 1)
+        if (with_model == 1) {
             m.W = W * (1.0 + 1e-9 * (k + 1));
+        }
         ri_spectrum_compute(ws, &rec, &o, with_model ? &m : NULL, &r, NULL);
     }
     double per = (cpu_seconds() - t0) / reps;

@@ -45,7 +45,7 @@ static void bench(const char *name, const ri_joint *j, double r, int reps)
 
 int main(int argc, char **argv)
 {
-    const int reps = argc > 1 ? atoi(argv[1]) : 2000;
+    const int reps = argc > 1 ? (int)strtol(argv[1], NULL, 10) : 2000;
     const double r = 0.46;
     const ri_joint flat = {RI_JOINT_FLAT, 0.007, 0.002, 0.0, 0.5, NULL, NULL, 0};
     const ri_joint dip5 = {RI_JOINT_DIPPED, 0.007, 0.002, 0.005, 0.5, NULL, NULL, 0};
@@ -62,8 +62,9 @@ int main(int argc, char **argv)
     /* a measured-like profile: the 10 mm dip sampled every 5 mm */
     enum { NP = 2 * 101 };
     double pz[NP], py[NP];
-    for (int k = 0; k < NP / 2; k++) {
-        const double z = -0.5 + (0.5 - 0.0035) * k / (NP / 2 - 1.0);
+    const int half = NP / 2;
+    for (int k = 0; k < half; k++) {
+        const double z = -0.5 + (0.5 - 0.0035) * k / (half - 1.0);
         const double q = 1.0 + z / 0.5;
         pz[k] = z;
         py[k] = 0.010 * q * q;
