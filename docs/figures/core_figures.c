@@ -46,8 +46,8 @@ static void extrema(const ri_track_params *p, const ri_rational *h, const char *
     const int n = 4000;
     double f_ext[2] = {NAN, NAN}, a_ext[2] = {NAN, NAN};
     int found = 0;
-    double f0 = 150.0, f1 = 150.0 * pow(1000.0 / 150.0, 1.0 / (n - 1));
-    double a0 = mag(p, h, f0), a1 = mag(p, h, f1);
+    double f1 = 150.0 * pow(1000.0 / 150.0, 1.0 / (n - 1));
+    double a0 = mag(p, h, 150.0), a1 = mag(p, h, f1);
     for (int k = 2; k < n && found < 2; k++) {
         const double f2 = 150.0 * pow(1000.0 / 150.0, (double)k / (n - 1));
         const double a2 = mag(p, h, f2);
@@ -57,7 +57,7 @@ static void extrema(const ri_track_params *p, const ri_rational *h, const char *
             a_ext[found] = a1;
             found++;
         }
-        f0 = f1, a0 = a1, f1 = f2, a1 = a2;
+        a0 = a1, f1 = f2, a1 = a2;
     }
     printf("| %s | %.1f Hz (%.3e m/N) | %.1f Hz (%.3e m/N) |\n", name, f_ext[0], a_ext[0],
            f_ext[1], a_ext[1]);
