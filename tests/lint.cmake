@@ -5,7 +5,8 @@
 #                      RI_LINT_TIDY_DIRS, using this build's compile_commands.json.
 # Included by tests/CMakeLists.txt. The tests run this same file in script mode
 # (cmake -P), so the file lists are globbed when the test runs: new files are checked
-# without re-configuring. Measured on the 2-core team machine: format ~0.5 s, tidy ~25 s.
+# without re-configuring. Measured on the 2-core team machine (shared): lint_clang_format
+# 0.6-1.2 s, lint_clang_tidy 11-23 s (2 instances over the 25 core/ and api/ sources).
 
 # Directories (relative to the source tree) whose *.c / *.h must be clang-format clean.
 set(RI_LINT_FORMAT_DIRS core api server tests fuzz docs)
