@@ -13,6 +13,9 @@ command -v npm >/dev/null 2>&1 || pkgs="$pkgs npm"
 if [ "$what" = test ]; then
     pkgs="$pkgs libcurl4-openssl-dev libcmocka-dev clang libclang-rt-14-dev curl"
     pkgs="$pkgs chromium fonts-dejavu-core" # dashboard e2e test (tests/e2e): headless Chromium
+    pkgs="$pkgs clang-format clang-tidy"     # lint tests (tests/lint.cmake)
+    # the generated CNOSSOS tables' check (tests/radiation.cmake); keep a python3 already on PATH
+    command -v python3 >/dev/null 2>&1 || pkgs="$pkgs python3"
 fi
 missing=""
 for p in $pkgs; do
