@@ -7,14 +7,17 @@
 FROM debian:bookworm AS build
 RUN apt-get update \
  && apt-get install -y --no-install-recommends build-essential cmake pkg-config \
-      libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev \
+      libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev nodejs npm ca-certificates \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
+# dashboard_deps runs `npm ci` on the lock file (uPlot; playwright-core for the tests); only
+# uPlot's dist files are copied into the image, the test-only packages stay behind.
 RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DRI_TESTS=OFF \
- && cmake --build /build -j"$(nproc)" --target railimpactd railimpact_cli \
- && mkdir -p /out/dashboard \
- && if [ -f dashboard/index.html ]; then cp -r dashboard/index.html dashboard/css dashboard/js /out/dashboard/; fi
+ && cmake --build /build -j"$(nproc)" --target railimpactd railimpact_cli dashboard_deps \
+ && mkdir -p /out/dashboard/node_modules/uplot \
+ && cp -r dashboard/index.html dashboard/css dashboard/js /out/dashboard/ \
+ && cp -r dashboard/node_modules/uplot/dist /out/dashboard/node_modules/uplot/
 
 FROM debian:bookworm-slim
 RUN apt-get update \
