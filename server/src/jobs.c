@@ -144,11 +144,20 @@ static void job_free(rid_job *j)
     free(j);
 }
 
+/* Drops n references of j, which the caller owns. */
+static void job_unref_n(rid_job *j, unsigned n)
+{
+    if (atomic_fetch_sub(&j->refs, n) == n) {
+        job_free(j);
+    }
+}
+
 void rid_job_unref(rid_jobs *e, rid_job **j)
 {
     (void)e;
-    if (*j && atomic_fetch_sub(&(*j)->refs, 1) == 1)
-        job_free(*j);
+    if (*j) {
+        job_unref_n(*j, 1);
+    }
     *j = NULL;
 }
 
@@ -169,21 +178,25 @@ static int make_id(char id[33])
     size_t got = 0;
     while (got < sizeof r) {
         ssize_t n = getrandom(r + got, sizeof r - got, 0);
-        if (n < 0 && errno != EINTR)
+        if (n < 0 && errno != EINTR) {
             return -1;
-        if (n > 0)
+        }
+        if (n > 0) {
             got += (size_t)n;
+        }
     }
-    for (size_t i = 0; i < sizeof r; i++)
+    for (size_t i = 0; i < sizeof r; i++) {
         snprintf(id + 2 * i, 3, "%02x", r[i]);
+    }
     return 0;
 }
 
 static size_t bucket_of(const char *id)
 {
     size_t h = 1469598103934665603ull;
-    for (const char *p = id; *p; p++)
+    for (const char *p = id; *p; p++) {
         h = (h ^ (unsigned char)*p) * 1099511628211ull;
+    }
     return h % N_BUCKETS;
 }
 
@@ -200,8 +213,9 @@ static void table_insert(rid_jobs *e, rid_job *j)
 static void table_remove(rid_jobs *e, rid_job *j)
 {
     rid_job **pp = &e->buckets[bucket_of(j->id)];
-    while (*pp && *pp != j)
+    while (*pp && *pp != j) {
         pp = &(*pp)->hnext;
+    }
     if (*pp) {
         *pp = j->hnext;
         e->n_listed--;
@@ -218,13 +232,15 @@ static size_t job_bytes(const rid_job *j)
 static rid_job *evict_oldest(rid_jobs *e)
 {
     rid_job *j = e->fhead;
-    if (!j)
+    if (!j) {
         return NULL;
+    }
     e->fhead = j->fnext;
-    if (e->fhead)
+    if (e->fhead) {
         e->fhead->fprev = NULL;
-    else
+    } else {
         e->ftail = NULL;
+    }
     e->n_finished--;
     e->finished_bytes -= job_bytes(j);
     table_remove(e, j);
@@ -233,8 +249,9 @@ static rid_job *evict_oldest(rid_jobs *e)
 
 static int over_limits(const rid_jobs *e, double now)
 {
-    if (!e->fhead)
+    if (!e->fhead) {
         return 0;
+    }
     return e->n_finished > e->cfg.retain_count || e->finished_bytes > e->cfg.retain_bytes ||
            now - e->fhead->t_final > (double)e->cfg.retain_seconds;
 }
@@ -244,15 +261,17 @@ static size_t evict_due(rid_jobs *e, rid_job **out, size_t cap)
 {
     size_t n = 0;
     double now = rid_now();
-    while (n < cap && over_limits(e, now))
+    while (n < cap && over_limits(e, now)) {
         out[n++] = evict_oldest(e);
+    }
     return n;
 }
 
 static void unref_all(rid_jobs *e, rid_job **v, size_t n)
 {
-    for (size_t i = 0; i < n; i++)
+    for (size_t i = 0; i < n; i++) {
         rid_job_unref(e, &v[i]);
+    }
 }
 
 /* ---- queue (mu held) ---------------------------------------------------------------- */
@@ -264,14 +283,17 @@ static void queue_remove(rid_jobs *e, rid_job *j)
         prev = p;
         p = p->qnext;
     }
-    if (!p)
+    if (!p) {
         return;
-    if (prev)
+    }
+    if (prev) {
         prev->qnext = j->qnext;
-    else
+    } else {
         e->qhead = j->qnext;
-    if (e->qtail == j)
+    }
+    if (e->qtail == j) {
         e->qtail = prev;
+    }
     j->qnext = NULL;
     j->in_queue = 0;
     e->qlen--;
@@ -281,12 +303,14 @@ static void queue_remove(rid_jobs *e, rid_job *j)
 
 static void waiter_unlink(rid_jobs *e, rid_waiter *w)
 {
-    if (w->prev)
+    if (w->prev) {
         w->prev->next = w->next;
-    else
+    } else {
         e->waiters = w->next;
-    if (w->next)
+    }
+    if (w->next) {
         w->next->prev = w->prev;
+    }
     w->prev = w->next = NULL;
     w->registered = 0;
     e->n_waiters--;
@@ -333,8 +357,9 @@ int rid_jobs_wait(rid_jobs *e, rid_waiter *w, rid_job *j, double timeout_s, rid_
     w->ctx = ctx;
     w->prev = NULL;
     w->next = e->waiters;
-    if (e->waiters)
+    if (e->waiters) {
         e->waiters->prev = w;
+    }
     e->waiters = w;
     w->registered = 1;
     e->n_waiters++;
@@ -346,8 +371,9 @@ int rid_jobs_wait(rid_jobs *e, rid_waiter *w, rid_job *j, double timeout_s, rid_
 void rid_jobs_unwait(rid_jobs *e, rid_waiter *w)
 {
     pthread_mutex_lock(&e->mu);
-    if (w->registered)
+    if (w->registered) {
         waiter_unlink(e, w);
+    }
     pthread_mutex_unlock(&e->mu);
 }
 
@@ -416,24 +442,36 @@ static void finalize(rid_jobs *e, rid_job *j)
     if (j->listed) {
         j->fprev = e->ftail;
         j->fnext = NULL;
-        if (e->ftail)
+        if (e->ftail) {
             e->ftail->fnext = j;
-        else
+        } else {
             e->fhead = j;
+        }
         e->ftail = j;
         e->n_finished++;
         e->finished_bytes += job_bytes(j);
         n_ev = evict_due(e, evicted, 16);
     }
     rid_waiter *w = take_waiters(e, j, 0, 0);
-    if (--e->active == 0)
+    if (--e->active == 0) {
         pthread_cond_broadcast(&e->idle_cv);
+    }
     pthread_mutex_unlock(&e->mu);
 
     rid_metrics_job(outcome_of(st), latency);
     wake_list(w);
+    /* j itself is evicted at once under retention limits of 0: its table reference and the
+     * caller's are then dropped together, in one step. */
+    unsigned drop = 1;
+    for (size_t k = 0; k < n_ev; k++) {
+        if (evicted[k] == j) {
+            evicted[k] = evicted[--n_ev];
+            drop = 2;
+            break;
+        }
+    }
     unref_all(e, evicted, n_ev);
-    rid_job_unref(e, &j);
+    job_unref_n(j, drop);
 }
 
 /* ---- workers ------------------------------------------------------------------------ */
@@ -446,8 +484,10 @@ typedef struct stop_ctx {
 static int job_should_stop(void *ctx)
 {
     stop_ctx *s = ctx;
-    if (atomic_load(&s->j->cancel) || atomic_load(&s->j->halt) || atomic_load(&s->e->abort_all))
+    if (atomic_load(&s->j->cancel) || atomic_load(&s->j->halt) ||
+        atomic_load(&s->e->abort_all)) {
         return 1;
+    }
     return rid_now() > s->j->deadline;
 }
 
@@ -483,8 +523,9 @@ static int run_one(rid_jobs *e, rid_job *j, size_t i, ri_api_worker *wk)
     memset(&pb, 0, sizeof pb);
     int stopped = job_should_stop(&sc);
     int rc = stopped ? -1 : ri_api_run_case(j->rq, i, wk, job_should_stop, &sc, &out, &pb);
-    if (rc != 0)
+    if (rc != 0) {
         stopped = job_should_stop(&sc);
+    }
 
     pthread_mutex_lock(&e->mu);
     if (rc == 0 && out) {
@@ -492,14 +533,16 @@ static int run_one(rid_jobs *e, rid_job *j, size_t i, ri_api_worker *wk)
         j->done_ok++;
     } else {
         json_decref(out);
-        if (!atomic_load(&j->halt) && !atomic_load(&j->cancel))
+        if (!atomic_load(&j->halt) && !atomic_load(&j->cancel)) {
             record_failure(e, j, stopped, &pb);
+        }
     }
     e->busy--;
     int complete = ++j->finished == j->total;
     pthread_mutex_unlock(&e->mu);
-    if (rc == 0)
+    if (rc == 0) {
         rid_metrics_cases(1);
+    }
     return complete;
 }
 
@@ -509,17 +552,19 @@ static void *worker_main(void *arg)
     ri_api_worker *wk = ri_api_worker_new();
     pthread_mutex_lock(&e->mu);
     for (;;) {
-        while (!e->qhead && !e->stop_threads)
+        while (!e->qhead && !e->stop_threads) {
             pthread_cond_wait(&e->work_cv, &e->mu);
-        if (!e->qhead)
+        }
+        if (!e->qhead) {
             break;
-        rid_job *j = job_ref(e->qhead);
+        }
+        rid_job *j = e->qhead;
         size_t i = j->next_case++;
         e->queued_cases--;
         if (j->next_case == j->total) {
-            rid_job *q = j;
-            queue_remove(e, j);
-            rid_job_unref(e, &q); /* the queue's reference; ours keeps j alive */
+            queue_remove(e, j); /* its last case: the queue's reference becomes ours */
+        } else {
+            job_ref(j); /* the queue keeps its own */
         }
         if (j->state == RID_JOB_QUEUED) {
             j->state = RID_JOB_RUNNING;
@@ -539,10 +584,11 @@ static void *worker_main(void *arg)
             complete = ++j->finished == j->total;
             pthread_mutex_unlock(&e->mu);
         }
-        if (complete)
+        if (complete) {
             finalize(e, j); /* consumes our reference */
-        else
+        } else {
             rid_job_unref(e, &j);
+        }
         pthread_mutex_lock(&e->mu);
     }
     pthread_mutex_unlock(&e->mu);
@@ -558,9 +604,11 @@ static void *timer_main(void *arg)
     pthread_mutex_lock(&e->mu);
     while (!e->stop_threads) {
         double now = rid_now(), next = now + 1.0;
-        for (rid_waiter *w = e->waiters; w; w = w->next)
-            if (w->deadline < next)
+        for (rid_waiter *w = e->waiters; w; w = w->next) {
+            if (w->deadline < next) {
                 next = w->deadline;
+            }
+        }
         if (next > now) {
             struct timespec ts = abs_time(next);
             pthread_cond_timedwait(&e->timer_cv, &e->mu, &ts);
@@ -583,8 +631,9 @@ static void *timer_main(void *arg)
 static int init_sync(rid_jobs *e)
 {
     pthread_condattr_t ca;
-    if (pthread_condattr_init(&ca) != 0)
+    if (pthread_condattr_init(&ca) != 0) {
         return -1;
+    }
     pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
     int rc = pthread_mutex_init(&e->mu, NULL) | pthread_cond_init(&e->work_cv, &ca) |
              pthread_cond_init(&e->idle_cv, &ca) | pthread_cond_init(&e->timer_cv, &ca);
@@ -606,12 +655,13 @@ rid_jobs *rid_jobs_new(const rid_jobs_config *cfg)
         rid_jobs_free(&e);
         return NULL;
     }
-    for (; e->n_threads < cfg->workers; e->n_threads++)
+    for (; e->n_threads < cfg->workers; e->n_threads++) {
         if (pthread_create(&e->threads[e->n_threads], NULL, worker_main, e) != 0) {
             fprintf(stderr, "railimpactd: cannot start worker threads\n");
             rid_jobs_free(&e);
             return NULL;
         }
+    }
     if (pthread_create(&e->timer, NULL, timer_main, e) != 0) {
         rid_jobs_free(&e);
         return NULL;
@@ -623,28 +673,32 @@ rid_jobs *rid_jobs_new(const rid_jobs_config *cfg)
 void rid_jobs_free(rid_jobs **pe)
 {
     rid_jobs *e = *pe;
-    if (!e)
+    if (!e) {
         return;
+    }
     pthread_mutex_lock(&e->mu);
     e->stop_threads = 1;
     pthread_cond_broadcast(&e->work_cv);
     pthread_cond_broadcast(&e->timer_cv);
     pthread_mutex_unlock(&e->mu);
-    for (size_t i = 0; i < e->n_threads; i++)
+    for (size_t i = 0; i < e->n_threads; i++) {
         pthread_join(e->threads[i], NULL);
-    if (e->timer_started)
+    }
+    if (e->timer_started) {
         pthread_join(e->timer, NULL);
+    }
     for (rid_job *j = e->qhead; j;) { /* only if drain was skipped */
         rid_job *nx = j->qnext;
         rid_job_unref(e, &j);
         j = nx;
     }
-    for (size_t b = 0; b < N_BUCKETS; b++)
+    for (size_t b = 0; b < N_BUCKETS; b++) {
         for (rid_job *j = e->buckets[b]; j;) {
             rid_job *nx = j->hnext;
             rid_job_unref(e, &j);
             j = nx;
         }
+    }
     free(e->threads);
     pthread_mutex_destroy(&e->mu);
     pthread_cond_destroy(&e->work_cv);
@@ -657,15 +711,17 @@ void rid_jobs_free(rid_jobs **pe)
 static rid_job *job_new(ri_request *rq, int listed)
 {
     rid_job *j = calloc(1, sizeof *j);
-    if (!j)
+    if (!j) {
         return NULL;
+    }
     j->total = ri_request_case_count(rq);
     j->cases = json_array();
-    for (size_t i = 0; j->cases && i < j->total; i++)
+    for (size_t i = 0; j->cases && i < j->total; i++) {
         if (json_array_append_new(j->cases, json_null()) != 0) {
             json_decref(j->cases);
             j->cases = NULL;
         }
+    }
     if (!j->cases || j->total == 0 || make_id(j->id) != 0) {
         json_decref(j->cases);
         free(j);
@@ -703,14 +759,16 @@ rid_submit rid_jobs_submit(rid_jobs *e, ri_request *rq, int listed, rid_job **ou
         rid_metrics_reject(draining ? RID_REJ_DRAINING : RID_REJ_QUEUE_FULL);
         return draining ? RID_SUBMIT_DRAINING : RID_SUBMIT_FULL;
     }
-    if (listed)
+    if (listed) {
         table_insert(e, j);
+    }
     job_ref(j); /* the queue's */
     j->in_queue = 1;
-    if (e->qtail)
+    if (e->qtail) {
         e->qtail->qnext = j;
-    else
+    } else {
         e->qhead = j;
+    }
     e->qtail = j;
     e->qlen++;
     e->queued_cases += j->total;
@@ -724,14 +782,16 @@ rid_submit rid_jobs_submit(rid_jobs *e, ri_request *rq, int listed, rid_job **ou
 rid_job *rid_jobs_find(rid_jobs *e, const char *id)
 {
     rid_job *found = NULL;
-    if (strlen(id) != 32)
+    if (strlen(id) != 32) {
         return NULL;
+    }
     pthread_mutex_lock(&e->mu);
-    for (rid_job *j = e->buckets[bucket_of(id)]; j; j = j->hnext)
+    for (rid_job *j = e->buckets[bucket_of(id)]; j; j = j->hnext) {
         if (strcmp(j->id, id) == 0) {
             found = job_ref(j);
             break;
         }
+    }
     pthread_mutex_unlock(&e->mu);
     return found;
 }
@@ -748,45 +808,50 @@ void rid_job_view_get(rid_jobs *e, rid_job *j, rid_job_view *v)
         atomic_fetch_add(&j->result->refs, 1);
         v->result = j->result;
     }
-    if (j->state == RID_JOB_FAILED || j->state == RID_JOB_CANCELLED)
+    if (j->state == RID_JOB_FAILED || j->state == RID_JOB_CANCELLED) {
         v->problem = j->problem;
+    }
     pthread_mutex_unlock(&e->mu);
 }
 
-/* Cancels j (mu held): drops its undispatched cases. Returns 1 if the job is now complete
- * and the caller must finalise it (with a reference of its own). */
-static int cancel_locked(rid_jobs *e, rid_job *j, int shutdown)
+/* Cancels j (mu held): drops its undispatched cases. If j was queued, it leaves the queue
+ * and the queue's reference passes to the caller in *qref (else *qref = NULL); the caller
+ * drops it after unlocking, or, when 1 is returned (the job is now complete), hands it to
+ * finalize(). The caller need not hold a reference of its own (the drain does not). */
+static int cancel_locked(rid_jobs *e, rid_job *j, int shutdown, rid_job **qref)
 {
-    if (rid_job_state_final(j->state))
+    *qref = NULL;
+    if (rid_job_state_final(j->state)) {
         return 0;
+    }
     if (!atomic_load(&j->cancel)) {
         atomic_store(&j->cancel, 1);
         j->cancel_shutdown = shutdown;
     }
-    if (!j->in_queue)
+    if (!j->in_queue) {
         return 0; /* a worker running one of its cases finalises it */
+    }
     size_t skipped = j->total - j->next_case;
     queue_remove(e, j);
     e->queued_cases -= skipped;
     j->next_case = j->total;
     j->finished += skipped;
-    rid_job *q = j;
-    rid_job_unref(e, &q); /* the queue's reference; the table or caller holds another */
+    *qref = j;
     return j->finished == j->total;
 }
 
 rid_job_state rid_jobs_cancel(rid_jobs *e, rid_job *j)
 {
     pthread_mutex_lock(&e->mu);
-    int complete = cancel_locked(e, j, 0);
+    rid_job *q = NULL;
+    int complete = cancel_locked(e, j, 0, &q);
     rid_job_state st = j->state;
-    if (complete)
-        job_ref(j);
     pthread_mutex_unlock(&e->mu);
     if (complete) {
-        finalize(e, j);
+        finalize(e, q); /* consumes the queue's reference */
         return RID_JOB_CANCELLED;
     }
+    rid_job_unref(e, &q);
     return st;
 }
 
@@ -826,23 +891,28 @@ int rid_jobs_drain(rid_jobs *e, double timeout_s)
         atomic_store(&e->abort_all, 1);
         for (;;) { /* cancel what is still queued, one job at a time */
             rid_job *j = e->qhead;
-            if (!j)
+            if (!j) {
                 break;
-            int complete = cancel_locked(e, j, 1);
-            if (!complete)
-                continue;
-            job_ref(j);
+            }
+            rid_job *q = NULL;
+            int complete = cancel_locked(e, j, 1, &q);
             pthread_mutex_unlock(&e->mu);
-            finalize(e, j);
+            if (complete) {
+                finalize(e, q); /* consumes the queue's reference */
+            } else {
+                rid_job_unref(e, &q); /* a worker running one of its cases finalises it */
+            }
             pthread_mutex_lock(&e->mu);
         }
         /* running jobs: mark them cancelled-by-shutdown; their cases stop at the next check */
-        for (size_t b = 0; b < N_BUCKETS; b++)
-            for (rid_job *j = e->buckets[b]; j; j = j->hnext)
+        for (size_t b = 0; b < N_BUCKETS; b++) {
+            for (rid_job *j = e->buckets[b]; j; j = j->hnext) {
                 if (!rid_job_state_final(j->state) && !atomic_load(&j->cancel)) {
                     j->cancel_shutdown = 1;
                     atomic_store(&j->cancel, 1);
                 }
+            }
+        }
         wait_idle(e, rid_now() + 10.0, 0);
     }
     int rc = e->active == 0 ? 0 : -1;
