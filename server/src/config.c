@@ -83,7 +83,7 @@ static void defaults(rid_config *c)
     c->job_deadline_s = 120;
     c->drain_timeout_s = 8;
     c->conn_timeout_s = 30;
-    c->conn_memory_limit = 64 * 1024;
+    c->conn_memory_limit = (size_t)64 * 1024;
     c->conn_limit = 512;
 }
 
@@ -97,8 +97,9 @@ static int add_origins(rid_config *c, const char *list)
             s++;
             n--;
         }
-        while (n > 0 && isspace((unsigned char)s[n - 1]))
+        while (n > 0 && isspace((unsigned char)s[n - 1])) {
             n--;
+        }
         if (n > 0) {
             if (c->n_origins == RID_MAX_ORIGINS || n >= sizeof c->origins[0]) {
                 fprintf(stderr, "railimpactd: too many or too long CORS origins\n");
@@ -108,8 +109,9 @@ static int add_origins(rid_config *c, const char *list)
             c->origins[c->n_origins++][n] = '\0';
         }
         p += strcspn(p, ",");
-        if (*p == ',')
+        if (*p == ',') {
             p++;
+        }
     }
     return 0;
 }
@@ -134,10 +136,11 @@ static int set_opt(rid_config *c, const opt_def *o, const char *v, const char *s
         d = strtod(v, &end);
         break;
     default:
-        if (*v == '-')
+        if (*v == '-') {
             end = (char *)v; /* strtoull would accept "-1" */
-        else
+        } else {
             d = (double)strtoull(v, &end, 10);
+        }
         break;
     }
     if (end == v || *end != '\0' || errno != 0 || !(d >= o->lo && d <= o->hi)) {
@@ -145,12 +148,13 @@ static int set_opt(rid_config *c, const opt_def *o, const char *v, const char *s
                 v, o->lo, o->hi);
         return -1;
     }
-    if (o->kind == OPT_DOUBLE)
+    if (o->kind == OPT_DOUBLE) {
         *(double *)dst = d;
-    else if (o->kind == OPT_UINT)
+    } else if (o->kind == OPT_UINT) {
         *(unsigned *)dst = (unsigned)d;
-    else
+    } else {
         *(size_t *)dst = (size_t)d;
+    }
     return 0;
 }
 
@@ -159,12 +163,16 @@ static int load_env(rid_config *c)
     for (size_t i = 0; i < N_OPTS; i++) {
         char env[64] = "RAILIMPACTD_";
         size_t k = strlen(env);
-        for (const char *p = opts[i].name; *p && k + 1 < sizeof env; p++)
-            env[k++] = *p == '-' ? '_' : (char)toupper((unsigned char)*p);
+        for (const char *p = opts[i].name; *p && k + 1 < sizeof env; p++) {
+            int up = *p == '-' ? '_' : toupper((unsigned char)*p);
+            env[k++] = (char)up;
+        }
         env[k] = '\0';
-        const char *v = getenv(env);
-        if (v && *v && set_opt(c, &opts[i], v, "environment") != 0)
+        /* getenv is safe here: rid_config_load runs in main before any thread starts. */
+        const char *v = getenv(env); /* NOLINT(concurrency-mt-unsafe) */
+        if (v && *v && set_opt(c, &opts[i], v, "environment") != 0) {
             return -1;
+        }
     }
     return 0;
 }
@@ -174,16 +182,19 @@ static void usage(void)
     printf("usage: railimpactd [options]\n"
            "HTTP/JSON service for wheel/rail impact predictions (see docs/server.md).\n"
            "Every option can also be set as RAILIMPACTD_<NAME> (e.g. RAILIMPACTD_PORT=0).\n\n");
-    for (size_t i = 0; i < N_OPTS; i++)
+    for (size_t i = 0; i < N_OPTS; i++) {
         printf("  --%-24s %s\n", opts[i].name, opts[i].help);
+    }
     printf("  --%-24s %s\n", "help", "print this and exit");
 }
 
 static const opt_def *find_opt(const char *name, size_t n)
 {
-    for (size_t i = 0; i < N_OPTS; i++)
-        if (strlen(opts[i].name) == n && strncmp(opts[i].name, name, n) == 0)
+    for (size_t i = 0; i < N_OPTS; i++) {
+        if (strlen(opts[i].name) == n && strncmp(opts[i].name, name, n) == 0) {
             return &opts[i];
+        }
+    }
     return NULL;
 }
 
@@ -191,8 +202,9 @@ int rid_config_load(rid_config *c, int argc, char **argv)
 {
     int env_origins = 1;
     defaults(c);
-    if (load_env(c) != 0)
+    if (load_env(c) != 0) {
         return -1;
+    }
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
@@ -220,8 +232,9 @@ int rid_config_load(rid_config *c, int argc, char **argv)
             c->n_origins = 0; /* flags replace the environment's list */
             env_origins = 0;
         }
-        if (set_opt(c, o, v, "option") != 0)
+        if (set_opt(c, o, v, "option") != 0) {
             return -1;
+        }
     }
     return 0;
 }

@@ -38,9 +38,11 @@ static unsigned method_of(const char *m)
              {"POST", RID_M_POST},
              {"DELETE", RID_M_DELETE},
              {"OPTIONS", RID_M_OPTIONS}};
-    for (size_t i = 0; i < sizeof t / sizeof t[0]; i++)
-        if (strcmp(m, t[i].name) == 0)
+    for (size_t i = 0; i < sizeof t / sizeof t[0]; i++) {
+        if (strcmp(m, t[i].name) == 0) {
             return t[i].m;
+        }
+    }
     return RID_M_OTHER;
 }
 
@@ -57,15 +59,17 @@ static rid_req *req_new(rid_http *h, struct MHD_Connection *c, const char *url,
                         const char *method)
 {
     rid_req *r = calloc(1, sizeof *r);
-    if (!r)
+    if (!r) {
         return NULL;
+    }
     r->h = h;
     r->c = c;
     r->url = url;
     r->method = method_of(method);
     const char *origin = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Origin");
-    if (rid_origin_allowed(h->cfg, origin) && strlen(origin) < sizeof r->origin)
+    if (rid_origin_allowed(h->cfg, origin) && strlen(origin) < sizeof r->origin) {
         snprintf(r->origin, sizeof r->origin, "%s", origin);
+    }
     rid_route_classify(r);
     return r;
 }
@@ -82,8 +86,9 @@ static void append_body(rid_req *r, const char *data, size_t n)
     }
     if (r->len + n > r->cap) {
         size_t cap = r->cap ? r->cap : 4096;
-        while (cap < r->len + n)
+        while (cap < r->len + n) {
             cap *= 2;
+        }
         char *p = realloc(r->body, cap);
         if (!p) {
             r->too_big = 1; /* answered as 413: we cannot hold it */
@@ -104,21 +109,24 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
     rid_req *r = *con_cls;
     if (!r) {
         r = req_new(cls, c, url, method);
-        if (!r)
+        if (!r) {
             return MHD_NO;
+        }
         *con_cls = r;
         if (has_body(c)) {
             int refused = 0;
             enum MHD_Result ret = rid_route_precheck(r, &refused);
-            if (refused)
+            if (refused) {
                 return ret;
+            }
         }
         r->phase = PH_BODY;
         return MHD_YES;
     }
     if (*upload_data_size != 0) {
-        if (r->phase == PH_BODY)
+        if (r->phase == PH_BODY) {
             append_body(r, upload_data, *upload_data_size);
+        }
         *upload_data_size = 0;
         return MHD_YES;
     }
@@ -139,8 +147,9 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
     (void)toe;
     rid_http *h = cls;
     rid_req *r = *con_cls;
-    if (!r)
+    if (!r) {
         return;
+    }
     rid_jobs_unwait(h->jobs, &r->waiter);
     rid_job_unref(h->jobs, &r->job);
     free(r->body);
@@ -158,8 +167,9 @@ static int make_addr(const rid_config *cfg, unsigned port, struct sockaddr_stora
     if (host[0] == '[') { /* [::1] */
         snprintf(buf, sizeof buf, "%s", host + 1);
         char *e = strchr(buf, ']');
-        if (e)
+        if (e) {
             *e = '\0';
+        }
         host = buf;
     }
     if (inet_pton(AF_INET, host, &a4->sin_addr) == 1) {
@@ -195,7 +205,12 @@ rid_http *rid_http_start(const rid_config *cfg, rid_jobs *jobs, unsigned *bound_
         return NULL;
     }
     if (cfg->static_dir[0] && !realpath(cfg->static_dir, h->static_root)) {
-        fprintf(stderr, "railimpactd: --static-dir %s: %s\n", cfg->static_dir, strerror(errno));
+        int err = errno;
+        char msg[128];
+        if (strerror_r(err, msg, sizeof msg) != 0) { /* XSI strerror_r: thread-safe */
+            snprintf(msg, sizeof msg, "error %d", err);
+        }
+        fprintf(stderr, "railimpactd: --static-dir %s: %s\n", cfg->static_dir, msg);
         rid_pool_free(&h->parser);
         free(h);
         return NULL;
@@ -224,22 +239,25 @@ rid_http *rid_http_start(const rid_config *cfg, rid_jobs *jobs, unsigned *bound_
 void rid_http_stop(rid_http **ph, double grace_s)
 {
     rid_http *h = *ph;
-    if (!h)
+    if (!h) {
         return;
+    }
     rid_pool_close(h->parser); /* pending parses answer (their jobs are refused: draining) */
     MHD_socket fd = MHD_quiesce_daemon(h->d);
     double end = rid_now() + grace_s;
     while (rid_now() < end) {
         const union MHD_DaemonInfo *info =
             MHD_get_daemon_info(h->d, MHD_DAEMON_INFO_CURRENT_CONNECTIONS);
-        if (!info || info->num_connections == 0)
+        if (!info || info->num_connections == 0) {
             break;
-        const struct timespec ts = {0, 20 * 1000 * 1000};
+        }
+        const struct timespec ts = {0, 20L * 1000 * 1000};
         nanosleep(&ts, NULL);
     }
     MHD_stop_daemon(h->d);
-    if (fd != MHD_INVALID_SOCKET)
+    if (fd != MHD_INVALID_SOCKET) {
         close(fd);
+    }
     rid_pool_free(&h->parser);
     free(h);
     *ph = NULL;

@@ -59,34 +59,39 @@ static void drain(rid_jobs *jobs, double timeout_s, const sigset_t *set)
     if (pthread_create(&t, NULL, drain_main, &a) != 0) {
         a.rc = rid_jobs_drain(jobs, timeout_s);
     } else {
-        const struct timespec tick = {0, 100 * 1000 * 1000};
-        while (!atomic_load(&a.finished))
+        const struct timespec tick = {0, 100L * 1000 * 1000};
+        while (!atomic_load(&a.finished)) {
             if (sigtimedwait(set, NULL, &tick) > 0) {
                 fprintf(stderr, "railimpactd: second signal, cancelling the remaining jobs\n");
                 rid_jobs_cut_drain(jobs);
             }
+        }
         pthread_join(t, NULL);
     }
-    if (a.rc != 0)
+    if (a.rc != 0) {
         fprintf(stderr, "railimpactd: some cases ignored the stop request\n");
+    }
 }
 
 int main(int argc, char **argv)
 {
     rid_config cfg;
     int rc = rid_config_load(&cfg, argc, argv);
-    if (rc != 0)
+    if (rc != 0) {
         return rc > 0 ? 0 : 2;
+    }
     sigset_t set;
-    if (block_signals(&set) != 0)
+    if (block_signals(&set) != 0) {
         return 1;
+    }
     json_object_seed(0);
 
     rid_jobs_config jc = {cfg.workers,        cfg.queue_capacity, cfg.retain_count,
                           cfg.retain_seconds, cfg.retain_bytes,   cfg.job_deadline_s};
     rid_jobs *jobs = rid_jobs_new(&jc);
-    if (!jobs)
+    if (!jobs) {
         return 1;
+    }
     unsigned port = 0;
     rid_http *http = rid_http_start(&cfg, jobs, &port);
     if (!http) {

@@ -40,24 +40,30 @@ const char *rid_route_name(rid_route r)
 void rid_metrics_request(rid_route r, unsigned status)
 {
     size_t s = N_SLOTS;
-    for (size_t i = 0; i < N_SLOTS; i++)
-        if (status_slots[i] == status)
+    for (size_t i = 0; i < N_SLOTS; i++) {
+        if (status_slots[i] == status) {
             s = i;
-    if (r >= RID_ROUTE_COUNT)
+        }
+    }
+    if (r >= RID_ROUTE_COUNT) {
         r = RID_ROUTE_OTHER;
+    }
     atomic_fetch_add(&M.requests[r][s], 1);
 }
 
 void rid_metrics_job(rid_job_outcome o, double seconds)
 {
-    if (o >= RID_OUT_COUNT)
+    if (o >= RID_OUT_COUNT) {
         return;
+    }
     atomic_fetch_add(&M.jobs[o], 1);
     size_t b = 0;
-    while (b < N_BUCKETS && seconds > buckets[b])
+    while (b < N_BUCKETS && seconds > buckets[b]) {
         b++;
-    if (b < N_BUCKETS)
+    }
+    if (b < N_BUCKETS) {
         atomic_fetch_add(&M.hist[b], 1);
+    }
     atomic_fetch_add(&M.hist_count, 1);
     atomic_fetch_add(&M.hist_sum_us, (unsigned long)(seconds > 0 ? seconds * 1e6 : 0));
 }
@@ -69,8 +75,9 @@ void rid_metrics_cases(unsigned long n)
 
 void rid_metrics_reject(rid_reject why)
 {
-    if (why < RID_REJ_COUNT)
+    if (why < RID_REJ_COUNT) {
         atomic_fetch_add(&M.rejects[why], 1);
+    }
 }
 
 static void head(rid_strbuf *b, const char *name, const char *type, const char *help)
@@ -81,31 +88,36 @@ static void head(rid_strbuf *b, const char *name, const char *type, const char *
 static void render_requests(rid_strbuf *b)
 {
     head(b, "railimpactd_http_requests_total", "counter", "HTTP requests by route and status.");
-    for (size_t r = 0; r < RID_ROUTE_COUNT; r++)
+    for (size_t r = 0; r < RID_ROUTE_COUNT; r++) {
         for (size_t s = 0; s <= N_SLOTS; s++) {
             unsigned long v = atomic_load(&M.requests[r][s]);
-            if (v == 0)
+            if (v == 0) {
                 continue;
-            if (s < N_SLOTS)
+            }
+            if (s < N_SLOTS) {
                 sb_printf(b, "railimpactd_http_requests_total{route=\"%s\",code=\"%u\"} %lu\n",
                           route_names[r], status_slots[s], v);
-            else
+            } else {
                 sb_printf(b,
                           "railimpactd_http_requests_total{route=\"%s\",code=\"other\"} %lu\n",
                           route_names[r], v);
+            }
         }
+    }
 }
 
 static void render_jobs(rid_strbuf *b)
 {
     head(b, "railimpactd_jobs_total", "counter", "Finished jobs by final state.");
-    for (size_t o = 0; o < RID_OUT_COUNT; o++)
+    for (size_t o = 0; o < RID_OUT_COUNT; o++) {
         sb_printf(b, "railimpactd_jobs_total{status=\"%s\"} %lu\n", outcome_names[o],
                   atomic_load(&M.jobs[o]));
+    }
     head(b, "railimpactd_jobs_rejected_total", "counter", "Jobs refused at admission (503).");
-    for (size_t r = 0; r < RID_REJ_COUNT; r++)
+    for (size_t r = 0; r < RID_REJ_COUNT; r++) {
         sb_printf(b, "railimpactd_jobs_rejected_total{reason=\"%s\"} %lu\n", reject_names[r],
                   atomic_load(&M.rejects[r]));
+    }
     head(b, "railimpactd_job_duration_seconds", "histogram",
          "Wall time of finished jobs, from acceptance to final state.");
     unsigned long cum = 0;

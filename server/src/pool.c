@@ -20,14 +20,17 @@ static void *pool_main(void *arg)
     rid_pool *p = arg;
     pthread_mutex_lock(&p->mu);
     for (;;) {
-        while (!p->head && !p->closed)
+        while (!p->head && !p->closed) {
             pthread_cond_wait(&p->cv, &p->mu);
+        }
         rid_task *t = p->head;
-        if (!t)
+        if (!t) {
             break; /* closed and empty */
+        }
         p->head = t->next;
-        if (!p->head)
+        if (!p->head) {
             p->tail = NULL;
+        }
         p->len--;
         pthread_mutex_unlock(&p->mu);
         t->next = NULL;
@@ -41,8 +44,9 @@ static void *pool_main(void *arg)
 rid_pool *rid_pool_new(unsigned threads, unsigned capacity)
 {
     rid_pool *p = calloc(1, sizeof *p);
-    if (!p)
+    if (!p) {
         return NULL;
+    }
     p->threads = calloc(threads, sizeof *p->threads);
     if (!p->threads || pthread_mutex_init(&p->mu, NULL) != 0 ||
         pthread_cond_init(&p->cv, NULL) != 0) {
@@ -51,9 +55,11 @@ rid_pool *rid_pool_new(unsigned threads, unsigned capacity)
         return NULL;
     }
     p->capacity = capacity;
-    for (; p->n_threads < threads; p->n_threads++)
-        if (pthread_create(&p->threads[p->n_threads], NULL, pool_main, p) != 0)
+    for (; p->n_threads < threads; p->n_threads++) {
+        if (pthread_create(&p->threads[p->n_threads], NULL, pool_main, p) != 0) {
             break;
+        }
+    }
     if (p->n_threads == 0) {
         rid_pool_free(&p);
         return NULL;
@@ -67,10 +73,11 @@ int rid_pool_submit(rid_pool *p, rid_task *t)
     pthread_mutex_lock(&p->mu);
     if (!p->closed && p->len < p->capacity) {
         t->next = NULL;
-        if (p->tail)
+        if (p->tail) {
             p->tail->next = t;
-        else
+        } else {
             p->head = t;
+        }
         p->tail = t;
         p->len++;
         pthread_cond_signal(&p->cv);
@@ -88,15 +95,17 @@ void rid_pool_close(rid_pool *p)
     int join = !p->joined;
     p->joined = 1;
     pthread_mutex_unlock(&p->mu);
-    for (unsigned i = 0; join && i < p->n_threads; i++)
+    for (unsigned i = 0; join && i < p->n_threads; i++) {
         pthread_join(p->threads[i], NULL);
+    }
 }
 
 void rid_pool_free(rid_pool **pp)
 {
     rid_pool *p = *pp;
-    if (!p)
+    if (!p) {
         return;
+    }
     rid_pool_close(p);
     pthread_mutex_destroy(&p->mu);
     pthread_cond_destroy(&p->cv);

@@ -12,8 +12,9 @@
 
 static void add_cors(struct MHD_Response *resp, const rid_req *r)
 {
-    if (!r->origin[0])
+    if (!r->origin[0]) {
         return;
+    }
     MHD_add_response_header(resp, MHD_HTTP_HEADER_ACCESS_CONTROL_ALLOW_ORIGIN, r->origin);
     MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, "Origin");
     MHD_add_response_header(resp, "Access-Control-Expose-Headers",
@@ -23,15 +24,18 @@ static void add_cors(struct MHD_Response *resp, const rid_req *r)
 static enum MHD_Result queue_v(rid_req *r, unsigned status, const char *ctype,
                                struct MHD_Response *resp, va_list ap)
 {
-    if (ctype)
+    if (ctype) {
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, ctype);
+    }
     for (;;) {
         const char *name = va_arg(ap, const char *);
-        if (!name)
+        if (!name) {
             break;
+        }
         const char *value = va_arg(ap, const char *);
-        if (value)
+        if (value) {
             MHD_add_response_header(resp, name, value);
+        }
     }
     add_cors(resp, r);
     MHD_add_response_header(resp, "Cache-Control", "no-store");
@@ -49,8 +53,9 @@ static enum MHD_Result respond_v(rid_req *r, unsigned status, const char *ctype,
 {
     struct MHD_Response *resp = MHD_create_response_from_buffer(len, body, mode);
     if (!resp) {
-        if (mode == MHD_RESPMEM_MUST_FREE)
+        if (mode == MHD_RESPMEM_MUST_FREE) {
             free(body);
+        }
         return MHD_NO;
     }
     return queue_v(r, status, ctype, resp, ap);
@@ -105,8 +110,9 @@ enum MHD_Result rid_respond_json(rid_req *r, unsigned status, json_t *v, ...)
 {
     size_t len;
     char *s = dump(v, &len);
-    if (!s)
+    if (!s) {
         return rid_problem(r, 500, "Internal error", "", "out of memory");
+    }
     va_list ap;
     va_start(ap, v);
     enum MHD_Result ret =
@@ -123,9 +129,10 @@ static enum MHD_Result problem_send(rid_req *r, const ri_api_problem *pb, const 
 {
     size_t len;
     char *s = dump(ri_api_problem_json(pb), &len);
-    if (!s)
+    if (!s) {
         return rid_respond(r, 500, "application/problem+json", (char *)plain_500,
                            strlen(plain_500), MHD_RESPMEM_PERSISTENT, NULL);
+    }
     unsigned status = pb->status >= 400 && pb->status <= 599 ? (unsigned)pb->status : 500;
     return rid_respond(r, status, "application/problem+json", s, len, MHD_RESPMEM_MUST_FREE, h1,
                        v1, h2, v2, NULL);
@@ -190,11 +197,14 @@ enum MHD_Result rid_respond_503(rid_req *r, int draining)
 
 int rid_origin_allowed(const rid_config *cfg, const char *origin)
 {
-    if (!origin || !*origin)
+    if (!origin || !*origin) {
         return 0;
-    for (size_t i = 0; i < cfg->n_origins; i++)
-        if (strcmp(cfg->origins[i], "*") == 0 || strcasecmp(cfg->origins[i], origin) == 0)
+    }
+    for (size_t i = 0; i < cfg->n_origins; i++) {
+        if (strcmp(cfg->origins[i], "*") == 0 || strcasecmp(cfg->origins[i], origin) == 0) {
             return 1;
+        }
+    }
     return 0;
 }
 
@@ -202,17 +212,21 @@ int rid_origin_allowed(const rid_config *cfg, const char *origin)
  * compared whatever the first mismatch; only its length can leak. */
 int rid_token_ok(const rid_config *cfg, const char *authorization)
 {
-    if (!cfg->token[0])
+    if (!cfg->token[0]) {
         return 1;
-    if (!authorization || strncasecmp(authorization, "Bearer ", 7) != 0)
+    }
+    if (!authorization || strncasecmp(authorization, "Bearer ", 7) != 0) {
         return 0;
+    }
     const char *got = authorization + 7;
-    while (*got == ' ')
+    while (*got == ' ') {
         got++;
+    }
     size_t n_want = strlen(cfg->token), n_got = strlen(got);
     unsigned char diff = n_got != n_want;
-    for (size_t i = 0; i < n_want; i++)
+    for (size_t i = 0; i < n_want; i++) {
         diff |= (unsigned char)(cfg->token[i] ^ (i < n_got ? got[i] : 0));
+    }
     return diff == 0;
 }
 
@@ -228,11 +242,13 @@ void rid_allow_string(unsigned methods, char *out, size_t n)
                  {RID_M_OPTIONS, "OPTIONS"}};
     size_t k = 0;
     out[0] = '\0';
-    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
         if (methods & names[i].m) {
             int w = snprintf(out + k, n - k, "%s%s", k ? ", " : "", names[i].name);
-            if (w < 0 || (size_t)w >= n - k)
+            if (w < 0 || (size_t)w >= n - k) {
                 break;
+            }
             k += (size_t)w;
         }
+    }
 }

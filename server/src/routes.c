@@ -55,13 +55,17 @@ static const struct route_def other_route = {"", RID_ROUTE_OTHER, 0, 1, NULL};
 
 static const struct route_def *route_of(const rid_req *r)
 {
-    if (r->route == RID_ROUTE_PREDICTION)
+    if (r->route == RID_ROUTE_PREDICTION) {
         return &job_route;
-    if (r->route == RID_ROUTE_STATIC)
+    }
+    if (r->route == RID_ROUTE_STATIC) {
         return &static_route;
-    for (size_t i = 0; i < N_ROUTES; i++)
-        if (routes[i].id == r->route)
+    }
+    for (size_t i = 0; i < N_ROUTES; i++) {
+        if (routes[i].id == r->route) {
             return &routes[i];
+        }
+    }
     return &other_route;
 }
 
@@ -69,19 +73,24 @@ void rid_route_classify(rid_req *r)
 {
     const char *u = r->url;
     r->route = RID_ROUTE_OTHER;
-    for (size_t i = 0; i < N_ROUTES; i++)
-        if (strcmp(u, routes[i].path) == 0)
+    for (size_t i = 0; i < N_ROUTES; i++) {
+        if (strcmp(u, routes[i].path) == 0) {
             r->route = routes[i].id;
+        }
+    }
     size_t n = strlen(PREDICTIONS "/");
     if (r->route == RID_ROUTE_OTHER && strncmp(u, PREDICTIONS "/", n) == 0 && u[n] &&
         strlen(u + n) < sizeof r->id && !strchr(u + n, '/')) {
         r->route = RID_ROUTE_PREDICTION;
         snprintf(r->id, sizeof r->id, "%s", u + n);
     }
-    if (r->route == RID_ROUTE_OTHER && strncmp(u, "/v1/", 4) != 0 && rid_statics_enabled(r->h))
+    if (r->route == RID_ROUTE_OTHER && strncmp(u, "/v1/", 4) != 0 &&
+        rid_statics_enabled(r->h)) {
         r->route = RID_ROUTE_STATIC;
-    if (r->route == RID_ROUTE_OTHER && strcmp(u, "/") == 0)
+    }
+    if (r->route == RID_ROUTE_OTHER && strcmp(u, "/") == 0) {
         r->route = RID_ROUTE_STATIC; /* index document without --static-dir */
+    }
     r->allowed = route_of(r)->methods;
 }
 
@@ -92,10 +101,12 @@ static const char *header(const rid_req *r, const char *name)
 
 static int is_json_type(const char *ct)
 {
-    if (!ct)
+    if (!ct) {
         return 0;
-    while (*ct == ' ')
+    }
+    while (*ct == ' ') {
         ct++;
+    }
     size_t n = strlen("application/json");
     return strncasecmp(ct, "application/json", n) == 0 &&
            (ct[n] == '\0' || ct[n] == ';' || ct[n] == ' ');
@@ -114,12 +125,14 @@ static enum MHD_Result h_options(rid_req *r)
     rid_allow_string(r->allowed, allow, sizeof allow);
     const char *origin = header(r, "Origin");
     const char *req_method = header(r, "Access-Control-Request-Method");
-    if (origin && req_method && !r->origin[0])
+    if (origin && req_method && !r->origin[0]) {
         return rid_problem(r, 403, "Forbidden", "",
                            "origin %.200s is not allowed (--cors-origin)", origin);
-    if (!r->origin[0] || !req_method)
+    }
+    if (!r->origin[0] || !req_method) {
         return rid_respond(r, 204, NULL, (char *)"", 0, MHD_RESPMEM_PERSISTENT,
                            MHD_HTTP_HEADER_ALLOW, allow, NULL);
+    }
     return rid_respond(r, 204, NULL, (char *)"", 0, MHD_RESPMEM_PERSISTENT,
                        MHD_HTTP_HEADER_ALLOW, allow, "Access-Control-Allow-Methods", allow,
                        "Access-Control-Allow-Headers", "Authorization, Content-Type, Accept",
@@ -149,8 +162,9 @@ static int generic_checks(rid_req *r, enum MHD_Result *ret, int with_body)
                            "%.200s does not accept this method", rt->path);
         return 1;
     }
-    if (r->method != RID_M_POST)
+    if (r->method != RID_M_POST) {
         return 0;
+    }
     if (!is_json_type(header(r, MHD_HTTP_HEADER_CONTENT_TYPE))) {
         *ret = rid_problem(r, 415, "Unsupported Media Type", "",
                            "the body must be sent as Content-Type: application/json");
@@ -180,8 +194,9 @@ enum MHD_Result rid_route_precheck(rid_req *r, int *refused)
 enum MHD_Result rid_route_dispatch(rid_req *r)
 {
     enum MHD_Result ret = MHD_YES;
-    if (generic_checks(r, &ret, 0))
+    if (generic_checks(r, &ret, 0)) {
         return ret;
+    }
     return route_of(r)->fn(r);
 }
 
@@ -204,8 +219,9 @@ static char *status_body(const rid_job *j, const rid_job_view *v, int brief, siz
     rid_strbuf b = {0};
     sb_printf(&b, "{\"id\":\"%s\",\"status\":\"%s\",\"progress\":{\"done\":%zu,\"total\":%zu}",
               rid_job_id(j), rid_job_state_name(v->state), v->done, v->total);
-    if (v->cancel_requested && !rid_job_state_final(v->state))
+    if (v->cancel_requested && !rid_job_state_final(v->state)) {
         sb_puts(&b, ",\"cancel_requested\":true");
+    }
     if (brief) {
         /* nothing more */
     } else if (v->result) {
@@ -230,10 +246,11 @@ static enum MHD_Result send_csv(rid_req *r, const rid_blob *result)
         doc ? rid_csv_render(doc, table ? table : "scalars", &len, tables, sizeof tables)
             : NULL;
     json_decref(doc);
-    if (!csv)
+    if (!csv) {
         return rid_problem(r, 404, "Not Found", "/table",
                            "no CSV table '%.100s'; available: %s", table ? table : "scalars",
                            tables);
+    }
     return rid_respond(r, 200, "text/csv; charset=utf-8", csv, len, MHD_RESPMEM_MUST_FREE,
                        "X-Tables", tables, NULL);
 }
@@ -304,8 +321,9 @@ static void start_wait(rid_req *r, double timeout_s)
     MHD_suspend_connection(r->c);
     r->phase = PH_WAITING;
     r->pending = PEND_STATUS;
-    if (rid_jobs_wait(r->h->jobs, &r->waiter, r->job, timeout_s, wake, r->c) != 0)
+    if (rid_jobs_wait(r->h->jobs, &r->waiter, r->job, timeout_s, wake, r->c) != 0) {
         MHD_resume_connection(r->c); /* already final: the handler runs again at once */
+    }
 }
 
 enum MHD_Result rid_route_resumed(rid_req *r)
@@ -316,8 +334,9 @@ enum MHD_Result rid_route_resumed(rid_req *r)
     case PEND_PROBLEM:
         return rid_problem_pb(r, &r->pb);
     case PEND_REFUSED:
-        if (r->submit_rc == RID_SUBMIT_NOMEM)
+        if (r->submit_rc == RID_SUBMIT_NOMEM) {
             return rid_problem(r, 500, "Internal error", "", "out of memory");
+        }
         return rid_respond_503(r, r->submit_rc == RID_SUBMIT_DRAINING);
     case PEND_ASYNC:
         return send_status(r, r->job, 202, 1);
@@ -342,15 +361,16 @@ static void parse_task(rid_task *t)
         size_t n = ri_request_case_count(rq);
         if (n > max_cases) {
             ri_request_free(&rq);
-            if (r->sync)
+            if (r->sync) {
                 rid_problem_fill(&r->pb, 422, "Too many cases",
                                  "POST /v1/predict computes at most %zu cases (this request "
                                  "has %zu); use POST /v1/predictions",
                                  max_cases, n);
-            else
+            } else {
                 rid_problem_fill(&r->pb, 422, "Too many cases",
                                  "a job may have at most %zu cases (this request has %zu)",
                                  max_cases, n);
+            }
         } else {
             r->submit_rc = rid_jobs_submit(r->h->jobs, rq, !r->sync, &r->job);
             r->pending = r->submit_rc != RID_SUBMIT_OK ? PEND_REFUSED
@@ -358,8 +378,9 @@ static void parse_task(rid_task *t)
         }
     }
     if (r->pending == PEND_SYNC &&
-        rid_jobs_wait(r->h->jobs, &r->waiter, r->job, sync_wait_s(r), wake, r->c) == 0)
+        rid_jobs_wait(r->h->jobs, &r->waiter, r->job, sync_wait_s(r), wake, r->c) == 0) {
         return; /* resumed when the job ends */
+    }
     MHD_resume_connection(r->c);
 }
 
@@ -372,8 +393,9 @@ static enum MHD_Result start_parse(rid_req *r, int sync)
     MHD_suspend_connection(r->c);
     r->phase = PH_WAITING;
     r->pending = PEND_BUSY;
-    if (rid_pool_submit(r->h->parser, &r->task) != 0)
+    if (rid_pool_submit(r->h->parser, &r->task) != 0) {
         MHD_resume_connection(r->c); /* full or closed: answered 503 at once */
+    }
     return MHD_YES;
 }
 
@@ -391,8 +413,9 @@ static int parse_wait(rid_req *r, double *wait_s)
 {
     const char *w = MHD_lookup_connection_value(r->c, MHD_GET_ARGUMENT_KIND, "wait_s");
     *wait_s = 0;
-    if (!w)
+    if (!w) {
         return 0;
+    }
     char *end;
     errno = 0;
     *wait_s = strtod(w, &end);
@@ -402,20 +425,23 @@ static int parse_wait(rid_req *r, double *wait_s)
 static enum MHD_Result h_job(rid_req *r)
 {
     double wait_s = 0;
-    if (r->method != RID_M_DELETE && parse_wait(r, &wait_s) != 0)
+    if (r->method != RID_M_DELETE && parse_wait(r, &wait_s) != 0) {
         return rid_problem(r, 422, "Invalid request", "/wait_s",
                            "wait_s must be a number of seconds in [0, %g]", MAX_WAIT_S);
+    }
     r->job = rid_jobs_find(r->h->jobs, r->id);
-    if (!r->job)
+    if (!r->job) {
         return rid_problem(r, 404, "Not Found", "",
                            "no job %.40s (unknown, or expired under the retention limits)",
                            r->id);
+    }
     r->csv = wants_csv(r);
     if (r->method == RID_M_DELETE) {
         rid_job_state st = rid_jobs_cancel(r->h->jobs, r->job);
-        if (st == RID_JOB_DONE || st == RID_JOB_FAILED)
+        if (st == RID_JOB_DONE || st == RID_JOB_FAILED) {
             return rid_problem(r, 409, "Conflict", "", "the job is already %s",
                                rid_job_state_name(st));
+        }
         r->csv = 0;
         return send_status(r, r->job, st == RID_JOB_CANCELLED ? 200 : 202, 0);
     }
@@ -449,8 +475,9 @@ static enum MHD_Result h_healthz(rid_req *r)
 static enum MHD_Result h_readyz(rid_req *r)
 {
     static const char ok[] = "{\"status\":\"ready\"}";
-    if (rid_jobs_draining(r->h->jobs))
+    if (rid_jobs_draining(r->h->jobs)) {
         return rid_respond_503(r, 1);
+    }
     return rid_respond(r, 200, "application/json", (char *)ok, sizeof ok - 1,
                        MHD_RESPMEM_PERSISTENT, NULL);
 }
@@ -463,8 +490,9 @@ static enum MHD_Result h_metrics(rid_req *r)
     rid_metrics_render(&b, &g);
     size_t len;
     char *s = sb_take(&b, &len);
-    if (!s)
+    if (!s) {
         return rid_problem(r, 500, "Internal error", "", "out of memory");
+    }
     return rid_respond(r, 200, "text/plain; version=0.0.4; charset=utf-8", s, len,
                        MHD_RESPMEM_MUST_FREE, NULL);
 }

@@ -34,9 +34,11 @@ static const char *mime_of(const char *path)
              {".map", "application/json"},
              {".woff2", "font/woff2"}};
     const char *dot = strrchr(path, '.');
-    for (size_t i = 0; dot && i < sizeof t / sizeof t[0]; i++)
-        if (strcmp(dot, t[i].ext) == 0)
+    for (size_t i = 0; dot && i < sizeof t / sizeof t[0]; i++) {
+        if (strcmp(dot, t[i].ext) == 0) {
             return t[i].type;
+        }
+    }
     return "application/octet-stream";
 }
 
@@ -59,22 +61,27 @@ static enum MHD_Result not_found(rid_req *r)
 enum MHD_Result rid_statics_serve(rid_req *r)
 {
     const rid_http *h = r->h;
-    if (!rid_statics_enabled(h))
+    if (!rid_statics_enabled(h)) {
         return strcmp(r->url, "/") == 0 ? index_json(r) : not_found(r);
+    }
     const char *rel = strcmp(r->url, "/") == 0 ? "/index.html" : r->url;
-    if (strstr(rel, "..") || strlen(h->static_root) + strlen(rel) >= PATH_MAX)
+    if (strstr(rel, "..") || strlen(h->static_root) + strlen(rel) >= PATH_MAX) {
         return not_found(r);
+    }
     char want[PATH_MAX], real[PATH_MAX];
     int w = snprintf(want, sizeof want, "%s%s", h->static_root, rel);
-    if (w < 0 || (size_t)w >= sizeof want)
+    if (w < 0 || (size_t)w >= sizeof want) {
         return not_found(r);
+    }
     size_t n = strlen(h->static_root);
-    if (!realpath(want, real) || strncmp(real, h->static_root, n) != 0 || real[n] != '/')
+    if (!realpath(want, real) || strncmp(real, h->static_root, n) != 0 || real[n] != '/') {
         return not_found(r);
+    }
     int fd = open(real, O_RDONLY | O_CLOEXEC);
     struct stat st;
-    if (fd < 0)
+    if (fd < 0) {
         return not_found(r);
+    }
     if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
         close(fd);
         return not_found(r);

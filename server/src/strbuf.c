@@ -8,13 +8,16 @@
 
 static int reserve(rid_strbuf *b, size_t extra)
 {
-    if (b->failed)
+    if (b->failed) {
         return -1;
-    if (b->len + extra + 1 <= b->cap)
+    }
+    if (b->len + extra + 1 <= b->cap) {
         return 0;
+    }
     size_t cap = b->cap ? b->cap : 256;
-    while (cap < b->len + extra + 1)
+    while (cap < b->len + extra + 1) {
         cap *= 2;
+    }
     char *p = realloc(b->data, cap);
     if (!p) {
         b->failed = 1;
@@ -27,8 +30,9 @@ static int reserve(rid_strbuf *b, size_t extra)
 
 void sb_append(rid_strbuf *b, const char *s, size_t n)
 {
-    if (reserve(b, n) != 0)
+    if (reserve(b, n) != 0) {
         return;
+    }
     memcpy(b->data + b->len, s, n);
     b->len += n;
     b->data[b->len] = '\0';
@@ -54,8 +58,9 @@ void sb_printf(rid_strbuf *b, const char *fmt, ...)
         sb_append(b, tmp, (size_t)n);
         return;
     }
-    if (reserve(b, (size_t)n) != 0)
+    if (reserve(b, (size_t)n) != 0) {
         return;
+    }
     va_start(ap, fmt);
     vsnprintf(b->data + b->len, (size_t)n + 1, fmt, ap);
     va_end(ap);
@@ -67,8 +72,9 @@ char *sb_take(rid_strbuf *b, size_t *len)
     char *out = NULL;
     if (!b->failed) {
         out = b->data ? b->data : calloc(1, 1);
-        if (len)
+        if (len) {
             *len = out ? b->len : 0;
+        }
         b->data = NULL;
     }
     sb_free(b);
