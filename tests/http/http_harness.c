@@ -30,19 +30,23 @@ static int read_port(int fd, unsigned *port)
     double end = now_s() + START_TIMEOUT_MS / 1000.0;
     while (n + 1 < sizeof line && now_s() < end) {
         struct pollfd p = {fd, POLLIN, 0};
-        if (poll(&p, 1, 200) <= 0)
+        if (poll(&p, 1, 200) <= 0) {
             continue;
+        }
         ssize_t k = read(fd, line + n, 1);
-        if (k <= 0)
+        if (k <= 0) {
             return -1;
-        if (line[n] == '\n')
+        }
+        if (line[n] == '\n') {
             break;
+        }
         n++;
     }
     line[n] = '\0';
     const char *colon = strrchr(line, ':');
-    if (strncmp(line, "listening on ", 13) != 0 || !colon)
+    if (strncmp(line, "listening on ", 13) != 0 || !colon) {
         return -1;
+    }
     *port = (unsigned)strtoul(colon + 1, NULL, 10);
     return *port ? 0 : -1;
 }
@@ -57,15 +61,18 @@ int ht_start(ht_daemon *d, const char *const *args)
     argv[k++] = "127.0.0.1";
     argv[k++] = "--port";
     argv[k++] = "0";
-    for (size_t i = 0; args && args[i] && k < 63; i++)
+    for (size_t i = 0; args && args[i] && k < 63; i++) {
         argv[k++] = args[i];
+    }
     argv[k] = NULL;
-    if (pipe(fds) != 0)
+    if (pipe(fds) != 0) {
         return -1;
+    }
     fflush(NULL);
     pid_t pid = fork();
-    if (pid < 0)
+    if (pid < 0) {
         return -1;
+    }
     if (pid == 0) {
         dup2(fds[1], STDOUT_FILENO);
         close(fds[0]);
@@ -88,21 +95,23 @@ int ht_start(ht_daemon *d, const char *const *args)
 int ht_stop(ht_daemon *d, int sig, double timeout_s)
 {
     int status = 0;
-    if (d->pid <= 0)
+    if (d->pid <= 0) {
         return -1;
+    }
     kill(d->pid, sig);
     double end = now_s() + timeout_s;
     for (;;) {
         pid_t w = waitpid(d->pid, &status, WNOHANG);
-        if (w == d->pid)
+        if (w == d->pid) {
             break;
+        }
         if (now_s() > end) {
             kill(d->pid, SIGKILL);
             waitpid(d->pid, &status, 0);
             d->pid = 0;
             return -1;
         }
-        const struct timespec ts = {0, 20 * 1000 * 1000};
+        const struct timespec ts = {0, 20L * 1000 * 1000};
         nanosleep(&ts, NULL);
     }
     d->pid = 0;
@@ -120,11 +129,13 @@ static size_t on_data(char *ptr, size_t size, size_t nmemb, void *ud)
     size_t n = size * nmemb;
     if (b->n + n + 1 > b->cap) { /* geometric growth: results can be tens of MB */
         size_t cap = b->cap ? 2 * b->cap : 65536;
-        while (cap < b->n + n + 1)
+        while (cap < b->n + n + 1) {
             cap *= 2;
+        }
         char *q = realloc(b->p, cap);
-        if (!q)
+        if (!q) {
             return 0;
+        }
         b->p = q;
         b->cap = cap;
     }
@@ -143,10 +154,12 @@ static size_t on_read(char *ptr, size_t size, size_t nmemb, void *ud)
 {
     src *s = ud;
     size_t n = size * nmemb;
-    if (n > s->left)
+    if (n > s->left) {
         n = s->left;
-    if (n > 65536)
+    }
+    if (n > 65536) {
         n = 65536;
+    }
     memcpy(ptr, s->p, n);
     s->p += n;
     s->left -= n;
@@ -164,8 +177,9 @@ int ht_request(const ht_daemon *d, const char *method, const char *path,
     memset(out, 0, sizeof *out);
     snprintf(url, sizeof url, "%s%s", d->base, path);
     CURL *c = curl_easy_init();
-    if (!c)
+    if (!c) {
         return -1;
+    }
     curl_easy_setopt(c, CURLOPT_URL, url);
     curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
     curl_easy_setopt(c, CURLOPT_TIMEOUT, 120L);
@@ -175,14 +189,18 @@ int ht_request(const ht_daemon *d, const char *method, const char *path,
     curl_easy_setopt(c, CURLOPT_WRITEDATA, &b);
     curl_easy_setopt(c, CURLOPT_HEADERFUNCTION, on_data);
     curl_easy_setopt(c, CURLOPT_HEADERDATA, &h);
-    for (size_t i = 0; headers && headers[i]; i++)
+    for (size_t i = 0; headers && headers[i]; i++) {
         hl = curl_slist_append(hl, headers[i]);
-    if (flags & HT_EXPECT)
+    }
+    if (flags & HT_EXPECT) {
         hl = curl_slist_append(hl, "Expect: 100-continue");
-    if (flags & HT_NO_EXPECT)
+    }
+    if (flags & HT_NO_EXPECT) {
         hl = curl_slist_append(hl, "Expect:");
-    if (flags & HT_CHUNKED)
+    }
+    if (flags & HT_CHUNKED) {
         hl = curl_slist_append(hl, "Transfer-Encoding: chunked");
+    }
     if (strcmp(method, "HEAD") == 0) {
         curl_easy_setopt(c, CURLOPT_NOBODY, 1L);
     } else if (body && (flags & HT_CHUNKED)) {
@@ -194,8 +212,9 @@ int ht_request(const ht_daemon *d, const char *method, const char *path,
         curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)len);
     }
     if (strcmp(method, "GET") != 0 && strcmp(method, "HEAD") != 0 &&
-        !(strcmp(method, "POST") == 0 && body))
+        !(strcmp(method, "POST") == 0 && body)) {
         curl_easy_setopt(c, CURLOPT_CUSTOMREQUEST, method);
+    }
     curl_easy_setopt(c, CURLOPT_HTTPHEADER, hl);
     curl_easy_perform(c); /* a send error after an early answer still leaves the answer */
     curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &out->status);
@@ -219,18 +238,22 @@ int ht_header(const ht_resp *r, const char *name, char *out, size_t n)
     size_t k = strlen(name);
     const char *last = NULL;
     for (const char *p = r->headers; p && *p;) { /* the last header block wins (100) */
-        if (strncasecmp(p, name, k) == 0 && p[k] == ':')
+        if (strncasecmp(p, name, k) == 0 && p[k] == ':') {
             last = p + k + 1;
+        }
         const char *nl = strchr(p, '\n');
         p = nl ? nl + 1 : NULL;
     }
-    if (!last)
+    if (!last) {
         return -1;
-    while (*last == ' ')
+    }
+    while (*last == ' ') {
         last++;
+    }
     size_t m = strcspn(last, "\r\n");
-    if (m >= n)
+    if (m >= n) {
         m = n - 1;
+    }
     memcpy(out, last, m);
     out[m] = '\0';
     return 0;
@@ -251,17 +274,21 @@ int ht_post_json(const ht_daemon *d, const char *path, const char *body, ht_resp
 char *ht_read_file(const char *path, size_t *len)
 {
     FILE *f = fopen(path, "rb");
-    if (!f)
+    if (!f) {
         return NULL;
+    }
     buf b = {NULL, 0, 0};
     char tmp[65536];
     size_t n;
-    while ((n = fread(tmp, 1, sizeof tmp, f)) > 0)
-        if (on_data(tmp, 1, n, &b) != n)
+    while ((n = fread(tmp, 1, sizeof tmp, f)) > 0) {
+        if (on_data(tmp, 1, n, &b) != n) {
             break;
+        }
+    }
     fclose(f);
-    if (len)
+    if (len) {
         *len = b.n;
+    }
     return b.p ? b.p : calloc(1, 1);
 }
 
@@ -278,8 +305,9 @@ json_t *ht_wait_final(const ht_daemon *d, const char *id, int tries)
         json_t *j = ht_json(&r);
         ht_resp_free(&r);
         const char *st = json_string_value(json_object_get(j, "status"));
-        if (st && (!strcmp(st, "done") || !strcmp(st, "failed") || !strcmp(st, "cancelled")))
+        if (st && (!strcmp(st, "done") || !strcmp(st, "failed") || !strcmp(st, "cancelled"))) {
             return j;
+        }
         json_decref(j);
     }
     return NULL;

@@ -9,13 +9,20 @@
 
 #include <cmocka.h>
 #include <curl/curl.h>
+#include <errno.h>
 #include <signal.h>
+#include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "http_harness.h"
 #include "http_requests.h"
+
+extern char **environ; /* POSIX: not declared by unistd.h without _GNU_SOURCE */
 
 static ht_daemon D;
 
@@ -54,8 +61,9 @@ static void assert_problem(const ht_resp *r, long status, const char *field)
     assert_non_null(j);
     assert_int_equal(json_integer_value(json_object_get(j, "status")), status);
     assert_non_null(json_string_value(json_object_get(j, "title")));
-    if (field)
+    if (field) {
         assert_string_equal(json_string_value(json_object_get(j, "field")), field);
+    }
     json_decref(j);
 }
 
@@ -103,9 +111,10 @@ static void t_presets(void **state)
     json_t *tracks = json_object_get(j, "tracks");
     assert_true(json_array_size(tracks) >= 1);
     int found = 0;
-    for (size_t i = 0; i < json_array_size(tracks); i++)
+    for (size_t i = 0; i < json_array_size(tracks); i++) {
         found |= !strcmp(json_string_value(json_object_get(json_array_get(tracks, i), "id")),
                          "wu-thompson-2003");
+    }
     assert_true(found);
     assert_true(json_array_size(json_object_get(j, "wheels")) >= 1);
     assert_true(
@@ -171,13 +180,15 @@ static void t_openapi_contract(void **state)
                 assert_non_null(body);
                 assert_int_equal(ht_post_json(&D, path, body, &r), 0);
                 snprintf(code, sizeof code, "%ld", r.status);
-                if (!json_object_get(responses, code))
+                if (!json_object_get(responses, code)) {
                     fail_msg("%s %s example %s: status %ld is not documented", method, path,
                              name, r.status);
-                if (strncmp(name, "invalid", 7) != 0)
+                }
+                if (strncmp(name, "invalid", 7) != 0) {
                     assert_true(r.status == 200 || r.status == 202);
-                else
+                } else {
                     assert_true(r.status >= 400);
+                }
                 ht_resp_free(&r);
                 free(body);
                 sent++;
@@ -201,9 +212,10 @@ static void t_async_flow(void **state)
     json_t *cases = json_object_get(json_object_get(st, "result"), "cases");
     assert_int_equal(json_array_size(cases), 3);
     const double speeds[] = {60, 120, 160};
-    for (size_t i = 0; i < 3; i++)
+    for (size_t i = 0; i < 3; i++) {
         assert_true(json_number_value(json_object_get(json_array_get(cases, i), "speed_kmh")) ==
                     speeds[i]);
+    }
     json_decref(st);
 
     /* CSV: scalars (one row per case) and the history in long format */
@@ -217,8 +229,9 @@ static void t_async_flow(void **state)
     assert_int_equal(strncmp(ct, "text/csv", 8), 0);
     assert_int_equal(strncmp(r.body, "case,", 5), 0);
     size_t lines = 0;
-    for (const char *p = r.body; *p; p++)
+    for (const char *p = r.body; *p; p++) {
         lines += *p == '\n';
+    }
     assert_int_equal(lines, 4); /* header + 3 cases */
     assert_int_equal(ht_header(&r, "X-Tables", tables, sizeof tables), 0);
     assert_non_null(strstr(tables, "history"));
@@ -228,8 +241,9 @@ static void t_async_flow(void **state)
     assert_int_equal(r.status, 200);
     assert_non_null(strstr(r.body, "time_s"));
     lines = 0;
-    for (const char *p = r.body; *p; p++)
+    for (const char *p = r.body; *p; p++) {
         lines += *p == '\n';
+    }
     assert_true(lines > 100);
     ht_resp_free(&r);
     snprintf(path, sizeof path, "/v1/predictions/%s?table=nope", id);
@@ -239,44 +253,78 @@ static void t_async_flow(void **state)
     free(id);
 }
 
+/* Runs `railimpact predict <file>` (no shell: posix_spawn with stdout on a pipe) on body;
+ * returns its stdout without trailing newlines (caller frees) or NULL. */
 static char *run_cli(const char *body, size_t *len)
 {
+    *len = 0;
 #ifdef RI_CLI_PATH
     char tmpl[] = "/tmp/ri_http_cli_XXXXXX";
     int fd = mkstemp(tmpl);
-    if (fd < 0)
+    if (fd < 0) {
         return NULL;
+    }
     FILE *f = fdopen(fd, "w");
+    if (!f) {
+        close(fd);
+        remove(tmpl);
+        return NULL;
+    }
     fputs(body, f);
     fclose(f);
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "'%s' predict '%s'", RI_CLI_PATH, tmpl);
-    FILE *p = popen(cmd, "r");
+    int pfd[2];
+    if (pipe(pfd) != 0) {
+        remove(tmpl);
+        return NULL;
+    }
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_adddup2(&fa, pfd[1], STDOUT_FILENO);
+    posix_spawn_file_actions_addclose(&fa, pfd[0]);
+    posix_spawn_file_actions_addclose(&fa, pfd[1]);
+    char *argv[] = {(char *)RI_CLI_PATH, (char *)"predict", tmpl, NULL};
+    pid_t pid = 0;
+    int spawned = posix_spawn(&pid, RI_CLI_PATH, &fa, NULL, argv, environ) == 0;
+    posix_spawn_file_actions_destroy(&fa);
+    close(pfd[1]);
     char *out = NULL;
     size_t n = 0, cap = 0;
     char tmp[65536];
-    size_t k;
-    while (p && (k = fread(tmp, 1, sizeof tmp, p)) > 0) {
-        if (n + k + 1 > cap) {
-            cap = 2 * (n + k + 1);
-            out = realloc(out, cap);
+    ssize_t k;
+    while (spawned && (k = read(pfd[0], tmp, sizeof tmp)) != 0) {
+        if (k < 0) {
+            if (errno == EINTR) {
+                continue;
+            }
+            break;
         }
-        memcpy(out + n, tmp, k);
-        n += k;
+        if (n + (size_t)k + 1 > cap) {
+            cap = 2 * (n + (size_t)k + 1);
+            char *grown = realloc(out, cap);
+            if (!grown) {
+                break;
+            }
+            out = grown;
+        }
+        memcpy(out + n, tmp, (size_t)k);
+        n += (size_t)k;
     }
-    if (p)
-        pclose(p);
+    close(pfd[0]);
+    int status = 0;
+    if (spawned) {
+        waitpid(pid, &status, 0);
+    }
     remove(tmpl);
     if (out) {
         out[n] = '\0';
-        while (n > 0 && out[n - 1] == '\n')
+        while (n > 0 && out[n - 1] == '\n') {
             out[--n] = '\0';
+        }
     }
     *len = n;
     return out;
 #else
     (void)body;
-    (void)len;
     return NULL;
 #endif
 }
@@ -450,9 +498,11 @@ static void t_metrics(void **state)
         "railimpactd_workers_busy ",
         "railimpactd_cases_computed_total ",
         "# TYPE railimpactd_job_duration_seconds histogram\n"};
-    for (size_t i = 0; i < sizeof want / sizeof want[0]; i++)
-        if (!strstr(r.body, want[i]))
+    for (size_t i = 0; i < sizeof want / sizeof want[0]; i++) {
+        if (!strstr(r.body, want[i])) {
             fail_msg("metrics lack %s", want[i]);
+        }
+    }
     const char *cases = strstr(r.body, "\nrailimpactd_cases_computed_total ");
     assert_non_null(cases);
     assert_true(strtol(cases + strlen("\nrailimpactd_cases_computed_total "), NULL, 10) >= 1);

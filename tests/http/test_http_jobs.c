@@ -43,8 +43,9 @@ static void *client_main(void *p)
     for (int k = 0; k < c->rounds; k++) {
         ht_resp r;
         if (ht_post_json(c->d, "/v1/predict", c->body, &r) == 0 && r.status == 200 &&
-            strcmp(r.body, c->expect) == 0)
+            strcmp(r.body, c->expect) == 0) {
             c->ok++;
+        }
         ht_resp_free(&r);
     }
     return NULL;
@@ -64,8 +65,9 @@ static void t_concurrent_clients(void **state)
         assert_int_equal(r.status, 200);
         ref[i] = strdup(r.body);
         ht_resp_free(&r);
-        if (i > 0)
+        if (i > 0) {
             assert_string_not_equal(ref[i], ref[i - 1]); /* the answers do differ */
+        }
     }
     pthread_t t[N_CLIENTS];
     client c[N_CLIENTS];
@@ -104,7 +106,10 @@ static void t_queue_full(void **state)
         if (r.status == 503) {
             char ra[16];
             assert_int_equal(ht_header(&r, "Retry-After", ra, sizeof ra), 0);
-            assert_true(atoi(ra) >= 1);
+            char *end = NULL;
+            long retry_s = strtol(ra, &end, 10);
+            assert_true(end != ra && *end == '\0');
+            assert_true(retry_s >= 1);
             rejected = 1;
         } else {
             assert_int_equal(r.status, 202);
@@ -289,8 +294,9 @@ static void t_drain_timeout(void **state)
         int running = strcmp(st, "running") == 0;
         free(st);
         json_decref(j);
-        if (running)
+        if (running) {
             break;
+        }
     }
     waiter w = {&d, id, ""};
     pthread_t t;
@@ -300,8 +306,9 @@ static void t_drain_timeout(void **state)
         assert_int_equal(ht_request(&d, "GET", "/metrics", NULL, NULL, 0, 0, &r), 0);
         int registered = strstr(r.body, "\nrailimpactd_waiting_requests 1\n") != NULL;
         ht_resp_free(&r);
-        if (registered)
+        if (registered) {
             break;
+        }
     }
     assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
     pthread_join(t, NULL);
