@@ -18,12 +18,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static void check_problem(const ri_api_problem *pb)
 {
-    if (pb->status < 400 || pb->status > 599)
+    if (pb->status < 400 || pb->status > 599) {
         abort(); /* every refusal maps to an HTTP error status */
+    }
     json_t *p = ri_api_problem_json(pb);
     char *s = p ? ri_api_dumps(p) : NULL;
-    if (!s)
+    if (!s) {
         abort();
+    }
     free(s);
     json_decref(p);
 }
@@ -32,13 +34,15 @@ static void feed_csv(const uint8_t *data, size_t size)
 {
     json_error_t e;
     json_t *doc = json_loadb((const char *)data, size, 0, &e);
-    if (!doc)
+    if (!doc) {
         return;
+    }
     char tables[512];
     size_t len = 0;
     char *csv = rid_csv_render(doc, "scalars", &len, tables, sizeof tables);
-    if (csv && strlen(csv) != len)
+    if (csv && strlen(csv) != len) {
         abort();
+    }
     free(csv);
     json_decref(doc);
 }
@@ -49,14 +53,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     ri_api_problem pb;
     memset(&pb, 0, sizeof pb);
     if (ri_api_parse((const char *)data, size, &rq, &pb) == 0) {
-        if (!rq || ri_request_case_count(rq) == 0)
+        if (!rq || ri_request_case_count(rq) == 0) {
             abort();
+        }
         ri_request_free(&rq);
-        if (rq)
+        if (rq) {
             abort();
+        }
     } else {
-        if (rq)
+        if (rq) {
             abort();
+        }
         check_problem(&pb);
     }
     feed_csv(data, size);
