@@ -10,9 +10,10 @@
 
 # Directories (relative to the source tree) whose *.c / *.h must be clang-format clean.
 set(RI_LINT_FORMAT_DIRS core api server tests fuzz docs)
-# Files exempt from the format gate (relative paths): generated, byte-checked against
-# their generator by the cnossos_tables_up_to_date test.
-set(RI_LINT_FORMAT_EXCLUDE core/src/cnossos_tables.c)
+# Files exempt from the format gate (relative paths). None: the generated
+# core/src/cnossos_tables.c is emitted clang-format clean (its tables are fenced with
+# clang-format off/on by scripts/gen_cnossos_tables.py).
+set(RI_LINT_FORMAT_EXCLUDE "")
 # Directories whose translation units (as listed in compile_commands.json) clang-tidy
 # checks; their headers are checked through HeaderFilterRegex of .clang-tidy.
 set(RI_LINT_TIDY_DIRS core api)
