@@ -6,7 +6,9 @@
 # Included by tests/CMakeLists.txt. The tests run this same file in script mode
 # (cmake -P), so the file lists are globbed when the test runs: new files are checked
 # without re-configuring. Measured on the 2-core team machine (shared): lint_clang_format
-# 0.6-1.2 s, lint_clang_tidy 11-23 s (2 instances over the 25 core/ and api/ sources).
+# 0.6-1.2 s; lint_clang_tidy (2 instances) 11-14 s over the 23 core/ and api/ sources,
+# 18-22 s with server/src and tests/http (39 sources: +5 s for server/src, +2-3 s for
+# tests/http).
 
 # Directories (relative to the source tree) whose *.c / *.h must be clang-format clean.
 set(RI_LINT_FORMAT_DIRS core api server tests fuzz docs)
@@ -16,7 +18,7 @@ set(RI_LINT_FORMAT_DIRS core api server tests fuzz docs)
 set(RI_LINT_FORMAT_EXCLUDE "")
 # Directories whose translation units (as listed in compile_commands.json) clang-tidy
 # checks; their headers are checked through HeaderFilterRegex of .clang-tidy.
-set(RI_LINT_TIDY_DIRS core api)
+set(RI_LINT_TIDY_DIRS core api server/src tests/http)
 
 # ---------------------------------------------------------------- script mode (ctest)
 if(CMAKE_SCRIPT_MODE_FILE)
@@ -84,7 +86,8 @@ if(CMAKE_SCRIPT_MODE_FILE)
       message("${err}")
       message(FATAL_ERROR "clang-tidy: ${nf} finding(s) in ${n} sources (exit ${rc})")
     endif()
-    message(STATUS "clang-tidy: ${n} sources of ${RI_LINT_TIDY_DIRS} clean")
+    string(REPLACE ";" ", " dir_list "${RI_LINT_TIDY_DIRS}")
+    message(STATUS "clang-tidy: ${n} sources of ${dir_list} clean")
   endif()
   return()
 endif()
