@@ -15,6 +15,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "http_harness.h"
 #include "http_requests.h"
@@ -222,6 +223,51 @@ static void *wait_main(void *p)
     return NULL;
 }
 
+/* Polls /metrics until n requests wait for a job (a waiter is registered). */
+static void wait_waiters(const ht_daemon *d, int n)
+{
+    char want[64];
+    snprintf(want, sizeof want, "\nrailimpactd_waiting_requests %d\n", n);
+    for (int k = 0; k < 500; k++) {
+        ht_resp r;
+        assert_int_equal(ht_request(d, "GET", "/metrics", NULL, NULL, 0, 0, &r), 0);
+        int registered = strstr(r.body, want) != NULL;
+        ht_resp_free(&r);
+        if (registered) {
+            return;
+        }
+        const struct timespec ts = {0, 10L * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+    fail_msg("%d waiters never registered", n);
+}
+
+/* The HTTP status of GET /v1/predictions/{id}. */
+static long get_status(const ht_daemon *d, const char *id)
+{
+    char path[128];
+    ht_resp r;
+    snprintf(path, sizeof path, "/v1/predictions/%s", id);
+    assert_int_equal(ht_request(d, "GET", path, NULL, NULL, 0, 0, &r), 0);
+    long st = r.status;
+    ht_resp_free(&r);
+    return st;
+}
+
+typedef struct sync_client {
+    const ht_daemon *d;
+    long status;
+} sync_client;
+
+static void *sync_main(void *p)
+{
+    sync_client *c = p;
+    ht_resp r;
+    c->status = ht_post_json(c->d, "/v1/predict", HT_FIG7, &r) == 0 ? r.status : -1;
+    ht_resp_free(&r);
+    return NULL;
+}
+
 static char *submit_id(const ht_daemon *d, const char *body)
 {
     ht_resp r;
@@ -301,19 +347,69 @@ static void t_drain_timeout(void **state)
     waiter w = {&d, id, ""};
     pthread_t t;
     assert_int_equal(pthread_create(&t, NULL, wait_main, &w), 0);
-    for (int k = 0; k < 500; k++) { /* until the waiter is registered */
-        ht_resp r;
-        assert_int_equal(ht_request(&d, "GET", "/metrics", NULL, NULL, 0, 0, &r), 0);
-        int registered = strstr(r.body, "\nrailimpactd_waiting_requests 1\n") != NULL;
-        ht_resp_free(&r);
-        if (registered) {
-            break;
-        }
-    }
+    wait_waiters(&d, 1);
     assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
     pthread_join(t, NULL);
     assert_string_equal(w.status, "cancelled");
     free(id);
+}
+
+/* SIGTERM with a short drain timeout while jobs wait in the queue behind a running one:
+ * the drain cancels the queued asynchronous job (its waiter gets "cancelled") and the
+ * queued synchronous request (503), taking over the queue's reference of each; exit 0. */
+static void t_drain_queued(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "1", "--drain-timeout-s", "0.2", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    char *big = submit_id(&d, HT_BIG);
+    char *queued = submit_id(&d, HT_FIG7);
+    sync_client c = {&d, 0};
+    pthread_t ts;
+    assert_int_equal(pthread_create(&ts, NULL, sync_main, &c), 0);
+    wait_waiters(&d, 1); /* the synchronous request's job is queued */
+    waiter w = {&d, queued, ""};
+    pthread_t tw;
+    assert_int_equal(pthread_create(&tw, NULL, wait_main, &w), 0);
+    wait_waiters(&d, 2);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+    pthread_join(ts, NULL);
+    pthread_join(tw, NULL);
+    assert_int_equal(c.status, 503);
+    assert_string_equal(w.status, "cancelled");
+    free(big);
+    free(queued);
+}
+
+/* --retain-count 0: a job is evicted the moment it ends (its table reference and the
+ * finishing thread's are dropped together); a client waiting on it still gets its final
+ * state, afterwards it is 404. */
+static void t_retain_zero(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "1", "--retain-count", "0", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    char *big = submit_id(&d, HT_BIG);
+    char *id = submit_id(&d, HT_FIG7); /* queued behind big */
+    waiter w = {&d, id, ""};
+    pthread_t t;
+    assert_int_equal(pthread_create(&t, NULL, wait_main, &w), 0);
+    wait_waiters(&d, 1);
+    char path[128];
+    ht_resp r;
+    snprintf(path, sizeof path, "/v1/predictions/%s", big);
+    assert_int_equal(ht_request(&d, "DELETE", path, NULL, NULL, 0, 0, &r), 0);
+    assert_true(r.status == 200 || r.status == 202);
+    ht_resp_free(&r);
+    pthread_join(t, NULL);
+    assert_string_equal(w.status, "done");
+    assert_int_equal(get_status(&d, id), 404);
+    assert_int_equal(get_status(&d, big), 404);
+    free(big);
+    free(id);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
 }
 
 /* --retain-count 1: finishing a second job evicts the first (404), the second stays. */
@@ -383,7 +479,9 @@ int main(void)
         cmocka_unit_test(t_cancel),
         cmocka_unit_test(t_drain),
         cmocka_unit_test(t_drain_timeout),
+        cmocka_unit_test(t_drain_queued),
         cmocka_unit_test(t_retention),
+        cmocka_unit_test(t_retain_zero),
         cmocka_unit_test(t_deadline),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
