@@ -74,8 +74,21 @@ if(CMAKE_SCRIPT_MODE_FILE)
                               -j 2 "^${RI_SRC}/(${dirs})/.*\\.c$"
                       RESULT_VARIABLE rc OUTPUT_VARIABLE log ERROR_VARIABLE err)
     else()
-      execute_process(COMMAND ${RI_TOOL} -p ${RI_BIN} --quiet ${files}
-                      RESULT_VARIABLE rc OUTPUT_VARIABLE log ERROR_VARIABLE err)
+      # One process per file, as run-clang-tidy does: a clang-tidy 14 process given several
+      # files reports clang-analyzer-valist.Uninitialized on va_lists that va_start did
+      # initialise (server/src/respond.c, strbuf.c; each file alone is clean).
+      set(rc 0)
+      set(log "")
+      set(err "")
+      foreach(f ${files})
+        execute_process(COMMAND ${RI_TOOL} -p ${RI_BIN} --quiet ${f}
+                        RESULT_VARIABLE rc1 OUTPUT_VARIABLE log1 ERROR_VARIABLE err1)
+        string(APPEND log "${log1}")
+        string(APPEND err "${err1}")
+        if(NOT rc1 EQUAL 0)
+          set(rc ${rc1})
+        endif()
+      endforeach()
     endif()
     string(ASCII 27 esc) # run-clang-tidy forces colours
     string(REGEX REPLACE "${esc}\\[[0-9;]*m" "" log "${log}")
