@@ -41,6 +41,63 @@ int ri_api_fail(ri_api_problem *pb, int status, const char *pointer, const char 
     return -1;
 }
 
+/* Length of the valid UTF-8 sequence at s (1-4), or 0 if the bytes there are not one
+ * (stray continuation, truncated, overlong, surrogate or beyond U+10FFFF). */
+static size_t utf8_seq_len(const unsigned char *s)
+{
+    const unsigned char c = s[0];
+    size_t n;
+    unsigned lo = 0x80, hi = 0xBF; /* allowed range of the second byte */
+    if (c < 0x80) {
+        return 1;
+    }
+    if (c >= 0xC2 && c <= 0xDF) {
+        n = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+        n = 3;
+        lo = c == 0xE0 ? 0xA0 : 0x80;
+        hi = c == 0xED ? 0x9F : 0xBF;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+        n = 4;
+        lo = c == 0xF0 ? 0x90 : 0x80;
+        hi = c == 0xF4 ? 0x8F : 0xBF;
+    } else {
+        return 0;
+    }
+    if (s[1] < lo || s[1] > hi) {
+        return 0;
+    }
+    for (size_t k = 2; k < n; k++) {
+        if (s[k] < 0x80 || s[k] > 0xBF) {
+            return 0;
+        }
+    }
+    return n;
+}
+
+/* Copies the NUL-terminated in to out (size n), replacing every byte that does not start a
+ * valid UTF-8 sequence by '?'. Problem texts quote user input and parser messages, which
+ * may be cut inside a multi-byte character (jansson's error text, our fixed-size buffers);
+ * jansson refuses invalid UTF-8, and a problem must always serialise. */
+static const char *utf8_clean(const char *in, char *out, size_t n)
+{
+    const unsigned char *s = (const unsigned char *)in;
+    size_t k = 0;
+    while (*s && k + 1 < n) {
+        size_t len = utf8_seq_len(s);
+        if (len == 0 || k + len >= n) {
+            out[k++] = '?';
+            s++;
+            continue;
+        }
+        memcpy(out + k, s, len);
+        k += len;
+        s += len;
+    }
+    out[k] = '\0';
+    return out;
+}
+
 json_t *ri_api_problem_json(const ri_api_problem *pb)
 {
     if (!pb) {
@@ -51,12 +108,13 @@ json_t *ri_api_problem_json(const ri_api_problem *pb)
     if (!o) {
         return NULL;
     }
+    char clean[sizeof pb->detail];
     ri_jb_str(&b, o, "type", "about:blank");
-    ri_jb_str(&b, o, "title", pb->title);
+    ri_jb_str(&b, o, "title", utf8_clean(pb->title, clean, sizeof clean));
     ri_jb_int(&b, o, "status", pb->status);
-    ri_jb_str(&b, o, "detail", pb->detail);
+    ri_jb_str(&b, o, "detail", utf8_clean(pb->detail, clean, sizeof clean));
     if (pb->pointer[0] || pb->status == 422) {
-        ri_jb_str(&b, o, "field", pb->pointer);
+        ri_jb_str(&b, o, "field", utf8_clean(pb->pointer, clean, sizeof clean));
     }
     if (pb->line > 0) {
         ri_jb_int(&b, o, "line", pb->line);

@@ -96,6 +96,28 @@ static void test_malformed_json(void **state)
     expect_error("[1, 2]", 422, "");
 }
 
+/* A problem always serialises, even when its text quotes a multi-byte character cut in half
+ * (jansson's message for a bad escape before U+01BF ends inside it: the fuzzer found that
+ * this gave a 500 instead of a 400; fuzz/regression/invalid_escape_split_utf8.json). */
+static void test_problem_text_is_valid_utf8(void **state)
+{
+    (void)state;
+    const char body[] = "{\"\\\xC6\xBF\": 1}";
+    ri_api_problem pb = expect_error(body, 400, "");
+    json_t *j = ri_api_problem_json(&pb);
+    assert_non_null(j);
+    assert_int_equal(json_integer_value(json_object_get(j, "status")), 400);
+    assert_true(strlen(json_string_value(json_object_get(j, "detail"))) > 0);
+    json_decref(j);
+    /* a detail cut inside a 3-byte character by a fixed-size buffer */
+    ri_api_problem cut = pb;
+    snprintf(cut.detail, sizeof cut.detail, "value \xE2\x82");
+    j = ri_api_problem_json(&cut);
+    assert_non_null(j);
+    assert_string_equal(json_string_value(json_object_get(j, "detail")), "value ??");
+    json_decref(j);
+}
+
 static void test_joint_errors(void **state)
 {
     (void)state;
@@ -918,6 +940,7 @@ int main(void)
         cmocka_unit_test(test_missing_speed),
         cmocka_unit_test(test_negative_and_large_speed),
         cmocka_unit_test(test_malformed_json),
+        cmocka_unit_test(test_problem_text_is_valid_utf8),
         cmocka_unit_test(test_joint_errors),
         cmocka_unit_test(test_profile_errors),
         cmocka_unit_test(test_unknown_fields_and_types),
