@@ -17,6 +17,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "../common/ri_growbuf.h"
+
 #define JOINT                                                                                  \
     "\"joint\":{\"type\":\"dipped\",\"gap_mm\":7,\"height_difference_mm\":1,"                  \
     "\"dip_depth_mm\":10,\"dip_length_m\":0.5}"
@@ -70,23 +72,7 @@ static double now_s(void)
 static size_t on_data(char *p, size_t sz, size_t nm, void *ud)
 {
     slot *s = ud;
-    size_t n = sz * nm;
-    if (s->len + n + 1 > s->cap) {
-        size_t cap = s->cap ? 2 * s->cap : 65536;
-        while (cap < s->len + n + 1) {
-            cap *= 2;
-        }
-        char *q = realloc(s->buf, cap);
-        if (!q) {
-            return 0;
-        }
-        s->buf = q;
-        s->cap = cap;
-    }
-    memcpy(s->buf + s->len, p, n);
-    s->len += n;
-    s->buf[s->len] = '\0';
-    return n;
+    return ri_growbuf_append(&s->buf, &s->len, &s->cap, p, sz * nm);
 }
 
 static void record(stats *st, double v)

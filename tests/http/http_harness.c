@@ -14,6 +14,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "../common/ri_growbuf.h"
+
 #define START_TIMEOUT_MS 20000
 
 static double now_s(void)
@@ -126,23 +128,7 @@ typedef struct buf {
 static size_t on_data(char *ptr, size_t size, size_t nmemb, void *ud)
 {
     buf *b = ud;
-    size_t n = size * nmemb;
-    if (b->n + n + 1 > b->cap) { /* geometric growth: results can be tens of MB */
-        size_t cap = b->cap ? 2 * b->cap : 65536;
-        while (cap < b->n + n + 1) {
-            cap *= 2;
-        }
-        char *q = realloc(b->p, cap);
-        if (!q) {
-            return 0;
-        }
-        b->p = q;
-        b->cap = cap;
-    }
-    memcpy(b->p + b->n, ptr, n);
-    b->n += n;
-    b->p[b->n] = '\0';
-    return n;
+    return ri_growbuf_append(&b->p, &b->n, &b->cap, ptr, size * nmemb);
 }
 
 typedef struct src {
