@@ -251,7 +251,7 @@ int ri_api_acoustic_compute(const ri_request *rq, ri_api_worker *wk, size_t i,
     ri_spectrum_opts o;
     ri_spectrum_opts_default(&o);
     o.T = rq->window_s;
-    o.t_start = (zb - RI_API_WINDOW_LEAD_M) / cfg->V; /* 0.1 m of travel before the event */
+    o.t_start = (zb - cfg->lead_in) / cfg->V; /* where the run starts: 0.1 m before the event */
     o.f_max = ri_band_upper(rq->bands.hi);
     const ri_eq9_model m9 = {&cfg->wheel, &cfg->track, cfg->W};
     int rc = ri_spectrum_compute(wk->spec, &rec, &o, &m9, &ac->sp, &err);

@@ -7,9 +7,6 @@
 #ifndef RI_API_INTERNAL_H
 #define RI_API_INTERNAL_H
 
-/* The analysis window starts this much travel before the disturbance begins (issue 3). */
-#define RI_API_WINDOW_LEAD_M 0.1
-
 #include <jansson.h>
 #include <stddef.h>
 
