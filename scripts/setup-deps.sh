@@ -4,14 +4,21 @@
 # Usage: scripts/setup-deps.sh [build|test]
 set -eu
 what=${1:-build}
-pkgs="build-essential cmake pkg-config libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev"
+# One package group per line, each with the reason it is needed: append, do not reflow.
+# the build itself (bootstrap.sh runs this on a bare root: make and a compiler come from here)
+pkgs="make build-essential cmake pkg-config"
+pkgs="$pkgs libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev"
+# curl for the README's examples against the running daemon
+pkgs="$pkgs curl"
 # tests/bench/bench_load.c (make bench) is a libcurl client
 pkgs="$pkgs libcurl4-openssl-dev"
-# dashboard (npm ci in dashboard/): Debian's nodejs/npm only where no node/npm is on PATH
+# dashboard (npm ci in dashboard/, optional: without it the daemon serves a page saying so):
+# Debian's nodejs/npm only where no node/npm is on PATH; the registry is reached over https
+pkgs="$pkgs ca-certificates"
 command -v node >/dev/null 2>&1 || pkgs="$pkgs nodejs"
 command -v npm >/dev/null 2>&1 || pkgs="$pkgs npm"
 if [ "$what" = test ]; then
-    pkgs="$pkgs libcurl4-openssl-dev libcmocka-dev clang libclang-rt-14-dev curl"
+    pkgs="$pkgs libcmocka-dev clang libclang-rt-14-dev"
     pkgs="$pkgs chromium fonts-dejavu-core" # dashboard e2e test (tests/e2e): headless Chromium
     pkgs="$pkgs clang-format clang-tidy"     # lint tests (tests/lint.cmake)
     # the generated CNOSSOS tables' check (tests/radiation.cmake); keep a python3 already on PATH
