@@ -1,8 +1,13 @@
 /* sim.c — time-domain wheel/rail interaction (section 3, eqs 5–7): the driver.
  *
- * Design: the exponential step of sim_step.c is wrapped in step doubling (one step
- * of h against two of h/2) which gives the error estimate and, by local Richardson
- * extrapolation, a third-order result. Step sizes live on a geometric ladder
+ * Design: in contact, one implicit exponential step of sim_step.c with the force
+ * quadratic over the step (through f and df/dt at the start, which the state gives
+ * exactly, and the unknown end force: third order) carries the solution; the same step
+ * with the force linear (second order), linearised about it, gives the error estimate
+ * (RI_SIM_SCHEME_EXP3: one Hertz solve per attempt). The former scheme, step doubling
+ * (one step of h against two of h/2: the error estimate and, by local Richardson
+ * extrapolation, a third-order result; three solves per attempt) is kept as
+ * RI_SIM_SCHEME_DOUBLING for comparison. Step sizes live on a geometric ladder
  * h_max 2^(-k/8) whose coefficients are cached in the workspace (reused across runs
  * with the same wheel, track and h_max); steps cut short by a kink of x_o or by an
  * event use coefficients computed on the fly. Two regimes: CONTACT (implicit Hertz
@@ -78,6 +83,7 @@ typedef struct run {
     ri_sim_state y;
     double g;
     int contact, k, k_free;
+    int restart; /* the next contact step starts at a kink or an event (doubled) */
     pt a;
     /* output */
     long i0;  /* grid index of the first sample: t_i = (i0 + i) / fs */
@@ -234,6 +240,10 @@ static int check_config(const ri_sim_config *c, ri_error *err)
         return ri_error_set(err, RI_ERR_INPUT,
                             "sim config: max_steps must be in [1, 1e9] (got %ld)",
                             c->max_steps);
+    }
+    if (c->scheme != RI_SIM_SCHEME_EXP3 && c->scheme != RI_SIM_SCHEME_DOUBLING) {
+        return ri_error_set(err, RI_ERR_INPUT, "sim config: scheme must be 0 or 1 (got %d)",
+                            (int)c->scheme);
     }
     if (c->max_duration * c->sample_rate > 2e7) {
         return ri_error_set(err, RI_ERR_INPUT,
@@ -433,6 +443,21 @@ static void trial_contact(run *r, const ri_sim_coef *cf, const ri_sim_coef *ch, 
     T->err = fmax(e_d, fmax(e_w, e_r)) / (r->cfg->rtol * r->m.delta0);
 }
 
+/* The third-order step with its embedded estimate from the current state, step h. */
+static void trial_contact3(run *r, const ri_sim_coef *cf, trial *T)
+{
+    const double h = cf->h;
+    const double d_a = pt_delta(r, &r->a), dd_a = pt_ddelta(&r->a);
+    /* df/dt = 1.5 C_H |delta|^(1/2) d(delta)/dt (eq. 7), exact from the state */
+    const double gdot = 1.5 * r->m.C_H * sqrt(fabs(d_a)) * dd_a;
+    T->xo = xo_at(r, r->a.t + h, &T->dxo, &r->cur);
+    ri_sim_est est;
+    T->d =
+        ri_sim_step3(&r->m, cf, &r->y, r->g, gdot, T->xo, d_a + h * dd_a, &T->y, &T->g, &est);
+    const double e_d = 1.5 * fabs(est.d); /* df/f = 1.5 d(delta)/delta */
+    T->err = fmax(e_d, fmax(fabs(est.xw), fabs(est.xr))) / (r->cfg->rtol * r->m.delta0);
+}
+
 /* Free flight (f = 0): exact. */
 static void trial_free(run *r, const ri_sim_coef *cf, trial *T)
 {
@@ -449,7 +474,9 @@ static void trial_any(run *r, double tau, trial *T)
 {
     ri_sim_coef cf, ch;
     ri_sim_coef_make(&r->m, tau, &cf);
-    if (r->contact) {
+    if (r->contact && r->cfg->scheme == RI_SIM_SCHEME_EXP3 && !r->restart) {
+        trial_contact3(r, &cf, T);
+    } else if (r->contact) {
         ri_sim_coef_make(&r->m, 0.5 * tau, &ch);
         trial_contact(r, &cf, &ch, T);
     } else {
@@ -581,6 +608,7 @@ static int accept(run *r, const trial *T, const pt *b, int at_kink, const extrem
     r->g = T->g;
     r->a = *b;
     r->n_steps++;
+    r->restart = at_kink;
     if (at_kink) { /* the next step starts with the slope on the right */
         double dxo;
         (void)xo_at(r, b->t, &dxo, &r->cur);
@@ -734,6 +762,7 @@ static int finish_step(run *r, const plan *p, trial *T)
     int rc = accept(r, T, &b, at_kink, contact ? &x : NULL);
     if (rc >= 0 && event) {
         rc = start_event(r, !contact);
+        r->restart = 1;
     }
     return rc;
 }
@@ -741,10 +770,18 @@ static int finish_step(run *r, const plan *p, trial *T)
 /* One attempt in contact. *advanced = 1 if a step was accepted. */
 static int attempt_contact(run *r, int *advanced)
 {
+    /* The embedded estimate assumes the force smooth from the step start; the first
+     * step after a kink of x_o or an event (df/dt jumps there) is step-doubled in EXP3 too,
+     * where its error estimate is measured rather than modelled. */
+    const int doubled = r->cfg->scheme == RI_SIM_SCHEME_DOUBLING || r->restart;
     plan p;
-    make_plan(r, r->k, 1, &p);
+    make_plan(r, r->k, doubled, &p);
     trial T;
-    trial_contact(r, p.cf, p.ch, &T);
+    if (doubled) {
+        trial_contact(r, p.cf, p.ch, &T);
+    } else {
+        trial_contact3(r, p.cf, &T);
+    }
     if (!isfinite(T.err) || !isfinite(T.d) || !isfinite(T.y.v)) {
         return RI_ERR_NUMERIC;
     }
@@ -876,6 +913,7 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     r->n_kinks = ri_trajectory_kinks(traj, &r->kink_z);
     r->i0 = (long)ceil(r->t_start * cfg->sample_rate - 1e-9);
     r->contact = 1;
+    r->restart = 1;
     r->k = 2 * LADDER_PER_OCTAVE;
     controller_init(r);
     r->settle_start = -1.0;

@@ -40,6 +40,16 @@ typedef struct ri_sim_coef {
     double aq_re[RI_SIM_MAX_MODES], aq_im[RI_SIM_MAX_MODES];
     double bq_re[RI_SIM_MAX_MODES], bq_im[RI_SIM_MAX_MODES];
     double beta;
+    /* The quadratic force term of the third-order scheme (sim.c, RI_SIM_SCHEME_EXP3): a
+     * force perturbation g_c(s) = c s (s - h) over the step moves the end state by
+     *   x -= cm c,  v -= cv c,  e -= ce c,  q += cq c,
+     * cm = -h^4/(12M), cv = -h^3/(6M), ce = h^3 (2 phi3 - phi2)/c (spring node),
+     * cq = h^3 (2 phi3 - phi2) (modes); the wheel and rail displacements by -kw c and
+     * +kr c. bw = m6 + be and br = Re(resw bq) are the same for the end force g1
+     * (beta = bw + br). beta3 = beta + (kw + kr)/h^2: d(delta1)/d(-g1) of that scheme. */
+    double cm, cv, ce;
+    double cq_re[RI_SIM_MAX_MODES], cq_im[RI_SIM_MAX_MODES];
+    double bw, br, kw, kr, beta3;
 } ri_sim_coef;
 
 typedef struct ri_sim_state {
@@ -51,8 +61,10 @@ typedef struct ri_sim_state {
 int ri_sim_model_init(ri_sim_model *m, const ri_wheel *w, const ri_rational *tr, double W,
                       ri_error *err);
 
-/* phi1(z) = (e^z - 1)/z and phi2(z) = (e^z - 1 - z)/z^2 without cancellation. */
-void ri_sim_phi(double complex z, double complex *phi1, double complex *phi2);
+/* phi1(z) = (e^z - 1)/z, phi2(z) = (e^z - 1 - z)/z^2 and (if phi3 is not NULL)
+ * phi3(z) = (e^z - 1 - z - z^2/2)/z^3 without cancellation. */
+void ri_sim_phi(double complex z, double complex *phi1, double complex *phi2,
+                double complex *phi3);
 
 void ri_sim_coef_make(const ri_sim_model *m, double h, ri_sim_coef *c);
 
@@ -75,5 +87,20 @@ double ri_sim_hertz_solve(double a, double bC, double guess, double tol);
 double ri_sim_step(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_state *y0,
                    double g0, double xo1, int contact, double guess, ri_sim_state *y1,
                    double *g1);
+
+/* Local error estimate of a third-order step: the end values of the second-order step
+ * (force linear over the step) minus those of the third-order one, linearised about its
+ * solution. */
+typedef struct ri_sim_est {
+    double d, xw, xr; /* m: contact deflection, wheel and rail displacement */
+} ri_sim_est;
+
+/* One third-order step of c->h in contact (sim.c, RI_SIM_SCHEME_EXP3): the force is the
+ * quadratic through g0, its rate gdot0 at the start and the implicit g1 at the end
+ * (Hermite-Birkhoff interpolation), every linear part propagated exactly for it. Writes
+ * y1, *g1 and *est, returns delta at the step end. */
+double ri_sim_step3(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_state *y0,
+                    double g0, double gdot0, double xo1, double guess, ri_sim_state *y1,
+                    double *g1, ri_sim_est *est);
 
 #endif

@@ -5,8 +5,9 @@
  * (one trajectory shared by all speeds, one workspace), at the default rtol. Each
  * case is repeated until it has used >= 0.3 s of CPU (CLOCK_PROCESS_CPUTIME_ID) and
  * the mean per run is printed, with the best of three such batches. Also printed:
- * the self-convergence of the peak force (default rtol against rtol/10).
- * Target: < 1 ms per case on one core.
+ * the self-convergence of the peak force (default rtol against rtol/10). Both contact
+ * schemes run side by side in one process (RI_SIM_SCHEME_DOUBLING, the scheme before
+ * issue 10, and RI_SIM_SCHEME_EXP3, the default). Target (issue 10): <= 0.1 ms per case.
  *
  * Usage: bench_core [min_seconds_per_batch]   (default 0.3) */
 #include <stdio.h>
@@ -22,9 +23,12 @@ static double cpu_now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
+static ri_sim_scheme scheme; /* the scheme timed now */
+
 static void config(ri_sim_config *c, double kmh, double rtol)
 {
     ri_sim_config_default(c);
+    c->scheme = scheme;
     c->V = kmh / 3.6;
     c->W = 1e5;
     if (rtol > 0.0) {
@@ -91,41 +95,51 @@ int main(int argc, char **argv)
     ri_sim_config_default(&c);
     printf("bench_core: Fig. 7 joint, W = 100 kN, default rtol = %g, output %g Hz\n", c.rtol,
            c.sample_rate);
-    printf("%-22s %12s %10s %14s %16s\n", "case", "ms/case", "steps", "peak/W",
+    printf("%-22s %-9s %9s %8s %12s %16s\n", "case", "scheme", "ms/case", "steps", "peak/W",
            "|dpeak| rtol/10");
+    const ri_sim_scheme schemes[2] = {RI_SIM_SCHEME_DOUBLING, RI_SIM_SCHEME_EXP3};
+    const char *names[2] = {"doubling", "exp3"};
     const double fig7[2] = {80.0, 160.0};
     for (int i = 0; i < 2; i++) {
-        long steps = 0;
-        const double p = run_once(ws, t, fig7[i], 0.0, &steps);
-        const double p10 = run_once(ws, t, fig7[i], 0.1 * c.rtol, NULL);
-        const double s = time_cases(ws, t, &fig7[i], 1, min_s);
-        if (p < 0.0 || p10 < 0.0 || s < 0.0) {
-            return 1;
+        for (int m = 0; m < 2; m++) {
+            scheme = schemes[m];
+            long steps = 0;
+            const double p = run_once(ws, t, fig7[i], 0.0, &steps);
+            const double p10 = run_once(ws, t, fig7[i], 0.1 * c.rtol, NULL);
+            const double s = time_cases(ws, t, &fig7[i], 1, min_s);
+            if (p < 0.0 || p10 < 0.0 || s < 0.0) {
+                return 1;
+            }
+            printf("Fig. 7 %5.0f km/h       %-9s %9.3f %8ld %12.7f %16.2e\n", fig7[i], names[m],
+                   1e3 * s, steps, p / 1e5, (p - p10) / p10);
         }
-        printf("Fig. 7 %5.0f km/h       %12.3f %10ld %14.6f %16.2e\n", fig7[i], 1e3 * s, steps,
-               p / 1e5, (p - p10) / p10);
     }
     double sweep[19];
-    double worst = 0.0;
-    long steps_total = 0;
     for (int i = 0; i < 19; i++) {
         sweep[i] = 20.0 + 10.0 * i;
-        long steps = 0;
-        const double p = run_once(ws, t, sweep[i], 0.0, &steps);
-        const double p10 = run_once(ws, t, sweep[i], 0.1 * c.rtol, NULL);
-        if (p < 0.0 || p10 < 0.0) {
+    }
+    for (int m = 0; m < 2; m++) {
+        scheme = schemes[m];
+        double worst = 0.0;
+        long steps_total = 0;
+        for (int i = 0; i < 19; i++) {
+            long steps = 0;
+            const double p = run_once(ws, t, sweep[i], 0.0, &steps);
+            const double p10 = run_once(ws, t, sweep[i], 0.1 * c.rtol, NULL);
+            if (p < 0.0 || p10 < 0.0) {
+                return 1;
+            }
+            const double e = (p - p10) / p10;
+            worst = e * e > worst * worst ? e : worst;
+            steps_total += steps;
+        }
+        const double s = time_cases(ws, t, sweep, 19, min_s);
+        if (s < 0.0) {
             return 1;
         }
-        const double e = (p - p10) / p10;
-        worst = e * e > worst * worst ? e : worst;
-        steps_total += steps;
+        printf("sweep 20-200 km/h (19)  %-9s %9.3f %8ld %12s %16.2e\n", names[m],
+               1e3 * s / 19.0, steps_total / 19, "-", worst);
     }
-    const double s = time_cases(ws, t, sweep, 19, min_s);
-    if (s < 0.0) {
-        return 1;
-    }
-    printf("sweep 20-200 km/h (19)  %12.3f %10ld %14s %16.2e\n", 1e3 * s / 19.0,
-           steps_total / 19, "-", worst);
     printf("(ms/case: mean CPU per run, best of 3 batches; steps: accepted + rejected;\n"
            " |dpeak|: relative change of the peak force from rtol to rtol/10, worst of the "
            "sweep)\n");

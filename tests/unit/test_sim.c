@@ -223,7 +223,7 @@ static void phi_functions(void **state)
                                  -0.2 + 3.0 * I, 2.0 - 1.0 * I};
     for (size_t i = 0; i < sizeof zs / sizeof zs[0]; i++) {
         double complex p1, p2;
-        ri_sim_phi(zs[i], &p1, &p2);
+        ri_sim_phi(zs[i], &p1, &p2, NULL);
         const long double complex z = zs[i];
         long double complex r1, r2;
         if (cabsl(z) < 1e-3L) { /* short series in long double */

@@ -2,9 +2,10 @@
  *
  * The wheel (eq. 6: mass M, spring K and damper c to the contact point) and the track
  * (eq. 5, as the sum of its modes) are linear and are integrated exactly for a force
- * that varies linearly over a step; the Hertzian force f = C_H delta^(3/2) (eq. 7) is
- * solved implicitly at each step end. Step doubling gives the error estimate and a
- * locally extrapolated result; loss of contact, re-contact and the kinks of x_o are
+ * that varies quadratically over a step (through the force and its rate at the start and
+ * the end force); the Hertzian force f = C_H delta^(3/2) (eq. 7) is solved implicitly at
+ * each step end. The same step with the force linear gives the error estimate (embedded
+ * pair of orders 3 and 2); loss of contact, re-contact and the kinks of x_o are
  * located in time and stepped onto exactly. The run starts from static equilibrium
  * under W (the total static contact force) and moves x_o(V t) past the contact.
  *
@@ -24,18 +25,27 @@
 extern "C" {
 #endif
 
+/* The contact-step scheme (docs/time-domain.md). */
+typedef enum ri_sim_scheme {
+    RI_SIM_SCHEME_EXP3 = 0,    /* default: one implicit step with a quadratic force
+                                * (third order) and an embedded second-order estimate */
+    RI_SIM_SCHEME_DOUBLING = 1 /* step doubling with local extrapolation (three steps per
+                                * attempt; the scheme before issue 10, kept to compare) */
+} ri_sim_scheme;
+
 typedef struct ri_sim_config {
-    double V;            /* train speed, m/s (> 0) */
-    double W;            /* static contact force, N (> 0) */
-    ri_wheel wheel;      /* eq. (6), (7) */
-    ri_rational track;   /* eq. (5) */
-    double sample_rate;  /* output grid, Hz (default 20000 if 0) */
-    double rtol;         /* integrator tolerance (default 1e-5 if 0; docs/time-domain.md) */
-    double lead_in;      /* m of travel simulated before the disturbance begins (0.1 if 0) */
-    double min_duration; /* s: simulate at least this long from the start (0: none) */
-    double settle_tol;   /* |f - W| / W below which the force counts as settled (1e-4 if 0) */
-    double max_duration; /* s: hard cap on simulated time (default 5 s if 0) */
-    long max_steps;      /* step budget (default 2,000,000 if 0) */
+    double V;             /* train speed, m/s (> 0) */
+    double W;             /* static contact force, N (> 0) */
+    ri_wheel wheel;       /* eq. (6), (7) */
+    ri_rational track;    /* eq. (5) */
+    double sample_rate;   /* output grid, Hz (default 20000 if 0) */
+    double rtol;          /* integrator tolerance (default 1e-5 if 0; docs/time-domain.md) */
+    double lead_in;       /* m of travel simulated before the disturbance begins (0.1 if 0) */
+    double min_duration;  /* s: simulate at least this long from the start (0: none) */
+    double settle_tol;    /* |f - W| / W below which the force counts as settled (1e-4 if 0) */
+    double max_duration;  /* s: hard cap on simulated time (default 5 s if 0) */
+    long max_steps;       /* step budget (default 2,000,000 if 0) */
+    ri_sim_scheme scheme; /* contact steps (default RI_SIM_SCHEME_EXP3 = 0) */
     /* Optional cancellation: checked every few hundred steps; non-zero return stops the
      * run with RI_ERR_CANCELLED. Called from the computing thread. */
     int (*should_stop)(void *ctx);
