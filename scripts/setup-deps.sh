@@ -12,6 +12,8 @@ pkgs="$pkgs libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev"
 pkgs="$pkgs curl"
 # tests/bench/bench_load.c (make bench) is a libcurl client
 pkgs="$pkgs libcurl4-openssl-dev"
+# the Redis Streams job engine (--queue redis://...; server/src/engine_redis.c)
+pkgs="$pkgs libhiredis-dev"
 # dashboard (npm ci in dashboard/, optional: without it the daemon serves a page saying so):
 # Debian's nodejs/npm only where no node/npm is on PATH; the registry is reached over https
 pkgs="$pkgs ca-certificates"
@@ -21,6 +23,7 @@ if [ "$what" = test ]; then
     pkgs="$pkgs libcmocka-dev clang libclang-rt-14-dev"
     pkgs="$pkgs chromium fonts-dejavu-core" # dashboard e2e test (tests/e2e): headless Chromium
     pkgs="$pkgs clang-format clang-tidy"     # lint tests (tests/lint.cmake)
+    pkgs="$pkgs redis-server haproxy"        # cluster tests (tests/cluster, scripts/cluster.sh)
     # the generated CNOSSOS tables' check (tests/radiation.cmake); keep a python3 already on PATH
     command -v python3 >/dev/null 2>&1 || pkgs="$pkgs python3"
 fi
