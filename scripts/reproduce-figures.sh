@@ -35,13 +35,15 @@ for f in "$FIGS"/fig*.json; do
     "$CLI" predict "$f" >"$TMP/$n.out"
 done
 
-# Figs 6 and 11 from the core (the library is built with the CLI).
+# Figs 6 and 11 and the physics radiation table from the core (the library is built with
+# the CLI).
 if [ -f "$LIB" ] && command -v cc >/dev/null 2>&1; then
     LIBS=$(pkg-config --libs lapacke fftw3 2>/dev/null || echo "-llapacke -lfftw3")
     cc -O2 -std=c11 -D_POSIX_C_SOURCE=200809L -I"$ROOT/core/include" "$FIGS/core_figures.c" \
         "$LIB" $LIBS -llapack -lblas -lpthread -lm -o "$TMP/core_figures"
     "$TMP/core_figures" fig06 >"$TMP/core_fig06.md"
     "$TMP/core_figures" fig11 >"$TMP/core_fig11.md"
+    "$TMP/core_figures" radiation >"$TMP/core_radiation.md"
 else
     echo "reproduce-figures: $LIB or cc missing: Figs 6 and 11 skipped" >&2
 fi
@@ -374,4 +376,8 @@ for g, vs, hs, val, roll in level_tables(
     ex = [val[(v, h)] - roll[v] for v in vs for h in hs if v >= 50]
     print("%g mm dip: equivalent level minus rolling noise, 50-200 km/h, all steps: %s dB\n"
           % (g, spread(ex)))
+
+# ---------------------------------------------------------------- radiation models
+print("## Physics track radiation model against CNOSSOS-EU (docs/radiation.md §3)\n")
+core("radiation")
 EOF

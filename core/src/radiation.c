@@ -110,7 +110,10 @@ static int band_average(const ri_radiation_config *c, double alpha_C, size_t i, 
         avg->C1sq += p.C1sq / (double)n;
         avg->C1C2sq += p.C1C2sq / (double)n;
         avg->inv_beta += p.inv_beta / (double)n;
+        avg->L_semi += p.L_semi / (double)n;
+        avg->L_inf += p.L_inf / (double)n;
         avg->sigma_rail += p.sigma_rail / (double)n;
+        avg->sigma_rail_2d += p.sigma_rail_2d / (double)n;
         avg->sigma_sleeper += p.sigma_sleeper / (double)n;
         avg->W_rail_semi += p.W_rail_semi / (double)n;
         avg->W_sleeper_semi += p.W_sleeper_semi / (double)n;
@@ -150,7 +153,10 @@ static int fill_info(ri_radiation_model *m, ri_error *err)
         in->C1_db[i] = 10.0 * log10(a.C1sq);
         in->C1C2_db[i] = 10.0 * log10(a.C1C2sq);
         in->decay[i] = RI_RAD_DB_PER_NEPER / a.inv_beta;
+        in->rad_length_semi[i] = a.L_semi;
+        in->rad_length_inf[i] = a.L_inf;
         in->sigma_rail[i] = a.sigma_rail;
+        in->sigma_rail_2d[i] = a.sigma_rail_2d;
         in->sigma_sleeper[i] = a.sigma_sleeper;
         in->LH_rail_semi[i] = db_of_unit_power(a.W_rail_semi);
         in->LH_sleeper_semi[i] = db_of_unit_power(a.W_sleeper_semi);

@@ -198,8 +198,10 @@ static int solve2(double complex m[2][2], double complex r[2], double complex c[
     return RI_OK;
 }
 
-/* Point receptance of kind at the coefficients bm, for unit force. */
-static int beam_receptance(const struct beam *bm, ri_track_kind kind, double complex *alpha)
+/* Rail displacement along one rail end (or one half of the infinite rail) for a unit
+ * force at the contact, u(z) = a[0] e^{s[0] z} + a[1] e^{s[1] z}, z >= 0. */
+static int beam_waves(const struct beam *bm, ri_track_kind kind, double complex s[2],
+                      double complex a[2])
 {
     double complex x[2];
     if (dispersion_roots(bm, x) != RI_OK) {
@@ -221,9 +223,23 @@ static int beam_receptance(const struct beam *bm, ri_track_kind kind, double com
     if (solve2(m, r, c) != RI_OK) {
         return RI_ERR_NUMERIC;
     }
-    const double complex u0 = c[0] * w[0].U + c[1] * w[1].U;
-    /* eq. (A17): alpha = u(0) / (2F) at the joint; u(0) / F on the infinite beam */
-    *alpha = (kind == RI_TRACK_JOINTED) ? u0 / (2.0 * F) : u0 / F;
+    /* eq. (A17): at the joint each of the two rail ends carries F/2, so u = u(F)/2 */
+    const double scale = (kind == RI_TRACK_JOINTED) ? 0.5 : 1.0;
+    for (int j = 0; j < 2; j++) {
+        s[j] = w[j].s;
+        a[j] = scale * c[j] * w[j].U / F;
+    }
+    return RI_OK;
+}
+
+/* Point receptance of kind at the coefficients bm, for unit force: u(0) / F. */
+static int beam_receptance(const struct beam *bm, ri_track_kind kind, double complex *alpha)
+{
+    double complex s[2], a[2];
+    if (beam_waves(bm, kind, s, a) != RI_OK) {
+        return RI_ERR_NUMERIC;
+    }
+    *alpha = a[0] + a[1];
     return (isfinite(creal(*alpha)) && isfinite(cimag(*alpha))) ? RI_OK : RI_ERR_NUMERIC;
 }
 
@@ -232,12 +248,9 @@ static int kind_valid(ri_track_kind kind)
     return kind == RI_TRACK_JOINTED || kind == RI_TRACK_INFINITE;
 }
 
-int ri_track_receptance(const ri_track_params *p, ri_track_kind kind, double f_hz,
-                        double complex *alpha, ri_error *err)
+/* Parameters, kind and frequency of a point evaluation. */
+static int check_point(const ri_track_params *p, ri_track_kind kind, double f_hz, ri_error *err)
 {
-    if (!alpha) {
-        return ri_error_set(err, RI_ERR_NULL, "receptance output is NULL");
-    }
     const int rc = ri_track_params_check(p, err);
     if (rc != RI_OK) {
         return rc;
@@ -248,6 +261,19 @@ int ri_track_receptance(const ri_track_params *p, ri_track_kind kind, double f_h
     if (!isfinite(f_hz) || !(f_hz > 0.0)) {
         return ri_error_set(err, RI_ERR_INPUT, "frequency must be finite and > 0 (got %g Hz)",
                             f_hz);
+    }
+    return RI_OK;
+}
+
+int ri_track_receptance(const ri_track_params *p, ri_track_kind kind, double f_hz,
+                        double complex *alpha, ri_error *err)
+{
+    if (!alpha) {
+        return ri_error_set(err, RI_ERR_NULL, "receptance output is NULL");
+    }
+    const int rc = check_point(p, kind, f_hz, err);
+    if (rc != RI_OK) {
+        return rc;
     }
     struct beam bm;
     beam_dynamic(p, 2.0 * RI_TRACK_PI * f_hz, &bm);
@@ -283,6 +309,25 @@ int ri_track_wavenumbers(const ri_track_params *p, double f_hz, double complex s
     const int swap = fabs(creal(s1)) < fabs(creal(s0));
     s[0] = swap ? s1 : s0;
     s[1] = swap ? s0 : s1;
+    return RI_OK;
+}
+
+int ri_track_waves(const ri_track_params *p, ri_track_kind kind, double f_hz,
+                   double complex s[2], double complex a[2], ri_error *err)
+{
+    if (!s || !a) {
+        return ri_error_set(err, RI_ERR_NULL, "wave output is NULL");
+    }
+    const int rc = check_point(p, kind, f_hz, err);
+    if (rc != RI_OK) {
+        return rc;
+    }
+    struct beam bm;
+    beam_dynamic(p, 2.0 * RI_TRACK_PI * f_hz, &bm);
+    if (beam_waves(&bm, kind, s, a) != RI_OK || !isfinite(creal(a[0] + a[1])) ||
+        !isfinite(cimag(a[0] + a[1]))) {
+        return ri_error_set(err, RI_ERR_NUMERIC, "track waves at %g Hz are not finite", f_hz);
+    }
     return RI_OK;
 }
 

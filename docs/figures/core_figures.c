@@ -8,6 +8,11 @@
  *                        and peak of each track curve between 150 and 1000 Hz.
  *   core_figures fig11   Fig. 11: the joint corrections C1 (wheel) and C1 C2 (track) of
  *                        eqs (10, 11), band averages as used by the radiation stage.
+ *   core_figures radiation
+ *                        The physics track model against CNOSSOS-EU G-3a, band by band
+ *                        (docs/radiation.md §3): decay, radiating lengths, radiation
+ *                        ratios, transfer functions; A-weighted track powers for a
+ *                        -30 lg f roughness and for rolling roughness at 100 km/h.
  *
  * Table 1 throughout, W = 100 kN. Output: markdown tables on stdout. */
 #include <complex.h>
@@ -132,6 +137,88 @@ static int fig11(void)
     return 0;
 }
 
+/* Both models of the Table 1 track (continuous, joint corrections on). */
+static int radiation_models(ri_radiation_model *m[2], ri_radiation_info *in)
+{
+    ri_error err = {0, ""};
+    for (int k = 0; k < 2; k++) {
+        ri_radiation_config c;
+        ri_radiation_config_default(&c);
+        c.mode = (ri_radiation_mode)k;
+        if (ri_radiation_model_new(&c, &m[k], &err) < 0) {
+            fprintf(stderr, "core_figures: %s\n", err.msg);
+            return 1;
+        }
+    }
+    return ri_radiation_model_info(m[1], in, &err) < 0;
+}
+
+/* A-weighted track power of both models for roughness L (or rolling noise at 100 km/h). */
+static void radiation_totals(ri_radiation_model *m[2], const double *L, const char *what)
+{
+    ri_radiation_result r[2];
+    for (int k = 0; k < 2; k++) {
+        if (L) {
+            ri_radiation_predict(m[k], L, ri_band_range_all(), &r[k], NULL);
+        } else {
+            ri_rolling_config rc;
+            ri_rolling_config_default(&rc, 100.0 / 3.6);
+            ri_rolling_noise(m[k], &rc, &r[k], NULL);
+        }
+    }
+    printf("| %s | %.1f | %.1f | %.1f | %+.1f |\n", what, r[0].LA_track, r[1].LA_track,
+           r[1].LA_rail, r[1].LA_track - r[0].LA_track);
+}
+
+static int radiation(void)
+{
+    ri_radiation_model *m[2] = {NULL, NULL};
+    ri_radiation_info in;
+    if (radiation_models(m, &in)) {
+        ri_radiation_model_free(&m[0]);
+        ri_radiation_model_free(&m[1]);
+        return 1;
+    }
+    const double *LH = ri_cnossos_column(RI_CNOSSOS_G3A, in.track_type, NULL);
+    const double *LV = ri_cnossos_column(RI_CNOSSOS_G3B, in.wheel_diam, NULL);
+    const double per_wheel = 10.0 * log10(2.0);
+    printf("Physics track model against CNOSSOS-EU (Table 1, continuous track, 1 um roughness, "
+           "per wheel, dB re 1e-12 W; lengths: int |u|^2 dx / |u(0)|^2 over both sides, "
+           "two-wave closed form, and the old 1/beta)\n\n");
+    printf("| band Hz | C1C2 dB | decay dB/m | 1/beta m | L inf m | L joint m | sigma rail 2-D "
+           "| sigma rail 2.5-D | sigma sleeper | L_H,TR-3 (CNOSSOS) | physics rail | physics "
+           "sleeper | physics track | physics - CNOSSOS | joint: physics - (CNOSSOS + C1C2) | "
+           "L_H,VEH-3 |\n");
+    printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+           "\n");
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
+        const double tr = 10.0 * log10(pow(10.0, in.LH_rail_inf[i] / 10.0) +
+                                       pow(10.0, in.LH_sleeper_inf[i] / 10.0));
+        const double cn = LH[i] - per_wheel;
+        const double tr_joint = 10.0 * log10(pow(10.0, in.LH_rail_semi[i] / 10.0) +
+                                             pow(10.0, in.LH_sleeper_semi[i] / 10.0));
+        printf("| %.0f | %.1f | %.2f | %.2f | %.2f | %.2f | %.3f | %.3f | %.3f | %.1f | %.1f | "
+               "%.1f | %.1f | %+.1f | %+.1f | %.1f |\n",
+               ri_band_nominal(i), in.C1C2_db[i], in.decay[i], 8.685889638 / in.decay[i],
+               in.rad_length_inf[i], in.rad_length_semi[i], in.sigma_rail_2d[i],
+               in.sigma_rail[i], in.sigma_sleeper[i], cn, in.LH_rail_inf[i],
+               in.LH_sleeper_inf[i], tr, tr - cn, tr_joint - cn - in.C1C2_db[i],
+               LV[i] - per_wheel);
+    }
+    double L[RI_BANDS_N];
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
+        L[i] = 40.0 - 30.0 * log10(ri_band_centre(i) / 50.0); /* -30 lg f, like R_eq */
+    }
+    printf("\nA-weighted track power, dB(A) re 1e-12 W per wheel, joint corrections on\n\n");
+    printf("| roughness | CNOSSOS track | physics track | physics rail | physics - CNOSSOS "
+           "|\n|---|---:|---:|---:|---:|\n");
+    radiation_totals(m, L, "40 - 30 lg(f/50 Hz) dB re 1 um");
+    radiation_totals(m, NULL, "rolling, 100 km/h (continuous track)");
+    ri_radiation_model_free(&m[0]);
+    ri_radiation_model_free(&m[1]);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc == 2 && strcmp(argv[1], "fig06") == 0) {
@@ -140,6 +227,9 @@ int main(int argc, char **argv)
     if (argc == 2 && strcmp(argv[1], "fig11") == 0) {
         return fig11();
     }
-    fprintf(stderr, "usage: core_figures fig06|fig11\n");
+    if (argc == 2 && strcmp(argv[1], "radiation") == 0) {
+        return radiation();
+    }
+    fprintf(stderr, "usage: core_figures fig06|fig11|radiation\n");
     return 2;
 }

@@ -210,18 +210,19 @@ static void decay_rate_table1(void **state)
     ri_radiation_model_free(&m);
 }
 
-/* Track component of the two models for Table 1 and the same roughness. They share the
- * receptances but not the radiation: CNOSSOS G-3a (mono-block, medium pads, measured /
- * TWINS-derived average track) against rail cylinder + sleeper piston (docs/radiation.md).
- * Measured differences physics - CNOSSOS: band-wise -7.4 ... +6.7 dB over 100-2000 Hz
- * (sleeper region 160-250 Hz high, pad stop band 400-500 Hz low); A-weighted track power
- * +0.9 dB (-30 lg f roughness) and +1.2 dB (rolling roughness, 100 km/h).
- * Tolerances: 8 dB band-wise, 2 dB A-weighted. */
+/* Track component of the two models for Table 1, continuous track (the track G-3a
+ * describes) and the same roughness. They share the receptances but not the radiation:
+ * CNOSSOS G-3a (mono-block, medium pads, measured / TWINS-derived average track) against
+ * rail cylinder + sleeper piston (docs/radiation.md; the generated table in
+ * docs/figures/tables.md). Measured differences physics - CNOSSOS: band-wise -7.2 ... +6.0
+ * dB over 100-2000 Hz (sleeper region 160-250 Hz high, pad stop band 400-500 Hz low);
+ * A-weighted track power -0.4 dB (-30 lg f roughness) and +0.4 dB (rolling roughness,
+ * 100 km/h). Tolerances: 8 dB band-wise, 2 dB A-weighted. */
 static void physics_vs_cnossos_track(void **state)
 {
     (void)state;
-    ri_radiation_model *mc = model(RI_RADIATION_CNOSSOS, 1, 100e3);
-    ri_radiation_model *mp = model(RI_RADIATION_PHYSICS, 1, 100e3);
+    ri_radiation_model *mc = model(RI_RADIATION_CNOSSOS, 0, 100e3);
+    ri_radiation_model *mp = model(RI_RADIATION_PHYSICS, 0, 100e3);
     double L[RI_BANDS_N];
     paper_like_roughness(L);
     ri_radiation_result c, p;
@@ -230,6 +231,8 @@ static void physics_vs_cnossos_track(void **state)
     for (size_t i = band(100); i <= band(2000); i++) {
         assert_true(fabs(p.L_track[i] - c.L_track[i]) < 8.0);
     }
+    print_message("physics - CNOSSOS track, -30 lg f roughness: %+.2f dB(A)\n",
+                  p.LA_track - c.LA_track);
     assert_true(fabs(p.LA_track - c.LA_track) < 2.0);
     /* the wheel is the CNOSSOS one in both modes */
     assert_near(p.LA_wheel, c.LA_wheel, 1e-9);
@@ -244,25 +247,136 @@ static void physics_vs_cnossos_track(void **state)
     ri_rolling_config_default(&rc, 100.0 / 3.6);
     assert_int_equal(ri_rolling_noise(mc, &rc, &c, NULL), RI_OK);
     assert_int_equal(ri_rolling_noise(mp, &rc, &p, NULL), RI_OK);
+    print_message("physics - CNOSSOS track, rolling 100 km/h: %+.2f dB(A)\n",
+                  p.LA_track - c.LA_track);
     assert_true(fabs(p.LA_track - c.LA_track) < 2.0);
     ri_radiation_model_free(&mc);
     ri_radiation_model_free(&mp);
 }
 
-/* The pinned joint in the physics model is the semi-infinite rail, whose contact velocity
- * is the infinite one times C1 C2 at every frequency (eqs 10, 11), so the band powers differ
- * by C1 C2 up to the within-band variation of the factors (tolerance 0.5 dB, measured 0.15 dB).
- */
+/* The pinned joint in the physics model is the semi-infinite rail end: its contact
+ * velocity is the infinite one times C1 C2 at every frequency (eqs 10, 11), and its field
+ * along the rail is shorter (the free end's near-field wave), so the band powers differ by
+ * C1 C2 plus 10 lg of the ratio of the two-wave radiating lengths, up to the within-band
+ * variation of the factors (tolerance 0.5 dB, measured 0.15 dB); for the rail also the
+ * 2.5-D ratio of each field, equal above 800 Hz (k a > 1), lower for the joint below. The
+ * joint's length is shorter than the continuous track's in every band. */
 static void physics_joint_is_c1c2(void **state)
 {
     (void)state;
     ri_radiation_model *m = model(RI_RADIATION_PHYSICS, 1, 100e3);
     const ri_radiation_info in = info_of(m);
+    double worst = 0.0;
     for (size_t i = band(100); i <= band(2000); i++) {
-        assert_true(fabs(in.LH_rail_semi[i] - in.LH_rail_inf[i] - in.C1C2_db[i]) < 0.5);
-        assert_true(fabs(in.LH_sleeper_semi[i] - in.LH_sleeper_inf[i] - in.C1C2_db[i]) < 0.5);
+        const double len = 10.0 * log10(in.rad_length_semi[i] / in.rad_length_inf[i]);
+        assert_true(len < 0.0);
+        const double dr = in.LH_rail_semi[i] - in.LH_rail_inf[i] - in.C1C2_db[i] - len;
+        const double ds = in.LH_sleeper_semi[i] - in.LH_sleeper_inf[i] - in.C1C2_db[i] - len;
+        /* the rail's 2.5-D ratio: equal where k a >= 1 (sigma ~ 1), lower for the joint's
+         * field below (measured -1.9 dB at 100 Hz) */
+        if (ri_band_nominal(i) >= 800.0) {
+            worst = fmax(worst, fabs(dr));
+        } else {
+            assert_true(dr < 0.5 && dr > -3.0);
+        }
+        worst = fmax(worst, fabs(ds));
     }
+    print_message("joint vs C1C2 x length ratio: worst %.3f dB\n", worst);
+    assert_true(worst < 0.5);
     ri_radiation_model_free(&m);
+}
+
+/* |u(x)|^2 integrated along one rail end by composite Simpson on [0, X] with X where the
+ * least attenuated wave has decayed by 400 dB, from the wave amplitudes of ri_track_waves. */
+static double wave_energy_quadrature(const double complex s[2], const double complex a[2])
+{
+    const double beta = fmin(fabs(creal(s[0])), fabs(creal(s[1])));
+    const double X = 46.0 / beta;
+    const size_t n = 200000;
+    const double h = X / (double)n;
+    double sum = 0.0;
+    for (size_t i = 0; i <= n; i++) {
+        const double x = h * (double)i;
+        const double complex u = a[0] * cexp(s[0] * x) + a[1] * cexp(s[1] * x);
+        const double w = (i == 0 || i == n) ? 1.0 : ((i % 2) ? 4.0 : 2.0);
+        sum += w * creal(u * conj(u));
+    }
+    return 2.0 * sum * h / 3.0; /* both sides */
+}
+
+/* The closed-form two-wave integral of |u(x)|^2 (both waves and their cross term) against
+ * numerical quadrature of the same field, for the jointed and the continuous track over
+ * 50 Hz - 10 kHz: within 0.01 dB (measured < 1e-6 dB). And the sum of the amplitudes is the
+ * point receptance. */
+static void two_wave_integral_vs_quadrature(void **state)
+{
+    (void)state;
+    ri_track_params p;
+    ri_track_params_table1(&p);
+    double worst = 0.0;
+    for (int kind = 0; kind < 2; kind++) {
+        for (double f = 50.0; f <= 10000.0; f *= 1.5) {
+            double complex s[2], a[2], alpha;
+            assert_int_equal(ri_track_waves(&p, (ri_track_kind)kind, f, s, a, NULL), RI_OK);
+            assert_int_equal(ri_track_receptance(&p, (ri_track_kind)kind, f, &alpha, NULL),
+                             RI_OK);
+            assert_true(cabs(a[0] + a[1] - alpha) <= 1e-12 * cabs(alpha));
+            const double e = ri_rad_wave_energy(s, a), q = wave_energy_quadrature(s, a);
+            worst = fmax(worst, fabs(10.0 * log10(e / q)));
+        }
+    }
+    print_message("two-wave integral vs quadrature: worst %.2e dB\n", worst);
+    assert_true(worst < 0.01);
+}
+
+/* The 2.5-D rail radiation ratio against a brute-force quadrature (200000 points in
+ * kappa over [0, k]) of the same wavenumber integral, for the Table 1 fields from 50 Hz to
+ * 10 kHz (within 0.01 dB, measured < 0.002 dB); and its limits: a field whose spectrum lies
+ * well inside |kappa| < k radiates with the 2-D ratio sigma_1(ka) (within 1 %), a field
+ * entirely subsonic (peak far above k, narrow) radiates almost nothing (< 1e-3 of it). */
+static void sigma_rail_25d(void **state)
+{
+    (void)state;
+    ri_track_params p;
+    ri_track_params_table1(&p);
+    const double c0 = 343.0, a_r = 0.08;
+    double worst = 0.0;
+    for (double f = 50.0; f <= 10000.0; f *= 1.5) {
+        double complex s[2], a[2];
+        assert_int_equal(ri_track_waves(&p, RI_TRACK_INFINITE, f, s, a, NULL), RI_OK);
+        const double k = 2.0 * PI * f / c0;
+        const double complex *fields[1] = {a};
+        double sig = 0.0;
+        assert_int_equal(ri_rad_sigma_rail(s, fields, 1, k, a_r, &sig), RI_OK);
+        const size_t n = 200000;
+        const double h = k / (double)n;
+        double num = 0.0;
+        for (size_t i = 0; i < n; i++) {
+            const double kap = h * ((double)i + 0.5), kr = sqrt(k * k - kap * kap);
+            double complex V = 0.0;
+            for (int j = 0; j < 2; j++) {
+                V += a[j] * (-2.0 * s[j]) / (s[j] * s[j] + kap * kap);
+            }
+            num += h * creal(V * conj(V)) * ri_rad_sigma_cylinder(kr * a_r) * k / kr;
+        }
+        const double ref = (num / PI) / ri_rad_wave_energy(s, a);
+        worst = fmax(worst, fabs(10.0 * log10(sig / ref)));
+    }
+    print_message("2.5-D sigma vs brute force: worst %.2e dB\n", worst);
+    assert_true(worst < 0.01);
+
+    const double k = 40.0;
+    const double complex s_in[2] = {-0.05 - 1.0 * I, -0.07 - 0.5 * I};
+    const double complex a_in[2] = {1.0, 0.3};
+    const double complex *f_in[1] = {a_in};
+    double sig = 0.0;
+    assert_int_equal(ri_rad_sigma_rail(s_in, f_in, 1, k, a_r, &sig), RI_OK);
+    assert_true(fabs(sig / ri_rad_sigma_cylinder(k * a_r) - 1.0) < 0.01);
+    const double complex s_sub[2] = {-0.05 - 200.0 * I, -0.07 - 300.0 * I};
+    const double complex *f_sub[1] = {a_in};
+    assert_int_equal(ri_rad_sigma_rail(s_sub, f_sub, 1, k, a_r, &sig), RI_OK);
+    assert_true(sig < 1e-3 * ri_rad_sigma_cylinder(k * a_r));
+    assert_int_equal(ri_rad_sigma_rail(s_in, f_in, 3, k, a_r, &sig), RI_ERR_INPUT);
 }
 
 /* ---------------------------------------------------------------- rolling noise */
@@ -747,6 +861,8 @@ int main(void)
         cmocka_unit_test(decay_rate_table1),
         cmocka_unit_test(physics_vs_cnossos_track),
         cmocka_unit_test(physics_joint_is_c1c2),
+        cmocka_unit_test(two_wave_integral_vs_quadrature),
+        cmocka_unit_test(sigma_rail_25d),
         cmocka_unit_test(rolling_matches_cnossos_worked_case),
         cmocka_unit_test(rolling_30lgV),
         cmocka_unit_test(rolling_roughness_sum),

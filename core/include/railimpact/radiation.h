@@ -187,7 +187,11 @@ typedef struct ri_radiation_info {
     double C1_db[RI_BANDS_N];         /* 10 lg <|C1|^2>, eq. (10), band average */
     double C1C2_db[RI_BANDS_N];       /* 10 lg <|C1 C2|^2>, eqs (10, 11) */
     double decay[RI_BANDS_N];         /* rail decay rate, dB/m: 8.686 / <1/|Re s_0|> */
-    double sigma_rail[RI_BANDS_N];    /* <sigma> of the rail cylinder */
+    /* <int |u|^2 dx / |u(0)|^2>, m, both sides: the two-wave radiating length of the rail
+     * (semi: each rail end at the pinned joint; inf: continuous track) */
+    double rad_length_semi[RI_BANDS_N], rad_length_inf[RI_BANDS_N];
+    double sigma_rail[RI_BANDS_N];    /* <sigma> of the rail, 2.5-D (continuous track) */
+    double sigma_rail_2d[RI_BANDS_N]; /* <sigma_1(k a)>: the 2-D ratio, k_x ignored */
     double sigma_sleeper[RI_BANDS_N]; /* <sigma> of the sleeper piston */
     /* physics transfer functions per wheel, dB re 1e-12 W for 0 dB (1 um) roughness,
      * pinned joint (semi-infinite rails) and continuous (infinite) track */

@@ -54,6 +54,14 @@ double ri_track_static_receptance(const ri_track_params *p, ri_track_kind kind);
 int ri_track_wavenumbers(const ri_track_params *p, double f_hz, double complex s[2],
                          ri_error *err);
 
+/* The waves behind the point receptance of kind at f_hz > 0: along one rail end (jointed:
+ * each of the two ends at the joint, carrying F/2) or one half of the infinite rail, the
+ * rail displacement per unit contact force is u(z)/F = a[0] e^{s[0] z} + a[1] e^{s[1] z}
+ * for z >= 0 away from the contact (m/N; s in 1/m, Re s < 0, unordered). The same on the
+ * other side (z -> -z), and a[0] + a[1] equals ri_track_receptance. */
+int ri_track_waves(const ri_track_params *p, ri_track_kind kind, double f_hz,
+                   double complex s[2], double complex a[2], ri_error *err);
+
 /* eq. (5): H_r(s) = (b1 s^3 + b2 s^2 + b3 s + b4) / (s^4 + a1 s^3 + a2 s^2 + a3 s + a4). */
 typedef struct ri_rational {
     double a[4]; /* a1..a4 */
