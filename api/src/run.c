@@ -45,6 +45,10 @@ void ri_api_case_config(const ri_request *rq, size_t i, ri_sim_config *cfg)
      * resampled from it (history.c) */
     cfg->sample_rate = rq->acoustic ? rq->analysis_rate : rq->sample_rate;
     cfg->rtol = rq->rtol;
+    /* sample only what is returned: the history needs every array, the analysis the force */
+    cfg->output = rq->history    ? RI_SIM_OUTPUT_ALL
+                  : rq->acoustic ? RI_SIM_OUTPUT_FORCE
+                                 : RI_SIM_OUTPUT_NONE;
     cfg->max_duration = ri_api_case_duration(rq, v, g, cfg->lead_in);
 }
 
@@ -240,7 +244,7 @@ int ri_api_run_config(const ri_request *rq, size_t i, ri_api_worker *wk,
         ri_api_warn(&ws,
                     "the contact force had not settled to within %g of the static load when "
                     "the simulation stopped at t = %.4g s",
-                    cfg->settle_tol, res.n ? res.t[res.n - 1] : 0.0);
+                    cfg->settle_tol, res.t_end);
     }
     if (rq->acoustic && ri_api_acoustic_compute(rq, wk, i, cfg, &res, &ac, &ws, pb) < 0) {
         ri_sim_result_free(&res);

@@ -138,7 +138,7 @@ void ri_sim_result_free(ri_sim_result *res)
     if (!res) {
         return;
     }
-    free(res->t); /* the base of the block holding t, f, x_w, x_r, x_o */
+    free(res->t ? res->t : res->f); /* the base of the block holding the arrays */
     free(res->loss);
     memset(res, 0, sizeof *res);
 }
@@ -240,6 +240,11 @@ static int check_config(const ri_sim_config *c, ri_error *err)
         return ri_error_set(err, RI_ERR_INPUT,
                             "sim config: max_steps must be in [1, 1e9] (got %ld)",
                             c->max_steps);
+    }
+    if (c->output != RI_SIM_OUTPUT_ALL && c->output != RI_SIM_OUTPUT_FORCE &&
+        c->output != RI_SIM_OUTPUT_NONE) {
+        return ri_error_set(err, RI_ERR_INPUT, "sim config: output must be 0, 1 or 2 (got %d)",
+                            (int)c->output);
     }
     if (c->scheme != RI_SIM_SCHEME_EXP3 && c->scheme != RI_SIM_SCHEME_DOUBLING) {
         return ri_error_set(err, RI_ERR_INPUT, "sim config: scheme must be 0 or 1 (got %d)",
@@ -525,6 +530,10 @@ static int output_step(run *r, const pt *a, const pt *b, int contact)
 {
     ri_sim *ws = r->ws;
     const double fs = r->cfg->sample_rate, h = b->t - a->t;
+    const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
+    if (r->cfg->output == RI_SIM_OUTPUT_NONE) {
+        return RI_OK;
+    }
     for (;;) {
         const double ti = (double)(r->i0 + (long)r->n) / fs;
         if (ti > b->t) {
@@ -539,11 +548,13 @@ static int output_step(run *r, const pt *a, const pt *b, int contact)
         double dxo;
         const double xo = xo_at(r, ti, &dxo, &r->cur_out);
         const double d = r->m.delta0 + xw - xr - xo;
-        ws->buf[0][r->n] = ti;
         ws->buf[1][r->n] = (contact && d > 0.0) ? r->m.C_H * d * sqrt(d) : 0.0; /* eq. (7) */
-        ws->buf[2][r->n] = xw;
-        ws->buf[3][r->n] = xr;
-        ws->buf[4][r->n] = xo;
+        if (all) {
+            ws->buf[0][r->n] = ti;
+            ws->buf[2][r->n] = xw;
+            ws->buf[3][r->n] = xr;
+            ws->buf[4][r->n] = xo;
+        }
         r->n++;
     }
 }
@@ -935,21 +946,26 @@ static int fill_result(run *r, ri_sim_result *res)
     res->n = r->n;
     res->t0 = (double)r->i0 / r->cfg->sample_rate;
     res->dt = 1.0 / r->cfg->sample_rate;
-    /* one block for the five arrays (res->t is its base): fewer, larger allocations */
+    /* one block for the sampled arrays (its base is res->t, or res->f for the force
+     * alone): fewer, larger allocations */
     const size_t n = r->n ? r->n : 1;
-    double *block = malloc(5 * n * sizeof *block);
+    const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
+    const int n_arr = all ? 5 : r->cfg->output == RI_SIM_OUTPUT_FORCE ? 1 : 0;
+    double *block = n_arr ? malloc((size_t)n_arr * n * sizeof *block) : NULL;
     res->loss = malloc((r->n_loss ? r->n_loss : 1) * sizeof *res->loss);
-    if (!block || !res->loss) {
+    if ((n_arr && !block) || !res->loss) {
         free(block);
         free(res->loss);
         res->loss = NULL;
         return RI_ERR_NOMEM;
     }
-    double **dst[5] = {&res->t, &res->f, &res->x_w, &res->x_r, &res->x_o};
-    for (int i = 0; i < 5; i++) {
-        *dst[i] = block + (size_t)i * n;
+    double **dst[5] = {&res->f, &res->t, &res->x_w, &res->x_r, &res->x_o};
+    const int src[5] = {1, 0, 2, 3, 4}; /* workspace buffer of each */
+    for (int i = 0; i < n_arr; i++) {
+        /* t first in the block when all are sampled (the base ri_sim_result_free frees) */
+        *dst[i] = block + (size_t)(all ? src[i] : 0) * n;
         if (r->n) {
-            memcpy(*dst[i], ws->buf[i], r->n * sizeof *block);
+            memcpy(*dst[i], ws->buf[src[i]], r->n * sizeof *block);
         }
     }
     if (r->n_loss) {
@@ -965,6 +981,7 @@ static int fill_result(run *r, ri_sim_result *res)
     res->n_steps = r->n_steps;
     res->n_rejected = r->n_rej;
     res->n_events = r->n_events;
+    res->t_end = r->a.t;
     return RI_OK;
 }
 

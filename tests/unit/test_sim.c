@@ -664,6 +664,37 @@ static void workspace_reuse_is_deterministic(void **state)
     ri_sim_free(&fx->ws); /* idempotent (and once more in the teardown) */
 }
 
+/* The output setting changes what is sampled, never the integration: with the force
+ * alone the force samples are bit-identical to the full output's, with none the peaks,
+ * minima, losses, settling and step counts are the same and nothing is sampled. */
+static void output_modes_sample_only(void **state)
+{
+    fixture *fx = *state;
+    ri_sim_config c;
+    config(&c, 160.0);
+    ri_sim_result all, force, none;
+    assert_int_equal(run(fx->ws, &c, fx->t, &all), RI_OK);
+    c.output = RI_SIM_OUTPUT_FORCE;
+    assert_int_equal(run(fx->ws, &c, fx->t, &force), RI_OK);
+    c.output = RI_SIM_OUTPUT_NONE;
+    assert_int_equal(run(fx->ws, &c, fx->t, &none), RI_OK);
+    assert_true(all.n > 1000 && force.n == all.n && none.n == 0);
+    assert_true(force.t == NULL && force.x_w == NULL && force.x_r == NULL && force.x_o == NULL);
+    assert_true(none.f == NULL && none.t == NULL);
+    assert_memory_equal(force.f, all.f, all.n * sizeof *all.f);
+    const ri_sim_result *r[2] = {&force, &none};
+    for (int k = 0; k < 2; k++) {
+        assert_true(r[k]->peak_f == all.peak_f && r[k]->peak_t == all.peak_t);
+        assert_true(r[k]->min_f == all.min_f && r[k]->settled_t == all.settled_t);
+        assert_true(r[k]->n_steps == all.n_steps && r[k]->n_loss == all.n_loss);
+        assert_true(r[k]->t_end == all.t_end && r[k]->t0 == all.t0);
+    }
+    assert_true(all.t_end >= all.t[all.n - 1] && all.t_end - all.t[all.n - 1] < all.dt);
+    ri_sim_result_free(&all);
+    ri_sim_result_free(&force);
+    ri_sim_result_free(&none);
+}
+
 /* ---------------------------------------------------------------- API */
 
 static void expect_input_error(ri_sim *ws, const ri_sim_config *c, const ri_trajectory *t,
@@ -788,6 +819,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(events_on_delta_zero, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(workspace_reuse_is_deterministic, fig7_setup,
                                         fig7_teardown),
+        cmocka_unit_test_setup_teardown(output_modes_sample_only, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(config_validation, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(status_codes_and_grid, fig7_setup, fig7_teardown),
     };

@@ -33,6 +33,13 @@ typedef enum ri_sim_scheme {
                                 * attempt; the scheme before issue 10, kept to compare) */
 } ri_sim_scheme;
 
+/* What the run samples on its uniform output grid (docs/time-domain.md). */
+typedef enum ri_sim_output {
+    RI_SIM_OUTPUT_ALL = 0,   /* default: t, f, x_w, x_r, x_o */
+    RI_SIM_OUTPUT_FORCE = 1, /* f only (t, x_w, x_r, x_o are NULL): a force spectrum */
+    RI_SIM_OUTPUT_NONE = 2   /* no samples (n = 0): peaks, minima, losses, settling only */
+} ri_sim_output;
+
 typedef struct ri_sim_config {
     double V;             /* train speed, m/s (> 0) */
     double W;             /* static contact force, N (> 0) */
@@ -46,6 +53,7 @@ typedef struct ri_sim_config {
     double max_duration;  /* s: hard cap on simulated time (default 5 s if 0) */
     long max_steps;       /* step budget (default 2,000,000 if 0) */
     ri_sim_scheme scheme; /* contact steps (default RI_SIM_SCHEME_EXP3 = 0) */
+    ri_sim_output output; /* sampled arrays (default RI_SIM_OUTPUT_ALL = 0) */
     /* Optional cancellation: checked every few hundred steps; non-zero return stops the
      * run with RI_ERR_CANCELLED. Called from the computing thread. */
     int (*should_stop)(void *ctx);
@@ -61,7 +69,8 @@ typedef struct ri_interval {
 } ri_interval;
 
 /* All arrays are owned by the result and released by ri_sim_result_free() (t, f, x_w,
- * x_r and x_o share one allocation whose base is t: never free() them one by one). */
+ * x_r and x_o share one allocation whose base is t, or f when only the force is sampled:
+ * never free() them one by one). Arrays the config's output did not ask for are NULL. */
 typedef struct ri_sim_result {
     size_t n;              /* samples on the uniform grid t_i = t0 + i dt */
     double t0, dt;         /* s */
@@ -78,6 +87,7 @@ typedef struct ri_sim_result {
                        * past the joint, |f - W| <= settle_tol W, wheel and rail at rest,
                        * held 20 ms); the end time if RI_NOT_SETTLED */
     long n_steps, n_rejected, n_events; /* accepted, rejected steps; losses + re-contacts */
+    double t_end; /* s: where the run stopped (the end of its last step) */
 } ri_sim_result;
 
 typedef struct ri_sim ri_sim; /* per-worker workspace; not shared between threads */
