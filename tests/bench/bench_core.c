@@ -6,8 +6,10 @@
  * case is repeated until it has used >= 0.3 s of CPU (CLOCK_PROCESS_CPUTIME_ID) and
  * the mean per run is printed, with the best of three such batches. Also printed:
  * the self-convergence of the peak force (default rtol against rtol/10). Both contact
- * schemes run side by side in one process (RI_SIM_SCHEME_DOUBLING, the scheme before
- * issue 10, and RI_SIM_SCHEME_EXP3, the default). Target (issue 10): <= 0.1 ms per case.
+ * schemes run side by side in one process: "old" (RI_SIM_SCHEME_DOUBLING with every array
+ * sampled, the path before issue 10), and RI_SIM_SCHEME_EXP3 (the default) with every
+ * array sampled ("exp3 all", a request with history) and with none ("exp3 none"). Target (issue
+ * 10): <= 0.1 ms per case.
  *
  * Usage: bench_core [min_seconds_per_batch]   (default 0.3) */
 #include <stdio.h>
@@ -23,12 +25,15 @@ static double cpu_now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-static ri_sim_scheme scheme; /* the scheme timed now */
+/* The variant timed now: contact scheme and sampled output. */
+static ri_sim_scheme scheme;
+static ri_sim_output output;
 
 static void config(ri_sim_config *c, double kmh, double rtol)
 {
     ri_sim_config_default(c);
     c->scheme = scheme;
+    c->output = output;
     c->V = kmh / 3.6;
     c->W = 1e5;
     if (rtol > 0.0) {
@@ -95,14 +100,21 @@ int main(int argc, char **argv)
     ri_sim_config_default(&c);
     printf("bench_core: Fig. 7 joint, W = 100 kN, default rtol = %g, output %g Hz\n", c.rtol,
            c.sample_rate);
-    printf("%-22s %-9s %9s %8s %12s %16s\n", "case", "scheme", "ms/case", "steps", "peak/W",
+    printf("%-22s %-9s %9s %8s %12s %16s\n", "case", "variant", "ms/case", "steps", "peak/W",
            "|dpeak| rtol/10");
-    const ri_sim_scheme schemes[2] = {RI_SIM_SCHEME_DOUBLING, RI_SIM_SCHEME_EXP3};
-    const char *names[2] = {"doubling", "exp3"};
+    /* old: the path before issue 10 (step doubling, every array sampled); new: EXP3 with
+     * every array (a request with history) and with nothing sampled (without history) */
+    enum { N_VARIANTS = 3 };
+    const ri_sim_scheme schemes[N_VARIANTS] = {RI_SIM_SCHEME_DOUBLING, RI_SIM_SCHEME_EXP3,
+                                               RI_SIM_SCHEME_EXP3};
+    const ri_sim_output outputs[N_VARIANTS] = {RI_SIM_OUTPUT_ALL, RI_SIM_OUTPUT_ALL,
+                                               RI_SIM_OUTPUT_NONE};
+    const char *names[N_VARIANTS] = {"old", "exp3 all", "exp3 none"};
     const double fig7[2] = {80.0, 160.0};
     for (int i = 0; i < 2; i++) {
-        for (int m = 0; m < 2; m++) {
+        for (int m = 0; m < N_VARIANTS; m++) {
             scheme = schemes[m];
+            output = outputs[m];
             long steps = 0;
             const double p = run_once(ws, t, fig7[i], 0.0, &steps);
             const double p10 = run_once(ws, t, fig7[i], 0.1 * c.rtol, NULL);
@@ -118,8 +130,9 @@ int main(int argc, char **argv)
     for (int i = 0; i < 19; i++) {
         sweep[i] = 20.0 + 10.0 * i;
     }
-    for (int m = 0; m < 2; m++) {
+    for (int m = 0; m < N_VARIANTS; m++) {
         scheme = schemes[m];
+        output = outputs[m];
         double worst = 0.0;
         long steps_total = 0;
         for (int i = 0; i < 19; i++) {
