@@ -61,6 +61,8 @@ static const opt_def opts[] = {
      "allowed CORS origin; repeatable or comma list; * for any (default: none)"},
     {"static-dir", STR(static_dir), 0, 0,
      "dashboard files served at / and other non-API paths (default: none)"},
+    {"queue", STR(queue), 0, 0,
+     "job engine: memory (default, in this process) or redis://HOST:PORT[/DB]"},
 };
 #define N_OPTS (sizeof opts / sizeof opts[0])
 

@@ -29,6 +29,7 @@ typedef struct rid_config {
     char origins[RID_MAX_ORIGINS][128]; /* CORS allow-list; "*" allows any */
     size_t n_origins;
     char static_dir[512]; /* "" = none */
+    char queue[256];      /* job engine: "" or "memory", redis://HOST:PORT[/DB] */
 } rid_config;
 
 /* Defaults, then the environment, then argv. Returns 0 to run, 1 when --help was printed,

@@ -150,8 +150,8 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
     if (!r) {
         return;
     }
-    rid_jobs_unwait(h->jobs, &r->waiter);
-    rid_job_unref(h->jobs, &r->job);
+    rid_engine_unwait(h->engine, &r->waiter);
+    rid_job_unref(&r->job);
     free(r->body);
     free(r);
     *con_cls = NULL;
@@ -188,7 +188,7 @@ static int make_addr(const rid_config *cfg, unsigned port, struct sockaddr_stora
     return -1;
 }
 
-rid_http *rid_http_start(const rid_config *cfg, rid_jobs *jobs, unsigned *bound_port)
+rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine, unsigned *bound_port)
 {
     rid_http *h = calloc(1, sizeof *h);
     struct sockaddr_storage ss;
@@ -197,7 +197,7 @@ rid_http *rid_http_start(const rid_config *cfg, rid_jobs *jobs, unsigned *bound_
         return NULL;
     }
     h->cfg = cfg;
-    h->jobs = jobs;
+    h->engine = engine;
     h->parser = rid_pool_new(cfg->parse_threads, cfg->conn_limit);
     if (!h->parser) {
         fprintf(stderr, "railimpactd: cannot start the parsing threads\n");

@@ -3,17 +3,17 @@
 #define RID_HTTP_H
 
 #include "config.h"
-#include "jobs.h"
+#include "engine.h"
 
 typedef struct rid_http rid_http;
 
-/* Starts the daemon (internal epoll thread pool). cfg and jobs are borrowed and must
+/* Starts the daemon (internal epoll thread pool). cfg and engine are borrowed and must
  * outlive the daemon. On success *bound_port is the port actually bound. NULL on
  * failure (message on stderr). */
-rid_http *rid_http_start(const rid_config *cfg, rid_jobs *jobs, unsigned *bound_port);
+rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine, unsigned *bound_port);
 
 /* Stops accepting connections, waits up to grace_s for open ones to finish, stops the
- * daemon. Every waiter must have been released first (rid_jobs_release_waiters). */
+ * daemon. Every waiter must have been released first (rid_engine_release_waiters). */
 void rid_http_stop(rid_http **h, double grace_s);
 
 #endif

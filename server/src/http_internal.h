@@ -7,8 +7,8 @@
 #include <stddef.h>
 
 #include "config.h"
+#include "engine.h"
 #include "http.h"
-#include "jobs.h"
 #include "metrics.h"
 #include "pool.h"
 
@@ -23,7 +23,7 @@ enum rid_method {
 
 struct rid_http {
     const rid_config *cfg;
-    rid_jobs *jobs;
+    rid_engine *engine;
     struct MHD_Daemon *d;
     int v6;
     char static_root[4096]; /* realpath of --static-dir, "" if none */
@@ -83,6 +83,9 @@ enum MHD_Result rid_problem_pb(rid_req *r, const ri_api_problem *pb);
 void rid_problem_fill(ri_api_problem *pb, unsigned status, const char *title, const char *fmt,
                       ...) __attribute__((format(printf, 4, 5)));
 enum MHD_Result rid_respond_503(rid_req *r, int draining);
+/* A problem with a Retry-After header (seconds). */
+enum MHD_Result rid_problem_retry(rid_req *r, const ri_api_problem *pb,
+                                  const char *retry_after);
 
 int rid_origin_allowed(const rid_config *cfg, const char *origin);
 int rid_token_ok(const rid_config *cfg, const char *authorization);

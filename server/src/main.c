@@ -16,8 +16,8 @@
 #include <jansson.h>
 
 #include "config.h"
+#include "engine.h"
 #include "http.h"
-#include "jobs.h"
 
 static int block_signals(sigset_t *set)
 {
@@ -37,7 +37,7 @@ static void print_listening(const rid_config *cfg, unsigned port)
 
 /* Drains in a helper thread so that a second signal can cut the drain time short. */
 typedef struct drain_arg {
-    rid_jobs *jobs;
+    rid_engine *jobs;
     double timeout_s;
     int rc;
     atomic_int finished;
@@ -46,24 +46,24 @@ typedef struct drain_arg {
 static void *drain_main(void *p)
 {
     drain_arg *a = p;
-    a->rc = rid_jobs_drain(a->jobs, a->timeout_s);
+    a->rc = rid_engine_drain(a->jobs, a->timeout_s);
     atomic_store(&a->finished, 1);
     return NULL;
 }
 
-static void drain(rid_jobs *jobs, double timeout_s, const sigset_t *set)
+static void drain(rid_engine *jobs, double timeout_s, const sigset_t *set)
 {
     drain_arg a = {jobs, timeout_s, 0, 0};
     pthread_t t;
-    rid_jobs_set_draining(jobs);
+    rid_engine_set_draining(jobs);
     if (pthread_create(&t, NULL, drain_main, &a) != 0) {
-        a.rc = rid_jobs_drain(jobs, timeout_s);
+        a.rc = rid_engine_drain(jobs, timeout_s);
     } else {
         const struct timespec tick = {0, 100L * 1000 * 1000};
         while (!atomic_load(&a.finished)) {
             if (sigtimedwait(set, NULL, &tick) > 0) {
                 fprintf(stderr, "railimpactd: second signal, cancelling the remaining jobs\n");
-                rid_jobs_cut_drain(jobs);
+                rid_engine_cut_drain(jobs);
             }
         }
         pthread_join(t, NULL);
@@ -86,21 +86,28 @@ int main(int argc, char **argv)
     }
     json_object_seed(0);
 
-    rid_jobs_config jc = {cfg.workers,        cfg.queue_capacity, cfg.retain_count,
-                          cfg.retain_seconds, cfg.retain_bytes,   cfg.job_deadline_s};
-    rid_jobs *jobs = rid_jobs_new(&jc);
+    rid_engine_config ec = {.queue = cfg.queue,
+                            .workers = cfg.workers,
+                            .queue_capacity = cfg.queue_capacity,
+                            .retain_count = cfg.retain_count,
+                            .retain_seconds = cfg.retain_seconds,
+                            .retain_bytes = cfg.retain_bytes,
+                            .job_deadline_s = cfg.job_deadline_s};
+    char err[512];
+    rid_engine *jobs = rid_engine_open(&ec, err, sizeof err);
     if (!jobs) {
+        fprintf(stderr, "railimpactd: %s\n", err);
         return 1;
     }
     unsigned port = 0;
     rid_http *http = rid_http_start(&cfg, jobs, &port);
     if (!http) {
-        rid_jobs_free(&jobs);
+        rid_engine_free(&jobs);
         return 1;
     }
     print_listening(&cfg, port);
-    fprintf(stderr, "railimpactd %s: %u workers, queue %u, max body %zu bytes%s\n", RI_VERSION,
-            cfg.workers, cfg.queue_capacity, cfg.max_body_bytes,
+    fprintf(stderr, "railimpactd %s: %s engine, %u workers, queue %u, max body %zu bytes%s\n",
+            RI_VERSION, jobs->type->name, cfg.workers, cfg.queue_capacity, cfg.max_body_bytes,
             cfg.token[0] ? ", bearer token required" : "");
 
     int sig = 0;
@@ -109,9 +116,9 @@ int main(int argc, char **argv)
     fprintf(stderr, "railimpactd: signal %d, draining (up to %g s)\n", sig,
             cfg.drain_timeout_s);
     drain(jobs, cfg.drain_timeout_s, &set);
-    rid_jobs_release_waiters(jobs);
+    rid_engine_release_waiters(jobs);
     rid_http_stop(&http, 2.0);
-    rid_jobs_free(&jobs);
+    rid_engine_free(&jobs);
     fprintf(stderr, "railimpactd: stopped\n");
     return 0;
 }

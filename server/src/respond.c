@@ -183,6 +183,11 @@ enum MHD_Result rid_problem_pb(rid_req *r, const ri_api_problem *pb)
     return problem_send(r, pb, NULL, NULL, NULL, NULL);
 }
 
+enum MHD_Result rid_problem_retry(rid_req *r, const ri_api_problem *pb, const char *retry_after)
+{
+    return problem_send(r, pb, MHD_HTTP_HEADER_RETRY_AFTER, retry_after, NULL, NULL);
+}
+
 enum MHD_Result rid_respond_503(rid_req *r, int draining)
 {
     ri_api_problem pb;

@@ -177,7 +177,7 @@ static int generic_checks(rid_req *r, enum MHD_Result *ret, int with_body)
                            r->h->cfg->max_body_bytes);
         return 1;
     }
-    if (with_body && rid_jobs_draining(r->h->jobs)) {
+    if (with_body && rid_engine_draining(r->h->engine)) {
         *ret = rid_respond_503(r, 1);
         return 1;
     }
@@ -258,7 +258,7 @@ static enum MHD_Result send_csv(rid_req *r, const rid_blob *result)
 static enum MHD_Result send_status(rid_req *r, rid_job *j, unsigned status, int with_location)
 {
     rid_job_view v;
-    rid_job_view_get(r->h->jobs, j, &v);
+    rid_engine_view(r->h->engine, j, &v);
     enum MHD_Result ret;
     if (r->csv && v.result) {
         ret = send_csv(r, v.result);
@@ -283,7 +283,7 @@ static enum MHD_Result send_status(rid_req *r, rid_job *j, unsigned status, int 
 static enum MHD_Result send_sync(rid_req *r)
 {
     rid_job_view v;
-    rid_job_view_get(r->h->jobs, r->job, &v);
+    rid_engine_view(r->h->engine, r->job, &v);
     enum MHD_Result ret;
     if (v.result && r->csv) {
         ret = send_csv(r, v.result);
@@ -293,14 +293,25 @@ static enum MHD_Result send_sync(rid_req *r)
     } else if (rid_job_state_final(v.state)) {
         ret = rid_problem_pb(r, &v.problem);
     } else { /* the wait ended without a result: shutdown or the safety timeout */
-        rid_jobs_cancel(r->h->jobs, r->job);
-        ret = rid_jobs_draining(r->h->jobs)
+        rid_engine_cancel(r->h->engine, r->job);
+        ret = rid_engine_draining(r->h->engine)
                   ? rid_respond_503(r, 1)
                   : rid_problem(r, 503, "Service Unavailable", "",
                                 "the computation did not finish in time");
     }
     rid_blob_unref(&v.result);
     return ret;
+}
+
+/* 503 while the engine's store cannot be reached (submit refused, /readyz). */
+static enum MHD_Result respond_unavailable(rid_req *r)
+{
+    char why[200] = "";
+    ri_api_problem pb;
+    rid_engine_ready(r->h->engine, why, sizeof why);
+    rid_problem_fill(&pb, 503, "Service Unavailable", "the job store cannot be reached%s%s",
+                     why[0] ? ": " : "", why);
+    return rid_problem_retry(r, &pb, "1");
 }
 
 static void wake(void *ctx)
@@ -321,7 +332,7 @@ static void start_wait(rid_req *r, double timeout_s)
     MHD_suspend_connection(r->c);
     r->phase = PH_WAITING;
     r->pending = PEND_STATUS;
-    if (rid_jobs_wait(r->h->jobs, &r->waiter, r->job, timeout_s, wake, r->c) != 0) {
+    if (rid_engine_wait(r->h->engine, &r->waiter, r->job, timeout_s, wake, r->c) != 0) {
         MHD_resume_connection(r->c); /* already final: the handler runs again at once */
     }
 }
@@ -330,12 +341,15 @@ enum MHD_Result rid_route_resumed(rid_req *r)
 {
     switch (r->pending) {
     case PEND_BUSY:
-        return rid_respond_503(r, rid_jobs_draining(r->h->jobs));
+        return rid_respond_503(r, rid_engine_draining(r->h->engine));
     case PEND_PROBLEM:
         return rid_problem_pb(r, &r->pb);
     case PEND_REFUSED:
         if (r->submit_rc == RID_SUBMIT_NOMEM) {
             return rid_problem(r, 500, "Internal error", "", "out of memory");
+        }
+        if (r->submit_rc == RID_SUBMIT_UNAVAILABLE) {
+            return respond_unavailable(r);
         }
         return rid_respond_503(r, r->submit_rc == RID_SUBMIT_DRAINING);
     case PEND_ASYNC:
@@ -372,13 +386,14 @@ static void parse_task(rid_task *t)
                                  max_cases, n);
             }
         } else {
-            r->submit_rc = rid_jobs_submit(r->h->jobs, rq, !r->sync, &r->job);
+            r->submit_rc =
+                rid_engine_submit(r->h->engine, rq, r->body, r->len, !r->sync, &r->job);
             r->pending = r->submit_rc != RID_SUBMIT_OK ? PEND_REFUSED
                                                        : (r->sync ? PEND_SYNC : PEND_ASYNC);
         }
     }
     if (r->pending == PEND_SYNC &&
-        rid_jobs_wait(r->h->jobs, &r->waiter, r->job, sync_wait_s(r), wake, r->c) == 0) {
+        rid_engine_wait(r->h->engine, &r->waiter, r->job, sync_wait_s(r), wake, r->c) == 0) {
         return; /* resumed when the job ends */
     }
     MHD_resume_connection(r->c);
@@ -429,7 +444,7 @@ static enum MHD_Result h_job(rid_req *r)
         return rid_problem(r, 422, "Invalid request", "/wait_s",
                            "wait_s must be a number of seconds in [0, %g]", MAX_WAIT_S);
     }
-    r->job = rid_jobs_find(r->h->jobs, r->id);
+    r->job = rid_engine_find(r->h->engine, r->id);
     if (!r->job) {
         return rid_problem(r, 404, "Not Found", "",
                            "no job %.40s (unknown, or expired under the retention limits)",
@@ -437,7 +452,7 @@ static enum MHD_Result h_job(rid_req *r)
     }
     r->csv = wants_csv(r);
     if (r->method == RID_M_DELETE) {
-        rid_job_state st = rid_jobs_cancel(r->h->jobs, r->job);
+        rid_job_state st = rid_engine_cancel(r->h->engine, r->job);
         if (st == RID_JOB_DONE || st == RID_JOB_FAILED) {
             return rid_problem(r, 409, "Conflict", "", "the job is already %s",
                                rid_job_state_name(st));
@@ -475,8 +490,11 @@ static enum MHD_Result h_healthz(rid_req *r)
 static enum MHD_Result h_readyz(rid_req *r)
 {
     static const char ok[] = "{\"status\":\"ready\"}";
-    if (rid_jobs_draining(r->h->jobs)) {
+    if (rid_engine_draining(r->h->engine)) {
         return rid_respond_503(r, 1);
+    }
+    if (!rid_engine_ready(r->h->engine, NULL, 0)) {
+        return respond_unavailable(r);
     }
     return rid_respond(r, 200, "application/json", (char *)ok, sizeof ok - 1,
                        MHD_RESPMEM_PERSISTENT, NULL);
@@ -486,8 +504,9 @@ static enum MHD_Result h_metrics(rid_req *r)
 {
     rid_gauges g;
     rid_strbuf b = {0};
-    rid_jobs_gauges(r->h->jobs, &g);
+    rid_engine_gauges(r->h->engine, &g);
     rid_metrics_render(&b, &g);
+    rid_engine_metrics(r->h->engine, &b);
     size_t len;
     char *s = sb_take(&b, &len);
     if (!s) {

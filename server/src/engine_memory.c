@@ -1,4 +1,8 @@
-/* jobs.c — the job engine.
+/* engine_memory.c — the embedded job engine (the default, --queue memory): a bounded FIFO
+ * of jobs, worker threads that take cases from the head job (so a sweep's cases spread
+ * over all workers), a job table for GET/DELETE with retention limits, and waiters
+ * (suspended HTTP requests) woken when a job reaches a final state or their deadline
+ * passes. It implements engine.h; nothing survives the process.
  *
  * Design. One mutex (e->mu) guards the queue, the table, every job's mutable fields and
  * the waiter list; nothing slow ever runs under it (cases are computed, responses
@@ -15,23 +19,21 @@
  *    finishing order; the oldest are evicted past the count, bytes or age limits.
  *  - Timer thread: wakes waiters whose deadline passed and applies age retention.
  * References: the table, the queue, every running case and every HTTP request hold one. */
-#include "jobs.h"
+#include "engine.h"
 
-#include <errno.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/random.h>
 #include <time.h>
 
 #include "metrics.h"
 
 #define N_BUCKETS 1024
 
-struct rid_job {
-    char id[33];
-    atomic_uint refs;
+typedef struct mem_job mem_job;
+struct mem_job {
+    rid_job base;   /* first: id and references */
     ri_request *rq; /* owned until finalised */
     json_t *cases;  /* array of case objects (null until computed); owned until finalised */
     size_t total, next_case, finished, done_ok;
@@ -44,22 +46,23 @@ struct rid_job {
     double t_accept, t_start, deadline, t_final;
     rid_blob *result; /* when DONE */
     int listed, in_queue;
-    rid_job *qnext;         /* queue */
-    rid_job *hnext;         /* hash chain */
-    rid_job *fprev, *fnext; /* finished list */
+    mem_job *qnext;         /* queue */
+    mem_job *hnext;         /* hash chain */
+    mem_job *fprev, *fnext; /* finished list */
 };
 
-struct rid_jobs {
-    rid_jobs_config cfg;
+typedef struct mem_engine {
+    rid_engine base; /* first */
+    rid_engine_config cfg;
     pthread_mutex_t mu;
     pthread_cond_t work_cv;  /* queue not empty / stopping */
     pthread_cond_t idle_cv;  /* active reached 0 */
     pthread_cond_t timer_cv; /* waiter added / stopping */
-    rid_job *qhead, *qtail;
+    mem_job *qhead, *qtail;
     size_t qlen, queued_cases, active, busy;
-    rid_job *buckets[N_BUCKETS];
+    mem_job *buckets[N_BUCKETS];
     size_t n_listed;
-    rid_job *fhead, *ftail; /* finished, oldest first */
+    mem_job *fhead, *ftail; /* finished, oldest first */
     size_t n_finished, finished_bytes;
     rid_waiter *waiters;
     size_t n_waiters;
@@ -69,26 +72,7 @@ struct rid_jobs {
     size_t n_threads;
     pthread_t timer;
     int timer_started;
-};
-
-static const char *const state_names[] = {"queued", "running", "done", "failed", "cancelled"};
-
-const char *rid_job_state_name(rid_job_state s)
-{
-    return (unsigned)s < 5 ? state_names[s] : "unknown";
-}
-
-int rid_job_state_final(rid_job_state s)
-{
-    return s >= RID_JOB_DONE;
-}
-
-double rid_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+} mem_engine;
 
 static struct timespec abs_time(double t_mono)
 {
@@ -103,29 +87,6 @@ static struct timespec abs_time(double t_mono)
     return ts;
 }
 
-void rid_blob_unref(rid_blob **b)
-{
-    if (*b && atomic_fetch_sub(&(*b)->refs, 1) == 1) {
-        free((*b)->data);
-        free(*b);
-    }
-    *b = NULL;
-}
-
-/* Takes s (malloc'd, NUL-terminated), also on failure. */
-static rid_blob *blob_new(char *s)
-{
-    rid_blob *b = s ? malloc(sizeof *b) : NULL;
-    if (!b) {
-        free(s);
-        return NULL;
-    }
-    atomic_init(&b->refs, 1);
-    b->len = strlen(s);
-    b->data = s;
-    return b;
-}
-
 static void problem_set(ri_api_problem *pb, int status, const char *title, const char *detail)
 {
     memset(pb, 0, sizeof *pb);
@@ -136,8 +97,9 @@ static void problem_set(ri_api_problem *pb, int status, const char *title, const
 
 /* ---- job lifetime ---------------------------------------------------------------- */
 
-static void job_free(rid_job *j)
+static void job_free(rid_job *base)
 {
+    mem_job *j = (mem_job *)base;
     ri_request_free(&j->rq);
     json_decref(j->cases);
     rid_blob_unref(&j->result);
@@ -145,50 +107,25 @@ static void job_free(rid_job *j)
 }
 
 /* Drops n references of j, which the caller owns. */
-static void job_unref_n(rid_job *j, unsigned n)
+static void job_unref_n(mem_job *j, unsigned n)
 {
-    if (atomic_fetch_sub(&j->refs, n) == n) {
-        job_free(j);
+    if (atomic_fetch_sub(&j->base.refs, n) == n) {
+        job_free(&j->base);
     }
 }
 
-void rid_job_unref(rid_jobs *e, rid_job **j)
+static void job_unref(mem_job **j)
 {
-    (void)e;
     if (*j) {
         job_unref_n(*j, 1);
     }
     *j = NULL;
 }
 
-static rid_job *job_ref(rid_job *j)
+static mem_job *job_ref(mem_job *j)
 {
-    atomic_fetch_add(&j->refs, 1);
+    atomic_fetch_add(&j->base.refs, 1);
     return j;
-}
-
-const char *rid_job_id(const rid_job *j)
-{
-    return j->id;
-}
-
-static int make_id(char id[33])
-{
-    unsigned char r[16];
-    size_t got = 0;
-    while (got < sizeof r) {
-        ssize_t n = getrandom(r + got, sizeof r - got, 0);
-        if (n < 0 && errno != EINTR) {
-            return -1;
-        }
-        if (n > 0) {
-            got += (size_t)n;
-        }
-    }
-    for (size_t i = 0; i < sizeof r; i++) {
-        snprintf(id + 2 * i, 3, "%02x", r[i]);
-    }
-    return 0;
 }
 
 static size_t bucket_of(const char *id)
@@ -202,17 +139,17 @@ static size_t bucket_of(const char *id)
 
 /* ---- table and retention (mu held) ------------------------------------------------ */
 
-static void table_insert(rid_jobs *e, rid_job *j)
+static void table_insert(mem_engine *e, mem_job *j)
 {
-    size_t b = bucket_of(j->id);
+    size_t b = bucket_of(j->base.id);
     j->hnext = e->buckets[b];
     e->buckets[b] = job_ref(j);
     e->n_listed++;
 }
 
-static void table_remove(rid_jobs *e, rid_job *j)
+static void table_remove(mem_engine *e, mem_job *j)
 {
-    rid_job **pp = &e->buckets[bucket_of(j->id)];
+    mem_job **pp = &e->buckets[bucket_of(j->base.id)];
     while (*pp && *pp != j) {
         pp = &(*pp)->hnext;
     }
@@ -222,16 +159,16 @@ static void table_remove(rid_jobs *e, rid_job *j)
     }
 }
 
-static size_t job_bytes(const rid_job *j)
+static size_t job_bytes(const mem_job *j)
 {
     return j->result ? j->result->len : 0;
 }
 
 /* Removes the oldest finished job; returns it (the table's reference passes to the
  * caller, who drops it after unlocking) or NULL if none. */
-static rid_job *evict_oldest(rid_jobs *e)
+static mem_job *evict_oldest(mem_engine *e)
 {
-    rid_job *j = e->fhead;
+    mem_job *j = e->fhead;
     if (!j) {
         return NULL;
     }
@@ -247,7 +184,7 @@ static rid_job *evict_oldest(rid_jobs *e)
     return j;
 }
 
-static int over_limits(const rid_jobs *e, double now)
+static int over_limits(const mem_engine *e, double now)
 {
     if (!e->fhead) {
         return 0;
@@ -257,7 +194,7 @@ static int over_limits(const rid_jobs *e, double now)
 }
 
 /* Evicts under mu into *out (at most cap jobs); the caller unrefs them unlocked. */
-static size_t evict_due(rid_jobs *e, rid_job **out, size_t cap)
+static size_t evict_due(mem_engine *e, mem_job **out, size_t cap)
 {
     size_t n = 0;
     double now = rid_now();
@@ -267,18 +204,18 @@ static size_t evict_due(rid_jobs *e, rid_job **out, size_t cap)
     return n;
 }
 
-static void unref_all(rid_jobs *e, rid_job **v, size_t n)
+static void unref_all(mem_job **v, size_t n)
 {
     for (size_t i = 0; i < n; i++) {
-        rid_job_unref(e, &v[i]);
+        job_unref(&v[i]);
     }
 }
 
 /* ---- queue (mu held) ---------------------------------------------------------------- */
 
-static void queue_remove(rid_jobs *e, rid_job *j)
+static void queue_remove(mem_engine *e, mem_job *j)
 {
-    rid_job *prev = NULL, *p = e->qhead;
+    mem_job *prev = NULL, *p = e->qhead;
     while (p && p != j) {
         prev = p;
         p = p->qnext;
@@ -301,7 +238,7 @@ static void queue_remove(rid_jobs *e, rid_job *j)
 
 /* ---- waiters ----------------------------------------------------------------------- */
 
-static void waiter_unlink(rid_jobs *e, rid_waiter *w)
+static void waiter_unlink(mem_engine *e, rid_waiter *w)
 {
     if (w->prev) {
         w->prev->next = w->next;
@@ -318,12 +255,12 @@ static void waiter_unlink(rid_jobs *e, rid_waiter *w)
 
 /* Moves the waiters selected by (job == j, or deadline passed when j == NULL, or all
  * when all != 0) onto a private list; mu held. */
-static rid_waiter *take_waiters(rid_jobs *e, const rid_job *j, int all, double now)
+static rid_waiter *take_waiters(mem_engine *e, const mem_job *j, int all, double now)
 {
     rid_waiter *out = NULL, *w = e->waiters;
     while (w) {
         rid_waiter *nx = w->next;
-        if (all || (j && w->job == j) || (!j && w->deadline <= now)) {
+        if (all || (j && w->job == &j->base) || (!j && w->deadline <= now)) {
             waiter_unlink(e, w);
             w->next = out;
             out = w;
@@ -343,15 +280,17 @@ static void wake_list(rid_waiter *w)
     }
 }
 
-int rid_jobs_wait(rid_jobs *e, rid_waiter *w, rid_job *j, double timeout_s, rid_wake_fn fn,
-                  void *ctx)
+static int mem_wait(rid_engine *base, rid_waiter *w, rid_job *job, double timeout_s,
+                    rid_wake_fn fn, void *ctx)
 {
+    mem_engine *e = (mem_engine *)base;
+    mem_job *j = (mem_job *)job;
     pthread_mutex_lock(&e->mu);
     if (e->no_waits || rid_job_state_final(j->state)) {
         pthread_mutex_unlock(&e->mu);
         return 1;
     }
-    w->job = j;
+    w->job = job;
     w->deadline = rid_now() + timeout_s;
     w->fn = fn;
     w->ctx = ctx;
@@ -368,8 +307,9 @@ int rid_jobs_wait(rid_jobs *e, rid_waiter *w, rid_job *j, double timeout_s, rid_
     return 0;
 }
 
-void rid_jobs_unwait(rid_jobs *e, rid_waiter *w)
+static void mem_unwait(rid_engine *base, rid_waiter *w)
 {
+    mem_engine *e = (mem_engine *)base;
     pthread_mutex_lock(&e->mu);
     if (w->registered) {
         waiter_unlink(e, w);
@@ -377,8 +317,9 @@ void rid_jobs_unwait(rid_jobs *e, rid_waiter *w)
     pthread_mutex_unlock(&e->mu);
 }
 
-void rid_jobs_release_waiters(rid_jobs *e)
+static void mem_release_waiters(rid_engine *base)
 {
+    mem_engine *e = (mem_engine *)base;
     pthread_mutex_lock(&e->mu);
     e->no_waits = 1;
     rid_waiter *w = take_waiters(e, NULL, 1, 0);
@@ -396,7 +337,7 @@ static rid_job_outcome outcome_of(rid_job_state s)
 
 /* Builds the result or the failure of a job whose cases have all ended. Runs unlocked:
  * no other thread touches rq or cases once finished == total. */
-static rid_job_state build_final(rid_job *j, rid_blob **result, ri_api_problem *pb)
+static rid_job_state build_final(mem_job *j, rid_blob **result, ri_api_problem *pb)
 {
     if (atomic_load(&j->cancel)) {
         problem_set(pb, j->cancel_shutdown ? 503 : 409, "Cancelled",
@@ -411,7 +352,7 @@ static rid_job_state build_final(rid_job *j, rid_blob **result, ri_api_problem *
     json_t *resp = ri_api_response(j->rq, j->cases);
     char *s = resp ? ri_api_dumps(resp) : NULL;
     json_decref(resp);
-    *result = blob_new(s);
+    *result = rid_blob_new(s, s ? strlen(s) : 0);
     if (!*result) {
         problem_set(pb, 500, "Internal error", "the response could not be assembled");
         return RID_JOB_FAILED;
@@ -421,7 +362,7 @@ static rid_job_state build_final(rid_job *j, rid_blob **result, ri_api_problem *
 
 /* Called by the thread whose update made finished == total (mu NOT held). Consumes the
  * caller's reference to j. */
-static void finalize(rid_jobs *e, rid_job *j)
+static void finalize(mem_engine *e, mem_job *j)
 {
     rid_blob *result = NULL;
     ri_api_problem pb;
@@ -431,7 +372,7 @@ static void finalize(rid_jobs *e, rid_job *j)
     json_decref(j->cases);
     j->cases = NULL;
 
-    rid_job *evicted[16];
+    mem_job *evicted[16];
     size_t n_ev = 0;
     pthread_mutex_lock(&e->mu);
     j->state = st;
@@ -470,15 +411,15 @@ static void finalize(rid_jobs *e, rid_job *j)
             break;
         }
     }
-    unref_all(e, evicted, n_ev);
+    unref_all(evicted, n_ev);
     job_unref_n(j, drop);
 }
 
 /* ---- workers ------------------------------------------------------------------------ */
 
 typedef struct stop_ctx {
-    rid_jobs *e;
-    rid_job *j;
+    mem_engine *e;
+    mem_job *j;
 } stop_ctx;
 
 static int job_should_stop(void *ctx)
@@ -494,7 +435,7 @@ static int job_should_stop(void *ctx)
 /* First failure of a job (mu held): a stop at shutdown becomes a cancellation, a stop
  * on the clock a deadline failure, anything else the case's own problem. The other cases
  * of the job then stop at their next check (halt). */
-static void record_failure(rid_jobs *e, rid_job *j, int stopped, const ri_api_problem *pb)
+static void record_failure(mem_engine *e, mem_job *j, int stopped, const ri_api_problem *pb)
 {
     if (stopped && atomic_load(&e->abort_all)) {
         j->cancel_shutdown = 1;
@@ -515,7 +456,7 @@ static void record_failure(rid_jobs *e, rid_job *j, int stopped, const ri_api_pr
 
 /* Computes case i of j; records the outcome under mu; returns 1 if the job is complete
  * (the caller then finalises it). */
-static int run_one(rid_jobs *e, rid_job *j, size_t i, ri_api_worker *wk)
+static int run_one(mem_engine *e, mem_job *j, size_t i, ri_api_worker *wk)
 {
     stop_ctx sc = {e, j};
     json_t *out = NULL;
@@ -548,7 +489,7 @@ static int run_one(rid_jobs *e, rid_job *j, size_t i, ri_api_worker *wk)
 
 static void *worker_main(void *arg)
 {
-    rid_jobs *e = arg;
+    mem_engine *e = arg;
     ri_api_worker *wk = ri_api_worker_new();
     pthread_mutex_lock(&e->mu);
     for (;;) {
@@ -558,7 +499,7 @@ static void *worker_main(void *arg)
         if (!e->qhead) {
             break;
         }
-        rid_job *j = e->qhead;
+        mem_job *j = e->qhead;
         size_t i = j->next_case++;
         e->queued_cases--;
         if (j->next_case == j->total) {
@@ -587,7 +528,7 @@ static void *worker_main(void *arg)
         if (complete) {
             finalize(e, j); /* consumes our reference */
         } else {
-            rid_job_unref(e, &j);
+            job_unref(&j);
         }
         pthread_mutex_lock(&e->mu);
     }
@@ -600,7 +541,7 @@ static void *worker_main(void *arg)
 
 static void *timer_main(void *arg)
 {
-    rid_jobs *e = arg;
+    mem_engine *e = arg;
     pthread_mutex_lock(&e->mu);
     while (!e->stop_threads) {
         double now = rid_now(), next = now + 1.0;
@@ -615,11 +556,11 @@ static void *timer_main(void *arg)
             continue;
         }
         rid_waiter *due = take_waiters(e, NULL, 0, now);
-        rid_job *evicted[64];
+        mem_job *evicted[64];
         size_t n_ev = evict_due(e, evicted, 64);
         pthread_mutex_unlock(&e->mu);
         wake_list(due);
-        unref_all(e, evicted, n_ev);
+        unref_all(evicted, n_ev);
         pthread_mutex_lock(&e->mu);
     }
     pthread_mutex_unlock(&e->mu);
@@ -628,7 +569,7 @@ static void *timer_main(void *arg)
 
 /* ---- public API ---------------------------------------------------------------------- */
 
-static int init_sync(rid_jobs *e)
+static int init_sync(mem_engine *e)
 {
     pthread_condattr_t ca;
     if (pthread_condattr_init(&ca) != 0) {
@@ -641,41 +582,9 @@ static int init_sync(rid_jobs *e)
     return rc ? -1 : 0;
 }
 
-rid_jobs *rid_jobs_new(const rid_jobs_config *cfg)
+static void mem_free(rid_engine *base)
 {
-    rid_jobs *e = calloc(1, sizeof *e);
-    if (!e || init_sync(e) != 0) {
-        free(e);
-        fprintf(stderr, "railimpactd: cannot initialise the job engine\n");
-        return NULL;
-    }
-    e->cfg = *cfg;
-    e->threads = calloc(cfg->workers, sizeof *e->threads);
-    if (!e->threads) {
-        rid_jobs_free(&e);
-        return NULL;
-    }
-    for (; e->n_threads < cfg->workers; e->n_threads++) {
-        if (pthread_create(&e->threads[e->n_threads], NULL, worker_main, e) != 0) {
-            fprintf(stderr, "railimpactd: cannot start worker threads\n");
-            rid_jobs_free(&e);
-            return NULL;
-        }
-    }
-    if (pthread_create(&e->timer, NULL, timer_main, e) != 0) {
-        rid_jobs_free(&e);
-        return NULL;
-    }
-    e->timer_started = 1;
-    return e;
-}
-
-void rid_jobs_free(rid_jobs **pe)
-{
-    rid_jobs *e = *pe;
-    if (!e) {
-        return;
-    }
+    mem_engine *e = (mem_engine *)base;
     pthread_mutex_lock(&e->mu);
     e->stop_threads = 1;
     pthread_cond_broadcast(&e->work_cv);
@@ -687,15 +596,15 @@ void rid_jobs_free(rid_jobs **pe)
     if (e->timer_started) {
         pthread_join(e->timer, NULL);
     }
-    for (rid_job *j = e->qhead; j;) { /* only if drain was skipped */
-        rid_job *nx = j->qnext;
-        rid_job_unref(e, &j);
+    for (mem_job *j = e->qhead; j;) { /* only if drain was skipped */
+        mem_job *nx = j->qnext;
+        job_unref(&j);
         j = nx;
     }
     for (size_t b = 0; b < N_BUCKETS; b++) {
-        for (rid_job *j = e->buckets[b]; j;) {
-            rid_job *nx = j->hnext;
-            rid_job_unref(e, &j);
+        for (mem_job *j = e->buckets[b]; j;) {
+            mem_job *nx = j->hnext;
+            job_unref(&j);
             j = nx;
         }
     }
@@ -705,12 +614,11 @@ void rid_jobs_free(rid_jobs **pe)
     pthread_cond_destroy(&e->idle_cv);
     pthread_cond_destroy(&e->timer_cv);
     free(e);
-    *pe = NULL;
 }
 
-static rid_job *job_new(ri_request *rq, int listed)
+static mem_job *job_new(mem_engine *e, ri_request *rq, int listed)
 {
-    rid_job *j = calloc(1, sizeof *j);
+    mem_job *j = calloc(1, sizeof *j);
     if (!j) {
         return NULL;
     }
@@ -722,12 +630,11 @@ static rid_job *job_new(ri_request *rq, int listed)
             j->cases = NULL;
         }
     }
-    if (!j->cases || j->total == 0 || make_id(j->id) != 0) {
+    if (!j->cases || j->total == 0 || rid_job_base_init(&j->base, &e->base) != 0) {
         json_decref(j->cases);
         free(j);
         return NULL;
     }
-    atomic_init(&j->refs, 1);
     atomic_init(&j->cancel, 0);
     atomic_init(&j->halt, 0);
     j->rq = rq;
@@ -738,15 +645,19 @@ static rid_job *job_new(ri_request *rq, int listed)
     return j;
 }
 
-rid_submit rid_jobs_submit(rid_jobs *e, ri_request *rq, int listed, rid_job **out)
+static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body, size_t len,
+                             int listed, rid_job **out)
 {
+    mem_engine *e = (mem_engine *)base;
+    (void)body; /* rq is all this engine needs */
+    (void)len;
     *out = NULL;
     if (atomic_load(&e->draining)) {
         ri_request_free(&rq);
         rid_metrics_reject(RID_REJ_DRAINING);
         return RID_SUBMIT_DRAINING;
     }
-    rid_job *j = job_new(rq, listed);
+    mem_job *j = job_new(e, rq, listed);
     if (!j) {
         ri_request_free(&rq);
         return RID_SUBMIT_NOMEM;
@@ -755,7 +666,7 @@ rid_submit rid_jobs_submit(rid_jobs *e, ri_request *rq, int listed, rid_job **ou
     if (e->qlen >= e->cfg.queue_capacity || atomic_load(&e->draining)) {
         int draining = atomic_load(&e->draining);
         pthread_mutex_unlock(&e->mu);
-        rid_job_unref(e, &j);
+        job_unref(&j);
         rid_metrics_reject(draining ? RID_REJ_DRAINING : RID_REJ_QUEUE_FULL);
         return draining ? RID_SUBMIT_DRAINING : RID_SUBMIT_FULL;
     }
@@ -775,39 +686,39 @@ rid_submit rid_jobs_submit(rid_jobs *e, ri_request *rq, int listed, rid_job **ou
     e->active++;
     pthread_cond_broadcast(&e->work_cv);
     pthread_mutex_unlock(&e->mu);
-    *out = j;
+    *out = &j->base;
     return RID_SUBMIT_OK;
 }
 
-rid_job *rid_jobs_find(rid_jobs *e, const char *id)
+static rid_job *mem_find(rid_engine *base, const char *id)
 {
-    rid_job *found = NULL;
+    mem_engine *e = (mem_engine *)base;
+    mem_job *found = NULL;
     if (strlen(id) != 32) {
         return NULL;
     }
     pthread_mutex_lock(&e->mu);
-    for (rid_job *j = e->buckets[bucket_of(id)]; j; j = j->hnext) {
-        if (strcmp(j->id, id) == 0) {
+    for (mem_job *j = e->buckets[bucket_of(id)]; j; j = j->hnext) {
+        if (strcmp(j->base.id, id) == 0) {
             found = job_ref(j);
             break;
         }
     }
     pthread_mutex_unlock(&e->mu);
-    return found;
+    return found ? &found->base : NULL;
 }
 
-void rid_job_view_get(rid_jobs *e, rid_job *j, rid_job_view *v)
+static void mem_view(rid_engine *base, rid_job *job, rid_job_view *v)
 {
+    mem_engine *e = (mem_engine *)base;
+    mem_job *j = (mem_job *)job;
     memset(v, 0, sizeof *v);
     pthread_mutex_lock(&e->mu);
     v->state = j->state;
     v->done = j->done_ok;
     v->total = j->total;
     v->cancel_requested = atomic_load(&j->cancel);
-    if (j->result) {
-        atomic_fetch_add(&j->result->refs, 1);
-        v->result = j->result;
-    }
+    v->result = rid_blob_ref(j->result);
     if (j->state == RID_JOB_FAILED || j->state == RID_JOB_CANCELLED) {
         v->problem = j->problem;
     }
@@ -818,7 +729,7 @@ void rid_job_view_get(rid_jobs *e, rid_job *j, rid_job_view *v)
  * and the queue's reference passes to the caller in *qref (else *qref = NULL); the caller
  * drops it after unlocking, or, when 1 is returned (the job is now complete), hands it to
  * finalize(). The caller need not hold a reference of its own (the drain does not). */
-static int cancel_locked(rid_jobs *e, rid_job *j, int shutdown, rid_job **qref)
+static int cancel_locked(mem_engine *e, mem_job *j, int shutdown, mem_job **qref)
 {
     *qref = NULL;
     if (rid_job_state_final(j->state)) {
@@ -840,10 +751,12 @@ static int cancel_locked(rid_jobs *e, rid_job *j, int shutdown, rid_job **qref)
     return j->finished == j->total;
 }
 
-rid_job_state rid_jobs_cancel(rid_jobs *e, rid_job *j)
+static rid_job_state mem_cancel(rid_engine *base, rid_job *job)
 {
+    mem_engine *e = (mem_engine *)base;
+    mem_job *j = (mem_job *)job;
     pthread_mutex_lock(&e->mu);
-    rid_job *q = NULL;
+    mem_job *q = NULL;
     int complete = cancel_locked(e, j, 0, &q);
     rid_job_state st = j->state;
     pthread_mutex_unlock(&e->mu);
@@ -851,22 +764,24 @@ rid_job_state rid_jobs_cancel(rid_jobs *e, rid_job *j)
         finalize(e, q); /* consumes the queue's reference */
         return RID_JOB_CANCELLED;
     }
-    rid_job_unref(e, &q);
+    job_unref(&q);
     return st;
 }
 
-int rid_jobs_draining(rid_jobs *e)
+static int mem_draining(rid_engine *base)
 {
+    mem_engine *e = (mem_engine *)base;
     return atomic_load(&e->draining);
 }
 
-void rid_jobs_set_draining(rid_jobs *e)
+static void mem_set_draining(rid_engine *base)
 {
+    mem_engine *e = (mem_engine *)base;
     atomic_store(&e->draining, 1);
 }
 
 /* Waits (mu held) until no job is active or the monotonic deadline passes. */
-static void wait_idle(rid_jobs *e, double deadline, int cuttable)
+static void wait_idle(mem_engine *e, double deadline, int cuttable)
 {
     while (e->active > 0 && rid_now() < deadline && !(cuttable && atomic_load(&e->drain_cut))) {
         struct timespec ts = abs_time(deadline);
@@ -874,39 +789,41 @@ static void wait_idle(rid_jobs *e, double deadline, int cuttable)
     }
 }
 
-void rid_jobs_cut_drain(rid_jobs *e)
+static void mem_cut_drain(rid_engine *base)
 {
+    mem_engine *e = (mem_engine *)base;
     atomic_store(&e->drain_cut, 1);
     pthread_mutex_lock(&e->mu);
     pthread_cond_broadcast(&e->idle_cv);
     pthread_mutex_unlock(&e->mu);
 }
 
-int rid_jobs_drain(rid_jobs *e, double timeout_s)
+static int mem_drain(rid_engine *base, double timeout_s)
 {
-    rid_jobs_set_draining(e);
+    mem_engine *e = (mem_engine *)base;
+    atomic_store(&e->draining, 1);
     pthread_mutex_lock(&e->mu);
     wait_idle(e, rid_now() + timeout_s, 1);
     if (e->active > 0) {
         atomic_store(&e->abort_all, 1);
         for (;;) { /* cancel what is still queued, one job at a time */
-            rid_job *j = e->qhead;
+            mem_job *j = e->qhead;
             if (!j) {
                 break;
             }
-            rid_job *q = NULL;
+            mem_job *q = NULL;
             int complete = cancel_locked(e, j, 1, &q);
             pthread_mutex_unlock(&e->mu);
             if (complete) {
                 finalize(e, q); /* consumes the queue's reference */
             } else {
-                rid_job_unref(e, &q); /* a worker running one of its cases finalises it */
+                job_unref(&q); /* a worker running one of its cases finalises it */
             }
             pthread_mutex_lock(&e->mu);
         }
         /* running jobs: mark them cancelled-by-shutdown; their cases stop at the next check */
         for (size_t b = 0; b < N_BUCKETS; b++) {
-            for (rid_job *j = e->buckets[b]; j; j = j->hnext) {
+            for (mem_job *j = e->buckets[b]; j; j = j->hnext) {
                 if (!rid_job_state_final(j->state) && !atomic_load(&j->cancel)) {
                     j->cancel_shutdown = 1;
                     atomic_store(&j->cancel, 1);
@@ -920,8 +837,9 @@ int rid_jobs_drain(rid_jobs *e, double timeout_s)
     return rc;
 }
 
-void rid_jobs_gauges(rid_jobs *e, rid_gauges *g)
+static void mem_gauges(rid_engine *base, rid_gauges *g)
 {
+    mem_engine *e = (mem_engine *)base;
     pthread_mutex_lock(&e->mu);
     g->queue_depth = e->qlen;
     g->queue_capacity = e->cfg.queue_capacity;
@@ -933,4 +851,59 @@ void rid_jobs_gauges(rid_jobs *e, rid_gauges *g)
     g->waiters = e->n_waiters;
     pthread_mutex_unlock(&e->mu);
     g->draining = atomic_load(&e->draining);
+}
+
+static int mem_ready(rid_engine *base, char *why, size_t why_cap)
+{
+    (void)base; /* nothing outside the process to reach */
+    if (why_cap > 0) {
+        why[0] = '\0';
+    }
+    return 1;
+}
+
+static const rid_engine_type memory_type = {
+    .name = "memory",
+    .submit = mem_submit,
+    .find = mem_find,
+    .job_free = job_free,
+    .view = mem_view,
+    .cancel = mem_cancel,
+    .wait = mem_wait,
+    .unwait = mem_unwait,
+    .ready = mem_ready,
+    .set_draining = mem_set_draining,
+    .draining = mem_draining,
+    .drain = mem_drain,
+    .cut_drain = mem_cut_drain,
+    .release_waiters = mem_release_waiters,
+    .gauges = mem_gauges,
+    .metrics = NULL,
+    .free = mem_free,
+};
+
+rid_engine *rid_engine_memory_new(const rid_engine_config *cfg, char *err, size_t err_cap)
+{
+    mem_engine *e = calloc(1, sizeof *e);
+    if (!e || init_sync(e) != 0) {
+        free(e);
+        snprintf(err, err_cap, "cannot initialise the job engine");
+        return NULL;
+    }
+    e->base.type = &memory_type;
+    e->cfg = *cfg;
+    e->cfg.queue = NULL; /* not needed, and not owned */
+    e->threads = calloc(cfg->workers, sizeof *e->threads);
+    int ok = e->threads != NULL;
+    while (ok && e->n_threads < cfg->workers) {
+        ok = pthread_create(&e->threads[e->n_threads], NULL, worker_main, e) == 0;
+        e->n_threads += ok ? 1 : 0;
+    }
+    if (ok && pthread_create(&e->timer, NULL, timer_main, e) == 0) {
+        e->timer_started = 1;
+        return &e->base;
+    }
+    snprintf(err, err_cap, "cannot start the worker threads");
+    mem_free(&e->base);
+    return NULL;
 }

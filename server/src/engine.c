@@ -1,0 +1,148 @@
+/* engine.c — what every job engine shares: job states, the clock, immutable shared byte
+ * buffers (rid_blob), the reference-counted base of job handles with its random id, and
+ * the choice of the engine from --queue. The engines themselves are engine_memory.c
+ * (default) and engine_redis.c (built with RID_WITH_REDIS). */
+#include "engine.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/random.h>
+#include <time.h>
+
+static const char *const state_names[] = {"queued", "running", "done", "failed", "cancelled"};
+
+const char *rid_job_state_name(rid_job_state s)
+{
+    return (unsigned)s < 5 ? state_names[s] : "unknown";
+}
+
+int rid_job_state_final(rid_job_state s)
+{
+    return s >= RID_JOB_DONE;
+}
+
+double rid_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- blobs ------------------------------------------------------------------------------ */
+
+rid_blob *rid_blob_wrap(char *data, size_t len, void (*release)(void *owner), void *owner)
+{
+    rid_blob *b = malloc(sizeof *b);
+    if (!b) {
+        if (release) {
+            release(owner);
+        }
+        return NULL;
+    }
+    atomic_init(&b->refs, 1);
+    b->len = len;
+    b->data = data;
+    b->release = release;
+    b->owner = owner;
+    return b;
+}
+
+rid_blob *rid_blob_new(char *s, size_t len)
+{
+    return s ? rid_blob_wrap(s, len, free, s) : NULL;
+}
+
+rid_blob *rid_blob_ref(rid_blob *b)
+{
+    if (b) {
+        atomic_fetch_add(&b->refs, 1);
+    }
+    return b;
+}
+
+void rid_blob_unref(rid_blob **b)
+{
+    if (*b && atomic_fetch_sub(&(*b)->refs, 1) == 1) {
+        if ((*b)->release) {
+            (*b)->release((*b)->owner);
+        }
+        free(*b);
+    }
+    *b = NULL;
+}
+
+/* ---- job handles ------------------------------------------------------------------------ */
+
+static int make_id(char id[33])
+{
+    unsigned char r[16];
+    size_t got = 0;
+    while (got < sizeof r) {
+        ssize_t n = getrandom(r + got, sizeof r - got, 0);
+        if (n < 0 && errno != EINTR) {
+            return -1;
+        }
+        if (n > 0) {
+            got += (size_t)n;
+        }
+    }
+    for (size_t i = 0; i < sizeof r; i++) {
+        snprintf(id + 2 * i, 3, "%02x", r[i]);
+    }
+    return 0;
+}
+
+int rid_job_base_init(rid_job *j, rid_engine *e)
+{
+    j->engine = e;
+    atomic_init(&j->refs, 1);
+    return make_id(j->id);
+}
+
+rid_job *rid_job_ref(rid_job *j)
+{
+    atomic_fetch_add(&j->refs, 1);
+    return j;
+}
+
+void rid_job_unref(rid_job **j)
+{
+    if (*j && atomic_fetch_sub(&(*j)->refs, 1) == 1) {
+        (*j)->engine->type->job_free(*j);
+    }
+    *j = NULL;
+}
+
+/* ---- choice ------------------------------------------------------------------------------ */
+
+rid_engine *rid_engine_open(const rid_engine_config *cfg, char *err, size_t err_cap)
+{
+    const char *q = cfg->queue ? cfg->queue : "";
+    if (!*q || strcmp(q, "memory") == 0) {
+        return rid_engine_memory_new(cfg, err, err_cap);
+    }
+    if (strncmp(q, "redis://", 8) == 0) {
+#ifdef RID_WITH_REDIS
+        return rid_engine_redis_new(cfg, err, err_cap);
+#else
+        snprintf(err, err_cap,
+                 "--queue %.200s: the Redis engine is not part of this build "
+                 "(use --queue memory, the default)",
+                 q);
+        return NULL;
+#endif
+    }
+    snprintf(err, err_cap,
+             "--queue %.200s: unknown engine (use memory, or redis://HOST:PORT[/DB])", q);
+    return NULL;
+}
+
+void rid_engine_free(rid_engine **e)
+{
+    if (*e) {
+        (*e)->type->free(*e);
+    }
+    *e = NULL;
+}

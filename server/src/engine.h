@@ -1,0 +1,254 @@
+/* engine.h — the job engine interface of railimpactd: a small table of functions
+ * (rid_engine_type) behind which a job engine keeps jobs, computes their cases on worker
+ * threads, stores results and wakes waiting requests. Two implementations, chosen at
+ * start by --queue / RAILIMPACTD_QUEUE:
+ *   absent or "memory"        engine_memory.c: one process, jobs in memory (default);
+ *   redis://HOST:PORT[/DB]    engine_redis.c: Redis Streams shared by every replica.
+ * routes.c and http.c talk to the engine only through the inline wrappers below, so the
+ * JSON of every job is the same bytes whichever engine serves it.
+ *
+ * Objects. An engine embeds `rid_engine` as its first member (as redis' connections embed
+ * `connection`); a job handle embeds `rid_job` first. Handles are reference-counted: every
+ * function returning one gives the caller a reference, dropped with rid_job_unref(); the
+ * engine's job_free is called on the last one. A handle is a local view of a job: with
+ * Redis it holds the id and whatever the engine caches, not the job's authority.
+ * Results are immutable byte buffers (rid_blob), shared by reference between the engine's
+ * store and every response in flight; never copied to answer a GET.
+ *
+ * Threads. Every function may be called from any thread. Functions called on the HTTP
+ * threads (find, view, cancel, wait, unwait, ready, gauges, metrics) never wait for a
+ * computation; an engine with a remote store may do one round trip bounded by its own
+ * timeout and must then answer "unavailable" rather than block. Waiters are woken from an
+ * engine thread (worker, timer, or the store's notification thread). */
+#ifndef RID_ENGINE_H
+#define RID_ENGINE_H
+
+#include <stdatomic.h>
+#include <stddef.h>
+
+#include "metrics.h"
+#include "railimpact_api/api.h"
+#include "strbuf.h"
+
+/* ---- job states ---------------------------------------------------------------------- */
+
+typedef enum rid_job_state {
+    RID_JOB_QUEUED = 0,
+    RID_JOB_RUNNING,
+    RID_JOB_DONE,
+    RID_JOB_FAILED,
+    RID_JOB_CANCELLED
+} rid_job_state;
+
+const char *rid_job_state_name(rid_job_state s);
+int rid_job_state_final(rid_job_state s);
+
+/* Monotonic clock, s. */
+double rid_now(void);
+
+/* ---- immutable shared bytes ------------------------------------------------------------ */
+
+/* Bytes shared by reference (a result, a rendered CSV table). data is never written after
+ * creation; release(owner) frees the storage when the last reference goes. */
+typedef struct rid_blob {
+    atomic_uint refs;
+    size_t len;
+    char *data; /* never written after creation; NUL-terminated when made by rid_blob_new */
+    void (*release)(void *owner);
+    void *owner;
+} rid_blob;
+
+/* Takes s (malloc'd, len bytes + NUL), also on failure (NULL). */
+rid_blob *rid_blob_new(char *s, size_t len);
+/* Wraps storage owned elsewhere (a Redis reply, an arena); release(owner) is called when
+ * the last reference goes, also when this fails (NULL). */
+rid_blob *rid_blob_wrap(char *data, size_t len, void (*release)(void *owner), void *owner);
+rid_blob *rid_blob_ref(rid_blob *b);
+void rid_blob_unref(rid_blob **b);
+
+/* ---- configuration --------------------------------------------------------------------- */
+
+typedef struct rid_engine_config {
+    const char *queue;       /* --queue: NULL/"" or "memory", or redis://HOST:PORT[/DB] */
+    unsigned workers;        /* case-computing threads of this process */
+    unsigned queue_capacity; /* jobs waiting for a worker before submit refuses */
+    unsigned retain_count, retain_seconds;
+    size_t retain_bytes;
+    double retain_min_s;   /* a finished job stays at least this long, or until fetched */
+    double job_deadline_s; /* wall time from the first case's start */
+} rid_engine_config;
+
+/* ---- handles ----------------------------------------------------------------------------- */
+
+typedef struct rid_engine rid_engine;
+typedef struct rid_engine_type rid_engine_type;
+
+struct rid_engine {
+    const rid_engine_type *type;
+};
+
+/* Base of every engine's job handle (first member). */
+typedef struct rid_job {
+    rid_engine *engine;
+    atomic_uint refs;
+    char id[33]; /* 32 lower-case hex digits */
+} rid_job;
+
+/* Fills the base: one reference, the engine, a fresh random id. 0, or -1 (no entropy). */
+int rid_job_base_init(rid_job *j, rid_engine *e);
+rid_job *rid_job_ref(rid_job *j);
+void rid_job_unref(rid_job **j);
+static inline const char *rid_job_id(const rid_job *j)
+{
+    return j->id;
+}
+
+typedef enum rid_submit {
+    RID_SUBMIT_OK = 0,
+    RID_SUBMIT_FULL,        /* queue at capacity: 503, Retry-After */
+    RID_SUBMIT_DRAINING,    /* shutting down: 503, retry elsewhere */
+    RID_SUBMIT_UNAVAILABLE, /* the store cannot be reached: 503, Retry-After */
+    RID_SUBMIT_NOMEM        /* 500 */
+} rid_submit;
+
+/* A job as a request sees it, at one instant. */
+typedef struct rid_job_view {
+    rid_job_state state;
+    size_t done, total;     /* cases computed / cases in the request */
+    int cancel_requested;   /* DELETE seen while running */
+    rid_blob *result;       /* new reference when DONE (the JSON bytes), else NULL */
+    ri_api_problem problem; /* when FAILED or CANCELLED */
+} rid_job_view;
+
+/* A request waiting for a job; embedded in the caller's per-request context. The fields
+ * are the engine's while registered. */
+typedef void (*rid_wake_fn)(void *ctx);
+typedef struct rid_waiter {
+    struct rid_waiter *prev, *next;
+    rid_job *job; /* borrowed: the caller holds a reference while registered */
+    double deadline;
+    rid_wake_fn fn;
+    void *ctx;
+    int registered;
+} rid_waiter;
+
+struct rid_engine_type {
+    const char *name; /* "memory", "redis" */
+    /* Accepts a validated request. rq is stolen (even on refusal); body/len are its JSON
+     * bytes (borrowed: an engine that hands cases to other processes stores them).
+     * listed: 1 makes the job reachable by find() and subject to retention; 0 for
+     * synchronous requests. On RID_SUBMIT_OK *out is a new reference. */
+    rid_submit (*submit)(rid_engine *e, ri_request *rq, const char *body, size_t len,
+                         int listed, rid_job **out);
+    /* A listed job by id: a new reference, or NULL (unknown, evicted, or id malformed). */
+    rid_job *(*find)(rid_engine *e, const char *id);
+    /* Called by rid_job_unref on the last reference. */
+    void (*job_free)(rid_job *j);
+    void (*view)(rid_engine *e, rid_job *j, rid_job_view *v);
+    /* DELETE: a queued job is cancelled now; a running one stops at its next stop check.
+     * Returns the state after the call (final states are left unchanged). */
+    rid_job_state (*cancel)(rid_engine *e, rid_job *j);
+    /* Registers w: fn(ctx) is called exactly once, from an engine thread, when j is final,
+     * timeout_s has passed, or release_waiters runs; w stays valid until then. Returns 0
+     * when registered, 1 when not (j already final or shutting down: proceed at once). */
+    int (*wait)(rid_engine *e, rid_waiter *w, rid_job *j, double timeout_s, rid_wake_fn fn,
+                void *ctx);
+    /* Removes w if still registered (fn is then never called). */
+    void (*unwait)(rid_engine *e, rid_waiter *w);
+    /* 1 if submissions can be accepted now (the store is reachable); else 0 and a reason
+     * for /readyz in why. Draining is reported separately. */
+    int (*ready)(rid_engine *e, char *why, size_t why_cap);
+    void (*set_draining)(rid_engine *e); /* refuse new jobs from now on */
+    int (*draining)(rid_engine *e);
+    /* Shutdown, step 1: refuse new jobs; give the cases in hand timeout_s, then stop or
+     * hand back the rest and wait (bounded) for the workers. 0 if every worker became
+     * idle, -1 if some case ignored the stop request. */
+    int (*drain)(rid_engine *e, double timeout_s);
+    void (*cut_drain)(rid_engine *e); /* ends the drain's grace period now */
+    /* Shutdown, step 2: wakes every waiter and refuses new waits. */
+    void (*release_waiters)(rid_engine *e);
+    /* The common gauges of GET /metrics. */
+    void (*gauges)(rid_engine *e, rid_gauges *g);
+    /* Engine-specific lines of GET /metrics (Prometheus text, railimpactd_<engine>_...). */
+    void (*metrics)(rid_engine *e, rid_strbuf *b);
+    /* Joins every thread and frees the engine (after drain). */
+    void (*free)(rid_engine *e);
+};
+
+/* Opens the engine cfg->queue names. NULL on failure with a message in err (e.g. an
+ * unknown scheme, or redis:// in a build without the Redis engine). */
+rid_engine *rid_engine_open(const rid_engine_config *cfg, char *err, size_t err_cap);
+void rid_engine_free(rid_engine **e);
+
+/* ---- the calls routes.c and http.c make ------------------------------------------------ */
+
+static inline rid_submit rid_engine_submit(rid_engine *e, ri_request *rq, const char *body,
+                                           size_t len, int listed, rid_job **out)
+{
+    return e->type->submit(e, rq, body, len, listed, out);
+}
+static inline rid_job *rid_engine_find(rid_engine *e, const char *id)
+{
+    return e->type->find(e, id);
+}
+static inline void rid_engine_view(rid_engine *e, rid_job *j, rid_job_view *v)
+{
+    e->type->view(e, j, v);
+}
+static inline rid_job_state rid_engine_cancel(rid_engine *e, rid_job *j)
+{
+    return e->type->cancel(e, j);
+}
+static inline int rid_engine_wait(rid_engine *e, rid_waiter *w, rid_job *j, double timeout_s,
+                                  rid_wake_fn fn, void *ctx)
+{
+    return e->type->wait(e, w, j, timeout_s, fn, ctx);
+}
+static inline void rid_engine_unwait(rid_engine *e, rid_waiter *w)
+{
+    e->type->unwait(e, w);
+}
+static inline int rid_engine_ready(rid_engine *e, char *why, size_t why_cap)
+{
+    return e->type->ready(e, why, why_cap);
+}
+static inline void rid_engine_set_draining(rid_engine *e)
+{
+    e->type->set_draining(e);
+}
+static inline int rid_engine_draining(rid_engine *e)
+{
+    return e->type->draining(e);
+}
+static inline int rid_engine_drain(rid_engine *e, double timeout_s)
+{
+    return e->type->drain(e, timeout_s);
+}
+static inline void rid_engine_cut_drain(rid_engine *e)
+{
+    e->type->cut_drain(e);
+}
+static inline void rid_engine_release_waiters(rid_engine *e)
+{
+    e->type->release_waiters(e);
+}
+static inline void rid_engine_gauges(rid_engine *e, rid_gauges *g)
+{
+    e->type->gauges(e, g);
+}
+static inline void rid_engine_metrics(rid_engine *e, rid_strbuf *b)
+{
+    if (e->type->metrics) {
+        e->type->metrics(e, b);
+    }
+}
+
+/* ---- implementations ----------------------------------------------------------------------
+ */
+
+rid_engine *rid_engine_memory_new(const rid_engine_config *cfg, char *err, size_t err_cap);
+#ifdef RID_WITH_REDIS
+rid_engine *rid_engine_redis_new(const rid_engine_config *cfg, char *err, size_t err_cap);
+#endif
+
+#endif
