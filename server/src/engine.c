@@ -32,9 +32,9 @@ double rid_now(void)
 
 /* ---- blobs ------------------------------------------------------------------------------ */
 
-rid_blob *rid_blob_wrap(char *data, size_t len, void (*release)(void *owner), void *owner)
+static rid_blob *blob_alloc(size_t n_parts, void (*release)(void *owner), void *owner)
 {
-    rid_blob *b = malloc(sizeof *b);
+    rid_blob *b = calloc(1, sizeof *b);
     if (!b) {
         if (release) {
             release(owner);
@@ -42,16 +42,50 @@ rid_blob *rid_blob_wrap(char *data, size_t len, void (*release)(void *owner), vo
         return NULL;
     }
     atomic_init(&b->refs, 1);
-    b->len = len;
-    b->data = data;
+    b->n_parts = n_parts;
     b->release = release;
     b->owner = owner;
     return b;
 }
 
+rid_blob *rid_blob_parts(const rid_bytes *parts, size_t n, void (*release)(void *owner),
+                         void *owner)
+{
+    rid_blob *b = blob_alloc(n, release, owner);
+    if (b) {
+        b->parts = parts;
+        for (size_t i = 0; i < n; i++) {
+            b->len += parts[i].len;
+        }
+    }
+    return b;
+}
+
 rid_blob *rid_blob_new(char *s, size_t len)
 {
-    return s ? rid_blob_wrap(s, len, free, s) : NULL;
+    rid_blob *b = s ? blob_alloc(1, free, s) : NULL;
+    if (b) {
+        b->one = (rid_bytes){s, len};
+        b->parts = &b->one;
+        b->len = len;
+    }
+    return b;
+}
+
+size_t rid_blob_read(const rid_blob *b, size_t pos, char *out, size_t n)
+{
+    size_t got = 0, start = 0;
+    for (size_t i = 0; i < b->n_parts && got < n; i++) {
+        const rid_bytes *p = &b->parts[i];
+        if (pos + got < start + p->len) {
+            size_t off = pos + got - start;
+            size_t k = p->len - off < n - got ? p->len - off : n - got;
+            memcpy(out + got, p->data + off, k);
+            got += k;
+        }
+        start += p->len;
+    }
+    return got;
 }
 
 rid_blob *rid_blob_ref(rid_blob *b)

@@ -48,23 +48,35 @@ double rid_now(void);
 
 /* ---- immutable shared bytes ------------------------------------------------------------ */
 
-/* Bytes shared by reference (a result, a rendered CSV table). data is never written after
- * creation; release(owner) frees the storage when the last reference goes. */
+/* Bytes shared by reference (a result, a rendered CSV table): the concatenation of
+ * n_parts parts, never written after creation. A result assembled from per-case encodings
+ * is one part per case (no copy into one buffer); a Redis reply is one part. release(owner)
+ * frees the storage (bytes and parts array) when the last reference goes. */
+typedef struct rid_bytes {
+    const char *data;
+    size_t len;
+} rid_bytes;
+
 typedef struct rid_blob {
     atomic_uint refs;
-    size_t len;
-    char *data; /* never written after creation; NUL-terminated when made by rid_blob_new */
+    size_t len; /* total bytes */
+    size_t n_parts;
+    const rid_bytes *parts;
+    rid_bytes one; /* the part of a one-part blob */
     void (*release)(void *owner);
     void *owner;
 } rid_blob;
 
-/* Takes s (malloc'd, len bytes + NUL), also on failure (NULL). */
+/* One part: takes s (malloc'd, len bytes), also on failure (NULL). */
 rid_blob *rid_blob_new(char *s, size_t len);
-/* Wraps storage owned elsewhere (a Redis reply, an arena); release(owner) is called when
- * the last reference goes, also when this fails (NULL). */
-rid_blob *rid_blob_wrap(char *data, size_t len, void (*release)(void *owner), void *owner);
+/* Storage owned elsewhere (a Redis reply, an arena): parts[0..n) stay valid until
+ * release(owner), which is called when the last reference goes, also when this fails. */
+rid_blob *rid_blob_parts(const rid_bytes *parts, size_t n, void (*release)(void *owner),
+                         void *owner);
 rid_blob *rid_blob_ref(rid_blob *b);
 void rid_blob_unref(rid_blob **b);
+/* Copies up to n bytes from offset pos into out; returns the count (0 at the end). */
+size_t rid_blob_read(const rid_blob *b, size_t pos, char *out, size_t n);
 
 /* ---- configuration --------------------------------------------------------------------- */
 

@@ -72,6 +72,11 @@ typedef struct rid_req {
  * Content-Type and the extra header pairs (NULL-terminated name, value list). */
 enum MHD_Result rid_respond(rid_req *r, unsigned status, const char *ctype, char *body,
                             size_t len, enum MHD_ResponseMemoryMode mode, ...);
+/* Sends head (malloc'd, owned afterwards; may be NULL), the bytes of b (without copying
+ * them; consumes the caller's reference) and tail (static; may be NULL); header pairs
+ * follow (NULL-terminated). */
+enum MHD_Result rid_respond_spliced(rid_req *r, unsigned status, const char *ctype, char *head,
+                                    size_t head_len, rid_blob *b, const char *tail, ...);
 /* Sends the bytes of b without copying; consumes the caller's reference. */
 enum MHD_Result rid_respond_blob(rid_req *r, unsigned status, const char *ctype, rid_blob *b);
 enum MHD_Result rid_respond_json(rid_req *r, unsigned status, json_t *v /* stolen */, ...);

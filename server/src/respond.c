@@ -61,17 +61,70 @@ static enum MHD_Result respond_v(rid_req *r, unsigned status, const char *ctype,
     return queue_v(r, status, ctype, resp, ap);
 }
 
-static void blob_release(void *cls)
+/* A body made of head (owned), the parts of a shared blob and tail (static), pulled by
+ * MHD block by block: the blob's bytes are never copied whole, so a response in flight
+ * costs one block however large the result. */
+typedef struct spliced {
+    char *head;
+    size_t head_len;
+    rid_blob *blob;
+    const char *tail;
+    size_t tail_len;
+} spliced;
+
+#define SPLICE_BLOCK (32 * 1024)
+
+static size_t copy_from(const char *src, size_t len, size_t pos, char *out, size_t n)
 {
-    rid_blob *b = cls;
-    rid_blob_unref(&b);
+    if (pos >= len) {
+        return 0;
+    }
+    size_t k = len - pos < n ? len - pos : n;
+    memcpy(out, src + pos, k);
+    return k;
 }
 
-static enum MHD_Result queue(rid_req *r, unsigned status, const char *ctype,
-                             struct MHD_Response *resp, ...)
+static ssize_t spliced_read(void *cls, uint64_t pos64, char *buf, size_t max)
 {
+    const spliced *s = cls;
+    size_t pos = (size_t)pos64;
+    size_t got = copy_from(s->head, s->head_len, pos, buf, max);
+    if (got < max) { /* from here on pos + got >= head_len */
+        got += rid_blob_read(s->blob, pos + got - s->head_len, buf + got, max - got);
+    }
+    if (got < max) {
+        got += copy_from(s->tail, s->tail_len, pos + got - s->head_len - s->blob->len,
+                         buf + got, max - got);
+    }
+    return got ? (ssize_t)got : MHD_CONTENT_READER_END_OF_STREAM;
+}
+
+static void spliced_free(void *cls)
+{
+    spliced *s = cls;
+    free(s->head);
+    rid_blob_unref(&s->blob);
+    free(s);
+}
+
+enum MHD_Result rid_respond_spliced(rid_req *r, unsigned status, const char *ctype, char *head,
+                                    size_t head_len, rid_blob *b, const char *tail, ...)
+{
+    spliced *s = malloc(sizeof *s);
+    if (!s) {
+        free(head);
+        rid_blob_unref(&b);
+        return MHD_NO;
+    }
+    *s = (spliced){head, head ? head_len : 0, b, tail ? tail : "", tail ? strlen(tail) : 0};
+    struct MHD_Response *resp = MHD_create_response_from_callback(
+        s->head_len + b->len + s->tail_len, SPLICE_BLOCK, spliced_read, s, spliced_free);
+    if (!resp) {
+        spliced_free(s);
+        return MHD_NO;
+    }
     va_list ap;
-    va_start(ap, resp);
+    va_start(ap, tail);
     enum MHD_Result ret = queue_v(r, status, ctype, resp, ap);
     va_end(ap);
     return ret;
@@ -79,13 +132,7 @@ static enum MHD_Result queue(rid_req *r, unsigned status, const char *ctype,
 
 enum MHD_Result rid_respond_blob(rid_req *r, unsigned status, const char *ctype, rid_blob *b)
 {
-    struct MHD_Response *resp = MHD_create_response_from_buffer_with_free_callback_cls(
-        b->len, b->data, blob_release, b);
-    if (!resp) {
-        rid_blob_unref(&b);
-        return MHD_NO;
-    }
-    return queue(r, status, ctype, resp, NULL);
+    return rid_respond_spliced(r, status, ctype, NULL, 0, b, NULL, NULL);
 }
 
 enum MHD_Result rid_respond(rid_req *r, unsigned status, const char *ctype, char *body,

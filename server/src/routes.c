@@ -211,10 +211,12 @@ static void put_problem(rid_strbuf *b, const ri_api_problem *pb)
     free(s);
 }
 
-/* {"id","status","progress":{done,total}[,"cancel_requested"][,"result"|"error"]}; the
- * stored result bytes are spliced in as they are (no re-serialisation). The 202 of a
+/* {"id","status","progress":{done,total}[,"cancel_requested"][,"result"|"error"]}. The
+ * result is not copied in: when *splice is set on return, the document is left open after
+ * "result": and the caller sends the shared result bytes and "}" after it. The 202 of a
  * submission (brief = 1) never carries the result: GET the Location for it. */
-static char *status_body(const rid_job *j, const rid_job_view *v, int brief, size_t *len)
+static char *status_body(const rid_job *j, const rid_job_view *v, int brief, size_t *len,
+                         int *splice)
 {
     rid_strbuf b = {0};
     sb_printf(&b, "{\"id\":\"%s\",\"status\":\"%s\",\"progress\":{\"done\":%zu,\"total\":%zu}",
@@ -222,12 +224,12 @@ static char *status_body(const rid_job *j, const rid_job_view *v, int brief, siz
     if (v->cancel_requested && !rid_job_state_final(v->state)) {
         sb_puts(&b, ",\"cancel_requested\":true");
     }
-    if (brief) {
-        /* nothing more */
-    } else if (v->result) {
+    *splice = !brief && v->result;
+    if (*splice) {
         sb_puts(&b, ",\"result\":");
-        sb_append(&b, v->result->data, v->result->len);
-    } else if (v->state == RID_JOB_FAILED || v->state == RID_JOB_CANCELLED) {
+        return sb_take(&b, len);
+    }
+    if (!brief && (v->state == RID_JOB_FAILED || v->state == RID_JOB_CANCELLED)) {
         sb_puts(&b, ",\"error\":");
         put_problem(&b, &v->problem);
     }
@@ -235,11 +237,26 @@ static char *status_body(const rid_job *j, const rid_job_view *v, int brief, siz
     return sb_take(&b, len);
 }
 
+/* json_load_callback over the parts of a blob. */
+typedef struct blob_cursor {
+    const rid_blob *b;
+    size_t pos;
+} blob_cursor;
+
+static size_t blob_feed(void *buf, size_t n, void *ctx)
+{
+    blob_cursor *c = ctx;
+    size_t k = rid_blob_read(c->b, c->pos, buf, n);
+    c->pos += k;
+    return k;
+}
+
 static enum MHD_Result send_csv(rid_req *r, const rid_blob *result)
 {
     const char *table = MHD_lookup_connection_value(r->c, MHD_GET_ARGUMENT_KIND, "table");
     json_error_t jerr;
-    json_t *doc = json_loadb(result->data, result->len, 0, &jerr);
+    blob_cursor cur = {result, 0};
+    json_t *doc = json_load_callback(blob_feed, &cur, 0, &jerr);
     char tables[512];
     size_t len = 0;
     char *csv =
@@ -268,12 +285,21 @@ static enum MHD_Result send_status(rid_req *r, rid_job *j, unsigned status, int 
                           rid_job_state_name(v.state));
     } else {
         size_t len;
-        char *s = status_body(j, &v, with_location, &len);
+        int splice = 0;
+        char *s = status_body(j, &v, with_location, &len, &splice);
         char loc[80];
         snprintf(loc, sizeof loc, PREDICTIONS "/%s", rid_job_id(j));
-        ret = s ? rid_respond(r, status, "application/json", s, len, MHD_RESPMEM_MUST_FREE,
-                              with_location ? MHD_HTTP_HEADER_LOCATION : NULL, loc, NULL)
-                : rid_problem(r, 500, "Internal error", "", "out of memory");
+        const char *loc_h = with_location ? MHD_HTTP_HEADER_LOCATION : NULL;
+        if (!s) {
+            ret = rid_problem(r, 500, "Internal error", "", "out of memory");
+        } else if (splice) {
+            ret = rid_respond_spliced(r, status, "application/json", s, len, v.result, "}",
+                                      loc_h, loc, NULL);
+            v.result = NULL; /* consumed */
+        } else {
+            ret = rid_respond(r, status, "application/json", s, len, MHD_RESPMEM_MUST_FREE,
+                              loc_h, loc, NULL);
+        }
     }
     rid_blob_unref(&v.result);
     return ret;
