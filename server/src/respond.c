@@ -72,7 +72,7 @@ typedef struct spliced {
     size_t tail_len;
 } spliced;
 
-#define SPLICE_BLOCK (32 * 1024)
+#define SPLICE_BLOCK ((size_t)32 * 1024)
 
 static size_t copy_from(const char *src, size_t len, size_t pos, char *out, size_t n)
 {

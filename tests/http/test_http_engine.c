@@ -9,36 +9,66 @@
 
 #include <cmocka.h>
 #include <curl/curl.h>
+#include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "http_harness.h"
 #include "http_requests.h"
 
 /* Runs the daemon with one --queue value (or the environment variable when env != 0) on
- * port 0; returns its exit status and its stderr in out. It must exit by itself. */
+ * port 0; returns its exit status and its stderr in out. It must exit by itself within
+ * 20 s (else it is killed and -1 returned). */
+extern char **environ;
+
 static int run_refused(const char *queue, int env, char *out, size_t n)
 {
-    char cmd[512];
-    if (env) {
-        snprintf(cmd, sizeof cmd,
-                 "RAILIMPACTD_QUEUE='%s' timeout 20 %s --listen 127.0.0.1 --port 0 2>&1 "
-                 ">/dev/null",
-                 queue, RID_DAEMON_PATH);
-    } else {
-        snprintf(cmd, sizeof cmd,
-                 "timeout 20 %s --listen 127.0.0.1 --port 0 --queue '%s' 2>&1 >/dev/null",
-                 RID_DAEMON_PATH, queue);
+    int fds[2];
+    assert_int_equal(pipe(fds), 0);
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        dup2(fds[1], STDERR_FILENO);
+        close(fds[0]);
+        close(fds[1]);
+        const char *argv[] = {RID_DAEMON_PATH,        "--listen", "127.0.0.1", "--port", "0",
+                              env ? NULL : "--queue", queue,      NULL};
+        char var[300];
+        snprintf(var, sizeof var, "RAILIMPACTD_QUEUE=%s", queue);
+        char *const envp[] = {var, NULL};
+        execve(argv[0], (char *const *)argv, env ? envp : environ);
+        _exit(127);
     }
-    FILE *p = popen(cmd, "r");
-    assert_non_null(p);
-    size_t k = fread(out, 1, n - 1, p);
+    close(fds[1]);
+    size_t k = 0;
+    for (int i = 0; i < 200 && k + 1 < n; i++) { /* 20 s at most */
+        struct pollfd p = {fds[0], POLLIN, 0};
+        if (poll(&p, 1, 100) > 0) {
+            ssize_t got = read(fds[0], out + k, n - 1 - k);
+            if (got <= 0) {
+                break;
+            }
+            k += (size_t)got;
+        }
+    }
     out[k] = '\0';
-    int st = pclose(p);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    close(fds[0]);
+    int st = 0;
+    for (int i = 0; i < 200; i++) {
+        if (waitpid(pid, &st, WNOHANG) == pid) {
+            return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+        }
+        const struct timespec ts = {0, 100L * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+    kill(pid, SIGKILL);
+    waitpid(pid, &st, 0);
+    return -1;
 }
 
 static void t_queue_refused(void **state)
@@ -46,14 +76,14 @@ static void t_queue_refused(void **state)
     (void)state;
     char err[1024];
     int rc = run_refused("bogus://x", 0, err, sizeof err);
-    assert_true(rc != 0 && rc != 124); /* refused, not timed out */
+    assert_true(rc > 0); /* refused: exited by itself, non-zero */
     assert_non_null(strstr(err, "--queue bogus://x: unknown engine"));
     rc = run_refused("nonsense", 1, err, sizeof err);
-    assert_true(rc != 0 && rc != 124);
+    assert_true(rc > 0);
     assert_non_null(strstr(err, "unknown engine"));
     /* Until the Redis engine is built in, redis:// is refused, not silently ignored. */
     rc = run_refused("redis://127.0.0.1:1/0", 0, err, sizeof err);
-    assert_true(rc != 0 && rc != 124);
+    assert_true(rc > 0);
     assert_non_null(strstr(err, "Redis engine is not part of this build"));
 }
 
