@@ -165,8 +165,9 @@ struct rid_engine_type {
      * when registered, 1 when not (j already final or shutting down: proceed at once). */
     int (*wait)(rid_engine *e, rid_waiter *w, rid_job *j, double timeout_s, rid_wake_fn fn,
                 void *ctx);
-    /* Removes w if still registered (fn is then never called). */
-    void (*unwait)(rid_engine *e, rid_waiter *w);
+    /* Removes w if still registered (fn is then never called): 1; 0 if it was not (fn
+     * has been or is being called). */
+    int (*unwait)(rid_engine *e, rid_waiter *w);
     /* 1 if submissions can be accepted now (the store is reachable); else 0 and a reason
      * for /readyz in why. Draining is reported separately. */
     int (*ready)(rid_engine *e, char *why, size_t why_cap);
@@ -216,9 +217,9 @@ static inline int rid_engine_wait(rid_engine *e, rid_waiter *w, rid_job *j, doub
 {
     return e->type->wait(e, w, j, timeout_s, fn, ctx);
 }
-static inline void rid_engine_unwait(rid_engine *e, rid_waiter *w)
+static inline int rid_engine_unwait(rid_engine *e, rid_waiter *w)
 {
-    e->type->unwait(e, w);
+    return e->type->unwait(e, w);
 }
 static inline int rid_engine_ready(rid_engine *e, char *why, size_t why_cap)
 {

@@ -307,14 +307,16 @@ static int mem_wait(rid_engine *base, rid_waiter *w, rid_job *job, double timeou
     return 0;
 }
 
-static void mem_unwait(rid_engine *base, rid_waiter *w)
+static int mem_unwait(rid_engine *base, rid_waiter *w)
 {
     mem_engine *e = (mem_engine *)base;
     pthread_mutex_lock(&e->mu);
-    if (w->registered) {
+    int was = w->registered;
+    if (was) {
         waiter_unlink(e, w);
     }
     pthread_mutex_unlock(&e->mu);
+    return was;
 }
 
 static void mem_release_waiters(rid_engine *base)
