@@ -5,7 +5,7 @@
 // plot, dashed, for comparison. The whole view (form values that differ from the defaults,
 // the pinned runs) lives in the URL fragment, so a link reproduces it.
 import { ApiError, getToken, predict, presets, setToken, startJob } from './api.js';
-import { DEFAULTS, FAMILY_FIELDS, buildRequest, decodeView, describe, encodeView, fieldForPointer, normalise, sweepSpeeds } from './model.js';
+import { DEFAULTS, FAMILY_FIELDS, PROFILE_EXAMPLE, TRACK_FIELDS, TRACK_PARAMETERS, assignColours, buildRequest, decodeView, describe, encodeView, fieldForPointer, impactSpan, inWords, normalise, sweepSpeeds } from './model.js';
 import { contactLossTotal, historyCsv, spectraCsv, summaryCsv } from './export.js';
 import { PALETTE, chart, resizeAll } from './plots.js';
 
@@ -18,11 +18,31 @@ const app = {
   pins: [],
   job: null,
   token: 0,
-  caps: { radiation: true, analysis: true }, // sections this server accepts
+  caps: { radiation: true, analysis: true, receptance: false }, // what this server accepts
 };
 window.railimpactDashboard = app; // for the end-to-end test and for curious users
 
 // ---------- form <-> state ----------
+
+// The track-parameter fields (model.js TRACK_FIELDS): pad, sleeper and ballast in the
+// track box, the rail's in its folded box; placeholders are Table 1 once the presets load.
+function buildTrackFields() {
+  const box = $('track-params');
+  const rail = $('rail-params');
+  for (const [key, group, , label, unit] of TRACK_FIELDS) {
+    const row = document.createElement('label');
+    row.className = 'row';
+    const input = document.createElement('input');
+    Object.assign(input, { name: key, type: 'text', inputMode: 'decimal' });
+    input.dataset.field = key;
+    const u = document.createElement('span');
+    u.className = 'unit';
+    u.textContent = unit;
+    row.append(`${label} `, input, u);
+    if (group === 'rail') rail.append(row);
+    else box.insertBefore(row, rail);
+  }
+}
 
 function readForm() {
   const raw = {};
@@ -53,6 +73,7 @@ function syncVisibility() {
   form.querySelector('.only-geom').hidden = t === 'profile';
   form.querySelector('.only-dipped').hidden = t !== 'dipped';
   form.querySelector('.only-profile').hidden = t !== 'profile';
+  form.querySelector('.only-params').hidden = form.elements.preset.value !== TRACK_PARAMETERS;
   form.querySelector('.sweep').hidden = !form.elements.sweep.checked;
   const fam = FAMILY_FIELDS[form.elements.family_field.value];
   form.elements.family_values.disabled = !fam;
@@ -98,12 +119,12 @@ function showProblem(e, what) {
     banner(`${what}: ${e.message}`);
   } else if (e instanceof ApiError) {
     const key = fieldForPointer(e.field);
-    const text = e.problem.detail || e.message;
-    if (!markField(key, text)) banner(`${what}: ${text}${e.field ? ` (at ${e.field})` : ''}`);
-    else banner(`${what}: the server rejected a value — see the marked field.`);
+    const detail = e.problem.detail || e.message;
+    if (!markField(key, inWords(detail, { atField: true }))) banner(`${what}: ${inWords(detail)}`);
+    else banner(`${what}: the server did not accept a value — see the marked field.`);
   } else if (e && e.fieldKey) {
     markField(e.fieldKey, e.message);
-    banner(`${what}: a value could not be read — see the marked field.`);
+    banner(`${what}: a value in the form could not be read — see the marked field.`);
   } else {
     banner(`${what}: ${e && e.message ? e.message : e}`);
   }
@@ -115,7 +136,7 @@ function requestsFor(s) {
   const opts = { radiation: app.caps.radiation };
   let detail;
   try {
-    detail = buildRequest(s, { ...opts, history: true, geometry: true });
+    detail = buildRequest(s, { ...opts, history: true, geometry: true, receptance: app.caps.receptance });
   } catch (e) {
     e.fieldKey = 'profile_csv';
     throw e;
@@ -136,17 +157,23 @@ function requestsFor(s) {
 }
 
 // Sends req through fn; a server that does not know the optional "radiation" or
-// "analysis" sections yet answers 422 at "/radiation" or "/analysis": drop it and retry.
+// "analysis" sections (or output.receptance) yet answers 422 at "/radiation", "/analysis"
+// ("/output/receptance"): drop it and retry.
 async function tolerant(fn, req) {
   for (let i = 0; i < 3; i++) {
     try {
       return await fn(req);
     } catch (e) {
-      const sec = e instanceof ApiError && e.status === 422 && /^\/(radiation|analysis)$/.exec(e.field || '');
+      const sec = e instanceof ApiError && e.status === 422 && /^\/(radiation|analysis)$|^\/(output)\/receptance$/.exec(e.field || '');
       if (!sec) throw e;
+      if (sec[2]) {
+        app.caps.receptance = false;
+        delete req.output.receptance;
+        continue;
+      }
       app.caps[sec[1]] = false;
       delete req[sec[1]];
-      $('noise-info').textContent = `This server does not accept "${sec[1]}" yet; those options are not sent.`;
+      $('noise-info').textContent = 'This server does not compute noise yet: the Noise options are not sent, and the noise plots stay empty.';
     }
   }
   return fn(req);
@@ -283,6 +310,10 @@ const fixed = (v, d) => (Number.isFinite(v) ? v.toFixed(d) : '–');
 const runs = () => [...(app.current ? [app.current] : []), ...app.pins];
 const runName = (r, i) => (r === app.current ? `this run` : `pin ${i}`);
 const dashOf = (i) => DASHES[i % DASHES.length];
+const colourOf = (r) => PALETTE[r.colour ?? 0];
+const ms = (a) => a.map((t) => (Number.isFinite(t) ? t * 1000 : t));
+// colours of the sound-power components, apart from the runs' palette
+const COMPONENTS = { wheel: '#b5651d', track: '#3d6b35', rail: '#6d4c8d', sleeper: '#8a8a2b', total: '#111' };
 
 function detailCase(r) {
   return r && r.detail && Array.isArray(r.detail.cases) ? r.detail.cases[0] : null;
@@ -292,6 +323,23 @@ function sweepCases(r) {
   if (r.sweep && Array.isArray(r.sweep.cases) && r.sweep.cases.length) return r.sweep.cases;
   const c = detailCase(r);
   return c ? [c] : [];
+}
+
+function staticLoad(r) {
+  const v = r.detail && r.detail.model && r.detail.model.vehicle;
+  return v && Number.isFinite(v.static_load_kn) ? v.static_load_kn : r.state.static_load_kn;
+}
+
+// Palette colours for every run on the plots: pinned runs (oldest first) keep theirs.
+function colourRuns(rs) {
+  for (const r of rs) r.families = families(r).length;
+  assignColours([...app.pins].reverse().concat(app.current ? [app.current] : []), PALETTE.length);
+}
+
+// A colour per speed of the current run's sweep (blue for the slowest to red).
+function speedColour(j, n) {
+  const hue = n > 1 ? 220 - (220 * j) / (n - 1) : 220;
+  return `hsl(${hue.toFixed(0)}, 70%, 42%)`;
 }
 
 function card(id, text, value) {
@@ -306,7 +354,7 @@ function renderWarnings(rs) {
   rs.forEach((r, i) => {
     const cases = [...(detailCase(r) ? [detailCase(r)] : []), ...(r.sweep && Array.isArray(r.sweep.cases) ? r.sweep.cases : [])];
     for (const c of cases) {
-      for (const w of Array.isArray(c.warnings) ? c.warnings : []) items.push(`${runName(r, i)}, ${c.speed_kmh} km/h: ${w}`);
+      for (const w of Array.isArray(c.warnings) ? c.warnings : []) items.push(`${runName(r, i)}, ${c.speed_kmh} km/h: ${inWords(w)}`);
       if (c.status && c.status !== 'ok' && !(c.warnings || []).length) items.push(`${runName(r, i)}, ${c.speed_kmh} km/h: status ${c.status}`);
     }
   });
@@ -344,44 +392,54 @@ function renderCards(c) {
 
 function renderTime(rs) {
   const cur = detailCase(app.current);
+  const several = rs.length > 1;
   const forceCurves = [];
   const dispCurves = [];
+  const spans = [];
+  // one colour per quantity for a single run; with pinned runs, the run's colour and one
+  // dash per quantity
   const qty = [
-    ['wheel_displacement_mm', 'wheel', PALETTE[0]],
-    ['rail_displacement_mm', 'rail', PALETTE[1]],
-    ['excitation_mm', 'excitation', PALETTE[2]],
+    ['wheel_displacement_mm', 'wheel', PALETTE[0], undefined],
+    ['rail_displacement_mm', 'rail', PALETTE[1], [7, 4]],
+    ['excitation_mm', 'excitation', PALETTE[2], [2, 3]],
   ];
   rs.forEach((r, i) => {
     const c = detailCase(r);
     const h = c && c.history;
     if (!h || !Array.isArray(h.time_s)) return;
+    const t = ms(h.time_s);
     const tag = `${runName(r, i)}, ${c.speed_kmh} km/h`;
-    forceCurves.push({ label: `force (${tag})`, x: h.time_s, y: h.force_kn, color: PALETTE[i % PALETTE.length], dash: dashOf(i) });
-    for (const [k, name, col] of qty) {
-      if (Array.isArray(h[k])) dispCurves.push({ label: `${name} (${tag})`, x: h.time_s, y: h[k], color: col, dash: dashOf(i) });
+    forceCurves.push({ label: `force (${tag})`, x: t, y: h.force_kn, color: colourOf(r), dash: dashOf(i) });
+    for (const [k, name, col, dash] of qty) {
+      if (Array.isArray(h[k])) dispCurves.push({ label: `${name} (${tag})`, x: t, y: h[k], color: several ? colourOf(r) : col, dash: several ? dash : undefined });
     }
+    const span = impactSpan(h.time_s, h.force_kn, staticLoad(r));
+    if (span) spans.push(span);
   });
-  const intervals = cur && Array.isArray(cur.contact_loss) ? cur.contact_loss.map((iv) => ({ start: iv.start_s, end: iv.end_s })) : [];
-  const peak = cur ? { x: cur.peak_time_s, y: cur.peak_force_kn, text: `peak ${fixed(cur.peak_force_kn, 1)} kN = ${fixed(cur.peak_force_ratio, 2)} × static` } : null;
-  const W = app.current ? app.current.state.static_load_kn : NaN;
+  const range = !$('time-full').checked && spans.length ? [Math.min(...spans.map((x) => x[0])) * 1000, Math.max(...spans.map((x) => x[1])) * 1000] : null;
+  const intervals = cur && Array.isArray(cur.contact_loss) ? cur.contact_loss.map((iv) => ({ start: iv.start_s * 1000, end: iv.end_s * 1000 })) : [];
+  const peak = cur ? { x: cur.peak_time_s * 1000, y: cur.peak_force_kn, text: `peak ${fixed(cur.peak_force_kn, 1)} kN = ${fixed(cur.peak_force_ratio, 2)} × static` } : null;
+  const W = app.current ? staticLoad(app.current) : NaN;
   const t0 = cur ? cur.analysis_window_start_s : undefined;
-  const win = Number.isFinite(t0) && Number.isFinite(cur.analysis_window_s) ? { start: t0, end: t0 + cur.analysis_window_s, text: `analysis window ${fixed(cur.analysis_window_s, 3)} s` } : null;
-  const empty = 'No history in the response (output.history).';
-  chart($('plot-force'), { x: { label: 'time, s', unit: 's', digits: 4 }, y: { label: 'contact force, kN', unit: 'kN', digits: 1 }, curves: forceCurves, marks: { peak, intervals, hline: W, window: win }, sync: 'time', empty, height: 280 });
-  chart($('plot-disp'), { x: { label: 'time, s', unit: 's', digits: 4 }, y: { label: 'displacement, mm (down +)', unit: 'mm', digits: 3, invert: true }, curves: dispCurves, marks: { intervals }, sync: 'time', empty, height: 280 });
+  const win = Number.isFinite(t0) && Number.isFinite(cur.analysis_window_s) ? { start: t0 * 1000, end: (t0 + cur.analysis_window_s) * 1000, text: `analysis window ${fixed(cur.analysis_window_s * 1000, 0)} ms` } : null;
+  const empty = 'The server sent no time history for this run.';
+  const x = { label: 'time from the gap centre, ms', unit: 'ms', digits: 2, range };
+  chart($('plot-force'), { x, y: { label: 'contact force, kN', unit: 'kN', digits: 1 }, curves: forceCurves, marks: { peak, intervals, hline: W, window: win }, sync: 'time', empty, height: 280 });
+  chart($('plot-disp'), { x, y: { label: 'displacement, mm (down +)', unit: 'mm', digits: 3, invert: true }, curves: dispCurves, marks: { intervals }, sync: 'time', empty, height: 280 });
 }
 
 function renderGeometry(rs) {
   const curves = [];
+  const several = rs.length > 1;
   rs.forEach((r, i) => {
     const c = detailCase(r);
     const g = c && c.geometry;
     if (!g || !Array.isArray(g.x_m)) return;
     const tag = runName(r, i);
-    curves.push({ label: `rail surface (${tag})`, x: g.x_m, y: g.rail_surface_mm, color: '#555', dash: dashOf(i) });
-    curves.push({ label: `wheel centre (${tag})`, x: g.x_m, y: g.wheel_centre_mm, color: PALETTE[3], dash: dashOf(i), width: 2 });
+    curves.push({ label: `rail surface (${tag})`, x: g.x_m, y: g.rail_surface_mm, color: several ? colourOf(r) : '#555', dash: dashOf(i) });
+    curves.push({ label: `wheel centre (${tag})`, x: g.x_m, y: g.wheel_centre_mm, color: several ? colourOf(r) : PALETTE[3], dash: several ? [2, 3] : undefined, width: 2 });
   });
-  chart($('plot-geom'), { x: { label: 'distance from joint centre, m', unit: 'm', digits: 4 }, y: { label: 'dip, mm (down +)', unit: 'mm', digits: 3, invert: true }, curves, empty: 'No geometry in the response (output.geometry).' });
+  chart($('plot-geom'), { x: { label: 'distance from joint centre, m', unit: 'm', digits: 4 }, y: { label: 'dip, mm (down +)', unit: 'mm', digits: 3, invert: true }, curves, empty: 'The server sent no rail surface for this run.' });
 }
 
 function bandsCurves(rs, pick, allSpeeds) {
@@ -391,7 +449,7 @@ function bandsCurves(rs, pick, allSpeeds) {
     cases.forEach((c, j) => {
       const y = pick(c);
       if (!Array.isArray(c.bands_hz) || !Array.isArray(y)) return;
-      const color = allSpeeds && r === app.current ? PALETTE[j % PALETTE.length] : PALETTE[i % PALETTE.length];
+      const color = allSpeeds && r === app.current && cases.length > 1 ? speedColour(j, cases.length) : colourOf(r);
       const fam = familyText(r, familyValue(r, c));
       curves.push({ label: `${runName(r, i)}, ${c.speed_kmh} km/h${fam ? `, ${fam}` : ''}`, x: c.bands_hz, y, color, dash: dashOf(i), points: true });
     });
@@ -399,33 +457,35 @@ function bandsCurves(rs, pick, allSpeeds) {
   return curves;
 }
 
+const NO_NOISE = 'this server computes no noise';
+
 function renderSpectra(rs) {
   const all = $('all-speeds').checked;
   const fx = { label: '1/3-octave band centre, Hz', unit: 'Hz', digits: 0, log: true };
-  chart($('plot-force-spec'), { x: fx, y: { label: 'force level, dB re 1 N', unit: 'dB', digits: 1 }, curves: bandsCurves(rs, (c) => c.force_level_db, all), empty: 'No force spectrum in the response.' });
-  chart($('plot-rough'), { x: fx, y: { label: 'roughness, dB re 1 µm', unit: 'dB', digits: 1 }, curves: bandsCurves(rs, (c) => c.equivalent_roughness_db, all), empty: 'No equivalent roughness in the response (noise fields not available yet).' });
+  chart($('plot-force-spec'), { x: fx, y: { label: 'force level, dB re 1 N', unit: 'dB', digits: 1 }, curves: bandsCurves(rs, (c) => c.force_level_db, all), empty: `No force spectrum: ${NO_NOISE}.` });
+  chart($('plot-rough'), { x: fx, y: { label: 'roughness, dB re 1 µm', unit: 'dB', digits: 1 }, curves: bandsCurves(rs, (c) => c.equivalent_roughness_db, all), empty: `No equivalent roughness: ${NO_NOISE}.` });
 
   const curves = [];
   const cur = detailCase(app.current);
   if (cur && cur.sound_power_db && Array.isArray(cur.bands_hz)) {
-    Object.keys(cur.sound_power_db).forEach((k, j) => {
-      curves.push({ label: `${k} (this run)`, x: cur.bands_hz, y: cur.sound_power_db[k], color: k === 'total' ? '#111' : PALETTE[(j + 4) % PALETTE.length], width: k === 'total' ? 2.4 : 1.6, points: true });
-    });
+    for (const k of Object.keys(cur.sound_power_db)) {
+      curves.push({ label: `${k} (this run)`, x: cur.bands_hz, y: cur.sound_power_db[k], color: COMPONENTS[k] || '#777', width: k === 'total' ? 2.4 : 1.6, points: true });
+    }
   }
   rs.forEach((r, i) => {
     if (r === app.current) return;
     const c = detailCase(r);
-    if (c && c.sound_power_db && Array.isArray(c.sound_power_db.total)) curves.push({ label: `total (${runName(r, i)})`, x: c.bands_hz, y: c.sound_power_db.total, color: '#111', dash: dashOf(i), points: true });
+    if (c && c.sound_power_db && Array.isArray(c.sound_power_db.total)) curves.push({ label: `total (${runName(r, i)})`, x: c.bands_hz, y: c.sound_power_db.total, color: colourOf(r), dash: dashOf(i), points: true });
   });
   const imp = [];
   rs.forEach((r, i) => {
     const c = detailCase(r);
     const g = c && c.cnossos_impact_roughness_db;
-    if (g && Array.isArray(g.wavelength_mm)) imp.push({ label: `${runName(r, i)}, ${c.speed_kmh} km/h`, x: g.wavelength_mm, y: g.level_db, color: PALETTE[i % PALETTE.length], dash: dashOf(i), points: true });
+    if (g && Array.isArray(g.wavelength_mm)) imp.push({ label: `${runName(r, i)}, ${c.speed_kmh} km/h`, x: g.wavelength_mm, y: g.level_db, color: colourOf(r), dash: dashOf(i), points: true });
   });
-  chart($('plot-impact'), { x: { label: 'wavelength, mm', unit: 'mm', digits: 1, log: true }, y: { label: 'L_R,IMPACT, dB re 1 µm', unit: 'dB', digits: 1 }, curves: imp, empty: 'No CNOSSOS-EU impact roughness in the response.' });
+  chart($('plot-impact'), { x: { label: 'wavelength, mm', unit: 'mm', digits: 1, log: true }, y: { label: 'L_R,IMPACT, dB re 1 µm', unit: 'dB', digits: 1 }, curves: imp, empty: `No CNOSSOS-EU impact roughness: ${NO_NOISE}.` });
 
-  chart($('plot-power'), { x: fx, y: { label: 'L_W, dB re 1 pW', unit: 'dB', digits: 1 }, curves, empty: 'No sound power in the response (noise fields not available yet).' });
+  chart($('plot-power'), { x: fx, y: { label: 'L_W, dB re 1 pW', unit: 'dB', digits: 1 }, curves, empty: `No sound power: ${NO_NOISE}.` });
 
   const tb = $('dba-table').tBodies[0];
   tb.replaceChildren();
@@ -441,6 +501,68 @@ function renderSpectra(rs) {
     }
   });
   if (!tb.rows.length) tb.insertRow().insertCell().textContent = 'n/a';
+}
+
+// The track receptance of run r (Fig. 6): the response's model.track.receptance.
+const receptanceOf = (r) => {
+  const rc = r.detail && r.detail.model && r.detail.model.track && r.detail.model.track.receptance;
+  return rc && Array.isArray(rc.frequency_hz) ? rc : null;
+};
+
+// Fig. 6: |H| and phase of the jointed track (Appendix A) and of the eq. (5) fit in use,
+// the fit's error in dB, per run; the wheel's receptance (eq. 6) of this run for scale.
+function renderReceptance(rs) {
+  const mag = [];
+  const phase = [];
+  const err = [];
+  const several = rs.length > 1;
+  rs.forEach((r, i) => {
+    const rc = receptanceOf(r);
+    if (!rc) return;
+    const f = rc.frequency_hz;
+    const tag = several ? ` (${runName(r, i)})` : '';
+    const full = several ? colourOf(r) : '#111';
+    const fit = several ? colourOf(r) : PALETTE[1];
+    if (rc.full) {
+      mag.push({ label: `full track model${tag}`, x: f, y: rc.full.magnitude_m_per_n, color: full, width: 2 });
+      phase.push({ label: `full track model${tag}`, x: f, y: rc.full.phase_deg, color: full, width: 2 });
+    }
+    if (rc.fit) {
+      mag.push({ label: `eq. (5) fit${tag}`, x: f, y: rc.fit.magnitude_m_per_n, color: fit, dash: [6, 3] });
+      phase.push({ label: `eq. (5) fit${tag}`, x: f, y: rc.fit.phase_deg, color: fit, dash: [6, 3] });
+    }
+    if (Array.isArray(rc.error_db)) err.push({ label: `fit − full${tag}`, x: f, y: rc.error_db, color: several ? colourOf(r) : PALETTE[1] });
+    if (r === app.current && rc.wheel) mag.push({ label: 'wheel (eq. 6)', x: f, y: rc.wheel.magnitude_m_per_n, color: '#999', dash: [2, 3] });
+  });
+  const fx = { label: 'frequency, Hz', unit: 'Hz', digits: 0, log: true };
+  const empty = 'No receptance: this server does not send the track receptance yet.';
+  chart($('plot-rec-mag'), { x: fx, y: { label: 'receptance |H|, m/N', unit: 'm/N', digits: 3, log: true }, curves: mag, empty, height: 230 });
+  chart($('plot-rec-phase'), { x: fx, y: { label: 'phase, °', unit: '°', digits: 1 }, curves: phase, empty: '', height: 170 });
+  chart($('plot-rec-error'), { x: fx, y: { label: 'fit error, dB', unit: 'dB', digits: 2 }, curves: err, empty: '', height: 150 });
+  const rc = app.current && receptanceOf(app.current);
+  $('rec-info').textContent = rc ? fitText(rc) : '';
+}
+
+// Fig. 11: the joint corrections C1 and C1·C2 per band and the contact filter vs
+// wavelength of each run's detail case.
+function renderContactFilter(rs) {
+  const c12 = [];
+  const cf = [];
+  rs.forEach((r, i) => {
+    const c = detailCase(r);
+    if (!c) return;
+    const tag = `${runName(r, i)}, ${c.speed_kmh} km/h`;
+    const jc = c.joint_corrections;
+    if (jc && Array.isArray(c.bands_hz)) {
+      c12.push({ label: `C1 (${tag})`, x: c.bands_hz, y: jc.c1_db, color: colourOf(r), dash: dashOf(i), points: true });
+      c12.push({ label: `C1·C2 (${tag})`, x: c.bands_hz, y: jc.c1c2_db, color: colourOf(r), dash: [2, 3], points: true });
+    }
+    const f = c.contact_filter_db;
+    if (f && Array.isArray(f.wavelength_mm)) cf.push({ label: `contact filter${f.column ? ` ${f.column}` : ''} (${tag})`, x: f.wavelength_mm, y: f.level_db, color: colourOf(r), dash: dashOf(i), points: true });
+  });
+  const empty = 'No contact filter: this server does not send it yet.';
+  chart($('plot-c12'), { x: { label: '1/3-octave band centre, Hz', unit: 'Hz', digits: 0, log: true }, y: { label: 'joint correction, dB', unit: 'dB', digits: 1 }, curves: c12, empty, height: 220 });
+  chart($('plot-contact-filter'), { x: { label: 'wavelength, mm', unit: 'mm', digits: 1, log: true }, y: { label: 'contact filter, dB', unit: 'dB', digits: 1 }, curves: cf, empty: '', height: 200 });
 }
 
 // The value of the run's second sweep axis in case c, or undefined.
@@ -469,11 +591,10 @@ function renderSweep(rs) {
   const fs = { label: 'train speed, km/h', unit: 'km/h', digits: 0 };
   const by = (pick, name) =>
     rs.flatMap((r, i) =>
-      families(r).map(([v, group], j, all) => {
+      families(r).map(([v, group], j) => {
         const cs = group.filter((c) => Number.isFinite(pick(c)));
         const fam = familyText(r, v);
-        const color = all.length > 1 ? PALETTE[(i + j) % PALETTE.length] : PALETTE[i % PALETTE.length];
-        return { label: `${name}${runName(r, i)}${fam ? `, ${fam}` : ''}`, x: cs.map((c) => c.speed_kmh), y: cs.map(pick), color, dash: dashOf(i), points: true };
+        return { label: `${name}${runName(r, i)}${fam ? `, ${fam}` : ''}`, x: cs.map((c) => c.speed_kmh), y: cs.map(pick), color: PALETTE[r.familyColours[j]], dash: dashOf(i), points: true };
       }),
     ).filter((c) => c.x.length);
   const rolling = () => {
@@ -482,8 +603,8 @@ function renderSweep(rs) {
   };
   const hint = 'Tick "Speed sweep" and run to fill this plot.';
   chart($('plot-ratio'), { x: fs, y: { label: 'peak force / static load', unit: '', digits: 3 }, curves: by((c) => c.peak_force_ratio, ''), empty: hint });
-  chart($('plot-lwa'), { x: fs, y: { label: 'L_WA, dB(A) re 1 pW', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.sound_power_dba && c.sound_power_dba.total, 'impact, '), ...rolling()], empty: 'No A-weighted levels in the response (noise fields not available yet).' });
-  chart($('plot-leq'), { x: fs, y: { label: 'L_WA,eq, dB(A)', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.equivalent_continuous_dba, 'impact, '), ...rolling()], empty: 'No equivalent continuous levels in the response (noise fields not available yet).' });
+  chart($('plot-lwa'), { x: fs, y: { label: 'L_WA, dB(A) re 1 pW', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.sound_power_dba && c.sound_power_dba.total, 'impact, '), ...rolling()], empty: `No A-weighted levels: ${NO_NOISE}.` });
+  chart($('plot-leq'), { x: fs, y: { label: 'L_WA,eq, dB(A)', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.equivalent_continuous_dba, 'impact, '), ...rolling()], empty: `No equivalent continuous levels: ${NO_NOISE}.` });
 }
 
 function renderRunsTable(rs) {
@@ -492,7 +613,7 @@ function renderRunsTable(rs) {
   rs.forEach((r, i) => {
     const tr = tb.insertRow();
     const sw = tr.insertCell();
-    sw.innerHTML = `<svg width="28" height="8"><line x1="0" y1="4" x2="28" y2="4" stroke="${PALETTE[i % PALETTE.length]}" stroke-width="2" stroke-dasharray="${(dashOf(i) || []).join(',')}"/></svg>`;
+    sw.innerHTML = `<svg width="28" height="8"><line x1="0" y1="4" x2="28" y2="4" stroke="${colourOf(r)}" stroke-width="2" stroke-dasharray="${(dashOf(i) || []).join(',')}"/></svg>`;
     tr.insertCell().textContent = `${runName(r, i)}: ${r.label}`;
     const cs = sweepCases(r);
     const sp = cs.map((c) => c.speed_kmh).filter(Number.isFinite);
@@ -513,25 +634,32 @@ function renderCaseSelect() {
   if (r) sel.value = String(r.state.speed_kmh);
 }
 
+// The eq. (5) fit against the full track model, in words, under the track preset.
+function fitText(fit) {
+  if (!fit || !Number.isFinite(fit.max_error_db)) return '';
+  const how = { published: 'the published coefficients', fitted: 'fitted to these parameters', user: 'your coefficients' }[fit.origin] || fit.origin;
+  const band = Array.isArray(fit.band_hz) ? ` over ${fit.band_hz[0]}–${fit.band_hz[1]} Hz` : '';
+  return `Eq. (5) receptance (${how}) against the full track model${band}: at most ${fixed(fit.max_error_db, 1)} dB off (at ${fixed(fit.max_error_at_hz, 0)} Hz), ${fixed(fit.rms_error_db, 1)} dB rms, phase within ${fixed(fit.max_phase_error_deg, 0)}°.`;
+}
+
 function renderModel() {
   const m = app.current && app.current.detail && app.current.detail.model;
   $('model-json').textContent = m ? JSON.stringify(m, null, 1) : '';
-  const fit = m && m.track && m.track.receptance_fit;
-  const info = [presetDescriptions[form.elements.preset.value] || ''];
-  if (fit && Number.isFinite(fit.max_error_db)) {
-    info.push(`eq. (5) fit (${fit.origin}) vs the full track model: max ${fixed(fit.max_error_db, 1)} dB at ${fixed(fit.max_error_at_hz, 0)} Hz, rms ${fixed(fit.rms_error_db, 1)} dB.`);
-  }
-  $('preset-info').textContent = info.filter(Boolean).join(' ');
+  $('fit-info').textContent = fitText(m && m.track && m.track.receptance_fit);
+  showPresetInfo();
 }
 
 function render() {
   document.body.dataset.stale = 'false';
   const rs = runs();
+  colourRuns(rs);
   renderModel();
   renderCards(detailCase(app.current));
   renderWarnings(rs);
   renderTime(rs);
   renderGeometry(rs);
+  renderReceptance(rs);
+  renderContactFilter(rs);
   renderSpectra(rs);
   renderSweep(rs);
   renderRunsTable(rs);
@@ -568,6 +696,17 @@ function listOf(v) {
 }
 
 let presetDescriptions = {};
+
+// The Table 1 values of the track fields, grey in the blank fields, from a preset's
+// parameters (GET v1/presets).
+function trackPlaceholders(preset) {
+  const p = preset && preset.parameters;
+  if (!p) return;
+  for (const [key, group, field] of TRACK_FIELDS) {
+    const v = p[group] && p[group][field];
+    if (Number.isFinite(v)) form.elements[key].placeholder = Math.abs(v) >= 1e5 || Math.abs(v) < 1e-2 ? v.toExponential().replace('e+', 'e') : String(v);
+  }
+}
 function showPresetInfo() {
   $('preset-info').textContent = presetDescriptions[form.elements.preset.value] || '';
 }
@@ -601,14 +740,18 @@ async function loadPresets() {
     const nameOf = (t) => (typeof t === 'string' ? t : t.id || t.name);
     const names = tracks.map(nameOf).filter(Boolean);
     if (names.length) {
+      const custom = [...sel.options].find((o) => o.value === TRACK_PARAMETERS);
       sel.replaceChildren(...tracks.filter(nameOf).map((t) => {
         const o = new Option(nameOf(t), nameOf(t));
         if (t.description) o.title = t.description;
         return o;
-      }));
-      sel.value = names.includes(keep) ? keep : names[0];
+      }), custom);
+      sel.value = names.includes(keep) || keep === TRACK_PARAMETERS ? keep : names[0];
       presetDescriptions = Object.fromEntries(tracks.filter(nameOf).map((t) => [nameOf(t), t.description || '']));
       showPresetInfo();
+      trackPlaceholders(tracks.find((t) => nameOf(t) === 'table1') || tracks[0]);
+      app.caps.receptance = tracks.some((t) => t && typeof t === 'object' && t.receptance);
+      app.presetTracks = tracks;
     }
     const rad = (p && (p.radiation || p.cnossos)) || {};
     // the CNOSSOS-EU G-3a track columns are the request's track_type values; the roughness
@@ -617,7 +760,11 @@ async function loadPresets() {
     if (Array.isArray(rad.models)) {
       const m = form.elements.rad_model;
       const v = m.value;
-      m.replaceChildren(...rad.models.map((x) => (typeof x === 'string' ? new Option(x, x) : new Option(x.description ? `${x.name} — ${x.description}` : x.name, x.name))));
+      m.replaceChildren(...rad.models.map((x) => {
+        const o = typeof x === 'string' ? new Option(x, x) : new Option(x.name, x.name);
+        if (x.description) o.title = x.description;
+        return o;
+      }));
       m.value = v;
     }
   } catch (e) {
@@ -686,6 +833,12 @@ function wire() {
       });
   });
   $('all-speeds').addEventListener('change', () => renderSpectra(runs()));
+  $('time-full').addEventListener('change', () => renderTime(runs()));
+  $('profile-example').addEventListener('click', () => {
+    form.elements.profile_csv.value = PROFILE_EXAMPLE;
+    form.elements.profile_csv.dispatchEvent(new Event('input', { bubbles: true }));
+    saveUrl();
+  });
   $('pin').addEventListener('click', () => {
     if (!app.current) return;
     app.pins.unshift(app.current);
@@ -725,5 +878,6 @@ function wire() {
   });
 }
 
+buildTrackFields();
 wire();
 loadPresets().finally(loadView);

@@ -2,9 +2,49 @@
 // from a form state, the URL encoding of a view, the JSON-pointer → form-field mapping and
 // the CSV profile parser. Pure functions only, so tests/e2e/unit.test.mjs can run them in node.
 
+// The example in the measured-profile box: the paper's Fig. 7 joint (10 mm dip over 0.5 m
+// each side, 1 mm step-up) sampled as a straightedge survey would give it, every 50 mm
+// (25 mm next to the gap), x from the gap centre, dip positive downwards.
+export const PROFILE_EXAMPLE = `# Fig. 7 joint sampled every 50 mm (25 mm next to the gap)
+x_m,dip_mm
+${profileExamplePoints().join('\n')}
+`;
+
+function profileExamplePoints() {
+  const xs = [0.004, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.6];
+  return [...xs.map((x) => -x).reverse(), ...xs].map((x) => {
+    const u = Math.max(0, 1 - Math.abs(x) / 0.5);
+    const dip = 10 * u * u - (x > 0 ? 1 : 0);
+    return `${x.toFixed(3)},${dip.toFixed(2)}`;
+  });
+}
+
+// The track parameters the form offers when the preset is "parameters": the request's
+// track.<group>.<field> (docs/api.md), all in the API's SI units; blank fields take Table 1.
+// [state key, group, field, label, unit, Table 1 value]
+export const TRACK_FIELDS = Object.freeze([
+  ['pad_stiffness_n_per_m2', 'pad', 'stiffness_n_per_m2', 'Pad stiffness', 'N/m²', 5.83e8],
+  ['pad_loss_factor', 'pad', 'loss_factor', 'Pad loss factor', '', 0.25],
+  ['sleeper_mass_kg_per_m', 'sleeper', 'mass_kg_per_m', 'Sleeper mass (half, per rail)', 'kg/m', 270],
+  ['ballast_stiffness_n_per_m2', 'ballast', 'stiffness_n_per_m2', 'Ballast stiffness', 'N/m²', 8.33e7],
+  ['ballast_loss_factor', 'ballast', 'loss_factor', 'Ballast loss factor', '', 1],
+  ['rail_youngs_modulus_n_per_m2', 'rail', 'youngs_modulus_n_per_m2', "Young's modulus", 'N/m²', 2.1e11],
+  ['rail_shear_modulus_n_per_m2', 'rail', 'shear_modulus_n_per_m2', 'Shear modulus', 'N/m²', 0.77e11],
+  ['rail_density_kg_per_m3', 'rail', 'density_kg_per_m3', 'Density', 'kg/m³', 7850],
+  ['rail_loss_factor', 'rail', 'loss_factor', 'Rail loss factor', '', 0.01],
+  ['rail_area_m2', 'rail', 'area_m2', 'Cross-section area', 'm²', 7.69e-3],
+  ['rail_area_moment_m4', 'rail', 'area_moment_m4', 'Area moment', 'm⁴', 30.55e-6],
+  ['rail_shear_coefficient', 'rail', 'shear_coefficient', 'Shear coefficient', '', 0.4],
+]);
+
+// The preset value that sends the track parameters of the form instead of a preset.
+export const TRACK_PARAMETERS = 'parameters';
+
 // Form state, in the units shown beside the fields. The defaults are the paper's Fig. 7
 // joint (dipped, 7 mm gap, 1 mm step-up, 10 mm dip over 0.5 m, 80 km/h, 100 kN) and a
-// speed sweep of the same joint for the vs-speed plots (Figs 8, 13, 16).
+// speed sweep of the same joint for the vs-speed plots (Figs 8, 13, 16), from 40 km/h: below
+// it the impact outlasts the default 0.125 s window, which the server then lengthens with a
+// warning, and a first view should not open with warnings.
 export const DEFAULTS = Object.freeze({
   type: 'dipped',
   gap_mm: 7,
@@ -12,10 +52,10 @@ export const DEFAULTS = Object.freeze({
   step: 'up',
   dip_depth_mm: 10,
   dip_length_m: 0.5,
-  profile_csv: '',
+  profile_csv: PROFILE_EXAMPLE,
   speed_kmh: 80,
   sweep: true,
-  sweep_from: 20,
+  sweep_from: 40,
   sweep_to: 200,
   sweep_step: 20,
   static_load_kn: 100,
@@ -25,6 +65,7 @@ export const DEFAULTS = Object.freeze({
   wheel_damping_ns_per_m: '',
   hertz_constant_n_per_m1_5: '',
   preset: 'wu-thompson-2003',
+  ...Object.fromEntries(TRACK_FIELDS.map(([key]) => [key, ''])),
   rad_model: 'cnossos',
   track_type: '',
   wheel_diameter_mm: '',
@@ -69,6 +110,7 @@ export const POINTERS = Object.freeze({
   wheel_damping_ns_per_m: '/vehicle/wheel_damping_ns_per_m',
   hertz_constant_n_per_m1_5: '/vehicle/hertz_constant_n_per_m1_5',
   preset: '/track',
+  ...Object.fromEntries(TRACK_FIELDS.map(([key, g, f]) => [key, `/track/${g}/${f}`])),
   rad_model: '/radiation/model',
   track_type: '/radiation/track_type',
   wheel_diameter_mm: '/radiation/wheel_diameter_mm',
@@ -96,6 +138,44 @@ export function fieldForPointer(pointer) {
     }
   }
   return best;
+}
+
+// What the user calls the request's fields: the words of the form's labels.
+const WORDS = Object.freeze({
+  joint: 'joint', vehicle: 'vehicle', track: 'track', analysis: 'noise analysis', radiation: 'noise', sweep: 'curves of the second axis',
+  type: 'joint type', gap_mm: 'gap width', height_difference_mm: 'height difference', dip_depth_mm: 'dip depth', dip_length_m: 'dip length',
+  profile: 'profile', x_m: 'profile x', dip_mm: 'profile dip',
+  speed_kmh: 'speed', speeds_kmh: 'sweep speeds', static_load_kn: 'static wheel load', wheel_radius_m: 'wheel radius',
+  unsprung_mass_kg: 'unsprung mass', wheel_stiffness_n_per_m: 'wheel stiffness', wheel_damping_ns_per_m: 'wheel damping',
+  hertz_constant_n_per_m1_5: 'Hertz constant', preset: 'track preset', receptance_fit: 'eq. (5) coefficients',
+  model: 'radiation model', track_type: 'track type', wheel_diameter_mm: 'wheel diameter', wheel_roughness: 'wheel roughness',
+  rail_roughness: 'rail roughness', window_s: 'averaging window', bands_hz: 'bands', joint_spacing_m: 'joint spacing',
+  rolling_noise_dba: 'rolling noise', sound_power_dba: 'A-weighted sound power', equivalent_continuous_dba: 'equivalent continuous level',
+});
+
+// A JSON pointer of the request in the form's words: "/joint/gap_mm" → "gap width",
+// "/vehicle/speeds_kmh/3" → "sweep speeds, value 4", "/track/pad/stiffness_n_per_m2" →
+// "pad stiffness".
+export function pointerWords(pointer) {
+  const segs = String(pointer || '').split('/').slice(1).filter((x) => x !== '');
+  if (!segs.length) return 'the request';
+  const n = /^\d+$/.test(segs[segs.length - 1]) ? Number(segs.pop()) + 1 : null;
+  const track = segs[0] === 'track' && TRACK_FIELDS.find(([, g, f]) => g === segs[1] && f === segs[2]);
+  const last = segs[segs.length - 1];
+  const name = track ? track[3].toLowerCase() : segs[0] === 'track' && segs.length === 2 && last !== 'preset' && last !== 'receptance_fit' ? `${last} parameters` : WORDS[last] || segs.join(' ').replace(/_/g, ' ');
+  return n === null ? name : `${name}, value ${n}`;
+}
+
+// A server message in the user's words: every JSON pointer it quotes becomes the field's
+// name ("/joint/gap_mm must be in [0, 100] mm (got -5)" → "Gap width must be in [0, 100] mm
+// (got -5)"), and a field name it quotes (rolling_noise_dba) becomes words. atField: the
+// message goes beside its field, so a leading "<pointer>: " is dropped.
+export function inWords(text, { atField = false } = {}) {
+  const t = String(text ?? '')
+    .replace(atField ? /^\/[A-Za-z0-9_/]+: (?=\S)/ : /$^/, '')
+    .replace(/(^|[\s(])((?:\/[A-Za-z0-9_]+)+)/g, (m, pre, ptr) => pre + pointerWords(ptr))
+    .replace(/\b[a-z]+(?:_[a-z0-9]+)+\b/g, (w) => WORDS[w] || w);
+  return t.charAt(0).toUpperCase() + t.slice(1);
 }
 
 // Coerces raw (string) values to the types of DEFAULTS; unknown keys are dropped.
@@ -129,27 +209,90 @@ export function sweepSpeeds(s, max = 1000) {
   return out;
 }
 
-// Parses a measured profile: two columns x (m), dip (mm, positive downwards), separated by
-// commas, semicolons, tabs or spaces; '#' comments and a non-numeric header line are
-// skipped. Returns {x_m, dip_mm} or throws an Error whose message names the line.
+// Parses a measured profile: two columns x (m), dip (mm, positive downwards), one point per
+// line; '#' comments and a non-numeric header line are skipped. Columns are separated by
+// commas or spaces, or, in a file where any line has a ';' or a tab, by ';', tabs, spaces
+// or a comma and a space, and a comma in a number is then a decimal comma (`-0,50;0,0`, as a spreadsheet in a
+// decimal-comma locale saves it). Returns {x_m, dip_mm} or throws an Error whose message
+// names the line.
 export function parseProfileCsv(text) {
   const x_m = [];
   const dip_mm = [];
-  const lines = String(text).split(/\r\n|\n|\r/);
-  lines.forEach((line, i) => {
-    const t = line.replace(/#.*$/, '').trim();
+  const lines = String(text).split(/\r\n|\n|\r/).map((l) => l.replace(/#.*$/, '').trim());
+  const decimalComma = lines.some((t) => /[;\t]/.test(t));
+  const split = decimalComma ? /\s*[;\t]\s*|\s*,\s+|\s+/ : /\s*,\s*|\s+/;
+  const number = (c) => Number(decimalComma ? c.replace(/^([+-]?\d*),(\d)/, '$1.$2') : c);
+  lines.forEach((t, i) => {
     if (t === '') return;
-    const cells = t.split(/\s*[,;\t]\s*|\s+/).filter((c) => c !== '');
-    const nums = cells.map(Number);
-    if (cells.length < 2 || nums.slice(0, 2).some((n) => !Number.isFinite(n))) {
-      if (x_m.length === 0 && cells.some((c) => /[a-z]/i.test(c))) return; // header
-      throw new Error(`line ${i + 1}: expected two numbers "x_m, dip_mm", got "${line.trim()}"`);
+    const cells = t.split(split).filter((c) => c !== '');
+    const nums = cells.map(number);
+    if (cells.length === 2 && nums.every(Number.isFinite)) {
+      x_m.push(nums[0]);
+      dip_mm.push(nums[1]);
+      return;
     }
-    x_m.push(nums[0]);
-    dip_mm.push(nums[1]);
+    if (x_m.length === 0 && cells.some((c) => /[a-z]/i.test(c) && !Number.isFinite(number(c)))) return; // header
+    const where = `line ${i + 1} ("${t}")`;
+    if (!decimalComma && cells.length > 2 && /\d,\d/.test(t) && !t.includes('.')) {
+      throw new Error(`${where}: ${cells.length} numbers where two columns "x_m, dip_mm" are expected. If the file uses decimal commas, separate the two columns with ";" or a tab.`);
+    }
+    if (cells.length !== 2) throw new Error(`${where}: ${cells.length} value${cells.length === 1 ? '' : 's'} where two columns "x_m, dip_mm" are expected.`);
+    throw new Error(`${where}: "${cells[nums.findIndex((n) => !Number.isFinite(n))]}" is not a number.`);
   });
-  if (x_m.length < 2) throw new Error('a profile needs at least two points "x_m, dip_mm"');
+  if (x_m.length < 2) throw new Error('A profile needs at least two points, one "x_m, dip_mm" per line.');
   return { x_m, dip_mm };
+}
+
+// The stretch of a force history [t0, t1] (s) to open the time plots on: from the first to
+// the last sample where the dynamic force |f - W| reaches `frac` of its maximum, widened by
+// `pad` of that length on each side (at least `minPadS`) and kept within the record. Null
+// for a history without a dynamic force.
+export function impactSpan(time_s, force_kn, static_kn, { frac = 0.2, pad = 0.25, minPadS = 0.002 } = {}) {
+  if (!Array.isArray(time_s) || !Array.isArray(force_kn) || !Number.isFinite(static_kn)) return null;
+  const n = Math.min(time_s.length, force_kn.length);
+  let max = 0;
+  for (let i = 0; i < n; i++) if (Number.isFinite(force_kn[i])) max = Math.max(max, Math.abs(force_kn[i] - static_kn));
+  if (!(max > 0)) return null;
+  let a = -1;
+  let b = -1;
+  for (let i = 0; i < n; i++) {
+    if (Math.abs(force_kn[i] - static_kn) >= frac * max) {
+      if (a < 0) a = i;
+      b = i;
+    }
+  }
+  const w = Math.max(minPadS, pad * (time_s[b] - time_s[a]));
+  return [Math.max(time_s[0], time_s[a] - w), Math.min(time_s[n - 1], time_s[b] + w)];
+}
+
+// Palette indices for the runs on the plots. Each run keeps the index it already has
+// (r.colour) unless an earlier run in `runs` holds it, so a pinned run keeps its colour and
+// the next run gets a new one; the curves of a run's second sweep axis (r.families of them)
+// take further free indices (r.familyColours, the first is r.colour). Indices repeat only
+// when the palette of `size` colours is used up.
+export function assignColours(runs, size) {
+  const used = new Set();
+  const keep = (c) => Number.isInteger(c) && c >= 0 && c < size && !used.has(c) && used.add(c) && true;
+  let spill = 0;
+  const free = () => {
+    for (let k = 0; k < size; k++) {
+      if (!used.has(k)) {
+        used.add(k);
+        return k;
+      }
+    }
+    return spill++ % size;
+  };
+  // first every index a run already has and may keep, then new ones for the others
+  const slots = runs.map((r) => {
+    const old = [r.colour, ...(Array.isArray(r.familyColours) ? r.familyColours.slice(1) : [])];
+    return Array.from({ length: Math.max(1, r.families || 1) }, (_, j) => (keep(old[j]) ? old[j] : null));
+  });
+  runs.forEach((r, i) => {
+    r.familyColours = slots[i].map((c) => (c === null ? free() : c));
+    r.colour = r.familyColours[0];
+  });
+  return runs;
 }
 
 function put(obj, key, v) {
@@ -172,8 +315,20 @@ export function parseList(text) {
   return out;
 }
 
+// The request's track for the preset "parameters": the typed values in their groups (blank
+// fields are left out and take Table 1 on the server, which then fits eq. (5)).
+function trackParameters(s) {
+  const track = {};
+  for (const [key, group, field] of TRACK_FIELDS) {
+    const g = track[group] || {};
+    putNumber(g, field, s[key]);
+    if (Object.keys(g).length) track[group] = g;
+  }
+  return track;
+}
+
 // The v1 request for form state s. opts.speeds: a list → vehicle.speeds_kmh, else the
-// single s.speed_kmh; opts.history / opts.geometry select the bulky outputs. Blank optional
+// single s.speed_kmh; opts.history / opts.geometry / opts.receptance select the bulky outputs. Blank optional
 // fields are left out so the server's defaults apply. A NaN left in a required numeric field
 // is sent as null, so the server reports the field by its own rules.
 export function buildRequest(s, opts = {}) {
@@ -204,8 +359,10 @@ export function buildRequest(s, opts = {}) {
     req.sweep = { [s.family_field]: parseList(s.family_values) };
     delete req[FAMILY_GROUP[s.family_field]][s.family_field];
   }
-  if (s.preset) req.track = { preset: s.preset };
+  if (s.preset === TRACK_PARAMETERS) req.track = trackParameters(s);
+  else if (s.preset) req.track = { preset: s.preset };
   req.output = { history: !!opts.history, geometry: !!opts.geometry };
+  if (opts.receptance) req.output.receptance = true;
   const analysis = {};
   put(analysis, 'window_s', s.window_s);
   const lo = String(s.bands_lo).trim();

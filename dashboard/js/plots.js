@@ -96,9 +96,19 @@ function drawMarkers(u, marks) {
   ctx.restore();
 }
 
-// spec: {title, x: {label, log}, y: {label, unit, digits, invert}, curves: [{label, x, y,
+// The x scale of a chart that opens on [lo, hi] of its data: uPlot ranges x to the whole
+// data when it autoscales (on creation and on a double-click, also one forwarded by a
+// synced chart), and that case alone becomes [lo, hi]; a drag zoom keeps what was dragged.
+function openOn(range, xs) {
+  if (!Array.isArray(range) || !xs.length) return {};
+  const [first, last] = [xs[0], xs[xs.length - 1]];
+  return { range: (u, min, max) => (min === first && max === last ? [Math.max(first, range[0]), Math.min(last, range[1])] : [min, max]) };
+}
+
+// spec: {title, x: {label, log, range: [lo, hi] to open on}, y: {label, unit, digits, invert, log}, curves: [{label, x, y,
 // color, dash, points}], marks: {peak: {x, y, text}, intervals: [{start, end}], hline},
-// sync, height}. Returns the uPlot, or null (and an empty-state message) without data.
+// sync, height, empty: the note shown without data ('' for none)}. Returns the uPlot, or
+// null without data.
 export function chart(el, spec) {
   const old = charts.get(el.id);
   if (old) old.destroy();
@@ -107,17 +117,20 @@ export function chart(el, spec) {
   el.replaceChildren();
   const curves = (spec.curves || []).filter((c) => Array.isArray(c.x) && Array.isArray(c.y) && c.x.length > 0);
   if (curves.length === 0) {
-    const p = document.createElement('p');
-    p.className = 'empty';
-    p.textContent = spec.empty || 'No data for this plot in the response.';
-    el.append(p);
+    if (spec.empty !== '') {
+      const p = document.createElement('p');
+      p.className = 'empty';
+      p.textContent = spec.empty || 'Nothing to draw for this run.';
+      el.append(p);
+    }
     el.dataset.drawn = 'false';
     return null;
   }
   const tables = curves.map((c) => {
     const idx = c.x.map((_, i) => i).filter((i) => Number.isFinite(c.x[i]) && (!spec.x.log || c.x[i] > 0));
     idx.sort((a, b) => c.x[a] - c.x[b]);
-    return [idx.map((i) => c.x[i]), idx.map((i) => (Number.isFinite(c.y[i]) ? c.y[i] : null))];
+    const ok = (v) => Number.isFinite(v) && (!spec.y.log || v > 0);
+    return [idx.map((i) => c.x[i]), idx.map((i) => (ok(c.y[i]) ? c.y[i] : null))];
   });
   const data = tables.length === 1 ? tables[0] : uPlot.join(tables);
   const yDigits = spec.y.digits ?? 2;
@@ -130,8 +143,8 @@ export function chart(el, spec) {
     cursor: { drag: { x: true, y: false, setScale: true }, sync: spec.sync ? { key: spec.sync } : undefined },
     legend: { live: true },
     scales: {
-      x: spec.x.log ? { time: false, distr: 3, log: 10 } : { time: false },
-      y: { dir: spec.y.invert ? -1 : 1 },
+      x: spec.x.log ? { time: false, distr: 3, log: 10 } : { time: false, ...openOn(spec.x.range, data[0]) },
+      y: spec.y.log ? { distr: 3, log: 10 } : { dir: spec.y.invert ? -1 : 1 },
     },
     axes: [
       { label: spec.x.label, stroke: '#333', grid: { stroke: '#e6e6e6' }, ticks: { stroke: '#ccc' } },

@@ -121,6 +121,34 @@ const colouredPixels = (id) =>
     return n;
   }, id);
 
+// The x range a time plot shows, in its unit (ms).
+const xRange = (id) => page.evaluate((pid) => {
+  const u = document.getElementById(pid).uplot;
+  return [u.scales.x.min, u.scales.x.max];
+}, id);
+
+// Every select of the form whose chosen option's text does not fit its box: [name, text].
+const cutSelects = () =>
+  page.evaluate(() => {
+    const ctx = document.createElement('canvas').getContext('2d');
+    const out = [];
+    for (const sel of document.querySelectorAll('#form select, figcaption select')) {
+      if (!sel.offsetParent) continue; // hidden
+      const cs = getComputedStyle(sel);
+      ctx.font = `${cs.fontWeight} ${cs.fontSize} ${cs.fontFamily}`;
+      const room = sel.clientWidth - parseFloat(cs.paddingLeft) - parseFloat(cs.paddingRight) - 16; // the arrow
+      for (const o of sel.options) if (ctx.measureText(o.text).width > room) out.push([sel.name || sel.id, o.text]);
+    }
+    return out;
+  });
+
+// The problem's detail as the page says it beside the field: the leading pointer, or the
+// pointer it quotes, replaced by the field's label (written here, not taken from the page).
+const besideField = (detail, pointer, label) => {
+  const t = detail.startsWith(`${pointer}: `) ? detail.slice(pointer.length + 2) : detail.split(pointer).join(label);
+  return t.charAt(0).toUpperCase() + t.slice(1);
+};
+
 async function setForm(values) {
   for (const [name, v] of Object.entries(values)) {
     const el = page.locator(`#form [name="${name}"]`);
@@ -139,6 +167,7 @@ const FIG7 = {
   output: { history: false },
 };
 let fig7Ratio = NaN; // the API's peak ratio of FIG7, once fetched
+let exampleRatio = NaN; // the page's peak ratio of the example profile
 const FIG7_FORM = { type: 'dipped', gap_mm: 7, h_mm: 1, step: 'up', dip_depth_mm: 10, dip_length_m: 0.5, speed_kmh: 80, static_load_kn: 100, sweep: false };
 
 before(async () => {
@@ -195,6 +224,33 @@ test('first load runs the default Fig. 7 case and a speed sweep, and draws every
   }
   const n = await page.evaluate(() => window.railimpactDashboard.current.sweep.cases.length);
   assert.ok(n >= 5, `default sweep has ${n} cases`);
+  // the default view is quiet: no warning from any case of the detail run or the sweep
+  const warned = await page.evaluate(() => window.railimpactDashboard.current.sweep.cases.concat(window.railimpactDashboard.current.detail.cases).flatMap((c) => c.warnings || []));
+  assert.deepEqual(warned, []);
+  assert.equal(await page.locator('#warnings').isHidden(), true);
+  // the time plots open on the impact, in ms: the peak and every loss of contact inside,
+  // far less than the whole record
+  const rec = [cur.history.time_s[0] * 1000, cur.history.time_s[cur.history.time_s.length - 1] * 1000];
+  for (const id of ['plot-force', 'plot-disp']) {
+    const [a, b] = await xRange(id);
+    assert.ok(a <= cur.peak_time_s * 1000 && cur.peak_time_s * 1000 <= b, `${id} opens on [${a}, ${b}] ms, the peak is at ${cur.peak_time_s * 1000} ms`);
+    for (const iv of cur.contact_loss) assert.ok(a <= iv.start_s * 1000 && iv.end_s * 1000 <= b, `${id}: loss of contact ${iv.start_s}-${iv.end_s} s outside [${a}, ${b}] ms`);
+    assert.ok(b - a < 0.3 * (rec[1] - rec[0]), `${id} opens on [${a}, ${b}] ms of a ${rec[0]}-${rec[1]} ms record`);
+  }
+  assert.match(await page.locator('#plot-force .u-legend .u-series').nth(0).locator('.u-label').textContent(), /ms/);
+  await page.locator('#time-full').check();
+  const whole = await xRange('plot-force');
+  assert.ok(Math.abs(whole[0] - rec[0]) < 1e-6 && Math.abs(whole[1] - rec[1]) < 1e-6, `whole run ${whole} vs ${rec}`);
+  await page.locator('#time-full').uncheck();
+  // the new outputs of the track model and the joint, drawn once the API sends them
+  const rc = await page.evaluate(() => window.railimpactDashboard.current.detail.model.track.receptance);
+  if (rc !== undefined) {
+    for (const id of ['plot-rec-mag', 'plot-rec-phase', 'plot-rec-error']) assert.ok((await colouredPixels(id)) > 50, `${id} has no curve drawn`);
+  } else console.log('# note: the API returns no model.track.receptance yet; not checked');
+  if (cur.joint_corrections !== undefined) assert.ok((await colouredPixels('plot-c12')) > 50, 'C1/C2 not drawn');
+  if (cur.contact_filter_db !== undefined) assert.ok((await colouredPixels('plot-contact-filter')) > 50, 'contact filter not drawn');
+  // no select label is cut off
+  assert.deepEqual(await cutSelects(), []);
   await shot('dashboard-default');
 });
 
@@ -282,6 +338,10 @@ test('a link reproduces the view', { timeout: 120000 }, async () => {
 });
 
 test('a pinned run stays on the plots and travels with the link', { timeout: 180000 }, async () => {
+  const firstColour = await page.evaluate(() => {
+    const u = document.getElementById('plot-force').uplot;
+    return typeof u.series[1].stroke === 'function' ? u.series[1].stroke(u, 1) : u.series[1].stroke;
+  });
   await page.click('#pin');
   await setForm({ speed_kmh: 120 });
   await page.click('#run');
@@ -289,6 +349,16 @@ test('a pinned run stays on the plots and travels with the link', { timeout: 180
   assert.equal(await page.evaluate(() => document.body.dataset.status), 'done');
   const labels = () => page.evaluate(() => document.getElementById('plot-force').uplot.series.slice(1).map((x) => x.label));
   assert.deepEqual(await labels(), ['force (this run, 120 km/h)', 'force (pin 1, 80 km/h)']);
+  // the pinned run keeps the colour it had, the new run gets another one (every plot)
+  const strokes = (id) => page.evaluate((pid) => {
+    const u = document.getElementById(pid).uplot;
+    return u.series.slice(1).map((x, i) => (typeof x.stroke === 'function' ? x.stroke(u, i + 1) : x.stroke));
+  }, id);
+  const [now, pinned] = await strokes('plot-force');
+  assert.notEqual(now, pinned);
+  assert.equal(pinned, firstColour);
+  const ratio = await strokes('plot-ratio');
+  assert.equal(new Set(ratio).size, ratio.length, `ratio-vs-speed colours ${ratio}`);
   assert.equal(await page.locator('#runs-table tbody tr').count(), 2);
   const p2 = await ctx.newPage();
   try {
@@ -334,6 +404,89 @@ test('a measured profile loaded from a CSV file runs and draws its geometry', { 
   await setForm({ type: 'dipped' });
 });
 
+test('the measured-profile box holds a working example', { timeout: 120000 }, async () => {
+  await setForm({ type: 'profile' });
+  await page.click('#profile-example');
+  const text = await page.locator('#form [name=profile_csv]').inputValue();
+  const points = text.split('\n').filter((l) => /^-?\d/.test(l)).map((l) => l.split(',').map(Number));
+  assert.ok(points.length >= 8, `example has ${points.length} points`);
+  await page.click('#run');
+  await waitStatus(['done', 'error']);
+  assert.equal(await page.evaluate(() => document.body.dataset.status), 'done', await page.locator('#banner').textContent());
+  const model = await page.evaluate(() => window.railimpactDashboard.current.detail.model.joint);
+  assert.deepEqual(model.profile.x_m, points.map((p) => p[0]));
+  assert.deepEqual(model.profile.dip_mm, points.map((p) => p[1]));
+  exampleRatio = Number(await page.locator('[data-testid=peak-ratio]').getAttribute('data-value'));
+  // the example is the Fig. 7 joint sampled every 50 mm: it must behave like it
+  assert.ok(Math.abs(exampleRatio / fig7Ratio - 1) < 0.02, `example ${exampleRatio} vs analytic ${fig7Ratio}`);
+  await shot('dashboard-profile');
+});
+
+test('a profile with decimal commas gives the same run; an ambiguous one is refused at the box', { timeout: 120000 }, async () => {
+  const text = await page.locator('#form [name=profile_csv]').inputValue();
+  // as a spreadsheet in a decimal-comma locale saves it: ';' between columns
+  const semicolon = text.replace(/,/g, ';').replace(/(\d)\.(\d)/g, '$1,$2');
+  assert.match(semicolon, /-0,500;0,00/);
+  await setForm({ profile_csv: semicolon });
+  await page.click('#run');
+  await waitStatus(['done', 'error']);
+  assert.equal(await page.evaluate(() => document.body.dataset.status), 'done', await page.locator('#banner').textContent());
+  assert.equal(Number(await page.locator('[data-testid=peak-ratio]').getAttribute('data-value')), exampleRatio);
+  // decimal commas with commas between the columns cannot be read: refused before sending
+  const posts = [];
+  const onReq = (r) => r.method() === 'POST' && posts.push(r.url());
+  page.on('request', onReq);
+  await setForm({ profile_csv: '-0,50,0,0\n-0,25,2,5\n0,25,2,2\n0,50,0,0\n' });
+  await page.click('#run');
+  await waitStatus(['done', 'error']);
+  page.off('request', onReq);
+  assert.deepEqual(posts, []);
+  const msg = await page.locator('label.col:has([name=profile_csv]) + .field-error').textContent({ timeout: 5000 });
+  assert.match(msg, /^line 1 .*decimal commas.*";"/);
+  await page.click('#profile-example');
+  await setForm({ type: 'dipped' });
+});
+
+test('the track form sends pad, sleeper, ballast and rail parameters and shows the fit', { timeout: 120000 }, async () => {
+  await setForm({ preset: 'parameters' });
+  assert.equal(await page.locator('#form [name=pad_stiffness_n_per_m2]').isVisible(), true);
+  assert.equal(await page.locator('#form [name=pad_stiffness_n_per_m2]').getAttribute('placeholder'), '5.83e8'); // Table 1, from v1/presets
+  const track = { pad: { stiffness_n_per_m2: 1.2e9 }, sleeper: { mass_kg_per_m: 150 }, ballast: { loss_factor: 0.5 }, rail: { area_moment_m4: 2.5e-5 } };
+  await page.locator('#rail-params summary').click();
+  await setForm({ pad_stiffness_n_per_m2: '1.2e9', sleeper_mass_kg_per_m: '150', ballast_loss_factor: '0.5', rail_area_moment_m4: '2.5e-5' });
+  await page.click('#run');
+  await waitStatus(['done', 'error']);
+  assert.equal(await page.evaluate(() => document.body.dataset.status), 'done', await page.locator('#banner').textContent());
+  const r = await api('v1/predict', { ...FIG7, track });
+  assert.equal(r.status, 200, JSON.stringify(r.json));
+  const mt = await page.evaluate(() => window.railimpactDashboard.current.detail.model.track);
+  assert.deepEqual(mt.parameters, r.json.model.track.parameters);
+  assert.equal(mt.source, 'parameters');
+  const shown = Number(await page.locator('[data-testid=peak-ratio]').getAttribute('data-value'));
+  const want = r.json.cases[0].peak_force_ratio;
+  assert.ok(Math.abs(shown - want) <= 1e-9 * want, `page ${shown}, API ${want} for the same track`);
+  assert.ok(Math.abs(want / fig7Ratio - 1) > 0.01, `a stiffer pad and a lighter sleeper leave the peak ratio at ${want} (Table 1: ${fig7Ratio})`);
+  // the fit quality, as the API reports it
+  const fit = r.json.model.track.receptance_fit;
+  const info = await page.locator('[data-testid=fit-info]').textContent();
+  assert.ok(info.includes(`at most ${fit.max_error_db.toFixed(1)} dB`) && info.includes(`${fit.rms_error_db.toFixed(1)} dB rms`), info);
+  if (r.json.model.track.receptance !== undefined || mt.receptance !== undefined) {
+    assert.ok((await colouredPixels('plot-rec-mag')) > 50, 'receptance not drawn');
+  }
+  assert.deepEqual(await cutSelects(), []);
+  await shot('dashboard-track');
+  // a value out of range is marked at its field, in words
+  await setForm({ pad_stiffness_n_per_m2: '1' });
+  await page.click('#run');
+  await waitStatus(['done', 'error']);
+  const bad = await api('v1/predict', { ...FIG7, track: { pad: { stiffness_n_per_m2: 1 } } });
+  assert.equal(bad.json.field, '/track/pad/stiffness_n_per_m2');
+  const msg = await page.locator('label.row:has([name=pad_stiffness_n_per_m2]) + .field-error').textContent({ timeout: 5000 });
+  assert.equal(msg, besideField(bad.json.detail, bad.json.field, 'Pad stiffness'));
+  for (const k of ['pad_stiffness_n_per_m2', 'sleeper_mass_kg_per_m', 'ballast_loss_factor', 'rail_area_moment_m4']) await setForm({ [k]: '' });
+  await setForm({ preset: 'wu-thompson-2003' });
+});
+
 test('a rejected value is marked at its field with the server message', { timeout: 60000 }, async () => {
   await setForm({ gap_mm: -5 });
   await page.click('#run');
@@ -343,7 +496,9 @@ test('a rejected value is marked at its field with the server message', { timeou
   assert.match(r.type, /problem\+json/);
   assert.equal(r.json.field, '/joint/gap_mm');
   const msg = await page.locator('label.row:has([name=gap_mm]) + .field-error').textContent({ timeout: 5000 });
-  assert.equal(msg, r.json.detail);
+  // the server's message, in the form's words: its pointer becomes the field's label
+  assert.equal(msg, besideField(r.json.detail, r.json.field, 'Gap width'));
+  assert.doesNotMatch(await page.locator('#banner').textContent(), /\/joint|gap_mm/);
   assert.equal(await page.locator('#form [name=gap_mm]').getAttribute('aria-invalid'), 'true');
   await shot('dashboard-field-error');
   await setForm({ gap_mm: 7 });

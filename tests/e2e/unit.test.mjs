@@ -1,9 +1,10 @@
 // unit.test.mjs — the dashboard's pure modules (dashboard/js/model.js, export.js) in node:
-// request building per joint type, JSON-pointer → field mapping, URL round trip of a view,
-// profile CSV parsing and the CSV exports.
+// request building per joint type and track form, JSON-pointer → field mapping, server
+// messages in the form's words, URL round trip of a view, profile CSV parsing (decimal
+// commas), the impact span the time plots open on, run colours and the CSV exports.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { DEFAULTS, buildRequest, decodeView, encodeView, fieldForPointer, normalise, parseProfileCsv, sweepSpeeds } from '../../dashboard/js/model.js';
+import { DEFAULTS, PROFILE_EXAMPLE, TRACK_PARAMETERS, assignColours, buildRequest, decodeView, encodeView, fieldForPointer, impactSpan, inWords, normalise, parseProfileCsv, pointerWords, sweepSpeeds } from '../../dashboard/js/model.js';
 import { contactLossTotal, historyCsv, spectraCsv, summaryCsv } from '../../dashboard/js/export.js';
 
 test('the default request is the Fig. 7 joint at 80 km/h and 100 kN', () => {
@@ -126,4 +127,95 @@ test('optional wheel-model numbers are sent only when typed, as numbers', () => 
   assert.equal(r.vehicle.wheel_stiffness_n_per_m, 5e9);
   assert.equal(r.vehicle.hertz_constant_n_per_m1_5, 'abc'); // the server names the field
   assert.equal(fieldForPointer('/vehicle/hertz_constant_n_per_m1_5'), 'hertz_constant_n_per_m1_5');
+});
+
+test('a profile with decimal commas and ";" or tab columns reads as the same numbers', () => {
+  const want = { x_m: [-0.5, -0.25, 0.25, 0.5], dip_mm: [0, 2.5, 2.2, 0] };
+  assert.deepEqual(parseProfileCsv('x_m;dip_mm\n-0,50;0,0\n-0,25;2,5\n0,25;2,2\n0,50;0\n'), want);
+  assert.deepEqual(parseProfileCsv('-0,50\t0,0\r\n-0,25\t2,5\r\n0,25\t2,2\r\n0,5\t0\r\n'), want);
+  assert.deepEqual(parseProfileCsv('-0.50;0.0\n-0.25;2.5\n0.25;2.2\n0.5;0\n'), want); // ';' with decimal points
+  assert.deepEqual(parseProfileCsv('-5,0e-1;0\n-0,25;2,5\n0,25;2,2\n0,5;0\n'), want);
+  // the same numbers with commas as column separators are refused, not misread
+  assert.throws(() => parseProfileCsv('-0,50 0,0\n-0,25 2,5\n'), /line 1 .*4 numbers.*decimal commas.*";"/);
+  assert.throws(() => parseProfileCsv('-0,50,0,0\n'), /decimal commas/);
+  assert.throws(() => parseProfileCsv('x;y\n-0,5;1,2,3\n0,5;1\n'), /line 2 .*"1,2,3" is not a number/);
+  assert.throws(() => parseProfileCsv('0.1,0.2,0.3\n0.2,0.1\n'), /line 1 .*3 values/);
+});
+
+test('the example profile is a valid profile of the Fig. 7 joint: 2+ points each side, none in the 7 mm gap', () => {
+  const p = parseProfileCsv(PROFILE_EXAMPLE);
+  assert.equal(p.x_m.length, p.dip_mm.length);
+  assert.ok(p.x_m.filter((x) => x < 0).length >= 2 && p.x_m.filter((x) => x > 0).length >= 2);
+  assert.ok(p.x_m.every((x) => Math.abs(x) >= 0.0035));
+  p.x_m.forEach((x, i) => i && assert.ok(x > p.x_m[i - 1], 'x increases'));
+  // the paper's dip: d (1 - |x|/L)^2 with d = 10 mm, L = 0.5 m, the far rail 1 mm higher
+  p.x_m.forEach((x, i) => assert.ok(Math.abs(p.dip_mm[i] - (10 * Math.max(0, 1 - Math.abs(x) / 0.5) ** 2 - (x > 0 ? 1 : 0))) <= 0.005));
+  assert.deepEqual(buildRequest(normalise({ ...DEFAULTS, type: 'profile' })).joint.profile, p);
+  assert.equal(encodeView({ state: normalise({ ...DEFAULTS, type: 'profile' }), pins: [] }), 'type=profile'); // the example stays out of the link
+});
+
+test('track parameters go into their groups; blank ones are left to Table 1', () => {
+  const s = normalise({ ...DEFAULTS, preset: TRACK_PARAMETERS, pad_stiffness_n_per_m2: '1.2e9', ballast_loss_factor: ' 0.5', rail_area_moment_m4: '3e-5' });
+  assert.deepEqual(buildRequest(s).track, { pad: { stiffness_n_per_m2: 1.2e9 }, ballast: { loss_factor: 0.5 }, rail: { area_moment_m4: 3e-5 } });
+  assert.deepEqual(buildRequest(normalise({ ...DEFAULTS, preset: TRACK_PARAMETERS })).track, {});
+  assert.deepEqual(buildRequest(normalise({ ...s, preset: 'table1' })).track, { preset: 'table1' }); // typed values stay out of a preset
+  assert.equal(fieldForPointer('/track/pad/stiffness_n_per_m2'), 'pad_stiffness_n_per_m2');
+  assert.equal(fieldForPointer('/track/sleeper/mass_kg_per_m'), 'sleeper_mass_kg_per_m');
+  assert.equal(fieldForPointer('/track/receptance_fit'), 'preset');
+  assert.equal(buildRequest(DEFAULTS, { receptance: true }).output.receptance, true);
+  assert.equal(buildRequest(DEFAULTS).output.receptance, undefined);
+});
+
+test('server messages read in the form\'s words, pointers become field names', () => {
+  assert.equal(inWords('/joint/gap_mm must be in [0, 100] mm (got -5)'), 'Gap width must be in [0, 100] mm (got -5)');
+  assert.equal(inWords('/track/pad/stiffness_n_per_m2 must be in (1e5, 1e12] N/m^2'), 'Pad stiffness must be in (1e5, 1e12] N/m^2');
+  assert.equal(pointerWords('/vehicle/speeds_kmh/3'), 'sweep speeds, value 4');
+  assert.equal(pointerWords('/joint/profile/x_m/12'), 'profile x, value 13');
+  assert.equal(pointerWords(''), 'the request');
+  assert.equal(inWords('rolling_noise_dba covers only 50-6300 Hz at this speed'), 'Rolling noise covers only 50-6300 Hz at this speed');
+  assert.equal(inWords('speed in km/h'), 'Speed in km/h'); // units keep their slash
+  const pad = '/track/pad/stiffness_n_per_m2: pad stiffness k_p (N/m^2) must be finite';
+  assert.equal(inWords(pad, { atField: true }), 'Pad stiffness k_p (N/m^2) must be finite'); // beside its field
+  assert.equal(inWords(pad), 'Pad stiffness: pad stiffness k_p (N/m^2) must be finite');
+  assert.equal(inWords('/joint/gap_mm must be in [0, 100] mm', { atField: true }), 'Gap width must be in [0, 100] mm');
+});
+
+test('the default view is quiet: its sweep starts at 40 km/h, where the 0.125 s window is not lengthened', () => {
+  assert.deepEqual(sweepSpeeds(DEFAULTS), [40, 60, 80, 100, 120, 140, 160, 180, 200]);
+  assert.equal(DEFAULTS.window_s, 0.125);
+});
+
+test('the time plots open on the impact: where |f - W| reaches 20 % of its maximum, padded', () => {
+  // a 0.3 s record at 1 kHz, static 100 kN, a burst between 10 and 30 ms and small ripple after
+  const t = Array.from({ length: 301 }, (_, i) => i / 1000 - 0.05);
+  const f = t.map((x) => 100 + (x >= 0.01 && x <= 0.03 ? 200 * Math.sin((Math.PI * (x - 0.01)) / 0.02) : x > 0.1 ? 5 : 0));
+  const [a, b] = impactSpan(t, f, 100);
+  // 20 % of 200 kN: sin = 0.2 at 11.28 and 28.72 ms, so the samples at 12 and 28 ms; padded
+  // by a quarter of those 16 ms on each side (the 5 kN ripple stays out)
+  assert.ok(Math.abs(a - 0.008) < 1e-9, `start ${a}`);
+  assert.ok(Math.abs(b - 0.032) < 1e-9, `end ${b}`);
+  assert.equal(impactSpan(t, t.map(() => 100), 100), null);
+  assert.deepEqual(impactSpan([0, 0.001, 0.002], [100, 300, 100], 100), [0, 0.002]); // kept within the record
+});
+
+test('colours: a pinned run keeps its colour, the next run gets a free one, families too', () => {
+  const a = { families: 1 };
+  assignColours([a], 10);
+  assert.equal(a.colour, 0);
+  const pin = a;
+  const next = { ...a };
+  assignColours([pin, next], 10);
+  assert.equal(pin.colour, 0);
+  assert.equal(next.colour, 1);
+  const fam = { ...next, families: 3 };
+  assignColours([pin, fam], 10);
+  assert.deepEqual(fam.familyColours, [1, 2, 3]);
+  const third = { families: 2 };
+  assignColours([pin, fam, third], 10);
+  const all = [pin.colour, ...fam.familyColours, ...third.familyColours];
+  assert.equal(new Set(all).size, all.length, `colours ${all}`);
+  assert.deepEqual(fam.familyColours, [1, 2, 3]); // unchanged by the newcomer
+  const many = Array.from({ length: 12 }, () => ({ families: 1 }));
+  assignColours(many, 10);
+  assert.deepEqual(many.slice(0, 10).map((r) => r.colour), [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]);
 });
