@@ -1,6 +1,7 @@
 /* railimpact — command-line front end of the JSON contract.
  *
  *   railimpact predict [FILE]   request from FILE (or stdin) → response JSON on stdout
+ *   railimpact inventory ...    a network inventory → result files (inventory_cmd.c)
  *   railimpact --help | --version
  *
  * Design: a thin shell over ri_api_predict() and ri_api_dumps(), so the CLI prints exactly
@@ -11,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "inventory_cmd.h"
 #include "railimpact_api/api.h"
 
 #ifndef RI_VERSION
@@ -23,6 +25,11 @@ static void usage(FILE *to)
 {
     fputs(
         "usage: railimpact predict [FILE]\n"
+        "       railimpact inventory [--out DIR] INVENTORY.json\n"
+        "       railimpact inventory [--out DIR] --joints FILE --sections FILE [--traffic "
+        "FILE]\n"
+        "           [--threads N] [--cache N] [--top N] [--rank-by METRIC]\n"
+        "           [--threshold METRIC=VALUE] [--options FILE.json]\n"
         "       railimpact --help | --version\n"
         "\n"
         "Reads a railimpact v1 request (JSON) from FILE, or from standard input when FILE is\n"
@@ -30,7 +37,13 @@ static void usage(FILE *to)
         "writes the response JSON to standard output.\n"
         "\n"
         "Exit status: 0 success; 1 computation failure; 2 invalid request or bad usage.\n"
-        "Errors are RFC 9457 problem JSON on standard error. See docs/api.md.\n",
+        "Errors are RFC 9457 problem JSON on standard error. See docs/api.md.\n"
+        "\n"
+        "inventory ranks every joint of a network (JSON, or CSV/GeoJSON files) and writes\n"
+        "joints.csv, sections.csv, lw_railway.csv, joints.geojson, lw_railway.geojson (when\n"
+        "sections have geometries) and summary.json into DIR (default inventory-results).\n"
+        "METRIC: peak_force_ratio, excess_over_rolling_dba, lden_contribution_dba_per_m.\n"
+        "See docs/inventory.md.\n",
         to);
 }
 
@@ -144,6 +157,9 @@ int main(int argc, char **argv)
     if (argc >= 2 && strcmp(argv[1], "--version") == 0) {
         printf("railimpact %s (request contract v1)\n", RI_VERSION);
         return 0;
+    }
+    if (argc >= 2 && strcmp(argv[1], "inventory") == 0) {
+        return ri_cli_inventory(argc - 2, argv + 2);
     }
     if (argc >= 2 && argc <= 3 && strcmp(argv[1], "predict") == 0) {
         return predict(argc == 3 ? argv[2] : NULL);

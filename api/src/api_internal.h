@@ -260,6 +260,10 @@ void ri_api_case_config(const ri_request *rq, size_t i, ri_sim_config *cfg);
 int ri_api_run_config(const ri_request *rq, size_t i, ri_api_worker *wk,
                       const ri_sim_config *cfg, json_t **case_out, ri_api_problem *pb);
 
+/* Validates a request's "joint" object alone (borrowed) as ri_api_parse() would, without
+ * building its trajectory: 0, or -1 with a 422 problem whose pointer starts "/joint". */
+int ri_api_check_joint(const json_t *joint, ri_api_problem *pb);
+
 /* Builds the "model" object of a parsed request. NULL on allocation failure. */
 json_t *ri_api_build_model(const ri_request *rq);
 

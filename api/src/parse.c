@@ -511,6 +511,30 @@ static int parse_sweep(pctx *c, const json_t *s)
 }
 
 /* Defaults for what is neither given nor swept; missing required fields. */
+/* Field f from its default if it applies and was not given; -1 if it is required. */
+static int resolve_field(pctx *c, ri_field f)
+{
+    ri_request *rq = c->rq;
+    const ri_field_def *d = &ri_api_fields[f];
+    if (rq->given[f] || !field_applies(rq->type, f)) {
+        return 0;
+    }
+    if (d->has_default) {
+        rq->base[f] = d->def;
+        rq->given[f] = 1;
+        return 0;
+    }
+    char p[PTR_LEN];
+    snprintf(p, sizeof p, "/%s/%s", d->group, d->key);
+    if (f == RI_F_SPEED) {
+        return ri_api_fail(c->pb, 422, p,
+                           "missing required field /vehicle/speed_kmh (or "
+                           "/vehicle/speeds_kmh, or /sweep/speeds_kmh)");
+    }
+    return ri_api_fail(c->pb, 422, p, "missing required field %s for a %s joint", p,
+                       ri_api_joint_type_names[rq->type]);
+}
+
 static int resolve_required(pctx *c)
 {
     ri_request *rq = c->rq;
@@ -519,24 +543,9 @@ static int resolve_required(pctx *c)
     }
     rq->speed_list = c->speeds != NULL;
     for (int f = 0; f < RI_F_COUNT; f++) {
-        const ri_field_def *d = &ri_api_fields[f];
-        if (rq->given[f] || !field_applies(rq->type, (ri_field)f)) {
-            continue;
+        if (resolve_field(c, (ri_field)f)) {
+            return -1;
         }
-        if (d->has_default) {
-            rq->base[f] = d->def;
-            rq->given[f] = 1;
-            continue;
-        }
-        char p[PTR_LEN];
-        snprintf(p, sizeof p, "/%s/%s", d->group, d->key);
-        if (f == RI_F_SPEED) {
-            return ri_api_fail(c->pb, 422, p,
-                               "missing required field /vehicle/speed_kmh (or "
-                               "/vehicle/speeds_kmh, or /sweep/speeds_kmh)");
-        }
-        return ri_api_fail(c->pb, 422, p, "missing required field %s for a %s joint", p,
-                           ri_api_joint_type_names[rq->type]);
     }
     return 0;
 }
@@ -894,6 +903,19 @@ static const char *geom_pointer(const ri_request *rq)
     return "/joint";
 }
 
+/* The core joint (SI) of the field values v (JSON units); profile arrays borrowed. */
+static ri_joint joint_of(const ri_request *rq, const double v[RI_F_COUNT])
+{
+    return (ri_joint){.type = rq->type,
+                      .w = v[RI_F_GAP] * 1e-3,
+                      .h = rq->type == RI_JOINT_PROFILE ? 0.0 : v[RI_F_H] * 1e-3,
+                      .d = rq->type == RI_JOINT_DIPPED ? v[RI_F_D] * 1e-3 : 0.0,
+                      .L = rq->type == RI_JOINT_DIPPED ? v[RI_F_L] : 0.0,
+                      .profile_z = rq->profile_z,
+                      .profile_y = rq->profile_y,
+                      .profile_n = rq->profile_n};
+}
+
 static int build_geom(pctx *c, size_t g)
 {
     ri_request *rq = c->rq;
@@ -901,14 +923,7 @@ static int build_geom(pctx *c, size_t g)
     double v[RI_F_COUNT];
     ri_error err = {0};
     ri_api_subgrid_values(rq, g, ri_api_field_geometric, v);
-    gm->joint = (ri_joint){.type = rq->type,
-                           .w = v[RI_F_GAP] * 1e-3,
-                           .h = rq->type == RI_JOINT_PROFILE ? 0.0 : v[RI_F_H] * 1e-3,
-                           .d = rq->type == RI_JOINT_DIPPED ? v[RI_F_D] * 1e-3 : 0.0,
-                           .L = rq->type == RI_JOINT_DIPPED ? v[RI_F_L] : 0.0,
-                           .profile_z = rq->profile_z,
-                           .profile_y = rq->profile_y,
-                           .profile_n = rq->profile_n};
+    gm->joint = joint_of(rq, v);
     gm->r = v[RI_F_RADIUS];
     if (rq->type == RI_JOINT_PROFILE &&
         check_profile_gap(c, v[RI_F_GAP],
@@ -995,6 +1010,40 @@ static int build_cases(pctx *c)
 }
 
 /* ---------- entry points ---------- */
+
+static int check_joint(pctx *c, const json_t *joint)
+{
+    ri_request *rq = c->rq;
+    ri_error err = {0};
+    if (parse_joint(c, joint)) {
+        return -1;
+    }
+    for (int f = 0; f < RI_F_COUNT; f++) {
+        if (strcmp(ri_api_fields[f].group, "joint") == 0 && resolve_field(c, (ri_field)f)) {
+            return -1;
+        }
+    }
+    const ri_joint j = joint_of(rq, rq->base);
+    if (rq->type == RI_JOINT_PROFILE &&
+        check_profile_gap(c, rq->base[RI_F_GAP], "/joint/gap_mm")) {
+        return -1;
+    }
+    if (ri_joint_check(&j, &err) != RI_OK) {
+        return ri_api_fail(c->pb, 422, "/joint", "/joint: %s", err.msg);
+    }
+    return 0;
+}
+
+int ri_api_check_joint(const json_t *joint, ri_api_problem *pb)
+{
+    pctx c = {.rq = calloc(1, sizeof(ri_request)), .pb = pb, .speeds = NULL};
+    if (!c.rq) {
+        return ri_api_fail(pb, 500, "", "out of memory");
+    }
+    const int rc = check_joint(&c, joint);
+    ri_request_free(&c.rq);
+    return rc;
+}
 
 void ri_request_free(ri_request **p)
 {

@@ -339,8 +339,40 @@ static int inside(double c, double lo, double hi)
     return c - LOG_HALF_BAND >= lo - tol && c + LOG_HALF_BAND <= hi + tol;
 }
 
+/* Energetic sum where b may be -inf (no energy); a NaN a (band not covered) takes b. */
+static double level_add_or(double a, double b)
+{
+    if (isnan(a)) {
+        return b;
+    }
+    return b == -INFINITY ? a : level_add(a, b);
+}
+
+/* Frequency bands fully inside the wavelength grid at V (r.lo > r.hi if none). */
+static ri_band_range rolling_bands(double V)
+{
+    const double lo = log10(V / ri_waveband_centre(0)) - LOG_HALF_BAND;
+    const double hi = log10(V / ri_waveband_centre(RI_WAVEBANDS_N - 1)) + LOG_HALF_BAND;
+    ri_band_range r = {RI_BANDS_N, 0};
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
+        if (inside(log10(ri_band_centre(i)), lo, hi)) {
+            r.lo = i < r.lo ? i : r.lo;
+            r.hi = i;
+        }
+    }
+    return r;
+}
+
 int ri_rolling_noise(const ri_radiation_model *m, const ri_rolling_config *rc,
                      ri_radiation_result *res, ri_error *err)
+{
+    return ri_rolling_noise_with(m, rc, NULL, NULL, res, err);
+}
+
+int ri_rolling_noise_with(const ri_radiation_model *m, const ri_rolling_config *rc,
+                          const double L_add_lambda[RI_WAVEBANDS_N],
+                          const double L_add_f[RI_BANDS_N], ri_radiation_result *res,
+                          ri_error *err)
 {
     if (!res) {
         return ri_error_set(err, RI_ERR_NULL, "rolling noise result is NULL");
@@ -354,16 +386,17 @@ int ri_rolling_noise(const ri_radiation_model *m, const ri_rolling_config *rc,
         return ri_error_set(err, RI_ERR_INPUT, "speed V must be finite and > 0 (got %g m/s)",
                             rc->V);
     }
-    /* frequency bands fully inside the wavelength grid at V */
-    const double lo = log10(rc->V / ri_waveband_centre(0)) - LOG_HALF_BAND;
-    const double hi = log10(rc->V / ri_waveband_centre(RI_WAVEBANDS_N - 1)) + LOG_HALF_BAND;
-    ri_band_range r = {RI_BANDS_N, 0};
-    for (size_t i = 0; i < RI_BANDS_N; i++) {
-        if (inside(log10(ri_band_centre(i)), lo, hi)) {
-            r.lo = i < r.lo ? i : r.lo;
-            r.hi = i;
-        }
+    if (L_add_lambda && check_levels(L_add_lambda, 0, RI_WAVEBANDS_N - 1,
+                                     "added wavelength-band roughness", err) != RI_OK) {
+        return RI_ERR_INPUT;
     }
+    if (L_add_f && check_levels(L_add_f, 0, RI_BANDS_N - 1, "added roughness", err) != RI_OK) {
+        return RI_ERR_INPUT;
+    }
+    for (size_t j = 0; L_add_lambda && j < RI_WAVEBANDS_N; j++) {
+        L_tot[j] = level_add_or(L_tot[j], L_add_lambda[j]); /* eq. (2.3.11), after A_3 */
+    }
+    const ri_band_range r = rolling_bands(rc->V);
     if (r.lo > r.hi) {
         return ri_error_set(err, RI_ERR_INPUT,
                             "no frequency band is covered by the roughness "
@@ -374,6 +407,9 @@ int ri_rolling_noise(const ri_radiation_model *m, const ri_rolling_config *rc,
     st = ri_wave_to_freq_bands(L_tot, rc->V, r, L_f, err);
     if (st != RI_OK) {
         return st;
+    }
+    for (size_t i = r.lo; L_add_f && i <= r.hi; i++) {
+        L_f[i] = level_add_or(L_f[i], L_add_f[i]);
     }
     compose(m, L_f, r, 0, res);
     return RI_OK;

@@ -242,6 +242,17 @@ void ri_rolling_config_default(ri_rolling_config *c, double V);
 int ri_rolling_noise(const ri_radiation_model *m, const ri_rolling_config *rc,
                      ri_radiation_result *res, ri_error *err);
 
+/* The same with roughness added energetically to L_R,TOT before the transfer functions,
+ * as CNOSSOS-EU adds the impact roughness (eq. 2.3.11, after the contact filter A_3):
+ * L_add_lambda on the 35 wavelength bands (e.g. table G-4 + 10 lg(n_l / 0.01)), and/or
+ * L_add_f on the frequency bands at V (e.g. a computed impact roughness spread along the
+ * track, L_req + 10 lg(T V n_l)); either may be NULL; -inf entries add nothing, NaN and
+ * +inf are RI_ERR_INPUT. L_add_f only counts in the bands covered at V (res->bands). */
+int ri_rolling_noise_with(const ri_radiation_model *m, const ri_rolling_config *rc,
+                          const double L_add_lambda[RI_WAVEBANDS_N],
+                          const double L_add_f[RI_BANDS_N], ri_radiation_result *res,
+                          ri_error *err);
+
 /* Total effective roughness L_R,TOT,j of rc (G-1a, G-1b, G-2) on the 35 wavelength bands. */
 int ri_rolling_roughness(const ri_radiation_model *m, const ri_rolling_config *rc,
                          double L_tot[RI_WAVEBANDS_N], ri_error *err);
