@@ -361,11 +361,26 @@ static double pt_ddelta(const pt *p)
 }
 
 /* Cubic Hermite on u in [0, 1]: H(u) = A u^3 + B u^2 + s0 u + y0 (s = slope * h). */
+typedef struct cubic {
+    double A, B, s0, y0;
+} cubic;
+
+static cubic hermite_cubic(double y0, double s0, double y1, double s1)
+{
+    const cubic c = {2.0 * y0 + s0 - 2.0 * y1 + s1, -3.0 * y0 - 2.0 * s0 + 3.0 * y1 - s1, s0,
+                     y0};
+    return c;
+}
+
+static double cubic_at(const cubic *c, double u)
+{
+    return ((c->A * u + c->B) * u + c->s0) * u + c->y0;
+}
+
 static double hermite(double y0, double s0, double y1, double s1, double u)
 {
-    const double A = 2.0 * y0 + s0 - 2.0 * y1 + s1;
-    const double B = -3.0 * y0 - 2.0 * s0 + 3.0 * y1 - s1;
-    return ((A * u + B) * u + s0) * u + y0;
+    const cubic c = hermite_cubic(y0, s0, y1, s1);
+    return cubic_at(&c, u);
 }
 
 /* Extrema of the cubic Hermite over [0, 1] (end points included). */
@@ -531,22 +546,24 @@ static int output_step(run *r, const pt *a, const pt *b, int contact)
     ri_sim *ws = r->ws;
     const double fs = r->cfg->sample_rate, h = b->t - a->t;
     const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
-    if (r->cfg->output == RI_SIM_OUTPUT_NONE) {
-        return RI_OK;
+    if (r->cfg->output == RI_SIM_OUTPUT_NONE ||
+        ws_reserve(ws, r->n + (size_t)(h * fs) + 2) < 0) { /* >= the grid points in (a, b] */
+        return r->cfg->output == RI_SIM_OUTPUT_NONE ? RI_OK : RI_ERR_NOMEM;
     }
+    const cubic cw = hermite_cubic(a->xw, a->dxw * h, b->xw, b->dxw * h);
+    const cubic cr = hermite_cubic(a->xr, a->dxr * h, b->xr, b->dxr * h);
     for (;;) {
         const double ti = (double)(r->i0 + (long)r->n) / fs;
         if (ti > b->t) {
             return RI_OK;
         }
-        if (ws_reserve(ws, r->n + 1) < 0) {
-            return RI_ERR_NOMEM;
+        if (!all && !contact) { /* free flight: f = 0, nothing else sampled */
+            ws->buf[1][r->n++] = 0.0;
+            continue;
         }
         const double u = h > 0.0 ? (ti - a->t) / h : 1.0;
-        const double xw = hermite(a->xw, a->dxw * h, b->xw, b->dxw * h, u);
-        const double xr = hermite(a->xr, a->dxr * h, b->xr, b->dxr * h, u);
-        double dxo;
-        const double xo = xo_at(r, ti, &dxo, &r->cur_out);
+        const double xw = cubic_at(&cw, u), xr = cubic_at(&cr, u);
+        const double xo = ri_trajectory_eval(r->traj, r->V * ti, NULL, &r->cur_out);
         const double d = r->m.delta0 + xw - xr - xo;
         ws->buf[1][r->n] = (contact && d > 0.0) ? r->m.C_H * d * sqrt(d) : 0.0; /* eq. (7) */
         if (all) {

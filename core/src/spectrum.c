@@ -1,7 +1,12 @@
 /* spectrum.c — force spectrum of the impact record and the equivalent roughness of eq. (9).
  *
  * Design: the dynamic force f - W over the analysis window is copied into a zero-padded
- * buffer of n_fft samples and transformed once with a cached FFTW r2c plan
+ * buffer of n_fft samples and transformed once with a cached FFTW r2c plan. With
+ * opts.decimate the window is first low-passed and halved in rate by half-band stages
+ * (Kaiser-window FIRs, ripple and alias below RI_SPECTRUM_DECIM_RIPPLE / -100 dB up to
+ * f_max) as long as f_max stays below a quarter of the rate: the same lines f_k = k df
+ * below f_max from a transform 2^stages times shorter (100 kHz record, bands to 10 kHz:
+ * 32 768 points instead of 131 072)
  * (fft_cache.c); F(f_k) = dt * X_k approximates the continuous transform of the window
  * on lines f_k = k df, df = 1 / (n_fft dt). n_fft is chosen so that the narrowest band
  * (50 Hz, 11.57 Hz wide) holds at least min_lines lines. Band levels integrate |F|^2
@@ -23,8 +28,21 @@
 
 static const double two_pi = 6.28318530717958647692;
 
+#define MAX_STAGES 8        /* half-band stages: rate / 256 at most */
+#define STAGE_PAD 256       /* zeros around a stage's input: >= 2M + 1 for M = 2L - 1 <= 127 */
+#define MIN_TRANSITION 0.04 /* narrowest transition band of a stage, fraction of its rate */
+#define STOP_DB (RI_SPECTRUM_DECIM_STOP_DB + 5.0) /* Kaiser design target (margin) */
+
+/* One half-band stage: h[0] = 1/2, h[+-(2k+1)] = c[k] for k < L, other taps zero. */
+typedef struct halfband {
+    double c[64];
+    int L;
+} halfband;
+
 struct ri_spectrum {
-    size_t cap_fft;    /* capacity of x (reals) and X (n/2 + 1 complexes) */
+    size_t cap_fft;   /* capacity of x (reals) and X (n/2 + 1 complexes) */
+    double *stage[2]; /* decimation scratch (malloc), cap_stage doubles each */
+    size_t cap_stage;
     double *x;         /* fftw_malloc */
     fftw_complex *X;   /* fftw_malloc; holds F after scaling */
     double complex *R; /* malloc, cap_fft / 2 + 1 */
@@ -56,6 +74,8 @@ void ri_spectrum_free(ri_spectrum **p)
     }
     ri_fft_free((*p)->x);
     ri_fft_free((*p)->X);
+    free((*p)->stage[0]);
+    free((*p)->stage[1]);
     free((*p)->R);
     free((*p)->alpha);
     free(*p);
@@ -69,6 +89,7 @@ void ri_spectrum_opts_default(ri_spectrum_opts *o)
     o->min_lines = RI_SPECTRUM_MIN_LINES_DEFAULT;
     o->f_max = 0.0;
     o->tail_tol = RI_SPECTRUM_TAIL_TOL_DEFAULT;
+    o->decimate = 0;
 }
 
 /* ------------------------------------------------------------ line integration */
@@ -144,7 +165,9 @@ void ri_lines_to_bands(const double complex *X, size_t n, double df, double T, d
 typedef struct window {
     long j0;      /* record index of the first window sample (may be < 0 or >= n) */
     size_t n_win; /* samples in the window */
-    size_t n_fft;
+    size_t n_fft; /* at the decimated rate */
+    int n_stages;
+    halfband hb[MAX_STAGES];
     double f_max;
     double e_dropped; /* sum of (f - W)^2 over the record samples after the window */
     int status;       /* RI_OK or RI_WINDOW_EXTENDED */
@@ -205,6 +228,97 @@ static int window_length(const ri_force_record *rec, window *w, size_t n_req, do
     return 0;
 }
 
+/* ------------------------------------------------------------ decimation */
+
+/* Modified Bessel function I0 (power series; x <= 20 here: 60 terms are ample). */
+static double bessel_i0(double x)
+{
+    double term = 1.0, sum = 1.0;
+    const double q = 0.25 * x * x;
+    for (int k = 1; k < 60 && term > 1e-17 * sum; k++) {
+        term *= q / ((double)k * (double)k);
+        sum += term;
+    }
+    return sum;
+}
+
+/* Kaiser-window half-band low-pass (cut-off at a quarter of the rate) whose transition
+ * band is [fp, 1/2 - fp] (fractions of the rate): stopband attenuation and passband ripple
+ * 10^(-STOP_DB/20) by Kaiser's design formulas (beta = 0.1102 (A - 8.7), length
+ * (A - 8) / (2.285 * 2 pi * width) + 1). Taps are normalised to unit gain at 0 Hz.
+ * Returns 0, or -1 if the stage would need more than 64 tap pairs. */
+static int halfband_design(double fp, halfband *hb)
+{
+    const double A = STOP_DB, width = 0.5 - 2.0 * fp;
+    const double beta = 0.1102 * (A - 8.7);
+    int M = (int)ceil((A - 8.0) / (2.0 * 2.285 * two_pi * width)); /* half-length */
+    M += M % 2 == 0; /* odd: the outermost taps are non-zero */
+    hb->L = (M + 1) / 2;
+    if (hb->L > 64) {
+        return -1;
+    }
+    const double i0b = bessel_i0(beta);
+    double sum = 0.0;
+    for (int k = 0; k < hb->L; k++) {
+        const double n = 2.0 * k + 1.0, r = n / (double)M;
+        const double win = bessel_i0(beta * sqrt(fmax(0.0, 1.0 - r * r))) / i0b;
+        hb->c[k] = sin(0.25 * two_pi * n) / (0.5 * two_pi * n) * win; /* (1/2) sinc(n/2) */
+        sum += 2.0 * hb->c[k];
+    }
+    for (int k = 0; k < hb->L; k++) {
+        hb->c[k] *= 0.5 / sum; /* odd taps sum to 1/2, h[0] = 1/2: unit DC gain */
+    }
+    return 0;
+}
+
+/* Stages while f_max stays below a quarter of the rate with a transition band of at
+ * least MIN_TRANSITION, the transform length divides, and the decimated window with the
+ * filters' spread still fits in it (no wrap-around). */
+static void plan_stages(window *w, double dt)
+{
+    double fs = 1.0 / dt, spread = 0.0;
+    w->n_stages = 0;
+    while (w->n_stages < MAX_STAGES && w->n_fft % 2 == 0) {
+        const double fp = w->f_max / fs;
+        halfband *hb = &w->hb[w->n_stages];
+        if (0.5 - 2.0 * fp < MIN_TRANSITION || halfband_design(fp, hb) < 0) {
+            break;
+        }
+        const double n_out = (double)w->n_win / exp2(w->n_stages + 1);
+        spread = 0.5 * spread + (double)(2 * hb->L) + 2.0; /* taps at the output rate */
+        if (n_out + spread > 0.5 * (double)w->n_fft) {
+            break;
+        }
+        w->n_stages++;
+        w->n_fft /= 2;
+        fs *= 0.5;
+    }
+}
+
+/* One stage: in[i] is sample o_in + i (zero outside 0 <= i < n_in: padded with STAGE_PAD
+ * zeros on both sides, in points at the first real sample of a buffer with that much
+ * room before and after). Writes the outputs y_j = x_{2j}/2 + sum_k c_k (x_{2j-2k-1}
+ * + x_{2j+2k+1}) that can be non-zero to out, sets *o_out (index of out[0]); returns
+ * their count. */
+static size_t halfband_stage(const double *in, long o_in, size_t n_in, const halfband *hb,
+                             double *out, long *o_out)
+{
+    const long M = 2L * hb->L - 1;
+    /* j with 2j - M <= o_in + n_in - 1 and 2j + M >= o_in */
+    const long j_lo = (long)ceil(0.5 * (double)(o_in - M));
+    const long j_hi = (long)floor(0.5 * (double)(o_in + (long)n_in - 1 + M));
+    for (long j = j_lo; j <= j_hi; j++) {
+        const double *x = in + (2 * j - o_in); /* x[0] is sample 2j */
+        double y = 0.5 * x[0];                 /* the padding holds the zeros outside */
+        for (int k = 0; k < hb->L; k++) {
+            y += hb->c[k] * (x[-(2 * k + 1)] + x[2 * k + 1]);
+        }
+        out[j - j_lo] = y;
+    }
+    *o_out = j_lo;
+    return (size_t)(j_hi - j_lo + 1);
+}
+
 static int plan_window(const ri_force_record *rec, const ri_spectrum_opts *o, window *w,
                        ri_error *err)
 {
@@ -240,6 +354,9 @@ static int plan_window(const ri_force_record *rec, const ri_spectrum_opts *o, wi
     if (w->n_fft == 0) {
         return ri_error_set(err, RI_ERR_INPUT, "spectrum: transform of %zu points", need);
     }
+    if (o->decimate) {
+        plan_stages(w, rec->dt);
+    }
     return RI_OK;
 }
 
@@ -265,7 +382,7 @@ static int reserve(ri_spectrum *ws, size_t n_fft, ri_error *err)
     return RI_OK;
 }
 
-/* x[m] = f - W on the window, 0 outside the record and in the padding; returns the mean
+/* x[m] = f - W on the window (n_win samples), 0 outside the record; returns the mean
  * square over the window, or NaN if a sample is not finite. */
 static double fill_window(double *x, const ri_force_record *rec, const window *w)
 {
@@ -276,10 +393,63 @@ static double fill_window(double *x, const ri_force_record *rec, const window *w
         x[m] = v;
         sum2 += v * v;
     }
-    for (size_t m = w->n_win; m < w->n_fft; m++) {
-        x[m] = 0.0;
-    }
     return isfinite(sum2) ? sum2 / (double)w->n_win : NAN;
+}
+
+/* Room the decimation scratch needs: the window plus the widest padding on both sides. */
+static size_t stage_room(const window *w)
+{
+    return w->n_win + 2 * STAGE_PAD + 8;
+}
+
+static int reserve_stages(ri_spectrum *ws, size_t n, ri_error *err)
+{
+    if (n <= ws->cap_stage) {
+        return RI_OK;
+    }
+    for (int i = 0; i < 2; i++) {
+        free(ws->stage[i]);
+        ws->stage[i] = calloc(n, sizeof(double));
+    }
+    if (ws->stage[0] == NULL || ws->stage[1] == NULL) {
+        ws->cap_stage = 0;
+        return ri_error_set(err, RI_ERR_NOMEM, "spectrum: decimation buffers");
+    }
+    ws->cap_stage = n;
+    return RI_OK;
+}
+
+/* The transform input: the window (decimated by the planned stages) in x[0 .. n_fft),
+ * zero elsewhere; a decimated sample j < 0 (before the window start, the filters' spread)
+ * goes to x[n_fft + j] (the transform's periodic time axis, the phase reference stays
+ * the window start). Returns the mean square of the window at the record's rate. */
+static double fill_input(ri_spectrum *ws, const ri_force_record *rec, const window *w)
+{
+    if (w->n_stages == 0) {
+        const double ms = fill_window(ws->x, rec, w);
+        memset(ws->x + w->n_win, 0, (w->n_fft - w->n_win) * sizeof *ws->x);
+        return ms;
+    }
+    const size_t pad = STAGE_PAD;
+    double *in = ws->stage[0] + pad, *out = ws->stage[1] + pad;
+    const double ms = fill_window(in, rec, w);
+    long o = 0, o_out = 0;
+    size_t n = w->n_win;
+    for (int s = 0; s < w->n_stages; s++) {
+        memset(in - pad, 0, pad * sizeof *in);
+        memset(in + n, 0, pad * sizeof *in);
+        n = halfband_stage(in, o, n, &w->hb[s], out, &o_out);
+        o = o_out;
+        double *tmp = in;
+        in = out;
+        out = tmp;
+    }
+    memset(ws->x, 0, w->n_fft * sizeof *ws->x);
+    for (size_t i = 0; i < n; i++) {
+        const long j = o + (long)i;
+        ws->x[j < 0 ? (long)w->n_fft + j : j] = in[i];
+    }
+    return ms;
 }
 
 /* ------------------------------------------------------------ eq. (9) */
@@ -369,6 +539,9 @@ int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_sp
     if (rc >= 0) {
         rc = reserve(ws, w.n_fft, err);
     }
+    if (rc >= 0 && w.n_stages > 0) {
+        rc = reserve_stages(ws, stage_room(&w), err);
+    }
     if (rc < 0) {
         return rc;
     }
@@ -377,28 +550,35 @@ int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_sp
         return ri_error_set(err, RI_ERR_NOMEM, "spectrum: no FFTW plan for %zu points",
                             w.n_fft);
     }
-    const double ms = fill_window(ws->x, rec, &w);
+    const double ms = fill_input(ws, rec, &w);
     if (!isfinite(ms)) {
         return ri_error_set(err, RI_ERR_NUMERIC, "spectrum: non-finite force sample");
     }
     fftw_execute_dft_r2c(plan, ws->x, ws->X);
 
     const size_t n_lines = w.n_fft / 2 + 1;
-    const double dt = rec->dt, df = 1.0 / ((double)w.n_fft * dt);
+    const double dt = rec->dt, dt_x = ldexp(dt, w.n_stages); /* rate transformed */
+    const double df = 1.0 / ((double)w.n_fft * dt_x);
     for (size_t k = 0; k < n_lines; k++) {
-        ws->X[k] *= dt; /* F(f_k) = dt X_k, N s */
+        ws->X[k] *= dt_x; /* F(f_k) = dt X_k, N s */
     }
     res->T = (double)w.n_win * dt;
     res->t_w = rec->t0 + (double)w.j0 * dt;
     res->dt = dt;
     res->n_win = w.n_win;
     res->n_fft = w.n_fft;
+    res->n_stages = w.n_stages;
     res->n_lines = n_lines;
     res->df = df;
     res->ms_F = ms;
     res->ms_dropped = w.e_dropped / (double)w.n_win;
     res->F = ws->X;
     ri_lines_to_bands(ws->X, n_lines, df, res->T, 1.0, res->L_F);
+    for (size_t i = 0; i < RI_BANDS_N && w.n_stages > 0; i++) {
+        if (ri_band_upper(i) > w.f_max * (1.0 + 1e-12)) {
+            res->L_F[i] = NAN; /* above the decimation's passband */
+        }
+    }
     if (model != NULL) {
         double k_top = ceil(w.f_max / df) + 1.0;
         size_t n_R = k_top + 1.0 < (double)n_lines ? (size_t)k_top + 1 : n_lines;

@@ -1,5 +1,7 @@
 /* bench_spectrum: CPU time of one force spectrum + eq. (9) equivalent roughness (one case),
- * for an impact-like record of 0.125 s at several sample rates. Prints, never asserts. */
+ * for an impact-like record of 0.125 s at several sample rates, each without and with the
+ * half-band decimation (opts.decimate, what the API uses since issue 10: "dec" rows),
+ * side by side in one run. Prints, never asserts. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,7 +29,7 @@ static double impact_like(double t)
 
 /* with_model: 0 force only, 1 eq. (9) with the receptances recomputed every case (a new
  * W each time), 2 eq. (9) with the workspace's cached receptances (same models). */
-static void bench(double fs, size_t min_lines, int with_model)
+static void bench(double fs, size_t min_lines, int with_model, int decimate)
 {
     const double W = 1e5;
     const size_t n = (size_t)(0.125 * fs);
@@ -44,6 +46,7 @@ static void bench(double fs, size_t min_lines, int with_model)
     ri_spectrum_opts o;
     ri_spectrum_opts_default(&o);
     o.min_lines = min_lines;
+    o.decimate = decimate;
     ri_spectrum *ws = NULL;
     ri_spectrum_result r;
     if (ri_spectrum_new(&ws, NULL) < 0 ||
@@ -60,8 +63,9 @@ static void bench(double fs, size_t min_lines, int with_model)
         ri_spectrum_compute(ws, &rec, &o, with_model ? &m : NULL, &r, NULL);
     }
     double per = (cpu_seconds() - t0) / reps;
-    printf("fs %6.0f Hz  lines/50Hz-band %3zu  n_fft %7zu  df %.3f Hz  %-16s %8.3f ms/case\n",
-           fs, min_lines, r.n_fft, r.df,
+    printf("fs %6.0f Hz  lines/50Hz-band %3zu  %-4s n_fft %7zu  df %.3f Hz  %-17s %8.3f "
+           "ms/case\n",
+           fs, min_lines, decimate ? "dec" : "full", r.n_fft, r.df,
            with_model == 0   ? "force only"
            : with_model == 1 ? "force+R_eq cold"
                              : "force+R_eq cached",
@@ -74,11 +78,13 @@ int main(void)
 {
     const double rates[] = {25000.0, 50000.0, 100000.0};
     for (size_t i = 0; i < 3; i++) {
-        bench(rates[i], RI_SPECTRUM_MIN_LINES_DEFAULT, 0);
-        bench(rates[i], RI_SPECTRUM_MIN_LINES_DEFAULT, 1);
-        bench(rates[i], RI_SPECTRUM_MIN_LINES_DEFAULT, 2);
+        for (int m = 0; m < 3; m++) {
+            for (int d = 0; d < 2; d++) {
+                bench(rates[i], RI_SPECTRUM_MIN_LINES_DEFAULT, m, d);
+            }
+        }
     }
-    bench(50000.0, 8, 1);
-    bench(50000.0, 32, 1);
+    bench(50000.0, 8, 1, 0);
+    bench(50000.0, 32, 1, 0);
     return 0;
 }

@@ -278,6 +278,72 @@ static void half_sine_pulse(void **state)
     ri_spectrum_free(&ws);
 }
 
+/* Decimation (opts.decimate): a 100 kHz record with content up to 30 kHz (a 0.3 ms
+ * half-sine impact plus tones at 9.5, 16 and 29 kHz) gives, with the bands to 10 kHz, two
+ * half-band stages (n_fft / 4) and the same lines up to f_max: each within the stated
+ * ripple (plus the -100 dB alias floor), every band within 1e-3 dB; bands above f_max are
+ * NaN. The designed stages meet RI_SPECTRUM_DECIM_RIPPLE and the stopband by their own
+ * frequency response, checked through the line ratio over the passband. */
+static double hf_record(double t, const double *p)
+{
+    (void)p;
+    if (t < 0.0) {
+        return 0.0;
+    }
+    const double pulse = t <= 3e-4 ? 2e5 * sin(pi * t / 3e-4) : 0.0;
+    const double e = exp(-t / 0.01);
+    return pulse + e * (3e3 * sin(2 * pi * 9500 * t) + 5e4 * sin(2 * pi * 16000 * t) +
+                        5e4 * sin(2 * pi * 29000 * t));
+}
+
+static void decimation_keeps_lines(void **state)
+{
+    (void)state;
+    ri_spectrum *ws = NULL, *ws2 = NULL;
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    assert_int_equal(ri_spectrum_new(&ws2, NULL), RI_OK);
+    const double fs = 100000.0;
+    const size_t n = 20000;
+    double *f = make_record(hf_record, NULL, n, fs, -0.01);
+    ri_force_record rec = {f, n, 1.0 / fs, -0.01, W0};
+    ri_spectrum_opts o;
+    ri_spectrum_opts_default(&o);
+    o.t_start = -0.005;
+    ri_spectrum_result full, dec;
+    ri_error err = {0, ""};
+    assert_int_equal(ri_spectrum_compute(ws, &rec, &o, NULL, &full, &err), RI_OK);
+    o.decimate = 1;
+    assert_int_equal(ri_spectrum_compute(ws2, &rec, &o, NULL, &dec, &err), RI_OK);
+    assert_int_equal(full.n_stages, 0);
+    assert_int_equal(dec.n_stages, 2);
+    assert_int_equal(dec.n_fft * 4, full.n_fft);
+    assert_true(dec.df == full.df && dec.T == full.T && dec.ms_F == full.ms_F);
+    double peak = 0.0;
+    for (size_t k = 0; k < full.n_lines; k++) {
+        peak = fmax(peak, cabs(full.F[k]));
+    }
+    const size_t k_max = (size_t)floor(ri_band_upper(RI_BANDS_N - 1) / full.df);
+    double worst = 0.0;
+    for (size_t k = 0; k <= k_max; k++) {
+        const double e = cabs(dec.F[k] - full.F[k]);
+        worst = fmax(worst, e / (cabs(full.F[k]) + 1e-5 * peak));
+        assert_true(e <= RI_SPECTRUM_DECIM_RIPPLE * cabs(full.F[k]) + 1e-5 * peak);
+    }
+    print_message("decimation: worst line error %.2e (relative, +1e-5 of the peak)\n", worst);
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
+        assert_true(fabs(dec.L_F[i] - full.L_F[i]) < 1e-3);
+    }
+    o.f_max = ri_band_upper(13); /* bands to 1 kHz: more stages, NaN above */
+    assert_int_equal(ri_spectrum_compute(ws2, &rec, &o, NULL, &dec, &err), RI_OK);
+    assert_true(dec.n_stages >= 4);
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
+        assert_true(i <= 13 ? fabs(dec.L_F[i] - full.L_F[i]) < 1e-3 : isnan(dec.L_F[i]));
+    }
+    free(f);
+    ri_spectrum_free(&ws);
+    ri_spectrum_free(&ws2);
+}
+
 /* Padding convergence: the trapezoid band levels approach the exact band integrals of the
  * same sampled record at second order in df; with the default (32 lines in the 50 Hz band)
  * every band is within 0.005 dB. The test signal is an impact-like record: a half-sine
@@ -767,6 +833,7 @@ int main(void)
         cmocka_unit_test(tone_between_bands),
         cmocka_unit_test(half_sine_pulse),
         cmocka_unit_test(padding_convergence),
+        cmocka_unit_test(decimation_keeps_lines),
         cmocka_unit_test(window_rule),
         cmocka_unit_test(bad_input),
         cmocka_unit_test(roughness_round_trip),

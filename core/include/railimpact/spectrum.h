@@ -134,10 +134,22 @@ typedef struct ri_spectrum_opts {
                        * R_eq is evaluated up to it. Use ri_band_upper(range.hi). */
     double tail_tol;  /* window rule: the window is lengthened beyond T only to keep all
                        * but this fraction of the record's dynamic energy (default if 0) */
+    int decimate;     /* 1: low-pass and halve the rate by half-band stages while f_max
+                       * stays below a quarter of the rate, before the transform (same
+                       * line grid, n_fft divided by the factor; the lines and the force
+                       * levels above f_max are then NaN-free but not meaningful: L_F above
+                       * f_max is NaN). 0: the window is transformed at the record's rate
+                       * (lines up to its Nyquist frequency, exact Parseval). */
 } ri_spectrum_opts;
 
+/* Passband flatness of the decimation (opts.decimate): every stage deviates from unit
+ * gain by at most this (relative amplitude) below f_max, and attenuates by at least
+ * RI_SPECTRUM_DECIM_STOP_DB what would fold back below f_max. */
+#define RI_SPECTRUM_DECIM_RIPPLE 1e-5
+#define RI_SPECTRUM_DECIM_STOP_DB 100.0
+
 /* T = 0.125 s, t_start = 0, min_lines = RI_SPECTRUM_MIN_LINES_DEFAULT, f_max = 0,
- * tail_tol = RI_SPECTRUM_TAIL_TOL_DEFAULT. */
+ * tail_tol = RI_SPECTRUM_TAIL_TOL_DEFAULT, decimate = 0. */
 void ri_spectrum_opts_default(ri_spectrum_opts *o);
 
 /* The linear models of eq. (9), the same as the time-domain ones. Borrowed. */
@@ -154,9 +166,10 @@ typedef struct ri_spectrum_result {
     double t_w;        /* time of the first window sample, s (the phase reference) */
     double dt;         /* s */
     size_t n_win;      /* samples in the window, T = n_win dt */
-    size_t n_fft;      /* transform length after zero padding */
+    size_t n_fft;      /* transform length after zero padding (at the decimated rate) */
+    int n_stages;      /* half-band decimation stages (rate / 2^n_stages transformed) */
     size_t n_lines;    /* lines k = 0 ... n_fft/2, f_k = k df */
-    double df;         /* Hz, 1 / (n_fft dt) */
+    double df;         /* Hz, 1 / (n_fft dt 2^n_stages) */
     double ms_F;       /* mean square of f - W over the window, N^2 (time domain) */
     double ms_dropped; /* sum of (f - W)^2 dt after the window / T, N^2 (<= tail_tol of all) */
     double L_F[RI_BANDS_N]; /* force band levels, dB re 1 N */
