@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "api_internal.h"
+#include "cache.h"
 
 #define PTR_LEN 256
 
@@ -176,7 +177,8 @@ int ri_api_build_radiation(ri_request *rq, ri_api_problem *pb)
     }
     rq->n_rad = ri_api_subgrid_count(rq, ri_api_field_wheel);
     rq->rad = calloc(rq->n_rad, sizeof(ri_radiation_model *)); /* an array of pointers */
-    if (!rq->rad) {
+    rq->rad_ref = calloc(rq->n_rad, sizeof(ri_api_shared *));
+    if (!rq->rad || !rq->rad_ref) {
         return ri_api_fail(pb, 500, "", "out of memory");
     }
     for (size_t g = 0; g < rq->n_rad; g++) {
@@ -184,6 +186,7 @@ int ri_api_build_radiation(ri_request *rq, ri_api_problem *pb)
         ri_radiation_config c;
         ri_error err = {0};
         ri_api_subgrid_values(rq, g, ri_api_field_wheel, v);
+        memset(&c, 0, sizeof c); /* its bytes are the cache key (cache.c) */
         ri_radiation_config_default(&c);
         c.mode = rq->rad_mode;
         c.track = rq->track;
@@ -193,21 +196,24 @@ int ri_api_build_radiation(ri_request *rq, ri_api_problem *pb)
         c.wheel_diam = rq->wheel_diam_given
                            ? ri_cnossos_wheel_diam_nearest(rq->wheel_diam_mm * 1e-3)
                            : RI_CNOSSOS_WHEEL_AUTO;
-        if (ri_radiation_model_new(&c, &rq->rad[g], &err) < 0) {
+        if (ri_api_cached_radiation(&c, &rq->rad_ref[g], &err) < 0) {
             return ri_api_fail(pb, err.code == RI_ERR_NOMEM ? 500 : 422, "/radiation",
                                "/radiation: %s", err.msg);
         }
+        rq->rad[g] = ri_api_shared_get(rq->rad_ref[g]);
     }
     return 0;
 }
 
 void ri_api_free_radiation(ri_request *rq)
 {
-    for (size_t g = 0; rq->rad && g < rq->n_rad; g++) {
-        ri_radiation_model_free(&rq->rad[g]);
+    for (size_t g = 0; rq->rad_ref && g < rq->n_rad; g++) {
+        ri_api_shared_release(&rq->rad_ref[g]);
     }
     free(rq->rad);
+    free(rq->rad_ref);
     rq->rad = NULL;
+    rq->rad_ref = NULL;
 }
 
 void ri_api_acoustic_model(const ri_request *rq, json_t *model, ri_jb *b)

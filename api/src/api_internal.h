@@ -97,9 +97,10 @@ typedef struct ri_axis {
 
 /* One distinct trajectory (joint dimensions + wheel radius). */
 typedef struct ri_geom {
-    ri_joint joint;      /* SI; profile arrays borrowed from the request */
-    double r;            /* wheel radius, m */
-    ri_trajectory *traj; /* owned */
+    ri_joint joint;                 /* SI; profile arrays borrowed from the request */
+    double r;                       /* wheel radius, m */
+    const ri_trajectory *traj;      /* borrowed from traj_ref */
+    struct ri_api_shared *traj_ref; /* owned reference to the cached trajectory (cache.h) */
 } ri_geom;
 
 struct ri_request {
@@ -141,7 +142,8 @@ struct ri_request {
     int wheel_diam_given;
     ri_cnossos_wheel_rough wheel_rough;
     ri_cnossos_rail_rough rail_rough;
-    ri_radiation_model **rad; /* owned, one per wheel/load sub-grid point */
+    const ri_radiation_model **rad; /* one per wheel/load sub-grid point, borrowed from */
+    struct ri_api_shared **rad_ref; /* owned references to the cached models (cache.h) */
     size_t n_rad;
 
     ri_geom *geoms; /* owned, n_geoms */

@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "api_internal.h"
+#include "cache.h"
 #include "railimpact/sim.h"
 #include "railimpact/wheel.h"
 
@@ -684,17 +685,27 @@ typedef struct preset_fit {
 } preset_fit;
 
 static preset_fit preset_fits[2]; /* index = preset (0 published, 1 fitted) */
-static pthread_once_t preset_fits_once = PTHREAD_ONCE_INIT;
+static pthread_once_t preset_fits_once[2] = {PTHREAD_ONCE_INIT, PTHREAD_ONCE_INIT};
 
-static void preset_fits_init(void)
+/* Each preset is computed on its first use only (the default request needs only the
+ * published one). */
+static void preset_fit_init(int k)
 {
     ri_track_params p;
     ri_track_params_table1(&p);
-    for (int k = 0; k < 2; k++) {
-        preset_fit *pf = &preset_fits[k];
-        pf->rc = compute_fit(k == 0 ? RI_FIT_PUBLISHED : RI_FIT_FITTED, &p, &pf->fit, &pf->rep,
-                             &pf->err);
-    }
+    preset_fit *pf = &preset_fits[k];
+    pf->rc = compute_fit(k == 0 ? RI_FIT_PUBLISHED : RI_FIT_FITTED, &p, &pf->fit, &pf->rep,
+                         &pf->err);
+}
+
+static void preset_fit_init0(void)
+{
+    preset_fit_init(0);
+}
+
+static void preset_fit_init1(void)
+{
+    preset_fit_init(1);
 }
 
 static int resolve_track_fit(pctx *c)
@@ -706,14 +717,16 @@ static int resolve_track_fit(pctx *c)
     }
     int rc;
     if (rq->track_source == RI_TRACK_SRC_PRESET) {
-        pthread_once(&preset_fits_once, preset_fits_init);
-        const preset_fit *pf = &preset_fits[rq->fit_origin == RI_FIT_PUBLISHED ? 0 : 1];
+        const int k = rq->fit_origin == RI_FIT_PUBLISHED ? 0 : 1;
+        pthread_once(&preset_fits_once[k], k == 0 ? preset_fit_init0 : preset_fit_init1);
+        const preset_fit *pf = &preset_fits[k];
         rq->fit = pf->fit;
         rq->fit_report = pf->rep;
         err = pf->err;
         rc = pf->rc;
-    } else {
-        rc = compute_fit(rq->fit_origin, &rq->track, &rq->fit, &rq->fit_report, &err);
+    } else { /* once per distinct parameter set (cache.c) */
+        rc = ri_api_cached_fit(compute_fit, rq->fit_origin, &rq->track, &rq->fit,
+                               &rq->fit_report, &err);
     }
     if (rc < 0) {
         return ri_api_fail(c->pb, 422, "/track", "/track: %s", err.msg);
@@ -931,11 +944,12 @@ static int build_geom(pctx *c, size_t g)
         return -1;
     }
     if (ri_joint_check(&gm->joint, &err) != RI_OK ||
-        ri_trajectory_new(&gm->joint, gm->r, &gm->traj, &err) < 0) {
+        ri_api_cached_trajectory(&gm->joint, gm->r, &gm->traj_ref, &err) < 0) {
         const char *p = geom_pointer(rq);
         return ri_api_fail(c->pb, err.code == RI_ERR_NOMEM ? 500 : 422, p, "%s: %s", p,
                            err.msg);
     }
+    gm->traj = ri_api_shared_get(gm->traj_ref);
     return 0;
 }
 
@@ -1055,7 +1069,7 @@ void ri_request_free(ri_request **p)
         free(rq->axes[k].v);
     }
     for (size_t g = 0; rq->geoms && g < rq->n_geoms; g++) {
-        ri_trajectory_free(&rq->geoms[g].traj);
+        ri_api_shared_release(&rq->geoms[g].traj_ref);
     }
     free(rq->geoms);
     ri_api_free_radiation(rq);

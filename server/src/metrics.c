@@ -6,6 +6,8 @@
 
 #include <stdatomic.h>
 
+#include "railimpact_api/api.h"
+
 static const unsigned status_slots[] = {200, 202, 204, 400, 401, 403, 404, 405,
                                         406, 409, 413, 415, 422, 431, 500, 503};
 #define N_SLOTS (sizeof status_slots / sizeof status_slots[0])
@@ -141,6 +143,29 @@ static void gauge(rid_strbuf *b, const char *name, const char *help, size_t v)
     sb_printf(b, "%s %zu\n", name, v);
 }
 
+/* The API layer's caches (trajectory, radiation model, track fit): hits, misses, held. */
+static void render_caches(rid_strbuf *b)
+{
+    ri_api_cache_stat st[8];
+    const size_t n = ri_api_cache_stats(st, sizeof st / sizeof st[0]);
+    head(b, "railimpactd_cache_hits_total", "counter",
+         "Lookups answered from a cache of the API layer.");
+    for (size_t i = 0; i < n; i++) {
+        sb_printf(b, "railimpactd_cache_hits_total{cache=\"%s\"} %lu\n", st[i].name,
+                  st[i].hits);
+    }
+    head(b, "railimpactd_cache_misses_total", "counter", "Lookups that built the object.");
+    for (size_t i = 0; i < n; i++) {
+        sb_printf(b, "railimpactd_cache_misses_total{cache=\"%s\"} %lu\n", st[i].name,
+                  st[i].misses);
+    }
+    head(b, "railimpactd_cache_entries", "gauge", "Objects a cache holds (bounded).");
+    for (size_t i = 0; i < n; i++) {
+        sb_printf(b, "railimpactd_cache_entries{cache=\"%s\"} %zu\n", st[i].name,
+                  st[i].entries);
+    }
+}
+
 void rid_metrics_render(rid_strbuf *b, const rid_gauges *g)
 {
     head(b, "railimpactd_build_info", "gauge", "Version of the running daemon.");
@@ -157,4 +182,5 @@ void rid_metrics_render(rid_strbuf *b, const rid_gauges *g)
     gauge(b, "railimpactd_waiting_requests",
           "Requests waiting for a job (wait_s, /v1/predict).", g->waiters);
     gauge(b, "railimpactd_draining", "1 after SIGTERM.", (size_t)(g->draining != 0));
+    render_caches(b);
 }

@@ -71,6 +71,16 @@ json_t *ri_api_presets(void);
  * request (status 400 or 422), 1 for a computation failure (any other status). */
 int ri_api_exit_code(const ri_api_problem *pb);
 
+/* The process-wide caches of the API layer (trajectory per joint and wheel radius,
+ * radiation model per configuration, track fit per parameter set): hits, misses and
+ * entries held, for /metrics. Fills up to cap entries, returns how many. Thread-safe. */
+typedef struct ri_api_cache_stat {
+    const char *name; /* "trajectory", "radiation", "track_fit" (static) */
+    unsigned long hits, misses;
+    size_t entries, capacity;
+} ri_api_cache_stat;
+size_t ri_api_cache_stats(ri_api_cache_stat *out, size_t cap);
+
 /* Serialisation used by both CLI and server: compact, keys in insertion order,
  * reals with up to 10 significant digits. Caller frees with free(). */
 char *ri_api_dumps(const json_t *v);

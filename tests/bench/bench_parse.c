@@ -1,0 +1,85 @@
+/* bench_parse — CPU time of ri_api_parse (+ ri_request_free) with the API caches of issue 10
+ * (api/src/cache.c): the first parse of the process (presets fitted lazily, trajectory
+ * built), then the default request repeated (trajectory from the cache), a request with its
+ * own track parameters repeated (fitted once), and one with radiation (model cached).
+ * The caches have no off switch, so the old figures are the issue's (main before issue 10:
+ * 0.21 ms per default parse, 2.5 ms for the first parse of a process, a refit on every
+ * custom-track request). Targets: <= 0.05 ms, first parse <= 1 ms extra, no refit.
+ * Prints, never asserts. Usage: bench_parse */
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+#include "railimpact_api/api.h"
+
+#define JOINT                                                                                  \
+    "\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"height_difference_mm\": 1, "           \
+    "\"dip_depth_mm\": 10, \"dip_length_m\": 0.5}, \"vehicle\": {\"speed_kmh\": 80}"
+
+static double cpu_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* CPU ms of one parse + free; -1 on a parse error. */
+static double parse_once(const char *body)
+{
+    ri_api_problem pb;
+    ri_request *rq = NULL;
+    const double t0 = cpu_s();
+    const int rc = ri_api_parse(body, strlen(body), &rq, &pb);
+    ri_request_free(&rq);
+    const double ms = (cpu_s() - t0) * 1e3;
+    if (rc != 0) {
+        fprintf(stderr, "bench_parse: %s\n", pb.detail);
+        return -1.0;
+    }
+    return ms;
+}
+
+/* Mean CPU ms per parse over n repetitions (best of 3 batches). */
+static double parse_mean(const char *body, int n)
+{
+    double best = 1e300;
+    for (int b = 0; b < 3; b++) {
+        double sum = 0.0;
+        for (int i = 0; i < n; i++) {
+            const double ms = parse_once(body);
+            if (ms < 0.0) {
+                return -1.0;
+            }
+            sum += ms;
+        }
+        best = sum / n < best ? sum / n : best;
+    }
+    return best;
+}
+
+static void print_caches(void)
+{
+    ri_api_cache_stat st[8];
+    const size_t n = ri_api_cache_stats(st, 8);
+    for (size_t i = 0; i < n; i++) {
+        printf("  cache %-10s hits %6lu  misses %4lu  entries %2zu / %zu\n", st[i].name,
+               st[i].hits, st[i].misses, st[i].entries, st[i].capacity);
+    }
+}
+
+int main(void)
+{
+    const char *dflt = "{" JOINT "}";
+    const char *custom = "{" JOINT ", \"track\": {\"pad\": {\"stiffness_n_per_m2\": 4.1e8}}}";
+    const char *rad = "{" JOINT ", \"radiation\": {}}";
+    printf("bench_parse: ri_api_parse + ri_request_free, CPU ms (issue 10 figures before: "
+           "0.21 ms default, 2.5 ms first)\n");
+    printf("%-44s %9.3f\n", "first parse of the process (default request)", parse_once(dflt));
+    printf("%-44s %9.4f\n", "default request, repeated", parse_mean(dflt, 2000));
+    printf("%-44s %9.3f\n", "custom track, first (fit)", parse_once(custom));
+    printf("%-44s %9.4f\n", "custom track, repeated (no refit)", parse_mean(custom, 500));
+    printf("%-44s %9.3f\n", "radiation, first (model built)", parse_once(rad));
+    printf("%-44s %9.4f\n", "radiation, repeated", parse_mean(rad, 500));
+    print_caches();
+    return 0;
+}
