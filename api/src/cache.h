@@ -13,7 +13,7 @@ typedef struct ri_api_shared ri_api_shared; /* one reference to a cached object 
 /* The object a reference holds (borrowed: valid until ri_api_shared_release). */
 const void *ri_api_shared_get(const ri_api_shared *s);
 /* Drops the reference (NULL allowed); the object is freed with its last reference. */
-void ri_api_shared_release(ri_api_shared **s);
+void ri_api_shared_release(ri_api_shared **p);
 
 /* The trajectory of joint j for wheel radius r, shared by every request with the same
  * geometry (profile joints are built per request, not cached). 0 and *out (a reference

@@ -399,7 +399,7 @@ static double fill_window(double *x, const ri_force_record *rec, const window *w
 /* Room the decimation scratch needs: the window plus the widest padding on both sides. */
 static size_t stage_room(const window *w)
 {
-    return w->n_win + 2 * STAGE_PAD + 8;
+    return w->n_win + 2 * (size_t)STAGE_PAD + 8;
 }
 
 static int reserve_stages(ri_spectrum *ws, size_t n, ri_error *err)
