@@ -30,6 +30,8 @@ pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 pkg_check_modules(MHD IMPORTED_TARGET libmicrohttpd)
+# Optional: the Redis Streams job engine of railimpactd (--queue redis://...).
+pkg_check_modules(HIREDIS IMPORTED_TARGET hiredis)
 
 add_subdirectory(core)
 add_subdirectory(api)

@@ -18,10 +18,23 @@ add_custom_command(
   COMMENT "Embedding openapi.json")
 
 file(GLOB RID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
+if(NOT HIREDIS_FOUND)
+  message(WARNING "hiredis not found: railimpactd is built without the Redis engine "
+                  "(--queue redis://... is refused)")
+  list(FILTER RID_SOURCES EXCLUDE REGEX "engine_redis\\.c$")
+endif()
 add_executable(railimpactd ${RID_SOURCES} ${RID_OPENAPI_C})
 target_include_directories(railimpactd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(railimpactd PRIVATE railimpact_api PkgConfig::MHD PkgConfig::JANSSON
                                           Threads::Threads ri_warnings)
+if(HIREDIS_FOUND)
+  target_link_libraries(railimpactd PRIVATE PkgConfig::HIREDIS)
+  target_compile_definitions(railimpactd PRIVATE RID_WITH_REDIS=1)
+endif()
+# The poison-case hook of the cluster tests (engine_redis.c): test builds only.
+if(RI_TESTS)
+  target_compile_definitions(railimpactd PRIVATE RID_TEST_HOOKS=1)
+endif()
 # realpath() and sigtimedwait() need the X/Open extension level.
 target_compile_definitions(railimpactd PRIVATE _XOPEN_SOURCE=700)
 

@@ -61,6 +61,11 @@ static const opt_def opts[] = {
      "allowed CORS origin; repeatable or comma list; * for any (default: none)"},
     {"static-dir", STR(static_dir), 0, 0,
      "dashboard files served at / and other non-API paths (default: none)"},
+    {"claim-idle-s", OPT_DOUBLE, OFF(claim_idle_s), 0, 0, 3600,
+     "redis: seconds a delivered case may stay silent before another replica takes it over "
+     "(default: the job deadline, within [5, 60])"},
+    {"max-deliveries", OPT_UINT, OFF(max_deliveries), 0, 1, 100,
+     "redis: deliveries of a case whose worker died before it is failed (default 3)"},
     {"queue", STR(queue), 0, 0,
      "job engine: memory (default, in this process) or redis://HOST:PORT[/DB]"},
 };
@@ -76,6 +81,7 @@ static void defaults(rid_config *c)
     c->http_threads = 2;
     c->parse_threads = 2;
     c->queue_capacity = 64;
+    c->max_deliveries = 3;
     c->max_body_bytes = 1u << 20;
     c->max_cases = 1000;
     c->sync_max_cases = 8;

@@ -28,8 +28,10 @@ typedef struct rid_config {
     char token[256];                    /* bearer token; "" = none */
     char origins[RID_MAX_ORIGINS][128]; /* CORS allow-list; "*" allows any */
     size_t n_origins;
-    char static_dir[512]; /* "" = none */
-    char queue[256];      /* job engine: "" or "memory", redis://HOST:PORT[/DB] */
+    char static_dir[512];    /* "" = none */
+    double claim_idle_s;     /* redis: visibility timeout (XAUTOCLAIM); 0 = derived */
+    unsigned max_deliveries; /* redis: deliveries of a case before it is failed */
+    char queue[256];         /* job engine: "" or "memory", redis://HOST:PORT[/DB] */
 } rid_config;
 
 /* Defaults, then the environment, then argv. Returns 0 to run, 1 when --help was printed,

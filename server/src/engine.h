@@ -86,8 +86,10 @@ typedef struct rid_engine_config {
     unsigned queue_capacity; /* jobs waiting for a worker before submit refuses */
     unsigned retain_count, retain_seconds;
     size_t retain_bytes;
-    double retain_min_s;   /* a finished job stays at least this long, or until fetched */
-    double job_deadline_s; /* wall time from the first case's start */
+    double retain_min_s;     /* a finished job stays at least this long, or until fetched */
+    double job_deadline_s;   /* wall time from the first case's start */
+    double claim_idle_s;     /* redis: visibility timeout before XAUTOCLAIM; 0 = derived */
+    unsigned max_deliveries; /* redis: a case picked up more often is failed; 0 = 3 */
 } rid_engine_config;
 
 /* ---- handles ----------------------------------------------------------------------------- */
@@ -130,6 +132,7 @@ typedef struct rid_job_view {
     int cancel_requested;   /* DELETE seen while running */
     rid_blob *result;       /* new reference when DONE (the JSON bytes), else NULL */
     ri_api_problem problem; /* when FAILED or CANCELLED */
+    int unavailable;        /* the store could not be read now: answer 503 + Retry-After */
 } rid_job_view;
 
 /* A request waiting for a job; embedded in the caller's per-request context. The fields

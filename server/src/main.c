@@ -92,7 +92,9 @@ int main(int argc, char **argv)
                             .retain_count = cfg.retain_count,
                             .retain_seconds = cfg.retain_seconds,
                             .retain_bytes = cfg.retain_bytes,
-                            .job_deadline_s = cfg.job_deadline_s};
+                            .job_deadline_s = cfg.job_deadline_s,
+                            .claim_idle_s = cfg.claim_idle_s,
+                            .max_deliveries = cfg.max_deliveries};
     char err[512];
     rid_engine *jobs = rid_engine_open(&ec, err, sizeof err);
     if (!jobs) {

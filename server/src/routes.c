@@ -272,12 +272,25 @@ static enum MHD_Result send_csv(rid_req *r, const rid_blob *result)
                        "X-Tables", tables, NULL);
 }
 
+/* 503 while the engine's store cannot be reached (submit refused, /readyz). */
+static enum MHD_Result respond_unavailable(rid_req *r)
+{
+    char why[200] = "";
+    ri_api_problem pb;
+    rid_engine_ready(r->h->engine, why, sizeof why);
+    rid_problem_fill(&pb, 503, "Service Unavailable", "the job store cannot be reached%s%s",
+                     why[0] ? ": " : "", why);
+    return rid_problem_retry(r, &pb, "1");
+}
+
 static enum MHD_Result send_status(rid_req *r, rid_job *j, unsigned status, int with_location)
 {
     rid_job_view v;
     rid_engine_view(r->h->engine, j, &v);
     enum MHD_Result ret;
-    if (r->csv && v.result) {
+    if (v.unavailable) {
+        ret = respond_unavailable(r);
+    } else if (r->csv && v.result) {
         ret = send_csv(r, v.result);
     } else if (r->csv && !rid_job_state_final(v.state)) {
         ret = rid_problem(r, 409, "Conflict", "",
@@ -311,7 +324,9 @@ static enum MHD_Result send_sync(rid_req *r)
     rid_job_view v;
     rid_engine_view(r->h->engine, r->job, &v);
     enum MHD_Result ret;
-    if (v.result && r->csv) {
+    if (v.unavailable) {
+        ret = respond_unavailable(r);
+    } else if (v.result && r->csv) {
         ret = send_csv(r, v.result);
     } else if (v.result) {
         ret = rid_respond_blob(r, 200, "application/json", v.result);
@@ -327,17 +342,6 @@ static enum MHD_Result send_sync(rid_req *r)
     }
     rid_blob_unref(&v.result);
     return ret;
-}
-
-/* 503 while the engine's store cannot be reached (submit refused, /readyz). */
-static enum MHD_Result respond_unavailable(rid_req *r)
-{
-    char why[200] = "";
-    ri_api_problem pb;
-    rid_engine_ready(r->h->engine, why, sizeof why);
-    rid_problem_fill(&pb, 503, "Service Unavailable", "the job store cannot be reached%s%s",
-                     why[0] ? ": " : "", why);
-    return rid_problem_retry(r, &pb, "1");
 }
 
 static void wake(void *ctx)
@@ -471,6 +475,9 @@ static enum MHD_Result h_job(rid_req *r)
                            "wait_s must be a number of seconds in [0, %g]", MAX_WAIT_S);
     }
     r->job = rid_engine_find(r->h->engine, r->id);
+    if (!r->job && !rid_engine_ready(r->h->engine, NULL, 0)) {
+        return respond_unavailable(r); /* not known to be absent: the store is away */
+    }
     if (!r->job) {
         return rid_problem(r, 404, "Not Found", "",
                            "no job %.40s (unknown, or expired under the retention limits)",

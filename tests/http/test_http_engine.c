@@ -81,10 +81,13 @@ static void t_queue_refused(void **state)
     rc = run_refused("nonsense", 1, err, sizeof err);
     assert_true(rc > 0);
     assert_non_null(strstr(err, "unknown engine"));
-    /* Until the Redis engine is built in, redis:// is refused, not silently ignored. */
-    rc = run_refused("redis://127.0.0.1:1/0", 0, err, sizeof err);
+    /* A malformed redis:// is refused: by the Redis engine (port out of range), or, in a
+     * build without hiredis, because the engine is not there; never silently ignored. */
+    rc = run_refused("redis://127.0.0.1:99999/0", 0, err, sizeof err);
     assert_true(rc > 0);
-    assert_non_null(strstr(err, "Redis engine is not part of this build"));
+    assert_true(
+        strstr(err, "Redis engine is not part of this build") ||
+        strstr(err, "--queue redis://127.0.0.1:99999/0: expected redis://HOST:PORT[/DB]"));
 }
 
 /* "memory", spelled out, is the default engine: a job runs to the same bytes. */

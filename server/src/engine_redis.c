@@ -1,0 +1,1818 @@
+/* engine_redis.c — the Redis Streams job engine (--queue redis://HOST:PORT[/DB]).
+ *
+ * Design. Redis holds everything a job is; a replica holds only connections, waiters and
+ * the case it is computing, so any replica answers for any job and a dead replica loses
+ * nothing that was acknowledged. Key layout (docs/cluster.md):
+ *   ri:job:{id}   hash: body (the request JSON, until final), total, listed, state, done,
+ *                 finished, running, cancel, halt, problem, started, result, att:{i}
+ *   ri:res:{id}   hash: case index -> case JSON ("" for a case failed or skipped)
+ *   ri:cases      stream, one entry {job, case} per case; consumer group ri:workers
+ *   ri:finished   zset id -> time finished (listed jobs; count/bytes/age retention)
+ *   ri:fbytes     hash id -> result bytes (the retention by bytes)
+ *   channels ri:final (job id, when a job is final) and ri:cancel (job id, on DELETE)
+ * Every multi-key step is one Lua script (atomic): submit (job hash + all stream entries),
+ * pickup (attempt count, queued -> running, body), store (HSETNX of the case result: a
+ * second result for a case changes nothing and counts nothing; then XACK+XDEL unless the
+ * job is complete), finalise (state, result, retention, PUBLISH, XACK+XDEL) and cancel.
+ *  - Workers: one hiredis context each (contexts are not thread-safe). XAUTOCLAIM of
+ *    entries idle longer than the visibility timeout (a live worker refreshes the idle
+ *    time of its entry from the stop callback), else XREADGROUP BLOCK. A case picked up
+ *    more than max_deliveries times is failed without running it (a poison case).
+ *  - The worker whose store makes the job complete (every case stored, or a failure /
+ *    cancel with no case left in flight) assembles the result from ri:res exactly as the
+ *    memory engine does (ri_api_response over the case objects), then finalises. If it
+ *    dies first, its entry stays pending, is claimed, and the claimer finalises.
+ *  - HTTP side: a small pool of contexts under a mutex. Waiters are a local list woken by
+ *    a subscriber thread (SUBSCRIBE ri:final ri:cancel; the cancel channel also stops the
+ *    local workers' cases of that job) and by a timer thread for deadlines, which also
+ *    PINGs Redis every second (RTT gauge, readiness).
+ *  - Redis unreachable: every call fails fast (connect/command timeout), the context is
+ *    dropped and retried with exponential backoff; submit answers RID_SUBMIT_UNAVAILABLE.
+ *  - Drain: stop reading; cases in hand get the drain time, then are stopped and handed
+ *    back (attempt not counted, idle time set huge so another replica claims at once).
+ * Handles (rid_job here) are small reference-counted {id,total} records; state is always
+ * read from Redis. */
+#include "engine.h"
+
+#include <errno.h>
+#include <hiredis/hiredis.h>
+#include <poll.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/random.h>
+#include <time.h>
+#include <unistd.h>
+
+#define STREAM "ri:cases"
+#define GROUP "ri:workers"
+#define N_HTTP_CONNS 4
+#define UNLISTED_TTL_S 600
+#define BODY_CACHE 1
+
+/* ---- Lua scripts (KEYS/ARGV documented at each) ------------------------------------- */
+
+/* KEYS: job, stream. ARGV: id, body, total, listed, max stream length. 1 ok (also when
+ * the job exists: a resent submit), 0 full. */
+static const char lua_submit[] =
+    "if redis.call('EXISTS', KEYS[1]) == 1 then return 1 end\n"
+    "if redis.call('XLEN', KEYS[2]) + tonumber(ARGV[3]) > tonumber(ARGV[5]) then return 0 end\n"
+    "local t = redis.call('TIME')\n"
+    "redis.call('HSET', KEYS[1], 'body', ARGV[2], 'total', ARGV[3], 'listed', ARGV[4],\n"
+    "  'state', 'queued', 'done', 0, 'finished', 0, 'running', 0, 'cancel', 0, 'halt', 0,\n"
+    "  'accepted', t[1] * 1000 + math.floor(t[2] / 1000))\n"
+    "for i = 0, tonumber(ARGV[3]) - 1 do\n"
+    "  redis.call('XADD', KEYS[2], '*', 'job', ARGV[1], 'case', i)\n"
+    "end\n"
+    "return 1\n";
+
+/* pickup(job key, res key, case index, want body '0'/'1'): one delivery of a case.
+ * Returns {'gone'|'final'|'stored'} or {'run', attempt, cancel, halt, elapsed_s, body}. */
+#define LUA_FN_PICKUP                                                                          \
+    "local function pickup(jk, rk, idx, want)\n"                                               \
+    "  local s = redis.call('HMGET', jk, 'state', 'cancel', 'halt', 'started')\n"              \
+    "  if not s[1] then return {'gone'} end\n"                                                 \
+    "  if s[1] ~= 'queued' and s[1] ~= 'running' then return {'final'} end\n"                  \
+    "  if redis.call('HEXISTS', rk, idx) == 1 then return {'stored'} end\n"                    \
+    "  local att = redis.call('HINCRBY', jk, 'att:' .. idx, 1)\n"                              \
+    "  if att == 1 then redis.call('HINCRBY', jk, 'running', 1) end\n"                         \
+    "  local t = redis.call('TIME')\n"                                                         \
+    "  local now = tonumber(t[1]) + tonumber(t[2]) / 1e6\n"                                    \
+    "  if s[1] == 'queued' then\n"                                                             \
+    "    redis.call('HSET', jk, 'state', 'running', 'started', tostring(now))\n"               \
+    "    s[4] = tostring(now)\n"                                                               \
+    "  end\n"                                                                                  \
+    "  local body = ''\n"                                                                      \
+    "  if want == '1' then body = redis.call('HGET', jk, 'body') end\n"                        \
+    "  return {'run', att, s[2], s[3], tostring(now - tonumber(s[4])), body}\n"                \
+    "end\n"
+
+/* store(job key, res key, case index, kind ok|fail|skip|none, payload (case JSON or
+ * problem JSON), entry id): the outcome of a case, once (HSETNX). Returns {complete,
+ * first store}; acks the entry unless the job is complete (the finaliser acks it then). */
+#define LUA_FN_STORE                                                                           \
+    "local function store(jk, rk, idx, kind, payload, entry)\n"                                \
+    "  local first = 0\n"                                                                      \
+    "  local st = redis.call('HGET', jk, 'state')\n"                                           \
+    "  local live = st == 'queued' or st == 'running'\n"                                       \
+    "  if live and kind ~= 'none' then\n"                                                      \
+    "    local v = ''\n"                                                                       \
+    "    if kind == 'ok' then v = payload end\n"                                               \
+    "    if redis.call('HSETNX', rk, idx, v) == 1 then\n"                                      \
+    "      first = 1\n"                                                                        \
+    "      redis.call('HINCRBY', jk, 'running', -1)\n"                                         \
+    "      redis.call('HINCRBY', jk, 'finished', 1)\n"                                         \
+    "      if kind == 'ok' then redis.call('HINCRBY', jk, 'done', 1) end\n"                    \
+    "      if kind == 'fail' and redis.call('HSETNX', jk, 'problem', payload) == 1 then\n"     \
+    "        redis.call('HSET', jk, 'halt', 1)\n"                                              \
+    "        redis.call('PUBLISH', 'ri:cancel', string.sub(jk, 8))\n"                          \
+    "      end\n"                                                                              \
+    "    end\n"                                                                                \
+    "  end\n"                                                                                  \
+    "  if live then\n"                                                                         \
+    "    local c = redis.call('HMGET', jk, 'finished', 'total', 'running', 'cancel', "         \
+    "'halt')\n"                                                                                \
+    "    local stopping = c[4] == '1' or c[5] == '1'\n"                                        \
+    "    if tonumber(c[1]) >= tonumber(c[2]) or (stopping and tonumber(c[3]) <= 0) then\n"     \
+    "      return {1, first}\n"                                                                \
+    "    end\n"                                                                                \
+    "  end\n"                                                                                  \
+    "  redis.call('XACK', '" STREAM "', '" GROUP "', entry)\n"                                 \
+    "  redis.call('XDEL', '" STREAM "', entry)\n"                                              \
+    "  return {0, first}\n"                                                                    \
+    "end\n"
+
+/* KEYS: job, res. ARGV: case index, want body. */
+static const char lua_pickup[] =
+    LUA_FN_PICKUP "return pickup(KEYS[1], KEYS[2], ARGV[1], ARGV[2])\n";
+
+/* KEYS: job, res. ARGV: case index, kind, payload, entry id. */
+static const char lua_store[] =
+    LUA_FN_STORE "return store(KEYS[1], KEYS[2], ARGV[1], ARGV[2], ARGV[3], ARGV[4])\n";
+
+/* One round trip per case in a busy worker: stores the outcome of the previous case (when
+ * ARGV has one) and delivers the next entry with its pickup. The job keys are named from
+ * the ids inside the script (a standalone Redis, not Redis Cluster).
+ * KEYS: stream. ARGV: consumer, cached job id[, job id, case index, kind, payload, entry].
+ * Returns {complete, first[, entry id, job id, case index, pickup reply]}. */
+static const char lua_step[] = LUA_FN_PICKUP LUA_FN_STORE
+    "local res = {0, 0}\n"
+    "if #ARGV > 2 then\n"
+    "  res = store('ri:job:' .. ARGV[3], 'ri:res:' .. ARGV[3], ARGV[4], ARGV[5], ARGV[6], "
+    "ARGV[7])\n"
+    "end\n"
+    "local r = redis.call('XREADGROUP', 'GROUP', '" GROUP "', ARGV[1], 'COUNT', 1,\n"
+    "  'STREAMS', KEYS[1], '>')\n"
+    "if not r then return res end\n"
+    "local en = r[1][2][1]\n"
+    "local job, idx = '', ''\n"
+    "for k = 1, #en[2], 2 do\n"
+    "  if en[2][k] == 'job' then job = en[2][k + 1] end\n"
+    "  if en[2][k] == 'case' then idx = en[2][k + 1] end\n"
+    "end\n"
+    "if job == '' or idx == '' then return {res[1], res[2], en[1], job, idx, {'bad'}} end\n"
+    "local want = '1'\n"
+    "if job == ARGV[2] then want = '0' end\n"
+    "return {res[1], res[2], en[1], job, idx,\n"
+    "  pickup('ri:job:' .. job, 'ri:res:' .. job, idx, want)}\n";
+
+/* KEYS: job, res, stream, finished zset, bytes hash. ARGV: state, result, problem JSON,
+ * entry id ('' for none), retain seconds, retain count, retain bytes, unlisted ttl, id.
+ * Returns -1, or the ms from acceptance when this call made the job final. Evicts the oldest
+ * finished jobs past the limits (their keys are named from the id: a standalone Redis, not
+ * Redis Cluster). */
+static const char lua_finalize[] =
+    "local s = redis.call('HMGET', KEYS[1], 'state', 'listed')\n"
+    "local made = -1\n"
+    "if s[1] == 'queued' or s[1] == 'running' then\n"
+    "  local t = redis.call('TIME')\n"
+    "  local now = tonumber(t[1])\n"
+    "  local acc = tonumber(redis.call('HGET', KEYS[1], 'accepted') or '0')\n"
+    "  made = math.max(0, now * 1000 + math.floor(tonumber(t[2]) / 1000) - acc)\n"
+    "  redis.call('HSET', KEYS[1], 'state', ARGV[1], 'result', ARGV[2], 'problem', ARGV[3])\n"
+    "  redis.call('HDEL', KEYS[1], 'body')\n"
+    "  redis.call('DEL', KEYS[2])\n"
+    "  if s[2] == '1' then\n"
+    "    redis.call('EXPIRE', KEYS[1], ARGV[5])\n"
+    "    redis.call('ZADD', KEYS[4], now, ARGV[9])\n"
+    "    redis.call('HSET', KEYS[5], ARGV[9], #ARGV[2])\n"
+    "    local total = 0\n"
+    "    for _, b in ipairs(redis.call('HVALS', KEYS[5])) do total = total + tonumber(b) end\n"
+    "    while true do\n"
+    "      local old = redis.call('ZRANGE', KEYS[4], 0, 0, 'WITHSCORES')\n"
+    "      if #old == 0 then break end\n"
+    "      local n = redis.call('ZCARD', KEYS[4])\n"
+    "      if n <= tonumber(ARGV[6]) and total <= tonumber(ARGV[7]) and\n"
+    "         tonumber(old[2]) >= now - tonumber(ARGV[5]) then break end\n"
+    "      local b = tonumber(redis.call('HGET', KEYS[5], old[1]) or '0')\n"
+    "      total = total - b\n"
+    "      redis.call('ZREM', KEYS[4], old[1])\n"
+    "      redis.call('HDEL', KEYS[5], old[1])\n"
+    "      redis.call('DEL', 'ri:job:' .. old[1], 'ri:res:' .. old[1])\n"
+    "    end\n"
+    "  else\n"
+    "    redis.call('EXPIRE', KEYS[1], ARGV[8])\n"
+    "  end\n"
+    "  redis.call('PUBLISH', 'ri:final', ARGV[9])\n"
+    "end\n"
+    "if ARGV[4] ~= '' then\n"
+    "  redis.call('XACK', KEYS[3], '" GROUP "', ARGV[4])\n"
+    "  redis.call('XDEL', KEYS[3], ARGV[4])\n"
+    "end\n"
+    "return made\n";
+
+/* KEYS: job. ARGV: id. Returns the final state, 'gone', 'finalize' (nothing in flight:
+ * the caller finalises it as cancelled now) or 'running'. */
+static const char lua_cancel[] =
+    "local s = redis.call('HMGET', KEYS[1], 'state', 'running')\n"
+    "if not s[1] then return 'gone' end\n"
+    "if s[1] ~= 'queued' and s[1] ~= 'running' then return s[1] end\n"
+    "redis.call('HSET', KEYS[1], 'cancel', 1)\n"
+    "redis.call('PUBLISH', 'ri:cancel', ARGV[1])\n"
+    "if s[1] == 'queued' or tonumber(s[2]) <= 0 then return 'finalize' end\n"
+    "return 'running'\n";
+
+/* KEYS: job. ARGV: case index. Un-counts an attempt that is handed back at shutdown. */
+static const char lua_handback[] =
+    "if redis.call('EXISTS', KEYS[1]) == 0 then return 0 end\n"
+    "local att = redis.call('HINCRBY', KEYS[1], 'att:' .. ARGV[1], -1)\n"
+    "if att <= 0 then redis.call('HINCRBY', KEYS[1], 'running', -1) end\n"
+    "return 1\n";
+
+/* ---- connections ---------------------------------------------------------------------- */
+
+typedef struct rconn {
+    redisContext *c;
+    double next_try, backoff;
+} rconn;
+
+/* What the engine needs from rid_engine_config, plus the parsed --queue URL. */
+typedef struct rid_redis_config {
+    char host[256];
+    unsigned port, db;
+    unsigned workers, retain_count, retain_seconds, max_deliveries;
+    size_t retain_bytes, max_stream_len;
+    double job_deadline_s, claim_idle_s, claim_every_s, command_timeout_s;
+} rid_redis_config;
+
+typedef struct rid_redis rid_redis;
+
+/* A handle: the id and the case count; the job itself is in Redis. */
+typedef struct rr_job {
+    rid_job base;
+    size_t total;
+} rr_job;
+
+typedef struct worker {
+    rid_redis *e;
+    pthread_t thread;
+    unsigned index;
+    rconn conn;
+    char consumer[96];
+    ri_api_worker *wk;
+    /* the case in hand; job_id is written under mu (the subscriber reads it) */
+    char next_id[33], job_id[33];
+    atomic_int cancel; /* set by the subscriber for job_id */
+    char entry[64];
+    size_t idx;
+    double deadline, next_beat;
+    /* the outcome of the last case, stored with the next round trip (lua_step) */
+    struct {
+        int has;
+        char job_id[33], entry[64];
+        size_t idx;
+        int kind; /* case_kind */
+        char *payload;
+    } out;
+    /* the parsed request of the last job seen */
+    char cached_id[33];
+    ri_request *cached_rq;
+    int cached_crash; /* RID_TEST_HOOKS: the cached job carries the crash mark */
+    double last_claim;
+    double untimed; /* s of the current case not spent by the engine (compute, waits) */
+} worker;
+
+struct rid_redis {
+    rid_engine base; /* first: a rid_engine * is a rid_redis * */
+    rid_redis_config cfg;
+    pthread_mutex_t mu; /* waiters, worker job ids, the HTTP pool */
+    pthread_cond_t pool_cv, timer_cv, idle_cv;
+    rconn http[N_HTTP_CONNS];
+    int http_busy[N_HTTP_CONNS];
+    rconn timer_conn, sub_conn;
+    worker *workers;
+    size_t n_workers;
+    rid_waiter *waiters;
+    size_t n_waiters;
+    size_t busy;
+    pthread_t timer, sub;
+    int timer_started, sub_started;
+    atomic_int stop, draining, abort_cases, up, no_waits;
+    atomic_ulong claims, redeliveries, poisoned, worker_redis_us, cases_handled;
+    atomic_long rtt_us;
+    atomic_size_t stream_len, pending;
+};
+
+static double now_s(void)
+{
+    return rid_now();
+}
+
+static struct timespec abs_time(double t_mono)
+{
+    struct timespec ts;
+    double s = t_mono < 0 ? 0 : t_mono;
+    ts.tv_sec = (time_t)s;
+    ts.tv_nsec = (long)((s - (double)ts.tv_sec) * 1e9);
+    if (ts.tv_nsec >= 1000000000L) {
+        ts.tv_sec++;
+        ts.tv_nsec -= 1000000000L;
+    }
+    return ts;
+}
+
+static struct timeval tv_of(double s)
+{
+    struct timeval tv;
+    tv.tv_sec = (time_t)s;
+    tv.tv_usec = (suseconds_t)((s - (double)tv.tv_sec) * 1e6);
+    return tv;
+}
+
+static void sleep_s(double s)
+{
+    struct timespec ts = {(time_t)s, (long)((s - (double)(time_t)s) * 1e9)};
+    nanosleep(&ts, NULL);
+}
+
+static void rconn_drop(rconn *rc)
+{
+    if (rc->c) {
+        redisFree(rc->c);
+        rc->c = NULL;
+    }
+    rc->backoff = rc->backoff <= 0 ? 0.1 : (rc->backoff * 2 > 2.0 ? 2.0 : rc->backoff * 2);
+    rc->next_try = now_s() + rc->backoff;
+}
+
+/* The context of rc, connecting when due; NULL while Redis is unreachable. */
+static redisContext *rconn_get(rid_redis *e, rconn *rc)
+{
+    if (rc->c) {
+        return rc->c;
+    }
+    if (now_s() < rc->next_try) {
+        return NULL;
+    }
+    redisContext *c = redisConnectWithTimeout(e->cfg.host, (int)e->cfg.port, tv_of(1.0));
+    if (!c || c->err) {
+        if (c) {
+            redisFree(c);
+        }
+        rconn_drop(rc);
+        atomic_store(&e->up, 0);
+        return NULL;
+    }
+    redisSetTimeout(c, tv_of(e->cfg.command_timeout_s));
+    redisEnableKeepAlive(c);
+    if (e->cfg.db) {
+        redisReply *r = redisCommand(c, "SELECT %u", e->cfg.db);
+        int bad = !r || r->type == REDIS_REPLY_ERROR;
+        freeReplyObject(r);
+        if (bad) {
+            redisFree(c);
+            rconn_drop(rc);
+            return NULL;
+        }
+    }
+    rc->c = c;
+    rc->backoff = 0;
+    return c;
+}
+
+/* Runs one command on rc. NULL when Redis is unreachable (the context is dropped); an
+ * error reply is returned as such. A context that had been idle may have been closed by a
+ * Redis restart: then the command is sent once more on a fresh connection (every script
+ * here is idempotent for that: a repeated submit or store changes nothing). */
+static redisReply *rcmd(rid_redis *e, rconn *rc, int argc, const char **argv,
+                        const size_t *lens)
+{
+    for (int attempt = 0; attempt < 2; attempt++) {
+        int reused = rc->c != NULL;
+        redisContext *c = rconn_get(e, rc);
+        if (!c) {
+            return NULL;
+        }
+        redisReply *r = redisCommandArgv(c, argc, argv, lens);
+        if (r) {
+            return r;
+        }
+        redisFree(c);
+        rc->c = NULL;
+        if (!reused) {
+            break;
+        }
+        rc->next_try = 0; /* reconnect at once, once */
+    }
+    rconn_drop(rc);
+    atomic_store(&e->up, 0);
+    return NULL;
+}
+
+/* EVAL of a script with nk keys then the arguments; lens may be NULL (all strings). */
+static redisReply *reval(rid_redis *e, rconn *rc, const char *script, int nk, const char **keys,
+                         int na, const char **args, const size_t *alens)
+{
+    const char *argv[24];
+    size_t lens[24];
+    char nks[8];
+    int k = 0;
+    snprintf(nks, sizeof nks, "%d", nk);
+    argv[k] = "EVAL";
+    lens[k++] = 4;
+    argv[k] = script;
+    lens[k++] = strlen(script);
+    argv[k] = nks;
+    lens[k++] = strlen(nks);
+    for (int i = 0; i < nk; i++, k++) {
+        argv[k] = keys[i];
+        lens[k] = strlen(keys[i]);
+    }
+    for (int i = 0; i < na; i++, k++) {
+        argv[k] = args[i];
+        lens[k] = alens ? alens[i] : strlen(args[i]);
+    }
+    return rcmd(e, rc, k, argv, lens);
+}
+
+static int reply_ok(const redisReply *r)
+{
+    return r && r->type != REDIS_REPLY_ERROR;
+}
+
+/* ---- the HTTP-side pool ------------------------------------------------------------- */
+
+static rconn *pool_take(rid_redis *e)
+{
+    pthread_mutex_lock(&e->mu);
+    for (;;) {
+        for (size_t i = 0; i < N_HTTP_CONNS; i++) {
+            if (!e->http_busy[i]) {
+                e->http_busy[i] = 1;
+                pthread_mutex_unlock(&e->mu);
+                return &e->http[i];
+            }
+        }
+        pthread_cond_wait(&e->pool_cv, &e->mu);
+    }
+}
+
+static void pool_give(rid_redis *e, rconn *rc)
+{
+    pthread_mutex_lock(&e->mu);
+    e->http_busy[rc - e->http] = 0;
+    pthread_cond_signal(&e->pool_cv);
+    pthread_mutex_unlock(&e->mu);
+}
+
+/* ---- small helpers ------------------------------------------------------------------ */
+
+static void key_of(char *out, size_t n, const char *kind, const char *id)
+{
+    snprintf(out, n, "ri:%s:%s", kind, id);
+}
+
+static void problem_set(ri_api_problem *pb, int status, const char *title, const char *detail)
+{
+    memset(pb, 0, sizeof *pb);
+    pb->status = status;
+    snprintf(pb->title, sizeof pb->title, "%s", title);
+    snprintf(pb->detail, sizeof pb->detail, "%s", detail);
+}
+
+/* ri_api_problem <-> a compact JSON record (malloc'd string / parsed in place). */
+static char *problem_encode(const ri_api_problem *pb)
+{
+    json_t *o = json_pack("{s:i,s:s,s:s,s:s,s:i,s:i}", "status", pb->status, "title", pb->title,
+                          "detail", pb->detail, "pointer", pb->pointer, "line", pb->line,
+                          "column", pb->column);
+    char *s = o ? json_dumps(o, JSON_COMPACT) : NULL;
+    json_decref(o);
+    return s;
+}
+
+static void problem_decode(const char *s, size_t len, ri_api_problem *pb)
+{
+    json_t *o = json_loadb(s, len, 0, NULL);
+    const char *title = "", *detail = "", *pointer = "";
+    memset(pb, 0, sizeof *pb);
+    if (!o || json_unpack(o, "{s:i,s:s,s:s,s:s,s:i,s:i}", "status", &pb->status, "title",
+                          &title, "detail", &detail, "pointer", &pointer, "line", &pb->line,
+                          "column", &pb->column) != 0) {
+        problem_set(pb, 500, "Internal error", "the stored failure could not be read");
+    } else {
+        snprintf(pb->title, sizeof pb->title, "%s", title);
+        snprintf(pb->detail, sizeof pb->detail, "%s", detail);
+        snprintf(pb->pointer, sizeof pb->pointer, "%s", pointer);
+    }
+    json_decref(o);
+}
+
+static const rid_engine_type redis_type;
+
+static rid_redis *E(rid_engine *e)
+{
+    return (rid_redis *)e;
+}
+
+/* A handle for job id (NULL: a fresh id), or NULL when out of memory. */
+static rid_job *handle_new(rid_redis *e, const char *id, size_t total)
+{
+    rr_job *j = calloc(1, sizeof *j);
+    if (!j || rid_job_base_init(&j->base, &e->base) != 0) {
+        free(j);
+        return NULL;
+    }
+    if (id) {
+        snprintf(j->base.id, sizeof j->base.id, "%s", id);
+    }
+    j->total = total;
+    return &j->base;
+}
+
+static void rr_job_free(rid_job *j)
+{
+    free((rr_job *)j);
+}
+
+/* ---- submit, find, view, cancel ------------------------------------------------------ */
+
+static rid_submit rr_submit(rid_engine *base, ri_request *rq, const char *body, size_t len,
+                            int listed, rid_job **out)
+{
+    rid_redis *e = E(base);
+    *out = NULL;
+    size_t total = ri_request_case_count(rq);
+    ri_request_free(&rq);
+    if (atomic_load(&e->draining)) {
+        rid_metrics_reject(RID_REJ_DRAINING);
+        return RID_SUBMIT_DRAINING;
+    }
+    char key[64], tot[24], cap[24];
+    rid_job *j = total ? handle_new(e, NULL, total) : NULL;
+    if (!j) {
+        return RID_SUBMIT_NOMEM;
+    }
+    const char *id = j->id;
+    key_of(key, sizeof key, "job", id);
+    snprintf(tot, sizeof tot, "%zu", total);
+    snprintf(cap, sizeof cap, "%zu", e->cfg.max_stream_len);
+    const char *keys[] = {key, STREAM};
+    const char *args[] = {id, body, tot, listed ? "1" : "0", cap};
+    const size_t lens[] = {strlen(id), len, strlen(tot), 1, strlen(cap)};
+    rconn *rc = pool_take(e);
+    redisReply *r = reval(e, rc, lua_submit, 2, keys, 5, args, lens);
+    pool_give(e, rc);
+    if (!reply_ok(r)) {
+        if (r) {
+            fprintf(stderr, "railimpactd: redis submit: %s\n", r->str);
+        }
+        freeReplyObject(r);
+        rid_job_unref(&j);
+        return RID_SUBMIT_UNAVAILABLE;
+    }
+    int accepted = r->type == REDIS_REPLY_INTEGER && r->integer == 1;
+    freeReplyObject(r);
+    if (!accepted) {
+        rid_job_unref(&j);
+        rid_metrics_reject(RID_REJ_QUEUE_FULL);
+        return RID_SUBMIT_FULL;
+    }
+    *out = j;
+    return RID_SUBMIT_OK;
+}
+
+static const char *const field_names[] = {"state",   "done",   "total", "cancel",
+                                          "problem", "result", "listed"};
+enum { F_STATE, F_DONE, F_TOTAL, F_CANCEL, F_PROBLEM, F_RESULT, F_LISTED, F_COUNT };
+
+/* HMGET of the job's fields (all, or all but the result); NULL if unreachable. */
+static redisReply *job_fields(rid_redis *e, const char *id, int with_result)
+{
+    char key[64];
+    key_of(key, sizeof key, "job", id);
+    const char *argv[2 + F_COUNT] = {"HMGET", key};
+    for (int i = 0; i < F_COUNT; i++) {
+        argv[2 + i] = (i == F_RESULT && !with_result) ? "-" : field_names[i];
+    }
+    rconn *rc = pool_take(e);
+    redisReply *r = rcmd(e, rc, 2 + F_COUNT, argv, NULL);
+    pool_give(e, rc);
+    if (r && (r->type != REDIS_REPLY_ARRAY || r->elements != F_COUNT)) {
+        freeReplyObject(r);
+        r = NULL;
+    }
+    return r;
+}
+
+static const char *fstr(const redisReply *r, int f)
+{
+    const redisReply *x = r->element[f];
+    return x->type == REDIS_REPLY_STRING ? x->str : NULL;
+}
+
+static rid_job_state state_of(const char *s)
+{
+    static const char *const names[] = {"queued", "running", "done", "failed", "cancelled"};
+    for (int i = 0; s && i < 5; i++) {
+        if (strcmp(s, names[i]) == 0) {
+            return (rid_job_state)i;
+        }
+    }
+    return RID_JOB_QUEUED;
+}
+
+static rid_job *rr_find(rid_engine *base, const char *id)
+{
+    rid_redis *e = E(base);
+    if (strlen(id) != 32 || strspn(id, "0123456789abcdef") != 32) {
+        return NULL;
+    }
+    redisReply *r = job_fields(e, id, 0);
+    rid_job *j = NULL;
+    const char *listed = r ? fstr(r, F_LISTED) : NULL;
+    if (listed && fstr(r, F_STATE) && strcmp(listed, "1") == 0) {
+        j = handle_new(e, id, strtoull(fstr(r, F_TOTAL) ? fstr(r, F_TOTAL) : "0", NULL, 10));
+    }
+    freeReplyObject(r);
+    return j;
+}
+
+/* A result blob's storage: one part inside a Redis reply. */
+typedef struct reply_part {
+    rid_bytes part;
+    redisReply *r;
+} reply_part;
+
+static void release_part(void *p)
+{
+    reply_part *rp = p;
+    freeReplyObject(rp->r);
+    free(rp);
+}
+
+static void rr_view(rid_engine *base, rid_job *j, rid_job_view *v)
+{
+    rid_redis *e = E(base);
+    memset(v, 0, sizeof *v);
+    v->total = ((rr_job *)j)->total;
+    redisReply *r = job_fields(e, j->id, 1);
+    if (!r || !fstr(r, F_STATE)) {
+        freeReplyObject(r); /* unreachable, or expired since it was found */
+        v->unavailable = 1;
+        return;
+    }
+    v->state = state_of(fstr(r, F_STATE));
+    v->done = strtoull(fstr(r, F_DONE) ? fstr(r, F_DONE) : "0", NULL, 10);
+    v->cancel_requested = fstr(r, F_CANCEL) && strcmp(fstr(r, F_CANCEL), "1") == 0;
+    const redisReply *res = r->element[F_RESULT], *pb = r->element[F_PROBLEM];
+    if ((v->state == RID_JOB_FAILED || v->state == RID_JOB_CANCELLED) &&
+        pb->type == REDIS_REPLY_STRING) {
+        problem_decode(pb->str, pb->len, &v->problem);
+    }
+    if (v->state == RID_JOB_DONE && res->type == REDIS_REPLY_STRING) {
+        reply_part *rp = malloc(sizeof *rp);
+        if (rp) { /* the blob keeps the reply: no copy of the result */
+            rp->part.data = res->str;
+            rp->part.len = res->len;
+            rp->r = r;
+            v->result = rid_blob_parts(&rp->part, 1, release_part, rp);
+            return;
+        }
+    }
+    freeReplyObject(r);
+}
+
+/* Finalises job id in state st with problem pb (failed/cancelled) or result (done); acks
+ * entry when not "". rc is the caller's connection. 0 when stored, -1 if unreachable. */
+static int finalize(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
+                    const char *result, size_t result_len, const ri_api_problem *pb,
+                    const char *entry)
+{
+    char jk[64], rk[64], rs[24], rn[24], rb[24], ttl[24];
+    key_of(jk, sizeof jk, "job", id);
+    key_of(rk, sizeof rk, "res", id);
+    snprintf(rs, sizeof rs, "%u", e->cfg.retain_seconds);
+    snprintf(rn, sizeof rn, "%u", e->cfg.retain_count);
+    snprintf(rb, sizeof rb, "%zu", e->cfg.retain_bytes);
+    snprintf(ttl, sizeof ttl, "%d", UNLISTED_TTL_S);
+    char *pj = pb ? problem_encode(pb) : NULL;
+    const char *keys[] = {jk, rk, STREAM, "ri:finished", "ri:fbytes"};
+    const char *args[] = {
+        rid_job_state_name(st), result ? result : "", pj ? pj : "", entry, rs, rn, rb, ttl, id};
+    size_t lens[9];
+    for (int i = 0; i < 9; i++) {
+        lens[i] = strlen(args[i]);
+    }
+    lens[1] = result ? result_len : 0;
+    redisReply *r = reval(e, rc, lua_finalize, 5, keys, 9, args, lens);
+    free(pj);
+    long long ms = r && r->type == REDIS_REPLY_INTEGER ? r->integer : -1;
+    int ok = reply_ok(r);
+    freeReplyObject(r);
+    if (ms >= 0) {
+        rid_metrics_job(st == RID_JOB_DONE
+                            ? RID_OUT_DONE
+                            : (st == RID_JOB_FAILED ? RID_OUT_FAILED : RID_OUT_CANCELLED),
+                        (double)ms * 1e-3);
+    }
+    return ok ? 0 : -1;
+}
+
+static void cancel_problem(ri_api_problem *pb)
+{
+    problem_set(pb, 409, "Cancelled", "the job was cancelled by DELETE");
+}
+
+static rid_job_state rr_cancel(rid_engine *base, rid_job *j)
+{
+    rid_redis *e = E(base);
+    char jk[64];
+    key_of(jk, sizeof jk, "job", j->id);
+    const char *keys[] = {jk};
+    const char *args[] = {j->id};
+    rconn *rc = pool_take(e);
+    redisReply *r = reval(e, rc, lua_cancel, 1, keys, 1, args, NULL);
+    rid_job_state st = RID_JOB_RUNNING;
+    if (r && r->type == REDIS_REPLY_STRING) {
+        if (strcmp(r->str, "finalize") == 0) {
+            ri_api_problem pb;
+            cancel_problem(&pb);
+            finalize(e, rc, j->id, RID_JOB_CANCELLED, NULL, 0, &pb, "");
+            st = RID_JOB_CANCELLED;
+        } else if (strcmp(r->str, "running") != 0 && strcmp(r->str, "gone") != 0) {
+            st = state_of(r->str);
+        }
+    }
+    freeReplyObject(r);
+    pool_give(e, rc);
+    return st;
+}
+
+/* ---- waiters ----------------------------------------------------------------------- */
+
+static void waiter_unlink(rid_redis *e, rid_waiter *w)
+{
+    if (w->prev) {
+        w->prev->next = w->next;
+    } else {
+        e->waiters = w->next;
+    }
+    if (w->next) {
+        w->next->prev = w->prev;
+    }
+    w->prev = w->next = NULL;
+    w->registered = 0;
+    e->n_waiters--;
+}
+
+/* Unlinks (mu held) the waiters of job id (id NULL: deadline passed; all: every one). */
+static rid_waiter *take_waiters(rid_redis *e, const char *id, int all, double now)
+{
+    rid_waiter *out = NULL, *w = e->waiters;
+    while (w) {
+        rid_waiter *nx = w->next;
+        if (all || (id && strcmp(w->job->id, id) == 0) || (!id && w->deadline <= now)) {
+            waiter_unlink(e, w);
+            w->next = out;
+            out = w;
+        }
+        w = nx;
+    }
+    return out;
+}
+
+static void wake_list(rid_waiter *w)
+{
+    while (w) {
+        rid_waiter *nx = w->next;
+        w->next = NULL;
+        w->fn(w->ctx);
+        w = nx;
+    }
+}
+
+/* 1 when the job is final or gone, 0 when not, -1 when Redis is unreachable. */
+static int job_is_final(rid_redis *e, const char *id)
+{
+    redisReply *r = job_fields(e, id, 0);
+    int fin = !r ? -1 : (!fstr(r, F_STATE) || rid_job_state_final(state_of(fstr(r, F_STATE))));
+    freeReplyObject(r);
+    return fin;
+}
+
+static int rr_wait(rid_engine *base, rid_waiter *w, rid_job *j, double timeout_s,
+                   rid_wake_fn fn, void *ctx)
+{
+    rid_redis *e = E(base);
+    pthread_mutex_lock(&e->mu);
+    if (atomic_load(&e->no_waits)) {
+        pthread_mutex_unlock(&e->mu);
+        return 1;
+    }
+    w->job = j;
+    w->deadline = now_s() + timeout_s;
+    w->fn = fn;
+    w->ctx = ctx;
+    w->prev = NULL;
+    w->next = e->waiters;
+    if (e->waiters) {
+        e->waiters->prev = w;
+    }
+    e->waiters = w;
+    w->registered = 1;
+    e->n_waiters++;
+    pthread_cond_signal(&e->timer_cv);
+    pthread_mutex_unlock(&e->mu);
+    /* registered first, then checked: a final message cannot fall between the two */
+    if (job_is_final(e, j->id) != 1) {
+        return 0; /* unreachable: the deadline or a later final message wakes it */
+    }
+    pthread_mutex_lock(&e->mu);
+    int mine = w->registered;
+    if (mine) {
+        waiter_unlink(e, w);
+    }
+    pthread_mutex_unlock(&e->mu);
+    return mine ? 1 : 0; /* not mine: the subscriber already called fn */
+}
+
+static int rr_unwait(rid_engine *base, rid_waiter *w)
+{
+    rid_redis *e = E(base);
+    pthread_mutex_lock(&e->mu);
+    int was = w->registered;
+    if (was) {
+        waiter_unlink(e, w);
+    }
+    pthread_mutex_unlock(&e->mu);
+    return was;
+}
+
+static void rr_release_waiters(rid_engine *base)
+{
+    rid_redis *e = E(base);
+    pthread_mutex_lock(&e->mu);
+    atomic_store(&e->no_waits, 1);
+    rid_waiter *w = take_waiters(e, NULL, 1, 0);
+    pthread_mutex_unlock(&e->mu);
+    wake_list(w);
+}
+
+/* ---- subscriber ------------------------------------------------------------------------ */
+
+static void on_message(rid_redis *e, const redisReply *m)
+{
+    if (m->type != REDIS_REPLY_ARRAY || m->elements != 3 ||
+        m->element[0]->type != REDIS_REPLY_STRING ||
+        strcmp(m->element[0]->str, "message") != 0 ||
+        m->element[2]->type != REDIS_REPLY_STRING) {
+        return;
+    }
+    const char *ch = m->element[1]->str, *id = m->element[2]->str;
+    pthread_mutex_lock(&e->mu);
+    if (strcmp(ch, "ri:cancel") == 0) {
+        for (size_t i = 0; i < e->n_workers; i++) {
+            if (strcmp(e->workers[i].job_id, id) == 0) {
+                atomic_store(&e->workers[i].cancel, 1);
+            }
+        }
+    }
+    rid_waiter *w = strcmp(ch, "ri:final") == 0 ? take_waiters(e, id, 0, 0) : NULL;
+    pthread_mutex_unlock(&e->mu);
+    wake_list(w);
+}
+
+/* After (re)subscribing: a final message may have been missed while disconnected, so
+ * the waiters whose job is final now are woken (the ids are copied, then read unlocked). */
+static void recheck_waiters(rid_redis *e)
+{
+    char ids[64][33];
+    size_t n = 0;
+    pthread_mutex_lock(&e->mu);
+    for (rid_waiter *w = e->waiters; w && n < 64; w = w->next) {
+        snprintf(ids[n++], sizeof ids[0], "%s", w->job->id);
+    }
+    pthread_mutex_unlock(&e->mu);
+    for (size_t i = 0; i < n; i++) {
+        if (job_is_final(e, ids[i]) != 1) {
+            continue;
+        }
+        pthread_mutex_lock(&e->mu);
+        rid_waiter *w = take_waiters(e, ids[i], 0, 0);
+        pthread_mutex_unlock(&e->mu);
+        wake_list(w);
+    }
+}
+
+static void *sub_main(void *arg)
+{
+    rid_redis *e = arg;
+    rconn *rc = &e->sub_conn;
+    while (!atomic_load(&e->stop)) {
+        if (!rc->c) {
+            redisContext *c = rconn_get(e, rc);
+            redisReply *r = c ? redisCommand(c, "SUBSCRIBE ri:final ri:cancel") : NULL;
+            if (!r) {
+                if (c) {
+                    rconn_drop(rc);
+                }
+                sleep_s(0.1);
+                continue;
+            }
+            freeReplyObject(r);
+            recheck_waiters(e);
+        }
+        struct pollfd p = {rc->c->fd, POLLIN, 0};
+        if (poll(&p, 1, 200) <= 0) {
+            continue;
+        }
+        if (redisBufferRead(rc->c) != REDIS_OK) {
+            rconn_drop(rc);
+            continue;
+        }
+        void *reply = NULL;
+        while (redisGetReplyFromReader(rc->c, &reply) == REDIS_OK && reply) {
+            on_message(e, reply);
+            freeReplyObject(reply);
+            reply = NULL;
+        }
+    }
+    return NULL;
+}
+
+/* ---- workers --------------------------------------------------------------------------- */
+
+/* Sleeps up to s seconds, returning early when the engine stops or drains. */
+static void nap(rid_redis *e, double s)
+{
+    double end = now_s() + s;
+    while (now_s() < end && !atomic_load(&e->stop) && !atomic_load(&e->draining)) {
+        sleep_s(0.02);
+    }
+}
+
+static void ensure_group(rid_redis *e, rconn *rc)
+{
+    const char *argv[] = {"XGROUP", "CREATE", STREAM, GROUP, "0", "MKSTREAM"};
+    freeReplyObject(rcmd(e, rc, 6, argv, NULL)); /* BUSYGROUP when it exists: fine */
+}
+
+/* One stream entry {job, case} from an XREADGROUP or XAUTOCLAIM entry list. */
+static int parse_entry(const redisReply *list, worker *w, size_t *i)
+{
+    if (!list || list->type != REDIS_REPLY_ARRAY || list->elements == 0) {
+        return 0;
+    }
+    const redisReply *en = list->element[0];
+    if (en->type != REDIS_REPLY_ARRAY || en->elements != 2 ||
+        en->element[0]->type != REDIS_REPLY_STRING ||
+        en->element[1]->type != REDIS_REPLY_ARRAY) {
+        return 0;
+    }
+    const redisReply *f = en->element[1];
+    snprintf(w->entry, sizeof w->entry, "%s", en->element[0]->str);
+    w->next_id[0] = '\0';
+    *i = (size_t)-1;
+    for (size_t k = 0; k + 1 < f->elements; k += 2) {
+        const char *name = f->element[k]->str, *val = f->element[k + 1]->str;
+        if (name && val && strcmp(name, "job") == 0) {
+            snprintf(w->next_id, sizeof w->next_id, "%s", val);
+        } else if (name && val && strcmp(name, "case") == 0) {
+            *i = strtoull(val, NULL, 10);
+        }
+    }
+    return w->next_id[0] && *i != (size_t)-1 ? 1 : -1;
+}
+
+/* Takes over one entry idle longer than the visibility timeout, if any. */
+static int claim_one(worker *w, size_t *i)
+{
+    rid_redis *e = w->e;
+    char idle[24];
+    snprintf(idle, sizeof idle, "%.0f", e->cfg.claim_idle_s * 1000.0);
+    const char *argv[] = {"XAUTOCLAIM", STREAM, GROUP, w->consumer, idle, "0-0", "COUNT", "1"};
+    redisReply *r = rcmd(e, &w->conn, 8, argv, NULL);
+    int got = 0;
+    if (r && r->type == REDIS_REPLY_ARRAY && r->elements >= 2) {
+        got = parse_entry(r->element[1], w, i);
+    }
+    freeReplyObject(r);
+    if (got == 1) {
+        atomic_fetch_add(&e->claims, 1);
+    }
+    return got;
+}
+
+/* XREADGROUP of one new entry, waiting up to 0.5 s for one. */
+static int read_one(worker *w, size_t *i)
+{
+    const char *argv[] = {"XREADGROUP", "GROUP", GROUP,     w->consumer, "COUNT", "1",
+                          "BLOCK",      "500",   "STREAMS", STREAM,      ">"};
+    redisReply *r = rcmd(w->e, &w->conn, 11, argv, NULL);
+    int got = 0;
+    if (r && r->type == REDIS_REPLY_ARRAY && r->elements == 1 &&
+        r->element[0]->type == REDIS_REPLY_ARRAY && r->element[0]->elements == 2) {
+        got = parse_entry(r->element[0]->element[1], w, i);
+    }
+    freeReplyObject(r);
+    return got;
+}
+
+/* XACK + XDEL of an entry that carries nothing to do (job gone or final, bad entry). */
+static void ack(worker *w)
+{
+    const char *a1[] = {"XACK", STREAM, GROUP, w->entry};
+    const char *a2[] = {"XDEL", STREAM, w->entry};
+    freeReplyObject(rcmd(w->e, &w->conn, 4, a1, NULL));
+    freeReplyObject(rcmd(w->e, &w->conn, 3, a2, NULL));
+}
+
+/* Refreshes the idle time of the entry in hand, so it is not claimed while it runs. */
+static void heartbeat(worker *w)
+{
+    const char *argv[] = {"XCLAIM", STREAM, GROUP, w->consumer, "0", w->entry, "JUSTID"};
+    freeReplyObject(rcmd(w->e, &w->conn, 7, argv, NULL));
+}
+
+/* Gives the entry in hand back at shutdown: the attempt is not counted and its idle time
+ * is made huge, so the next XAUTOCLAIM of any replica takes it. */
+static void hand_back(worker *w, size_t i)
+{
+    char jk[64], idx[24];
+    key_of(jk, sizeof jk, "job", w->next_id);
+    snprintf(idx, sizeof idx, "%zu", i);
+    const char *keys[] = {jk};
+    const char *args[] = {idx};
+    freeReplyObject(reval(w->e, &w->conn, lua_handback, 1, keys, 1, args, NULL));
+    const char *argv[] = {"XCLAIM", STREAM, GROUP,      w->consumer, "0",
+                          w->entry, "IDLE", "86400000", "JUSTID"};
+    freeReplyObject(rcmd(w->e, &w->conn, 9, argv, NULL));
+}
+
+static int case_should_stop(void *ctx)
+{
+    worker *w = ctx;
+    if (atomic_load(&w->cancel) || atomic_load(&w->e->abort_cases)) {
+        return 1;
+    }
+    double now = now_s();
+    if (now > w->deadline) {
+        return 1;
+    }
+    if (now >= w->next_beat) {
+        heartbeat(w);
+        w->next_beat = now + w->e->cfg.claim_idle_s / 4;
+    }
+    return 0;
+}
+
+/* The parsed request of job id (cached per worker); body is the stored request when the
+ * pickup returned it, else it is read. NULL with *pb set when it cannot be had. */
+static const ri_request *request_of(worker *w, const char *id, const char *body, size_t len,
+                                    ri_api_problem *pb)
+{
+    if (w->cached_rq && strcmp(w->cached_id, id) == 0) {
+        return w->cached_rq;
+    }
+    ri_request_free(&w->cached_rq);
+    w->cached_id[0] = '\0';
+    redisReply *r = NULL;
+    if (!body || !len) {
+        char jk[64];
+        key_of(jk, sizeof jk, "job", id);
+        const char *argv[] = {"HGET", jk, "body"};
+        r = rcmd(w->e, &w->conn, 3, argv, NULL);
+        body = r && r->type == REDIS_REPLY_STRING ? r->str : NULL;
+        len = body ? r->len : 0;
+    }
+    if (!body) {
+        freeReplyObject(r);
+        problem_set(pb, 503, "Service Unavailable", "the job's request could not be read");
+        return NULL;
+    }
+    int rc = ri_api_parse(body, len, &w->cached_rq, pb);
+#ifdef RID_TEST_HOOKS
+    const char *mark =
+        getenv("RAILIMPACTD_TEST_CRASH_MARK"); /* NOLINT(concurrency-mt-unsafe) */
+    w->cached_crash = mark && *mark && strstr(body, mark);
+#endif
+    freeReplyObject(r);
+    if (rc != 0) {
+        return NULL;
+    }
+    snprintf(w->cached_id, sizeof w->cached_id, "%s", id);
+    return w->cached_rq;
+}
+
+typedef enum { K_OK, K_FAIL, K_SKIP, K_NONE, K_HANDBACK } case_kind;
+
+static void deadline_problem(const rid_redis *e, ri_api_problem *pb)
+{
+    char d[200];
+    snprintf(d, sizeof d, "the job exceeded its wall-time budget of %g s (--job-deadline-s)",
+             e->cfg.job_deadline_s);
+    problem_set(pb, 422, "Deadline exceeded", d);
+}
+
+static int is_one(const redisReply *r)
+{
+    return r->type == REDIS_REPLY_STRING && strcmp(r->str, "1") == 0;
+}
+
+/* The case in hand from its pickup reply {'run', attempt, cancel, halt, elapsed, body}:
+ * computes it when it is to run; *payload is the case JSON or the problem JSON. */
+static case_kind run_case(worker *w, const redisReply *p, char **payload)
+{
+    rid_redis *e = w->e;
+    long long att = p->element[1]->integer;
+    double elapsed = p->element[4]->str ? strtod(p->element[4]->str, NULL) : 0;
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    if (att > 1) {
+        atomic_fetch_add(&e->redeliveries, 1);
+    }
+    if (att > (long long)e->cfg.max_deliveries) {
+        char d[300];
+        snprintf(d, sizeof d,
+                 "case %zu was delivered %lld times and no worker finished it (each one "
+                 "crashed or hung; the limit is --max-deliveries %u)",
+                 w->idx, att - 1, e->cfg.max_deliveries);
+        problem_set(&pb, 500, "Poison case", d);
+        atomic_fetch_add(&e->poisoned, 1);
+        *payload = problem_encode(&pb);
+        return K_FAIL;
+    }
+    if (is_one(p->element[2]) || is_one(p->element[3])) {
+        return K_SKIP; /* cancelled, or another case failed */
+    }
+    if (elapsed > e->cfg.job_deadline_s) {
+        deadline_problem(e, &pb);
+        *payload = problem_encode(&pb);
+        return K_FAIL;
+    }
+    const redisReply *b = p->element[5];
+    const ri_request *rq =
+        request_of(w, w->job_id, b->str, b->type == REDIS_REPLY_STRING ? b->len : 0, &pb);
+    if (!rq) {
+        *payload = problem_encode(&pb);
+        return K_FAIL;
+    }
+#ifdef RID_TEST_HOOKS
+    if (w->cached_crash && w->idx == 0) {
+        raise(SIGKILL); /* the poison-case test: the replica dies on case 0 of a marked job */
+    }
+#endif
+    double t0 = now_s();
+    w->deadline = t0 + (e->cfg.job_deadline_s - elapsed);
+    w->next_beat = t0 + e->cfg.claim_idle_s / 4;
+    json_t *out = NULL;
+    int rc = ri_api_run_case(rq, w->idx, w->wk, case_should_stop, w, &out, &pb);
+    w->untimed += now_s() - t0; /* the heartbeats inside are counted in too: they are rare */
+    if (rc == 0 && out) {
+        *payload = ri_api_dumps(out);
+        json_decref(out);
+        return *payload ? K_OK : K_SKIP;
+    }
+    json_decref(out);
+    if (rc != 0 && case_should_stop(w)) {
+        if (atomic_load(&e->abort_cases)) {
+            return K_HANDBACK;
+        }
+        if (atomic_load(&w->cancel)) {
+            return K_SKIP;
+        }
+        deadline_problem(e, &pb);
+    }
+    *payload = problem_encode(&pb);
+    return K_FAIL;
+}
+
+/* The case objects of job id, in case order, from ri:res (new reference; NULL if not all
+ * could be read). */
+static json_t *stored_cases(worker *w, const char *id, size_t total)
+{
+    char rk[64];
+    key_of(rk, sizeof rk, "res", id);
+    const char *argv[] = {"HGETALL", rk};
+    redisReply *r = rcmd(w->e, &w->conn, 2, argv, NULL);
+    json_t *cases = json_array();
+    for (size_t i = 0; cases && i < total; i++) {
+        json_array_append_new(cases, json_null());
+    }
+    size_t n = 0;
+    for (size_t k = 0; cases && r && r->type == REDIS_REPLY_ARRAY && k + 1 < r->elements;
+         k += 2) {
+        size_t i = strtoull(r->element[k]->str, NULL, 10);
+        const redisReply *v = r->element[k + 1];
+        json_t *c = i < total && v->len ? json_loadb(v->str, v->len, 0, NULL) : NULL;
+        if (c && json_array_set_new(cases, i, c) == 0) {
+            n++;
+        }
+    }
+    freeReplyObject(r);
+    if (n != total) {
+        json_decref(cases);
+        return NULL;
+    }
+    return cases;
+}
+
+/* Job id is complete (entry: the one whose store made it so): builds its final state as
+ * the memory engine does (cancel first, then the first failure, else the response over
+ * the stored case objects), then finalises it and acks the entry. */
+static void complete_job(worker *w, const char *id, const char *entry)
+{
+    rid_redis *e = w->e;
+    char jk[64];
+    key_of(jk, sizeof jk, "job", id);
+    const char *argv[] = {"HMGET", jk, "cancel", "halt", "problem", "total"};
+    redisReply *r = rcmd(e, &w->conn, 6, argv, NULL);
+    if (!r || r->type != REDIS_REPLY_ARRAY || r->elements != 4) {
+        freeReplyObject(r);
+        return; /* the entry stays pending: claimed and completed later */
+    }
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    rid_job_state st = RID_JOB_DONE;
+    char *result = NULL;
+    if (is_one(r->element[0])) {
+        cancel_problem(&pb);
+        st = RID_JOB_CANCELLED;
+    } else if (is_one(r->element[1])) {
+        const redisReply *p = r->element[2];
+        problem_decode(p->str ? p->str : "", p->str ? p->len : 0, &pb);
+        st = RID_JOB_FAILED;
+    } else {
+        size_t total = strtoull(r->element[3]->str ? r->element[3]->str : "0", NULL, 10);
+        json_t *cases = stored_cases(w, id, total);
+        const ri_request *rq = cases ? request_of(w, id, NULL, 0, &pb) : NULL;
+        json_t *resp = rq ? ri_api_response(rq, cases) : NULL;
+        result = resp ? ri_api_dumps(resp) : NULL;
+        json_decref(resp);
+        json_decref(cases);
+        if (!result) {
+            freeReplyObject(r);
+            return; /* Redis went away or out of memory: left pending, retried by a claim */
+        }
+    }
+    freeReplyObject(r);
+    finalize(e, &w->conn, id, st, result, result ? strlen(result) : 0,
+             st == RID_JOB_DONE ? NULL : &pb, entry);
+    free(result);
+}
+
+static const char *const kind_names[] = {"ok", "fail", "skip", "none"};
+
+/* Takes the case whose entry was just read (w->next_id, w->entry): it is in hand, and its
+ * job is the subscriber's cancel target while it runs. */
+static void take_case(worker *w, size_t i)
+{
+    rid_redis *e = w->e;
+    pthread_mutex_lock(&e->mu);
+    snprintf(w->job_id, sizeof w->job_id, "%s", w->next_id);
+    atomic_store(&w->cancel, 0);
+    e->busy++;
+    pthread_mutex_unlock(&e->mu);
+    w->idx = i;
+}
+
+/* The case is no longer in hand (its outcome stored, or it was acked or handed back). */
+static void put_down(worker *w)
+{
+    rid_redis *e = w->e;
+    pthread_mutex_lock(&e->mu);
+    if (--e->busy == 0) {
+        pthread_cond_broadcast(&e->idle_cv);
+    }
+    pthread_mutex_unlock(&e->mu);
+}
+
+/* After the store of w->out (reply elements {complete, first}): counts it, finalises the
+ * job when it became complete, and puts the case down. r NULL: not stored (Redis away;
+ * the entry stays pending and is claimed later). */
+static void stored(worker *w, const redisReply *complete, const redisReply *first)
+{
+    if (complete && first && complete->type == REDIS_REPLY_INTEGER) {
+        if (first->integer == 1 && w->out.kind == K_OK) {
+            rid_metrics_cases(1);
+        }
+        if (complete->integer == 1) {
+            complete_job(w, w->out.job_id, w->out.entry);
+        }
+    }
+    free(w->out.payload);
+    memset(&w->out, 0, sizeof w->out);
+    put_down(w);
+}
+
+/* Stores w->out on its own (before a claim, a blocking read, or the worker's exit). */
+static void flush(worker *w)
+{
+    if (!w->out.has) {
+        return;
+    }
+    char jk[64], rk[64], idx[24];
+    key_of(jk, sizeof jk, "job", w->out.job_id);
+    key_of(rk, sizeof rk, "res", w->out.job_id);
+    snprintf(idx, sizeof idx, "%zu", w->out.idx);
+    const char *keys[] = {jk, rk};
+    const char *args[] = {idx, kind_names[w->out.kind], w->out.payload ? w->out.payload : "",
+                          w->out.entry};
+    redisReply *r = reval(w->e, &w->conn, lua_store, 2, keys, 4, args, NULL);
+    int ok = r && r->type == REDIS_REPLY_ARRAY && r->elements == 2;
+    if (r && !ok) {
+        fprintf(stderr, "railimpactd: redis store: %s\n", r->str ? r->str : "?");
+    }
+    stored(w, ok ? r->element[0] : NULL, ok ? r->element[1] : NULL);
+    freeReplyObject(r);
+}
+
+/* Acts on the pickup reply p of the case in hand: runs it and keeps its outcome in w->out
+ * (stored by the next step or flush), or acks / hands it back at once. */
+static void handle_pickup(worker *w, const redisReply *p)
+{
+    const char *what =
+        p && p->type == REDIS_REPLY_ARRAY && p->elements >= 1 ? p->element[0]->str : NULL;
+    case_kind k = K_NONE;
+    char *payload = NULL;
+    if (!what) {
+        put_down(w); /* Redis away: the entry stays pending */
+        return;
+    }
+    if (strcmp(what, "run") == 0 && !w->wk) {
+        put_down(w); /* no workspace here: left pending for another worker */
+        return;
+    }
+    if (strcmp(what, "run") == 0 && p->elements == 6) {
+        k = run_case(w, p, &payload);
+    } else if (strcmp(what, "stored") != 0) {
+        ack(w); /* job gone or final, or an entry that is not ours to understand */
+        put_down(w);
+        return;
+    }
+    pthread_mutex_lock(&w->e->mu);
+    w->job_id[0] = '\0'; /* computed: no longer a cancel target */
+    pthread_mutex_unlock(&w->e->mu);
+    if (k == K_HANDBACK) {
+        hand_back(w, w->idx);
+        put_down(w);
+        return;
+    }
+    w->out.has = 1;
+    snprintf(w->out.job_id, sizeof w->out.job_id, "%s", w->next_id);
+    snprintf(w->out.entry, sizeof w->out.entry, "%s", w->entry);
+    w->out.idx = w->idx;
+    w->out.kind = k;
+    w->out.payload = payload;
+}
+
+/* Picks up the entry just claimed or read with a blocking read (its own round trip). */
+static void pickup_read(worker *w, size_t i)
+{
+    char jk[64], rk[64], idx[24];
+    key_of(jk, sizeof jk, "job", w->next_id);
+    key_of(rk, sizeof rk, "res", w->next_id);
+    snprintf(idx, sizeof idx, "%zu", i);
+    const char *keys[] = {jk, rk};
+    const char *args[] = {idx, strcmp(w->cached_id, w->next_id) == 0 ? "0" : "1"};
+    take_case(w, i);
+    redisReply *p = reval(w->e, &w->conn, lua_pickup, 2, keys, 2, args, NULL);
+    handle_pickup(w, p);
+    freeReplyObject(p);
+}
+
+/* One round trip: stores w->out and reads + picks up the next entry (lua_step). Returns 1
+ * when a case was taken, 0 when the stream had nothing new, -1 when Redis is away. */
+static int step(worker *w)
+{
+    char idx[24];
+    snprintf(idx, sizeof idx, "%zu", w->out.idx);
+    const char *args[] = {w->consumer,
+                          w->cached_id,
+                          w->out.job_id,
+                          idx,
+                          kind_names[w->out.kind],
+                          w->out.payload ? w->out.payload : "",
+                          w->out.entry};
+    const char *keys[] = {STREAM};
+    redisReply *r = reval(w->e, &w->conn, lua_step, 1, keys, w->out.has ? 7 : 2, args, NULL);
+    int ok = r && r->type == REDIS_REPLY_ARRAY && r->elements >= 2;
+    if (r && !ok) {
+        fprintf(stderr, "railimpactd: redis step: %s\n", r->str ? r->str : "?");
+    }
+    if (w->out.has) {
+        stored(w, ok ? r->element[0] : NULL, ok ? r->element[1] : NULL);
+    }
+    int took = ok && r->elements == 6 && r->element[2]->type == REDIS_REPLY_STRING &&
+               r->element[3]->type == REDIS_REPLY_STRING;
+    if (took) {
+        snprintf(w->entry, sizeof w->entry, "%s", r->element[2]->str);
+        snprintf(w->next_id, sizeof w->next_id, "%s", r->element[3]->str);
+        take_case(w, strtoull(r->element[4]->str ? r->element[4]->str : "0", NULL, 10));
+        handle_pickup(w, r->element[5]);
+    }
+    freeReplyObject(r);
+    return took ? 1 : (ok ? 0 : -1);
+}
+
+/* The next case: a claimed one when a claim is due, else the next new entry (one round
+ * trip with the store of the previous outcome), else a blocking read (whose wait is not
+ * the engine's time). Returns 1 when a case was handled. */
+static int next_case(worker *w)
+{
+    size_t i = 0;
+    if (now_s() - w->last_claim >= w->e->cfg.claim_every_s) {
+        w->last_claim = now_s();
+        flush(w);
+        int got = claim_one(w, &i);
+        if (got == 1) {
+            pickup_read(w, i);
+            return 1;
+        }
+        if (got < 0) {
+            ack(w); /* an entry that is not ours to understand */
+        }
+    }
+    int got = step(w);
+    if (got != 0) {
+        return got > 0;
+    }
+    double t = now_s();
+    got = read_one(w, &i);
+    w->untimed += now_s() - t;
+    if (got < 0) {
+        ack(w); /* an entry that is not ours to understand */
+    } else if (got == 1) {
+        pickup_read(w, i);
+    }
+    return got == 1;
+}
+
+static void *worker_main(void *arg)
+{
+    worker *w = arg;
+    rid_redis *e = w->e;
+    redisContext *grouped = NULL;
+    while (!atomic_load(&e->stop) && !atomic_load(&e->draining)) {
+        redisContext *c = rconn_get(e, &w->conn);
+        if (!c) {
+            nap(e, 0.1);
+            continue;
+        }
+        if (c != grouped) {
+            ensure_group(e, &w->conn);
+            grouped = w->conn.c;
+        }
+        double t0 = now_s();
+        w->untimed = 0;
+        if (next_case(w)) {
+            /* the engine's own time for a case: everything but the computation and waits */
+            double spent = now_s() - t0 - w->untimed;
+            atomic_fetch_add(&e->worker_redis_us, (unsigned long)(spent > 0 ? spent * 1e6 : 0));
+            atomic_fetch_add(&e->cases_handled, 1);
+        }
+    }
+    flush(w);
+    return NULL;
+}
+
+/* ---- timer: waiter deadlines, health, gauges --------------------------------------------- */
+
+static size_t int_reply(const redisReply *r)
+{
+    return r && r->type == REDIS_REPLY_INTEGER && r->integer > 0 ? (size_t)r->integer : 0;
+}
+
+/* PING (round-trip time, readiness), XLEN and the pending count, once a second. */
+static void probe(rid_redis *e)
+{
+    rconn *rc = &e->timer_conn;
+    const char *ping[] = {"PING"};
+    double t0 = now_s();
+    redisReply *r = rcmd(e, rc, 1, ping, NULL);
+    int ok = reply_ok(r);
+    freeReplyObject(r);
+    atomic_store(&e->up, ok);
+    if (!ok) {
+        return;
+    }
+    atomic_store(&e->rtt_us, (long)((now_s() - t0) * 1e6));
+    const char *xlen[] = {"XLEN", STREAM};
+    r = rcmd(e, rc, 2, xlen, NULL);
+    atomic_store(&e->stream_len, int_reply(r));
+    freeReplyObject(r);
+    const char *xp[] = {"XPENDING", STREAM, GROUP};
+    r = rcmd(e, rc, 3, xp, NULL);
+    atomic_store(&e->pending, r && r->type == REDIS_REPLY_ARRAY && r->elements >= 1
+                                  ? int_reply(r->element[0])
+                                  : 0);
+    freeReplyObject(r);
+}
+
+static void *timer_main(void *arg)
+{
+    rid_redis *e = arg;
+    double next_probe = 0;
+    pthread_mutex_lock(&e->mu);
+    while (!atomic_load(&e->stop)) {
+        double now = now_s();
+        if (now >= next_probe) {
+            pthread_mutex_unlock(&e->mu);
+            probe(e);
+            pthread_mutex_lock(&e->mu);
+            next_probe = now_s() + 1.0;
+            continue;
+        }
+        double next = next_probe;
+        for (rid_waiter *w = e->waiters; w; w = w->next) {
+            next = w->deadline < next ? w->deadline : next;
+        }
+        if (next > now) {
+            struct timespec ts = abs_time(next);
+            pthread_cond_timedwait(&e->timer_cv, &e->mu, &ts);
+            continue;
+        }
+        rid_waiter *due = take_waiters(e, NULL, 0, now);
+        pthread_mutex_unlock(&e->mu);
+        wake_list(due);
+        pthread_mutex_lock(&e->mu);
+    }
+    pthread_mutex_unlock(&e->mu);
+    return NULL;
+}
+
+/* ---- lifetime -------------------------------------------------------------------------------
+ */
+
+static int parse_url(const char *url, rid_redis_config *cfg)
+{
+    const char *p = url;
+    if (strncmp(p, "redis://", 8) != 0) {
+        return -1;
+    }
+    p += 8;
+    const char *colon = strrchr(p, ':');
+    const char *slash = strchr(p, '/');
+    size_t hlen = colon ? (size_t)(colon - p) : (slash ? (size_t)(slash - p) : strlen(p));
+    if (hlen == 0 || hlen >= sizeof cfg->host || (slash && colon && slash < colon)) {
+        return -1;
+    }
+    memcpy(cfg->host, p, hlen);
+    cfg->host[hlen] = '\0';
+    cfg->port = 6379;
+    cfg->db = 0;
+    char *end = NULL;
+    if (colon) {
+        unsigned long v = strtoul(colon + 1, &end, 10);
+        if (end == colon + 1 || v == 0 || v > 65535 || (*end && *end != '/')) {
+            return -1;
+        }
+        cfg->port = (unsigned)v;
+    }
+    if (slash) {
+        unsigned long v = strtoul(slash + 1, &end, 10);
+        if (end == slash + 1 || *end || v > 15) {
+            return -1;
+        }
+        cfg->db = (unsigned)v;
+    }
+    return 0;
+}
+
+static int init_sync(rid_redis *e)
+{
+    pthread_condattr_t ca;
+    if (pthread_condattr_init(&ca) != 0) {
+        return -1;
+    }
+    pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+    int rc = pthread_mutex_init(&e->mu, NULL) | pthread_cond_init(&e->pool_cv, &ca) |
+             pthread_cond_init(&e->timer_cv, &ca) | pthread_cond_init(&e->idle_cv, &ca);
+    pthread_condattr_destroy(&ca);
+    return rc ? -1 : 0;
+}
+
+static int start_workers(rid_redis *e)
+{
+    char host[64] = "host";
+    gethostname(host, sizeof host - 1);
+    e->workers = calloc(e->cfg.workers, sizeof *e->workers);
+    if (!e->workers) {
+        return -1;
+    }
+    for (; e->n_workers < e->cfg.workers; e->n_workers++) {
+        worker *w = &e->workers[e->n_workers];
+        w->e = e;
+        w->index = (unsigned)e->n_workers;
+        w->wk = ri_api_worker_new();
+        atomic_init(&w->cancel, 0);
+        snprintf(w->consumer, sizeof w->consumer, "%s-%ld-%u", host, (long)getpid(), w->index);
+        if (pthread_create(&w->thread, NULL, worker_main, w) != 0) {
+            ri_api_worker_free(&w->wk);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static void rr_free(rid_engine *base)
+{
+    rid_redis *e = E(base);
+    atomic_store(&e->stop, 1);
+    atomic_store(&e->abort_cases, 1);
+    pthread_mutex_lock(&e->mu);
+    pthread_cond_broadcast(&e->timer_cv);
+    pthread_mutex_unlock(&e->mu);
+    for (size_t i = 0; i < e->n_workers; i++) {
+        pthread_join(e->workers[i].thread, NULL);
+        ri_api_worker_free(&e->workers[i].wk);
+        ri_request_free(&e->workers[i].cached_rq);
+        rconn_drop(&e->workers[i].conn);
+    }
+    if (e->sub_started) {
+        pthread_join(e->sub, NULL);
+    }
+    if (e->timer_started) {
+        pthread_join(e->timer, NULL);
+    }
+    for (size_t i = 0; i < N_HTTP_CONNS; i++) {
+        rconn_drop(&e->http[i]);
+    }
+    rconn_drop(&e->sub_conn);
+    rconn_drop(&e->timer_conn);
+    free(e->workers);
+    pthread_mutex_destroy(&e->mu);
+    pthread_cond_destroy(&e->pool_cv);
+    pthread_cond_destroy(&e->timer_cv);
+    pthread_cond_destroy(&e->idle_cv);
+    free(e);
+}
+
+/* The engine's settings from the daemon's: the visibility timeout defaults to the
+ * per-case budget (the job deadline) bounded to [5, 60] s — a live worker refreshes its
+ * entry every quarter of it, so it only needs to outlast a stall, not a whole case. */
+static void settings(const rid_engine_config *cfg, rid_redis_config *rc)
+{
+    rc->workers = cfg->workers;
+    rc->retain_count = cfg->retain_count;
+    rc->retain_seconds = cfg->retain_seconds;
+    rc->retain_bytes = cfg->retain_bytes;
+    rc->job_deadline_s = cfg->job_deadline_s;
+    double idle =
+        cfg->job_deadline_s < 5 ? 5 : (cfg->job_deadline_s > 60 ? 60 : cfg->job_deadline_s);
+    rc->claim_idle_s = cfg->claim_idle_s > 0 ? cfg->claim_idle_s : idle;
+    rc->claim_every_s = rc->claim_idle_s / 4 < 1.0 ? rc->claim_idle_s / 4 : 1.0;
+    rc->max_deliveries = cfg->max_deliveries ? cfg->max_deliveries : 3;
+    rc->max_stream_len = (size_t)cfg->queue_capacity * 1000;
+    rc->command_timeout_s = 2.0;
+}
+
+rid_engine *rid_engine_redis_new(const rid_engine_config *cfg, char *err, size_t err_cap)
+{
+    rid_redis_config rc;
+    memset(&rc, 0, sizeof rc);
+    if (parse_url(cfg->queue, &rc) != 0) {
+        snprintf(err, err_cap, "--queue %.200s: expected redis://HOST:PORT[/DB] (DB 0-15)",
+                 cfg->queue);
+        return NULL;
+    }
+    settings(cfg, &rc);
+    rid_redis *e = calloc(1, sizeof *e);
+    if (!e || init_sync(e) != 0) {
+        free(e);
+        snprintf(err, err_cap, "cannot initialise the Redis engine");
+        return NULL;
+    }
+    e->base.type = &redis_type;
+    e->cfg = rc;
+    if (start_workers(e) != 0 || pthread_create(&e->sub, NULL, sub_main, e) != 0) {
+        snprintf(err, err_cap, "cannot start the Redis engine's threads");
+        rr_free(&e->base);
+        return NULL;
+    }
+    e->sub_started = 1;
+    if (pthread_create(&e->timer, NULL, timer_main, e) != 0) {
+        snprintf(err, err_cap, "cannot start the Redis engine's timer");
+        rr_free(&e->base);
+        return NULL;
+    }
+    e->timer_started = 1;
+    return &e->base;
+}
+
+static int rr_draining(rid_engine *base)
+{
+    return atomic_load(&E(base)->draining);
+}
+
+static void rr_set_draining(rid_engine *base)
+{
+    atomic_store(&E(base)->draining, 1);
+}
+
+static int rr_ready(rid_engine *base, char *why, size_t why_cap)
+{
+    rid_redis *e = E(base);
+    if (atomic_load(&e->up)) {
+        return 1;
+    }
+    if (why && why_cap) {
+        snprintf(why, why_cap, "the job store (Redis at %s:%u) is unreachable", e->cfg.host,
+                 e->cfg.port);
+    }
+    return 0;
+}
+
+static void rr_cut_drain(rid_engine *base)
+{
+    rid_redis *e = E(base);
+    atomic_store(&e->abort_cases, 1);
+    pthread_mutex_lock(&e->mu);
+    pthread_cond_broadcast(&e->idle_cv);
+    pthread_mutex_unlock(&e->mu);
+}
+
+/* Waits (mu held) for the workers to put down their cases, until deadline. */
+static void wait_idle(rid_redis *e, double deadline, int cuttable)
+{
+    while (e->busy > 0 && now_s() < deadline && !(cuttable && atomic_load(&e->abort_cases))) {
+        struct timespec ts = abs_time(deadline);
+        pthread_cond_timedwait(&e->idle_cv, &e->mu, &ts);
+    }
+}
+
+/* Shutdown: no new entries are read; the cases in hand get timeout_s, then are stopped and
+ * handed back. The jobs themselves stay in Redis for the other replicas. */
+static int rr_drain(rid_engine *base, double timeout_s)
+{
+    rid_redis *e = E(base);
+    atomic_store(&e->draining, 1);
+    pthread_mutex_lock(&e->mu);
+    wait_idle(e, now_s() + timeout_s, 1);
+    atomic_store(&e->abort_cases, 1);
+    wait_idle(e, now_s() + 10.0, 0);
+    int rc = e->busy == 0 ? 0 : -1;
+    pthread_mutex_unlock(&e->mu);
+    return rc;
+}
+
+static void rr_gauges(rid_engine *base, rid_gauges *g)
+{
+    rid_redis *e = E(base);
+    memset(g, 0, sizeof *g);
+    size_t len = atomic_load(&e->stream_len), pend = atomic_load(&e->pending);
+    pthread_mutex_lock(&e->mu);
+    g->workers = e->n_workers;
+    g->workers_busy = e->busy;
+    g->waiters = e->n_waiters;
+    pthread_mutex_unlock(&e->mu);
+    g->queued_cases = len > pend ? len - pend : 0;
+    g->queue_capacity = e->cfg.max_stream_len;
+    g->draining = atomic_load(&e->draining);
+}
+
+static void rr_metrics(rid_engine *base, rid_strbuf *b)
+{
+    rid_redis *e = E(base);
+    static const struct {
+        const char *name, *type, *help;
+    } m[] = {
+        {"railimpactd_redis_up", "gauge", "1 when the last PING of Redis succeeded."},
+        {"railimpactd_redis_rtt_seconds", "gauge", "Round-trip time of the last PING."},
+        {"railimpactd_redis_stream_length", "gauge",
+         "Entries in ri:cases (waiting + pending)."},
+        {"railimpactd_redis_pending_entries", "gauge",
+         "Entries delivered and not acknowledged."},
+        {"railimpactd_redis_claims_total", "counter", "Entries taken over with XAUTOCLAIM."},
+        {"railimpactd_redis_redeliveries_total", "counter", "Cases picked up more than once."},
+        {"railimpactd_redis_poison_cases_total", "counter",
+         "Cases failed at the delivery limit."},
+        {"railimpactd_redis_worker_seconds_total", "counter",
+         "Workers' time per case outside the computation (Redis calls, result assembly)."},
+        {"railimpactd_redis_cases_handled_total", "counter",
+         "Stream entries handled by workers."},
+    };
+    double v[] = {
+        (double)atomic_load(&e->up),           (double)atomic_load(&e->rtt_us) * 1e-6,
+        (double)atomic_load(&e->stream_len),   (double)atomic_load(&e->pending),
+        (double)atomic_load(&e->claims),       (double)atomic_load(&e->redeliveries),
+        (double)atomic_load(&e->poisoned),     (double)atomic_load(&e->worker_redis_us) * 1e-6,
+        (double)atomic_load(&e->cases_handled)};
+    for (size_t i = 0; i < sizeof m / sizeof m[0]; i++) {
+        sb_printf(b, "# HELP %s %s\n# TYPE %s %s\n%s %.9g\n", m[i].name, m[i].help, m[i].name,
+                  m[i].type, m[i].name, v[i]);
+    }
+}
+
+static const rid_engine_type redis_type = {
+    .name = "redis",
+    .submit = rr_submit,
+    .find = rr_find,
+    .job_free = rr_job_free,
+    .view = rr_view,
+    .cancel = rr_cancel,
+    .wait = rr_wait,
+    .unwait = rr_unwait,
+    .ready = rr_ready,
+    .set_draining = rr_set_draining,
+    .draining = rr_draining,
+    .drain = rr_drain,
+    .cut_drain = rr_cut_drain,
+    .release_waiters = rr_release_waiters,
+    .gauges = rr_gauges,
+    .metrics = rr_metrics,
+    .free = rr_free,
+};
