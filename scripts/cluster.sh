@@ -189,7 +189,8 @@ start)
     command -v haproxy >/dev/null || die "haproxy not found (scripts/setup-deps.sh test)"
     if [ -z "$bin" ]; then
         here=$(cd "$(dirname "$0")/.." && pwd)
-        bin="$here/build-rel/server/railimpactd"
+        bin="$here/build/server/railimpactd" # make build; else the release tree of the docs
+        [ -x "$bin" ] || bin="$here/build-rel/server/railimpactd"
     fi
     [ -x "$bin" ] || die "no railimpactd at $bin (-b PATH or RAILIMPACTD=...)"
     [ -n "$dir" ] || dir=$(mktemp -d "${TMPDIR:-/tmp}/ri-cluster.XXXXXX")

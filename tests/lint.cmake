@@ -18,7 +18,7 @@ set(RI_LINT_FORMAT_DIRS core api server tests fuzz docs)
 set(RI_LINT_FORMAT_EXCLUDE "")
 # Directories whose translation units (as listed in compile_commands.json) clang-tidy
 # checks; their headers are checked through HeaderFilterRegex of .clang-tidy.
-set(RI_LINT_TIDY_DIRS core api server/src tests/http)
+set(RI_LINT_TIDY_DIRS core api server/src tests/http tests/cluster)
 
 # ---------------------------------------------------------------- script mode (ctest)
 if(CMAKE_SCRIPT_MODE_FILE)

@@ -1,0 +1,48 @@
+/* cluster_harness.h — a real local cluster for the tests: scripts/cluster.sh starts one
+ * redis-server (AOF), N railimpactd replicas on the Redis engine and HAProxy on loopback
+ * ports in a temporary directory and records every PID there; these helpers drive it
+ * (stop / restart redis, signal and restart replicas, read their exit status) and look
+ * into Redis with hiredis. Every wait is bounded. */
+#ifndef RI_CLUSTER_HARNESS_H
+#define RI_CLUSTER_HARNESS_H
+
+#include <sys/types.h>
+
+#include "http_harness.h"
+
+#define CL_MAX_REPLICAS 8
+
+typedef struct cl_cluster {
+    char dir[256];
+    unsigned n, redis_port;
+    const char *const *env;             /* the replicas' extra environment, kept for restarts */
+    ht_daemon proxy;                    /* HAProxy, as a base URL for ht_request */
+    ht_daemon replica[CL_MAX_REPLICAS]; /* replica k+1 (pid and port) */
+} cl_cluster;
+
+/* 1 when redis-server and haproxy are on PATH (else the tests skip, exit 77). */
+int cl_available(void);
+/* Starts n replicas with the NULL-terminated daemon arguments; env (may be NULL) is a
+ * NULL-terminated list of NAME=value added to the replicas' environment. 0 on success. */
+int cl_start(cl_cluster *c, unsigned n, const char *const *args, const char *const *env);
+/* Stops everything and removes the directory. */
+void cl_stop(cl_cluster *c);
+/* Runs "cluster.sh <cmd> [k]" on c (redis-stop, redis-start, replica-start). 0 on success. */
+int cl_run(cl_cluster *c, const char *cmd, unsigned k);
+/* Re-reads replica k's PID after a replica-start. */
+int cl_refresh(cl_cluster *c, unsigned k);
+/* Exit status of replica k (1-based) once it ended, waiting up to timeout_s: its code,
+ * 128+signal when killed, -1 if it is still running. */
+int cl_exit_status(const cl_cluster *c, unsigned k, double timeout_s);
+/* Waits until every replica answers /readyz 200 and HAProxy forwards (bounded). */
+int cl_wait_ready(const cl_cluster *c, double timeout_s);
+
+/* Redis: an integer reply of the command (e.g. "XLEN ri:cases"), -1 on failure. */
+long long cl_redis_int(const cl_cluster *c, const char *command);
+/* Entries pending for the consumers of replica k (their names carry its PID). */
+long long cl_pending_of(const cl_cluster *c, unsigned k);
+
+/* Sum over the live replicas of a /metrics sample (e.g. "railimpactd_redis_claims_total"). */
+double cl_metric_sum(const cl_cluster *c, const char *name);
+
+#endif

@@ -1,0 +1,433 @@
+/* test_cluster.c — the Redis Streams engine on a real cluster: redis-server (AOF), three
+ * railimpactd replicas and HAProxy (scripts/cluster.sh), against an embedded-engine daemon
+ * for the same requests.
+ *  - the job API through HAProxy gives the embedded engine's bytes (every tests/cases
+ *    request: final job documents, synchronous answers, CSV, problems, 404);
+ *  - a job submitted on one replica is cancelled on a second and read on a third;
+ *  - kill -9 of a replica holding a case mid 200-case sweep: the job ends done, every
+ *    case counted once (done == total, same bytes as embedded), its entry was claimed;
+ *  - SIGTERM of a replica mid-sweep: it exits 0 within the drain timeout, the job ends
+ *    done on the others;
+ *  - redis-server stopped mid-run: submit 503 + Retry-After, /readyz 503, /healthz 200;
+ *    restarted (AOF): the replicas reconnect and the accepted job ends done;
+ *  - a poison case (the test build's crash hook) is failed after the delivery limit.
+ * Skipped (exit 77) where redis-server or haproxy is not installed. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <dirent.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cluster_harness.h"
+
+#define DRAIN_S 4
+#define CLAIM_IDLE_S "2"
+#define CRASH_MARK "33.3125"
+
+static cl_cluster C;
+static ht_daemon MEM;
+static char *SWEEP;      /* the 200-case sweep request */
+static char *SWEEP_DONE; /* its final document from the embedded engine (id as "ID") */
+
+static void nap(double s)
+{
+    struct timespec ts = {(time_t)s, (long)((s - (double)(time_t)s) * 1e9)};
+    nanosleep(&ts, NULL);
+}
+
+/* 200 cases of the spectrum analysis (a few ms each), history off. */
+static char *sweep_body(void)
+{
+    size_t cap = 8192, n = 0;
+    char *b = malloc(cap);
+    n += (size_t)snprintf(
+        b + n, cap - n,
+        "{\"joint\":{\"type\":\"dipped\",\"gap_mm\":7,\"height_difference_mm\":"
+        "1,\"dip_depth_mm\":10,\"dip_length_m\":0.5},\"vehicle\":{"
+        "\"speeds_kmh\":[");
+    for (int i = 0; i < 200; i++) {
+        n += (size_t)snprintf(b + n, cap - n, "%s%g", i ? "," : "", 20.0 + 0.25 * i);
+    }
+    snprintf(b + n, cap - n,
+             "]},\"analysis\":{\"bands_hz\":[100,5000]},\"output\":{\"history\":false}}");
+    return b;
+}
+
+/* The id in a job document, into id[33]; 0 if found. */
+static int id_of(const char *body, char id[33])
+{
+    const char *p = body ? strstr(body, "\"id\":\"") : NULL;
+    if (!p || strlen(p + 6) < 32) {
+        return -1;
+    }
+    memcpy(id, p + 6, 32);
+    id[32] = '\0';
+    return 0;
+}
+
+/* body with every occurrence of id replaced by "ID" (malloc'd). */
+static char *without_id(const char *body, const char *id)
+{
+    char *out = malloc(strlen(body) + 1), *o = out;
+    for (const char *p = body; *p;) {
+        if (strncmp(p, id, 32) == 0) {
+            memcpy(o, "ID", 2);
+            o += 2;
+            p += 32;
+        } else {
+            *o++ = *p++;
+        }
+    }
+    *o = '\0';
+    return out;
+}
+
+static int is_final(const char *body)
+{
+    return strstr(body, "\"status\":\"done\"") || strstr(body, "\"status\":\"failed\"") ||
+           strstr(body, "\"status\":\"cancelled\"");
+}
+
+/* GET the job on d until it is final (bounded); its document, id replaced (malloc'd). */
+static char *wait_final(const ht_daemon *d, const char *id, double timeout_s)
+{
+    char path[128];
+    snprintf(path, sizeof path, "/v1/predictions/%s?wait_s=5", id);
+    struct timespec t0;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (int k = 0; k < (int)(timeout_s / 0.2) + 1; k++) {
+        ht_resp r;
+        if (ht_request(d, "GET", path, NULL, NULL, 0, 0, &r) == 0 && r.status == 200 &&
+            is_final(r.body)) {
+            char *s = without_id(r.body, id);
+            ht_resp_free(&r);
+            return s;
+        }
+        ht_resp_free(&r);
+        struct timespec t;
+        clock_gettime(CLOCK_MONOTONIC, &t);
+        if ((double)(t.tv_sec - t0.tv_sec) > timeout_s) {
+            break;
+        }
+        nap(0.2);
+    }
+    return NULL;
+}
+
+/* POST /v1/predictions; the id into id. The HTTP status, or 0. */
+static long submit(const ht_daemon *d, const char *body, char id[33])
+{
+    ht_resp r;
+    long st = ht_post_json(d, "/v1/predictions", body, &r) == 0 ? r.status : 0;
+    if (st != 202 || id_of(r.body, id) != 0) {
+        id[0] = '\0';
+    }
+    ht_resp_free(&r);
+    return st;
+}
+
+/* Waits until job id on d has at least n cases done (bounded); 0 when it has. */
+static int wait_progress(const ht_daemon *d, const char *id, size_t n)
+{
+    char path[128];
+    snprintf(path, sizeof path, "/v1/predictions/%s", id);
+    for (int k = 0; k < 3000; k++) {
+        ht_resp r;
+        size_t done = 0;
+        if (ht_request(d, "GET", path, NULL, NULL, 0, 0, &r) == 0 && r.status == 200) {
+            const char *p = strstr(r.body, "\"done\":");
+            done = p ? strtoul(p + 7, NULL, 10) : 0;
+        }
+        ht_resp_free(&r);
+        if (done >= n) {
+            return 0;
+        }
+        nap(0.01);
+    }
+    return -1;
+}
+
+/* The final document of body on both engines must be the same bytes. */
+static void same_final(const char *name, const char *body)
+{
+    char id_c[33], id_m[33];
+    long sc = submit(&C.proxy, body, id_c), sm = submit(&MEM, body, id_m);
+    assert_int_equal(sc, sm);
+    if (sc != 202) {
+        return;
+    }
+    char *fc = wait_final(&C.proxy, id_c, 60), *fm = wait_final(&MEM, id_m, 60);
+    assert_non_null(fc);
+    assert_non_null(fm);
+    if (strcmp(fc, fm) != 0) {
+        fail_msg("%s: the cluster's job document differs from the embedded engine's", name);
+    }
+    free(fc);
+    free(fm);
+}
+
+/* One request on both; status and body bytes must match. */
+static void same_answer(const char *method, const char *path, const char *const *hdr,
+                        const char *body)
+{
+    ht_resp a, b;
+    size_t len = body ? strlen(body) : 0;
+    assert_int_equal(ht_request(&C.proxy, method, path, hdr, body, len, 0, &a), 0);
+    assert_int_equal(ht_request(&MEM, method, path, hdr, body, len, 0, &b), 0);
+    assert_int_equal(a.status, b.status);
+    assert_int_equal(a.len, b.len);
+    assert_memory_equal(a.body, b.body, a.len);
+    ht_resp_free(&a);
+    ht_resp_free(&b);
+}
+
+static void t_api_identical(void **state)
+{
+    (void)state;
+    DIR *dir = opendir(RI_TEST_DATA_DIR "/cases");
+    assert_non_null(dir);
+    static const char *const json_hdr[] = {"Content-Type: application/json", NULL};
+    int n = 0;
+    /* readdir is safe on a stream no other thread uses (POSIX; readdir_r is deprecated) */
+    struct dirent *de;
+    while ((de = readdir(dir)) != NULL) { /* NOLINT(concurrency-mt-unsafe) */
+        char path[600];
+        size_t len = 0;
+        if (de->d_name[0] == '.') {
+            continue;
+        }
+        snprintf(path, sizeof path, "%s/cases/%s/request.json", RI_TEST_DATA_DIR, de->d_name);
+        char *body = ht_read_file(path, &len);
+        if (!body) {
+            continue;
+        }
+        same_final(de->d_name, body);                       /* async: GET ?wait_s */
+        same_answer("POST", "/v1/predict", json_hdr, body); /* sync: result or problem */
+        free(body);
+        n++;
+    }
+    closedir(dir);
+    assert_true(n >= 20);
+    /* CSV of a done job, on any replica */
+    char id_c[33], id_m[33];
+    const char *req = "{\"joint\":{\"type\":\"flat\",\"gap_mm\":7,\"height_difference_mm\":2},"
+                      "\"vehicle\":{\"speeds_kmh\":[50,100]},\"output\":{\"history\":false}}";
+    assert_int_equal(submit(&C.proxy, req, id_c), 202);
+    assert_int_equal(submit(&MEM, req, id_m), 202);
+    free(wait_final(&C.proxy, id_c, 30));
+    free(wait_final(&MEM, id_m, 30));
+    static const char *const csv_hdr[] = {"Accept: text/csv", NULL};
+    for (unsigned k = 0; k < C.n; k++) {
+        char p1[128], p2[128];
+        snprintf(p1, sizeof p1, "/v1/predictions/%s", id_c);
+        snprintf(p2, sizeof p2, "/v1/predictions/%s", id_m);
+        ht_resp a, b;
+        assert_int_equal(ht_request(&C.replica[k], "GET", p1, csv_hdr, NULL, 0, 0, &a), 0);
+        assert_int_equal(ht_request(&MEM, "GET", p2, csv_hdr, NULL, 0, 0, &b), 0);
+        assert_int_equal(a.status, 200);
+        assert_string_equal(a.body, b.body);
+        ht_resp_free(&a);
+        ht_resp_free(&b);
+    }
+    same_answer("GET", "/v1/predictions/0123456789abcdef0123456789abcdef", NULL, NULL);
+    same_answer("DELETE", "/v1/predictions/0123456789abcdef0123456789abcdef", NULL, NULL);
+}
+
+/* Submitted on replica 1, cancelled on replica 2, read on replica 3. */
+static void t_cancel_any_replica(void **state)
+{
+    (void)state;
+    char id[33], path[128];
+    assert_int_equal(submit(&C.replica[0], SWEEP, id), 202);
+    assert_int_equal(wait_progress(&C.replica[1], id, 3), 0);
+    snprintf(path, sizeof path, "/v1/predictions/%s", id);
+    ht_resp r;
+    assert_int_equal(ht_request(&C.replica[1], "DELETE", path, NULL, NULL, 0, 0, &r), 0);
+    assert_true(r.status == 200 || r.status == 202);
+    ht_resp_free(&r);
+    char *fin = wait_final(&C.replica[2], id, 30);
+    assert_non_null(fin);
+    assert_non_null(strstr(fin, "\"status\":\"cancelled\""));
+    assert_non_null(strstr(fin, "\"detail\":\"the job was cancelled by DELETE\""));
+    assert_null(strstr(fin, "\"done\":200"));
+    free(fin);
+}
+
+static void restart_replica(unsigned k)
+{
+    assert_int_equal(cl_run(&C, "replica-start", k), 0);
+    assert_int_equal(cl_wait_ready(&C, 20), 0);
+}
+
+/* The job of the sweep ends done on the cluster with the embedded engine's bytes. */
+static void sweep_ends_done(const char *id)
+{
+    char *fin = wait_final(&C.proxy, id, 120);
+    assert_non_null(fin);
+    assert_non_null(strstr(fin, "\"progress\":{\"done\":200,\"total\":200}"));
+    assert_string_equal(fin, SWEEP_DONE);
+    free(fin);
+    assert_int_equal(cl_redis_int(&C, "XLEN ri:cases"), 0);
+}
+
+static void t_kill9_mid_sweep(void **state)
+{
+    (void)state;
+    char id[33];
+    double claims0 = cl_metric_sum(&C, "railimpactd_redis_claims_total");
+    assert_int_equal(submit(&C.proxy, SWEEP, id), 202);
+    assert_int_equal(wait_progress(&C.proxy, id, 10), 0);
+    /* freeze replica 1 while it holds an entry, then kill it: that entry must be claimed */
+    pid_t victim = C.replica[0].pid;
+    int held = 0;
+    for (int k = 0; k < 500 && !held; k++) {
+        kill(victim, SIGSTOP);
+        held = cl_pending_of(&C, 1) > 0;
+        if (!held) {
+            kill(victim, SIGCONT);
+            nap(0.003);
+        }
+    }
+    assert_true(held);
+    kill(victim, SIGKILL);
+    assert_int_equal(cl_exit_status(&C, 1, 5), 128 + SIGKILL);
+    sweep_ends_done(id);
+    assert_true(cl_metric_sum(&C, "railimpactd_redis_claims_total") > claims0);
+    restart_replica(1);
+}
+
+static void t_sigterm_mid_sweep(void **state)
+{
+    (void)state;
+    char id[33];
+    assert_int_equal(submit(&C.proxy, SWEEP, id), 202);
+    assert_int_equal(wait_progress(&C.proxy, id, 10), 0);
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    kill(C.replica[1].pid, SIGTERM);
+    assert_int_equal(cl_exit_status(&C, 2, DRAIN_S + 4), 0);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    assert_true((double)(t1.tv_sec - t0.tv_sec) <= DRAIN_S + 3);
+    sweep_ends_done(id);
+    restart_replica(2);
+}
+
+static void t_redis_restart(void **state)
+{
+    (void)state;
+    char id[33], id2[33];
+    assert_int_equal(submit(&C.proxy, SWEEP, id), 202);
+    assert_int_equal(wait_progress(&C.proxy, id, 10), 0);
+    assert_int_equal(cl_run(&C, "redis-stop", 0), 0);
+    /* unreachable: submit 503 problem+json with Retry-After, readyz 503, healthz 200 */
+    const ht_daemon *r1 = &C.replica[2];
+    ht_resp r;
+    assert_int_equal(ht_post_json(r1, "/v1/predictions", SWEEP, &r), 0);
+    assert_int_equal(r.status, 503);
+    char v[64];
+    assert_int_equal(ht_header(&r, "Retry-After", v, sizeof v), 0);
+    assert_int_equal(ht_header(&r, "Content-Type", v, sizeof v), 0);
+    assert_string_equal(v, "application/problem+json");
+    ht_resp_free(&r);
+    nap(1.5); /* the replicas' health probes (once a second) notice it */
+    assert_int_equal(ht_request(r1, "GET", "/readyz", NULL, NULL, 0, 0, &r), 0);
+    assert_int_equal(r.status, 503);
+    ht_resp_free(&r);
+    assert_int_equal(ht_request(r1, "GET", "/healthz", NULL, NULL, 0, 0, &r), 0);
+    assert_int_equal(r.status, 200);
+    ht_resp_free(&r);
+    /* back (same port, same AOF): nothing accepted is lost, the replicas resume */
+    assert_int_equal(cl_run(&C, "redis-start", 0), 0);
+    assert_int_equal(cl_wait_ready(&C, 20), 0);
+    sweep_ends_done(id);
+    assert_int_equal(submit(&C.proxy, SWEEP, id2), 202);
+    sweep_ends_done(id2);
+}
+
+static void t_poison_case(void **state)
+{
+    (void)state;
+    char id[33];
+    /* case 0 (speed CRASH_MARK) kills every worker that runs it (RID_TEST_HOOKS) */
+    const char *body = "{\"joint\":{\"type\":\"flat\",\"gap_mm\":7,\"height_difference_mm\":2},"
+                       "\"vehicle\":{\"speeds_kmh\":[" CRASH_MARK ",60]},"
+                       "\"output\":{\"history\":false}}";
+    assert_int_equal(submit(&C.proxy, body, id), 202);
+    char *fin = wait_final(&C.proxy, id, 60);
+    assert_non_null(fin);
+    if (!strstr(fin, "\"status\":\"failed\"")) {
+        fail_msg("the poison job is not failed: %.300s", fin);
+    }
+    assert_non_null(strstr(fin, "\"title\":\"Poison case\""));
+    assert_non_null(strstr(fin, "case 0 was delivered 2 times"));
+    free(fin);
+    unsigned dead = 0;
+    for (unsigned k = 1; k <= C.n; k++) {
+        if (cl_exit_status(&C, k, 0) == 128 + SIGKILL) {
+            dead++;
+            assert_int_equal(cl_run(&C, "replica-start", k), 0);
+        }
+    }
+    assert_int_equal(dead, 2); /* the delivery limit is 2: the third delivery fails it */
+    assert_int_equal(cl_wait_ready(&C, 20), 0);
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    static const char *const args[] = {"--workers",
+                                       "1",
+                                       "--claim-idle-s",
+                                       CLAIM_IDLE_S,
+                                       "--max-deliveries",
+                                       "2",
+                                       "--drain-timeout-s",
+                                       "4",
+                                       NULL};
+    static const char *const env[] = {"RAILIMPACTD_TEST_CRASH_MARK=" CRASH_MARK, NULL};
+    static const char *const mem_args[] = {"--workers", "2", NULL};
+    SWEEP = sweep_body();
+    if (cl_start(&C, 3, args, env) != 0 || ht_start(&MEM, mem_args) != 0) {
+        fprintf(stderr, "cluster: cannot start (RI_KEEP_CLUSTER=1 keeps %s)\n", C.dir);
+        return -1;
+    }
+    char id[33];
+    if (submit(&MEM, SWEEP, id) != 202 || !(SWEEP_DONE = wait_final(&MEM, id, 120))) {
+        return -1;
+    }
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    cl_stop(&C);
+    ht_stop(&MEM, SIGTERM, 10);
+    free(SWEEP);
+    free(SWEEP_DONE);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (!cl_available()) {
+        printf("SKIP: redis-server or haproxy is not installed (scripts/setup-deps.sh test)\n");
+        return 77;
+    }
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(t_api_identical),   cmocka_unit_test(t_cancel_any_replica),
+        cmocka_unit_test(t_kill9_mid_sweep), cmocka_unit_test(t_sigterm_mid_sweep),
+        cmocka_unit_test(t_redis_restart),   cmocka_unit_test(t_poison_case),
+    };
+    if (argc > 1) {
+        cmocka_set_test_filter(argv[1]); /* e.g. test_cluster 't_poison*' */
+    }
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
