@@ -180,3 +180,95 @@ void rid_engine_free(rid_engine **e)
     }
     *e = NULL;
 }
+
+/* ---- waiter lists -------------------------------------------------------------------- */
+
+void rid_waitlist_add(rid_waitlist *l, rid_waiter *w, rid_job *j, double timeout_s,
+                      rid_wake_fn fn, void *ctx)
+{
+    w->job = j;
+    w->deadline = rid_now() + timeout_s;
+    w->fn = fn;
+    w->ctx = ctx;
+    w->prev = NULL;
+    w->next = l->head;
+    if (l->head) {
+        l->head->prev = w;
+    }
+    l->head = w;
+    w->registered = 1;
+    l->n++;
+}
+
+int rid_waitlist_remove(rid_waitlist *l, rid_waiter *w)
+{
+    if (!w->registered) {
+        return 0;
+    }
+    if (w->prev) {
+        w->prev->next = w->next;
+    } else {
+        l->head = w->next;
+    }
+    if (w->next) {
+        w->next->prev = w->prev;
+    }
+    w->prev = w->next = NULL;
+    w->registered = 0;
+    l->n--;
+    return 1;
+}
+
+rid_waiter *rid_waitlist_take(rid_waitlist *l, const char *id, int all, double now)
+{
+    rid_waiter *out = NULL, *w = l->head;
+    while (w) {
+        rid_waiter *nx = w->next;
+        if (all || (id && strcmp(w->job->id, id) == 0) || (!id && w->deadline <= now)) {
+            rid_waitlist_remove(l, w);
+            w->next = out;
+            out = w;
+        }
+        w = nx;
+    }
+    return out;
+}
+
+double rid_waitlist_next_deadline(const rid_waitlist *l, double bound)
+{
+    for (const rid_waiter *w = l->head; w; w = w->next) {
+        bound = w->deadline < bound ? w->deadline : bound;
+    }
+    return bound;
+}
+
+void rid_wake_all(rid_waiter *w)
+{
+    while (w) {
+        rid_waiter *nx = w->next; /* read before fn: fn may free w */
+        w->next = NULL;
+        w->fn(w->ctx);
+        w = nx;
+    }
+}
+
+struct timespec rid_abs_time(double t_mono)
+{
+    struct timespec ts;
+    double s = t_mono < 0 ? 0 : t_mono;
+    ts.tv_sec = (time_t)s;
+    ts.tv_nsec = (long)((s - (double)ts.tv_sec) * 1e9);
+    if (ts.tv_nsec >= 1000000000L) {
+        ts.tv_sec++;
+        ts.tv_nsec -= 1000000000L;
+    }
+    return ts;
+}
+
+void rid_problem_set(ri_api_problem *pb, int status, const char *title, const char *detail)
+{
+    memset(pb, 0, sizeof *pb);
+    pb->status = status;
+    snprintf(pb->title, sizeof pb->title, "%s", title);
+    snprintf(pb->detail, sizeof pb->detail, "%s", detail);
+}

@@ -25,6 +25,7 @@
 
 #include <stdatomic.h>
 #include <stddef.h>
+#include <time.h>
 
 #include "metrics.h"
 #include "railimpact_api/api.h"
@@ -146,6 +147,31 @@ typedef struct rid_waiter {
     void *ctx;
     int registered;
 } rid_waiter;
+
+/* The waiters of one engine, for its own use: the engine holds its own lock around every
+ * call except rid_wake_all, which runs the callbacks and is called unlocked. */
+typedef struct rid_waitlist {
+    rid_waiter *head;
+    size_t n;
+} rid_waitlist;
+
+/* Registers w for job j until timeout_s from now. */
+void rid_waitlist_add(rid_waitlist *l, rid_waiter *w, rid_job *j, double timeout_s,
+                      rid_wake_fn fn, void *ctx);
+/* Unlinks w if registered; returns whether it was. */
+int rid_waitlist_remove(rid_waitlist *l, rid_waiter *w);
+/* Unlinks the waiters of the job with this id (id non-NULL), or those whose deadline is
+ * past now (id NULL), or all of them (all != 0); returns them as a list for rid_wake_all. */
+rid_waiter *rid_waitlist_take(rid_waitlist *l, const char *id, int all, double now);
+/* The earliest deadline of the list, or bound if that is earlier. */
+double rid_waitlist_next_deadline(const rid_waitlist *l, double bound);
+/* Calls every waiter's fn(ctx) of a list from rid_waitlist_take (unlocked). */
+void rid_wake_all(rid_waiter *list);
+
+/* CLOCK_MONOTONIC seconds as an absolute time for pthread_cond_timedwait. */
+struct timespec rid_abs_time(double t_mono);
+/* A problem with a status, a fixed title and a detail. */
+void rid_problem_set(ri_api_problem *pb, int status, const char *title, const char *detail);
 
 struct rid_engine_type {
     const char *name; /* "memory", "redis" */

@@ -284,8 +284,7 @@ struct rid_redis {
     rconn timer_conn, sub_conn;
     worker *workers;
     size_t n_workers;
-    rid_waiter *waiters;
-    size_t n_waiters;
+    rid_waitlist wl;
     size_t busy;
     pthread_t timer, sub;
     int timer_started, sub_started;
@@ -298,19 +297,6 @@ struct rid_redis {
 static double now_s(void)
 {
     return rid_now();
-}
-
-static struct timespec abs_time(double t_mono)
-{
-    struct timespec ts;
-    double s = t_mono < 0 ? 0 : t_mono;
-    ts.tv_sec = (time_t)s;
-    ts.tv_nsec = (long)((s - (double)ts.tv_sec) * 1e9);
-    if (ts.tv_nsec >= 1000000000L) {
-        ts.tv_sec++;
-        ts.tv_nsec -= 1000000000L;
-    }
-    return ts;
 }
 
 static struct timeval tv_of(double s)
@@ -464,14 +450,6 @@ static void key_of(char *out, size_t n, const char *kind, const char *id)
     snprintf(out, n, "ri:%s:%s", kind, id);
 }
 
-static void problem_set(ri_api_problem *pb, int status, const char *title, const char *detail)
-{
-    memset(pb, 0, sizeof *pb);
-    pb->status = status;
-    snprintf(pb->title, sizeof pb->title, "%s", title);
-    snprintf(pb->detail, sizeof pb->detail, "%s", detail);
-}
-
 /* ri_api_problem <-> a compact JSON record (malloc'd string / parsed in place). */
 static char *problem_encode(const ri_api_problem *pb)
 {
@@ -491,7 +469,7 @@ static void problem_decode(const char *s, size_t len, ri_api_problem *pb)
     if (!o || json_unpack(o, "{s:i,s:s,s:s,s:s,s:i,s:i}", "status", &pb->status, "title",
                           &title, "detail", &detail, "pointer", &pointer, "line", &pb->line,
                           "column", &pb->column) != 0) {
-        problem_set(pb, 500, "Internal error", "the stored failure could not be read");
+        rid_problem_set(pb, 500, "Internal error", "the stored failure could not be read");
     } else {
         snprintf(pb->title, sizeof pb->title, "%s", title);
         snprintf(pb->detail, sizeof pb->detail, "%s", detail);
@@ -713,7 +691,7 @@ static int finalize(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
 
 static void cancel_problem(ri_api_problem *pb)
 {
-    problem_set(pb, 409, "Cancelled", "the job was cancelled by DELETE");
+    rid_problem_set(pb, 409, "Cancelled", "the job was cancelled by DELETE");
 }
 
 static rid_job_state rr_cancel(rid_engine *base, rid_job *j)
@@ -743,47 +721,6 @@ static rid_job_state rr_cancel(rid_engine *base, rid_job *j)
 
 /* ---- waiters ----------------------------------------------------------------------- */
 
-static void waiter_unlink(rid_redis *e, rid_waiter *w)
-{
-    if (w->prev) {
-        w->prev->next = w->next;
-    } else {
-        e->waiters = w->next;
-    }
-    if (w->next) {
-        w->next->prev = w->prev;
-    }
-    w->prev = w->next = NULL;
-    w->registered = 0;
-    e->n_waiters--;
-}
-
-/* Unlinks (mu held) the waiters of job id (id NULL: deadline passed; all: every one). */
-static rid_waiter *take_waiters(rid_redis *e, const char *id, int all, double now)
-{
-    rid_waiter *out = NULL, *w = e->waiters;
-    while (w) {
-        rid_waiter *nx = w->next;
-        if (all || (id && strcmp(w->job->id, id) == 0) || (!id && w->deadline <= now)) {
-            waiter_unlink(e, w);
-            w->next = out;
-            out = w;
-        }
-        w = nx;
-    }
-    return out;
-}
-
-static void wake_list(rid_waiter *w)
-{
-    while (w) {
-        rid_waiter *nx = w->next;
-        w->next = NULL;
-        w->fn(w->ctx);
-        w = nx;
-    }
-}
-
 /* 1 when the job is final or gone, 0 when not, -1 when Redis is unreachable. */
 static int job_is_final(rid_redis *e, const char *id)
 {
@@ -802,18 +739,7 @@ static int rr_wait(rid_engine *base, rid_waiter *w, rid_job *j, double timeout_s
         pthread_mutex_unlock(&e->mu);
         return 1;
     }
-    w->job = j;
-    w->deadline = now_s() + timeout_s;
-    w->fn = fn;
-    w->ctx = ctx;
-    w->prev = NULL;
-    w->next = e->waiters;
-    if (e->waiters) {
-        e->waiters->prev = w;
-    }
-    e->waiters = w;
-    w->registered = 1;
-    e->n_waiters++;
+    rid_waitlist_add(&e->wl, w, j, timeout_s, fn, ctx);
     pthread_cond_signal(&e->timer_cv);
     pthread_mutex_unlock(&e->mu);
     /* registered first, then checked: a final message cannot fall between the two */
@@ -821,10 +747,7 @@ static int rr_wait(rid_engine *base, rid_waiter *w, rid_job *j, double timeout_s
         return 0; /* unreachable: the deadline or a later final message wakes it */
     }
     pthread_mutex_lock(&e->mu);
-    int mine = w->registered;
-    if (mine) {
-        waiter_unlink(e, w);
-    }
+    int mine = rid_waitlist_remove(&e->wl, w);
     pthread_mutex_unlock(&e->mu);
     return mine ? 1 : 0; /* not mine: the subscriber already called fn */
 }
@@ -833,10 +756,7 @@ static int rr_unwait(rid_engine *base, rid_waiter *w)
 {
     rid_redis *e = E(base);
     pthread_mutex_lock(&e->mu);
-    int was = w->registered;
-    if (was) {
-        waiter_unlink(e, w);
-    }
+    int was = rid_waitlist_remove(&e->wl, w);
     pthread_mutex_unlock(&e->mu);
     return was;
 }
@@ -846,9 +766,9 @@ static void rr_release_waiters(rid_engine *base)
     rid_redis *e = E(base);
     pthread_mutex_lock(&e->mu);
     atomic_store(&e->no_waits, 1);
-    rid_waiter *w = take_waiters(e, NULL, 1, 0);
+    rid_waiter *w = rid_waitlist_take(&e->wl, NULL, 1, 0);
     pthread_mutex_unlock(&e->mu);
-    wake_list(w);
+    rid_wake_all(w);
 }
 
 /* ---- subscriber ------------------------------------------------------------------------ */
@@ -870,9 +790,9 @@ static void on_message(rid_redis *e, const redisReply *m)
             }
         }
     }
-    rid_waiter *w = strcmp(ch, "ri:final") == 0 ? take_waiters(e, id, 0, 0) : NULL;
+    rid_waiter *w = strcmp(ch, "ri:final") == 0 ? rid_waitlist_take(&e->wl, id, 0, 0) : NULL;
     pthread_mutex_unlock(&e->mu);
-    wake_list(w);
+    rid_wake_all(w);
 }
 
 /* After (re)subscribing: a final message may have been missed while disconnected, so
@@ -882,7 +802,7 @@ static void recheck_waiters(rid_redis *e)
     char ids[64][33];
     size_t n = 0;
     pthread_mutex_lock(&e->mu);
-    for (rid_waiter *w = e->waiters; w && n < 64; w = w->next) {
+    for (rid_waiter *w = e->wl.head; w && n < 64; w = w->next) {
         snprintf(ids[n++], sizeof ids[0], "%s", w->job->id);
     }
     pthread_mutex_unlock(&e->mu);
@@ -891,9 +811,9 @@ static void recheck_waiters(rid_redis *e)
             continue;
         }
         pthread_mutex_lock(&e->mu);
-        rid_waiter *w = take_waiters(e, ids[i], 0, 0);
+        rid_waiter *w = rid_waitlist_take(&e->wl, ids[i], 0, 0);
         pthread_mutex_unlock(&e->mu);
-        wake_list(w);
+        rid_wake_all(w);
     }
 }
 
@@ -1080,7 +1000,7 @@ static const ri_request *request_of(worker *w, const char *id, const char *body,
     }
     if (!body) {
         freeReplyObject(r);
-        problem_set(pb, 503, "Service Unavailable", "the job's request could not be read");
+        rid_problem_set(pb, 503, "Service Unavailable", "the job's request could not be read");
         return NULL;
     }
     int rc = ri_api_parse(body, len, &w->cached_rq, pb);
@@ -1104,7 +1024,7 @@ static void deadline_problem(const rid_redis *e, ri_api_problem *pb)
     char d[200];
     snprintf(d, sizeof d, "the job exceeded its wall-time budget of %g s (--job-deadline-s)",
              e->cfg.job_deadline_s);
-    problem_set(pb, 422, "Deadline exceeded", d);
+    rid_problem_set(pb, 422, "Deadline exceeded", d);
 }
 
 static int is_one(const redisReply *r)
@@ -1130,7 +1050,7 @@ static case_kind run_case(worker *w, const redisReply *p, char **payload)
                  "case %zu was delivered %lld times and no worker finished it (each one "
                  "crashed or hung; the limit is --max-deliveries %u)",
                  w->idx, att - 1, e->cfg.max_deliveries);
-        problem_set(&pb, 500, "Poison case", d);
+        rid_problem_set(&pb, 500, "Poison case", d);
         atomic_fetch_add(&e->poisoned, 1);
         *payload = problem_encode(&pb);
         return K_FAIL;
@@ -1516,18 +1436,15 @@ static void *timer_main(void *arg)
             next_probe = now_s() + 1.0;
             continue;
         }
-        double next = next_probe;
-        for (rid_waiter *w = e->waiters; w; w = w->next) {
-            next = w->deadline < next ? w->deadline : next;
-        }
+        double next = rid_waitlist_next_deadline(&e->wl, next_probe);
         if (next > now) {
-            struct timespec ts = abs_time(next);
+            struct timespec ts = rid_abs_time(next);
             pthread_cond_timedwait(&e->timer_cv, &e->mu, &ts);
             continue;
         }
-        rid_waiter *due = take_waiters(e, NULL, 0, now);
+        rid_waiter *due = rid_waitlist_take(&e->wl, NULL, 0, now);
         pthread_mutex_unlock(&e->mu);
-        wake_list(due);
+        rid_wake_all(due);
         pthread_mutex_lock(&e->mu);
     }
     pthread_mutex_unlock(&e->mu);
@@ -1729,7 +1646,7 @@ static void rr_cut_drain(rid_engine *base)
 static void wait_idle(rid_redis *e, double deadline, int cuttable)
 {
     while (e->busy > 0 && now_s() < deadline && !(cuttable && atomic_load(&e->abort_cases))) {
-        struct timespec ts = abs_time(deadline);
+        struct timespec ts = rid_abs_time(deadline);
         pthread_cond_timedwait(&e->idle_cv, &e->mu, &ts);
     }
 }
@@ -1757,7 +1674,7 @@ static void rr_gauges(rid_engine *base, rid_gauges *g)
     pthread_mutex_lock(&e->mu);
     g->workers = e->n_workers;
     g->workers_busy = e->busy;
-    g->waiters = e->n_waiters;
+    g->waiters = e->wl.n;
     pthread_mutex_unlock(&e->mu);
     g->queued_cases = len > pend ? len - pend : 0;
     g->queue_capacity = e->cfg.max_stream_len;
