@@ -166,7 +166,7 @@ rid_waiter *rid_waitlist_take(rid_waitlist *l, const char *id, int all, double n
 /* The earliest deadline of the list, or bound if that is earlier. */
 double rid_waitlist_next_deadline(const rid_waitlist *l, double bound);
 /* Calls every waiter's fn(ctx) of a list from rid_waitlist_take (unlocked). */
-void rid_wake_all(rid_waiter *list);
+void rid_wake_all(rid_waiter *w);
 
 /* CLOCK_MONOTONIC seconds as an absolute time for pthread_cond_timedwait. */
 struct timespec rid_abs_time(double t_mono);
