@@ -18,7 +18,7 @@ const app = {
   pins: [],
   job: null,
   token: 0,
-  caps: { radiation: true, analysis: true, receptance: false }, // what this server accepts
+  caps: { radiation: true, analysis: true, train: true, receptance: false }, // what this server accepts
 };
 window.railimpactDashboard = app; // for the end-to-end test and for curious users
 
@@ -75,6 +75,7 @@ function syncVisibility() {
   form.querySelector('.only-profile').hidden = t !== 'profile';
   form.querySelector('.only-params').hidden = form.elements.preset.value !== TRACK_PARAMETERS;
   form.querySelector('.sweep').hidden = !form.elements.sweep.checked;
+  form.querySelector('.only-train').hidden = !form.elements.train.checked;
   const fam = FAMILY_FIELDS[form.elements.family_field.value];
   form.elements.family_values.disabled = !fam;
   $('family-unit').textContent = fam ? fam[1] : '';
@@ -133,50 +134,41 @@ function showProblem(e, what) {
 // ---------- requests ----------
 
 function requestsFor(s) {
-  const opts = { radiation: app.caps.radiation };
-  let detail;
-  try {
-    detail = buildRequest(s, { ...opts, history: true, geometry: true, receptance: app.caps.receptance });
-  } catch (e) {
-    e.fieldKey = 'profile_csv';
-    throw e;
-  }
+  const opts = { radiation: app.caps.radiation, train: app.caps.train };
+  const detail = buildRequest(s, { ...opts, history: true, geometry: true, receptance: app.caps.receptance });
   if (!app.caps.analysis) delete detail.analysis;
   let sweep = null;
   if (s.sweep) {
     const speeds = sweepSpeeds(s);
-    try {
-      sweep = buildRequest(s, { ...opts, speeds: speeds.length ? speeds : [], history: false, geometry: false, family: true });
-    } catch (e) {
-      e.fieldKey = 'family_values';
-      throw e;
-    }
+    sweep = buildRequest(s, { ...opts, speeds: speeds.length ? speeds : [], history: false, geometry: false, family: true });
     if (!app.caps.analysis) delete sweep.analysis;
   }
   return { detail, sweep };
 }
 
-// Sends req through fn; a server that does not know the optional "radiation" or
-// "analysis" sections (or output.receptance) yet answers 422 at "/radiation", "/analysis"
-// ("/output/receptance"): drop it and retry.
+// Sends req through fn. A server that does not know an optional part of the request yet
+// (the "radiation", "analysis" or "train" section, output.receptance) answers 422 "unknown
+// field" at its pointer: the page stops sending it, says so where it applies, and retries.
+const OPTIONAL = /^\/(radiation|analysis|train)$|^\/output\/(receptance)$/;
+const WITHOUT = {
+  radiation: ['noise-info', 'This server does not compute noise yet: the Noise options are not sent, and the noise plots stay empty.'],
+  analysis: ['noise-info', 'This server does not compute noise yet: the Noise options are not sent, and the noise plots stay empty.'],
+  train: ['train-info', 'This server does not compute pass-by levels yet: the train is not sent.'],
+};
 async function tolerant(fn, req) {
-  for (let i = 0; i < 3; i++) {
+  for (;;) {
     try {
       return await fn(req);
     } catch (e) {
-      const sec = e instanceof ApiError && e.status === 422 && /^\/(radiation|analysis)$|^\/(output)\/receptance$/.exec(e.field || '');
-      if (!sec) throw e;
-      if (sec[2]) {
-        app.caps.receptance = false;
-        delete req.output.receptance;
-        continue;
-      }
-      app.caps[sec[1]] = false;
-      delete req[sec[1]];
-      $('noise-info').textContent = 'This server does not compute noise yet: the Noise options are not sent, and the noise plots stay empty.';
+      const m = e instanceof ApiError && e.status === 422 && /^unknown field/.test(e.problem.detail || '') && OPTIONAL.exec(e.field || '');
+      if (!m) throw e;
+      const part = m[1] || m[2];
+      app.caps[part] = false;
+      if (m[1]) delete req[part];
+      else delete req.output[part];
+      if (WITHOUT[part]) $(WITHOUT[part][0]).textContent = WITHOUT[part][1];
     }
   }
-  return fn(req);
 }
 
 function setStatus(text, status) {
@@ -388,7 +380,56 @@ function renderCards(c) {
   card('v-lwa', has(lwa) ? `${fixed(lwa, 1)} dB(A)` : 'n/a');
   card('v-leq', c && has(c.equivalent_continuous_dba) ? `${fixed(c.equivalent_continuous_dba, 1)} dB(A)` : 'n/a');
   card('v-roll', c && has(c.rolling_noise_dba) ? `${fixed(c.rolling_noise_dba, 1)} dB(A)` : 'n/a');
+  const at = (t) => (has(t) ? ` at ${fixed(t * 1000, 2)} ms` : '');
+  card('v-p1', c && has(c.p1_force_kn) ? `${fixed(c.p1_force_kn, 1)} kN${at(c.p1_time_s)}` : 'n/a', c ? c.p1_force_kn : '');
+  card('v-p2', c && has(c.p2_force_kn) ? `${fixed(c.p2_force_kn, 1)} kN${at(c.p2_time_s)}` : 'n/a', c ? c.p2_force_kn : '');
+  card('v-jenkins', c && has(c.p2_jenkins_kn) ? `${fixed(c.p2_jenkins_kn, 1)} kN` : 'n/a', c ? c.p2_jenkins_kn : '');
+  card('v-dip', c && has(c.dip_angle_mrad) ? `${fixed(c.dip_angle_mrad, 1)} mrad` : 'n/a', c ? c.dip_angle_mrad : '');
+  const pb = c && c.pass_by;
+  card('v-laeq', pb && has(pb.laeq_tp_dba) ? `${fixed(pb.laeq_tp_dba, 1)} dB(A)` : 'n/a', pb ? pb.laeq_tp_dba : '');
+  card('v-laeq-without', pb && has(pb.laeq_tp_dba_without_joint) ? `without the joint ${fixed(pb.laeq_tp_dba_without_joint, 1)} dB(A)` : '');
+  card('v-lafmax', pb && has(pb.lafmax_dba) ? `${fixed(pb.lafmax_dba, 1)} dB(A)` : 'n/a', pb ? pb.lafmax_dba : '');
+  card('v-lafmax-without', pb && has(pb.lafmax_dba_without_joint) ? `without the joint ${fixed(pb.lafmax_dba_without_joint, 1)} dB(A)` : '');
 }
+
+// The pass-by's sound power bands of case c: [label, unit, {third_octave, octave}] per row,
+// the impact of the joint per wheel, per vehicle and per metre and the rolling noise per
+// vehicle and per metre (QUANTITIES: pass_by.sound_power).
+const BAND_ROWS = [
+  ['impact_per_wheel_db', 'impact, per wheel', 'dB re 1 pW'],
+  ['impact_per_vehicle_db', 'impact, per vehicle', 'dB re 1 pW'],
+  ['impact_per_metre_db', 'impact, per metre', 'dB re 1 pW/m'],
+  ['rolling_per_vehicle_db', 'rolling, per vehicle', 'dB re 1 pW'],
+  ['rolling_per_metre_db', 'rolling, per metre', 'dB re 1 pW/m'],
+];
+
+function renderBands(c) {
+  const sp = c && c.pass_by && c.pass_by.sound_power;
+  const box = $('bands');
+  box.hidden = !(sp && Array.isArray(sp.octave_hz));
+  const head = $('bands-table').tHead;
+  const body = $('bands-table').tBodies[0];
+  head.replaceChildren();
+  body.replaceChildren();
+  const curves = [];
+  if (sp && Array.isArray(sp.octave_hz)) {
+    const hr = head.insertRow();
+    hr.insertCell().textContent = 'octave band, Hz';
+    for (const f of sp.octave_hz) hr.insertCell().textContent = String(f);
+    BAND_ROWS.forEach(([k, label, unit], j) => {
+      const v = sp[k];
+      if (!v) return;
+      const tr = body.insertRow();
+      tr.dataset.row = k;
+      tr.insertCell().textContent = `${label}, ${unit}`;
+      for (const x of v.octave || []) tr.insertCell().textContent = fixed(x, 1);
+      if (Array.isArray(v.third_octave)) curves.push({ label: `${label} (${unit})`, x: sp.third_octave_hz, y: v.third_octave, color: BAND_COLOURS[j], dash: k.startsWith('rolling') ? [6, 3] : undefined, points: true });
+    });
+    $('bands-note').textContent = c.speed_kmh ? `(${c.speed_kmh} km/h)` : '';
+  }
+  chart($('plot-bands'), { x: { label: '1/3-octave band centre, Hz', unit: 'Hz', digits: 0, log: true }, y: { label: 'sound power level, dB', unit: 'dB', digits: 1 }, curves, empty: 'No pass-by levels: tick "Pass-by level" under Train, or this server does not compute them yet.' });
+}
+const BAND_COLOURS = ['#7a1f1f', '#c0392b', '#e67e22', '#1f4e79', '#2e86c1'];
 
 function renderTime(rs) {
   const cur = detailCase(app.current);
@@ -419,12 +460,13 @@ function renderTime(rs) {
   const range = !$('time-full').checked && spans.length ? [Math.min(...spans.map((x) => x[0])) * 1000, Math.max(...spans.map((x) => x[1])) * 1000] : null;
   const intervals = cur && Array.isArray(cur.contact_loss) ? cur.contact_loss.map((iv) => ({ start: iv.start_s * 1000, end: iv.end_s * 1000 })) : [];
   const peak = cur ? { x: cur.peak_time_s * 1000, y: cur.peak_force_kn, text: `peak ${fixed(cur.peak_force_kn, 1)} kN = ${fixed(cur.peak_force_ratio, 2)} × static` } : null;
+  const points = cur && Number.isFinite(cur.p2_force_kn) ? [{ x: cur.p2_time_s * 1000, y: cur.p2_force_kn, text: `P2 ${fixed(cur.p2_force_kn, 0)} kN (low-passed)${Number.isFinite(cur.p2_jenkins_kn) ? `; Jenkins ${fixed(cur.p2_jenkins_kn, 0)} kN` : ''}` }] : [];
   const W = app.current ? staticLoad(app.current) : NaN;
   const t0 = cur ? cur.analysis_window_start_s : undefined;
   const win = Number.isFinite(t0) && Number.isFinite(cur.analysis_window_s) ? { start: t0 * 1000, end: (t0 + cur.analysis_window_s) * 1000, text: `analysis window ${fixed(cur.analysis_window_s * 1000, 0)} ms` } : null;
   const empty = 'The server sent no time history for this run.';
   const x = { label: 'time from the gap centre, ms', unit: 'ms', digits: 2, range };
-  chart($('plot-force'), { x, y: { label: 'contact force, kN', unit: 'kN', digits: 1 }, curves: forceCurves, marks: { peak, intervals, hline: W, window: win }, sync: 'time', empty, height: 280 });
+  chart($('plot-force'), { x, y: { label: 'contact force, kN', unit: 'kN', digits: 1 }, curves: forceCurves, marks: { peak, points, intervals, hline: W, window: win }, sync: 'time', empty, height: 280 });
   chart($('plot-disp'), { x, y: { label: 'displacement, mm (down +)', unit: 'mm', digits: 3, invert: true }, curves: dispCurves, marks: { intervals }, sync: 'time', empty, height: 280 });
 }
 
@@ -603,6 +645,10 @@ function renderSweep(rs) {
   };
   const hint = 'Tick "Speed sweep" and run to fill this plot.';
   chart($('plot-ratio'), { x: fs, y: { label: 'peak force / static load', unit: '', digits: 3 }, curves: by((c) => c.peak_force_ratio, ''), empty: hint });
+  const dashed = (curves, dash) => curves.map((c) => ({ ...c, dash }));
+  chart($('plot-p12'), { x: fs, y: { label: 'force, kN', unit: 'kN', digits: 1 }, curves: [...by((c) => c.p1_force_kn, 'P1, '), ...dashed(by((c) => c.p2_force_kn, 'P2, '), [7, 4]), ...dashed(by((c) => c.p2_jenkins_kn, 'P2 Jenkins, '), [2, 3])], empty: 'No P1/P2 forces: this server does not compute them yet.' });
+  const pb = (k) => (c) => c.pass_by && c.pass_by[k];
+  chart($('plot-passby'), { x: fs, y: { label: 'level at 7.5 m, dB(A)', unit: 'dB(A)', digits: 1 }, curves: [...by(pb('laeq_tp_dba'), 'L_pAeq,Tp, '), ...dashed(by(pb('laeq_tp_dba_without_joint'), 'L_pAeq,Tp without joint, '), [7, 4]), ...dashed(by(pb('lafmax_dba'), 'L_pAFmax, '), [2, 3])], empty: 'No pass-by levels: tick "Pass-by level" under Train, or this server does not compute them yet.' });
   chart($('plot-lwa'), { x: fs, y: { label: 'L_WA, dB(A) re 1 pW', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.sound_power_dba && c.sound_power_dba.total, 'impact, '), ...rolling()], empty: `No A-weighted levels: ${NO_NOISE}.` });
   chart($('plot-leq'), { x: fs, y: { label: 'L_WA,eq, dB(A)', unit: 'dB(A)', digits: 1 }, curves: [...by((c) => c.equivalent_continuous_dba, 'impact, '), ...rolling()], empty: `No equivalent continuous levels: ${NO_NOISE}.` });
 }
@@ -655,6 +701,7 @@ function render() {
   colourRuns(rs);
   renderModel();
   renderCards(detailCase(app.current));
+  renderBands(detailCase(app.current));
   renderWarnings(rs);
   renderTime(rs);
   renderGeometry(rs);

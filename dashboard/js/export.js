@@ -33,6 +33,16 @@ export const SUMMARY_COLUMNS = [
   ['sound_power_dba_total', 'sound_power_dba.total'],
   ['equivalent_continuous_dba', 'equivalent_continuous_dba'],
   ['rolling_noise_dba', 'rolling_noise_dba'],
+  ['p1_force_kn', 'p1_force_kn'],
+  ['p1_time_s', 'p1_time_s'],
+  ['p2_force_kn', 'p2_force_kn'],
+  ['p2_time_s', 'p2_time_s'],
+  ['p2_jenkins_kn', 'p2_jenkins_kn'],
+  ['dip_angle_mrad', 'dip_angle_mrad'],
+  ['pass_by_laeq_tp_dba', 'pass_by.laeq_tp_dba'],
+  ['pass_by_lafmax_dba', 'pass_by.lafmax_dba'],
+  ['pass_by_laeq_tp_dba_without_joint', 'pass_by.laeq_tp_dba_without_joint'],
+  ['pass_by_lafmax_dba_without_joint', 'pass_by.lafmax_dba_without_joint'],
 ];
 
 // runs: [{label, cases}] → one row per case.

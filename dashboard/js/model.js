@@ -77,6 +77,14 @@ export const DEFAULTS = Object.freeze({
   joint_spacing_m: 18,
   family_field: '',
   family_values: '',
+  // the train for the pass-by level at 7.5 m (request "train"): an intercity train of eight
+  // 26.4 m coaches on two bogies (2.5 m wheelbase, 15.4 m between bogie centres)
+  train: true,
+  train_vehicles: 8,
+  train_axles_per_vehicle: 4,
+  train_length_m: 26.4,
+  train_axle_positions_m: '3.0, 5.5, 20.9, 23.4',
+  train_axle_spacing_m: '',
 });
 
 // Second sweep axis of the vs-speed plots (one curve per value, as in Figs 8, 9, 13, 15):
@@ -120,6 +128,12 @@ export const POINTERS = Object.freeze({
   bands_lo: '/analysis/bands_hz',
   joint_spacing_m: '/analysis/joint_spacing_m',
   family_values: '/sweep',
+  train: '/train',
+  train_vehicles: '/train/vehicles',
+  train_axles_per_vehicle: '/train/axles_per_vehicle',
+  train_length_m: '/train/length_m',
+  train_axle_positions_m: '/train/axle_positions_m',
+  train_axle_spacing_m: '/train/axle_spacing_m',
 });
 
 // The state key whose field shows a problem at `pointer`: the longest POINTERS entry that
@@ -150,6 +164,7 @@ const WORDS = Object.freeze({
   hertz_constant_n_per_m1_5: 'Hertz constant', preset: 'track preset', receptance_fit: 'eq. (5) coefficients',
   model: 'radiation model', track_type: 'track type', wheel_diameter_mm: 'wheel diameter', wheel_roughness: 'wheel roughness',
   rail_roughness: 'rail roughness', window_s: 'averaging window', bands_hz: 'bands', joint_spacing_m: 'joint spacing',
+  vehicles: 'vehicles', axles_per_vehicle: 'axles per vehicle', length_m: 'vehicle length', axle_positions_m: 'axle positions', axle_spacing_m: 'axle spacing',
   rolling_noise_dba: 'rolling noise', sound_power_dba: 'A-weighted sound power', equivalent_continuous_dba: 'equivalent continuous level',
 });
 
@@ -327,8 +342,30 @@ function trackParameters(s) {
   return track;
 }
 
+// Runs read() and tags what it throws with the state key of the field it read (fieldKey),
+// so the page marks that field.
+function reading(key, read) {
+  try {
+    return read();
+  } catch (e) {
+    e.fieldKey = key;
+    throw e;
+  }
+}
+
+// The request's train (pass-by level): the axle positions of one vehicle when given, else
+// a uniform axle spacing.
+function trainOf(s) {
+  const num = (v) => (Number.isFinite(v) ? v : null);
+  const train = { vehicles: num(s.train_vehicles), axles_per_vehicle: num(s.train_axles_per_vehicle), length_m: num(s.train_length_m) };
+  if (String(s.train_axle_positions_m).trim() !== '') train.axle_positions_m = reading('train_axle_positions_m', () => parseList(s.train_axle_positions_m));
+  else putNumber(train, 'axle_spacing_m', s.train_axle_spacing_m);
+  return train;
+}
+
 // The v1 request for form state s. opts.speeds: a list → vehicle.speeds_kmh, else the
-// single s.speed_kmh; opts.history / opts.geometry / opts.receptance select the bulky outputs. Blank optional
+// single s.speed_kmh; opts.history / opts.geometry / opts.receptance select the bulky outputs;
+// opts.radiation / opts.train false leave those sections out (a server without them). Blank optional
 // fields are left out so the server's defaults apply. A NaN left in a required numeric field
 // is sent as null, so the server reports the field by its own rules.
 export function buildRequest(s, opts = {}) {
@@ -336,7 +373,7 @@ export function buildRequest(s, opts = {}) {
   const joint = { type: s.type };
   joint.gap_mm = num(s.gap_mm);
   if (s.type === 'profile') {
-    joint.profile = parseProfileCsv(s.profile_csv);
+    joint.profile = reading('profile_csv', () => parseProfileCsv(s.profile_csv));
   } else {
     const h = num(s.h_mm);
     joint.height_difference_mm = h === null ? null : s.step === 'down' ? -Math.abs(h) : Math.abs(h);
@@ -356,7 +393,7 @@ export function buildRequest(s, opts = {}) {
   putNumber(vehicle, 'hertz_constant_n_per_m1_5', s.hertz_constant_n_per_m1_5);
   const req = { joint, vehicle };
   if (opts.family && s.family_field && FAMILY_FIELDS[s.family_field] && String(s.family_values).trim() !== '') {
-    req.sweep = { [s.family_field]: parseList(s.family_values) };
+    req.sweep = { [s.family_field]: reading('family_values', () => parseList(s.family_values)) };
     delete req[FAMILY_GROUP[s.family_field]][s.family_field];
   }
   if (s.preset === TRACK_PARAMETERS) req.track = trackParameters(s);
@@ -370,6 +407,7 @@ export function buildRequest(s, opts = {}) {
   if (lo !== '' || hi !== '') analysis.bands_hz = [lo === '' ? null : Number(lo), hi === '' ? null : Number(hi)];
   put(analysis, 'joint_spacing_m', s.joint_spacing_m);
   if (Object.keys(analysis).length) req.analysis = analysis;
+  if (s.train && opts.train !== false) req.train = trainOf(s);
   if (opts.radiation !== false) {
     const radiation = {};
     put(radiation, 'model', s.rad_model);

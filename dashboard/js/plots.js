@@ -74,26 +74,33 @@ function drawMarkers(u, marks) {
     ctx.stroke();
     ctx.setLineDash([]);
   }
-  if (marks.peak && Number.isFinite(marks.peak.x) && Number.isFinite(marks.peak.y)) {
-    const x = u.valToPos(marks.peak.x, 'x', true);
-    const y = u.valToPos(marks.peak.y, 'y', true);
-    ctx.strokeStyle = '#111';
-    ctx.fillStyle = '#ffd23f';
-    ctx.lineWidth = 1.5 * px;
-    ctx.beginPath();
-    ctx.arc(x, y, 5 * px, 0, 2 * Math.PI);
-    ctx.fill();
-    ctx.stroke();
-    ctx.fillStyle = '#111';
-    ctx.font = `${12 * px}px sans-serif`;
-    ctx.textAlign = 'left';
-    ctx.textBaseline = 'alphabetic';
-    const text = marks.peak.text || '';
-    const tw = ctx.measureText(text).width;
-    const tx = x + 8 * px + tw > left + width ? x - 8 * px - tw : x + 8 * px;
-    ctx.fillText(text, tx, Math.max(top + 12 * px, y - 6 * px));
-  }
+  for (const p of marks.points || []) drawPoint(u, p, '#9fd3ff', px);
+  if (marks.peak) drawPoint(u, marks.peak, '#ffd23f', px);
   ctx.restore();
+}
+
+// A labelled point (the peak, P2): a filled circle and its text beside it, inside the plot.
+function drawPoint(u, p, fill, px) {
+  if (!Number.isFinite(p.x) || !Number.isFinite(p.y)) return;
+  const { ctx } = u;
+  const { left, top, width } = u.bbox;
+  const x = u.valToPos(p.x, 'x', true);
+  const y = u.valToPos(p.y, 'y', true);
+  ctx.strokeStyle = '#111';
+  ctx.fillStyle = fill;
+  ctx.lineWidth = 1.5 * px;
+  ctx.beginPath();
+  ctx.arc(x, y, 5 * px, 0, 2 * Math.PI);
+  ctx.fill();
+  ctx.stroke();
+  ctx.fillStyle = '#111';
+  ctx.font = `${12 * px}px sans-serif`;
+  ctx.textAlign = 'left';
+  ctx.textBaseline = 'alphabetic';
+  const text = p.text || '';
+  const tw = ctx.measureText(text).width;
+  const tx = x + 8 * px + tw > left + width ? x - 8 * px - tw : x + 8 * px;
+  ctx.fillText(text, tx, Math.max(top + 12 * px, y - 6 * px));
 }
 
 // The x scale of a chart that opens on [lo, hi] of its data: uPlot ranges x to the whole
@@ -106,7 +113,8 @@ function openOn(range, xs) {
 }
 
 // spec: {title, x: {label, log, range: [lo, hi] to open on}, y: {label, unit, digits, invert, log}, curves: [{label, x, y,
-// color, dash, points}], marks: {peak: {x, y, text}, intervals: [{start, end}], hline},
+// color, dash, points}], marks: {peak: {x, y, text}, points: [{x, y, text}], intervals:
+// [{start, end}], hline, window: {start, end, text}},
 // sync, height, empty: the note shown without data ('' for none)}. Returns the uPlot, or
 // null without data.
 export function chart(el, spec) {

@@ -149,6 +149,34 @@ const besideField = (detail, pointer, label) => {
   return t.charAt(0).toUpperCase() + t.slice(1);
 };
 
+// The cards, the band table and the plots of issue 11's new outputs show what the API
+// returned for the detail case cur (and the sweep plots are drawn).
+async function checkQuantities(cur) {
+  const text = (id) => page.locator(`#${id}`).textContent();
+  if (cur.p1_force_kn === undefined) console.log('# note: the API returns no p1_force_kn yet; P1/P2 not checked');
+  else {
+    assert.match(await text('v-p1'), new RegExp(`^${cur.p1_force_kn.toFixed(1)} kN at ${(cur.p1_time_s * 1000).toFixed(2)} ms$`));
+    assert.match(await text('v-p2'), new RegExp(`^${cur.p2_force_kn.toFixed(1)} kN at ${(cur.p2_time_s * 1000).toFixed(2)} ms$`));
+    assert.equal(await text('v-jenkins'), `${cur.p2_jenkins_kn.toFixed(1)} kN`);
+    assert.equal(await text('v-dip'), `${cur.dip_angle_mrad.toFixed(1)} mrad`);
+    assert.ok((await colouredPixels('plot-p12')) > 50, 'P1/P2 vs speed not drawn');
+  }
+  if (cur.pass_by === undefined) console.log('# note: the API returns no pass_by yet; pass-by not checked');
+  else {
+    assert.equal(await text('v-laeq'), `${cur.pass_by.laeq_tp_dba.toFixed(1)} dB(A)`);
+    assert.equal(await text('v-laeq-without'), `without the joint ${cur.pass_by.laeq_tp_dba_without_joint.toFixed(1)} dB(A)`);
+    assert.equal(await text('v-lafmax'), `${cur.pass_by.lafmax_dba.toFixed(1)} dB(A)`);
+    const sp = cur.pass_by.sound_power;
+    const rows = await page.evaluate(() => [...document.querySelectorAll('#bands-table tbody tr')].map((tr) => [tr.dataset.row, [...tr.cells].slice(1).map((td) => td.textContent)]));
+    const want = ['impact_per_wheel_db', 'impact_per_vehicle_db', 'impact_per_metre_db', 'rolling_per_vehicle_db', 'rolling_per_metre_db'];
+    assert.deepEqual(rows.map((r) => r[0]), want);
+    for (const [k, cells] of rows) assert.deepEqual(cells, sp[k].octave.map((v) => v.toFixed(1)), k);
+    assert.match(await page.locator('#bands-table tbody tr').first().locator('td').first().textContent(), /per wheel, dB re 1 pW$/);
+    assert.match(await page.locator('#bands-table tbody tr').nth(2).locator('td').first().textContent(), /per metre, dB re 1 pW\/m$/);
+    for (const id of ['plot-bands', 'plot-passby']) assert.ok((await colouredPixels(id)) > 50, `${id} not drawn`);
+  }
+}
+
 async function setForm(values) {
   for (const [name, v] of Object.entries(values)) {
     const el = page.locator(`#form [name="${name}"]`);
@@ -249,6 +277,8 @@ test('first load runs the default Fig. 7 case and a speed sweep, and draws every
   } else console.log('# note: the API returns no model.track.receptance yet; not checked');
   if (cur.joint_corrections !== undefined) assert.ok((await colouredPixels('plot-c12')) > 50, 'C1/C2 not drawn');
   if (cur.contact_filter_db !== undefined) assert.ok((await colouredPixels('plot-contact-filter')) > 50, 'contact filter not drawn');
+  // P1, P2 beside Jenkins' P2, the dip angle, and the pass-by with its band levels
+  await checkQuantities(cur);
   // no select label is cut off
   assert.deepEqual(await cutSelects(), []);
   await shot('dashboard-default');

@@ -219,3 +219,30 @@ test('colours: a pinned run keeps its colour, the next run gets a free one, fami
   assignColours(many, 10);
   assert.deepEqual(many.slice(0, 10).map((r) => r.colour), [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]);
 });
+
+test('the train for the pass-by level: axle positions of one vehicle, or a uniform spacing', () => {
+  assert.deepEqual(buildRequest(DEFAULTS).train, { vehicles: 8, axles_per_vehicle: 4, length_m: 26.4, axle_positions_m: [3, 5.5, 20.9, 23.4] });
+  const s = normalise({ ...DEFAULTS, train_axle_positions_m: '', train_axle_spacing_m: '2.5' });
+  assert.deepEqual(buildRequest(s).train, { vehicles: 8, axles_per_vehicle: 4, length_m: 26.4, axle_spacing_m: 2.5 });
+  assert.equal(buildRequest(normalise({ ...DEFAULTS, train: false })).train, undefined);
+  assert.equal(buildRequest(DEFAULTS, { train: false }).train, undefined); // a server without pass-by
+  assert.throws(() => buildRequest(normalise({ ...DEFAULTS, train_axle_positions_m: '3, x' })), (e) => e.fieldKey === 'train_axle_positions_m' && /"x" is not a number/.test(e.message));
+  assert.throws(() => buildRequest(normalise({ ...DEFAULTS, type: 'profile', profile_csv: '0,1\n' })), (e) => e.fieldKey === 'profile_csv');
+  assert.equal(fieldForPointer('/train/axle_positions_m/2'), 'train_axle_positions_m');
+  assert.equal(inWords('/train/length_m must be > 0', { atField: true }), 'Vehicle length must be > 0');
+});
+
+test('the summary CSV carries P1, P2, Jenkins, the dip angle and the pass-by levels', () => {
+  const c = { speed_kmh: 80, p1_force_kn: 408.4, p1_time_s: 0.00056, p2_force_kn: 190.2, p2_time_s: 0.0041, p2_jenkins_kn: 201.7, dip_angle_mrad: 40,
+    pass_by: { laeq_tp_dba: 92.1, lafmax_dba: 95, laeq_tp_dba_without_joint: 88, lafmax_dba_without_joint: 89.1 } };
+  const [head, row] = summaryCsv([{ label: 'r', cases: [c] }]).trim().split('\n');
+  const cols = head.split(',');
+  const cells = row.split(',');
+  const at = (k) => Number(cells[cols.indexOf(k)]);
+  assert.equal(at('p1_force_kn'), 408.4);
+  assert.equal(at('p2_time_s'), 0.0041);
+  assert.equal(at('p2_jenkins_kn'), 201.7);
+  assert.equal(at('dip_angle_mrad'), 40);
+  assert.equal(at('pass_by_laeq_tp_dba'), 92.1);
+  assert.equal(at('pass_by_lafmax_dba_without_joint'), 89.1);
+});
