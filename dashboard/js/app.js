@@ -72,6 +72,8 @@ function syncVisibility() {
   const t = form.elements.type.value;
   form.querySelector('.only-geom').hidden = t === 'profile';
   form.querySelector('.only-dipped').hidden = t !== 'dipped';
+  form.querySelector('.only-depth').hidden = form.elements.dip_by.value === 'angle';
+  form.querySelector('.only-angle').hidden = form.elements.dip_by.value !== 'angle';
   form.querySelector('.only-profile').hidden = t !== 'profile';
   form.querySelector('.only-params').hidden = form.elements.preset.value !== TRACK_PARAMETERS;
   form.querySelector('.sweep').hidden = !form.elements.sweep.checked;
@@ -384,6 +386,8 @@ function renderCards(c) {
   card('v-p1', c && has(c.p1_force_kn) ? `${fixed(c.p1_force_kn, 1)} kN${at(c.p1_time_s)}` : 'n/a', c ? c.p1_force_kn : '');
   card('v-p2', c && has(c.p2_force_kn) ? `${fixed(c.p2_force_kn, 1)} kN${at(c.p2_time_s)}` : 'n/a', c ? c.p2_force_kn : '');
   card('v-jenkins', c && has(c.p2_jenkins_kn) ? `${fixed(c.p2_jenkins_kn, 1)} kN` : 'n/a', c ? c.p2_jenkins_kn : '');
+  const jk = c && c.jenkins;
+  card('v-jenkins-track', jk && has(jk.track_mass_kg) ? `track M_t ${fixed(jk.track_mass_kg, 0)} kg, K_t ${fixed(jk.track_stiffness_n_per_m / 1e6, 1)} MN/m, C_t ${fixed(jk.track_damping_ns_per_m / 1e3, 1)} kN s/m` : '');
   card('v-dip', c && has(c.dip_angle_mrad) ? `${fixed(c.dip_angle_mrad, 1)} mrad` : 'n/a', c ? c.dip_angle_mrad : '');
   const pb = c && c.pass_by;
   card('v-laeq', pb && has(pb.laeq_tp_dba) ? `${fixed(pb.laeq_tp_dba, 1)} dB(A)` : 'n/a', pb ? pb.laeq_tp_dba : '');

@@ -50,7 +50,9 @@ export const DEFAULTS = Object.freeze({
   gap_mm: 7,
   h_mm: 1,
   step: 'up',
+  dip_by: 'depth',
   dip_depth_mm: 10,
+  dip_angle_mrad: 80,
   dip_length_m: 0.5,
   profile_csv: PROFILE_EXAMPLE,
   speed_kmh: 80,
@@ -92,11 +94,14 @@ export const DEFAULTS = Object.freeze({
 export const FAMILY_FIELDS = Object.freeze({
   height_difference_mm: ['height difference', 'mm'],
   dip_depth_mm: ['dip depth', 'mm'],
+  dip_angle_mrad: ['dip angle 2α', 'mrad'],
   dip_length_m: ['dip length', 'm'],
   gap_mm: ['gap', 'mm'],
   static_load_kn: ['static load', 'kN'],
 });
-const FAMILY_GROUP = { height_difference_mm: 'joint', dip_depth_mm: 'joint', dip_length_m: 'joint', gap_mm: 'joint', static_load_kn: 'vehicle' };
+const FAMILY_GROUP = { height_difference_mm: 'joint', dip_depth_mm: 'joint', dip_angle_mrad: 'joint', dip_length_m: 'joint', gap_mm: 'joint', static_load_kn: 'vehicle' };
+// A dip is given by its depth or by its angle, never both: sweeping one drops the other.
+const DIP_ALTERNATIVE = { dip_depth_mm: 'dip_angle_mrad', dip_angle_mrad: 'dip_depth_mm' };
 
 const NUMERIC = new Set(Object.keys(DEFAULTS).filter((k) => typeof DEFAULTS[k] === 'number'));
 const BOOLEAN = new Set(Object.keys(DEFAULTS).filter((k) => typeof DEFAULTS[k] === 'boolean'));
@@ -107,6 +112,7 @@ export const POINTERS = Object.freeze({
   gap_mm: '/joint/gap_mm',
   h_mm: '/joint/height_difference_mm',
   dip_depth_mm: '/joint/dip_depth_mm',
+  dip_angle_mrad: '/joint/dip_angle_mrad',
   dip_length_m: '/joint/dip_length_m',
   profile_csv: '/joint/profile',
   speed_kmh: '/vehicle/speed_kmh',
@@ -157,7 +163,7 @@ export function fieldForPointer(pointer) {
 // What the user calls the request's fields: the words of the form's labels.
 const WORDS = Object.freeze({
   joint: 'joint', vehicle: 'vehicle', track: 'track', analysis: 'noise analysis', radiation: 'noise', sweep: 'curves of the second axis',
-  type: 'joint type', gap_mm: 'gap width', height_difference_mm: 'height difference', dip_depth_mm: 'dip depth', dip_length_m: 'dip length',
+  type: 'joint type', gap_mm: 'gap width', height_difference_mm: 'height difference', dip_depth_mm: 'dip depth', dip_angle_mrad: 'dip angle', dip_length_m: 'dip length',
   profile: 'profile', x_m: 'profile x', dip_mm: 'profile dip',
   speed_kmh: 'speed', speeds_kmh: 'sweep speeds', static_load_kn: 'static wheel load', wheel_radius_m: 'wheel radius',
   unsprung_mass_kg: 'unsprung mass', wheel_stiffness_n_per_m: 'wheel stiffness', wheel_damping_ns_per_m: 'wheel damping',
@@ -378,7 +384,8 @@ export function buildRequest(s, opts = {}) {
     const h = num(s.h_mm);
     joint.height_difference_mm = h === null ? null : s.step === 'down' ? -Math.abs(h) : Math.abs(h);
     if (s.type === 'dipped') {
-      joint.dip_depth_mm = num(s.dip_depth_mm);
+      if (s.dip_by === 'angle') joint.dip_angle_mrad = num(s.dip_angle_mrad);
+      else joint.dip_depth_mm = num(s.dip_depth_mm);
       joint.dip_length_m = num(s.dip_length_m);
     }
   }
@@ -395,6 +402,7 @@ export function buildRequest(s, opts = {}) {
   if (opts.family && s.family_field && FAMILY_FIELDS[s.family_field] && String(s.family_values).trim() !== '') {
     req.sweep = { [s.family_field]: reading('family_values', () => parseList(s.family_values)) };
     delete req[FAMILY_GROUP[s.family_field]][s.family_field];
+    if (DIP_ALTERNATIVE[s.family_field]) delete joint[DIP_ALTERNATIVE[s.family_field]];
   }
   if (s.preset === TRACK_PARAMETERS) req.track = trackParameters(s);
   else if (s.preset) req.track = { preset: s.preset };
@@ -427,7 +435,8 @@ export function describe(s) {
   const h = `${s.h_mm} mm step-${s.step === 'down' ? 'down' : 'up'}`;
   const gap = `${s.gap_mm} mm gap`;
   if (s.type === 'flat') return `flat, ${gap}, ${h}, ${load}`;
-  return `dipped ${s.dip_depth_mm} mm/${s.dip_length_m} m, ${gap}, ${h}, ${load}`;
+  const dip = s.dip_by === 'angle' ? `2α ${s.dip_angle_mrad} mrad` : `${s.dip_depth_mm} mm`;
+  return `dipped ${dip}/${s.dip_length_m} m, ${gap}, ${h}, ${load}`;
 }
 
 // The URL fragment of a view: the current state and the pinned runs, each as its

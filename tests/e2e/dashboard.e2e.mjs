@@ -581,8 +581,15 @@ test('cancel stops a running sweep job', { timeout: 300000 }, async () => {
   assert.equal(deletes.length, 1, 'no DELETE sent');
   const st = await page.evaluate(() => document.body.dataset.status);
   assert.equal(st, 'cancelled', `status after cancel: ${st}`);
-  const job = await api(new URL(deletes[0]).pathname.slice(1), undefined, 'GET');
-  assert.ok(job.status === 404 || /cancel/.test(String(job.json.status)), `job after cancel: ${job.status} ${JSON.stringify(job.json).slice(0, 200)}`);
+  // the server ends the job when its worker sees the request (cancel_requested until then),
+  // within a bounded time
+  let job;
+  for (const t0 = Date.now(); Date.now() - t0 < 60000; await new Promise((r) => setTimeout(r, 200))) {
+    job = await api(new URL(deletes[0]).pathname.slice(1), undefined, 'GET');
+    if (job.status === 404 || /cancel/.test(String(job.json.status))) break;
+    assert.equal(job.json.cancel_requested, true, `job after DELETE: ${JSON.stringify(job.json).slice(0, 200)}`);
+  }
+  assert.ok(job.status === 404 || /cancel/.test(String(job.json.status)), `job 60 s after cancel: ${job.status} ${JSON.stringify(job.json).slice(0, 200)}`);
   await setForm({ sweep: false });
 });
 

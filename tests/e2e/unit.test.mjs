@@ -246,3 +246,16 @@ test('the summary CSV carries P1, P2, Jenkins, the dip angle and the pass-by lev
   assert.equal(at('pass_by_laeq_tp_dba'), 92.1);
   assert.equal(at('pass_by_lafmax_dba_without_joint'), 89.1);
 });
+
+test('a dip given by its angle sends dip_angle_mrad instead of the depth; sweeping one drops the other', () => {
+  const s = normalise({ ...DEFAULTS, dip_by: 'angle', dip_angle_mrad: '40' });
+  assert.deepEqual(buildRequest(s).joint, { type: 'dipped', gap_mm: 7, height_difference_mm: 1, dip_angle_mrad: 40, dip_length_m: 0.5 });
+  assert.equal(fieldForPointer('/joint/dip_angle_mrad'), 'dip_angle_mrad');
+  const fam = buildRequest(normalise({ ...DEFAULTS, family_field: 'dip_angle_mrad', family_values: '20, 40' }), { family: true });
+  assert.deepEqual(fam.sweep, { dip_angle_mrad: [20, 40] });
+  assert.equal(fam.joint.dip_depth_mm, undefined);
+  const depth = buildRequest(normalise({ ...s, family_field: 'dip_depth_mm', family_values: '5' }), { family: true });
+  assert.equal(depth.joint.dip_angle_mrad, undefined);
+  // the default angle is the default depth's: 2α = 4 d / L
+  assert.equal(DEFAULTS.dip_angle_mrad, (4 * DEFAULTS.dip_depth_mm) / DEFAULTS.dip_length_m);
+});
