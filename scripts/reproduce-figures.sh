@@ -380,4 +380,35 @@ for g, vs, hs, val, roll in level_tables(
 # ---------------------------------------------------------------- radiation models
 print("## Physics track radiation model against CNOSSOS-EU (docs/radiation.md §3)\n")
 core("radiation")
+
+# ---------------------------------------------------------------- P1 / P2 and Jenkins
+print("## P1, P2 and the Jenkins et al. (1974) P2 (docs/forces.md)\n")
+j = load("fig07")["cases"][0]["jenkins"]
+print("Equivalent track of the published eq. (5) for M_u = 600 kg: M_t = %.1f kg, K_t = %.2f MN/m, "
+      "C_t = %.1f kN s/m, P2 frequency f_2 = %.1f Hz, P2 low-pass at %.1f Hz.\n"
+      % (j["track_mass_kg"], j["track_stiffness_n_per_m"] / 1e6, j["track_damping_ns_per_m"] / 1e3,
+         j["p2_frequency_hz"], j["p2_lowpass_hz"]))
+
+
+def p12_row(c, label):
+    W = 100.0
+    return label + ["%g" % c["speed_kmh"], "%.1f" % c["dip_angle_mrad"], "%.1f" % c["p1_force_kn"],
+                    "%.2f" % (1e3 * c["p1_time_s"]), "%.1f" % c["p2_force_kn"],
+                    "%.2f" % (1e3 * c["p2_time_s"]), "%.1f" % c["p2_jenkins_kn"],
+                    "%.2f" % ((c["p2_force_kn"] - W) / (c["p2_jenkins_kn"] - W))
+                    if c["p2_jenkins_kn"] > W else "–",
+                    "yes" if c["contact_loss"] else "no"]
+
+
+P12_HEAD = ["km/h", "2α mrad", "P1 kN", "t1 ms", "P2 kN", "t2 ms", "Jenkins P2 kN",
+            "(P2-P0)/(Jenkins-P0)", "contact loss"]
+print("### Over speed and dip angle: w = 7 mm, no step, dip length 0.5 m each side "
+      "(docs/figures/fig_p2_jenkins.json)\n")
+table(P12_HEAD, [p12_row(c, []) for c in load("fig_p2_jenkins")["cases"]])
+print("### Fig. 7 joint (10 mm dip, h = +1 mm)\n")
+table(P12_HEAD, [p12_row(c, []) for c in load("fig07")["cases"]])
+print("### Fig. 8 joints (w = 7 mm, dips over 0.5 m), selected speeds\n")
+table(["dip mm", "h mm"] + P12_HEAD,
+      [p12_row(c, ["%g" % c["parameters"]["dip_depth_mm"], "%+g" % c["parameters"]["height_difference_mm"]])
+       for c in load("fig08")["cases"] if c["speed_kmh"] in (40, 80, 120, 160, 200)])
 EOF

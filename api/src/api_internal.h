@@ -30,6 +30,8 @@
 #define RI_API_FIT_F_HI 5000.0
 #define RI_API_GEOMETRY_MAX_POINTS 4001
 #define RI_API_GEOMETRY_STEP_M 0.5e-3
+#define RI_API_DIP_ANGLE_MAX_MRAD                                                              \
+    500.0 /* total dip angle 2 alpha (the depth limit applies too) */
 
 /* Checked JSON building: the first failure (allocation, non-finite value) is recorded in
  * the builder and every later call is a no-op. */
@@ -43,6 +45,7 @@ typedef enum ri_field {
     RI_F_H,
     RI_F_D,
     RI_F_L,
+    RI_F_ANGLE, /* total dip angle 2 alpha, instead of RI_F_D (dipped) */
     RI_F_SPEED,
     RI_F_LOAD,
     RI_F_RADIUS,
@@ -105,9 +108,9 @@ typedef struct ri_geom {
 
 struct ri_request {
     ri_joint_type type;
+    int speed_list;          /* vehicle.speeds_kmh given (echo form) */
     double base[RI_F_COUNT]; /* JSON units; valid where given[] or defaulted */
     int given[RI_F_COUNT];   /* 1: in the request (or defaulted), 2: swept */
-    int speed_list;          /* vehicle.speeds_kmh given (echo form) */
 
     double *profile_x_m, *profile_dip_mm; /* JSON units, owned */
     double *profile_z, *profile_y;        /* SI, owned */
@@ -199,6 +202,10 @@ int ri_api_acoustic_compute(const ri_request *rq, ri_api_worker *wk, size_t i,
                             ri_api_acoustic *ac, ri_api_warnings *ws, ri_api_problem *pb);
 /* Appends the acoustic members of a case. */
 void ri_api_acoustic_json(const ri_request *rq, const ri_api_acoustic *ac, json_t *o, ri_jb *b);
+
+/* ---- forces.c: P1, P2, the Jenkins P2 and the dip angle of case with geometry g */
+void ri_api_forces_json(const ri_request *rq, size_t g, const ri_sim_config *cfg,
+                        const ri_sim_result *res, json_t *o, ri_jb *b);
 
 /* ---- history.c: the returned history on its own grid */
 

@@ -3,6 +3,7 @@
  * Design: the model object is built once at parse time (ri_api_build_model) from the
  * resolved request, in user units, with every default filled in; each response gets a
  * deep copy, so responses built on different threads share no mutable JSON. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -32,11 +33,41 @@ static void group_scalars(const ri_request *rq, const char *group, json_t *o, ri
     }
 }
 
+/* The dip angle (mrad) shared by every geometry of the request, or NaN if they differ. */
+static double common_dip_angle_mrad(const ri_request *rq)
+{
+    const double a = ri_joint_dip_angle(&rq->geoms[0].joint);
+    for (size_t g = 1; g < rq->n_geoms; g++) {
+        if (ri_joint_dip_angle(&rq->geoms[g].joint) != a) {
+            return NAN;
+        }
+    }
+    return a * 1e3;
+}
+
 static json_t *joint_json(const ri_request *rq, ri_jb *b)
 {
     json_t *o = ri_jb_object(b);
     ri_jb_str(b, o, "type", ri_api_joint_type_names[rq->type]);
     group_scalars(rq, "joint", o, b);
+    /* the dip the geometry has, in both forms, where no sweep changes it */
+    if (rq->type == RI_JOINT_DIPPED && rq->given[RI_F_ANGLE] == 1 && rq->n_geoms > 0 &&
+        !rq->given[RI_F_D]) {
+        const double d = rq->geoms[0].joint.d;
+        int same = 1;
+        for (size_t g = 1; g < rq->n_geoms; g++) {
+            same = same && rq->geoms[g].joint.d == d;
+        }
+        if (same) {
+            ri_jb_num(b, o, "dip_depth_mm", d * 1e3);
+        }
+    }
+    if (rq->n_geoms > 0 && rq->given[RI_F_ANGLE] != 1) {
+        const double a = common_dip_angle_mrad(rq);
+        if (!isnan(a)) {
+            ri_jb_num(b, o, "dip_angle_mrad", a);
+        }
+    }
     if (rq->type == RI_JOINT_PROFILE) {
         json_t *p = ri_jb_object(b);
         ri_jb_set(b, p, "x_m",

@@ -33,6 +33,8 @@ const ri_field_def ri_api_fields[RI_F_COUNT] = {
                 0, 0, 0.0, 1},
     [RI_F_L] = {"joint", "dip_length_m", "dip_length_m", "m", 1.0, RI_JOINT_L_MIN,
                 RI_JOINT_L_MAX, 0, 0, 0.0, 1},
+    [RI_F_ANGLE] = {"joint", "dip_angle_mrad", "dip_angle_mrad", "mrad", 1e-3, 0.0,
+                    RI_API_DIP_ANGLE_MAX_MRAD, 0, 0, 0.0, 1},
     [RI_F_SPEED] = {"vehicle", "speed_kmh", "speeds_kmh", "km/h", 1.0 / 3.6, 0.0, 500.0, 1, 0,
                     0.0, 0},
     [RI_F_LOAD] = {"vehicle", "static_load_kn", "static_load_kn", "kN", 1e3, 0.0, 1000.0, 1, 1,
@@ -246,6 +248,7 @@ static int field_applies(ri_joint_type t, ri_field f)
         return t != RI_JOINT_PROFILE;
     case RI_F_D:
     case RI_F_L:
+    case RI_F_ANGLE:
         return t == RI_JOINT_DIPPED;
     default:
         return 1; /* vehicle fields */
@@ -390,12 +393,13 @@ static int parse_group_scalars(pctx *c, const json_t *obj, const char *group, co
 static int parse_joint(pctx *c, const json_t *j)
 {
     static const char *const keys[] = {"type",         "gap_mm",       "height_difference_mm",
-                                       "dip_depth_mm", "dip_length_m", "profile"};
+                                       "dip_depth_mm", "dip_length_m", "dip_angle_mrad",
+                                       "profile"};
     if (!j) {
         return ri_api_fail(c->pb, 422, "/joint", "missing required field /joint");
     }
     if (ri_api_want_object(j, "/joint", c->pb) ||
-        ri_api_check_keys((json_t *)j, "/joint", keys, 6, c->pb) || parse_joint_type(c, j) ||
+        ri_api_check_keys((json_t *)j, "/joint", keys, 7, c->pb) || parse_joint_type(c, j) ||
         parse_group_scalars(c, j, "joint", "/joint")) {
         return -1;
     }
@@ -517,8 +521,9 @@ static int resolve_field(pctx *c, ri_field f)
 {
     ri_request *rq = c->rq;
     const ri_field_def *d = &ri_api_fields[f];
-    if (rq->given[f] || !field_applies(rq->type, f)) {
-        return 0;
+    if (rq->given[f] || !field_applies(rq->type, f) || f == RI_F_ANGLE ||
+        (f == RI_F_D && rq->given[RI_F_ANGLE])) {
+        return 0; /* the angle is the optional alternative of the depth */
     }
     if (d->has_default) {
         rq->base[f] = d->def;
@@ -532,8 +537,23 @@ static int resolve_field(pctx *c, ri_field f)
                            "missing required field /vehicle/speed_kmh (or "
                            "/vehicle/speeds_kmh, or /sweep/speeds_kmh)");
     }
-    return ri_api_fail(c->pb, 422, p, "missing required field %s for a %s joint", p,
-                       ri_api_joint_type_names[rq->type]);
+    return ri_api_fail(c->pb, 422, p, "missing required field %s for a %s joint%s", p,
+                       ri_api_joint_type_names[rq->type],
+                       f == RI_F_D ? " (or /joint/dip_angle_mrad)" : "");
+}
+
+/* A dip given both by its depth and by its angle (joint or sweep). */
+static int dip_given_twice(pctx *c)
+{
+    const ri_request *rq = c->rq;
+    if (rq->given[RI_F_D] && rq->given[RI_F_ANGLE]) {
+        return ri_api_fail(c->pb, 422,
+                           rq->given[RI_F_ANGLE] == 2 ? "/sweep/dip_angle_mrad"
+                                                      : "/joint/dip_angle_mrad",
+                           "give the dip either by its depth (dip_depth_mm) or by its total "
+                           "angle (dip_angle_mrad), not both");
+    }
+    return 0;
 }
 
 static int resolve_required(pctx *c)
@@ -543,6 +563,9 @@ static int resolve_required(pctx *c)
         return -1;
     }
     rq->speed_list = c->speeds != NULL;
+    if (dip_given_twice(c)) {
+        return -1;
+    }
     for (int f = 0; f < RI_F_COUNT; f++) {
         if (resolve_field(c, (ri_field)f)) {
             return -1;
@@ -916,13 +939,23 @@ static const char *geom_pointer(const ri_request *rq)
     return "/joint";
 }
 
+/* Dip depth d (m) of a dipped joint with field values v: given, or from the total dip angle
+ * 2 alpha = 4 d / L (ri_joint_dip_angle). */
+static double dip_depth_m(const ri_request *rq, const double v[RI_F_COUNT])
+{
+    if (rq->given[RI_F_ANGLE]) {
+        return v[RI_F_ANGLE] * ri_api_fields[RI_F_ANGLE].to_si * v[RI_F_L] / 4.0;
+    }
+    return v[RI_F_D] * ri_api_fields[RI_F_D].to_si;
+}
+
 /* The core joint (SI) of the field values v (JSON units); profile arrays borrowed. */
 static ri_joint joint_of(const ri_request *rq, const double v[RI_F_COUNT])
 {
     return (ri_joint){.type = rq->type,
                       .w = v[RI_F_GAP] * 1e-3,
                       .h = rq->type == RI_JOINT_PROFILE ? 0.0 : v[RI_F_H] * 1e-3,
-                      .d = rq->type == RI_JOINT_DIPPED ? v[RI_F_D] * 1e-3 : 0.0,
+                      .d = rq->type == RI_JOINT_DIPPED ? dip_depth_m(rq, v) : 0.0,
                       .L = rq->type == RI_JOINT_DIPPED ? v[RI_F_L] : 0.0,
                       .profile_z = rq->profile_z,
                       .profile_y = rq->profile_y,
@@ -942,6 +975,17 @@ static int build_geom(pctx *c, size_t g)
         check_profile_gap(c, v[RI_F_GAP],
                           rq->given[RI_F_GAP] == 2 ? "/sweep/gap_mm" : "/joint/gap_mm")) {
         return -1;
+    }
+    if (rq->type == RI_JOINT_DIPPED && rq->given[RI_F_ANGLE] &&
+        gm->joint.d > RI_JOINT_D_MAX * (1.0 + 1e-12)) {
+        const char *p = rq->given[RI_F_ANGLE] == 2 || rq->given[RI_F_L] == 2
+                            ? "/sweep"
+                            : "/joint/dip_angle_mrad";
+        return ri_api_fail(c->pb, 422, p,
+                           "%s: a dip angle of %g mrad over %g m is a dip depth of %g mm; at "
+                           "most %g mm",
+                           p, v[RI_F_ANGLE], v[RI_F_L], gm->joint.d * 1e3,
+                           RI_JOINT_D_MAX * 1e3);
     }
     if (ri_joint_check(&gm->joint, &err) != RI_OK ||
         ri_api_cached_trajectory(&gm->joint, gm->r, &gm->traj_ref, &err) < 0) {
@@ -1029,7 +1073,7 @@ static int check_joint(pctx *c, const json_t *joint)
 {
     ri_request *rq = c->rq;
     ri_error err = {0};
-    if (parse_joint(c, joint)) {
+    if (parse_joint(c, joint) || dip_given_twice(c)) {
         return -1;
     }
     for (int f = 0; f < RI_F_COUNT; f++) {

@@ -45,10 +45,9 @@ void ri_api_case_config(const ri_request *rq, size_t i, ri_sim_config *cfg)
      * resampled from it (history.c) */
     cfg->sample_rate = rq->acoustic ? rq->analysis_rate : rq->sample_rate;
     cfg->rtol = rq->rtol;
-    /* sample only what is returned: the history needs every array, the analysis the force */
-    cfg->output = rq->history    ? RI_SIM_OUTPUT_ALL
-                  : rq->acoustic ? RI_SIM_OUTPUT_FORCE
-                                 : RI_SIM_OUTPUT_NONE;
+    /* sample only what is returned: the history needs every array; the analysis and P1/P2
+     * (forces.c, every case) the force */
+    cfg->output = rq->history ? RI_SIM_OUTPUT_ALL : RI_SIM_OUTPUT_FORCE;
     cfg->max_duration = ri_api_case_duration(rq, v, g, cfg->lead_in);
 }
 
@@ -194,6 +193,7 @@ static json_t *case_json(const ri_request *rq, size_t i, const ri_sim_result *re
     ri_jb_num(b, o, "peak_time_s", res->peak_t);
     ri_jb_num(b, o, "min_force_kn", res->min_f * 1e-3);
     ri_jb_num(b, o, "min_time_s", res->min_t);
+    ri_api_forces_json(rq, g, cfg, res, o, b);
     ri_jb_set(b, o, "contact_loss", contact_loss_json(res, b));
     ri_jb_num(b, o, "settled_time_s", res->settled_t);
     ri_jb_str(b, o, "status", rc == RI_NOT_SETTLED ? "not_settled" : "ok");

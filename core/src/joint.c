@@ -295,3 +295,22 @@ int ri_joint_surface(const ri_joint *j, double z, double *y)
     *y = yb + S.ref;
     return 0;
 }
+
+double ri_joint_dip_angle(const ri_joint *j)
+{
+    if (!j || ri_joint_check(j, NULL) != RI_OK) {
+        return NAN;
+    }
+    if (j->type == RI_JOINT_DIPPED) {
+        return 4.0 * j->d / j->L; /* y = d (1 - |z|/L)^2: slope 2 d / L on each side */
+    }
+    if (j->type == RI_JOINT_FLAT) {
+        return 0.0;
+    }
+    ri_surface S;
+    ri_surface_init(&S, j, NULL);
+    double y, yp_before, yp_after, ypp;
+    ri_surface_eval(&S, RI_SIDE_BEFORE, -0.5 * j->w, &y, &yp_before, &ypp);
+    ri_surface_eval(&S, RI_SIDE_AFTER, 0.5 * j->w, &y, &yp_after, &ypp);
+    return yp_before - yp_after; /* y positive down: the dip deepens towards the gap */
+}

@@ -699,7 +699,12 @@ static void test_not_settled_reported(void **state)
 static void request_with(char *buf, size_t n, const char *group, const char *key, double x)
 {
     const char *joint[] = {"gap_mm", "height_difference_mm", "dip_depth_mm", "dip_length_m"};
-    const double jv[] = {7, 1, 10, 0.5};
+    double jv[] = {7, 1, 10, 0.5};
+    const int angle = strcmp(key, "dip_angle_mrad") == 0;
+    if (angle) { /* the angle replaces the depth; a short dip keeps 500 mrad within 30 mm */
+        joint[2] = key;
+        jv[3] = 0.05;
+    }
     int k = snprintf(buf, n, "{\"joint\": {\"type\": \"dipped\"");
     for (int i = 0; i < 4; i++) {
         const int mine = strcmp(group, "joint") == 0 && strcmp(key, joint[i]) == 0;
@@ -724,6 +729,87 @@ static int parses(const char *body, ri_api_problem *pb)
     const int rc = ri_api_parse(body, strlen(body), &rq, pb);
     ri_request_free(&rq);
     return rc == 0;
+}
+
+/* The case JSON of a body (history off), without the model. */
+static char *cases_dump(const char *body)
+{
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    json_t *resp = ri_api_predict(body, strlen(body), &pb);
+    if (!resp) {
+        fail_msg("unexpected %d at \"%s\": %s", pb.status, pb.pointer, pb.detail);
+    }
+    char *s = json_dumps(json_object_get(resp, "cases"), JSON_COMPACT);
+    json_decref(resp);
+    assert_non_null(s);
+    return s;
+}
+
+/* A dipped joint given by its total dip angle 2 alpha and length gives byte-identical cases
+ * to the same joint given by the equivalent depth d = 2 alpha L / 4 (here 80 mrad over 0.5 m
+ * = the 10 mm of Fig. 7, and a swept angle against a swept depth); the model echoes both
+ * forms, each case its dip_angle_mrad. Errors: both forms, the angle on a flat joint, an
+ * angle whose depth exceeds 30 mm (pointer at the angle, message quoting the depth). */
+static void test_dip_angle_input(void **state)
+{
+    (void)state;
+    const char *depth = "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, "
+                        "\"height_difference_mm\": 1, \"dip_depth_mm\": 10, \"dip_length_m\": "
+                        "0.5}, \"vehicle\": {\"speeds_kmh\": [80, 160]}, \"output\": "
+                        "{\"history\": false}}";
+    const char *angle =
+        "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, "
+        "\"height_difference_mm\": 1, \"dip_angle_mrad\": 80, \"dip_length_m\": "
+        "0.5}, \"vehicle\": {\"speeds_kmh\": [80, 160]}, \"output\": "
+        "{\"history\": false}}";
+    char *a = cases_dump(depth), *b = cases_dump(angle);
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    a = cases_dump(
+        "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"height_difference_mm\": "
+        "1, \"dip_length_m\": 0.5}, \"sweep\": {\"dip_depth_mm\": [5, 10]}, "
+        "\"vehicle\": {\"speed_kmh\": 80}, \"output\": {\"history\": false}}");
+    b = cases_dump(
+        "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"height_difference_mm\": "
+        "1, \"dip_length_m\": 0.5}, \"sweep\": {\"dip_angle_mrad\": [40, 80]}, "
+        "\"vehicle\": {\"speed_kmh\": 80}, \"output\": {\"history\": false}}");
+    /* identical apart from the swept parameter's name */
+    json_t *ja = json_loads(a, 0, NULL), *jb = json_loads(b, 0, NULL);
+    for (size_t k = 0; k < 2; k++) {
+        json_t *ca = json_array_get(ja, k), *cb = json_array_get(jb, k);
+        assert_true(json_number_value(json_object_get(cb, "dip_angle_mrad")) == 40.0 * (1 + k));
+        json_object_del(ca, "parameters");
+        json_object_del(cb, "parameters");
+        assert_true(json_equal(ca, cb));
+    }
+    json_decref(ja);
+    json_decref(jb);
+    free(a);
+    free(b);
+    for (int k = 0; k < 2; k++) {
+        ri_request *rq = expect_ok(k ? angle : depth);
+        json_t *m = model_of(rq);
+        const json_t *j = json_object_get(m, "joint");
+        assert_true(json_number_value(json_object_get(j, "dip_depth_mm")) == 10.0);
+        assert_true(json_number_value(json_object_get(j, "dip_angle_mrad")) == 80.0);
+        json_decref(m);
+        ri_request_free(&rq);
+    }
+    expect_error(
+        "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"dip_depth_mm\": 10, "
+        "\"dip_angle_mrad\": 80, \"dip_length_m\": 0.5}, \"vehicle\": {\"speed_kmh\": 80}}",
+        422, "/joint/dip_angle_mrad");
+    expect_error("{\"joint\": {\"type\": \"flat\", \"gap_mm\": 7, \"dip_angle_mrad\": 80}, "
+                 "\"vehicle\": {\"speed_kmh\": 80}}",
+                 422, "/joint/dip_angle_mrad");
+    ri_api_problem pb =
+        expect_error("{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, "
+                     "\"height_difference_mm\": 1, \"dip_angle_mrad\": 300, "
+                     "\"dip_length_m\": 0.5}, \"vehicle\": {\"speed_kmh\": 80}}",
+                     422, "/joint/dip_angle_mrad");
+    assert_non_null(strstr(pb.detail, "37.5 mm"));
 }
 
 /* GET /v1/presets offers exactly what the parser accepts: every listed choice parses, and
@@ -957,6 +1043,7 @@ int main(void)
         cmocka_unit_test(test_history_decimated_from_analysis_rate),
         cmocka_unit_test(test_history_resampled_rate),
         cmocka_unit_test(test_not_settled_reported),
+        cmocka_unit_test(test_dip_angle_input),
         cmocka_unit_test(test_presets_match_parser),
         cmocka_unit_test(test_concurrent_cases),
         cmocka_unit_test(test_corrupted_requests),

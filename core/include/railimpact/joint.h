@@ -77,6 +77,13 @@ int ri_joint_check(const ri_joint *j, ri_error *err);
  * O(log n) for a profile; the joint should have passed ri_joint_check(). */
 int ri_joint_surface(const ri_joint *j, double z, double *y);
 
+/* Total dip angle 2 alpha of the joint (rad), the angle between the two rail ends at the
+ * gap as Jenkins et al. (1974) use it: dipped 4 d / L (the slope 2 d / L of each side at the
+ * gap centre, where d is extrapolated to); flat 0; profile the difference of the
+ * interpolated slopes at the two gap edges (dy/dz before minus after; y positive down, so
+ * a dip is positive). NaN for a joint that fails ri_joint_check(). */
+double ri_joint_dip_angle(const ri_joint *j);
+
 typedef struct ri_trajectory ri_trajectory; /* opaque, immutable once built */
 
 /* Builds the trajectory for wheel radius r (m). *out is owned by the caller and
