@@ -15,6 +15,7 @@
 
 #include <cmocka.h>
 
+#include "../common/ri_netgen.h"
 #include "railimpact/radiation.h"
 #include "railimpact/spectrum.h"
 #include "railimpact_api/api.h"
@@ -776,6 +777,79 @@ static void test_bad_input(void **state)
     }
 }
 
+/* ---------------------------------------------------------------- the generator */
+
+static char *read_text(const char *dir, const char *name, size_t *len)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    char *buf = malloc(1 << 22);
+    assert_non_null(buf);
+    *len = fread(buf, 1, (1 << 22) - 1, f);
+    buf[*len] = '\0';
+    fclose(f);
+    return buf;
+}
+
+static void test_generator(void **state)
+{
+    (void)state;
+    char d1[] = "/tmp/test_inventory_XXXXXX", d2[] = "/tmp/test_inventory_XXXXXX";
+    assert_non_null(mkdtemp(d1));
+    assert_non_null(mkdtemp(d2));
+    const ri_netgen_opts a = {7, 400, 3, 0}, b = {8, 400, 3, 0};
+    ri_netgen_stats st;
+    assert_int_equal(ri_netgen_write(d1, &a, &st), 0);
+    assert_int_equal(st.joints, 400);
+    size_t n1, n2;
+    char *j1 = read_text(d1, "joints.csv", &n1);
+    assert_int_equal(ri_netgen_write(d2, &a, &st), 0); /* same seed: same network */
+    char *j2 = read_text(d2, "joints.csv", &n2);
+    assert_int_equal(n1, n2);
+    assert_memory_equal(j1, j2, n1);
+    free(j2);
+    assert_int_equal(ri_netgen_write(d2, &b, &st), 0); /* another seed: another one */
+    j2 = read_text(d2, "joints.csv", &n2);
+    assert_true(n1 != n2 || memcmp(j1, j2, n1) != 0);
+    /* every dimension in mm rounded to 0.1 mm, within the stated ranges */
+    size_t dipped = 0;
+    for (char *line = strchr(j1, '\n') + 1; *line; line = strchr(line, '\n') + 1) {
+        char type[16];
+        double ch, gap, h, d = 0.0, L = 0.0;
+        const int got =
+            sscanf(line, "J%*d,S%*d,%lf,%15[a-z],%lf,%lf,%lf,%lf", &ch, type, &gap, &h, &d, &L);
+        assert_true(got >= 4);
+        assert_true(gap >= 3.0 && gap <= 16.0 && fabs(h) <= 2.5);
+        assert_float_equal(gap * 10.0, round(gap * 10.0), 1e-9);
+        assert_float_equal(h * 10.0, round(h * 10.0), 1e-9);
+        if (strcmp(type, "dipped") == 0) {
+            dipped++;
+            assert_true(d >= 0.5 && d <= 12.0 && L >= 0.39 && L <= 0.61);
+            assert_float_equal(d * 10.0, round(d * 10.0), 1e-9);
+        }
+    }
+    assert_true(dipped > 250 && dipped < 390); /* 80 % dipped */
+    free(j1);
+    free(j2);
+    /* the files are a valid inventory */
+    const ri_netgen_opts small = {3, 60, 3, 5};
+    assert_int_equal(ri_netgen_write(d1, &small, &st), 0);
+    size_t lj, ls, lt;
+    char *fj = read_text(d1, "joints.csv", &lj), *fs = read_text(d1, "sections.csv", &ls);
+    char *ft = read_text(d1, "traffic.csv", &lt);
+    ri_inventory *inv = parse_files_ok(fj, fs, ft, NULL);
+    assert_int_equal(ri_inventory_case_count(inv), 180);
+    ri_inventory_free(&inv);
+    free(fj);
+    free(fs);
+    free(ft);
+    char cmd[128];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s' '%s'", d1, d2);
+    assert_int_equal(system(cmd), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -786,6 +860,7 @@ int main(void)
         cmocka_unit_test(test_inputs_agree),
         cmocka_unit_test(test_lw_railway_columns),
         cmocka_unit_test(test_bad_input),
+        cmocka_unit_test(test_generator),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
