@@ -290,8 +290,3 @@ json_t *ri_jb_array(ri_jb *b, const char *key, const double *x, size_t n, double
     }
     return a;
 }
-
-char *ri_api_dumps(const json_t *v)
-{
-    return v ? json_dumps(v, JSON_COMPACT | JSON_REAL_PRECISION(10)) : NULL;
-}
