@@ -153,14 +153,17 @@ const besideField = (detail, pointer, label) => {
 // returned for the detail case cur (and the sweep plots are drawn).
 async function checkQuantities(cur) {
   const text = (id) => page.locator(`#${id}`).textContent();
-  if (cur.p1_force_kn === undefined) console.log('# note: the API returns no p1_force_kn yet; P1/P2 not checked');
-  else {
-    assert.match(await text('v-p1'), new RegExp(`^${cur.p1_force_kn.toFixed(1)} kN at ${(cur.p1_time_s * 1000).toFixed(2)} ms$`));
-    assert.match(await text('v-p2'), new RegExp(`^${cur.p2_force_kn.toFixed(1)} kN at ${(cur.p2_time_s * 1000).toFixed(2)} ms$`));
-    assert.equal(await text('v-jenkins'), `${cur.p2_jenkins_kn.toFixed(1)} kN`);
-    assert.equal(await text('v-dip'), `${cur.dip_angle_mrad.toFixed(1)} mrad`);
-    assert.ok((await colouredPixels('plot-p12')) > 50, 'P1/P2 vs speed not drawn');
-  }
+  for (const k of ['p1_force_kn', 'p1_time_s', 'p2_force_kn', 'p2_time_s', 'p2_jenkins_kn', 'dip_angle_mrad']) assert.ok(Number.isFinite(cur[k]), `the API returns no ${k}`);
+  assert.equal(await text('v-p1'), `${cur.p1_force_kn.toFixed(1)} kN at ${(cur.p1_time_s * 1000).toFixed(2)} ms`);
+  assert.equal(await text('v-p2'), `${cur.p2_force_kn.toFixed(1)} kN at ${(cur.p2_time_s * 1000).toFixed(2)} ms`);
+  assert.equal(await text('v-jenkins'), `${cur.p2_jenkins_kn.toFixed(1)} kN`);
+  assert.match(await text('v-jenkins-track'), new RegExp(`M_t ${cur.jenkins.track_mass_kg.toFixed(0)} kg`));
+  assert.equal(await text('v-dip'), `${cur.dip_angle_mrad.toFixed(1)} mrad`);
+  const sweep = await page.evaluate(() => window.railimpactDashboard.current.sweep.cases.map((c) => [c.speed_kmh, c.p2_force_kn, c.p2_jenkins_kn]));
+  assert.ok(sweep.every(([, p2, j]) => Number.isFinite(p2) && Number.isFinite(j)), 'sweep cases without P2');
+  const labels = await page.evaluate(() => document.getElementById('plot-p12').uplot.series.slice(1).map((x) => x.label));
+  assert.deepEqual(labels, ['P1, this run', 'P2, this run', 'P2 Jenkins, this run']);
+  assert.ok((await colouredPixels('plot-p12')) > 50, 'P1/P2 vs speed not drawn');
   if (cur.pass_by === undefined) console.log('# note: the API returns no pass_by yet; pass-by not checked');
   else {
     assert.equal(await text('v-laeq'), `${cur.pass_by.laeq_tp_dba.toFixed(1)} dB(A)`);
@@ -298,6 +301,16 @@ test('the Fig. 7 case shows the peak ratio the API returns for the same request'
   assert.ok(Number.isFinite(want) && want > 1, `API peak ratio ${want}`);
   assert.ok(Math.abs(Number(shown) - want) <= 0.0005 + 1e-12, `page shows ${shown}, API says ${want}`);
   assert.ok(Math.abs(exact - want) <= 1e-9 * want, `page holds ${exact}, API says ${want}`);
+  // P2 beside Jenkins and the dip angle, as the API gives them for the same request with the
+  // acoustic analysis (P2 is taken from the force at the analysis rate, as the page's); the
+  // Fig. 7 joint's 10 mm over 0.5 m is 2α = 4 d / L = 80 mrad
+  const ra = await api('v1/predict', { ...FIG7, analysis: {} });
+  assert.equal(ra.status, 200, JSON.stringify(ra.json));
+  const c0 = ra.json.cases[0];
+  assert.equal(await page.locator('[data-testid=p2]').getAttribute('data-value'), String(c0.p2_force_kn));
+  assert.equal(await page.locator('[data-testid=p2-jenkins]').getAttribute('data-value'), String(c0.p2_jenkins_kn));
+  assert.ok(Math.abs(c0.dip_angle_mrad - 80) < 1e-9, `dip angle ${c0.dip_angle_mrad}`);
+  assert.equal(await page.locator('[data-testid=dip-angle]').textContent(), '80.0 mrad');
   const peakTxt = await page.locator('#v-peak').textContent();
   assert.ok(Math.abs(parseFloat(peakTxt) - r.json.cases[0].peak_force_kn) <= 0.05 + 1e-9, `peak ${peakTxt} vs ${r.json.cases[0].peak_force_kn}`);
   for (const id of ['plot-force', 'plot-disp', 'plot-geom']) assert.ok((await colouredPixels(id)) > 50, `${id} not drawn`);
@@ -349,6 +362,28 @@ test('the CSV summary download holds the case the page shows', { timeout: 60000 
   const [jdl] = await Promise.all([page.waitForEvent('download', { timeout: 15000 }), page.click('#dl-json')]);
   const j = JSON.parse(readFileSync(await jdl.path(), 'utf8'));
   assert.equal(j.runs[0].detail.cases[0].peak_force_ratio, exact);
+});
+
+test('a dip given by its angle 2α gives the run of the equivalent depth', { timeout: 120000 }, async () => {
+  const depthRatio = await page.locator('[data-testid=peak-ratio]').getAttribute('data-value');
+  await setForm({ dip_by: 'angle' });
+  assert.equal(await page.locator('#form [name=dip_depth_mm]').isVisible(), false);
+  await setForm({ dip_angle_mrad: 80 }); // 4 x 10 mm / 0.5 m
+  const sent = [];
+  const onReq = (q) => q.method() === 'POST' && sent.push(q.postDataJSON());
+  page.on('request', onReq);
+  await page.click('#run');
+  await waitStatus(['done', 'error']);
+  page.off('request', onReq);
+  assert.equal(await page.evaluate(() => document.body.dataset.status), 'done', await page.locator('#banner').textContent());
+  assert.equal(sent[0].joint.dip_angle_mrad, 80);
+  assert.equal(sent[0].joint.dip_depth_mm, undefined);
+  assert.equal(await page.locator('[data-testid=peak-ratio]').getAttribute('data-value'), depthRatio);
+  const echo = await page.evaluate(() => window.railimpactDashboard.current.detail.model.joint);
+  assert.ok(Math.abs(echo.dip_depth_mm - 10) < 1e-9, `model.joint echoes ${JSON.stringify(echo)}`);
+  await setForm({ dip_by: 'depth' });
+  await page.click('#run');
+  await waitStatus(['done', 'error']);
 });
 
 test('a link reproduces the view', { timeout: 120000 }, async () => {
