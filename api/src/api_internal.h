@@ -300,7 +300,9 @@ int ri_api_get_number_list(const json_t *v, const char *ptr, size_t min_n, size_
 int ri_api_fail(ri_api_problem *pb, int status, const char *pointer, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
 
-/* JSON pointer of base + "/" + key (key escaped per RFC 6901), or base + "/" + index. */
+/* JSON pointer of base + "/" + key (key escaped per RFC 6901), or base + "/" + index.
+ * One that does not fit in n is never cut (that would name another field): out is then
+ * base, the pointer of the enclosing value. */
 void ri_api_ptr_key(char *out, size_t n, const char *base, const char *key);
 void ri_api_ptr_index(char *out, size_t n, const char *base, size_t i);
 

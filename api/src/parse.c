@@ -1183,7 +1183,9 @@ int ri_api_parse_json(json_t *root, ri_request **out, ri_api_problem *pb)
 int ri_api_parse(const char *body, size_t len, ri_request **out, ri_api_problem *pb)
 {
     json_error_t e;
-    json_t *root = json_loadb(body ? body : "", body ? len : 0, JSON_REJECT_DUPLICATES, &e);
+    /* any JSON value: one that is not an object is a 422 of parse_all, not a 400 */
+    json_t *root = json_loadb(body ? body : "", body ? len : 0,
+                              JSON_REJECT_DUPLICATES | JSON_DECODE_ANY, &e);
     if (out) {
         *out = NULL;
     }

@@ -125,6 +125,14 @@ json_t *ri_api_problem_json(const ri_api_problem *pb)
 
 void ri_api_ptr_key(char *out, size_t n, const char *base, const char *key)
 {
+    size_t need = strlen(base) + 1 + strlen(key) + 1; /* "/", NUL */
+    for (const char *c = key; *c; c++) {
+        need += *c == '~' || *c == '/';
+    }
+    if (need > n) { /* never a cut pointer (it would name another field): the parent's */
+        snprintf(out, n, "%s", strlen(base) < n ? base : "");
+        return;
+    }
     size_t k = (size_t)snprintf(out, n, "%s/", base);
     for (const char *c = key; *c && k + 3 < n; c++) {
         if (*c == '~' || *c == '/') {
@@ -141,7 +149,10 @@ void ri_api_ptr_key(char *out, size_t n, const char *base, const char *key)
 
 void ri_api_ptr_index(char *out, size_t n, const char *base, size_t i)
 {
-    snprintf(out, n, "%s/%zu", base, i);
+    int w = snprintf(out, n, "%s/%zu", base, i);
+    if (w < 0 || (size_t)w >= n) {
+        snprintf(out, n, "%s", strlen(base) < n ? base : "");
+    }
 }
 
 void ri_jb_fail(ri_jb *b, int why, const char *key)
