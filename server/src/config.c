@@ -6,12 +6,23 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
-typedef enum opt_kind { OPT_STR, OPT_UINT, OPT_SIZE, OPT_DOUBLE, OPT_ORIGINS } opt_kind;
+typedef enum opt_kind {
+    OPT_STR,
+    OPT_UINT,
+    OPT_SIZE,
+    OPT_DOUBLE,
+    OPT_ORIGINS,
+    OPT_TOKEN,     /* a non-empty string into token */
+    OPT_TOKEN_FILE /* the first line of a file into token */
+} opt_kind;
 
 typedef struct opt_def {
     const char *name;
@@ -23,7 +34,8 @@ typedef struct opt_def {
 } opt_def;
 
 #define OFF(f) offsetof(rid_config, f)
-#define STR(f) OPT_STR, OFF(f), sizeof(((rid_config *)0)->f)
+#define STR_OF(kind, f) kind, OFF(f), sizeof(((rid_config *)0)->f)
+#define STR(f) STR_OF(OPT_STR, f)
 
 static const opt_def opts[] = {
     {"listen", STR(listen), 0, 0, "address to bind (default 127.0.0.1; 0.0.0.0 for all)"},
@@ -50,13 +62,23 @@ static const opt_def opts[] = {
      "wall-time budget of a job from its first case (default 120)"},
     {"drain-timeout-s", OPT_DOUBLE, OFF(drain_timeout_s), 0, 0, 3600,
      "on SIGTERM, time given to accepted jobs (default 8)"},
-    {"connection-timeout-s", OPT_UINT, OFF(conn_timeout_s), 0, 1, 3600,
+    {"connection-timeout-s", OPT_UINT, OFF(conn_timeout_s), 0, 2, 3600,
      "idle connection timeout (default 30)"},
+    {"header-timeout-s", OPT_DOUBLE, OFF(header_timeout_s), 0, 0.1, 3600,
+     "time a client has to send a request line and headers (default 10)"},
+    {"body-timeout-s", OPT_DOUBLE, OFF(body_timeout_s), 0, 0.1, 3600,
+     "time a client has to send a request body (default 60)"},
     {"connection-memory-limit", OPT_SIZE, OFF(conn_memory_limit), 0, 8192, 1 << 20,
      "MHD per-connection memory for headers (default 65536)"},
     {"connection-limit", OPT_UINT, OFF(conn_limit), 0, 4, 60000,
-     "concurrent connections (default 512)"},
-    {"token", STR(token), 0, 0, "require Authorization: Bearer <token> (default: none)"},
+     "concurrent connections (default 4096; lowered to what RLIMIT_NOFILE carries)"},
+    {"connection-limit-per-ip", OPT_UINT, OFF(conn_limit_per_ip), 0, 0, 60000,
+     "concurrent connections from one client address (default 256; 0: no limit)"},
+    {"token", STR_OF(OPT_TOKEN, token), 0, 0,
+     "require Authorization: Bearer <token> (default: none); visible in ps, prefer "
+     "--token-file"},
+    {"token-file", STR_OF(OPT_TOKEN_FILE, token), 0, 0,
+     "read the bearer token from the first line of this file"},
     {"cors-origin", OPT_ORIGINS, 0, 0, 0, 0,
      "allowed CORS origin; repeatable or comma list; * for any (default: none)"},
     {"static-dir", STR(static_dir), 0, 0,
@@ -91,8 +113,11 @@ static void defaults(rid_config *c)
     c->job_deadline_s = 120;
     c->drain_timeout_s = 8;
     c->conn_timeout_s = 30;
+    c->header_timeout_s = 10;
+    c->body_timeout_s = 60;
     c->conn_memory_limit = (size_t)64 * 1024;
-    c->conn_limit = 512;
+    c->conn_limit = 4096;
+    c->conn_limit_per_ip = 256;
 }
 
 static int add_origins(rid_config *c, const char *list)
@@ -107,6 +132,11 @@ static int add_origins(rid_config *c, const char *list)
         }
         while (n > 0 && isspace((unsigned char)s[n - 1])) {
             n--;
+        }
+        if (n == 4 && strncasecmp(s, "null", 4) == 0) {
+            fprintf(stderr, "railimpactd: --cors-origin null would grant sandboxed and file: "
+                            "pages; list real origins or *\n");
+            return -1;
         }
         if (n > 0) {
             if (c->n_origins == RID_MAX_ORIGINS || n >= sizeof c->origins[0]) {
@@ -124,6 +154,75 @@ static int add_origins(rid_config *c, const char *list)
     return 0;
 }
 
+static int set_str(void *dst, const opt_def *o, const char *v, size_t n, const char *src)
+{
+    if (n >= o->str_cap) {
+        fprintf(stderr, "railimpactd: %s %s: value too long\n", src, o->name);
+        return -1;
+    }
+    memcpy(dst, v, n);
+    ((char *)dst)[n] = '\0';
+    return 0;
+}
+
+/* The token file's first line, trailing white space removed. Opened non-blocking (a FIFO
+ * must not hang the start) and read only if it is a regular file. */
+static int read_token_file(void *dst, const opt_def *o, const char *path, const char *src)
+{
+    char buf[512];
+    ssize_t n = -1;
+    struct stat st;
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd >= 0 && fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) {
+        n = read(fd, buf, sizeof buf - 1);
+        if (st.st_mode & (S_IRWXG | S_IRWXO)) {
+            fprintf(stderr, "railimpactd: warning: token file %s is readable by others\n",
+                    path);
+        }
+    }
+    if (fd >= 0) {
+        close(fd);
+    }
+    if (n < 0) {
+        fprintf(stderr, "railimpactd: %s %s: cannot read '%s' as a regular file\n", src,
+                o->name, path);
+        return -1;
+    }
+    buf[n] = '\0';
+    size_t len = strcspn(buf, "\r\n");
+    while (len > 0 && isspace((unsigned char)buf[len - 1])) {
+        len--;
+    }
+    if (len == 0) {
+        fprintf(stderr, "railimpactd: %s %s: '%s' holds no token\n", src, o->name, path);
+        return -1;
+    }
+    return set_str(dst, o, buf, len, src);
+}
+
+/* --token and --token-file fill one field; each layer (environment, command line) may set
+ * it once, and never to "" (that would silently turn authentication off). */
+static int set_token(rid_config *c, const opt_def *o, const char *v, const char *src)
+{
+    unsigned layer = strcmp(src, "option") == 0 ? 2u : 1u;
+    if (c->token_layers & layer) {
+        fprintf(stderr, "railimpactd: give the token once (--token or --token-file)\n");
+        return -1;
+    }
+    c->token_layers |= layer;
+    void *dst = (char *)c + o->offset;
+    if (o->kind == OPT_TOKEN_FILE) {
+        return read_token_file(dst, o, v, src);
+    }
+    if (!*v) {
+        fprintf(stderr,
+                "railimpactd: %s %s: the token is empty; omit the option to run without one\n",
+                src, o->name);
+        return -1;
+    }
+    return set_str(dst, o, v, strlen(v), src);
+}
+
 static int set_opt(rid_config *c, const opt_def *o, const char *v, const char *src)
 {
     char *end = NULL;
@@ -132,12 +231,10 @@ static int set_opt(rid_config *c, const opt_def *o, const char *v, const char *s
     errno = 0;
     switch (o->kind) {
     case OPT_STR:
-        if (strlen(v) >= o->str_cap) {
-            fprintf(stderr, "railimpactd: %s %s: value too long\n", src, o->name);
-            return -1;
-        }
-        memcpy(dst, v, strlen(v) + 1);
-        return 0;
+        return set_str(dst, o, v, strlen(v), src);
+    case OPT_TOKEN:
+    case OPT_TOKEN_FILE:
+        return set_token(c, o, v, src);
     case OPT_ORIGINS:
         return add_origins(c, v);
     case OPT_DOUBLE:

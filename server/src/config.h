@@ -8,24 +8,28 @@
 #define RID_MAX_ORIGINS 16
 
 typedef struct rid_config {
-    char listen[64];                    /* IPv4 or IPv6 literal; default 127.0.0.1 */
-    unsigned port;                      /* 0: pick a free port */
-    unsigned workers;                   /* case-computing threads; default = number of cores */
-    unsigned http_threads;              /* MHD polling threads (thread pool); default 2 */
-    unsigned parse_threads;             /* request parsing threads; default 2 */
-    unsigned queue_capacity;            /* jobs waiting for a worker; default 64 */
-    size_t max_body_bytes;              /* default 1 MiB */
-    size_t max_cases;                   /* cases per asynchronous job; default 1000 */
-    size_t sync_max_cases;              /* cases per POST /v1/predict; default 8 */
-    unsigned retain_count;              /* finished jobs kept; default 1000 */
-    size_t retain_bytes;                /* bytes of results kept; default 256 MiB */
-    unsigned retain_seconds;            /* finished jobs kept this long; default 3600 */
-    double job_deadline_s;              /* wall time from acceptance; default 120 */
-    double drain_timeout_s;             /* default 8 (under docker stop's 10 s) */
-    unsigned conn_timeout_s;            /* idle connection timeout; default 30 */
-    size_t conn_memory_limit;           /* MHD per-connection pool; default 64 KiB */
-    unsigned conn_limit;                /* concurrent connections; default 512 */
-    char token[256];                    /* bearer token; "" = none */
+    char listen[64];            /* IPv4 or IPv6 literal; default 127.0.0.1 */
+    unsigned port;              /* 0: pick a free port */
+    unsigned workers;           /* case-computing threads; default = number of cores */
+    unsigned http_threads;      /* MHD polling threads (thread pool); default 2 */
+    unsigned parse_threads;     /* request parsing threads; default 2 */
+    unsigned queue_capacity;    /* jobs waiting for a worker; default 64 */
+    size_t max_body_bytes;      /* default 1 MiB */
+    size_t max_cases;           /* cases per asynchronous job; default 1000 */
+    size_t sync_max_cases;      /* cases per POST /v1/predict; default 8 */
+    unsigned retain_count;      /* finished jobs kept; default 1000 */
+    size_t retain_bytes;        /* bytes of results kept; default 256 MiB */
+    unsigned retain_seconds;    /* finished jobs kept this long; default 3600 */
+    double job_deadline_s;      /* wall time from acceptance; default 120 */
+    double drain_timeout_s;     /* default 8 (under docker stop's 10 s) */
+    unsigned conn_timeout_s;    /* idle connection timeout; default 30 */
+    double header_timeout_s;    /* request line + headers must arrive in this; 10 */
+    double body_timeout_s;      /* a request body must arrive in this; default 60 */
+    size_t conn_memory_limit;   /* MHD per-connection pool; default 64 KiB */
+    unsigned conn_limit;        /* concurrent connections; default 4096 */
+    unsigned conn_limit_per_ip; /* concurrent connections per client address; 256 */
+    char token[256];            /* bearer token (--token or --token-file); "" = none */
+    unsigned token_layers;      /* 1 environment, 2 command line: set at most once each */
     char origins[RID_MAX_ORIGINS][128]; /* CORS allow-list; "*" allows any */
     size_t n_origins;
     char static_dir[512];    /* "" = none */

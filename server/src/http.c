@@ -19,10 +19,13 @@
 #include <errno.h>
 #include <limits.h>
 #include <netinet/in.h>
+#include <pthread.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -55,23 +58,105 @@ static int has_body(struct MHD_Connection *c)
     return te != NULL || (cl != NULL && strtoull(cl, NULL, 10) > 0);
 }
 
-static rid_req *req_new(rid_http *h, struct MHD_Connection *c, const char *url,
-                        const char *method)
+/* Fills the request on the first handler call; r may come from uri_logged() already. */
+static rid_req *req_init(rid_req *r, rid_http *h, struct MHD_Connection *c, const char *url,
+                         const char *method)
 {
-    rid_req *r = calloc(1, sizeof *r);
-    if (!r) {
+    if (!r && !(r = calloc(1, sizeof *r))) {
         return NULL;
     }
     r->h = h;
     r->c = c;
     r->url = url;
     r->method = method_of(method);
+    r->phase = PH_BODY;
     const char *origin = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Origin");
-    if (rid_origin_allowed(h->cfg, origin) && strlen(origin) < sizeof r->origin) {
-        snprintf(r->origin, sizeof r->origin, "%s", origin);
+    const char *grant = rid_origin_grant(h->cfg, origin);
+    if (grant && strlen(grant) < sizeof r->origin) {
+        snprintf(r->origin, sizeof r->origin, "%s", grant);
     }
     rid_route_classify(r);
     return r;
+}
+
+/* MHD_OPTION_URI_LOG_CALLBACK: the raw request target, before MHD decodes it in place
+ * (a %00 would cut the decoded url short). The request starts here. */
+static void *uri_logged(void *cls, const char *uri, struct MHD_Connection *c)
+{
+    rid_http *h = cls;
+    rid_conns_mark(h->conns, c, RID_CONN_REQUEST_LINE);
+    rid_req *r = calloc(1, sizeof *r);
+    if (r) {
+        r->nul_in_uri = uri && strstr(uri, "%00") != NULL;
+    }
+    return r;
+}
+
+typedef struct header_count {
+    unsigned host, content_length;
+    const char *first_length;
+    int lengths_differ;
+} header_count;
+
+static enum MHD_Result count_header(void *cls, enum MHD_ValueKind kind, const char *key,
+                                    const char *value)
+{
+    header_count *n = cls;
+    (void)kind;
+    if (strcasecmp(key, MHD_HTTP_HEADER_HOST) == 0) {
+        n->host++;
+    } else if (strcasecmp(key, MHD_HTTP_HEADER_CONTENT_LENGTH) == 0) {
+        if (n->content_length++ == 0) {
+            n->first_length = value;
+        } else if (!value || !n->first_length || strcmp(value, n->first_length) != 0) {
+            n->lengths_differ = 1;
+        }
+    }
+    return MHD_YES;
+}
+
+/* RFC 9112 framing that libmicrohttpd 0.9.75 lets through; answered on the first call,
+ * before any body is read. 0 if the request is well framed. */
+static enum MHD_Result framing_refused(rid_req *r, const char *version, int *refused)
+{
+    header_count n = {0};
+    MHD_get_connection_values(r->c, MHD_HEADER_KIND, count_header, &n);
+    const char *te =
+        MHD_lookup_connection_value(r->c, MHD_HEADER_KIND, MHD_HTTP_HEADER_TRANSFER_ENCODING);
+    *refused = 1;
+    if (r->nul_in_uri) {
+        return rid_problem(r, 400, "Bad Request", "", "the request target contains %%00");
+    }
+    if (n.host > 1 || (n.host == 0 && strcmp(version, MHD_HTTP_VERSION_1_1) == 0)) {
+        return rid_problem(r, 400, "Bad Request", "",
+                           "an HTTP/1.1 request has exactly one Host header");
+    }
+    if (n.lengths_differ) {
+        return rid_problem(r, 400, "Bad Request", "", "conflicting Content-Length headers");
+    }
+    if (te && n.content_length) {
+        return rid_problem(r, 400, "Bad Request", "",
+                           "a request has Transfer-Encoding or Content-Length, not both");
+    }
+    if (te && strcasecmp(te, "chunked") != 0) {
+        return rid_problem(r, 501, "Not Implemented", "",
+                           "Transfer-Encoding %.100s is not supported (only chunked)", te);
+    }
+    *refused = 0;
+    return MHD_YES;
+}
+
+/* First call: the headers are complete. Refuses what can be refused from them. */
+static enum MHD_Result headers_done(rid_req *r, const char *version)
+{
+    int refused = 0;
+    enum MHD_Result ret = framing_refused(r, version, &refused);
+    int body = !refused && has_body(r->c);
+    if (body) {
+        ret = rid_route_precheck(r, &refused);
+    }
+    rid_conns_mark(r->h->conns, r->c, body && !refused ? RID_CONN_BODY_DUE : RID_CONN_RECEIVED);
+    return ret;
 }
 
 static void append_body(rid_req *r, const char *data, size_t n)
@@ -105,23 +190,14 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
                                const char *method, const char *version, const char *upload_data,
                                size_t *upload_data_size, void **con_cls)
 {
-    (void)version;
     rid_req *r = *con_cls;
-    if (!r) {
-        r = req_new(cls, c, url, method);
+    if (!r || r->phase == PH_NEW) {
+        r = req_init(r, cls, c, url, method);
         if (!r) {
             return MHD_NO;
         }
         *con_cls = r;
-        if (has_body(c)) {
-            int refused = 0;
-            enum MHD_Result ret = rid_route_precheck(r, &refused);
-            if (refused) {
-                return ret;
-            }
-        }
-        r->phase = PH_BODY;
-        return MHD_YES;
+        return headers_done(r, version);
     }
     if (*upload_data_size != 0) {
         if (r->phase == PH_BODY) {
@@ -132,6 +208,7 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
     }
     switch (r->phase) {
     case PH_BODY:
+        rid_conns_mark(r->h->conns, c, RID_CONN_RECEIVED);
         return rid_route_dispatch(r);
     case PH_WAITING:
         return rid_route_resumed(r);
@@ -143,10 +220,10 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
 static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
                       enum MHD_RequestTerminationCode toe)
 {
-    (void)c;
     (void)toe;
     rid_http *h = cls;
     rid_req *r = *con_cls;
+    rid_conns_mark(h->conns, c, RID_CONN_DONE);
     if (!r) {
         return;
     }
@@ -155,6 +232,34 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
     free(r->body);
     free(r);
     *con_cls = NULL;
+}
+
+/* MHD's own messages (one per refused or broken connection, so thousands in a flood) go to
+ * stderr at most RID_LOG_PER_S per second; how many were dropped is said with the next. */
+#define RID_LOG_PER_S 5
+
+__attribute__((format(printf, 2, 0))) static void mhd_log(void *cls, const char *fmt,
+                                                          va_list ap)
+{
+    rid_http *h = cls;
+    time_t now = time(NULL);
+    pthread_mutex_lock(&h->log_mu);
+    if (now != h->log_second) {
+        if (h->log_dropped) {
+            fprintf(stderr, "railimpactd: (%lu more libmicrohttpd messages dropped)\n",
+                    h->log_dropped);
+        }
+        h->log_second = now;
+        h->log_count = 0;
+        h->log_dropped = 0;
+    }
+    if (h->log_count++ < RID_LOG_PER_S) {
+        fputs("railimpactd: libmicrohttpd: ", stderr);
+        vfprintf(stderr, fmt, ap);
+    } else {
+        h->log_dropped++;
+    }
+    pthread_mutex_unlock(&h->log_mu);
 }
 
 static int make_addr(const rid_config *cfg, unsigned port, struct sockaddr_storage *ss, int *v6)
@@ -188,6 +293,57 @@ static int make_addr(const rid_config *cfg, unsigned port, struct sockaddr_stora
     return -1;
 }
 
+static void errno_text(int err, char *msg, size_t n)
+{
+    if (strerror_r(err, msg, n) != 0) { /* XSI strerror_r: thread-safe */
+        snprintf(msg, n, "error %d", err);
+    }
+}
+
+/* The listening socket, bound here rather than by MHD so that a busy port is a clear
+ * error: SO_REUSEADDR only (restart over TIME_WAIT), never SO_REUSEPORT, with which a
+ * second daemon would silently share the port and half of the requests. */
+static MHD_socket open_listener(const rid_config *cfg, const struct sockaddr_storage *ss,
+                                int v6, unsigned *bound_port)
+{
+    int fd = socket(v6 ? AF_INET6 : AF_INET, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    const int one = 1;
+    socklen_t len = v6 ? sizeof(struct sockaddr_in6) : sizeof(struct sockaddr_in);
+    struct sockaddr_storage got;
+    socklen_t got_len = sizeof got;
+    if (fd < 0 || setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
+        (v6 && setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &one, sizeof one) != 0) ||
+        bind(fd, (const struct sockaddr *)ss, len) != 0 || listen(fd, SOMAXCONN) != 0 ||
+        getsockname(fd, (struct sockaddr *)&got, &got_len) != 0) {
+        int err = errno;
+        char msg[128];
+        errno_text(err, msg, sizeof msg);
+        fprintf(stderr, "railimpactd: cannot listen on %s port %u: %s%s\n", cfg->listen,
+                cfg->port, msg,
+                err == EADDRINUSE ? " (another railimpactd or another program has it; "
+                                    "stop it or choose another --port)"
+                                  : "");
+        if (fd >= 0) {
+            close(fd);
+        }
+        return MHD_INVALID_SOCKET;
+    }
+    *bound_port = ntohs(v6 ? ((struct sockaddr_in6 *)&got)->sin6_port
+                           : ((struct sockaddr_in *)&got)->sin_port);
+    return fd;
+}
+
+static void http_free(rid_http *h, MHD_socket fd)
+{
+    if (fd != MHD_INVALID_SOCKET) {
+        close(fd);
+    }
+    rid_conns_free(&h->conns);
+    rid_pool_free(&h->parser);
+    pthread_mutex_destroy(&h->log_mu);
+    free(h);
+}
+
 rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine, unsigned *bound_port)
 {
     rid_http *h = calloc(1, sizeof *h);
@@ -198,41 +354,44 @@ rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine, unsigned *bo
     }
     h->cfg = cfg;
     h->engine = engine;
-    h->parser = rid_pool_new(cfg->parse_threads, cfg->conn_limit);
-    if (!h->parser) {
-        fprintf(stderr, "railimpactd: cannot start the parsing threads\n");
-        free(h);
+    pthread_mutex_init(&h->log_mu, NULL);
+    if (cfg->static_dir[0] && !realpath(cfg->static_dir, h->static_root)) {
+        char msg[128];
+        errno_text(errno, msg, sizeof msg);
+        fprintf(stderr, "railimpactd: --static-dir %s: %s\n", cfg->static_dir, msg);
+        http_free(h, MHD_INVALID_SOCKET);
         return NULL;
     }
-    if (cfg->static_dir[0] && !realpath(cfg->static_dir, h->static_root)) {
-        int err = errno;
-        char msg[128];
-        if (strerror_r(err, msg, sizeof msg) != 0) { /* XSI strerror_r: thread-safe */
-            snprintf(msg, sizeof msg, "error %d", err);
-        }
-        fprintf(stderr, "railimpactd: --static-dir %s: %s\n", cfg->static_dir, msg);
-        rid_pool_free(&h->parser);
-        free(h);
+    h->parser = rid_pool_new(cfg->parse_threads, cfg->conn_limit);
+    h->conns = rid_conns_new(cfg->header_timeout_s, cfg->body_timeout_s, cfg->conn_timeout_s);
+    if (!h->parser || !h->conns) {
+        fprintf(stderr, "railimpactd: cannot start the parsing or deadline threads\n");
+        http_free(h, MHD_INVALID_SOCKET);
+        return NULL;
+    }
+    MHD_socket fd = open_listener(cfg, &ss, h->v6, bound_port);
+    if (fd == MHD_INVALID_SOCKET) {
+        http_free(h, fd);
         return NULL;
     }
     unsigned flags = MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_ERROR_LOG | MHD_USE_ITC |
                      MHD_ALLOW_SUSPEND_RESUME | (h->v6 ? MHD_USE_IPv6 : 0);
-    h->d = MHD_start_daemon(flags, (uint16_t)cfg->port, NULL, NULL, handler, h,
-                            MHD_OPTION_SOCK_ADDR, (const struct sockaddr *)&ss,
-                            MHD_OPTION_THREAD_POOL_SIZE, (unsigned int)cfg->http_threads,
-                            MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)cfg->conn_timeout_s,
-                            MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)cfg->conn_memory_limit,
-                            MHD_OPTION_CONNECTION_LIMIT, (unsigned int)cfg->conn_limit,
-                            MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned int)1,
-                            MHD_OPTION_NOTIFY_COMPLETED, completed, h, MHD_OPTION_END);
+    h->d = MHD_start_daemon(
+        flags, (uint16_t)*bound_port, NULL, NULL, handler, h, MHD_OPTION_EXTERNAL_LOGGER,
+        mhd_log, h, MHD_OPTION_LISTEN_SOCKET, fd, MHD_OPTION_THREAD_POOL_SIZE,
+        (unsigned int)cfg->http_threads, MHD_OPTION_CONNECTION_TIMEOUT,
+        (unsigned int)cfg->conn_timeout_s, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
+        (size_t)cfg->conn_memory_limit, MHD_OPTION_CONNECTION_LIMIT,
+        (unsigned int)cfg->conn_limit, MHD_OPTION_PER_IP_CONNECTION_LIMIT,
+        (unsigned int)cfg->conn_limit_per_ip, MHD_OPTION_URI_LOG_CALLBACK, uri_logged, h,
+        MHD_OPTION_NOTIFY_CONNECTION, rid_conns_notify, h->conns, MHD_OPTION_NOTIFY_COMPLETED,
+        completed, h, MHD_OPTION_END);
     if (!h->d) {
-        fprintf(stderr, "railimpactd: cannot listen on %s:%u\n", cfg->listen, cfg->port);
-        rid_pool_free(&h->parser);
-        free(h);
+        fprintf(stderr, "railimpactd: cannot start the HTTP daemon on %s:%u\n", cfg->listen,
+                *bound_port);
+        http_free(h, fd);
         return NULL;
     }
-    const union MHD_DaemonInfo *info = MHD_get_daemon_info(h->d, MHD_DAEMON_INFO_BIND_PORT);
-    *bound_port = info ? info->port : cfg->port;
     return h;
 }
 
@@ -255,10 +414,6 @@ void rid_http_stop(rid_http **ph, double grace_s)
         nanosleep(&ts, NULL);
     }
     MHD_stop_daemon(h->d);
-    if (fd != MHD_INVALID_SOCKET) {
-        close(fd);
-    }
-    rid_pool_free(&h->parser);
-    free(h);
+    http_free(h, fd);
     *ph = NULL;
 }

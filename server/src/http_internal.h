@@ -4,9 +4,12 @@
 #define RID_HTTP_INTERNAL_H
 
 #include <microhttpd.h>
+#include <pthread.h>
 #include <stddef.h>
+#include <time.h>
 
 #include "config.h"
+#include "conns.h"
 #include "engine.h"
 #include "http.h"
 #include "metrics.h"
@@ -28,6 +31,10 @@ struct rid_http {
     int v6;
     char static_root[4096]; /* realpath of --static-dir, "" if none */
     rid_pool *parser;       /* ri_api_parse runs here, never on an HTTP thread */
+    rid_conns *conns;       /* header and body deadlines */
+    pthread_mutex_t log_mu; /* rate limit of MHD's messages (mhd_log) */
+    time_t log_second;
+    unsigned long log_count, log_dropped;
 };
 
 typedef enum rid_phase { PH_NEW = 0, PH_BODY, PH_WAITING, PH_RESPONDED } rid_phase;
@@ -50,8 +57,9 @@ typedef struct rid_req {
     rid_route route;
     unsigned method, allowed; /* RID_M_* of this request / of its route */
     const char *url;          /* borrowed from MHD, valid for the request */
-    char id[40];              /* {id} of /v1/predictions/{id} */
-    char origin[256];         /* Origin header if allowed by --cors-origin, else "" */
+    int nul_in_uri;   /* the raw request target has %00 (MHD's decoded url stops there) */
+    char id[40];      /* {id} of /v1/predictions/{id} */
+    char origin[256]; /* Access-Control-Allow-Origin to send (rid_origin_grant), or "" */
     rid_phase phase;
     char *body; /* owned */
     size_t len, cap;
@@ -67,6 +75,12 @@ typedef struct rid_req {
 } rid_req;
 
 /* respond.c --------------------------------------------------------------------------- */
+
+/* Headers of every response: CORS grant, nosniff, Content-Security-Policy (page = 1: the
+ * dashboard's, else the API's), X-Frame-Options, the Keep-Alive hint. */
+void rid_common_headers(struct MHD_Response *resp, const rid_req *r, int page);
+/* Queues resp (destroyed here), marks the request answered, counts it in the metrics. */
+enum MHD_Result rid_queue(rid_req *r, unsigned status, struct MHD_Response *resp);
 
 /* Queues body (owned by MHD afterwards when mode is MUST_FREE) with status; adds CORS,
  * Content-Type and the extra header pairs (NULL-terminated name, value list). */
@@ -92,7 +106,9 @@ enum MHD_Result rid_respond_503(rid_req *r, int draining);
 enum MHD_Result rid_problem_retry(rid_req *r, const ri_api_problem *pb,
                                   const char *retry_after);
 
-int rid_origin_allowed(const rid_config *cfg, const char *origin);
+/* Access-Control-Allow-Origin for a request's Origin: "*" (--cors-origin '*'), the origin
+ * itself (listed), or NULL (not allowed). */
+const char *rid_origin_grant(const rid_config *cfg, const char *origin);
 int rid_token_ok(const rid_config *cfg, const char *authorization);
 void rid_allow_string(unsigned methods, char *out, size_t n);
 

@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 
 #include <jansson.h>
 
@@ -33,6 +34,40 @@ static void print_listening(const rid_config *cfg, unsigned port)
     int v6 = strchr(cfg->listen, ':') != NULL && cfg->listen[0] != '[';
     printf("listening on %s%s%s:%u\n", v6 ? "[" : "", cfg->listen, v6 ? "]" : "", port);
     fflush(stdout);
+}
+
+/* Every connection can hold two descriptors (its socket and a static file being sent),
+ * plus a reserve for the listener, epoll and wake-up pipes, threads and logs. Raises the
+ * soft RLIMIT_NOFILE as far as that needs (up to the hard limit); when even the hard limit
+ * cannot carry --connection-limit, the limit is lowered to what it carries, loudly. */
+static int fit_fd_limit(rid_config *cfg)
+{
+    const rlim_t reserve = 64 + 4 * (rlim_t)cfg->http_threads;
+    rlim_t need = 2 * (rlim_t)cfg->conn_limit + reserve;
+    struct rlimit rl;
+    if (getrlimit(RLIMIT_NOFILE, &rl) != 0) {
+        return 0;
+    }
+    if (rl.rlim_cur != RLIM_INFINITY && rl.rlim_cur < need) {
+        rl.rlim_cur = rl.rlim_max == RLIM_INFINITY || rl.rlim_max >= need ? need : rl.rlim_max;
+        if (setrlimit(RLIMIT_NOFILE, &rl) != 0 && getrlimit(RLIMIT_NOFILE, &rl) != 0) {
+            return 0;
+        }
+    }
+    if (rl.rlim_cur != RLIM_INFINITY && rl.rlim_cur < need) {
+        if (rl.rlim_cur < reserve + 8) {
+            fprintf(stderr, "railimpactd: RLIMIT_NOFILE %lu is too small to run\n",
+                    (unsigned long)rl.rlim_cur);
+            return -1;
+        }
+        unsigned fit = (unsigned)((rl.rlim_cur - reserve) / 2);
+        fprintf(stderr,
+                "railimpactd: RLIMIT_NOFILE %lu carries %u connections, not "
+                "--connection-limit %u: using %u (raise the hard limit, ulimit -Hn)\n",
+                (unsigned long)rl.rlim_cur, fit, cfg->conn_limit, fit);
+        cfg->conn_limit = fit;
+    }
+    return 0;
 }
 
 /* Drains in a helper thread so that a second signal can cut the drain time short. */
@@ -81,7 +116,7 @@ int main(int argc, char **argv)
         return rc > 0 ? 0 : 2;
     }
     sigset_t set;
-    if (block_signals(&set) != 0) {
+    if (fit_fd_limit(&cfg) != 0 || block_signals(&set) != 0) {
         return 1;
     }
     json_object_seed(0);

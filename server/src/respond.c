@@ -10,15 +10,40 @@
 
 #include "http_internal.h"
 
-static void add_cors(struct MHD_Response *resp, const rid_req *r)
+/* The page may load its own scripts, styles and images (and the data: favicon) and talk
+ * to this origin; nothing may frame it. API documents are data: no content, no framing. */
+static const char csp_page[] = "default-src 'self'; img-src 'self' data:; object-src 'none'; "
+                               "base-uri 'none'; form-action 'self'; frame-ancestors 'none'";
+static const char csp_api[] = "default-src 'none'; frame-ancestors 'none'";
+
+void rid_common_headers(struct MHD_Response *resp, const rid_req *r, int page)
 {
-    if (!r->origin[0]) {
-        return;
+    if (r->origin[0]) {
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_ACCESS_CONTROL_ALLOW_ORIGIN, r->origin);
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, "Origin");
+        MHD_add_response_header(resp, "Access-Control-Expose-Headers",
+                                "Location, Retry-After, X-Tables, WWW-Authenticate");
     }
-    MHD_add_response_header(resp, MHD_HTTP_HEADER_ACCESS_CONTROL_ALLOW_ORIGIN, r->origin);
-    MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, "Origin");
-    MHD_add_response_header(resp, "Access-Control-Expose-Headers",
-                            "Location, Retry-After, X-Tables, WWW-Authenticate");
+    MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff");
+    MHD_add_response_header(resp, "Content-Security-Policy", page ? csp_page : csp_api);
+    MHD_add_response_header(resp, "X-Frame-Options", "DENY");
+    /* A client that honours the hint closes an idle connection before the server does
+     * (--connection-timeout-s), instead of sending a request into a closing socket. */
+    char keep[32];
+    unsigned idle = r->h->cfg->conn_timeout_s;
+    snprintf(keep, sizeof keep, "timeout=%u", idle > 2 ? idle - 2 : 1);
+    MHD_add_response_header(resp, "Keep-Alive", keep);
+}
+
+enum MHD_Result rid_queue(rid_req *r, unsigned status, struct MHD_Response *resp)
+{
+    enum MHD_Result ret = MHD_queue_response(r->c, status, resp);
+    MHD_destroy_response(resp);
+    if (ret == MHD_YES) {
+        r->phase = PH_RESPONDED;
+        rid_metrics_request(r->route, status);
+    }
+    return ret;
 }
 
 static enum MHD_Result queue_v(rid_req *r, unsigned status, const char *ctype,
@@ -37,15 +62,9 @@ static enum MHD_Result queue_v(rid_req *r, unsigned status, const char *ctype,
             MHD_add_response_header(resp, name, value);
         }
     }
-    add_cors(resp, r);
+    rid_common_headers(resp, r, 0);
     MHD_add_response_header(resp, "Cache-Control", "no-store");
-    enum MHD_Result ret = MHD_queue_response(r->c, status, resp);
-    MHD_destroy_response(resp);
-    if (ret == MHD_YES) {
-        r->phase = PH_RESPONDED;
-        rid_metrics_request(r->route, status);
-    }
-    return ret;
+    return rid_queue(r, status, resp);
 }
 
 static enum MHD_Result respond_v(rid_req *r, unsigned status, const char *ctype, char *body,
@@ -247,17 +266,20 @@ enum MHD_Result rid_respond_503(rid_req *r, int draining)
     return problem_send(r, &pb, MHD_HTTP_HEADER_RETRY_AFTER, draining ? "5" : "1", NULL, NULL);
 }
 
-int rid_origin_allowed(const rid_config *cfg, const char *origin)
+const char *rid_origin_grant(const rid_config *cfg, const char *origin)
 {
     if (!origin || !*origin) {
-        return 0;
+        return NULL;
     }
     for (size_t i = 0; i < cfg->n_origins; i++) {
-        if (strcmp(cfg->origins[i], "*") == 0 || strcasecmp(cfg->origins[i], origin) == 0) {
-            return 1;
+        if (strcmp(cfg->origins[i], "*") == 0) {
+            return "*"; /* never an echo: "null" (sandboxed, file:) gets "*" too */
+        }
+        if (strcasecmp(cfg->origins[i], origin) == 0) {
+            return origin;
         }
     }
-    return 0;
+    return NULL;
 }
 
 /* Constant time in the content of the token: every byte of the expected token is

@@ -1,8 +1,9 @@
 /* statics.c — read-only file serving confined to the realpath of --static-dir: the
- * decoded URL must not contain "..", the resolved path must stay under the root and be a
- * regular file. MHD streams it with sendfile (MHD_create_response_from_fd). These files
- * carry no data, so they need no bearer token (a browser cannot send one when it loads
- * the page); every /v1 call the page makes does. */
+ * decoded URL must not contain "..", the resolved path must stay under the root, no path
+ * component may start with '.', and what is opened (non-blocking) must be a regular file. MHD
+ * streams it with sendfile (MHD_create_response_from_fd). These files carry no data, so they
+ * need no bearer token (a browser cannot send one when it loads the page); every /v1 call the
+ * page makes does. */
 #include <fcntl.h>
 #include <limits.h>
 #include <stdio.h>
@@ -42,6 +43,17 @@ static const char *mime_of(const char *path)
     return "application/octet-stream";
 }
 
+/* A path component starting with '.' (.git, .env, .htpasswd, ...): never served. */
+static int has_dotfile(const char *path)
+{
+    for (const char *p = path; (p = strchr(p, '/')) != NULL; p++) {
+        if (p[1] == '.') {
+            return 1;
+        }
+    }
+    return 0;
+}
+
 static enum MHD_Result index_json(rid_req *r)
 {
     static const char doc[] =
@@ -77,7 +89,12 @@ enum MHD_Result rid_statics_serve(rid_req *r)
     if (!realpath(want, real) || strncmp(real, h->static_root, n) != 0 || real[n] != '/') {
         return not_found(r);
     }
-    int fd = open(real, O_RDONLY | O_CLOEXEC);
+    if (has_dotfile(rel) || has_dotfile(real + n)) {
+        return not_found(r);
+    }
+    /* O_NONBLOCK: opening a FIFO for reading would otherwise block this HTTP thread until
+     * a writer appears; only a regular file (fstat of what was opened) is served. */
+    int fd = open(real, O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
     struct stat st;
     if (fd < 0) {
         return not_found(r);
@@ -93,16 +110,6 @@ enum MHD_Result rid_statics_serve(rid_req *r)
     }
     MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, mime_of(real));
     MHD_add_response_header(resp, "Cache-Control", "no-cache");
-    MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff");
-    if (r->origin[0]) {
-        MHD_add_response_header(resp, MHD_HTTP_HEADER_ACCESS_CONTROL_ALLOW_ORIGIN, r->origin);
-        MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, "Origin");
-    }
-    enum MHD_Result ret = MHD_queue_response(r->c, 200, resp);
-    MHD_destroy_response(resp);
-    if (ret == MHD_YES) {
-        r->phase = PH_RESPONDED;
-        rid_metrics_request(r->route, 200);
-    }
-    return ret;
+    rid_common_headers(resp, r, 1);
+    return rid_queue(r, 200, resp);
 }

@@ -2,14 +2,17 @@
  * to a deadline; its stderr is inherited so ctest shows the daemon's log on failure. */
 #include "http_harness.h"
 
+#include <arpa/inet.h>
 #include <curl/curl.h>
 #include <errno.h>
+#include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -53,12 +56,14 @@ static int read_port(int fd, unsigned *port)
     return *port ? 0 : -1;
 }
 
-int ht_start(ht_daemon *d, const char *const *args)
+/* Forks RID_DAEMON_PATH --listen 127.0.0.1 --port 0 args...; its stdout goes to out_fd and,
+ * when err_fd >= 0, its stderr to err_fd. */
+static pid_t spawn(const char *const *args, int out_fd, int err_fd, int close_fd)
 {
     const char *argv[64];
     size_t k = 0;
-    int fds[2];
-    argv[k++] = RID_DAEMON_PATH;
+    const char *daemon = getenv("RI_TEST_DAEMON"); /* NOLINT(concurrency-mt-unsafe) */
+    argv[k++] = daemon && *daemon ? daemon : RID_DAEMON_PATH;
     argv[k++] = "--listen";
     argv[k++] = "127.0.0.1";
     argv[k++] = "--port";
@@ -67,22 +72,33 @@ int ht_start(ht_daemon *d, const char *const *args)
         argv[k++] = args[i];
     }
     argv[k] = NULL;
-    if (pipe(fds) != 0) {
-        return -1;
-    }
     fflush(NULL);
     pid_t pid = fork();
-    if (pid < 0) {
-        return -1;
-    }
     if (pid == 0) {
-        dup2(fds[1], STDOUT_FILENO);
-        close(fds[0]);
-        close(fds[1]);
+        dup2(out_fd, STDOUT_FILENO);
+        if (err_fd >= 0) {
+            dup2(err_fd, STDERR_FILENO);
+        }
+        close(close_fd);
+        close(out_fd);
         execv(argv[0], (char *const *)argv);
         _exit(127);
     }
+    return pid;
+}
+
+int ht_start(ht_daemon *d, const char *const *args)
+{
+    int fds[2];
+    if (pipe(fds) != 0) {
+        return -1;
+    }
+    pid_t pid = spawn(args, fds[1], -1, fds[0]);
     close(fds[1]);
+    if (pid < 0) {
+        close(fds[0]);
+        return -1;
+    }
     d->pid = pid;
     int rc = read_port(fds[0], &d->port);
     close(fds[0]);
@@ -94,13 +110,45 @@ int ht_start(ht_daemon *d, const char *const *args)
     return 0;
 }
 
+int ht_run_exit(const char *const *args, double timeout_s, char *out, size_t n)
+{
+    int fds[2];
+    if (n == 0 || pipe(fds) != 0) {
+        return -1;
+    }
+    pid_t pid = spawn(args, fds[1], fds[1], fds[0]);
+    close(fds[1]);
+    size_t k = 0;
+    double end = now_s() + timeout_s;
+    while (pid > 0 && now_s() < end) { /* until EOF: the daemon (and its output) ended */
+        struct pollfd p = {fds[0], POLLIN, 0};
+        if (poll(&p, 1, 100) <= 0) {
+            continue;
+        }
+        char tmp[512];
+        ssize_t got = read(fds[0], tmp, sizeof tmp);
+        if (got <= 0) {
+            break;
+        }
+        size_t m = (size_t)got < n - 1 - k ? (size_t)got : n - 1 - k;
+        memcpy(out + k, tmp, m);
+        k += m;
+    }
+    out[k] = '\0';
+    close(fds[0]);
+    ht_daemon d = {.pid = pid};
+    return pid > 0 ? ht_stop(&d, 0, end - now_s() > 1 ? end - now_s() : 1) : -1;
+}
+
 int ht_stop(ht_daemon *d, int sig, double timeout_s)
 {
     int status = 0;
     if (d->pid <= 0) {
         return -1;
     }
-    kill(d->pid, sig);
+    if (sig) {
+        kill(d->pid, sig);
+    }
     double end = now_s() + timeout_s;
     for (;;) {
         pid_t w = waitpid(d->pid, &status, WNOHANG);
@@ -297,4 +345,70 @@ json_t *ht_wait_final(const ht_daemon *d, const char *id, int tries)
         json_decref(j);
     }
     return NULL;
+}
+
+int ht_connect(const ht_daemon *d, const char *from_ip, double timeout_s)
+{
+    struct sockaddr_in a = {.sin_family = AF_INET, .sin_port = htons((uint16_t)d->port)};
+    struct sockaddr_in from = {.sin_family = AF_INET};
+    const time_t whole = (time_t)timeout_s;
+    struct timeval tv = {whole, (suseconds_t)((timeout_s - (double)whole) * 1e6)};
+    int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    if (fd < 0 ||
+        (from_ip && (inet_pton(AF_INET, from_ip, &from.sin_addr) != 1 ||
+                     bind(fd, (struct sockaddr *)&from, sizeof from) != 0)) ||
+        setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv) != 0 ||
+        setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv) != 0 ||
+        connect(fd, (struct sockaddr *)&a, sizeof a) != 0) {
+        if (fd >= 0) {
+            close(fd);
+        }
+        return -1;
+    }
+    return fd;
+}
+
+/* Splits "HTTP/1.1 NNN ...\r\nheaders\r\n\r\nbody" into out. */
+static int split_response(buf *b, ht_resp *out)
+{
+    memset(out, 0, sizeof *out);
+    char *p = b->p ? b->p : calloc(1, 1);
+    char *end = p ? strstr(p, "\r\n\r\n") : NULL;
+    if (!p || strncmp(p, "HTTP/1.", 7) != 0 || strlen(p) < 12 || !end) {
+        out->headers = p;
+        out->body = calloc(1, 1);
+        return -1;
+    }
+    out->status = strtol(p + 9, NULL, 10);
+    size_t hlen = (size_t)(end - p) + 4;
+    out->len = b->n - hlen;
+    out->body = malloc(out->len + 1);
+    if (out->body) {
+        memcpy(out->body, end + 4, out->len);
+        out->body[out->len] = '\0';
+    }
+    end[2] = '\0';
+    out->headers = p;
+    return out->body ? 0 : -1;
+}
+
+int ht_raw(const ht_daemon *d, const char *req, size_t n, double timeout_s, ht_resp *out)
+{
+    buf b = {NULL, 0, 0};
+    int fd = ht_connect(d, NULL, timeout_s);
+    double end = now_s() + timeout_s;
+    if (fd >= 0 && send(fd, req, n, MSG_NOSIGNAL) == (ssize_t)n) {
+        char tmp[4096];
+        ssize_t got;
+        while (now_s() < end && (got = recv(fd, tmp, sizeof tmp, 0)) > 0) {
+            if (on_data(tmp, 1, (size_t)got, &b) != (size_t)got) {
+                break;
+            }
+        }
+    }
+    if (fd >= 0) {
+        close(fd);
+    }
+    return split_response(&b, out);
 }

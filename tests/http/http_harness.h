@@ -14,12 +14,17 @@ typedef struct ht_daemon {
     char base[64]; /* http://127.0.0.1:PORT */
 } ht_daemon;
 
-/* Starts RID_DAEMON_PATH with "--port 0" and the NULL-terminated extra arguments.
- * 0 on success. */
+/* Starts RID_DAEMON_PATH (or $RI_TEST_DAEMON: run the tests against another build) with "--port
+ * 0" and the NULL-terminated extra arguments. 0 on success. */
 int ht_start(ht_daemon *d, const char *const *args);
 /* Sends sig and waits up to timeout_s for the exit; returns the exit status, or -1 if it
  * did not exit (it is then killed) or died from a signal. */
 int ht_stop(ht_daemon *d, int sig, double timeout_s);
+
+/* Runs the daemon (--listen 127.0.0.1 --port 0, then args) expecting it to exit by itself
+ * within timeout_s; its stdout and stderr go to out (size n, NUL-terminated). Returns the
+ * exit status, -1 if it had to be killed. */
+int ht_run_exit(const char *const *args, double timeout_s, char *out, size_t n);
 
 enum { HT_CHUNKED = 1, HT_EXPECT = 2, HT_NO_EXPECT = 4 };
 
@@ -36,6 +41,15 @@ int ht_request(const ht_daemon *d, const char *method, const char *path,
                const char *const *headers, const char *body, size_t len, unsigned flags,
                ht_resp *out);
 void ht_resp_free(ht_resp *r);
+
+/* A TCP connection to the daemon from source address from_ip (e.g. "127.0.0.2"; NULL: the
+ * kernel's choice), with timeout_s on each read and write; -1 on failure. */
+int ht_connect(const ht_daemon *d, const char *from_ip, double timeout_s);
+/* Sends the raw bytes req on a new connection, reads until the server closes it (or
+ * timeout_s) and splits the answer into out (headers: the raw block). 0 if an HTTP
+ * response arrived. */
+int ht_raw(const ht_daemon *d, const char *req, size_t n, double timeout_s, ht_resp *out);
+
 /* Value of response header name (case-insensitive) into out; 0 if found. */
 int ht_header(const ht_resp *r, const char *name, char *out, size_t n);
 /* Parses the body as JSON (new reference or NULL). */
