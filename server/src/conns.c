@@ -12,7 +12,7 @@
 #include <sys/socket.h>
 #include <time.h>
 
-#include "jobs.h" /* rid_now */
+#include "engine.h" /* rid_now */
 
 #define RID_REAP_TICK_S 0.1
 

@@ -29,10 +29,34 @@
 #include "http_harness.h"
 #include "http_requests.h"
 
+/* 200 slow cases (walking pace, tight tolerance: ~0.1 s each under ASan) on one worker:
+ * still running while the flood is measured; deleted at the end */
+#define LONG_JOB                                                                               \
+    "{" HT_JOINT                                                                               \
+    ",\"vehicle\":{\"speeds_kmh\":[5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21,"             \
+    "22,23,24]},\"sweep\":{\"static_load_kn\":[50,60,70,80,90,100,110,120,130,140]},"          \
+    "\"solver\":{\"rtol\":1e-10},\"output\":{\"history\":false}}"
+
 #define N_SLOW 2000
 #define N_WAIT 1000
 #define N_ONE_IP 300
 #define PER_IP_DEFAULT 256
+
+/* The daemon and the sockets of the running test, released by teardown() whatever
+ * happened (a daemon left running would hold ctest's output pipe open). */
+static ht_daemon D;
+static int fds[N_SLOW + N_WAIT + N_ONE_IP];
+static int n_fds;
+
+static int teardown(void **state)
+{
+    (void)state;
+    for (int i = 0; i < n_fds; i++) {
+        close(fds[i]);
+    }
+    n_fds = 0;
+    return D.pid > 0 && ht_stop(&D, SIGTERM, 30) != 0 ? -1 : 0;
+}
 
 static double now_s(void)
 {
@@ -88,7 +112,6 @@ static double trickle(const ht_daemon *d, const char *prefix, double max_s)
 static void t_deadlines(void **state)
 {
     (void)state;
-    ht_daemon d;
     const char *args[] = {"--header-timeout-s",
                           "1",
                           "--body-timeout-s",
@@ -96,11 +119,11 @@ static void t_deadlines(void **state)
                           "--connection-timeout-s",
                           "30",
                           NULL};
-    assert_int_equal(ht_start(&d, args), 0);
-    double h = trickle(&d, "GET /healthz HTTP/1.1\r\nHost: t\r\nX-Slow: ", 8);
+    assert_int_equal(ht_start(&D, args), 0);
+    double h = trickle(&D, "GET /healthz HTTP/1.1\r\nHost: t\r\nX-Slow: ", 8);
     print_message("  header bytes every 0.2 s: closed after %.2f s (deadline 1 s)\n", h);
     assert_true(h > 0.8 && h < 3);
-    double b = trickle(&d,
+    double b = trickle(&D,
                        "POST /v1/predictions HTTP/1.1\r\nHost: t\r\nContent-Type: "
                        "application/json\r\nContent-Length: 100000\r\n\r\n{",
                        8);
@@ -108,7 +131,7 @@ static void t_deadlines(void **state)
     assert_true(b > 1.3 && b < 3.5);
 
     /* a kept-alive connection, idle longer than the header deadline, still serves */
-    int fd = ht_connect(&d, NULL, 5);
+    int fd = ht_connect(&D, NULL, 5);
     assert_true(fd >= 0);
     const char *req = "GET /healthz HTTP/1.1\r\nHost: t\r\n\r\n";
     char buf[2048];
@@ -122,11 +145,11 @@ static void t_deadlines(void **state)
     buf[n] = '\0';
     assert_int_equal(strncmp(buf, "HTTP/1.1 200", 12), 0);
     close(fd);
-    assert_int_equal(ht_stop(&d, SIGTERM, 30), 0);
+    assert_int_equal(ht_stop(&D, SIGTERM, 30), 0);
 }
 
-/* Opens n connections from address ip, each sending msg; fds appended to fds[*k]. */
-static void open_many(const ht_daemon *d, const char *ip, int n, const char *msg, int *fds,
+/* Opens n connections from address ip, each sending msg; fds appended to out[*k]. */
+static void open_many(const ht_daemon *d, const char *ip, int n, const char *msg, int *out,
                       int *k, double deadline)
 {
     for (int i = 0; i < n; i++) {
@@ -136,7 +159,7 @@ static void open_many(const ht_daemon *d, const char *ip, int n, const char *msg
         if (msg) {
             send_str(fd, msg); /* may fail on a connection the server refused */
         }
-        fds[(*k)++] = fd;
+        out[(*k)++] = fd;
     }
 }
 
@@ -178,13 +201,12 @@ static void t_flood(void **state)
         print_message("  RLIMIT_NOFILE hard limit too low for the flood: not run\n");
         skip();
     }
-    ht_daemon d;
     /* the default limits; the header deadline is t_deadlines' business, and is lifted here
      * so that opening the flood on a loaded machine cannot outlast it */
     const char *args[] = {"--workers", "1", "--header-timeout-s", "120", NULL};
-    assert_int_equal(ht_start(&d, args), 0);
+    assert_int_equal(ht_start(&D, args), 0);
     ht_resp r;
-    assert_int_equal(ht_post_json(&d, "/v1/predictions", HT_BIG, &r), 0);
+    assert_int_equal(ht_post_json(&D, "/v1/predictions", LONG_JOB, &r), 0);
     assert_int_equal(r.status, 202);
     json_t *j = ht_json(&r);
     char wait[160], del[96];
@@ -195,36 +217,35 @@ static void t_flood(void **state)
     json_decref(j);
     ht_resp_free(&r);
 
-    static int fds[N_SLOW + N_WAIT + N_ONE_IP];
-    int k = 0;
+    int *k = &n_fds;
     char ip[32];
     double t0 = now_s();
     for (int a = 0; a < 8; a++) {
         snprintf(ip, sizeof ip, "127.0.0.%d", 2 + a);
-        open_many(&d, ip, N_SLOW / 8, "GET /healthz HTTP/1.1\r\nHost: t\r\nX-Slow: ", fds, &k,
+        open_many(&D, ip, N_SLOW / 8, "GET /healthz HTTP/1.1\r\nHost: t\r\nX-Slow: ", fds, k,
                   t0 + 60);
     }
     for (int a = 0; a < 4; a++) {
         snprintf(ip, sizeof ip, "127.0.0.%d", 10 + a);
-        open_many(&d, ip, N_WAIT / 4, wait, fds, &k, t0 + 60);
+        open_many(&D, ip, N_WAIT / 4, wait, fds, k, t0 + 60);
     }
-    int first_one_ip = k;
-    open_many(&d, "127.0.0.20", N_ONE_IP, "GET /healthz HTTP/1.1\r\nHost: t\r\nX-Slow: ", fds,
-              &k, t0 + 60);
-    print_message("  %d connections opened in %.2f s\n", k, now_s() - t0);
+    int first_one_ip = *k;
+    open_many(&D, "127.0.0.20", N_ONE_IP, "GET /healthz HTTP/1.1\r\nHost: t\r\nX-Slow: ", fds,
+              k, t0 + 60);
+    print_message("  %d connections opened in %.2f s\n", *k, now_s() - t0);
     sleep_s(1); /* the server accepts them all */
 
     double worst = 0;
     for (int i = 0; i < 5; i++) {
         long status;
-        double dt = healthz_s(&d, &status);
+        double dt = healthz_s(&D, &status);
         print_message("  /healthz during the flood: %ld in %.3f s\n", status, dt);
         assert_int_equal(status, 200);
         worst = dt > worst ? dt : worst;
         sleep_s(0.1);
     }
     int slow_open = 0, waiting = 0, answered = 0, one_ip_open = 0;
-    for (int i = 0; i < k; i++) {
+    for (int i = 0; i < *k; i++) {
         int st = peer_state(fds[i]);
         if (i < N_SLOW) {
             slow_open += st == 0;
@@ -243,19 +264,20 @@ static void t_flood(void **state)
     assert_int_equal(waiting + answered, N_WAIT);
     assert_true(one_ip_open <= PER_IP_DEFAULT);
     assert_true(one_ip_open >= PER_IP_DEFAULT - 8); /* the limit, not a failure to connect */
-    for (int i = 0; i < k; i++) {
+    for (int i = 0; i < *k; i++) {
         close(fds[i]);
     }
-    ht_request(&d, "DELETE", del, NULL, NULL, 0, 0, &r);
+    *k = 0;
+    ht_request(&D, "DELETE", del, NULL, NULL, 0, 0, &r);
     ht_resp_free(&r);
-    assert_int_equal(ht_stop(&d, SIGTERM, 30), 0);
+    assert_int_equal(ht_stop(&D, SIGTERM, 30), 0);
 }
 
 int main(void)
 {
     curl_global_init(CURL_GLOBAL_DEFAULT);
-    const struct CMUnitTest tests[] = {cmocka_unit_test(t_deadlines),
-                                       cmocka_unit_test(t_flood)};
+    const struct CMUnitTest tests[] = {cmocka_unit_test_teardown(t_deadlines, teardown),
+                                       cmocka_unit_test_teardown(t_flood, teardown)};
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     curl_global_cleanup();
     return rc;

@@ -26,6 +26,15 @@
 #include "http_requests.h"
 
 static char tmpdir[64];
+/* The daemon of the running test, stopped by teardown() whatever happened (one left
+ * running would hold ctest's output pipe open). */
+static ht_daemon D;
+
+static int teardown(void **state)
+{
+    (void)state;
+    return D.pid > 0 && ht_stop(&D, SIGTERM, 30) != 0 ? -1 : 0;
+}
 static const char *const static_dir = RI_TEST_DATA_DIR "/http/static";
 
 static double now_s(void)
@@ -58,17 +67,16 @@ static long status_with(const ht_daemon *d, const char *path, const char *header
 static void t_busy_port(void **state)
 {
     (void)state;
-    ht_daemon a;
-    assert_int_equal(ht_start(&a, NULL), 0);
+    assert_int_equal(ht_start(&D, NULL), 0);
     char port[16], out[2048];
-    snprintf(port, sizeof port, "%u", a.port);
+    snprintf(port, sizeof port, "%u", D.port);
     const char *args[] = {"--port", port, NULL};
     int rc = ht_run_exit(args, 10, out, sizeof out);
     print_message("  second daemon on port %s: exit %d: %s", port, rc, out);
     assert_true(rc > 0); /* exited by itself, with an error */
     assert_non_null(strstr(out, "Address already in use"));
-    assert_int_equal(status_with(&a, "/healthz", NULL), 200); /* the first one is intact */
-    assert_int_equal(ht_stop(&a, SIGTERM, 30), 0);
+    assert_int_equal(status_with(&D, "/healthz", NULL), 200); /* the first one is intact */
+    assert_int_equal(ht_stop(&D, SIGTERM, 30), 0);
 }
 
 static void expect_refused(const char *const *args, const char *why)
@@ -82,14 +90,13 @@ static void expect_refused(const char *const *args, const char *why)
 
 static void check_token(const char *const *args, const char *token)
 {
-    ht_daemon d;
     char auth[128];
     snprintf(auth, sizeof auth, "Authorization: Bearer %s", token);
-    assert_int_equal(ht_start(&d, args), 0);
-    assert_int_equal(status_with(&d, "/v1/presets", NULL), 401);
-    assert_int_equal(status_with(&d, "/v1/presets", "Authorization: Bearer wrong"), 401);
-    assert_int_equal(status_with(&d, "/v1/presets", auth), 200);
-    assert_int_equal(ht_stop(&d, SIGTERM, 30), 0);
+    assert_int_equal(ht_start(&D, args), 0);
+    assert_int_equal(status_with(&D, "/v1/presets", NULL), 401);
+    assert_int_equal(status_with(&D, "/v1/presets", "Authorization: Bearer wrong"), 401);
+    assert_int_equal(status_with(&D, "/v1/presets", auth), 200);
+    assert_int_equal(ht_stop(&D, SIGTERM, 30), 0);
 }
 
 static void t_token(void **state)
@@ -157,40 +164,39 @@ static char *job_id(const ht_daemon *d)
 static void t_framing(void **state)
 {
     (void)state;
-    ht_daemon d;
     const char *args[] = {"--static-dir", static_dir, NULL};
-    assert_int_equal(ht_start(&d, args), 0);
-    expect_raw(&d,
+    assert_int_equal(ht_start(&D, args), 0);
+    expect_raw(&D,
                "POST /v1/predict HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
                "Content-Length: 2\r\nContent-Length: 40\r\n\r\n{}",
                400);
-    expect_raw(&d, "GET /healthz HTTP/1.1\r\nConnection: close\r\n\r\n", 400);
-    expect_raw(&d, "GET /healthz HTTP/1.1\r\nHost: a\r\nHost: b\r\nConnection: close\r\n\r\n",
+    expect_raw(&D, "GET /healthz HTTP/1.1\r\nConnection: close\r\n\r\n", 400);
+    expect_raw(&D, "GET /healthz HTTP/1.1\r\nHost: a\r\nHost: b\r\nConnection: close\r\n\r\n",
                400);
-    expect_raw(&d,
+    expect_raw(&D,
                "POST /v1/predictions HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
                "Transfer-Encoding: gzip\r\n\r\n",
                501);
-    expect_raw(&d,
+    expect_raw(&D,
                "POST /v1/predictions HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
                "Transfer-Encoding: chunked\r\nContent-Length: 5\r\n\r\n0\r\n\r\n",
                400);
     /* %00 would cut the decoded path: the job itself (200) or index.html would answer */
-    char *id = job_id(&d);
+    char *id = job_id(&D);
     char req[256];
     snprintf(req, sizeof req,
              "GET /v1/predictions/%s HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n", id);
     ht_resp ok;
-    assert_int_equal(ht_raw(&d, req, strlen(req), 5, &ok), 0);
+    assert_int_equal(ht_raw(&D, req, strlen(req), 5, &ok), 0);
     assert_int_equal(ok.status, 200);
     ht_resp_free(&ok);
     snprintf(req, sizeof req,
              "GET /v1/predictions/%s%%00 HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n", id);
-    expect_raw(&d, req, 400);
+    expect_raw(&D, req, 400);
     free(id);
-    expect_raw(&d, "GET /index.html%00.txt HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n",
+    expect_raw(&D, "GET /index.html%00.txt HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n",
                400);
-    assert_int_equal(ht_stop(&d, SIGTERM, 30), 0);
+    assert_int_equal(ht_stop(&D, SIGTERM, 30), 0);
 }
 
 static void header_is(const ht_resp *r, const char *name, const char *want)
@@ -203,15 +209,14 @@ static void header_is(const ht_resp *r, const char *name, const char *want)
 static void t_headers(void **state)
 {
     (void)state;
-    ht_daemon d;
     const char *args[] = {
         "--cors-origin", "*", "--static-dir", static_dir, "--connection-timeout-s", "20", NULL};
-    assert_int_equal(ht_start(&d, args), 0);
+    assert_int_equal(ht_start(&D, args), 0);
     const char *paths[] = {"/healthz", "/v1/presets", "/v1/nothing", "/index.html"};
     for (size_t i = 0; i < sizeof paths / sizeof paths[0]; i++) {
         const char *h[] = {"Origin: null", NULL};
         ht_resp r;
-        assert_int_equal(ht_request(&d, "GET", paths[i], h, NULL, 0, 0, &r), 0);
+        assert_int_equal(ht_request(&D, "GET", paths[i], h, NULL, 0, 0, &r), 0);
         header_is(&r, "X-Content-Type-Options", "nosniff");
         header_is(&r, "Access-Control-Allow-Origin", "*"); /* not "null" */
         header_is(&r, "X-Frame-Options", "DENY");
@@ -224,18 +229,18 @@ static void t_headers(void **state)
         ht_resp_free(&r);
     }
     ht_resp r;
-    assert_int_equal(ht_request(&d, "GET", "/", NULL, NULL, 0, 0, &r), 0);
+    assert_int_equal(ht_request(&D, "GET", "/", NULL, NULL, 0, 0, &r), 0);
     char v[512];
     assert_int_equal(ht_header(&r, "Content-Security-Policy", v, sizeof v), 0);
     assert_non_null(strstr(v, "default-src 'self'"));
     assert_non_null(strstr(v, "object-src 'none'"));
     ht_resp_free(&r);
     const char *pre[] = {"Origin: null", "Access-Control-Request-Method: POST", NULL};
-    assert_int_equal(ht_request(&d, "OPTIONS", "/v1/predictions", pre, NULL, 0, 0, &r), 0);
+    assert_int_equal(ht_request(&D, "OPTIONS", "/v1/predictions", pre, NULL, 0, 0, &r), 0);
     assert_int_equal(r.status, 204);
     header_is(&r, "Access-Control-Allow-Origin", "*");
     ht_resp_free(&r);
-    assert_int_equal(ht_stop(&d, SIGTERM, 30), 0);
+    assert_int_equal(ht_stop(&D, SIGTERM, 30), 0);
 
     const char *null_origin[] = {"--cors-origin", "http://a.example,null", NULL};
     expect_refused(null_origin, "--cors-origin null");
@@ -249,17 +254,16 @@ static void t_static_fifo(void **state)
     write_file(".env", "SECRET=1\n", 0644, path, sizeof path);
     snprintf(fifo, sizeof fifo, "%s/pipe.js", tmpdir);
     assert_int_equal(mkfifo(fifo, 0644), 0);
-    ht_daemon d;
     const char *args[] = {"--static-dir", tmpdir, "--http-threads", "1", NULL};
-    assert_int_equal(ht_start(&d, args), 0);
+    assert_int_equal(ht_start(&D, args), 0);
     for (int i = 0; i < 3; i++) { /* each would have blocked the only HTTP thread */
-        expect_raw(&d, "GET /pipe.js HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n", 404);
+        expect_raw(&D, "GET /pipe.js HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n", 404);
     }
-    expect_raw(&d, "GET /.env HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n", 404);
-    assert_int_equal(status_with(&d, "/index.html", NULL), 200);
-    assert_int_equal(status_with(&d, "/healthz", NULL), 200);
+    expect_raw(&D, "GET /.env HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n", 404);
+    assert_int_equal(status_with(&D, "/index.html", NULL), 200);
+    assert_int_equal(status_with(&D, "/healthz", NULL), 200);
     double t0 = now_s();
-    assert_int_equal(ht_stop(&d, SIGTERM, 15), 0);
+    assert_int_equal(ht_stop(&D, SIGTERM, 15), 0);
     assert_true(now_s() - t0 < 10);
     unlink(fifo);
     snprintf(path, sizeof path, "%s/.env", tmpdir);
@@ -276,9 +280,11 @@ int main(void)
         return 1;
     }
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(t_busy_port),   cmocka_unit_test(t_token),
-        cmocka_unit_test(t_framing),     cmocka_unit_test(t_headers),
-        cmocka_unit_test(t_static_fifo),
+        cmocka_unit_test_teardown(t_busy_port, teardown),
+        cmocka_unit_test_teardown(t_token, teardown),
+        cmocka_unit_test_teardown(t_framing, teardown),
+        cmocka_unit_test_teardown(t_headers, teardown),
+        cmocka_unit_test_teardown(t_static_fifo, teardown),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     rmdir(tmpdir);
