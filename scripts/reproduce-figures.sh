@@ -411,4 +411,16 @@ print("### Fig. 8 joints (w = 7 mm, dips over 0.5 m), selected speeds\n")
 table(["dip mm", "h mm"] + P12_HEAD,
       [p12_row(c, ["%g" % c["parameters"]["dip_depth_mm"], "%+g" % c["parameters"]["height_difference_mm"]])
        for c in load("fig08")["cases"] if c["speed_kmh"] in (40, 80, 120, 160, 200)])
+
+# ---------------------------------------------------------------- pass-by
+print("## Pass-by levels at 7.5 m, 1.2 m (docs/passby.md): 8 vehicles x 4 axles, 26.4 m, "
+      "w = 7 mm, h = +1 mm, dips over 0.5 m (docs/figures/fig_passby.json)\n")
+table(["dip mm", "km/h", "L_Aeq,Tp dB(A)", "without joint", "joint adds", "L_AFmax dB(A)",
+       "without joint", "joint adds", "T_p s"],
+      [["%g" % c["parameters"]["dip_depth_mm"], "%g" % c["speed_kmh"],
+        f1(c["pass_by"]["laeq_tp_dba"]), f1(c["pass_by"]["laeq_tp_dba_without_joint"]),
+        "%+.1f" % (c["pass_by"]["laeq_tp_dba"] - c["pass_by"]["laeq_tp_dba_without_joint"]),
+        f1(c["pass_by"]["lafmax_dba"]), f1(c["pass_by"]["lafmax_dba_without_joint"]),
+        "%+.1f" % (c["pass_by"]["lafmax_dba"] - c["pass_by"]["lafmax_dba_without_joint"]),
+        "%.2f" % c["pass_by"]["pass_by_time_s"]] for c in load("fig_passby")["cases"]])
 EOF

@@ -30,6 +30,8 @@
 #define RI_API_FIT_F_HI 5000.0
 #define RI_API_GEOMETRY_MAX_POINTS 4001
 #define RI_API_GEOMETRY_STEP_M 0.5e-3
+#define RI_API_MAX_VEHICLES 100 /* train.vehicles */
+#define RI_API_MAX_AXLES 16     /* train.axles_per_vehicle */
 #define RI_API_DIP_ANGLE_MAX_MRAD                                                              \
     500.0 /* total dip angle 2 alpha (the depth limit applies too) */
 
@@ -149,6 +151,14 @@ struct ri_request {
     struct ri_api_shared **rad_ref; /* owned references to the cached models (cache.h) */
     size_t n_rad;
 
+    /* issue 11: "train" (train.c); train = given (it implies the analysis) */
+    int train;
+    int receptance_out; /* output.receptance (receptance.c; here for the struct's packing) */
+    size_t train_vehicles, train_axles;
+    double train_length;                       /* m, one vehicle */
+    double train_axle_x[RI_API_MAX_AXLES];     /* m from the vehicle's front */
+    double receiver_distance, receiver_height; /* m */
+
     ri_geom *geoms; /* owned, n_geoms */
     size_t n_geoms;
 
@@ -207,6 +217,20 @@ void ri_api_acoustic_json(const ri_request *rq, const ri_api_acoustic *ac, json_
 void ri_api_forces_json(const ri_request *rq, size_t g, const ri_sim_config *cfg,
                         const ri_sim_result *res, json_t *o, ri_jb *b);
 
+/* ---- train.c: the "train" member and each case's "pass_by" */
+int ri_api_parse_train(ri_request *rq, const json_t *t, ri_api_problem *pb);
+void ri_api_train_model(const ri_request *rq, json_t *model, ri_jb *b);
+/* Appends "pass_by" to the case o from its acoustic results at speed V (m/s). */
+void ri_api_passby_json(const ri_request *rq, const ri_api_acoustic *ac, double V, json_t *o,
+                        ri_jb *b);
+
+/* ---- receptance.c: Fig. 6 and Fig. 11 as outputs */
+/* "receptance" of track p with eq. (5) h (and the wheel w's receptance unless NULL). */
+json_t *ri_api_receptance_json(const ri_track_params *p, const ri_rational *h,
+                               const ri_wheel *w, ri_jb *b);
+/* "joint_corrections" and "contact_filter_db" of case i (with output.receptance). */
+void ri_api_corrections_json(const ri_request *rq, size_t i, json_t *o, ri_jb *b);
+
 /* ---- history.c: the returned history on its own grid */
 
 /* Channels of the history (SI units); borrowed from the simulated record, or from buf. */
@@ -247,6 +271,10 @@ extern const char *const ri_api_track_preset_names[2];
 extern const char *const ri_api_rad_model_names[2];
 extern const char *const ri_api_wheel_rough_names[3];
 extern const char *const ri_api_rail_rough_names[2];
+
+/* The eq. (5) model of track preset k (0 published, 1 fitted; computed once). RI_OK or the
+ * fit's status. */
+int ri_api_preset_fit(int k, ri_rational *fit);
 
 /* The twelve track parameters of p in the request's nested form {"rail": {...}, ...}. */
 json_t *ri_api_track_params_json(const ri_track_params *p, ri_jb *b);

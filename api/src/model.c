@@ -117,6 +117,15 @@ static json_t *track_json(const ri_request *rq, ri_jb *b)
     }
     ri_jb_set(b, o, "parameters", ri_api_track_params_json(&rq->track, b));
     ri_jb_set(b, o, "receptance_fit", fit_json(rq, b));
+    if (rq->receptance_out) {
+        int wheel_swept = 0;
+        for (int f = RI_F_LOAD; f <= RI_F_CH; f++) {
+            wheel_swept = wheel_swept || rq->given[f] == 2;
+        }
+        const ri_wheel w = ri_api_wheel_of(rq->base);
+        ri_jb_set(b, o, "receptance",
+                  ri_api_receptance_json(&rq->track, &rq->fit, wheel_swept ? NULL : &w, b));
+    }
     return o;
 }
 
@@ -139,6 +148,7 @@ static json_t *output_json(const ri_request *rq, ri_jb *b)
     ri_jb_bool(b, o, "history", rq->history);
     ri_jb_num(b, o, "sample_rate_hz", rq->sample_rate);
     ri_jb_bool(b, o, "geometry", rq->geometry);
+    ri_jb_bool(b, o, "receptance", rq->receptance_out);
     return o;
 }
 
@@ -173,6 +183,7 @@ json_t *ri_api_build_model(const ri_request *rq)
     ri_jb_set(&b, m, "output", output_json(rq, &b));
     ri_jb_set(&b, m, "solver", solver_json(rq, &b));
     ri_api_acoustic_model(rq, m, &b);
+    ri_api_train_model(rq, m, &b);
     ri_jb_int(&b, m, "case_count", (long long)rq->n_cases);
     return ri_jb_finish(&b, m);
 }

@@ -731,6 +731,20 @@ static void preset_fit_init1(void)
     preset_fit_init(1);
 }
 
+/* Preset k (0 published, 1 fitted), computed on first use. */
+static const preset_fit *preset_of(int k)
+{
+    pthread_once(&preset_fits_once[k], k == 0 ? preset_fit_init0 : preset_fit_init1);
+    return &preset_fits[k];
+}
+
+int ri_api_preset_fit(int k, ri_rational *fit)
+{
+    const preset_fit *pf = preset_of(k == 0 ? 0 : 1);
+    *fit = pf->fit;
+    return pf->rc;
+}
+
 static int resolve_track_fit(pctx *c)
 {
     ri_request *rq = c->rq;
@@ -740,9 +754,7 @@ static int resolve_track_fit(pctx *c)
     }
     int rc;
     if (rq->track_source == RI_TRACK_SRC_PRESET) {
-        const int k = rq->fit_origin == RI_FIT_PUBLISHED ? 0 : 1;
-        pthread_once(&preset_fits_once[k], k == 0 ? preset_fit_init0 : preset_fit_init1);
-        const preset_fit *pf = &preset_fits[k];
+        const preset_fit *pf = preset_of(rq->fit_origin == RI_FIT_PUBLISHED ? 0 : 1);
         rq->fit = pf->fit;
         rq->fit_report = pf->rep;
         err = pf->err;
@@ -803,7 +815,7 @@ static int parse_track(pctx *c, const json_t *t)
 
 static int parse_output(pctx *c, const json_t *o)
 {
-    static const char *const keys[] = {"history", "sample_rate_hz", "geometry"};
+    static const char *const keys[] = {"history", "sample_rate_hz", "geometry", "receptance"};
     ri_request *rq = c->rq;
     rq->history = 1;
     rq->geometry = 0;
@@ -812,7 +824,7 @@ static int parse_output(pctx *c, const json_t *o)
         return 0;
     }
     if (ri_api_want_object(o, "/output", c->pb) ||
-        ri_api_check_keys((json_t *)o, "/output", keys, 3, c->pb)) {
+        ri_api_check_keys((json_t *)o, "/output", keys, 4, c->pb)) {
         return -1;
     }
     const json_t *v;
@@ -822,6 +834,10 @@ static int parse_output(pctx *c, const json_t *o)
     }
     if ((v = json_object_get(o, "geometry")) &&
         ri_api_get_bool(v, "/output/geometry", &rq->geometry, c->pb)) {
+        return -1;
+    }
+    if ((v = json_object_get(o, "receptance")) &&
+        ri_api_get_bool(v, "/output/receptance", &rq->receptance_out, c->pb)) {
         return -1;
     }
     if ((v = json_object_get(o, "sample_rate_hz"))) {
@@ -1131,8 +1147,8 @@ size_t ri_request_case_count(const ri_request *rq)
     return rq ? rq->n_cases : 0;
 }
 
-static const char *const top_keys[] = {"joint", "vehicle", "track",    "output",
-                                       "sweep", "solver",  "analysis", "radiation"};
+static const char *const top_keys[] = {"joint",  "vehicle",  "track",     "output", "sweep",
+                                       "solver", "analysis", "radiation", "train"};
 
 static int parse_all(pctx *c, json_t *root)
 {
@@ -1140,18 +1156,24 @@ static int parse_all(pctx *c, json_t *root)
         return ri_api_fail(c->pb, 422, "", "the request must be a JSON object (got %s)",
                            ri_api_json_kind(root));
     }
-    if (ri_api_check_keys(root, "", top_keys, 8, c->pb) ||
+    const json_t *train = json_object_get(root, "train");
+    const json_t *analysis = json_object_get(root, "analysis");
+    json_t *implied = train && !analysis ? json_object() : NULL; /* the train implies it */
+    if (ri_api_check_keys(root, "", top_keys, 9, c->pb) ||
         parse_joint(c, json_object_get(root, "joint")) ||
         parse_vehicle(c, json_object_get(root, "vehicle")) ||
         parse_sweep(c, json_object_get(root, "sweep")) || resolve_required(c) ||
         parse_track(c, json_object_get(root, "track")) ||
         parse_output(c, json_object_get(root, "output")) ||
         parse_solver(c, json_object_get(root, "solver")) ||
-        ri_api_parse_acoustic(c->rq, json_object_get(root, "analysis"),
+        ri_api_parse_acoustic(c->rq, implied ? implied : analysis,
                               json_object_get(root, "radiation"), c->pb) ||
-        build_cases(c) || ri_api_build_radiation(c->rq, c->pb)) {
+        ri_api_parse_train(c->rq, train, c->pb) || build_cases(c) ||
+        ri_api_build_radiation(c->rq, c->pb)) {
+        json_decref(implied);
         return -1;
     }
+    json_decref(implied);
     c->rq->model = ri_api_build_model(c->rq);
     if (!c->rq->model) {
         return ri_api_fail(c->pb, 500, "", "out of memory building the model");

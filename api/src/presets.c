@@ -32,6 +32,13 @@ static json_t *track_preset(const char *id, const char *description, int publish
     ri_jb_str(b, o, "id", id);
     ri_jb_str(b, o, "description", description);
     ri_jb_set(b, o, "parameters", ri_api_track_params_json(&p, b));
+    ri_wheel w;
+    ri_wheel_table1(&w);
+    ri_rational fit;
+    if (ri_api_preset_fit(published ? 0 : 1, &fit) < 0) {
+        ri_jb_fail(b, 2, "receptance");
+    }
+    ri_jb_set(b, o, "receptance", ri_api_receptance_json(&p, &fit, &w, b));
     if (published) {
         ri_rational h;
         ri_rational_wu_thompson_2003(&h);

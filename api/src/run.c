@@ -207,6 +207,8 @@ static json_t *case_json(const ri_request *rq, size_t i, const ri_sim_result *re
     ri_jb_set(b, o, "solver", solver);
     if (ac) {
         ri_api_acoustic_json(rq, ac, o, b);
+        ri_api_passby_json(rq, ac, cfg->V, o, b);
+        ri_api_corrections_json(rq, i, o, b);
     }
     if (rq->history) {
         case_history(rq, g, cfg, res, o, b);

@@ -193,9 +193,9 @@ int ri_rational_modes(const ri_rational *h, double complex p[4], double complex 
 
 /* ---- comparison with the full model ---------------------------------------- */
 
-#define RI_COMPARE_N 1000 /* log-spaced frequencies of ri_rational_compare */
-#define RI_FIT_N 300      /* log-spaced frequencies of the fit */
-#define RI_FIT_LWORK 4096 /* dgels workspace (needs >= 8 + 8 * block size) */
+#define RI_COMPARE_N RI_RATIONAL_COMPARE_N /* log-spaced frequencies of ri_rational_compare */
+#define RI_FIT_N 300                       /* log-spaced frequencies of the fit */
+#define RI_FIT_LWORK 4096                  /* dgels workspace (needs >= 8 + 8 * block size) */
 
 static int band_valid(double f_lo, double f_hi)
 {
@@ -253,9 +253,8 @@ int ri_rational_compare(const ri_rational *h, const ri_track_params *p, double f
         return ri_error_set(err, RI_ERR_INPUT, "rational model coefficients must be finite");
     }
     double f[RI_COMPARE_N];
-    double complex H[RI_COMPARE_N];
-    ri_track_logspace(f_lo, f_hi, RI_COMPARE_N, f);
-    const int rc = full_response(p, f, RI_COMPARE_N, H, err);
+    double complex H[RI_COMPARE_N], H_fit[RI_COMPARE_N];
+    const int rc = ri_rational_compare_curve(h, p, f_lo, f_hi, f, H, H_fit, err);
     if (rc != RI_OK) {
         return rc;
     }

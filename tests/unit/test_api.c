@@ -812,6 +812,179 @@ static void test_dip_angle_input(void **state)
     assert_non_null(strstr(pb.detail, "37.5 mm"));
 }
 
+/* A receptance block equals its fit report: max |error_db| and where, rms, max |phase error|
+ * from the arrays are the report's numbers (1e-9 relative, 10 significant digits written),
+ * and error_db is 20 lg(|fit| / |full|) point by point. */
+static void check_receptance_block(const json_t *r, const json_t *report)
+{
+    const json_t *f = json_object_get(r, "frequency_hz");
+    const json_t *full = json_object_get(json_object_get(r, "full"), "magnitude_m_per_n");
+    const json_t *fit = json_object_get(json_object_get(r, "fit"), "magnitude_m_per_n");
+    const json_t *e = json_object_get(r, "error_db"),
+                 *ph = json_object_get(r, "phase_error_deg");
+    const size_t n = json_array_size(f);
+    assert_true(n == 1000 && json_array_size(full) == n && json_array_size(e) == n);
+    double mx = 0.0, at = 0.0, sum2 = 0.0, mph = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        const double d = json_number_value(json_array_get(e, i));
+        const double ratio = json_number_value(json_array_get(fit, i)) /
+                             json_number_value(json_array_get(full, i));
+        assert_true(fabs(d - 20.0 * log10(ratio)) < 1e-7);
+        if (fabs(d) > mx) {
+            mx = fabs(d);
+            at = json_number_value(json_array_get(f, i));
+        }
+        sum2 += d * d;
+        mph = fmax(mph, fabs(json_number_value(json_array_get(ph, i))));
+    }
+    const char *keys[] = {"max_error_db", "max_error_at_hz", "rms_error_db",
+                          "max_phase_error_deg"};
+    const double mine[] = {mx, at, sqrt(sum2 / (double)n), mph};
+    for (int k = 0; k < 4; k++) {
+        const double want = json_number_value(json_object_get(report, keys[k]));
+        if (!(fabs(mine[k] - want) <= 1e-9 * fabs(want))) {
+            fail_msg("%s: arrays give %.12g, report %.12g", keys[k], mine[k], want);
+        }
+        assert_true(json_number_value(json_object_get(r, keys[k])) == want);
+    }
+    assert_int_equal(
+        json_array_size(json_object_get(json_object_get(r, "wheel"), "magnitude_m_per_n")), n);
+}
+
+/* output.receptance: the model's track carries the receptance of Fig. 6 equal to its fit
+ * report, for a preset and for a custom (fitted) track; each GET /v1/presets track too; with
+ * the analysis each case has C1, C1 C2 on its bands and the contact filter (Fig. 11). */
+static void test_receptance_output(void **state)
+{
+    (void)state;
+    const char *bodies[] = {
+        "{" FIG7_JOINT VEH80 ", \"output\": {\"history\": false, \"receptance\": true}}",
+        "{" FIG7_JOINT VEH80 ", \"track\": {\"pad\": {\"stiffness_n_per_m2\": 3e8}}, "
+        "\"analysis\": {\"bands_hz\": [100, 5000]}, \"output\": {\"history\": false, "
+        "\"receptance\": true}}"};
+    for (int k = 0; k < 2; k++) {
+        ri_api_problem pb;
+        memset(&pb, 0, sizeof pb);
+        json_t *resp = ri_api_predict(bodies[k], strlen(bodies[k]), &pb);
+        if (!resp) {
+            fail_msg("unexpected %d: %s", pb.status, pb.detail);
+        }
+        const json_t *t = json_object_get(json_object_get(resp, "model"), "track");
+        check_receptance_block(json_object_get(t, "receptance"),
+                               json_object_get(t, "receptance_fit"));
+        const json_t *c = json_array_get(json_object_get(resp, "cases"), 0);
+        const json_t *jc = json_object_get(c, "joint_corrections");
+        if (k == 1) {
+            const size_t nb = json_array_size(json_object_get(c, "bands_hz"));
+            assert_int_equal(json_array_size(json_object_get(jc, "c1_db")), nb);
+            assert_int_equal(json_array_size(json_object_get(jc, "c1c2_db")), nb);
+            const json_t *cf = json_object_get(c, "contact_filter_db");
+            assert_string_equal(
+                json_string_value(json_object_get(cf, "column")),
+                ri_cnossos_column_name(RI_CNOSSOS_G2, RI_CNOSSOS_A3_100KN_920MM));
+            assert_int_equal(json_array_size(json_object_get(cf, "level_db")), RI_WAVEBANDS_N);
+        } else {
+            assert_null(jc);
+        }
+        json_decref(resp);
+    }
+    json_t *p = ri_api_presets();
+    size_t i;
+    json_t *v;
+    json_array_foreach(json_object_get(p, "tracks"), i, v)
+    {
+        ri_rational h;
+        assert_int_equal(ri_api_preset_fit((int)i, &h), RI_OK);
+        ri_track_params tp;
+        ri_track_params_table1(&tp);
+        ri_fit_report rep;
+        assert_int_equal(ri_rational_compare(&h, &tp, 50.0, 5000.0, &rep, NULL), RI_OK);
+        json_t *r = json_object_get(v, "receptance");
+        check_receptance_block(r, r);
+        assert_true(fabs(json_number_value(json_object_get(r, "max_error_db")) -
+                         rep.max_err_db) < 1e-8 * rep.max_err_db);
+    }
+    json_decref(p);
+}
+
+#define TRAIN_BODY(TRAIN)                                                                      \
+    "{" FIG7_JOINT VEH80 ", \"train\": " TRAIN ", \"output\": {\"history\": false}}"
+
+/* train -> pass_by: the levels with the joint are above those without; the band tables are
+ * the per-wheel spectra relabelled (impact per wheel = sound_power_db.total; per vehicle +
+ * 10 lg(2 x axles); per metre - 10 lg(vehicle length)); an octave is the energy sum of its
+ * three thirds; the model echoes the axle positions (spacing: centred). Errors name the
+ * field. */
+static void test_train_pass_by(void **state)
+{
+    (void)state;
+    json_t *c = predict_case(TRAIN_BODY("{\"vehicles\": 8, \"axles_per_vehicle\": 4, "
+                                        "\"length_m\": 26.4, \"axle_spacing_m\": 2.5}"));
+    const json_t *pb = json_object_get(c, "pass_by");
+    assert_non_null(pb);
+    const double laeq = json_number_value(json_object_get(pb, "laeq_tp_dba"));
+    const double laeq0 = json_number_value(json_object_get(pb, "laeq_tp_dba_without_joint"));
+    const double lmax = json_number_value(json_object_get(pb, "lafmax_dba"));
+    const double lmax0 = json_number_value(json_object_get(pb, "lafmax_dba_without_joint"));
+    assert_true(laeq > laeq0 && lmax > lmax0 && lmax0 >= laeq0 - 0.5);
+    assert_true(fabs(json_number_value(json_object_get(pb, "pass_by_time_s")) -
+                     8 * 26.4 / (80 / 3.6)) < 1e-9);
+    const json_t *sp = json_object_get(pb, "sound_power");
+    const json_t *tot = json_object_get(json_object_get(c, "sound_power_db"), "total");
+    const json_t *w =
+        json_object_get(json_object_get(sp, "impact_per_wheel_db"), "third_octave");
+    const json_t *veh =
+        json_object_get(json_object_get(sp, "impact_per_vehicle_db"), "third_octave");
+    const json_t *m =
+        json_object_get(json_object_get(sp, "impact_per_metre_db"), "third_octave");
+    const json_t *oct = json_object_get(json_object_get(sp, "impact_per_wheel_db"), "octave");
+    assert_int_equal(json_array_size(w), 22);
+    assert_int_equal(json_array_size(oct), 8);
+    const double spread = 10.0 * log10(0.125 * 80 / 3.6 / 18.0); /* T V / spacing */
+    for (size_t i = 0; i < 22; i++) {
+        const double Lw = json_number_value(json_array_get(w, i));
+        assert_true(fabs(Lw - json_number_value(json_array_get(tot, i + 1))) < 1e-8);
+        assert_true(fabs(json_number_value(json_array_get(veh, i)) - Lw - 10 * log10(8)) <
+                    1e-8);
+        assert_true(fabs(json_number_value(json_array_get(m, i)) - Lw - 10 * log10(8) - spread +
+                         10 * log10(26.4)) < 1e-7);
+    }
+    for (size_t k = 0; k < 8; k++) {
+        double e = 0.0;
+        for (size_t j = 0; j < 3; j++) {
+            e += pow(10.0, json_number_value(json_array_get(tot, 3 * k + j)) / 10.0);
+        }
+        assert_true(fabs(json_number_value(json_array_get(oct, k)) - 10 * log10(e)) < 1e-7);
+    }
+    json_decref(c);
+    ri_request *rq = expect_ok(TRAIN_BODY("{\"vehicles\": 2, \"axles_per_vehicle\": 2, "
+                                          "\"length_m\": 20, \"axle_spacing_m\": 14}"));
+    json_t *model = model_of(rq);
+    const json_t *x = json_object_get(json_object_get(model, "train"), "axle_positions_m");
+    assert_true(json_number_value(json_array_get(x, 0)) == 3.0 &&
+                json_number_value(json_array_get(x, 1)) == 17.0);
+    json_decref(model);
+    ri_request_free(&rq);
+    expect_error(TRAIN_BODY("{\"axles_per_vehicle\": 4, \"length_m\": 26.4, "
+                            "\"axle_spacing_m\": 2.5}"),
+                 422, "/train/vehicles");
+    expect_error(TRAIN_BODY("{\"vehicles\": 2.5, \"axles_per_vehicle\": 4, \"length_m\": 26.4, "
+                            "\"axle_spacing_m\": 2.5}"),
+                 422, "/train/vehicles");
+    expect_error(TRAIN_BODY("{\"vehicles\": 2, \"axles_per_vehicle\": 4, \"length_m\": 26.4, "
+                            "\"axle_spacing_m\": 2.5, \"axle_positions_m\": [1, 2, 3, 4]}"),
+                 422, "/train/axle_positions_m");
+    expect_error(TRAIN_BODY("{\"vehicles\": 2, \"axles_per_vehicle\": 4, \"length_m\": 26.4, "
+                            "\"axle_spacing_m\": 9}"),
+                 422, "/train/axle_spacing_m");
+    expect_error(TRAIN_BODY("{\"vehicles\": 2, \"axles_per_vehicle\": 2, \"length_m\": 26.4, "
+                            "\"axle_positions_m\": [1, 30]}"),
+                 422, "/train/axle_positions_m/1");
+    expect_error(TRAIN_BODY("{\"vehicles\": 2, \"axles_per_vehicle\": 2, \"length_m\": 26.4, "
+                            "\"axle_positions_m\": [1, 3], \"colour\": 1}"),
+                 422, "/train/colour");
+}
+
 /* GET /v1/presets offers exactly what the parser accepts: every listed choice parses, and
  * every listed range is the parser's (its ends accepted, just outside rejected). */
 static void test_presets_match_parser(void **state)
@@ -1044,6 +1217,8 @@ int main(void)
         cmocka_unit_test(test_history_resampled_rate),
         cmocka_unit_test(test_not_settled_reported),
         cmocka_unit_test(test_dip_angle_input),
+        cmocka_unit_test(test_receptance_output),
+        cmocka_unit_test(test_train_pass_by),
         cmocka_unit_test(test_presets_match_parser),
         cmocka_unit_test(test_concurrent_cases),
         cmocka_unit_test(test_corrupted_requests),

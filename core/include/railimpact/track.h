@@ -62,6 +62,9 @@ int ri_track_wavenumbers(const ri_track_params *p, double f_hz, double complex s
 int ri_track_waves(const ri_track_params *p, ri_track_kind kind, double f_hz,
                    double complex s[2], double complex a[2], ri_error *err);
 
+/* Log-spaced frequencies of ri_rational_compare (its report is computed on them). */
+#define RI_RATIONAL_COMPARE_N 1000
+
 /* eq. (5): H_r(s) = (b1 s^3 + b2 s^2 + b3 s + b4) / (s^4 + a1 s^3 + a2 s^2 + a3 s + a4). */
 typedef struct ri_rational {
     double a[4]; /* a1..a4 */
@@ -89,6 +92,15 @@ typedef struct ri_fit_report {
 /* Compares h with the full model of kind RI_TRACK_JOINTED over [f_lo, f_hi]. */
 int ri_rational_compare(const ri_rational *h, const ri_track_params *p, double f_lo,
                         double f_hi, ri_fit_report *rep, ri_error *err);
+
+/* The comparison behind ri_rational_compare, frequency by frequency: its
+ * RI_RATIONAL_COMPARE_N log-spaced frequencies f over [f_lo, f_hi] (Hz), the full jointed
+ * receptance H_full (Appendix A, A17) and the model H_fit = h(i 2 pi f), m/N; caller storage.
+ * The report of ri_rational_compare is exactly the maximum / rms over these values. */
+int ri_rational_compare_curve(const ri_rational *h, const ri_track_params *p, double f_lo,
+                              double f_hi, double f[RI_RATIONAL_COMPARE_N],
+                              double complex H_full[RI_RATIONAL_COMPARE_N],
+                              double complex H_fit[RI_RATIONAL_COMPARE_N], ri_error *err);
 
 /* Fits eq. (5) to the jointed-track receptance over [f_lo, f_hi] (default 50–5000 Hz),
  * with all poles stable. Fills *h and, if rep != NULL, the comparison report. */
