@@ -9,18 +9,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "../common/ri_bench.h"
 #include "railimpact_api/api.h"
-
-#define JOINT                                                                                  \
-    "\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"height_difference_mm\": 1, "           \
-    "\"dip_depth_mm\": 10, \"dip_length_m\": 0.5}, \"vehicle\": {\"speed_kmh\": 80}"
-
-static double cpu_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 /* Case 0 of body as JSON (new reference) and the CPU ms of computing it (best of n). */
 static json_t *run_case(const char *body, int n, double *ms)
@@ -36,12 +26,12 @@ static json_t *run_case(const char *body, int n, double *ms)
     *ms = 1e300;
     for (int i = 0; i < n; i++) {
         json_decref(c);
-        const double t0 = cpu_s();
+        const double t0 = ri_bench_cpu_s();
         if (ri_api_run_case(rq, 0, wk, NULL, NULL, &c, &pb) != 0) {
             fprintf(stderr, "bench_history: %s\n", pb.detail);
             break;
         }
-        const double t = (cpu_s() - t0) * 1e3;
+        const double t = (ri_bench_cpu_s() - t0) * 1e3;
         *ms = t < *ms ? t : *ms;
     }
     ri_api_worker_free(&wk);
@@ -54,10 +44,10 @@ static double encode_ms(const json_t *c, int which, int n, size_t *bytes)
 {
     double best = 1e300;
     for (int i = 0; i < n; i++) {
-        const double t0 = cpu_s();
+        const double t0 = ri_bench_cpu_s();
         char *s =
             which ? ri_api_dumps(c) : json_dumps(c, JSON_COMPACT | JSON_REAL_PRECISION(10));
-        const double t = (cpu_s() - t0) * 1e3;
+        const double t = (ri_bench_cpu_s() - t0) * 1e3;
         best = t < best ? t : best;
         *bytes = s ? strlen(s) : 0;
         free(s);
@@ -68,8 +58,9 @@ static double encode_ms(const json_t *c, int which, int n, size_t *bytes)
 int main(void)
 {
     double ms_h = 0.0, ms_n = 0.0;
-    json_t *with = run_case("{" JOINT "}", 20, &ms_h);
-    json_t *without = run_case("{" JOINT ", \"output\": {\"history\": false}}", 20, &ms_n);
+    json_t *with = run_case("{" RI_BENCH_FIG7_80 "}", 20, &ms_h);
+    json_t *without =
+        run_case("{" RI_BENCH_FIG7_80 ", \"output\": {\"history\": false}}", 20, &ms_n);
     if (!with || !without) {
         return 1;
     }

@@ -10,28 +10,18 @@
 #include <string.h>
 #include <time.h>
 
+#include "../common/ri_bench.h"
 #include "railimpact_api/api.h"
-
-#define JOINT                                                                                  \
-    "\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"height_difference_mm\": 1, "           \
-    "\"dip_depth_mm\": 10, \"dip_length_m\": 0.5}, \"vehicle\": {\"speed_kmh\": 80}"
-
-static double cpu_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 /* CPU ms of one parse + free; -1 on a parse error. */
 static double parse_once(const char *body)
 {
     ri_api_problem pb;
     ri_request *rq = NULL;
-    const double t0 = cpu_s();
+    const double t0 = ri_bench_cpu_s();
     const int rc = ri_api_parse(body, strlen(body), &rq, &pb);
     ri_request_free(&rq);
-    const double ms = (cpu_s() - t0) * 1e3;
+    const double ms = (ri_bench_cpu_s() - t0) * 1e3;
     if (rc != 0) {
         fprintf(stderr, "bench_parse: %s\n", pb.detail);
         return -1.0;
@@ -69,9 +59,10 @@ static void print_caches(void)
 
 int main(void)
 {
-    const char *dflt = "{" JOINT "}";
-    const char *custom = "{" JOINT ", \"track\": {\"pad\": {\"stiffness_n_per_m2\": 4.1e8}}}";
-    const char *rad = "{" JOINT ", \"radiation\": {}}";
+    const char *dflt = "{" RI_BENCH_FIG7_80 "}";
+    const char *custom =
+        "{" RI_BENCH_FIG7_80 ", \"track\": {\"pad\": {\"stiffness_n_per_m2\": 4.1e8}}}";
+    const char *rad = "{" RI_BENCH_FIG7_80 ", \"radiation\": {}}";
     printf("bench_parse: ri_api_parse + ri_request_free, CPU ms (issue 10 figures before: "
            "0.21 ms default, 2.5 ms first)\n");
     printf("%-44s %9.3f\n", "first parse of the process (default request)", parse_once(dflt));

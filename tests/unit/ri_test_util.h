@@ -4,7 +4,8 @@
  *    the rounding of an accumulated double is fragile): ri_test_grid_n / ri_test_geom_n;
  *  - ri_test_verbose: opt-in diagnostics from an environment variable;
  *  - ri_test_joint / ri_test_trajectory: a joint, and its trajectory (the test fails with
- *    the library's message if it cannot be built). */
+ *    the library's message if it cannot be built);
+ *  - ri_test_read_file: a whole file, NUL-terminated. */
 #ifndef RI_TEST_UTIL_H
 #define RI_TEST_UTIL_H
 
@@ -15,6 +16,7 @@
 
 #include <cmocka.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 
 #include "railimpact/joint.h"
@@ -63,6 +65,30 @@ static inline ri_trajectory *ri_test_trajectory(const ri_joint *j, double r)
     assert_int_equal(rc, RI_OK);
     assert_non_null(t);
     return t;
+}
+
+/* The whole file at path, NUL-terminated, its length in *len; NULL if it cannot be read.
+ * Owned by the caller (free). */
+static inline char *ri_test_read_file(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        return NULL;
+    }
+    fseek(f, 0, SEEK_END);
+    const long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *buf = n >= 0 ? malloc((size_t)n + 1) : NULL;
+    if (buf && fread(buf, 1, (size_t)n, f) != (size_t)n) {
+        free(buf);
+        buf = NULL;
+    }
+    fclose(f);
+    if (buf) {
+        buf[n] = '\0';
+        *len = (size_t)n;
+    }
+    return buf;
 }
 
 #endif

@@ -26,32 +26,11 @@
 #include <cmocka.h>
 
 #include "railimpact_api/api.h"
+#include "ri_test_util.h"
 
 #define MAX_SOURCES 256
 #define RATIO_RTOL 1e-5
 #define LEVEL_ATOL_DB 0.01
-
-static char *read_file(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        return NULL;
-    }
-    fseek(f, 0, SEEK_END);
-    const long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = n >= 0 ? malloc((size_t)n + 1) : NULL;
-    if (buf && fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    if (buf) {
-        buf[n] = '\0';
-        *len = (size_t)n;
-    }
-    return buf;
-}
 
 static int ends_with(const char *s, const char *tail)
 {
@@ -102,7 +81,7 @@ static void collect(json_t *v, char *ptr, size_t len, int level, json_t *out)
 static json_t *guarded(const char *path)
 {
     size_t len = 0;
-    char *body = read_file(path, &len);
+    char *body = ri_test_read_file(path, &len);
     if (!body) {
         fail_msg("cannot read %s", path);
     }

@@ -26,30 +26,9 @@
 #include <cmocka.h>
 
 #include "railimpact_api/api.h"
+#include "ri_test_util.h"
 
 #define MAX_CASES 256
-
-static char *read_file(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        return NULL;
-    }
-    fseek(f, 0, SEEK_END);
-    const long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = n >= 0 ? malloc((size_t)n + 1) : NULL;
-    if (buf && fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    if (buf) {
-        buf[n] = '\0';
-        *len = (size_t)n;
-    }
-    return buf;
-}
 
 /* RFC 6901 evaluation (borrowed reference or NULL). */
 static json_t *pointer_get(json_t *root, const char *ptr)
@@ -143,10 +122,10 @@ static void test_case(void **state)
     char path[1024];
     size_t len = 0, elen = 0;
     snprintf(path, sizeof path, "%s/cases/%s/request.json", RI_TEST_DATA_DIR, name);
-    char *body = read_file(path, &len);
+    char *body = ri_test_read_file(path, &len);
     assert_non_null(body);
     snprintf(path, sizeof path, "%s/cases/%s/expected.json", RI_TEST_DATA_DIR, name);
-    char *etext = read_file(path, &elen);
+    char *etext = ri_test_read_file(path, &elen);
     assert_non_null(etext);
     json_error_t je;
     json_t *exp = json_loadb(etext, elen, JSON_REJECT_DUPLICATES, &je);

@@ -19,6 +19,7 @@
 
 #include "../../api/src/encode.h"
 #include "railimpact_api/api.h"
+#include "ri_test_util.h"
 
 #define JANSSON_FLAGS (JSON_COMPACT | JSON_REAL_PRECISION(10))
 
@@ -161,28 +162,6 @@ static void strings_and_structure(void **state)
     assert_null(ri_api_dumps(NULL));
 }
 
-static char *read_file(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        return NULL;
-    }
-    fseek(f, 0, SEEK_END);
-    const long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = n >= 0 ? malloc((size_t)n + 1) : NULL;
-    if (buf && fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    if (buf) {
-        buf[n] = '\0';
-        *len = (size_t)n;
-    }
-    return buf;
-}
-
 /* Every reference case's response (histories included) serialises byte for byte as
  * jansson did. */
 static void reference_responses(void **state)
@@ -199,7 +178,7 @@ static void reference_responses(void **state)
         char p[2048];
         size_t len = 0;
         snprintf(p, sizeof p, "%s/%s/request.json", dir, de->d_name);
-        char *body = de->d_name[0] != '.' ? read_file(p, &len) : NULL;
+        char *body = de->d_name[0] != '.' ? ri_test_read_file(p, &len) : NULL;
         if (!body) {
             continue;
         }
