@@ -44,6 +44,7 @@ if [ -f "$LIB" ] && command -v cc >/dev/null 2>&1; then
     "$TMP/core_figures" fig06 >"$TMP/core_fig06.md"
     "$TMP/core_figures" fig11 >"$TMP/core_fig11.md"
     "$TMP/core_figures" radiation >"$TMP/core_radiation.md"
+    "$TMP/core_figures" samplerate >"$TMP/core_samplerate.md"
 else
     echo "reproduce-figures: $LIB or cc missing: Figs 6 and 11 skipped" >&2
 fi
@@ -233,6 +234,38 @@ def peak_tables(name, title, split):
 
 peak_tables("fig08", "## Fig. 8: peak force / static load, dipped joints, w = 7 mm, dips over "
             "0.5 m each side (a, b: h >= 0 step-up; c, d: h < 0 step-down)", "dip_depth_mm")
+
+
+def fig08_statements():
+    """The statements docs/model.md makes about Fig. 8, measured (so they cannot drift)."""
+    d = load("fig08")
+    print("Fig. 8 statements (docs/model.md), measured on the table above:\n")
+    for dd, cs in by(d["cases"], "dip_depth_mm").items():
+        rows_, cols_, val = grid(cs, "speed_kmh", "height_difference_mm",
+                                 lambda c: c["peak_force_ratio"])
+        falls = []
+        for h in cols_:
+            for a, b in zip(rows_, rows_[1:]):
+                if val[(b, h)] < val[(a, h)]:
+                    falls.append("%s mm: %g -> %g km/h, %.3f -> %.3f"
+                                 % (hlab(h), a, b, val[(a, h)], val[(b, h)]))
+        print("* %g mm dip, peak vs speed: %s" % (
+            dd, "rises at every step for every step height" if not falls
+            else "falls at " + "; ".join(falls)))
+        ref = [h for h in cols_ if h == 0][0]
+        for sizes in ((1, 2), (3,)):
+            dev = [(abs(val[(v, h)] / val[(v, ref)] - 1.0), v, h) for v in rows_ for h in cols_
+                   if abs(h) in sizes]
+            m = max(dev)
+            print("* %g mm dip, steps of %s mm against h = 0: at most %.1f %% (%s mm at %g km/h)"
+                  % (dd, " and ".join("±%g" % x for x in sizes), 100.0 * m[0], hlab(m[2]), m[1]))
+        sym = [(abs(val[(v, h)] / val[(v, -h)] - 1.0), v, h) for v in rows_ for h in cols_ if h > 0]
+        m = max(sym)
+        print("* %g mm dip, step-up against step-down of the same size: within %.1f %% "
+              "(largest %s mm at %g km/h)\n" % (dd, 100.0 * m[0], hlab(m[2]), m[1]))
+
+
+fig08_statements()
 peak_tables("fig09", "## Fig. 9: peak force / static load, flat joints, w = 7 mm", None)
 
 
@@ -423,4 +456,8 @@ table(["dip mm", "km/h", "L_Aeq,Tp dB(A)", "without joint", "joint adds", "L_AFm
         f1(c["pass_by"]["lafmax_dba"]), f1(c["pass_by"]["lafmax_dba_without_joint"]),
         "%+.1f" % (c["pass_by"]["lafmax_dba"] - c["pass_by"]["lafmax_dba_without_joint"]),
         "%.2f" % c["pass_by"]["pass_by_time_s"]] for c in load("fig_passby")["cases"]])
+
+# ---------------------------------------------------------------- sample rate (spectrum.md §3)
+print("## Sample rate of the force record and the band levels (docs/spectrum.md §3)\n")
+core("samplerate")
 EOF

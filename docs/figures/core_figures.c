@@ -13,6 +13,10 @@
  *                        (docs/radiation.md §3): decay, radiating lengths, radiation
  *                        ratios, transfer functions; A-weighted track powers for a
  *                        -30 lg f roughness and for rolling roughness at 100 km/h.
+ *   core_figures samplerate
+ *                        docs/spectrum.md §3: force band levels simulated at 50, 64, 80,
+ *                        100 kHz against a 400 kHz reference (and 100 kHz against 200 kHz,
+ *                        the API's highest rate), for two joints.
  *
  * Table 1 throughout, W = 100 kN. Output: markdown tables on stdout. */
 #include <complex.h>
@@ -20,7 +24,9 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "railimpact/joint.h"
 #include "railimpact/radiation.h"
+#include "railimpact/sim.h"
 #include "railimpact/spectrum.h"
 #include "railimpact/track.h"
 #include "railimpact/wheel.h"
@@ -219,6 +225,103 @@ static int radiation(void)
     return 0;
 }
 
+/* Force band levels L_F of the dipped joint (w = 7 mm, L = 0.5 m) simulated at fs. */
+static int force_levels(double d, double h, double kmh, double fs, double L_F[RI_BANDS_N])
+{
+    const ri_joint j = {RI_JOINT_DIPPED, 0.007, h, d, 0.5, NULL, NULL, 0};
+    ri_trajectory *t = NULL;
+    ri_sim *ws = NULL;
+    ri_spectrum *sp = NULL;
+    ri_sim_result r = {0};
+    int rc = ri_trajectory_new(&j, 0.46, &t, NULL);
+    rc = rc < 0 ? rc : ri_sim_new(&ws, NULL);
+    rc = rc < 0 ? rc : ri_spectrum_new(&sp, NULL);
+    ri_sim_config c;
+    ri_sim_config_default(&c);
+    c.V = kmh / 3.6;
+    c.W = 1e5;
+    c.sample_rate = fs;
+    rc = rc < 0 ? rc : ri_sim_run(ws, &c, t, &r, NULL);
+    if (rc >= 0) {
+        double zb, ze, xe;
+        ri_trajectory_extent(t, &zb, &ze, &xe);
+        const ri_force_record rec = {r.f, r.n, r.dt, r.t0, c.W};
+        ri_spectrum_opts o;
+        ri_spectrum_opts_default(&o);
+        o.t_start = (zb - c.lead_in) / c.V;
+        ri_spectrum_result res;
+        rc = ri_spectrum_compute(sp, &rec, &o, NULL, &res, NULL);
+        for (size_t i = 0; i < RI_BANDS_N; i++) {
+            L_F[i] = res.L_F[i];
+        }
+    }
+    ri_sim_result_free(&r);
+    ri_spectrum_free(&sp);
+    ri_sim_free(&ws);
+    ri_trajectory_free(&t);
+    return rc < 0;
+}
+
+static int samplerate(void)
+{
+    const struct {
+        double d, h, kmh;
+        const char *name;
+    } cs[] = {{0.005, 0.001, 200.0, "5 mm dip, 1 mm up, 200 km/h"},
+              {0.010, -0.001, 50.0, "10 mm dip, 1 mm down, 50 km/h"},
+              {0.010, 0.001, 80.0, "Fig. 7: 10 mm dip, 1 mm up, 80 km/h"},
+              {0.010, 0.001, 160.0, "Fig. 7: 10 mm dip, 1 mm up, 160 km/h"},
+              {0.005, 0.0, 50.0, "5 mm dip, no step, 50 km/h"}};
+    const size_t n_cases = sizeof cs / sizeof cs[0];
+    double worst[5] = {0, 0, 0, 0, 0}, worst5k[5] = {0, 0, 0, 0, 0};
+    const double fs[] = {50e3, 64e3, 80e3, 100e3};
+    printf(
+        "Force band levels against a 400 kHz reference, dB (the last column: 100 kHz against "
+        "200 kHz); 'max' is the largest |difference| over all 24 bands and where\n\n");
+    printf("| case | band | 50 kHz | 64 kHz | 80 kHz | 100 kHz | 100 vs 200 kHz |\n"
+           "|---|---|---:|---:|---:|---:|---:|\n");
+    for (size_t k = 0; k < n_cases; k++) {
+        double ref[RI_BANDS_N], ref2[RI_BANDS_N], L[4][RI_BANDS_N];
+        int bad = force_levels(cs[k].d, cs[k].h, cs[k].kmh, 400e3, ref);
+        bad = bad || force_levels(cs[k].d, cs[k].h, cs[k].kmh, 200e3, ref2);
+        for (size_t m = 0; m < 4; m++) {
+            bad = bad || force_levels(cs[k].d, cs[k].h, cs[k].kmh, fs[m], L[m]);
+        }
+        if (bad) {
+            fprintf(stderr, "core_figures: samplerate case %zu failed\n", k);
+            return 1;
+        }
+        const size_t show[] = {RI_BANDS_N - 2, RI_BANDS_N - 1};
+        for (size_t b = 0; b < 2; b++) {
+            const size_t i = show[b];
+            printf("| %s | %.0f Hz | %+.3f | %+.3f | %+.3f | %+.3f | %+.3f |\n",
+                   b ? "" : cs[k].name, ri_band_nominal(i), L[0][i] - ref[i], L[1][i] - ref[i],
+                   L[2][i] - ref[i], L[3][i] - ref[i], L[3][i] - ref2[i]);
+        }
+        printf("| | max |");
+        for (size_t m = 0; m < 5; m++) {
+            const double *x = m < 4 ? L[m] : L[3], *y = m < 4 ? ref : ref2;
+            size_t at = 0;
+            for (size_t i = 1; i < RI_BANDS_N; i++) {
+                at = fabs(x[i] - y[i]) > fabs(x[at] - y[at]) ? i : at;
+            }
+            printf(" %.3f (%.0f Hz) |", fabs(x[at] - y[at]), ri_band_nominal(at));
+            worst[m] = fmax(worst[m], fabs(x[at] - y[at]));
+            for (size_t i = 0; ri_band_nominal(i) <= 5000.0; i++) {
+                worst5k[m] = fmax(worst5k[m], fabs(x[i] - y[i]));
+            }
+        }
+        printf("\n");
+    }
+    printf("\nLargest |difference| over every band and case: 50 kHz %.3f, 64 kHz %.3f, 80 kHz "
+           "%.3f, 100 kHz %.3f dB against 400 kHz; 100 kHz against 200 kHz %.3f dB\n",
+           worst[0], worst[1], worst[2], worst[3], worst[4]);
+    printf("\nThe same up to the 5 kHz band: 50 kHz %.3f, 64 kHz %.3f, 80 kHz %.3f, 100 kHz "
+           "%.3f dB; 100 kHz against 200 kHz %.3f dB\n",
+           worst5k[0], worst5k[1], worst5k[2], worst5k[3], worst5k[4]);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc == 2 && strcmp(argv[1], "fig06") == 0) {
@@ -230,6 +333,9 @@ int main(int argc, char **argv)
     if (argc == 2 && strcmp(argv[1], "radiation") == 0) {
         return radiation();
     }
-    fprintf(stderr, "usage: core_figures fig06|fig11|radiation\n");
+    if (argc == 2 && strcmp(argv[1], "samplerate") == 0) {
+        return samplerate();
+    }
+    fprintf(stderr, "usage: core_figures fig06|fig11|radiation|samplerate\n");
     return 2;
 }
