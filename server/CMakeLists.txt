@@ -31,8 +31,10 @@ if(HIREDIS_FOUND)
   target_link_libraries(railimpactd PRIVATE PkgConfig::HIREDIS)
   target_compile_definitions(railimpactd PRIVATE RID_WITH_REDIS=1)
 endif()
-# The poison-case hook of the cluster tests (engine_redis.c): test builds only.
-if(RI_TESTS)
+# The poison-case hook of the cluster tests (engine_redis.c): the sanitizer test build only
+# (make test), never a release build.
+option(RI_TEST_HOOKS "fault-injection hooks in railimpactd for tests/cluster" ${RI_SANITIZE})
+if(RI_TEST_HOOKS)
   target_compile_definitions(railimpactd PRIVATE RID_TEST_HOOKS=1)
 endif()
 # realpath() and sigtimedwait() need the X/Open extension level.

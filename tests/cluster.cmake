@@ -22,6 +22,9 @@ if(RI_TESTS AND CMOCKA_FOUND AND TARGET railimpactd AND HIREDIS_FOUND)
   target_link_libraries(test_cluster PRIVATE ri_cluster_harness PkgConfig::CMOCKA ri_warnings)
   target_compile_definitions(test_cluster PRIVATE _XOPEN_SOURCE=700
                              RI_TEST_DATA_DIR="${RI_TEST_DATA_DIR}")
+  if(RI_TEST_HOOKS)
+    target_compile_definitions(test_cluster PRIVATE RID_TEST_HOOKS=1)
+  endif()
   add_dependencies(test_cluster railimpactd)
   add_test(NAME test_cluster COMMAND test_cluster)
   set_tests_properties(test_cluster PROPERTIES TIMEOUT 300 LABELS "cluster;http"

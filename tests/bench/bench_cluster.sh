@@ -15,7 +15,7 @@
 # i.e. a build with -DRI_BENCH=ON, for part 2). Not run by ctest.
 set -eu
 here=$(cd "$(dirname "$0")/../.." && pwd)
-build=${1:-$here/build-rel}
+build=$(cd "${1:-$here/build-rel}" && pwd)
 bin=$build/server/railimpactd
 load=$build/tests/bench/bench_load
 rounds=${ROUNDS:-3}
@@ -141,9 +141,9 @@ if [ -x "$load" ]; then
     r=1
     while [ "$r" -le "$rounds" ]; do
         printf "   round %d, embedded (2 workers):  " "$r"
-        "$load" --url "$mem_url" --duration 10 --concurrency 8 --scenario fig7 | grep -m1 "req/s" || true
+        "$load" --url "$mem_url" --duration 10 --concurrency 8 --scenario fig7 | grep -m1 " ok, " | sed "s/^fig7 *requests //" || true
         printf "   round %d, HAProxy -> 2 replicas: " "$r"
-        "$load" --url "$proxy_url" --duration 10 --concurrency 8 --scenario fig7 | grep -m1 "req/s" || true
+        "$load" --url "$proxy_url" --duration 10 --concurrency 8 --scenario fig7 | grep -m1 " ok, " | sed "s/^fig7 *requests //" || true
         r=$((r + 1))
     done
     stop_cluster

@@ -354,6 +354,10 @@ static void t_redis_restart(void **state)
 static void t_poison_case(void **state)
 {
     (void)state;
+#ifndef RID_TEST_HOOKS
+    printf("SKIP: the daemon has no crash hook (configure with -DRI_TEST_HOOKS=ON)\n");
+    skip();
+#endif
     char id[33];
     /* case 0 (speed CRASH_MARK) kills every worker that runs it (RID_TEST_HOOKS) */
     const char *body = "{\"joint\":{\"type\":\"flat\",\"gap_mm\":7,\"height_difference_mm\":2},"
