@@ -9,15 +9,18 @@
  *   ri:cases      stream, one entry {job, case} per case; consumer group ri:workers
  *   ri:finished   zset id -> time finished (listed jobs; count/bytes/age retention)
  *   ri:fbytes     hash id -> result bytes (the retention by bytes)
- *   channels ri:final (job id, when a job is final) and ri:cancel (job id, on DELETE)
+ *   channels ri:final (job id, when a job is final) and ri:cancel (job id, on DELETE or
+ *   when one of its cases failed: the other cases stop)
  * Every multi-key step is one Lua script (atomic): submit (job hash + all stream entries),
  * pickup (attempt count, queued -> running, body), store (HSETNX of the case result: a
  * second result for a case changes nothing and counts nothing; then XACK+XDEL unless the
  * job is complete), finalise (state, result, retention, PUBLISH, XACK+XDEL) and cancel.
- *  - Workers: one hiredis context each (contexts are not thread-safe). XAUTOCLAIM of
- *    entries idle longer than the visibility timeout (a live worker refreshes the idle
- *    time of its entry from the stop callback), else XREADGROUP BLOCK. A case picked up
- *    more than max_deliveries times is failed without running it (a poison case).
+ *  - Workers: one hiredis context each (contexts are not thread-safe). A busy worker makes
+ *    one round trip per case: the step script stores the previous outcome and reads and
+ *    picks up the next entry. XAUTOCLAIM (at most twice a second) takes over entries idle
+ *    longer than the visibility timeout (a live worker refreshes the idle time of its
+ *    entry from the stop callback); an idle worker waits in XREADGROUP BLOCK. A case picked
+ *    up more than max_deliveries times is failed without running it (a poison case).
  *  - The worker whose store makes the job complete (every case stored, or a failure /
  *    cancel with no case left in flight) assembles the result from ri:res exactly as the
  *    memory engine does (ri_api_response over the case objects), then finalises. If it
@@ -34,7 +37,6 @@
  * read from Redis. */
 #include "engine.h"
 
-#include <errno.h>
 #include <hiredis/hiredis.h>
 #include <poll.h>
 #include <pthread.h>
@@ -42,7 +44,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/random.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -50,7 +51,7 @@
 #define GROUP "ri:workers"
 #define N_HTTP_CONNS 4
 #define UNLISTED_TTL_S 600
-#define BODY_CACHE 1
+#define N_SCRIPTS 8
 
 /* ---- Lua scripts (KEYS/ARGV documented at each) ------------------------------------- */
 
@@ -159,7 +160,8 @@ static const char lua_step[] = LUA_FN_PICKUP LUA_FN_STORE
     "  pickup('ri:job:' .. job, 'ri:res:' .. job, idx, want)}\n";
 
 /* KEYS: job, res, stream, finished zset, bytes hash. ARGV: state, result, problem JSON,
- * entry id ('' for none), retain seconds, retain count, retain bytes, unlisted ttl, id.
+ * entry id ('' for none), retain seconds, retain count, retain bytes, unlisted ttl, id,
+ * retain min seconds (a job younger than that is not evicted by count or bytes).
  * Returns -1, or the ms from acceptance when this call made the job final. Evicts the oldest
  * finished jobs past the limits (their keys are named from the id: a standalone Redis, not
  * Redis Cluster). */
@@ -184,8 +186,11 @@ static const char lua_finalize[] =
     "      local old = redis.call('ZRANGE', KEYS[4], 0, 0, 'WITHSCORES')\n"
     "      if #old == 0 then break end\n"
     "      local n = redis.call('ZCARD', KEYS[4])\n"
-    "      if n <= tonumber(ARGV[6]) and total <= tonumber(ARGV[7]) and\n"
-    "         tonumber(old[2]) >= now - tonumber(ARGV[5]) then break end\n"
+    "      local age = now - tonumber(old[2])\n"
+    "      local over = n > tonumber(ARGV[6]) or total > tonumber(ARGV[7])\n"
+    "      if age <= tonumber(ARGV[5]) and not (over and age >= tonumber(ARGV[10])) then\n"
+    "        break\n"
+    "      end\n"
     "      local b = tonumber(redis.call('HGET', KEYS[5], old[1]) or '0')\n"
     "      total = total - b\n"
     "      redis.call('ZREM', KEYS[4], old[1])\n"
@@ -234,7 +239,7 @@ typedef struct rid_redis_config {
     unsigned port, db;
     unsigned workers, retain_count, retain_seconds, max_deliveries;
     size_t retain_bytes, max_stream_len;
-    double job_deadline_s, claim_idle_s, claim_every_s, command_timeout_s;
+    double job_deadline_s, claim_idle_s, claim_every_s, command_timeout_s, retain_min_s;
 } rid_redis_config;
 
 typedef struct rid_redis rid_redis;
@@ -271,7 +276,8 @@ typedef struct worker {
     ri_request *cached_rq;
     int cached_crash; /* RID_TEST_HOOKS: the cached job carries the crash mark */
     double last_claim;
-    double untimed; /* s of the current case not spent by the engine (compute, waits) */
+    char claim_cursor[64]; /* XAUTOCLAIM's scan position ("0-0" = from the start) */
+    double untimed;        /* s of the current case not spent by the engine (compute, waits) */
 } worker;
 
 struct rid_redis {
@@ -285,6 +291,11 @@ struct rid_redis {
     worker *workers;
     size_t n_workers;
     rid_waitlist wl;
+    struct {
+        const char *text;
+        char sha[41];
+    } shas[N_SCRIPTS]; /* the scripts' SHA1 (SCRIPT LOAD), under mu */
+    size_t n_shas;
     size_t busy;
     pthread_t timer, sub;
     int timer_started, sub_started;
@@ -387,19 +398,54 @@ static redisReply *rcmd(rid_redis *e, rconn *rc, int argc, const char **argv,
     return NULL;
 }
 
-/* EVAL of a script with nk keys then the arguments; lens may be NULL (all strings). */
+/* The SHA1 of script as Redis knows it (SCRIPT LOAD once per script, kept in e->shas);
+ * into sha[41], 0 on success. */
+static int script_sha(rid_redis *e, rconn *rc, const char *script, char sha[41])
+{
+    int found = 0;
+    pthread_mutex_lock(&e->mu);
+    for (size_t i = 0; i < e->n_shas && !found; i++) {
+        if (e->shas[i].text == script) {
+            memcpy(sha, e->shas[i].sha, 41);
+            found = 1;
+        }
+    }
+    pthread_mutex_unlock(&e->mu);
+    if (found) {
+        return 0;
+    }
+    const char *argv[] = {"SCRIPT", "LOAD", script};
+    redisReply *r = rcmd(e, rc, 3, argv, NULL);
+    int ok = r && r->type == REDIS_REPLY_STRING && r->len == 40;
+    if (ok) {
+        memcpy(sha, r->str, 41);
+        pthread_mutex_lock(&e->mu);
+        if (e->n_shas < N_SCRIPTS) {
+            e->shas[e->n_shas].text = script;
+            memcpy(e->shas[e->n_shas++].sha, sha, 41);
+        }
+        pthread_mutex_unlock(&e->mu);
+    }
+    freeReplyObject(r);
+    return ok ? 0 : -1;
+}
+
+/* EVALSHA (EVAL when Redis lost the script, e.g. after a restart) of a script with nk
+ * keys then na arguments; alens may be NULL (all strings). */
 static redisReply *reval(rid_redis *e, rconn *rc, const char *script, int nk, const char **keys,
                          int na, const char **args, const size_t *alens)
 {
     const char *argv[24];
     size_t lens[24];
-    char nks[8];
+    char nks[8], sha[41];
     int k = 0;
     snprintf(nks, sizeof nks, "%d", nk);
-    argv[k] = "EVAL";
-    lens[k++] = 4;
-    argv[k] = script;
-    lens[k++] = strlen(script);
+    int have = script_sha(e, rc, script, sha) == 0;
+    argv[k] = have ? "EVALSHA" : "EVAL";
+    lens[k] = strlen(argv[k]);
+    k++;
+    argv[k] = have ? sha : script;
+    lens[k++] = strlen(argv[1]);
     argv[k] = nks;
     lens[k++] = strlen(nks);
     for (int i = 0; i < nk; i++, k++) {
@@ -410,7 +456,17 @@ static redisReply *reval(rid_redis *e, rconn *rc, const char *script, int nk, co
         argv[k] = args[i];
         lens[k] = alens ? alens[i] : strlen(args[i]);
     }
-    return rcmd(e, rc, k, argv, lens);
+    redisReply *r = rcmd(e, rc, k, argv, lens);
+    if (have && r && r->type == REDIS_REPLY_ERROR && r->str &&
+        strncmp(r->str, "NOSCRIPT", 8) == 0) {
+        freeReplyObject(r);
+        argv[0] = "EVAL";
+        lens[0] = 4;
+        argv[1] = script;
+        lens[1] = strlen(script);
+        r = rcmd(e, rc, k, argv, lens);
+    }
+    return r;
 }
 
 static int reply_ok(const redisReply *r)
@@ -659,23 +715,32 @@ static int finalize(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
                     const char *result, size_t result_len, const ri_api_problem *pb,
                     const char *entry)
 {
-    char jk[64], rk[64], rs[24], rn[24], rb[24], ttl[24];
+    char jk[64], rk[64], rs[24], rn[24], rb[24], ttl[24], rmin[32];
     key_of(jk, sizeof jk, "job", id);
     key_of(rk, sizeof rk, "res", id);
     snprintf(rs, sizeof rs, "%u", e->cfg.retain_seconds);
     snprintf(rn, sizeof rn, "%u", e->cfg.retain_count);
     snprintf(rb, sizeof rb, "%zu", e->cfg.retain_bytes);
     snprintf(ttl, sizeof ttl, "%d", UNLISTED_TTL_S);
+    snprintf(rmin, sizeof rmin, "%.3f", e->cfg.retain_min_s);
     char *pj = pb ? problem_encode(pb) : NULL;
     const char *keys[] = {jk, rk, STREAM, "ri:finished", "ri:fbytes"};
-    const char *args[] = {
-        rid_job_state_name(st), result ? result : "", pj ? pj : "", entry, rs, rn, rb, ttl, id};
-    size_t lens[9];
-    for (int i = 0; i < 9; i++) {
+    const char *args[] = {rid_job_state_name(st),
+                          result ? result : "",
+                          pj ? pj : "",
+                          entry,
+                          rs,
+                          rn,
+                          rb,
+                          ttl,
+                          id,
+                          rmin};
+    size_t lens[10];
+    for (int i = 0; i < 10; i++) {
         lens[i] = strlen(args[i]);
     }
     lens[1] = result ? result_len : 0;
-    redisReply *r = reval(e, rc, lua_finalize, 5, keys, 9, args, lens);
+    redisReply *r = reval(e, rc, lua_finalize, 5, keys, 10, args, lens);
     free(pj);
     long long ms = r && r->type == REDIS_REPLY_INTEGER ? r->integer : -1;
     int ok = reply_ok(r);
@@ -903,11 +968,16 @@ static int claim_one(worker *w, size_t *i)
     rid_redis *e = w->e;
     char idle[24];
     snprintf(idle, sizeof idle, "%.0f", e->cfg.claim_idle_s * 1000.0);
-    const char *argv[] = {"XAUTOCLAIM", STREAM, GROUP, w->consumer, idle, "0-0", "COUNT", "1"};
+    const char *argv[] = {"XAUTOCLAIM", STREAM,          GROUP,   w->consumer,
+                          idle,         w->claim_cursor, "COUNT", "1"};
     redisReply *r = rcmd(e, &w->conn, 8, argv, NULL);
     int got = 0;
     if (r && r->type == REDIS_REPLY_ARRAY && r->elements >= 2) {
         got = parse_entry(r->element[1], w, i);
+        /* the scan goes on from where it stopped (a long PEL is covered), then wraps */
+        const redisReply *next = r->element[0];
+        snprintf(w->claim_cursor, sizeof w->claim_cursor, "%s",
+                 next->type == REDIS_REPLY_STRING ? next->str : "0-0");
     }
     freeReplyObject(r);
     if (got == 1) {
@@ -1218,8 +1288,16 @@ static void stored(worker *w, const redisReply *complete, const redisReply *firs
     put_down(w);
 }
 
-/* Stores w->out on its own (before a claim, a blocking read, or the worker's exit). */
-static void flush(worker *w)
+/* A failure worth retrying: Redis away, or loading its AOF after a restart. */
+static int transient(const redisReply *r)
+{
+    return !r || (r->type == REDIS_REPLY_ERROR && r->str &&
+                  (strncmp(r->str, "LOADING", 7) == 0 || strncmp(r->str, "BUSY", 4) == 0));
+}
+
+/* Stores w->out on its own (before a claim, or at the worker's exit: final != 0, when a
+ * failure drops it; otherwise a transient failure keeps it for the next attempt). */
+static void flush(worker *w, int final)
 {
     if (!w->out.has) {
         return;
@@ -1236,7 +1314,9 @@ static void flush(worker *w)
     if (r && !ok) {
         fprintf(stderr, "railimpactd: redis store: %s\n", r->str ? r->str : "?");
     }
-    stored(w, ok ? r->element[0] : NULL, ok ? r->element[1] : NULL);
+    if (ok || final || !transient(r)) {
+        stored(w, ok ? r->element[0] : NULL, ok ? r->element[1] : NULL);
+    }
     freeReplyObject(r);
 }
 
@@ -1313,9 +1393,9 @@ static int step(worker *w)
     if (r && !ok) {
         fprintf(stderr, "railimpactd: redis step: %s\n", r->str ? r->str : "?");
     }
-    if (w->out.has) {
+    if (w->out.has && (ok || !transient(r))) {
         stored(w, ok ? r->element[0] : NULL, ok ? r->element[1] : NULL);
-    }
+    } /* else kept: stored by the next attempt (the case is not computed again) */
     int took = ok && r->elements == 6 && r->element[2]->type == REDIS_REPLY_STRING &&
                r->element[3]->type == REDIS_REPLY_STRING;
     if (took) {
@@ -1336,8 +1416,8 @@ static int next_case(worker *w)
     size_t i = 0;
     if (now_s() - w->last_claim >= w->e->cfg.claim_every_s) {
         w->last_claim = now_s();
-        flush(w);
-        int got = claim_one(w, &i);
+        flush(w, 0);
+        int got = w->out.has ? 0 : claim_one(w, &i);
         if (got == 1) {
             pickup_read(w, i);
             return 1;
@@ -1348,6 +1428,9 @@ static int next_case(worker *w)
     }
     int got = step(w);
     if (got != 0) {
+        if (got < 0) {
+            nap(w->e, 0.1); /* Redis away or loading: a little later */
+        }
         return got > 0;
     }
     double t = now_s();
@@ -1385,7 +1468,7 @@ static void *worker_main(void *arg)
             atomic_fetch_add(&e->cases_handled, 1);
         }
     }
-    flush(w);
+    flush(w, 1);
     return NULL;
 }
 
@@ -1516,6 +1599,7 @@ static int start_workers(rid_redis *e)
         w->index = (unsigned)e->n_workers;
         w->wk = ri_api_worker_new();
         atomic_init(&w->cancel, 0);
+        snprintf(w->claim_cursor, sizeof w->claim_cursor, "0-0");
         snprintf(w->consumer, sizeof w->consumer, "%s-%ld-%u", host, (long)getpid(), w->index);
         if (pthread_create(&w->thread, NULL, worker_main, w) != 0) {
             ri_api_worker_free(&w->wk);
@@ -1568,6 +1652,7 @@ static void settings(const rid_engine_config *cfg, rid_redis_config *rc)
     rc->retain_seconds = cfg->retain_seconds;
     rc->retain_bytes = cfg->retain_bytes;
     rc->job_deadline_s = cfg->job_deadline_s;
+    rc->retain_min_s = cfg->retain_min_s;
     double idle =
         cfg->job_deadline_s < 5 ? 5 : (cfg->job_deadline_s > 60 ? 60 : cfg->job_deadline_s);
     rc->claim_idle_s = cfg->claim_idle_s > 0 ? cfg->claim_idle_s : idle;

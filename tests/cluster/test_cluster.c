@@ -3,7 +3,8 @@
  * for the same requests.
  *  - the job API through HAProxy gives the embedded engine's bytes (every tests/cases
  *    request: final job documents, synchronous answers, CSV, problems, 404);
- *  - a job submitted on one replica is cancelled on a second and read on a third;
+ *  - a job submitted on one replica is awaited on another (woken by pub/sub, not at the
+ *    wait's deadline), cancelled on a second and read on a third; the engine's metrics;
  *  - kill -9 of a replica holding a case mid 200-case sweep: the job ends done, every
  *    case counted once (done == total, same bytes as embedded), its entry was claimed;
  *  - SIGTERM of a replica mid-sweep: it exits 0 within the drain timeout, the job ends
@@ -240,6 +241,42 @@ static void t_api_identical(void **state)
     same_answer("DELETE", "/v1/predictions/0123456789abcdef0123456789abcdef", NULL, NULL);
 }
 
+/* A job submitted on replica 1 and awaited on replica 2 (?wait_s=20): the wait ends when
+ * the job does (woken through Redis pub/sub), not at its deadline. The metrics of the
+ * engine are there. */
+static void t_wait_any_replica(void **state)
+{
+    (void)state;
+    char id[33], path[128];
+    const char *req = "{\"joint\":{\"type\":\"flat\",\"gap_mm\":7,\"height_difference_mm\":2},"
+                      "\"vehicle\":{\"speeds_kmh\":[41,42,43]},\"output\":{\"history\":false}}";
+    assert_int_equal(submit(&C.replica[0], req, id), 202);
+    snprintf(path, sizeof path, "/v1/predictions/%s?wait_s=20", id);
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    ht_resp r;
+    assert_int_equal(ht_request(&C.replica[1], "GET", path, NULL, NULL, 0, 0, &r), 0);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    assert_int_equal(r.status, 200);
+    assert_non_null(strstr(r.body, "\"status\":\"done\""));
+    ht_resp_free(&r);
+    assert_true((double)(t1.tv_sec - t0.tv_sec) < 10.0);
+    assert_int_equal(ht_request(&C.replica[2], "GET", "/metrics", NULL, NULL, 0, 0, &r), 0);
+    static const char *const names[] = {"\nrailimpactd_redis_up 1\n",
+                                        "\nrailimpactd_redis_rtt_seconds ",
+                                        "\nrailimpactd_redis_stream_length ",
+                                        "\nrailimpactd_redis_pending_entries ",
+                                        "\nrailimpactd_redis_claims_total ",
+                                        "\nrailimpactd_redis_redeliveries_total ",
+                                        "\nrailimpactd_redis_poison_cases_total "};
+    for (size_t k = 0; k < sizeof names / sizeof names[0]; k++) {
+        if (!strstr(r.body, names[k])) {
+            fail_msg("/metrics lacks %s", names[k] + 1);
+        }
+    }
+    ht_resp_free(&r);
+}
+
 /* Submitted on replica 1, cancelled on replica 2, read on replica 3. */
 static void t_cancel_any_replica(void **state)
 {
@@ -365,7 +402,15 @@ static void t_poison_case(void **state)
                        "\"output\":{\"history\":false}}";
     assert_int_equal(submit(&C.proxy, body, id), 202);
     char *fin = wait_final(&C.proxy, id, 60);
-    assert_non_null(fin);
+    if (!fin) {
+        char path[128];
+        ht_resp r;
+        snprintf(path, sizeof path, "/v1/predictions/%s", id);
+        ht_request(&C.proxy, "GET", path, NULL, NULL, 0, 0, &r);
+        fail_msg("the poison job did not end: %.300s; %lld entries in ri:cases", r.body,
+                 cl_redis_int(&C, "XLEN ri:cases"));
+        return; /* not reached (fail_msg jumps out) */
+    }
     if (!strstr(fin, "\"status\":\"failed\"")) {
         fail_msg("the poison job is not failed: %.300s", fin);
     }
@@ -426,9 +471,10 @@ int main(int argc, char **argv)
         return 77;
     }
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(t_api_identical),   cmocka_unit_test(t_cancel_any_replica),
-        cmocka_unit_test(t_kill9_mid_sweep), cmocka_unit_test(t_sigterm_mid_sweep),
-        cmocka_unit_test(t_redis_restart),   cmocka_unit_test(t_poison_case),
+        cmocka_unit_test(t_api_identical),      cmocka_unit_test(t_wait_any_replica),
+        cmocka_unit_test(t_cancel_any_replica), cmocka_unit_test(t_kill9_mid_sweep),
+        cmocka_unit_test(t_sigterm_mid_sweep),  cmocka_unit_test(t_redis_restart),
+        cmocka_unit_test(t_poison_case),
     };
     if (argc > 1) {
         cmocka_set_test_filter(argv[1]); /* e.g. test_cluster 't_poison*' */
