@@ -38,6 +38,7 @@
 #define TWO_PI 6.283185307179586476925286766559
 
 #define RI_SIM_DEFAULT_RTOL 1e-5
+#define EMBEDDED_AS_DOUBLED 0.75 /* EXP3 estimate in the measure of step doubling */
 
 /* What the ladder coefficients depend on. */
 typedef struct ladder_key {
@@ -475,7 +476,10 @@ static void trial_contact3(run *r, const ri_sim_coef *cf, trial *T)
     T->d =
         ri_sim_step3(&r->m, cf, &r->y, r->g, gdot, T->xo, d_a + h * dd_a, &T->y, &T->g, &est);
     const double e_d = 1.5 * fabs(est.d); /* df/f = 1.5 d(delta)/delta */
-    T->err = fmax(e_d, fmax(fabs(est.xw), fabs(est.xr))) / (r->cfg->rtol * r->m.delta0);
+    /* the same measure as step doubling's, which estimates the error of two half steps:
+     * 3/4 of that of one full step for a local error ~ h^3 (1 - 2 (1/2)^3) */
+    T->err = EMBEDDED_AS_DOUBLED * fmax(e_d, fmax(fabs(est.xw), fabs(est.xr))) /
+             (r->cfg->rtol * r->m.delta0);
 }
 
 /* Free flight (f = 0): exact. */
