@@ -12,13 +12,11 @@ RUN apt-get update \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
-# dashboard_deps runs `npm ci` on the lock file (uPlot; playwright-core for the tests); only
-# uPlot's dist files are copied into the image, the test-only packages stay behind.
+# dashboard_deps runs `npm ci` on the lock file (uPlot; playwright-core for the tests);
+# railimpactd compiles the dashboard and uPlot's files in (server/embed.cmake), so the
+# image needs no dashboard directory.
 RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DRI_TESTS=OFF \
- && cmake --build /build -j"$(nproc)" --target railimpactd railimpact_cli dashboard_deps \
- && mkdir -p /out/dashboard/node_modules/uplot \
- && cp -r dashboard/index.html dashboard/css dashboard/js /out/dashboard/ \
- && cp -r dashboard/node_modules/uplot/dist /out/dashboard/node_modules/uplot/
+ && cmake --build /build -j"$(nproc)" --target railimpactd railimpact_cli
 
 FROM debian:bookworm-slim
 RUN apt-get update \
@@ -28,10 +26,8 @@ RUN apt-get update \
  && useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin railimpact
 COPY --from=build /build/server/railimpactd /usr/local/bin/railimpactd
 COPY --from=build /build/api/railimpact /usr/local/bin/railimpact
-COPY --from=build /out/dashboard /usr/share/railimpact/dashboard
 ENV RAILIMPACTD_LISTEN=0.0.0.0 \
     RAILIMPACTD_PORT=8080 \
-    RAILIMPACTD_STATIC_DIR=/usr/share/railimpact/dashboard \
     RAILIMPACTD_DRAIN_TIMEOUT_S=8
 USER 10001:10001
 EXPOSE 8080

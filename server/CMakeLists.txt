@@ -17,13 +17,34 @@ add_custom_command(
   DEPENDS ${RID_OPENAPI} ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
   COMMENT "Embedding openapi.json")
 
+# The dashboard compiled in (served without --static-dir): its files and the npm files it
+# loads, or a page naming what is missing when npm could not be had (dashboard/deps.cmake).
+file(GLOB RID_DASHBOARD_FILES CONFIGURE_DEPENDS RELATIVE ${RI_DASHBOARD_DIR}
+     ${RI_DASHBOARD_DIR}/index.html ${RI_DASHBOARD_DIR}/css/*.css ${RI_DASHBOARD_DIR}/js/*.js)
+list(TRANSFORM RID_DASHBOARD_FILES PREPEND ${RI_DASHBOARD_DIR}/ OUTPUT_VARIABLE RID_DASHBOARD_DEPS)
+set(RID_DASHBOARD_C ${CMAKE_CURRENT_BINARY_DIR}/dashboard_embed.c)
+set(RID_MISSING ${CMAKE_CURRENT_SOURCE_DIR}/dashboard-missing.html.in)
+add_custom_command(
+  OUTPUT ${RID_DASHBOARD_C}
+  COMMAND ${CMAKE_COMMAND} -DDASHBOARD=${RI_DASHBOARD_DIR} "-DFILES=${RID_DASHBOARD_FILES}"
+          "-DNPM_FILES=${RI_DASHBOARD_NPM_FILES}" -DSTATUS=${RI_DASHBOARD_NPM_STATUS}
+          -DMISSING=${RID_MISSING} -DOUT=${RID_DASHBOARD_C} -P
+          ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  DEPENDS ${RID_DASHBOARD_DEPS} ${RI_DASHBOARD_NPM_STATUS} ${RID_MISSING}
+          ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  COMMENT "Embedding the dashboard"
+  VERBATIM)
+
 file(GLOB RID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
 if(NOT HIREDIS_FOUND)
   message(WARNING "hiredis not found: railimpactd is built without the Redis engine "
                   "(--queue redis://... is refused)")
   list(FILTER RID_SOURCES EXCLUDE REGEX "engine_redis\\.c$")
 endif()
-add_executable(railimpactd ${RID_SOURCES} ${RID_OPENAPI_C})
+add_executable(railimpactd ${RID_SOURCES} ${RID_OPENAPI_C} ${RID_DASHBOARD_C})
+if(TARGET dashboard_deps)
+  add_dependencies(railimpactd dashboard_deps)
+endif()
 target_include_directories(railimpactd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(railimpactd PRIVATE railimpact_api PkgConfig::MHD PkgConfig::JANSSON
                                           Threads::Threads ri_warnings)

@@ -84,12 +84,8 @@ void rid_route_classify(rid_req *r)
         r->route = RID_ROUTE_PREDICTION;
         snprintf(r->id, sizeof r->id, "%s", u + n);
     }
-    if (r->route == RID_ROUTE_OTHER && strncmp(u, "/v1/", 4) != 0 &&
-        rid_statics_enabled(r->h)) {
-        r->route = RID_ROUTE_STATIC;
-    }
-    if (r->route == RID_ROUTE_OTHER && strcmp(u, "/") == 0) {
-        r->route = RID_ROUTE_STATIC; /* index document without --static-dir */
+    if (r->route == RID_ROUTE_OTHER && strncmp(u, "/v1/", 4) != 0) {
+        r->route = RID_ROUTE_STATIC; /* --static-dir, or the dashboard compiled in */
     }
     r->allowed = route_of(r)->methods;
 }

@@ -1,9 +1,13 @@
-/* statics.c — read-only file serving confined to the realpath of --static-dir: the
+/* statics.c — the dashboard: GET / and the other non-API paths.
+ * With --static-dir, read-only file serving confined to the realpath of the root: the
  * decoded URL must not contain "..", the resolved path must stay under the root, no path
  * component may start with '.', and what is opened (non-blocking) must be a regular file. MHD
- * streams it with sendfile (MHD_create_response_from_fd). These files carry no data, so they
- * need no bearer token (a browser cannot send one when it loads the page); every /v1 call the
- * page makes does. */
+ * streams it with sendfile (MHD_create_response_from_fd).
+ * Without it, the copy compiled into the binary (dashboard.h), sent from static memory:
+ * the page, or, when the build had no npm, a page naming what is missing. `GET /` asking
+ * for JSON only (Accept: application/json) gets a small JSON index of the service instead.
+ * These files carry no data, so they need no bearer token (a browser cannot send one when
+ * it loads the page); every /v1 call the page makes does. */
 #include <fcntl.h>
 #include <limits.h>
 #include <stdio.h>
@@ -12,12 +16,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "dashboard.h"
 #include "statics.h"
-
-int rid_statics_enabled(const rid_http *h)
-{
-    return h->static_root[0] != '\0';
-}
 
 static const char *mime_of(const char *path)
 {
@@ -70,13 +70,51 @@ static enum MHD_Result not_found(rid_req *r)
     return rid_problem(r, 404, "Not Found", "", "no resource at %.200s", r->url);
 }
 
+/* An Accept header that names JSON and not HTML (a script, not a browser). */
+static int wants_json(const rid_req *r)
+{
+    const char *a = MHD_lookup_connection_value(r->c, MHD_HEADER_KIND, MHD_HTTP_HEADER_ACCEPT);
+    return a && strstr(a, "application/json") && !strstr(a, "text/html");
+}
+
+/* Adds the headers every dashboard file carries and queues resp (NULL: out of memory);
+ * path names the file for its Content-Type. */
+static enum MHD_Result send_file(rid_req *r, struct MHD_Response *resp, const char *path)
+{
+    if (!resp) {
+        return MHD_NO;
+    }
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, mime_of(path));
+    MHD_add_response_header(resp, "Cache-Control", "no-cache");
+    rid_common_headers(resp, r, 1);
+    return rid_queue(r, 200, resp);
+}
+
+static enum MHD_Result serve_embedded(rid_req *r, const char *rel)
+{
+    for (size_t i = 0; i < rid_dashboard_n_assets; i++) {
+        const rid_asset *a = &rid_dashboard_assets[i];
+        if (strcmp(a->path, rel) == 0) {
+            /* MHD only reads persistent buffers; the cast drops no real const. */
+            void *data = (void *)a->data;
+            return send_file(
+                r, MHD_create_response_from_buffer(a->len, data, MHD_RESPMEM_PERSISTENT),
+                a->path);
+        }
+    }
+    return not_found(r);
+}
+
 enum MHD_Result rid_statics_serve(rid_req *r)
 {
     const rid_http *h = r->h;
-    if (!rid_statics_enabled(h)) {
-        return strcmp(r->url, "/") == 0 ? index_json(r) : not_found(r);
+    if (strcmp(r->url, "/") == 0 && wants_json(r)) {
+        return index_json(r);
     }
     const char *rel = strcmp(r->url, "/") == 0 ? "/index.html" : r->url;
+    if (h->static_root[0] == '\0') {
+        return serve_embedded(r, rel);
+    }
     if (strstr(rel, "..") || strlen(h->static_root) + strlen(rel) >= PATH_MAX) {
         return not_found(r);
     }
@@ -106,10 +144,6 @@ enum MHD_Result rid_statics_serve(rid_req *r)
     struct MHD_Response *resp = MHD_create_response_from_fd((uint64_t)st.st_size, fd);
     if (!resp) {
         close(fd);
-        return MHD_NO;
     }
-    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, mime_of(real));
-    MHD_add_response_header(resp, "Cache-Control", "no-cache");
-    rid_common_headers(resp, r, 1);
-    return rid_queue(r, 200, resp);
+    return send_file(r, resp, real);
 }

@@ -1,12 +1,11 @@
-/* statics.h — GET / and the dashboard files of --static-dir. */
+/* statics.h — GET / and the dashboard files: from --static-dir, or compiled in. */
 #ifndef RID_STATICS_H
 #define RID_STATICS_H
 
 #include "http_internal.h"
 
-int rid_statics_enabled(const rid_http *h);
-/* Serves r->url from the static root (/ → index.html), or without --static-dir a small
- * JSON index of the service at /. */
+/* Serves r->url (/ → index.html) from the static root, or without --static-dir from the
+ * dashboard compiled in; / asked for as JSON only gets a small JSON index of the service. */
 enum MHD_Result rid_statics_serve(rid_req *r);
 
 #endif

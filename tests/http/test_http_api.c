@@ -513,10 +513,7 @@ static void t_metrics(void **state)
 static void t_index_and_options(void **state)
 {
     (void)state;
-    json_t *j = get_json("/", 200);
-    assert_string_equal(json_string_value(json_object_get(j, "service")), "railimpactd");
-    json_decref(j);
-    ht_resp r;
+    ht_resp r; /* GET / (the dashboard, or the JSON index): test_http_dashboard.c */
     char allow[64];
     assert_int_equal(ht_request(&D, "OPTIONS", "/v1/predictions", NULL, NULL, 0, 0, &r), 0);
     assert_int_equal(r.status, 204);
