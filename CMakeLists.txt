@@ -18,12 +18,16 @@ add_library(ri_warnings INTERFACE)
 target_compile_options(ri_warnings INTERFACE -Wall -Wextra -Werror -Wshadow
                        -Wstrict-prototypes -Wmissing-prototypes)
 
+# RI_SANITIZE_FLAGS: also given to the programs tests/install builds against this build.
+set(RI_SANITIZE_FLAGS "")
 if(RI_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=all)
+  set(RI_SANITIZE_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer
+                        -fno-sanitize-recover=all)
+  add_compile_options(${RI_SANITIZE_FLAGS})
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
@@ -33,14 +37,19 @@ pkg_check_modules(MHD IMPORTED_TARGET libmicrohttpd)
 # Optional: the Redis Streams job engine of railimpactd (--queue redis://...).
 pkg_check_modules(HIREDIS IMPORTED_TARGET hiredis)
 
+# The dashboard's npm packages (uPlot), from its lock file; optional (railimpactd embeds
+# the dashboard, or a page saying what is missing).
+include(${CMAKE_CURRENT_SOURCE_DIR}/dashboard/deps.cmake)
+
 add_subdirectory(core)
 add_subdirectory(api)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/CMakeLists.txt)
   add_subdirectory(server)
 endif()
 
-# The dashboard's npm packages (uPlot), from its lock file.
-include(${CMAKE_CURRENT_SOURCE_DIR}/dashboard/deps.cmake)
+# cmake --install: library, headers, pkg-config, CMake package, CLI, daemon, man pages,
+# systemd unit; CPack DEB (make deb).
+add_subdirectory(packaging)
 
 if(RI_TESTS OR RI_BENCH)
   enable_testing()

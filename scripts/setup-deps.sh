@@ -10,6 +10,8 @@ pkgs="make build-essential cmake pkg-config"
 pkgs="$pkgs libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev"
 # curl for the README's examples against the running daemon
 pkgs="$pkgs curl"
+# make deb: CPack's DEB generator runs dpkg-shlibdeps (dpkg-dev, in build-essential) and file
+pkgs="$pkgs file"
 # tests/bench/bench_load.c (make bench) is a libcurl client
 pkgs="$pkgs libcurl4-openssl-dev"
 # the Redis Streams job engine (--queue redis://...; server/src/engine_redis.c)

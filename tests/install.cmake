@@ -1,0 +1,11 @@
+# tests/install.cmake — install_prefix: tests/install/run.sh installs this build into a
+# temporary prefix and builds, links and runs against it (pkg-config and find_package
+# consumers, man pages against --help, the docs/api.md CLI example, the installed daemon's
+# dashboard). The consumers are built with this build's compiler and sanitizer flags.
+if(RI_TESTS AND TARGET railimpactd AND TARGET railimpact_cli)
+  list(JOIN RI_SANITIZE_FLAGS " " _ri_flags)
+  add_test(NAME install_prefix
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${CMAKE_BINARY_DIR}
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_C_COMPILER} "${_ri_flags}")
+  set_tests_properties(install_prefix PROPERTIES TIMEOUT 240 LABELS install)
+endif()
