@@ -135,8 +135,17 @@ static void put_joined(rid_strbuf *b, const json_t *a)
 
 /* ---- table discovery ------------------------------------------------------------------ */
 
-/* Visits the scalars (kind 0), numeric-array groups (kind 1: the object's path) and
- * object arrays (kind 2) of one case. */
+/* What walk() reports of one case, by dotted path. */
+enum {
+    K_SCALAR, /* a scalar, or an array of scalars (a column of "scalars") */
+    K_GROUP,  /* an object with numeric arrays (its own long table; the case's own: "bands") */
+    K_BAND_PART, /* a *_db object of band-long arrays: its arrays join "bands" */
+    K_OBJECTS,   /* an array of objects: one row per element */
+    K_RECORD     /* an object of scalars only: one row per case */
+};
+#define BANDS "bands"
+#define BAND_SUFFIX "_db"
+
 typedef void (*visit_fn)(void *ctx, int kind, const char *path, const json_t *v);
 
 /* Objects followed below a case (result documents nest < 6 deep); deeper ones are skipped. */
@@ -146,30 +155,81 @@ typedef struct walk_frame {
     const json_t *o;
     void *it; /* next member of o */
     char base[PATH_LEN];
-    int group; /* o has a numeric-array member */
 } walk_frame;
 
-static void walk_push(walk_frame *f, const json_t *o, const char *base)
+static int is_series(const json_t *v)
+{
+    return is_numeric_array(v) && json_array_size(v) > 1;
+}
+
+/* The length of o's first numeric array (0: none), and whether all of them have it. */
+static size_t series_len(const json_t *o, int *uniform)
+{
+    const char *key;
+    const json_t *v;
+    size_t n = 0;
+    *uniform = 1;
+    json_object_foreach((json_t *)o, key, v) if (is_series(v))
+    {
+        if (n && json_array_size(v) != n) {
+            *uniform = 0;
+        }
+        n = n ? n : json_array_size(v);
+    }
+    return n;
+}
+
+static int only_scalars(const json_t *o)
+{
+    const char *key;
+    const json_t *v;
+    json_object_foreach((json_t *)o, key, v) if (json_is_array(v) || json_is_object(v))
+    {
+        return 0;
+    }
+    return json_object_size(o) > 0;
+}
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    return n >= m && strcmp(s + n - m, suffix) == 0;
+}
+
+/* Enters object o at path base (depth > 0 below the case) and reports what it is as a
+ * table, before its members: columns then come in document order. */
+static void walk_push(walk_frame *f, const json_t *o, const char *base, size_t band_len,
+                      visit_fn fn, void *ctx)
 {
     f->o = o;
     f->it = json_object_iter((json_t *)o);
     snprintf(f->base, PATH_LEN, "%s", base);
-    f->group = 0;
+    int uniform;
+    size_t n = series_len(o, &uniform);
+    if (!base[0]) {
+        if (n) {
+            fn(ctx, K_GROUP, BANDS, o);
+        }
+    } else if (n && uniform && n == band_len && ends_with(base, BAND_SUFFIX)) {
+        fn(ctx, K_BAND_PART, base, o);
+    } else if (n) {
+        fn(ctx, K_GROUP, base, o);
+    } else if (only_scalars(o)) {
+        fn(ctx, K_RECORD, base, o);
+    }
 }
 
-/* Depth first, members in document order; an object's group is visited after its
- * members (this order is the column order). An explicit stack instead of recursion. */
+/* Depth first, members in document order. An explicit stack instead of recursion. */
 static void walk(const json_t *root, visit_fn fn, void *ctx)
 {
     walk_frame st[WALK_DEPTH];
     size_t top = 0;
-    walk_push(&st[0], root, "");
+    int uniform;
+    size_t band_len = series_len(root, &uniform);
+    walk_push(&st[0], root, "", band_len, fn, ctx);
     for (;;) {
         walk_frame *f = &st[top];
         if (!f->it) {
-            if (f->group) {
-                fn(ctx, 1, f->base[0] ? f->base : "case", f->o);
-            }
             if (top == 0) {
                 return;
             }
@@ -183,14 +243,15 @@ static void walk(const json_t *root, visit_fn fn, void *ctx)
         join(p, f->base, key);
         if (json_is_object(v)) {
             if (top + 1 < WALK_DEPTH) {
-                walk_push(&st[++top], v, p);
+                top++;
+                walk_push(&st[top], v, p, band_len, fn, ctx);
             }
-        } else if (is_numeric_array(v) && json_array_size(v) > 1) {
-            f->group = 1;
+        } else if (is_series(v)) {
+            /* a column of its object's table */
         } else if (is_object_array(v)) {
-            fn(ctx, 2, p, v);
+            fn(ctx, K_OBJECTS, p, v);
         } else if (!json_is_array(v) || (json_array_size(v) > 0 && is_scalar_array(v))) {
-            fn(ctx, 0, p, v);
+            fn(ctx, K_SCALAR, p, v);
         }
     }
 }
@@ -198,7 +259,7 @@ static void walk(const json_t *root, visit_fn fn, void *ctx)
 static void collect_tables(void *ctx, int kind, const char *path, const json_t *v)
 {
     (void)v;
-    if (kind != 0) {
+    if (kind != K_SCALAR && kind != K_BAND_PART) {
         col_index(ctx, path);
     }
 }
@@ -213,7 +274,7 @@ typedef struct scalar_ctx {
 static void visit_scalar(void *ctx, int kind, const char *path, const json_t *v)
 {
     scalar_ctx *s = ctx;
-    if (kind != 0) {
+    if (kind != K_SCALAR) {
         return;
     }
     size_t k = col_index(s->c, path);
@@ -258,91 +319,122 @@ static void render_scalars(rid_strbuf *b, const json_t *cases, cols *c)
     }
 }
 
-/* ---- group tables (long format) --------------------------------------------------------- */
+/* ---- the other tables (long format) ----------------------------------------------------- */
 
-typedef struct find_ctx {
+/* Table `name` in one case: its columns (added to c) and where their cells are. */
+typedef struct table_src {
     const char *name;
-    int kind;
-    const json_t *found;
-} find_ctx;
+    cols *c;
+    int kind;                    /* K_GROUP (also "bands"), K_OBJECTS, K_RECORD; -1: absent */
+    const json_t *obj;           /* K_OBJECTS: the array; K_RECORD: the object */
+    const json_t *arr[MAX_COLS]; /* K_GROUP: the array of column k */
+} table_src;
 
-static void visit_find(void *ctx, int kind, const char *path, const json_t *v)
+static void add_column(table_src *t, const char *prefix, const char *key, const json_t *arr)
 {
-    find_ctx *f = ctx;
-    if (kind != 0 && strcmp(path, f->name) == 0) {
-        f->kind = kind;
-        f->found = v;
+    char p[PATH_LEN];
+    join(p, prefix, key);
+    size_t k = col_index(t->c, p);
+    if (k < MAX_COLS) {
+        t->arr[k] = arr;
     }
 }
 
-/* Columns of a numeric-array group (kind 1) or of an object array's elements (kind 2). */
-static void group_columns(const json_t *g, int kind, cols *c)
+/* The columns of object o (borrowed): its numeric arrays (series) or its scalars. */
+static void add_columns(table_src *t, const char *prefix, const json_t *o, int series)
 {
     const char *key;
     const json_t *v;
-    size_t i;
-    if (kind == 1) {
-        json_object_foreach((json_t *)g, key,
-                            v) if (is_numeric_array(v) && json_array_size(v) > 1)
-        {
-            col_index(c, key);
-        }
-        return;
-    }
-    const json_t *el;
-    json_array_foreach(g, i, el)
-        json_object_foreach((json_t *)el, key, v) if (!json_is_array(v) && !json_is_object(v))
+    json_object_foreach((json_t *)o, key,
+                        v) if (series ? is_series(v) : !json_is_array(v) && !json_is_object(v))
     {
-        col_index(c, key);
+        add_column(t, prefix, key, series ? v : NULL);
     }
 }
 
-static size_t group_rows(const json_t *g, int kind, const cols *c)
+static void visit_table(void *ctx, int kind, const char *path, const json_t *v)
 {
-    if (kind == 2) {
-        return json_array_size(g);
+    table_src *t = ctx;
+    if (kind == K_BAND_PART && strcmp(t->name, BANDS) == 0) {
+        add_columns(t, path, v, 1); /* sound_power_db.wheel, ... */
+        return;
+    }
+    if (kind == K_SCALAR || kind == K_BAND_PART || strcmp(path, t->name) != 0) {
+        return;
+    }
+    t->kind = kind;
+    t->obj = v;
+    if (kind == K_GROUP) {
+        add_columns(t, "", v, 1);
+    } else if (kind == K_RECORD) {
+        add_columns(t, "", v, 0);
+    } else {
+        size_t i;
+        const json_t *el;
+        json_array_foreach(v, i, el) add_columns(t, "", el, 0);
+    }
+}
+
+static void find_table(table_src *t, const json_t *cs)
+{
+    const char *name = t->name;
+    cols *c = t->c;
+    memset(t, 0, sizeof *t);
+    t->name = name;
+    t->c = c;
+    t->kind = -1;
+    walk(cs, visit_table, t);
+}
+
+static size_t table_rows(const table_src *t)
+{
+    if (t->kind == K_OBJECTS) {
+        return json_array_size(t->obj);
+    }
+    if (t->kind == K_RECORD) {
+        return 1;
     }
     size_t n = 0;
-    for (size_t k = 0; k < c->n; k++) {
-        size_t m = json_array_size(json_object_get(g, c->name[k]));
+    for (size_t k = 0; k < t->c->n; k++) {
+        size_t m = json_array_size(t->arr[k]);
         n = m > n ? m : n;
     }
     return n;
 }
 
-static const json_t *group_cell(const json_t *g, int kind, const char *col, size_t row)
+static const json_t *table_cell(const table_src *t, size_t k, size_t row)
 {
-    if (kind == 2) {
-        return json_object_get(json_array_get(g, row), col);
+    const char *col = t->c->name[k];
+    if (t->kind == K_OBJECTS) {
+        return json_object_get(json_array_get(t->obj, row), col);
     }
-    return json_array_get(json_object_get(g, col), row);
+    if (t->kind == K_RECORD) {
+        return json_object_get(t->obj, col);
+    }
+    return json_array_get(t->arr[k], row);
 }
 
-static void render_group(rid_strbuf *b, const json_t *cases, const char *name, cols *c)
+static void render_table(rid_strbuf *b, const json_t *cases, const char *name, cols *c)
 {
+    table_src *t = calloc(1, sizeof *t);
     size_t i;
     const json_t *cs;
-    json_array_foreach(cases, i, cs)
-    {
-        find_ctx f = {name, 0, NULL};
-        walk(cs, visit_find, &f);
-        if (f.found) {
-            group_columns(f.found, f.kind, c);
-        }
+    if (!t) {
+        b->failed = 1;
+        return;
     }
+    t->name = name;
+    t->c = c;
+    json_array_foreach(cases, i, cs) find_table(t, cs);
     put_header(b, c);
     json_array_foreach(cases, i, cs)
     {
-        find_ctx f = {name, 0, NULL};
-        walk(cs, visit_find, &f);
-        if (!f.found) {
-            continue;
-        }
-        size_t n = group_rows(f.found, f.kind, c);
+        find_table(t, cs);
+        size_t n = t->kind < 0 ? 0 : table_rows(t);
         for (size_t r = 0; r < n; r++) {
             sb_printf(b, "%zu", i);
             for (size_t k = 0; k < c->n; k++) {
-                const json_t *v = group_cell(f.found, f.kind, c->name[k], r);
+                const json_t *v = table_cell(t, k, r);
                 sb_puts(b, ",");
                 if (v) {
                     put_scalar(b, v);
@@ -351,6 +443,7 @@ static void render_group(rid_strbuf *b, const json_t *cases, const char *name, c
             sb_puts(b, "\n");
         }
     }
+    free(t);
 }
 
 char *rid_csv_render(const json_t *doc, const char *name, size_t *len, char *tables,
@@ -390,7 +483,7 @@ char *rid_csv_render(const json_t *doc, const char *name, size_t *len, char *tab
     if (want == 0) {
         render_scalars(&b, cases, c);
     } else {
-        render_group(&b, cases, name, c);
+        render_table(&b, cases, name, c);
     }
     out = sb_take(&b, len);
 done:

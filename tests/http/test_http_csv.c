@@ -1,0 +1,170 @@
+/* test_http_csv.c — the CSV tables of a result with `analysis` (docs/server.md, "CSV"):
+ * their names (X-Tables), their header rows, their row counts, and cells equal to the JSON
+ * answer of the same request. The band quantities are one table "bands" with the band
+ * centre in every row (also the sound power per component), the A-weighted totals are the
+ * table "sound_power_dba", one row per case; no table is named "case". */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <curl/curl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "http_harness.h"
+#include "http_requests.h"
+
+#define REQ                                                                                    \
+    "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[80,160]},\"analysis\":{\"window_s\":0.125,"    \
+    "\"bands_hz\":[50,10000],\"joint_spacing_m\":18},\"output\":{\"history\":false}}"
+#define N_CASES 2
+
+static ht_daemon D;
+
+static int setup(void **state)
+{
+    (void)state;
+    const char *args[] = {"--workers", "2", NULL};
+    return ht_start(&D, args);
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    return ht_stop(&D, SIGTERM, 30) == 0 ? 0 : -1;
+}
+
+/* POST /v1/predict?table=<table> asking for CSV; the body and X-Tables. */
+static void post_csv(const char *table, ht_resp *r, char *tables, size_t n)
+{
+    const char *h[] = {"Content-Type: application/json", "Accept: text/csv", NULL};
+    char path[128];
+    snprintf(path, sizeof path, "/v1/predict?table=%s", table);
+    assert_int_equal(ht_request(&D, "POST", path, h, REQ, strlen(REQ), 0, r), 0);
+    assert_int_equal(r->status, 200);
+    assert_int_equal(ht_header(r, "X-Tables", tables, n), 0);
+}
+
+/* name is an element of the comma-separated list. */
+static int listed(const char *list, const char *name)
+{
+    size_t n = strlen(name);
+    for (const char *p = list; p; p = strchr(p, ',') ? strchr(p, ',') + 1 : NULL) {
+        if (strncmp(p, name, n) == 0 && (p[n] == ',' || p[n] == '\0')) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+static size_t count_lines(const char *s)
+{
+    size_t n = 0;
+    for (; *s; s++) {
+        n += *s == '\n';
+    }
+    return n;
+}
+
+/* Field col (0-based) of line row (0 = header) of csv, into out. */
+static void cell(const char *csv, size_t row, size_t col, char *out, size_t n)
+{
+    const char *p = csv;
+    for (size_t i = 0; i < row && p; i++) {
+        p = strchr(p, '\n');
+        p = p ? p + 1 : NULL;
+    }
+    assert_non_null(p);
+    for (size_t i = 0; i < col && p; i++) {
+        p = strpbrk(p, ",\n");
+        p = p && *p == ',' ? p + 1 : NULL;
+    }
+    assert_non_null(p);
+    size_t len = strcspn(p, ",\n");
+    assert_true(len < n);
+    memcpy(out, p, len);
+    out[len] = '\0';
+}
+
+/* The cell equals the JSON number (the CSV prints %.10g, as the JSON does). */
+static void assert_cell_is(const char *csv, size_t row, size_t col, const json_t *num)
+{
+    char got[64], want[64];
+    cell(csv, row, col, got, sizeof got);
+    assert_true(json_is_number(num));
+    snprintf(want, sizeof want, "%.10g", json_number_value(num));
+    if (strcmp(got, want) != 0) {
+        fail_msg("row %zu column %zu: %s, JSON has %s", row, col, got, want);
+    }
+}
+
+static void t_tables(void **state)
+{
+    (void)state;
+    ht_resp r;
+    char tables[512];
+    assert_int_equal(ht_post_json(&D, "/v1/predict", REQ, &r), 0);
+    assert_int_equal(r.status, 200);
+    json_t *doc = ht_json(&r);
+    ht_resp_free(&r);
+    assert_non_null(doc);
+    const json_t *c1 = json_array_get(json_object_get(doc, "cases"), 1);
+    const json_t *bands = json_object_get(c1, "bands_hz");
+    size_t nb = json_array_size(bands);
+    assert_true(nb > 10);
+
+    post_csv("bands", &r, tables, sizeof tables);
+    const char *named[] = {"scalars", "bands",           "parameters",
+                           "solver",  "sound_power_dba", "cnossos_impact_roughness_db"};
+    for (size_t i = 0; i < sizeof named / sizeof named[0]; i++) {
+        assert_true(listed(tables, named[i]));
+    }
+    assert_false(listed(tables, "case"));
+    assert_false(listed(tables, "sound_power_db"));
+    const char *head = "case,bands_hz,force_level_db,equivalent_roughness_db,"
+                       "sound_power_db.wheel,sound_power_db.track,sound_power_db.total\n";
+    assert_int_equal(strncmp(r.body, head, strlen(head)), 0);
+    assert_int_equal(count_lines(r.body), 1 + N_CASES * nb);
+    /* case 1, band 3: the band centre and the total sound power of the JSON */
+    size_t row = 1 + nb + 3;
+    assert_cell_is(r.body, row, 1, json_array_get(bands, 3));
+    assert_cell_is(
+        r.body, row, 6,
+        json_array_get(json_object_get(json_object_get(c1, "sound_power_db"), "total"), 3));
+    ht_resp_free(&r);
+
+    post_csv("sound_power_dba", &r, tables, sizeof tables);
+    assert_int_equal(strncmp(r.body, "case,wheel,track,total\n", 23), 0);
+    assert_int_equal(count_lines(r.body), 1 + N_CASES);
+    assert_cell_is(r.body, 2, 3,
+                   json_object_get(json_object_get(c1, "sound_power_dba"), "total"));
+    ht_resp_free(&r);
+
+    post_csv("cnossos_impact_roughness_db", &r, tables, sizeof tables);
+    assert_int_equal(strncmp(r.body, "case,wavelength_mm,level_db\n", 28), 0);
+    ht_resp_free(&r);
+
+    const char *gone[] = {"case", "sound_power_db"};
+    for (size_t i = 0; i < 2; i++) {
+        const char *h[] = {"Content-Type: application/json", "Accept: text/csv", NULL};
+        char path[128];
+        snprintf(path, sizeof path, "/v1/predict?table=%s", gone[i]);
+        assert_int_equal(ht_request(&D, "POST", path, h, REQ, strlen(REQ), 0, &r), 0);
+        assert_int_equal(r.status, 404);
+        ht_resp_free(&r);
+    }
+    json_decref(doc);
+}
+
+int main(void)
+{
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+    const struct CMUnitTest tests[] = {cmocka_unit_test(t_tables)};
+    int rc = cmocka_run_group_tests(tests, setup, teardown);
+    curl_global_cleanup();
+    return rc;
+}
