@@ -78,12 +78,14 @@ static void cell(const char *csv, size_t row, size_t col, char *out, size_t n)
         p = strchr(p, '\n');
         p = p ? p + 1 : NULL;
     }
-    assert_non_null(p);
     for (size_t i = 0; i < col && p; i++) {
         p = strpbrk(p, ",\n");
         p = p && *p == ',' ? p + 1 : NULL;
     }
-    assert_non_null(p);
+    if (!p) {
+        fail_msg("the CSV has no row %zu column %zu", row, col);
+        return;
+    }
     size_t len = strcspn(p, ",\n");
     assert_true(len < n);
     memcpy(out, p, len);
