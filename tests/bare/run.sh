@@ -16,7 +16,11 @@
 # only once nothing is mounted below it (RI_BARE_KEEP=1 keeps it).
 # Environment: RI_BARE_MIRROR (default http://deb.debian.org/debian), RI_BARE_PORT (default
 # 18080: the chroot shares the host's network, so not 8080), RI_BARE_DIR (parent directory,
-# default /var/tmp), RI_BARE_BUILD_TIMEOUT_S (default 3600, for the run command's build).
+# default /var/tmp), RI_BARE_BUILD_TIMEOUT_S (default 3600, for the run command's build),
+# RI_BARE_CA_FILES (CA certificates, PEM .crt, that a TLS-intercepting proxy on the way to the
+# npm registry needs: copied to the root's /usr/local/share/ca-certificates, which the
+# ca-certificates package picks up, and named in NODE_EXTRA_CA_CERTS; default none, so a
+# machine behind such a proxy tests the build without npm).
 set -eu
 what=${1:-both}
 case "$what" in run | test | both) ;; *)
@@ -107,6 +111,13 @@ else
     (cd "$src" && tar -c --exclude='./build*' --exclude=node_modules .) | tar -x -C "$root/src"
 fi
 cp /etc/resolv.conf "$root/etc/resolv.conf"
+node_ca=""
+if [ -n "${RI_BARE_CA_FILES:-}" ]; then
+    mkdir -p "$root/usr/local/share/ca-certificates"
+    # shellcheck disable=SC2086
+    cp $RI_BARE_CA_FILES "$root/usr/local/share/ca-certificates/"
+    node_ca=NODE_EXTRA_CA_CERTS=/etc/ssl/certs/ca-certificates.crt
+fi
 mount -t proc proc "$root/proc"
 mount -t sysfs sysfs "$root/sys"
 mount --bind /dev "$root/dev"
@@ -116,8 +127,9 @@ phase "copy and mounts"
 
 # Runs a command as root inside the chroot, in /src, with a plain environment.
 in_root() {
+    # shellcheck disable=SC2086
     chroot "$root" /usr/bin/env -i HOME=/root PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-        LANG=C.UTF-8 "$@"
+        LANG=C.UTF-8 $node_ca "$@"
 }
 
 check_run() {
@@ -142,10 +154,10 @@ check_run() {
         log "GET / is not the dashboard"
         return 1
     }
-    if in_root curl -fsS -m 5 -o /dev/null "http://127.0.0.1:$port/node_modules/uplot/dist/uPlot.esm.js"; then
+    if in_root curl -fsS -m 5 -o /dev/null "http://127.0.0.1:$port/node_modules/uplot/dist/uPlot.esm.js" 2>/dev/null; then
         log "GET / is the dashboard, with its plotting library"
     else
-        log "GET / is the dashboard page without uPlot (npm could not be had): $(grep -o 'missing[^<]*' "$work/index.html" | head -n 1)"
+        log "GET / is the page saying the dashboard is missing; $(sed -n 's/^<p>Why: \(.*\)<\/p>$/\1/p' "$work/index.html")"
     fi
     stop_chroot_processes
     wait "$runner" 2>/dev/null || true
