@@ -16,7 +16,8 @@ add_library(railimpact_shared SHARED ${RI_CORE_SOURCES})
 set_target_properties(railimpact_shared PROPERTIES
   OUTPUT_NAME railimpact EXPORT_NAME railimpact
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
-  LINK_DEPENDS ${RI_LIB_MAP})
+  LINK_DEPENDS ${RI_LIB_MAP}
+  EXPORT_COMPILE_COMMANDS OFF) # the same sources as `railimpact`: lint them once
 target_include_directories(railimpact_shared
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
