@@ -6,8 +6,8 @@
 #     version links and exports only ri_* symbols;
 #   * consumer.c builds with `pkg-config --cflags --libs railimpact` and with
 #     find_package(railimpact) (consumer/CMakeLists.txt) and runs;
-#   * the man pages name every option of `railimpactd --help` and every command of
-#     `railimpact --help`;
+#   * the man pages name every option of `railimpactd --help`, and every command and option
+#     of `railimpact --help`;
 #   * the `railimpact predict -` example of docs/api.md, run as written, answers;
 #   * the installed railimpactd, without --static-dir, serves /healthz and the dashboard at /.
 # CC and FLAGS are the build's compiler and sanitizer flags (an ASan build's library needs
@@ -77,7 +77,9 @@ roff() { printf '%s' "$1" | sed 's/-/\\-/g'; }
 for opt in $("$prefix/bin/railimpactd" --help | grep -o -- '--[a-z0-9-]*' | sort -u); do
     grep -qF -- "$(roff "$opt")" "$prefix/share/man/man8/railimpactd.8" || fail "railimpactd(8) lacks $opt"
 done
-for word in $("$prefix/bin/railimpact" --help | sed -n 's/^ *\(usage: \)*railimpact //p'); do
+cli_help=$("$prefix/bin/railimpact" --help)
+for word in $(printf '%s\n' "$cli_help" | sed -n 's/^ *\(usage: \)*railimpact //p') \
+    $(printf '%s\n' "$cli_help" | grep -o -- '--[a-z0-9-]*' | sort -u); do
     case "$word" in [a-z]* | --*) grep -qF -- "$(roff "$word")" "$prefix/share/man/man1/railimpact.1" ||
         fail "railimpact(1) lacks $word" ;;
     esac
