@@ -28,6 +28,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/railimpactConfig.cmake
 # railimpact.pc finds its prefix from its own directory (${pcfiledir}), so a prefix given
 # to `cmake --install --prefix` works as well as the configured one.
 file(RELATIVE_PATH RI_PC_TO_PREFIX /p/${CMAKE_INSTALL_LIBDIR}/pkgconfig /p)
+string(REGEX REPLACE "/$" "" RI_PC_TO_PREFIX "${RI_PC_TO_PREFIX}")
 configure_file(railimpact.pc.in ${CMAKE_CURRENT_BINARY_DIR}/railimpact.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/railimpact.pc
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
@@ -45,7 +46,7 @@ install(FILES man/railimpact.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 install(FILES man/railimpactd.8 DESTINATION ${CMAKE_INSTALL_MANDIR}/man8)
 install(FILES ${CMAKE_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}
-        FILES_MATCHING PATTERN "*.md")
+        FILES_MATCHING PATTERN "*.md" PATTERN "screenshots" EXCLUDE)
 
 # make deb → build-deb/railimpact_<version>_<arch>.deb
 set(CPACK_GENERATOR DEB)
