@@ -19,6 +19,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "cli_io.h"
 #include "inventory_cmd.h"
 #include "railimpact_api/inventory.h"
 
@@ -36,32 +37,10 @@ typedef struct inv_args {
 static char *slurp(const char *path, size_t *len)
 {
     FILE *f = fopen(path, "rb");
-    if (!f) {
-        return NULL;
+    char *buf = f ? ri_cli_read_all(f, MAX_INPUT_BYTES, len) : NULL;
+    if (f) {
+        fclose(f);
     }
-    size_t cap = 1 << 16, n = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        n += fread(buf + n, 1, cap - n, f);
-        if (ferror(f) || (n == cap && cap >= MAX_INPUT_BYTES)) {
-            free(buf);
-            buf = NULL;
-            break;
-        }
-        if (n < cap) {
-            break;
-        }
-        char *nb = realloc(buf, cap * 2);
-        if (!nb) {
-            free(buf);
-            buf = NULL;
-            break;
-        }
-        buf = nb;
-        cap *= 2;
-    }
-    fclose(f);
-    *len = n;
     return buf;
 }
 

@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cli_io.h"
 #include "inventory_cmd.h"
 #include "railimpact_api/api.h"
 
@@ -47,7 +48,6 @@ static void usage(FILE *to)
         to);
 }
 
-/* Reads all of f into a malloc'ed buffer; NULL on error (errno set, or EFBIG). */
 /* errno's text in buf (owned by the caller): the POSIX strerror_r, since strerror may
  * share a static buffer between threads. */
 static const char *errno_text(int e, char *buf, size_t n)
@@ -56,34 +56,6 @@ static const char *errno_text(int e, char *buf, size_t n)
         snprintf(buf, n, "error %d", e);
     }
     return buf;
-}
-
-static char *read_all(FILE *f, size_t *len)
-{
-    size_t cap = 1 << 16, n = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        n += fread(buf + n, 1, cap - n, f);
-        if (ferror(f)) {
-            break;
-        }
-        if (n < cap) {
-            *len = n;
-            return buf;
-        }
-        if (cap >= MAX_REQUEST_BYTES) {
-            errno = EFBIG;
-            break;
-        }
-        char *nb = realloc(buf, cap * 2);
-        if (!nb) {
-            break;
-        }
-        buf = nb;
-        cap *= 2;
-    }
-    free(buf);
-    return NULL;
 }
 
 static void print_problem(const ri_api_problem *pb)
@@ -121,7 +93,7 @@ static int predict(const char *path)
                     errno_text(errno, msg, sizeof msg));
     }
     size_t len = 0;
-    char *body = read_all(f, &len);
+    char *body = ri_cli_read_all(f, MAX_REQUEST_BYTES, &len);
     const int read_errno = errno; /* fclose may change errno */
     if (!from_stdin) {
         fclose(f);

@@ -9,7 +9,7 @@
  * origin (file, row, header) so that later messages still name the file, row and column.
  *
  *   joints.csv    id, section, chainage_m, x, y, type, gap_mm, height_difference_mm,
- *                 dip_depth_mm, dip_length_m
+ *                 dip_depth_mm, dip_length_m, dip_angle_mrad
  *   sections.csv  id, length_m, speed_kmh, track, track_type, rail_roughness, geometry (WKT),
  *                 track.<group>.<key> (the twelve track parameters of predict)
  *   traffic.csv   section, train, day, evening, night, speed_kmh, vehicles,
@@ -42,6 +42,7 @@ static const col_def joint_cols[] = {
     {"height_difference_mm", COL_NUMBER, "joint/height_difference_mm"},
     {"dip_depth_mm", COL_NUMBER, "joint/dip_depth_mm"},
     {"dip_length_m", COL_NUMBER, "joint/dip_length_m"},
+    {"dip_angle_mrad", COL_NUMBER, "joint/dip_angle_mrad"},
 };
 
 static const col_def section_cols[] = {
@@ -612,7 +613,8 @@ static int csv_file(cctx *c, int file, const ri_inventory_file *f)
 /* ---------------------------------------------------------------- GeoJSON */
 
 static const char *const joint_props[] = {
-    "type", "gap_mm", "height_difference_mm", "dip_depth_mm", "dip_length_m", "profile"};
+    "type",           "gap_mm", "height_difference_mm", "dip_depth_mm", "dip_length_m",
+    "dip_angle_mrad", "profile"};
 
 static int geojson_joint(cctx *c, json_t *props, const json_t *geom, json_t *out)
 {
