@@ -274,7 +274,7 @@ typedef struct worker {
     /* the parsed request of the last job seen */
     char cached_id[33];
     ri_request *cached_rq;
-    int cached_crash; /* RID_TEST_HOOKS: the cached job carries the crash mark */
+    int cached_hook; /* RID_TEST_HOOKS: the cached job carries the crash (1) or hang (2) mark */
     double last_claim;
     char claim_cursor[64]; /* XAUTOCLAIM's scan position ("0-0" = from the start) */
     double untimed;        /* s of the current case not spent by the engine (compute, waits) */
@@ -1075,9 +1075,12 @@ static const ri_request *request_of(worker *w, const char *id, const char *body,
     }
     int rc = ri_api_parse(body, len, &w->cached_rq, pb);
 #ifdef RID_TEST_HOOKS
-    const char *mark =
-        getenv("RAILIMPACTD_TEST_CRASH_MARK"); /* NOLINT(concurrency-mt-unsafe) */
-    w->cached_crash = mark && *mark && strstr(body, mark);
+    const char *crash =
+        getenv("RAILIMPACTD_TEST_CRASH_MARK");               /* NOLINT(concurrency-mt-unsafe) */
+    const char *hang = getenv("RAILIMPACTD_TEST_HANG_MARK"); /* NOLINT(concurrency-mt-unsafe) */
+    w->cached_hook = crash && *crash && strstr(body, crash) ? 1
+                     : hang && *hang && strstr(body, hang)  ? 2
+                                                            : 0;
 #endif
     freeReplyObject(r);
     if (rc != 0) {
@@ -1141,8 +1144,13 @@ static case_kind run_case(worker *w, const redisReply *p, char **payload)
         return K_FAIL;
     }
 #ifdef RID_TEST_HOOKS
-    if (w->cached_crash && w->idx == 0) {
-        raise(SIGKILL); /* the poison-case test: the replica dies on case 0 of a marked job */
+    /* the poison-case tests: case 0 of a marked job kills the replica, or hangs its worker
+     * (no stop checks, no heartbeats) until the engine stops */
+    if (w->cached_hook == 1 && w->idx == 0) {
+        raise(SIGKILL);
+    }
+    while (w->cached_hook == 2 && w->idx == 0 && !atomic_load(&e->stop)) {
+        sleep_s(0.05);
     }
 #endif
     double t0 = now_s();

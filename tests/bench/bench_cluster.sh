@@ -10,7 +10,9 @@
 #   2. single-case throughput: POST /v1/predict (Fig. 7 at 80 km/h) with bench_load through
 #      HAProxy to 2 replicas (1 worker each), and to one embedded daemon with 2 workers;
 #   3. 10 000 cases end to end: 10 jobs of 1000 cases submitted at once (the API caps a job
-#      at 1000 cases), until the last is done; embedded (2 workers) vs 2 replicas x 1 worker.
+#      at 1000 cases), until the last is done; embedded (2 workers) vs 2 replicas x 1 worker;
+#      wall time and CPU time (under a shared load, wall time favours the setup with more
+#      runnable processes: read the CPU figures for the cost).
 # Usage: tests/bench/bench_cluster.sh [BUILD_DIR]   (default build-rel; needs bench_load,
 # i.e. a build with -DRI_BENCH=ON, for part 2). Not run by ctest.
 set -eu
@@ -165,10 +167,17 @@ start_cluster 2
 echo "3. 10 jobs x 1000 cases submitted at once, until all are done:"
 r=1
 while [ "$r" -le "$rounds" ]; do
+    pids="$(cat "$work/c/replica-1.pid") $(cat "$work/c/replica-2.pid") $(cat "$work/c/redis.pid") $(cat "$work/c/haproxy.pid")"
+    c0=$(cpu_s "$mem_pid")
     # shellcheck disable=SC2086 # the file list is words
     tm=$(run_jobs "$mem_url" $files)
+    cm=$(echo "$(cpu_s "$mem_pid") $c0" | awk '{ print $1 - $2 }')
+    # shellcheck disable=SC2086
+    c0=$(cpu_s $pids)
     # shellcheck disable=SC2086
     tr=$(run_jobs "$proxy_url" $files)
-    echo "   round $r: embedded (2 workers) ${tm} s, redis (2 replicas x 1 worker, via HAProxy) ${tr} s"
+    # shellcheck disable=SC2086
+    cr=$(echo "$(cpu_s $pids) $c0" | awk '{ print $1 - $2 }')
+    echo "   round $r: embedded (2 workers) ${tm} s wall, ${cm} s CPU; redis (2 replicas x 1 worker, via HAProxy) ${tr} s wall, ${cr} s CPU (replicas + redis-server + haproxy)"
     r=$((r + 1))
 done

@@ -293,22 +293,31 @@ long long cl_pending_of(const cl_cluster *c, unsigned k)
     return n;
 }
 
+double cl_metric(const cl_cluster *c, unsigned k, const char *name)
+{
+    ht_resp r;
+    double v = -1;
+    size_t len = strlen(name);
+    if (kill(c->replica[k - 1].pid, 0) != 0 ||
+        ht_request(&c->replica[k - 1], "GET", "/metrics", NULL, NULL, 0, 0, &r) != 0) {
+        return -1;
+    }
+    for (const char *p = r.body; p && (p = strstr(p, name)) != NULL; p += len) {
+        if ((p == r.body || p[-1] == '\n') && p[len] == ' ') {
+            v = strtod(p + len + 1, NULL);
+            break;
+        }
+    }
+    ht_resp_free(&r);
+    return v;
+}
+
 double cl_metric_sum(const cl_cluster *c, const char *name)
 {
     double sum = 0;
-    size_t len = strlen(name);
-    for (unsigned k = 0; k < c->n; k++) {
-        ht_resp r;
-        if (kill(c->replica[k].pid, 0) != 0 ||
-            ht_request(&c->replica[k], "GET", "/metrics", NULL, NULL, 0, 0, &r) != 0) {
-            continue;
-        }
-        for (const char *p = r.body; p && (p = strstr(p, name)) != NULL; p += len) {
-            if ((p == r.body || p[-1] == '\n') && p[len] == ' ') {
-                sum += strtod(p + len + 1, NULL);
-            }
-        }
-        ht_resp_free(&r);
+    for (unsigned k = 1; k <= c->n; k++) {
+        double v = cl_metric(c, k, name);
+        sum += v > 0 ? v : 0;
     }
     return sum;
 }

@@ -42,7 +42,9 @@ long long cl_redis_int(const cl_cluster *c, const char *command);
 /* Entries pending for the consumers of replica k (their names carry its PID). */
 long long cl_pending_of(const cl_cluster *c, unsigned k);
 
-/* Sum over the live replicas of a /metrics sample (e.g. "railimpactd_redis_claims_total"). */
+/* A /metrics sample of replica k (e.g. "railimpactd_workers_busy"); -1 if unavailable. */
+double cl_metric(const cl_cluster *c, unsigned k, const char *name);
+/* Sum over the live replicas of a sample (e.g. "railimpactd_redis_claims_total"). */
 double cl_metric_sum(const cl_cluster *c, const char *name);
 
 #endif

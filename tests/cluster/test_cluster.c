@@ -11,7 +11,8 @@
  *    done on the others;
  *  - redis-server stopped mid-run: submit 503 + Retry-After, /readyz 503, /healthz 200;
  *    restarted (AOF): the replicas reconnect and the accepted job ends done;
- *  - a poison case (the test build's crash hook) is failed after the delivery limit.
+ *  - a poison case (the test build's hooks: it crashes, or hangs, its worker) is failed
+ *    after the delivery limit.
  * Skipped (exit 77) where redis-server or haproxy is not installed. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -31,6 +32,7 @@
 #define DRAIN_S 4
 #define CLAIM_IDLE_S "2"
 #define CRASH_MARK "33.3125"
+#define HANG_MARK "34.4375"
 
 static cl_cluster C;
 static ht_daemon MEM;
@@ -388,18 +390,21 @@ static void t_redis_restart(void **state)
     sweep_ends_done(id2);
 }
 
-static void t_poison_case(void **state)
+/* A job whose case 0 (speed mark) crashes or hangs every worker that runs it
+ * (RID_TEST_HOOKS) fails with a poison-case problem after the delivery limit (2). */
+static void poison(const char *mark, int hang)
 {
-    (void)state;
 #ifndef RID_TEST_HOOKS
-    printf("SKIP: the daemon has no crash hook (configure with -DRI_TEST_HOOKS=ON)\n");
+    (void)mark;
+    (void)hang;
+    printf("SKIP: the daemon has no fault hooks (configure with -DRI_TEST_HOOKS=ON)\n");
     skip();
-#endif
-    char id[33];
-    /* case 0 (speed CRASH_MARK) kills every worker that runs it (RID_TEST_HOOKS) */
-    const char *body = "{\"joint\":{\"type\":\"flat\",\"gap_mm\":7,\"height_difference_mm\":2},"
-                       "\"vehicle\":{\"speeds_kmh\":[" CRASH_MARK ",60]},"
-                       "\"output\":{\"history\":false}}";
+#else
+    char id[33], body[256];
+    snprintf(body, sizeof body,
+             "{\"joint\":{\"type\":\"flat\",\"gap_mm\":7,\"height_difference_mm\":2},"
+             "\"vehicle\":{\"speeds_kmh\":[%s,60]},\"output\":{\"history\":false}}",
+             mark);
     assert_int_equal(submit(&C.proxy, body, id), 202);
     char *fin = wait_final(&C.proxy, id, 60);
     if (!fin) {
@@ -417,15 +422,40 @@ static void t_poison_case(void **state)
     assert_non_null(strstr(fin, "\"title\":\"Poison case\""));
     assert_non_null(strstr(fin, "case 0 was delivered 2 times"));
     free(fin);
-    unsigned dead = 0;
+    /* two replicas died (crash) or have a hung worker (hang: killed here), then restarted */
+    unsigned hit = 0;
     for (unsigned k = 1; k <= C.n; k++) {
-        if (cl_exit_status(&C, k, 0) == 128 + SIGKILL) {
-            dead++;
+        int st = cl_exit_status(&C, k, 0);
+        /* a hung worker stays busy (a live one is busy for a case's milliseconds) */
+        int busy = hang && st < 0 && cl_metric(&C, k, "railimpactd_workers_busy") > 0;
+        if (busy) {
+            nap(0.5);
+            busy = cl_metric(&C, k, "railimpactd_workers_busy") > 0;
+        }
+        if (busy) {
+            kill(C.replica[k - 1].pid, SIGKILL);
+            st = cl_exit_status(&C, k, 5);
+        }
+        if (st == 128 + SIGKILL) {
+            hit++;
             assert_int_equal(cl_run(&C, "replica-start", k), 0);
         }
     }
-    assert_int_equal(dead, 2); /* the delivery limit is 2: the third delivery fails it */
+    assert_int_equal(hit, 2); /* the delivery limit is 2: the third delivery fails it */
     assert_int_equal(cl_wait_ready(&C, 20), 0);
+#endif
+}
+
+static void t_poison_crash(void **state)
+{
+    (void)state;
+    poison(CRASH_MARK, 0);
+}
+
+static void t_poison_hang(void **state)
+{
+    (void)state;
+    poison(HANG_MARK, 1);
 }
 
 static int setup(void **state)
@@ -440,7 +470,8 @@ static int setup(void **state)
                                        "--drain-timeout-s",
                                        "4",
                                        NULL};
-    static const char *const env[] = {"RAILIMPACTD_TEST_CRASH_MARK=" CRASH_MARK, NULL};
+    static const char *const env[] = {"RAILIMPACTD_TEST_CRASH_MARK=" CRASH_MARK,
+                                      "RAILIMPACTD_TEST_HANG_MARK=" HANG_MARK, NULL};
     static const char *const mem_args[] = {"--workers", "2", NULL};
     SWEEP = sweep_body();
     if (cl_start(&C, 3, args, env) != 0 || ht_start(&MEM, mem_args) != 0) {
@@ -474,7 +505,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(t_api_identical),      cmocka_unit_test(t_wait_any_replica),
         cmocka_unit_test(t_cancel_any_replica), cmocka_unit_test(t_kill9_mid_sweep),
         cmocka_unit_test(t_sigterm_mid_sweep),  cmocka_unit_test(t_redis_restart),
-        cmocka_unit_test(t_poison_case),
+        cmocka_unit_test(t_poison_crash),       cmocka_unit_test(t_poison_hang),
     };
     if (argc > 1) {
         cmocka_set_test_filter(argv[1]); /* e.g. test_cluster 't_poison*' */
