@@ -103,6 +103,13 @@ function drawPoint(u, p, fill, px) {
   ctx.fillText(text, tx, Math.max(top + 12 * px, y - 6 * px));
 }
 
+// A tick of a log axis, small or large values in powers of ten ("1e-9", "2e-9").
+function logTick(v) {
+  if (v == null || !Number.isFinite(v)) return '';
+  const a = Math.abs(v);
+  return a !== 0 && (a < 1e-2 || a >= 1e5) ? v.toExponential(0).replace('e+', 'e') : String(v);
+}
+
 // The x scale of a chart that opens on [lo, hi] of its data: uPlot ranges x to the whole
 // data when it autoscales (on creation and on a double-click, also one forwarded by a
 // synced chart), and that case alone becomes [lo, hi]; a drag zoom keeps what was dragged.
@@ -156,7 +163,7 @@ export function chart(el, spec) {
     },
     axes: [
       { label: spec.x.label, stroke: '#333', grid: { stroke: '#e6e6e6' }, ticks: { stroke: '#ccc' } },
-      { label: spec.y.label, stroke: '#333', grid: { stroke: '#e6e6e6' }, ticks: { stroke: '#ccc' }, size: 60 },
+      { label: spec.y.label, stroke: '#333', grid: { stroke: '#e6e6e6' }, ticks: { stroke: '#ccc' }, size: 60, ...(spec.y.log ? { values: (u, splits) => splits.map(logTick) } : {}) },
     ],
     series: [
       { label: spec.x.label, value: (u, v) => (v == null ? '–' : `${fmt(v, xDigits)} ${spec.x.unit || ''}`) },
