@@ -390,6 +390,8 @@ function renderCards(c) {
   card('v-jenkins-track', jk && has(jk.track_mass_kg) ? `track M_t ${fixed(jk.track_mass_kg, 0)} kg, K_t ${fixed(jk.track_stiffness_n_per_m / 1e6, 1)} MN/m, C_t ${fixed(jk.track_damping_ns_per_m / 1e3, 1)} kN s/m` : '');
   card('v-dip', c && has(c.dip_angle_mrad) ? `${fixed(c.dip_angle_mrad, 1)} mrad` : 'n/a', c ? c.dip_angle_mrad : '');
   const pb = c && c.pass_by;
+  const d = pb && has(pb.distance_m) ? pb.distance_m : 7.5;
+  document.querySelectorAll('.pb-at').forEach((e) => (e.textContent = `${d} m${pb && has(pb.height_m) && pb.height_m !== 1.2 ? `, ${pb.height_m} m high` : ''}`));
   card('v-laeq', pb && has(pb.laeq_tp_dba) ? `${fixed(pb.laeq_tp_dba, 1)} dB(A)` : 'n/a', pb ? pb.laeq_tp_dba : '');
   card('v-laeq-without', pb && has(pb.laeq_tp_dba_without_joint) ? `without the joint ${fixed(pb.laeq_tp_dba_without_joint, 1)} dB(A)` : '');
   card('v-lafmax', pb && has(pb.lafmax_dba) ? `${fixed(pb.lafmax_dba, 1)} dB(A)` : 'n/a', pb ? pb.lafmax_dba : '');

@@ -87,6 +87,8 @@ export const DEFAULTS = Object.freeze({
   train_length_m: 26.4,
   train_axle_positions_m: '3.0, 5.5, 20.9, 23.4',
   train_axle_spacing_m: '',
+  train_receiver_distance_m: '',
+  train_receiver_height_m: '',
 });
 
 // Second sweep axis of the vs-speed plots (one curve per value, as in Figs 8, 9, 13, 15):
@@ -140,6 +142,8 @@ export const POINTERS = Object.freeze({
   train_length_m: '/train/length_m',
   train_axle_positions_m: '/train/axle_positions_m',
   train_axle_spacing_m: '/train/axle_spacing_m',
+  train_receiver_distance_m: '/train/receiver_distance_m',
+  train_receiver_height_m: '/train/receiver_height_m',
 });
 
 // The state key whose field shows a problem at `pointer`: the longest POINTERS entry that
@@ -170,7 +174,7 @@ const WORDS = Object.freeze({
   hertz_constant_n_per_m1_5: 'Hertz constant', preset: 'track preset', receptance_fit: 'eq. (5) coefficients',
   model: 'radiation model', track_type: 'track type', wheel_diameter_mm: 'wheel diameter', wheel_roughness: 'wheel roughness',
   rail_roughness: 'rail roughness', window_s: 'averaging window', bands_hz: 'bands', joint_spacing_m: 'joint spacing',
-  vehicles: 'vehicles', axles_per_vehicle: 'axles per vehicle', length_m: 'vehicle length', axle_positions_m: 'axle positions', axle_spacing_m: 'axle spacing',
+  vehicles: 'vehicles', axles_per_vehicle: 'axles per vehicle', length_m: 'vehicle length', axle_positions_m: 'axle positions', axle_spacing_m: 'axle spacing', receiver_distance_m: 'receiver distance', receiver_height_m: 'receiver height',
   rolling_noise_dba: 'rolling noise', sound_power_dba: 'A-weighted sound power', equivalent_continuous_dba: 'equivalent continuous level',
 });
 
@@ -366,6 +370,8 @@ function trainOf(s) {
   const train = { vehicles: num(s.train_vehicles), axles_per_vehicle: num(s.train_axles_per_vehicle), length_m: num(s.train_length_m) };
   if (String(s.train_axle_positions_m).trim() !== '') train.axle_positions_m = reading('train_axle_positions_m', () => parseList(s.train_axle_positions_m));
   else putNumber(train, 'axle_spacing_m', s.train_axle_spacing_m);
+  putNumber(train, 'receiver_distance_m', s.train_receiver_distance_m);
+  putNumber(train, 'receiver_height_m', s.train_receiver_height_m);
   return train;
 }
 

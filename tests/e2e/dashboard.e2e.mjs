@@ -173,7 +173,7 @@ async function checkQuantities(cur) {
     const rows = await page.evaluate(() => [...document.querySelectorAll('#bands-table tbody tr')].map((tr) => [tr.dataset.row, [...tr.cells].slice(1).map((td) => td.textContent)]));
     const want = ['impact_per_wheel_db', 'impact_per_vehicle_db', 'impact_per_metre_db', 'rolling_per_vehicle_db', 'rolling_per_metre_db'];
     assert.deepEqual(rows.map((r) => r[0]), want);
-    for (const [k, cells] of rows) assert.deepEqual(cells, sp[k].octave.map((v) => v.toFixed(1)), k);
+    for (const [k, cells] of rows) assert.deepEqual(cells, sp[k].octave.map((v) => (v === null ? '–' : v.toFixed(1))), k);
     assert.match(await page.locator('#bands-table tbody tr').first().locator('td').first().textContent(), /per wheel, dB re 1 pW$/);
     assert.match(await page.locator('#bands-table tbody tr').nth(2).locator('td').first().textContent(), /per metre, dB re 1 pW\/m$/);
     for (const id of ['plot-bands', 'plot-passby']) assert.ok((await colouredPixels(id)) > 50, `${id} not drawn`);
