@@ -585,10 +585,10 @@ function renderReceptance(rs) {
   const fx = { label: 'frequency, Hz', unit: 'Hz', digits: 0, log: true };
   const empty = 'No receptance: this server does not send the track receptance yet.';
   chart($('plot-rec-mag'), { x: fx, y: { label: 'receptance |H|, m/N', unit: 'm/N', digits: 3, log: true }, curves: mag, empty, height: 230 });
-  chart($('plot-rec-phase'), { x: fx, y: { label: 'phase, °', unit: '°', digits: 1 }, curves: phase, empty: '', height: 170 });
-  chart($('plot-rec-error'), { x: fx, y: { label: 'fit error, dB', unit: 'dB', digits: 2 }, curves: err, empty: '', height: 150 });
+  chart($('plot-rec-phase'), { x: fx, y: { label: 'phase, °', unit: '°', digits: 1 }, curves: phase, empty: '', height: 190 });
+  chart($('plot-rec-error'), { x: fx, y: { label: 'fit error, dB', unit: 'dB', digits: 2 }, curves: err, empty: '', height: 190 });
   const rc = app.current && receptanceOf(app.current);
-  $('rec-info').textContent = rc ? fitText(rc) : '';
+  $('rec-info').textContent = rc ? fitText({ ...app.current.detail.model.track.receptance_fit, ...rc }) : '';
 }
 
 // Fig. 11: the joint corrections C1 and C1·C2 per band and the contact filter vs

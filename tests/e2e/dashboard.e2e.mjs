@@ -164,8 +164,8 @@ async function checkQuantities(cur) {
   const labels = await page.evaluate(() => document.getElementById('plot-p12').uplot.series.slice(1).map((x) => x.label));
   assert.deepEqual(labels, ['P1, this run', 'P2, this run', 'P2 Jenkins, this run']);
   assert.ok((await colouredPixels('plot-p12')) > 50, 'P1/P2 vs speed not drawn');
-  if (cur.pass_by === undefined) console.log('# note: the API returns no pass_by yet; pass-by not checked');
-  else {
+  assert.ok(cur.pass_by, 'no pass_by in the detail case (the page sends a train)');
+  {
     assert.equal(await text('v-laeq'), `${cur.pass_by.laeq_tp_dba.toFixed(1)} dB(A)`);
     assert.equal(await text('v-laeq-without'), `without the joint ${cur.pass_by.laeq_tp_dba_without_joint.toFixed(1)} dB(A)`);
     assert.equal(await text('v-lafmax'), `${cur.pass_by.lafmax_dba.toFixed(1)} dB(A)`);
@@ -273,13 +273,19 @@ test('first load runs the default Fig. 7 case and a speed sweep, and draws every
   const whole = await xRange('plot-force');
   assert.ok(Math.abs(whole[0] - rec[0]) < 1e-6 && Math.abs(whole[1] - rec[1]) < 1e-6, `whole run ${whole} vs ${rec}`);
   await page.locator('#time-full').uncheck();
-  // the new outputs of the track model and the joint, drawn once the API sends them
+  // the receptance of the track (Fig. 6) and the joint corrections and contact filter
+  // (Fig. 11), which the page asks for (output.receptance)
   const rc = await page.evaluate(() => window.railimpactDashboard.current.detail.model.track.receptance);
-  if (rc !== undefined) {
-    for (const id of ['plot-rec-mag', 'plot-rec-phase', 'plot-rec-error']) assert.ok((await colouredPixels(id)) > 50, `${id} has no curve drawn`);
-  } else console.log('# note: the API returns no model.track.receptance yet; not checked');
-  if (cur.joint_corrections !== undefined) assert.ok((await colouredPixels('plot-c12')) > 50, 'C1/C2 not drawn');
-  if (cur.contact_filter_db !== undefined) assert.ok((await colouredPixels('plot-contact-filter')) > 50, 'contact filter not drawn');
+  assert.ok(rc && Array.isArray(rc.frequency_hz), 'no model.track.receptance in the response');
+  for (const id of ['plot-rec-mag', 'plot-rec-phase', 'plot-rec-error']) assert.ok((await colouredPixels(id)) > 50, `${id} has no curve drawn`);
+  const recSeries = await page.evaluate(() => document.getElementById('plot-rec-mag').uplot.series.slice(1).map((x) => x.label));
+  assert.deepEqual(recSeries, ['full track model', 'eq. (5) fit', 'wheel (eq. 6)']);
+  // the plot's error report is the fit's (receptance_fit), as the API says
+  const fitRep = await page.evaluate(() => window.railimpactDashboard.current.detail.model.track.receptance_fit);
+  assert.equal(rc.max_error_db, fitRep.max_error_db);
+  assert.match(await page.locator('[data-testid=rec-info]').textContent(), new RegExp(`at most ${rc.max_error_db.toFixed(1)} dB off \\(at ${rc.max_error_at_hz.toFixed(0)} Hz\\), ${rc.rms_error_db.toFixed(1)} dB rms`));
+  assert.ok(cur.joint_corrections && cur.contact_filter_db, 'no joint corrections or contact filter in the detail case');
+  for (const id of ['plot-c12', 'plot-contact-filter']) assert.ok((await colouredPixels(id)) > 50, `${id} has no curve drawn`);
   // P1, P2 beside Jenkins' P2, the dip angle, and the pass-by with its band levels
   await checkQuantities(cur);
   // no select label is cut off
@@ -304,13 +310,17 @@ test('the Fig. 7 case shows the peak ratio the API returns for the same request'
   // P2 beside Jenkins and the dip angle, as the API gives them for the same request with the
   // acoustic analysis (P2 is taken from the force at the analysis rate, as the page's); the
   // Fig. 7 joint's 10 mm over 0.5 m is 2α = 4 d / L = 80 mrad
-  const ra = await api('v1/predict', { ...FIG7, analysis: {} });
+  const ra = await api('v1/predict', { ...FIG7, analysis: {}, train: { vehicles: 8, axles_per_vehicle: 4, length_m: 26.4, axle_positions_m: [3, 5.5, 20.9, 23.4] } });
   assert.equal(ra.status, 200, JSON.stringify(ra.json));
   const c0 = ra.json.cases[0];
   assert.equal(await page.locator('[data-testid=p2]').getAttribute('data-value'), String(c0.p2_force_kn));
   assert.equal(await page.locator('[data-testid=p2-jenkins]').getAttribute('data-value'), String(c0.p2_jenkins_kn));
   assert.ok(Math.abs(c0.dip_angle_mrad - 80) < 1e-9, `dip angle ${c0.dip_angle_mrad}`);
   assert.equal(await page.locator('[data-testid=dip-angle]').textContent(), '80.0 mrad');
+  // the default train's pass-by at 7.5 m, as the API gives it for that train
+  assert.equal(await page.locator('[data-testid=laeq-tp]').getAttribute('data-value'), String(c0.pass_by.laeq_tp_dba));
+  assert.equal(await page.locator('[data-testid=lafmax]').getAttribute('data-value'), String(c0.pass_by.lafmax_dba));
+  assert.ok(c0.pass_by.laeq_tp_dba > c0.pass_by.laeq_tp_dba_without_joint, 'the joint adds nothing to the pass-by');
   const peakTxt = await page.locator('#v-peak').textContent();
   assert.ok(Math.abs(parseFloat(peakTxt) - r.json.cases[0].peak_force_kn) <= 0.05 + 1e-9, `peak ${peakTxt} vs ${r.json.cases[0].peak_force_kn}`);
   for (const id of ['plot-force', 'plot-disp', 'plot-geom']) assert.ok((await colouredPixels(id)) > 50, `${id} not drawn`);
@@ -535,9 +545,10 @@ test('the track form sends pad, sleeper, ballast and rail parameters and shows t
   const fit = r.json.model.track.receptance_fit;
   const info = await page.locator('[data-testid=fit-info]').textContent();
   assert.ok(info.includes(`at most ${fit.max_error_db.toFixed(1)} dB`) && info.includes(`${fit.rms_error_db.toFixed(1)} dB rms`), info);
-  if (r.json.model.track.receptance !== undefined || mt.receptance !== undefined) {
-    assert.ok((await colouredPixels('plot-rec-mag')) > 50, 'receptance not drawn');
-  }
+  // the receptance plot shows this track's fit, with its report
+  assert.ok((await colouredPixels('plot-rec-mag')) > 50, 'receptance not drawn');
+  assert.equal(mt.receptance.max_error_db, fit.max_error_db);
+  assert.ok((await page.locator('[data-testid=rec-info]').textContent()).includes(`at most ${fit.max_error_db.toFixed(1)} dB`));
   assert.deepEqual(await cutSelects(), []);
   await shot('dashboard-track');
   // a value out of range is marked at its field, in words
