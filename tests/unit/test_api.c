@@ -572,8 +572,8 @@ static void test_acoustic_defaults_and_sharing(void **state)
     ri_request_free(&rq);
 }
 
-/* The single case of a request, computed with ri_api_predict (new reference). */
-static json_t *predict_case(const char *body)
+/* The response to a request that must succeed (new reference). */
+static json_t *predict_ok(const char *body)
 {
     ri_api_problem pb;
     memset(&pb, 0, sizeof pb);
@@ -581,6 +581,13 @@ static json_t *predict_case(const char *body)
     if (!resp) {
         fail_msg("unexpected %d at \"%s\": %s", pb.status, pb.pointer, pb.detail);
     }
+    return resp;
+}
+
+/* The single case of a request, computed with ri_api_predict (new reference). */
+static json_t *predict_case(const char *body)
+{
+    json_t *resp = predict_ok(body);
     json_t *c = json_incref(json_array_get(json_object_get(resp, "cases"), 0));
     json_decref(resp);
     assert_non_null(c);
@@ -734,12 +741,7 @@ static int parses(const char *body, ri_api_problem *pb)
 /* The case JSON of a body (history off), without the model. */
 static char *cases_dump(const char *body)
 {
-    ri_api_problem pb;
-    memset(&pb, 0, sizeof pb);
-    json_t *resp = ri_api_predict(body, strlen(body), &pb);
-    if (!resp) {
-        fail_msg("unexpected %d at \"%s\": %s", pb.status, pb.pointer, pb.detail);
-    }
+    json_t *resp = predict_ok(body);
     char *s = json_dumps(json_object_get(resp, "cases"), JSON_COMPACT);
     json_decref(resp);
     assert_non_null(s);
@@ -863,12 +865,7 @@ static void test_receptance_output(void **state)
         "\"analysis\": {\"bands_hz\": [100, 5000]}, \"output\": {\"history\": false, "
         "\"receptance\": true}}"};
     for (int k = 0; k < 2; k++) {
-        ri_api_problem pb;
-        memset(&pb, 0, sizeof pb);
-        json_t *resp = ri_api_predict(bodies[k], strlen(bodies[k]), &pb);
-        if (!resp) {
-            fail_msg("unexpected %d: %s", pb.status, pb.detail);
-        }
+        json_t *resp = predict_ok(bodies[k]);
         const json_t *t = json_object_get(json_object_get(resp, "model"), "track");
         check_receptance_block(json_object_get(t, "receptance"),
                                json_object_get(t, "receptance_fit"));
