@@ -35,29 +35,35 @@ add_custom_command(
   COMMENT "Embedding the dashboard"
   VERBATIM)
 
+# Everything but main.c is the static library railimpactd_objs, which the daemon and the
+# in-process HTTP fuzz target (fuzz/fuzz_http.c, built by fuzz/CMakeLists.txt through this
+# file) link.
 file(GLOB RID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
+list(REMOVE_ITEM RID_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/main.c)
 if(NOT HIREDIS_FOUND)
   message(WARNING "hiredis not found: railimpactd is built without the Redis engine "
                   "(--queue redis://... is refused)")
   list(FILTER RID_SOURCES EXCLUDE REGEX "engine_redis\\.c$")
 endif()
-add_executable(railimpactd ${RID_SOURCES} ${RID_OPENAPI_C} ${RID_DASHBOARD_C})
+add_library(railimpactd_objs STATIC ${RID_SOURCES} ${RID_OPENAPI_C} ${RID_DASHBOARD_C})
 if(TARGET dashboard_deps)
-  add_dependencies(railimpactd dashboard_deps)
+  add_dependencies(railimpactd_objs dashboard_deps)
 endif()
-target_include_directories(railimpactd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(railimpactd PRIVATE railimpact_api PkgConfig::MHD PkgConfig::JANSSON
-                                          Threads::Threads ri_warnings)
+target_include_directories(railimpactd_objs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(railimpactd_objs PUBLIC railimpact_api PkgConfig::MHD PkgConfig::JANSSON
+                                              Threads::Threads PRIVATE ri_warnings)
 if(HIREDIS_FOUND)
-  target_link_libraries(railimpactd PRIVATE PkgConfig::HIREDIS)
-  target_compile_definitions(railimpactd PRIVATE RID_WITH_REDIS=1)
+  target_link_libraries(railimpactd_objs PUBLIC PkgConfig::HIREDIS)
+  target_compile_definitions(railimpactd_objs PUBLIC RID_WITH_REDIS=1)
 endif()
 # The poison-case hook of the cluster tests (engine_redis.c): the sanitizer test build only
 # (make test), never a release build.
 option(RI_TEST_HOOKS "fault-injection hooks in railimpactd for tests/cluster" ${RI_SANITIZE})
 if(RI_TEST_HOOKS)
-  target_compile_definitions(railimpactd PRIVATE RID_TEST_HOOKS=1)
+  target_compile_definitions(railimpactd_objs PUBLIC RID_TEST_HOOKS=1)
 endif()
 # realpath() and sigtimedwait() need the X/Open extension level.
-target_compile_definitions(railimpactd PRIVATE _XOPEN_SOURCE=700)
+target_compile_definitions(railimpactd_objs PUBLIC _XOPEN_SOURCE=700)
+add_executable(railimpactd ${CMAKE_CURRENT_SOURCE_DIR}/src/main.c)
+target_link_libraries(railimpactd PRIVATE railimpactd_objs ri_warnings)
 
