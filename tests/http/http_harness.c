@@ -305,6 +305,20 @@ int ht_post_json(const ht_daemon *d, const char *path, const char *body, ht_resp
     return ht_request(d, "POST", path, h, body, strlen(body), 0, out);
 }
 
+char *ht_submit(const ht_daemon *d, const char *body)
+{
+    ht_resp r;
+    char *id = NULL;
+    if (ht_post_json(d, "/v1/predictions", body, &r) == 0 && r.status == 202) {
+        json_t *j = ht_json(&r);
+        const char *s = json_string_value(json_object_get(j, "id"));
+        id = s ? strdup(s) : NULL;
+        json_decref(j);
+    }
+    ht_resp_free(&r);
+    return id;
+}
+
 char *ht_read_file(const char *path, size_t *len)
 {
     FILE *f = fopen(path, "rb");

@@ -58,6 +58,9 @@ json_t *ht_json(const ht_resp *r);
 /* POST path with Content-Type: application/json. */
 int ht_post_json(const ht_daemon *d, const char *path, const char *body, ht_resp *out);
 
+/* POST /v1/predictions body: the job id (malloc'd) if the answer was 202, else NULL. */
+char *ht_submit(const ht_daemon *d, const char *body);
+
 /* Reads a whole file (tests/ data); NULL on failure. */
 char *ht_read_file(const char *path, size_t *len);
 

@@ -206,16 +206,13 @@ static void t_flood(void **state)
     const char *args[] = {"--workers", "1", "--header-timeout-s", "120", NULL};
     assert_int_equal(ht_start(&D, args), 0);
     ht_resp r;
-    assert_int_equal(ht_post_json(&D, "/v1/predictions", LONG_JOB, &r), 0);
-    assert_int_equal(r.status, 202);
-    json_t *j = ht_json(&r);
+    char *id = ht_submit(&D, LONG_JOB);
+    assert_non_null(id);
     char wait[160], del[96];
     snprintf(wait, sizeof wait, "GET /v1/predictions/%s?wait_s=30 HTTP/1.1\r\nHost: t\r\n\r\n",
-             json_string_value(json_object_get(j, "id")));
-    snprintf(del, sizeof del, "/v1/predictions/%s",
-             json_string_value(json_object_get(j, "id")));
-    json_decref(j);
-    ht_resp_free(&r);
+             id);
+    snprintf(del, sizeof del, "/v1/predictions/%s", id);
+    free(id);
 
     int *k = &n_fds;
     char ip[32];

@@ -149,18 +149,6 @@ static void expect_raw(const ht_daemon *d, const char *req, long status)
     ht_resp_free(&r);
 }
 
-static char *job_id(const ht_daemon *d)
-{
-    ht_resp r;
-    assert_int_equal(ht_post_json(d, "/v1/predictions", HT_FIG7, &r), 0);
-    assert_int_equal(r.status, 202);
-    json_t *j = ht_json(&r);
-    char *id = strdup(json_string_value(json_object_get(j, "id")));
-    json_decref(j);
-    ht_resp_free(&r);
-    return id;
-}
-
 static void t_framing(void **state)
 {
     (void)state;
@@ -182,7 +170,8 @@ static void t_framing(void **state)
                "Transfer-Encoding: chunked\r\nContent-Length: 5\r\n\r\n0\r\n\r\n",
                400);
     /* %00 would cut the decoded path: the job itself (200) or index.html would answer */
-    char *id = job_id(&D);
+    char *id = ht_submit(&D, HT_FIG7);
+    assert_non_null(id);
     char req[256];
     snprintf(req, sizeof req,
              "GET /v1/predictions/%s HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n", id);

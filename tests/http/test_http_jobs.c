@@ -270,13 +270,8 @@ static void *sync_main(void *p)
 
 static char *submit_id(const ht_daemon *d, const char *body)
 {
-    ht_resp r;
-    assert_int_equal(ht_post_json(d, "/v1/predictions", body, &r), 0);
-    assert_int_equal(r.status, 202);
-    json_t *j = ht_json(&r);
-    char *id = strdup(json_string_value(json_object_get(j, "id")));
-    json_decref(j);
-    ht_resp_free(&r);
+    char *id = ht_submit(d, body);
+    assert_non_null(id);
     return id;
 }
 
