@@ -1,6 +1,6 @@
 # ctest driver (tests/fuzz.cmake), two modes:
 #   cmake -DSRC=<repo> -DBUILD=<dir> -DMODE=build -P fuzz/run_fuzz.cmake
-#     configure + build fuzz/ with clang into BUILD (all targets; the fuzz_build fixture)
+#     configure + build the fuzz targets with clang into BUILD (the fuzz_build fixture)
 #   cmake -DSRC=<repo> -DBUILD=<dir> -DFUZZER=fuzz_csv -DCORPUS=csv_corpus -DDICT=result.dict
 #         -DSECONDS=15 [-DMAX_LEN=65536] [-DEXTRA=...] -P fuzz/run_fuzz.cmake
 #     replay fuzz/regression/* once each (fuzz_request only), then fuzz for SECONDS seconds
@@ -14,7 +14,9 @@ if(MODE STREQUAL "build")
   if(rc)
     message(FATAL_ERROR "configuring fuzz/ with clang failed")
   endif()
-  execute_process(COMMAND ${CMAKE_COMMAND} --build ${BUILD} -j2 RESULT_VARIABLE rc)
+  # the fuzz targets only (the projects added from ../ have targets the fuzzers do not need)
+  execute_process(COMMAND ${CMAKE_COMMAND} --build ${BUILD} -j2 --target fuzz_request fuzz_csv
+                          fuzz_http RESULT_VARIABLE rc)
   if(rc)
     message(FATAL_ERROR "building the fuzz targets failed")
   endif()
