@@ -149,9 +149,11 @@ static ri_inventory_result *run_ok(const ri_inventory *inv, unsigned threads)
     return r;
 }
 
-/* Table t of r in format fmt as text (caller frees). */
-static char *table_text(const ri_inventory_result *r, ri_inventory_table t,
-                        ri_inventory_format fmt)
+/* Table t of r in format fmt as text (caller frees). Not inlined: GCC 12 at -O2 takes the
+ * returned text for a pointer into the local that open_memstream was given (a false
+ * -Wdangling-pointer in the callers). */
+__attribute__((noinline)) static char *table_text(const ri_inventory_result *r,
+                                                  ri_inventory_table t, ri_inventory_format fmt)
 {
     char *buf = NULL;
     size_t len = 0;
