@@ -804,7 +804,6 @@ async function loadPresets() {
       showPresetInfo();
       trackPlaceholders(tracks.find((t) => nameOf(t) === 'table1') || tracks[0]);
       app.caps.receptance = tracks.some((t) => t && typeof t === 'object' && t.receptance);
-      app.presetTracks = tracks;
     }
     const rad = (p && (p.radiation || p.cnossos)) || {};
     // the CNOSSOS-EU G-3a track columns are the request's track_type values; the roughness
