@@ -127,6 +127,8 @@ global
 defaults
     mode http
     timeout connect 2s
+    # a health check may take this long (default: inter, 0.5 s: too short on a loaded host)
+    timeout check 2s
     timeout client 60s
     timeout server 60s
     retries 3

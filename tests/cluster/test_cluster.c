@@ -405,13 +405,21 @@ static void poison(const char *mark, int hang)
              "{\"joint\":{\"type\":\"flat\",\"gap_mm\":7,\"height_difference_mm\":2},"
              "\"vehicle\":{\"speeds_kmh\":[%s,60]},\"output\":{\"history\":false}}",
              mark);
-    assert_int_equal(submit(&C.proxy, body, id), 202);
-    char *fin = wait_final(&C.proxy, id, 60);
+    /* straight to the replicas: HAProxy may count them all down while two are dying */
+    assert_int_equal(submit(&C.replica[2], body, id), 202);
+    char *fin = NULL;
+    for (int t = 0; t < 12 && !fin; t++) {
+        for (unsigned k = 1; k <= C.n && !fin; k++) {
+            if (cl_exit_status(&C, k, 0) < 0) {
+                fin = wait_final(&C.replica[k - 1], id, 1);
+            }
+        }
+    }
     if (!fin) {
         char path[128];
         ht_resp r;
         snprintf(path, sizeof path, "/v1/predictions/%s", id);
-        ht_request(&C.proxy, "GET", path, NULL, NULL, 0, 0, &r);
+        ht_request(&C.replica[2], "GET", path, NULL, NULL, 0, 0, &r);
         fail_msg("the poison job did not end: %.300s; %lld entries in ri:cases", r.body,
                  cl_redis_int(&C, "XLEN ri:cases"));
         return; /* not reached (fail_msg jumps out) */
