@@ -22,9 +22,16 @@
 #define RI_API_MAX_PROFILE_POINTS 10000
 #define RI_API_MIN_PROFILE_SIDE 2
 #define RI_API_MAX_HISTORY_SAMPLES 5000000.0 /* summed over the cases of one request */
-#define RI_API_SETTLE_ALLOWANCE_S 0.5        /* simulated beyond the disturbed stretch */
-#define RI_API_MAX_DURATION_S 60.0           /* per case (the core's cap) */
-#define RI_API_MIN_SAMPLE_RATE 1000.0        /* Hz, output and analysis rates */
+/* ri_request_response_bytes: the longest a JSON real with 10 significant digits takes, with
+ * its comma ("-1.234567891e-05,"); the history's columns; the geometry's largest grid (4001
+ * points and the two gap edges) and columns; an allowance for the rest of a case. */
+#define RI_API_NUMBER_BYTES 18.0
+#define RI_API_HISTORY_COLUMNS 5.0
+#define RI_API_GEOMETRY_NUMBERS (4003.0 * 3.0)
+#define RI_API_CASE_BYTES 65536.0
+#define RI_API_SETTLE_ALLOWANCE_S 0.5 /* simulated beyond the disturbed stretch */
+#define RI_API_MAX_DURATION_S 60.0    /* per case (the core's cap) */
+#define RI_API_MIN_SAMPLE_RATE 1000.0 /* Hz, output and analysis rates */
 #define RI_API_MAX_SAMPLE_RATE 200000.0
 #define RI_API_FIT_F_LO 50.0
 #define RI_API_FIT_F_HI 5000.0
@@ -131,7 +138,8 @@ struct ri_request {
     ri_fit_report fit_report;
 
     int history, geometry;
-    double sample_rate; /* Hz: output.sample_rate_hz, the rate of the returned history */
+    double sample_rate;     /* Hz: output.sample_rate_hz, the rate of the returned history */
+    double history_samples; /* upper bound, summed over the cases */
     double rtol;
 
     /* issue 3: "analysis" and "radiation" (acoustic.c); acoustic = either was given */

@@ -1073,6 +1073,7 @@ static int build_cases(pctx *c)
         }
         samples += dur * rq->sample_rate + 1.0;
     }
+    rq->history_samples = samples;
     if (rq->history && samples > RI_API_MAX_HISTORY_SAMPLES) {
         return ri_api_fail(c->pb, 422, "/output/history",
                            "the history of these %zu cases could hold up to %.0f samples "
@@ -1145,6 +1146,18 @@ void ri_request_free(ri_request **p)
 size_t ri_request_case_count(const ri_request *rq)
 {
     return rq ? rq->n_cases : 0;
+}
+
+double ri_request_response_bytes(const ri_request *rq)
+{
+    if (!rq) {
+        return 0.0;
+    }
+    double per_case = RI_API_CASE_BYTES +
+                      (rq->geometry ? RI_API_GEOMETRY_NUMBERS * RI_API_NUMBER_BYTES : 0.0);
+    double history =
+        rq->history ? rq->history_samples * RI_API_HISTORY_COLUMNS * RI_API_NUMBER_BYTES : 0.0;
+    return (double)rq->n_cases * per_case + history;
 }
 
 static const char *const top_keys[] = {"joint",  "vehicle",  "track",     "output", "sweep",

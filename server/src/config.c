@@ -90,6 +90,14 @@ static const opt_def opts[] = {
      "redis: deliveries of a case whose worker died before it is failed (default 3)"},
     {"queue", STR(queue), 0, 0,
      "job engine: memory (default, in this process) or redis://HOST:PORT[/DB]"},
+    {"retain-min-seconds", OPT_DOUBLE, OFF(retain_min_s), 0, 0, 86400,
+     "a result nobody fetched yet is kept this long whatever the limits (default 60)"},
+    {"max-response-bytes", OPT_SIZE, OFF(max_response_bytes), 0, 4096, 1e12,
+     "largest response a request may cause, estimated before computing (default "
+     "268435456)"},
+    {"max-waiters", OPT_UINT, OFF(max_waiters), 0, 1, 1e6,
+     "requests waiting for a job at once; beyond, GET ?wait_s answers at once (default "
+     "1024)"},
 };
 #define N_OPTS (sizeof opts / sizeof opts[0])
 
@@ -118,6 +126,9 @@ static void defaults(rid_config *c)
     c->conn_memory_limit = (size_t)64 * 1024;
     c->conn_limit = 4096;
     c->conn_limit_per_ip = 256;
+    c->retain_min_s = 60;
+    c->max_response_bytes = (size_t)256 << 20;
+    c->max_waiters = 1024;
 }
 
 static int add_origins(rid_config *c, const char *list)

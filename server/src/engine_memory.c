@@ -10,17 +10,28 @@
  *  - Queue: FIFO of jobs with undispatched cases. A worker takes case next_case++ of the
  *    head job and pops the job when its last case is dispatched, so the cases of a sweep
  *    run on all workers at once. Capacity counts jobs in the queue; submit never waits.
- *  - A job ends when `finished` (computed, failed or skipped cases) reaches `total`; the
- *    thread that makes it so finalises it (assembles {"model","cases"}, or records the
- *    failure / cancellation), outside the mutex, then publishes the final state.
+ *  - Each case is encoded to its JSON bytes by the worker that computed it (the json_t
+ *    tree is freed at once), so a job never holds the trees of all its cases. A job ends
+ *    when `finished` (computed, failed or skipped cases) reaches `total`; the thread that
+ *    makes it so finalises it outside the mutex — the result is a multi-part blob
+ *    `{"model":…,"cases":[` case0 `,` case1 … `]}` over the per-case bytes, no copy (the
+ *    same bytes as ri_api_dumps of ri_api_response) — or records the failure or the
+ *    cancellation, then publishes the final state.
  *  - Cancellation and deadlines are cooperative: the stop callback handed to
  *    ri_api_run_case reads the job's cancel flag, the engine's abort flag and the clock.
  *  - Table: chained hash of listed jobs by id. Finished listed jobs sit on a list in
- *    finishing order; the oldest are evicted past the count, bytes or age limits.
- *  - Timer thread: wakes waiters whose deadline passed and applies age retention.
+ *    finishing order; the oldest are evicted past the count or bytes limits — except a
+ *    done job whose result nobody has fetched yet and that is younger than retain_min_s
+ *    (a poller must see its result even when it alone exceeds the bytes limit) — and
+ *    every job past the age limit.
+ *  - Memory: freeing a large result leaves glibc's heaps holding the pages; when more than
+ *    TRIM_BYTES were freed the timer thread calls malloc_trim(0) to give them back.
+ *  - Timer thread: once a second (or at the next waiter deadline) wakes the waiters whose
+ *    deadline passed, applies the retention limits and trims.
  * References: the table, the queue, every running case and every HTTP request hold one. */
 #include "engine.h"
 
+#include <malloc.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -30,12 +41,17 @@
 #include "metrics.h"
 
 #define N_BUCKETS 1024
+#define TRIM_BYTES ((size_t)4 << 20)
+
+/* Bytes of results freed since the last malloc_trim (any thread frees; the timer trims). */
+static atomic_size_t freed_since_trim;
 
 typedef struct mem_job mem_job;
 struct mem_job {
     rid_job base;   /* first: id and references */
     ri_request *rq; /* owned until finalised */
-    json_t *cases;  /* array of case objects (null until computed); owned until finalised */
+    char **enc;     /* enc[i]: case i's JSON bytes (NULL until computed); owned until final */
+    size_t *enc_len;
     size_t total, next_case, finished, done_ok;
     rid_job_state state;
     atomic_int cancel;   /* DELETE or shutdown */
@@ -46,6 +62,7 @@ struct mem_job {
     double t_accept, t_start, deadline, t_final;
     rid_blob *result; /* when DONE */
     int listed, in_queue;
+    int fetched;            /* a request has been given the result */
     mem_job *qnext;         /* queue */
     mem_job *hnext;         /* hash chain */
     mem_job *fprev, *fnext; /* finished list */
@@ -97,11 +114,22 @@ static void problem_set(ri_api_problem *pb, int status, const char *title, const
 
 /* ---- job lifetime ---------------------------------------------------------------- */
 
+static void free_cases(mem_job *j)
+{
+    for (size_t i = 0; j->enc && i < j->total; i++) {
+        free(j->enc[i]);
+    }
+    free(j->enc);
+    free(j->enc_len);
+    j->enc = NULL;
+    j->enc_len = NULL;
+}
+
 static void job_free(rid_job *base)
 {
     mem_job *j = (mem_job *)base;
     ri_request_free(&j->rq);
-    json_decref(j->cases);
+    free_cases(j);
     rid_blob_unref(&j->result);
     free(j);
 }
@@ -164,33 +192,48 @@ static size_t job_bytes(const mem_job *j)
     return j->result ? j->result->len : 0;
 }
 
-/* Removes the oldest finished job; returns it (the table's reference passes to the
- * caller, who drops it after unlocking) or NULL if none. */
-static mem_job *evict_oldest(mem_engine *e)
+/* Takes j off the finished list and out of the table; the table's reference passes to
+ * the caller, who drops it after unlocking. */
+static mem_job *evict(mem_engine *e, mem_job *j)
 {
-    mem_job *j = e->fhead;
-    if (!j) {
-        return NULL;
-    }
-    e->fhead = j->fnext;
-    if (e->fhead) {
-        e->fhead->fprev = NULL;
+    if (j->fprev) {
+        j->fprev->fnext = j->fnext;
     } else {
-        e->ftail = NULL;
+        e->fhead = j->fnext;
     }
+    if (j->fnext) {
+        j->fnext->fprev = j->fprev;
+    } else {
+        e->ftail = j->fprev;
+    }
+    j->fprev = j->fnext = NULL;
     e->n_finished--;
     e->finished_bytes -= job_bytes(j);
     table_remove(e, j);
     return j;
 }
 
-static int over_limits(const mem_engine *e, double now)
+/* A done job nobody has fetched yet stays retain_min_s whatever the count and bytes. */
+static int protected_job(const mem_engine *e, const mem_job *j, double now)
 {
-    if (!e->fhead) {
-        return 0;
+    return j->result && !j->fetched && now - j->t_final < e->cfg.retain_min_s;
+}
+
+/* The next finished job to evict, or NULL: the oldest past the age limit, else, while
+ * over the count or bytes limits, the oldest that is not protected. */
+static mem_job *next_eviction(const mem_engine *e, double now)
+{
+    mem_job *j = e->fhead;
+    if (!j || now - j->t_final > (double)e->cfg.retain_seconds) {
+        return j;
     }
-    return e->n_finished > e->cfg.retain_count || e->finished_bytes > e->cfg.retain_bytes ||
-           now - e->fhead->t_final > (double)e->cfg.retain_seconds;
+    if (e->n_finished <= e->cfg.retain_count && e->finished_bytes <= e->cfg.retain_bytes) {
+        return NULL;
+    }
+    while (j && protected_job(e, j, now)) {
+        j = j->fnext;
+    }
+    return j;
 }
 
 /* Evicts under mu into *out (at most cap jobs); the caller unrefs them unlocked. */
@@ -198,10 +241,20 @@ static size_t evict_due(mem_engine *e, mem_job **out, size_t cap)
 {
     size_t n = 0;
     double now = rid_now();
-    while (n < cap && over_limits(e, now)) {
-        out[n++] = evict_oldest(e);
+    mem_job *j;
+    while (n < cap && (j = next_eviction(e, now)) != NULL) {
+        out[n++] = evict(e, j);
     }
     return n;
+}
+
+/* Gives freed heap pages back to the system once enough result bytes were freed. */
+static void trim_if_due(void)
+{
+    if (atomic_load(&freed_since_trim) >= TRIM_BYTES) {
+        atomic_store(&freed_since_trim, 0);
+        malloc_trim(0);
+    }
 }
 
 static void unref_all(mem_job **v, size_t n)
@@ -337,6 +390,77 @@ static rid_job_outcome outcome_of(rid_job_state s)
                              : (s == RID_JOB_FAILED ? RID_OUT_FAILED : RID_OUT_CANCELLED);
 }
 
+/* The storage behind a result blob: the document's head, the per-case bytes (taken over
+ * from the job) and the parts over them. */
+typedef struct mem_result {
+    char *head; /* {"model":…,"cases":[ */
+    char **enc;
+    size_t n, bytes;
+    rid_bytes parts[]; /* 2 n + 1 */
+} mem_result;
+
+static void result_release(void *owner)
+{
+    mem_result *m = owner;
+    free(m->head);
+    for (size_t i = 0; i < m->n; i++) {
+        free(m->enc[i]);
+    }
+    free(m->enc);
+    atomic_fetch_add(&freed_since_trim, m->bytes);
+    free(m);
+}
+
+/* The bytes of ri_api_response(rq, []) up to its empty case array, `{"model":…,"cases":[`,
+ * so that head + cases joined by "," + "]}" are the bytes of the whole document. */
+static char *result_head(const ri_request *rq, size_t *len)
+{
+    json_t *none = json_array();
+    json_t *shell = none ? ri_api_response(rq, none) : NULL;
+    char *s = shell ? ri_api_dumps(shell) : NULL;
+    json_decref(shell);
+    json_decref(none);
+    size_t n = s ? strlen(s) : 0;
+    if (n < 3 || strcmp(s + n - 3, "[]}") != 0) {
+        free(s);
+        return NULL;
+    }
+    s[n - 2] = '\0'; /* keeps the '[' */
+    *len = n - 2;
+    return s;
+}
+
+/* The result of a job whose cases are all computed; takes over j->enc. NULL if out of
+ * memory. */
+static rid_blob *assemble(mem_job *j)
+{
+    size_t n = j->total, head_len = 0;
+    mem_result *m = calloc(1, sizeof *m + (2 * n + 1) * sizeof m->parts[0]);
+    char *head = m ? result_head(j->rq, &head_len) : NULL;
+    if (!head) {
+        free(m);
+        return NULL;
+    }
+    m->head = head;
+    m->enc = j->enc;
+    m->n = n;
+    j->enc = NULL;
+    size_t k = 0;
+    m->parts[k++] = (rid_bytes){head, head_len};
+    for (size_t i = 0; i < n; i++) {
+        if (i > 0) {
+            m->parts[k++] = (rid_bytes){",", 1};
+        }
+        m->parts[k++] = (rid_bytes){m->enc[i], j->enc_len[i]};
+    }
+    m->parts[k++] = (rid_bytes){"]}", 2};
+    rid_blob *b = rid_blob_parts(m->parts, k, result_release, m);
+    if (b) {
+        m->bytes = b->len;
+    }
+    return b;
+}
+
 /* Builds the result or the failure of a job whose cases have all ended. Runs unlocked:
  * no other thread touches rq or cases once finished == total. */
 static rid_job_state build_final(mem_job *j, rid_blob **result, ri_api_problem *pb)
@@ -351,10 +475,7 @@ static rid_job_state build_final(mem_job *j, rid_blob **result, ri_api_problem *
         *pb = j->problem;
         return RID_JOB_FAILED;
     }
-    json_t *resp = ri_api_response(j->rq, j->cases);
-    char *s = resp ? ri_api_dumps(resp) : NULL;
-    json_decref(resp);
-    *result = rid_blob_new(s, s ? strlen(s) : 0);
+    *result = assemble(j);
     if (!*result) {
         problem_set(pb, 500, "Internal error", "the response could not be assembled");
         return RID_JOB_FAILED;
@@ -371,8 +492,7 @@ static void finalize(mem_engine *e, mem_job *j)
     memset(&pb, 0, sizeof pb);
     rid_job_state st = build_final(j, &result, &pb);
     ri_request_free(&j->rq);
-    json_decref(j->cases);
-    j->cases = NULL;
+    free_cases(j);
 
     mem_job *evicted[16];
     size_t n_ev = 0;
@@ -469,13 +589,20 @@ static int run_one(mem_engine *e, mem_job *j, size_t i, ri_api_worker *wk)
     if (rc != 0) {
         stopped = job_should_stop(&sc);
     }
+    char *enc = rc == 0 && out ? ri_api_dumps(out) : NULL; /* the tree goes at once */
+    json_decref(out);
+    size_t enc_len = enc ? strlen(enc) : 0;
+    if (rc == 0 && !enc) {
+        rc = -1;
+        problem_set(&pb, 500, "Internal error", "out of memory (encoding a case)");
+    }
 
     pthread_mutex_lock(&e->mu);
-    if (rc == 0 && out) {
-        json_array_set_new(j->cases, i, out);
+    if (rc == 0) {
+        j->enc[i] = enc;
+        j->enc_len[i] = enc_len;
         j->done_ok++;
     } else {
-        json_decref(out);
         if (!atomic_load(&j->halt) && !atomic_load(&j->cancel)) {
             record_failure(e, j, stopped, &pb);
         }
@@ -546,24 +673,24 @@ static void *timer_main(void *arg)
     mem_engine *e = arg;
     pthread_mutex_lock(&e->mu);
     while (!e->stop_threads) {
-        double now = rid_now(), next = now + 1.0;
-        for (rid_waiter *w = e->waiters; w; w = w->next) {
-            if (w->deadline < next) {
-                next = w->deadline;
-            }
-        }
-        if (next > now) {
-            struct timespec ts = abs_time(next);
-            pthread_cond_timedwait(&e->timer_cv, &e->mu, &ts);
-            continue;
-        }
-        rid_waiter *due = take_waiters(e, NULL, 0, now);
+        rid_waiter *due = take_waiters(e, NULL, 0, rid_now());
         mem_job *evicted[64];
         size_t n_ev = evict_due(e, evicted, 64);
         pthread_mutex_unlock(&e->mu);
         wake_list(due);
         unref_all(evicted, n_ev);
+        trim_if_due();
         pthread_mutex_lock(&e->mu);
+        double next = rid_now() + 1.0;
+        for (rid_waiter *w = e->waiters; w; w = w->next) {
+            if (w->deadline < next) {
+                next = w->deadline;
+            }
+        }
+        if (!e->stop_threads) {
+            struct timespec ts = abs_time(next);
+            pthread_cond_timedwait(&e->timer_cv, &e->mu, &ts);
+        }
     }
     pthread_mutex_unlock(&e->mu);
     return NULL;
@@ -625,15 +752,10 @@ static mem_job *job_new(mem_engine *e, ri_request *rq, int listed)
         return NULL;
     }
     j->total = ri_request_case_count(rq);
-    j->cases = json_array();
-    for (size_t i = 0; j->cases && i < j->total; i++) {
-        if (json_array_append_new(j->cases, json_null()) != 0) {
-            json_decref(j->cases);
-            j->cases = NULL;
-        }
-    }
-    if (!j->cases || j->total == 0 || rid_job_base_init(&j->base, &e->base) != 0) {
-        json_decref(j->cases);
+    j->enc = calloc(j->total ? j->total : 1, sizeof *j->enc);
+    j->enc_len = calloc(j->total ? j->total : 1, sizeof *j->enc_len);
+    if (!j->enc || !j->enc_len || j->total == 0 || rid_job_base_init(&j->base, &e->base) != 0) {
+        free_cases(j);
         free(j);
         return NULL;
     }
@@ -724,7 +846,14 @@ static void mem_view(rid_engine *base, rid_job *job, rid_job_view *v)
     if (j->state == RID_JOB_FAILED || j->state == RID_JOB_CANCELLED) {
         v->problem = j->problem;
     }
+    mem_job *evicted[16];
+    size_t n_ev = 0;
+    if (j->result && !j->fetched) { /* it may go now (the caller holds its references) */
+        j->fetched = 1;
+        n_ev = evict_due(e, evicted, 16);
+    }
     pthread_mutex_unlock(&e->mu);
+    unref_all(evicted, n_ev);
 }
 
 /* Cancels j (mu held): drops its undispatched cases. If j was queued, it leaves the queue

@@ -227,8 +227,7 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
     if (!r) {
         return;
     }
-    rid_engine_unwait(h->engine, &r->waiter);
-    rid_job_unref(&r->job);
+    rid_route_done(r, toe == MHD_REQUEST_TERMINATED_COMPLETED_OK);
     free(r->body);
     free(r);
     *con_cls = NULL;

@@ -47,7 +47,8 @@ typedef enum rid_pending {
     PEND_REFUSED, /* submit_rc says why (queue full, draining, memory) */
     PEND_ASYNC,   /* job accepted: 202 */
     PEND_SYNC,    /* POST /v1/predict: the result */
-    PEND_STATUS   /* GET ...?wait_s: the status */
+    PEND_STATUS,  /* GET ...?wait_s: the status */
+    PEND_CSV      /* a CSV table rendered on the pool: csv_out or a 404 naming tables */
 } rid_pending;
 
 /* Per-request context (*con_cls), freed by the completed callback. */
@@ -70,8 +71,12 @@ typedef struct rid_req {
     rid_pending pending;
     ri_api_problem pb;
     rid_submit submit_rc;
-    int sync; /* POST /v1/predict */
-    int csv;  /* Accept: text/csv */
+    int sync;          /* POST /v1/predict */
+    int csv;           /* Accept: text/csv */
+    rid_blob *csv_src; /* the result a CSV table is rendered from (reference) */
+    char *csv_out;     /* the rendered table (owned), NULL if there is no such table */
+    size_t csv_len;
+    char csv_tables[512]; /* the tables available */
 } rid_req;
 
 /* respond.c --------------------------------------------------------------------------- */
@@ -120,5 +125,8 @@ enum MHD_Result rid_route_resumed(rid_req *r);  /* after a wait ended */
  * with now (413, 415, 503, 401, 405, 404) or 0 to go on. */
 enum MHD_Result rid_route_precheck(rid_req *r, int *refused);
 void rid_route_classify(rid_req *r); /* sets route, allowed, id from the URL */
+/* The request is over (MHD's completed callback): releases what the routes hold (the
+ * waiter, the job, CSV buffers). ok: the response was sent in full. */
+void rid_route_done(rid_req *r, int ok);
 
 #endif

@@ -127,6 +127,7 @@ int main(int argc, char **argv)
                             .retain_count = cfg.retain_count,
                             .retain_seconds = cfg.retain_seconds,
                             .retain_bytes = cfg.retain_bytes,
+                            .retain_min_s = cfg.retain_min_s,
                             .job_deadline_s = cfg.job_deadline_s,
                             .claim_idle_s = cfg.claim_idle_s,
                             .max_deliveries = cfg.max_deliveries};

@@ -247,25 +247,53 @@ static size_t blob_feed(void *buf, size_t n, void *ctx)
     return k;
 }
 
-static enum MHD_Result send_csv(rid_req *r, const rid_blob *result)
+/* On a pool thread: renders the requested table of r->csv_src, then resumes. */
+static void csv_task(rid_task *t)
 {
+    rid_req *r = (rid_req *)((char *)t - offsetof(rid_req, task));
     const char *table = MHD_lookup_connection_value(r->c, MHD_GET_ARGUMENT_KIND, "table");
     json_error_t jerr;
-    blob_cursor cur = {result, 0};
+    blob_cursor cur = {r->csv_src, 0};
     json_t *doc = json_load_callback(blob_feed, &cur, 0, &jerr);
-    char tables[512];
-    size_t len = 0;
-    char *csv =
-        doc ? rid_csv_render(doc, table ? table : "scalars", &len, tables, sizeof tables)
-            : NULL;
+    r->csv_tables[0] = '\0';
+    r->csv_out = doc ? rid_csv_render(doc, table ? table : "scalars", &r->csv_len,
+                                      r->csv_tables, sizeof r->csv_tables)
+                     : NULL;
     json_decref(doc);
-    if (!csv) {
+    rid_blob_unref(&r->csv_src);
+    r->pending = PEND_CSV;
+    MHD_resume_connection(r->c);
+}
+
+/* CSV is rendered on the pool, never on an HTTP thread (a 16 MB result takes seconds to
+ * parse and render): suspends, and answers when the table is ready (503 if the pool is
+ * full). Consumes the reference to result. */
+static enum MHD_Result start_csv(rid_req *r, rid_blob *result)
+{
+    r->csv_src = result;
+    r->task.run = csv_task;
+    MHD_suspend_connection(r->c);
+    r->phase = PH_WAITING;
+    r->pending = PEND_BUSY;
+    if (rid_pool_submit(r->h->parser, &r->task) != 0) {
+        rid_blob_unref(&r->csv_src);
+        MHD_resume_connection(r->c); /* full or closed: answered 503 at once */
+    }
+    return MHD_YES;
+}
+
+static enum MHD_Result send_csv(rid_req *r)
+{
+    if (!r->csv_out) {
+        const char *table = MHD_lookup_connection_value(r->c, MHD_GET_ARGUMENT_KIND, "table");
         return rid_problem(r, 404, "Not Found", "/table",
                            "no CSV table '%.100s'; available: %s", table ? table : "scalars",
-                           tables);
+                           r->csv_tables);
     }
-    return rid_respond(r, 200, "text/csv; charset=utf-8", csv, len, MHD_RESPMEM_MUST_FREE,
-                       "X-Tables", tables, NULL);
+    char *csv = r->csv_out;
+    r->csv_out = NULL; /* MHD frees it */
+    return rid_respond(r, 200, "text/csv; charset=utf-8", csv, r->csv_len,
+                       MHD_RESPMEM_MUST_FREE, "X-Tables", r->csv_tables, NULL);
 }
 
 /* 503 while the engine's store cannot be reached (submit refused, /readyz). */
@@ -287,7 +315,8 @@ static enum MHD_Result send_status(rid_req *r, rid_job *j, unsigned status, int 
     if (v.unavailable) {
         ret = respond_unavailable(r);
     } else if (r->csv && v.result) {
-        ret = send_csv(r, v.result);
+        ret = start_csv(r, v.result);
+        v.result = NULL; /* consumed */
     } else if (r->csv && !rid_job_state_final(v.state)) {
         ret = rid_problem(r, 409, "Conflict", "",
                           "the job is %s: a CSV result exists only when it is done",
@@ -323,7 +352,8 @@ static enum MHD_Result send_sync(rid_req *r)
     if (v.unavailable) {
         ret = respond_unavailable(r);
     } else if (v.result && r->csv) {
-        ret = send_csv(r, v.result);
+        ret = start_csv(r, v.result);
+        v.result = NULL; /* consumed */
     } else if (v.result) {
         ret = rid_respond_blob(r, 200, "application/json", v.result);
         v.result = NULL; /* consumed */
@@ -382,9 +412,30 @@ enum MHD_Result rid_route_resumed(rid_req *r)
         return send_status(r, r->job, 202, 1);
     case PEND_SYNC:
         return send_sync(r);
+    case PEND_CSV:
+        return send_csv(r);
     default:
         return send_status(r, r->job, 200, 0);
     }
+}
+
+/* The largest response a request may cause is bounded before anything is computed: the
+ * API layer's upper estimate against --max-response-bytes (422 naming /output). */
+static int response_too_large(rid_req *r, const ri_request *rq)
+{
+    double est = ri_request_response_bytes(rq);
+    size_t max = r->h->cfg->max_response_bytes;
+    if (est <= (double)max) {
+        return 0;
+    }
+    rid_problem_fill(&r->pb, 422, "Response too large",
+                     "the response to this request could take up to %.0f bytes (%zu cases, "
+                     "estimated from their history samples and outputs), above "
+                     "--max-response-bytes = %zu: set /output/history or /output/geometry to "
+                     "false, lower /output/sample_rate_hz or send fewer cases",
+                     est, ri_request_case_count(rq), max);
+    snprintf(r->pb.pointer, sizeof r->pb.pointer, "/output");
+    return 1;
 }
 
 /* On a parse thread, while the connection is suspended: parse and validate the body,
@@ -411,6 +462,8 @@ static void parse_task(rid_task *t)
                                  "a job may have at most %zu cases (this request has %zu)",
                                  max_cases, n);
             }
+        } else if (response_too_large(r, rq)) {
+            ri_request_free(&rq);
         } else {
             r->submit_rc =
                 rid_engine_submit(r->h->engine, rq, r->body, r->len, !r->sync, &r->job);
@@ -548,4 +601,14 @@ static enum MHD_Result h_metrics(rid_req *r)
 static enum MHD_Result h_static(rid_req *r)
 {
     return rid_statics_serve(r);
+}
+
+void rid_route_done(rid_req *r, int ok)
+{
+    (void)ok;
+    rid_engine_unwait(r->h->engine, &r->waiter);
+    rid_job_unref(&r->job);
+    rid_blob_unref(&r->csv_src);
+    free(r->csv_out);
+    r->csv_out = NULL;
 }

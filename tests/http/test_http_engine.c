@@ -1,19 +1,26 @@
-/* test_http_engine.c — the job engine behind its interface (server/src/engine.h): the
- * engine is chosen at start by --queue / RAILIMPACTD_QUEUE, an unknown or unavailable
- * engine is refused with a message naming the flag and a non-zero exit, and the default
- * ("memory") serves the job API. Each test runs its own daemon on a loopback port. */
+/* test_http_engine.c — the job engine behind its interface (server/src/engine.h) and the
+ * memory it costs: the engine is chosen at start by --queue / RAILIMPACTD_QUEUE (unknown
+ * or unavailable engines refused with a message and a non-zero exit); GETs of a finished
+ * job share its result (RSS stays bounded under many unread GETs); CSV is rendered off the
+ * HTTP threads (/healthz answers meanwhile); the largest response is bounded before
+ * computing (--max-response-bytes); a result larger than --retain-bytes is kept until it
+ * has been fetched. Each test runs its own daemon on a loopback port. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
 
+#include <arpa/inet.h>
 #include <cmocka.h>
 #include <curl/curl.h>
+#include <netinet/in.h>
 #include <poll.h>
+#include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -114,12 +121,265 @@ static void t_queue_memory(void **state)
     assert_int_equal(ht_stop(&e, SIGTERM, 60), 0);
 }
 
+/* 37 speeds with the 20 kHz history: a ~9 MB result. */
+#define BIG_HISTORY                                                                            \
+    "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[40,45,50,55,60,65,70,75,80,85,90,95,100,105,"  \
+    "110,115,120,125,130,135,140,145,150,155,160,165,170,175,180,185,190,195,200,205,210,"     \
+    "215,220]},\"output\":{\"history\":true}}"
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The daemon's resident set, bytes (VmRSS of /proc/<pid>/status). */
+static double rss_bytes(const ht_daemon *d)
+{
+    char path[64], line[256];
+    snprintf(path, sizeof path, "/proc/%d/status", (int)d->pid);
+    FILE *f = fopen(path, "r");
+    assert_non_null(f);
+    double kb = -1;
+    while (fgets(line, sizeof line, f)) {
+        if (strncmp(line, "VmRSS:", 6) == 0) {
+            kb = strtod(line + 6, NULL);
+        }
+    }
+    fclose(f);
+    assert_true(kb > 0);
+    return kb * 1024.0;
+}
+
+/* Submits body and waits for the job to be done; returns its id (caller frees) and the
+ * length of its status document in *len. */
+static char *run_job(const ht_daemon *d, const char *body, size_t *len)
+{
+    ht_resp r;
+    assert_int_equal(ht_post_json(d, "/v1/predictions", body, &r), 0);
+    assert_int_equal(r.status, 202);
+    json_t *j = ht_json(&r);
+    char *id = strdup(json_string_value(json_object_get(j, "id")));
+    json_decref(j);
+    ht_resp_free(&r);
+    char path[128];
+    snprintf(path, sizeof path, "/v1/predictions/%s?wait_s=30", id);
+    for (int k = 0; k < 20; k++) {
+        assert_int_equal(ht_request(d, "GET", path, NULL, NULL, 0, 0, &r), 0);
+        int done = r.status == 200 && strstr(r.body, "\"status\":\"done\"") != NULL;
+        *len = r.len;
+        ht_resp_free(&r);
+        if (done) {
+            return id;
+        }
+    }
+    fail_msg("job %s did not finish", id);
+    return NULL;
+}
+
+/* A loopback connection that sends one request and never reads the answer. */
+static int unread_get(const ht_daemon *d, const char *path)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    assert_true(fd >= 0);
+    int small = 4096;
+    setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
+    struct sockaddr_in a = {0};
+    a.sin_family = AF_INET;
+    a.sin_port = htons((uint16_t)d->port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    assert_int_equal(connect(fd, (struct sockaddr *)&a, sizeof a), 0);
+    char req[256];
+    int n = snprintf(req, sizeof req, "GET %s HTTP/1.1\r\nHost: t\r\n\r\n", path);
+    assert_int_equal(send(fd, req, (size_t)n, 0), n);
+    return fd;
+}
+
+#define N_UNREAD 30
+
+/* 30 clients GET a ~9 MB result and do not read it: the daemon must not hold 30 copies
+ * (before: each GET copied the whole result; 30 x 9 MB). */
+static void t_unread_gets_share_result(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "2", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    size_t len = 0;
+    char *id = run_job(&d, BIG_HISTORY, &len);
+    assert_true(len > 5000000);
+    char path[128];
+    snprintf(path, sizeof path, "/v1/predictions/%s", id);
+    double before = rss_bytes(&d);
+    int fds[N_UNREAD];
+    for (int i = 0; i < N_UNREAD; i++) {
+        fds[i] = unread_get(&d, path);
+    }
+    const struct timespec settle = {2, 0};
+    nanosleep(&settle, NULL); /* every request is answered (and stuck in its socket) */
+    double after = rss_bytes(&d);
+    print_message("  result %zu bytes; RSS %.1f MB -> %.1f MB with %d unread GETs\n", len,
+                  before / 1e6, after / 1e6, N_UNREAD);
+    assert_true(after - before < 2.0 * (double)len);
+    for (int i = 0; i < N_UNREAD; i++) {
+        close(fds[i]);
+    }
+    free(id);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
+typedef struct csv_client {
+    const ht_daemon *d;
+    const char *path;
+    long status;
+    size_t len;
+} csv_client;
+
+static void *csv_main(void *p)
+{
+    csv_client *c = p;
+    const char *h[] = {"Accept: text/csv", NULL};
+    ht_resp r;
+    if (ht_request(c->d, "GET", c->path, h, NULL, 0, 0, &r) == 0) {
+        c->status = r.status;
+        c->len = r.len;
+    }
+    ht_resp_free(&r);
+    return NULL;
+}
+
+/* Two CSV requests for a ~9 MB result (seconds of parsing and rendering) with a single
+ * HTTP thread: /healthz still answers within a second each time. */
+static void t_csv_off_http_threads(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "2", "--http-threads", "1", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    size_t len = 0;
+    char *id = run_job(&d, BIG_HISTORY, &len);
+    char path[160];
+    snprintf(path, sizeof path, "/v1/predictions/%s?table=history", id);
+    csv_client c[2] = {{&d, path, 0, 0}, {&d, path, 0, 0}};
+    pthread_t t[2];
+    for (int i = 0; i < 2; i++) {
+        assert_int_equal(pthread_create(&t[i], NULL, csv_main, &c[i]), 0);
+    }
+    const struct timespec gap = {0, 200L * 1000 * 1000};
+    double worst = 0;
+    for (int k = 0; k < 5; k++) {
+        nanosleep(&gap, NULL);
+        double t0 = now_s();
+        ht_resp r;
+        assert_int_equal(ht_request(&d, "GET", "/healthz", NULL, NULL, 0, 0, &r), 0);
+        assert_int_equal(r.status, 200);
+        ht_resp_free(&r);
+        double dt = now_s() - t0;
+        worst = dt > worst ? dt : worst;
+    }
+    for (int i = 0; i < 2; i++) {
+        pthread_join(t[i], NULL);
+        assert_int_equal(c[i].status, 200);
+        assert_true(c[i].len > 1000000);
+    }
+    print_message("  /healthz during two CSV renders: worst %.3f s\n", worst);
+    assert_true(worst < 1.0);
+    ht_resp r; /* an unknown table is still a 404 naming the tables */
+    snprintf(path, sizeof path, "/v1/predictions/%s?table=nope", id);
+    const char *h[] = {"Accept: text/csv", NULL};
+    assert_int_equal(ht_request(&d, "GET", path, h, NULL, 0, 0, &r), 0);
+    assert_int_equal(r.status, 404);
+    assert_non_null(strstr(r.body, "history"));
+    ht_resp_free(&r);
+    free(id);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
+/* --max-response-bytes: a request whose history could exceed it is refused before any
+ * case is computed, with a 422 naming /output; asynchronous and synchronous alike. */
+static void t_response_limit(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "1", "--max-response-bytes", "200000", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    const char *paths[] = {"/v1/predict", "/v1/predictions"};
+    for (int i = 0; i < 2; i++) {
+        ht_resp r;
+        assert_int_equal(ht_post_json(&d, paths[i], HT_SWEEP3, &r), 0);
+        assert_int_equal(r.status, 422);
+        json_t *p = ht_json(&r);
+        assert_string_equal(json_string_value(json_object_get(p, "field")), "/output");
+        assert_non_null(strstr(json_string_value(json_object_get(p, "detail")),
+                               "--max-response-bytes = 200000"));
+        json_decref(p);
+        ht_resp_free(&r);
+    }
+    ht_resp r; /* without the history it fits */
+    assert_int_equal(ht_post_json(&d, "/v1/predict", HT_FIG7, &r), 0);
+    assert_int_equal(r.status, 200);
+    ht_resp_free(&r);
+    assert_int_equal(ht_request(&d, "GET", "/metrics", NULL, NULL, 0, 0, &r), 0);
+    assert_non_null(strstr(r.body, "\nrailimpactd_cases_computed_total 1\n"));
+    ht_resp_free(&r);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
+/* A result larger than --retain-bytes: a client polling without wait_s sees it done with
+ * its result (before: "running" then 404); once fetched it may go (404 soon after). */
+static void t_large_result_kept_until_fetched(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "2", "--retain-bytes", "1000", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    ht_resp r;
+    assert_int_equal(ht_post_json(&d, "/v1/predictions", HT_SWEEP3, &r), 0);
+    assert_int_equal(r.status, 202);
+    json_t *j = ht_json(&r);
+    char path[128];
+    snprintf(path, sizeof path, "/v1/predictions/%s",
+             json_string_value(json_object_get(j, "id")));
+    json_decref(j);
+    ht_resp_free(&r);
+    long last = 0;
+    int done = 0;
+    for (int k = 0; k < 600 && !done; k++) { /* 60 s at most */
+        assert_int_equal(ht_request(&d, "GET", path, NULL, NULL, 0, 0, &r), 0);
+        last = r.status;
+        done = r.status != 200 || strstr(r.body, "\"status\":\"done\"") != NULL;
+        if (done && r.status == 200) {
+            assert_true(r.len > 1000);
+            assert_non_null(strstr(r.body, "\"result\":{\"model\""));
+        }
+        ht_resp_free(&r);
+        const struct timespec tick = {0, 100L * 1000 * 1000};
+        nanosleep(&tick, NULL);
+    }
+    assert_int_equal(last, 200);
+    long after = 200;
+    for (int k = 0; k < 50 && after == 200; k++) { /* fetched: evicted within 5 s */
+        assert_int_equal(ht_request(&d, "GET", path, NULL, NULL, 0, 0, &r), 0);
+        after = r.status;
+        ht_resp_free(&r);
+        const struct timespec tick = {0, 100L * 1000 * 1000};
+        nanosleep(&tick, NULL);
+    }
+    assert_int_equal(after, 404);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
 int main(void)
 {
     curl_global_init(CURL_GLOBAL_DEFAULT);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_queue_refused),
         cmocka_unit_test(t_queue_memory),
+        cmocka_unit_test(t_unread_gets_share_result),
+        cmocka_unit_test(t_csv_off_http_threads),
+        cmocka_unit_test(t_response_limit),
+        cmocka_unit_test(t_large_result_kept_until_fetched),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     curl_global_cleanup();

@@ -41,6 +41,11 @@ int ri_api_parse_json(json_t *root, ri_request **out, ri_api_problem *pb);
 void ri_request_free(ri_request **p);
 
 size_t ri_request_case_count(const ri_request *rq);
+/* An upper estimate of the bytes of the response (JSON; its CSV tables are smaller), from
+ * the request alone: cases × history samples × columns × the longest number, plus the
+ * geometry and an allowance per case. Servers refuse a request above their limit before
+ * computing it. */
+double ri_request_response_bytes(const ri_request *rq);
 
 typedef struct ri_api_worker ri_api_worker; /* per-thread workspace */
 ri_api_worker *ri_api_worker_new(void);
