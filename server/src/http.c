@@ -227,7 +227,7 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
     if (!r) {
         return;
     }
-    rid_route_done(r, toe == MHD_REQUEST_TERMINATED_COMPLETED_OK);
+    rid_route_done(r);
     free(r->body);
     free(r);
     *con_cls = NULL;
@@ -339,6 +339,7 @@ static void http_free(rid_http *h, MHD_socket fd)
     }
     rid_conns_free(&h->conns);
     rid_pool_free(&h->parser);
+    rid_watch_free(&h->watch);
     pthread_mutex_destroy(&h->log_mu);
     free(h);
 }
@@ -363,7 +364,8 @@ rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine, unsigned *bo
     }
     h->parser = rid_pool_new(cfg->parse_threads, cfg->conn_limit);
     h->conns = rid_conns_new(cfg->header_timeout_s, cfg->body_timeout_s, cfg->conn_timeout_s);
-    if (!h->parser || !h->conns) {
+    h->watch = rid_watch_new();
+    if (!h->parser || !h->conns || !h->watch) {
         fprintf(stderr, "railimpactd: cannot start the parsing or deadline threads\n");
         http_free(h, MHD_INVALID_SOCKET);
         return NULL;

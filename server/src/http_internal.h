@@ -5,6 +5,7 @@
 
 #include <microhttpd.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stddef.h>
 #include <time.h>
 
@@ -14,6 +15,7 @@
 #include "http.h"
 #include "metrics.h"
 #include "pool.h"
+#include "watch.h"
 
 enum rid_method {
     RID_M_GET = 1,
@@ -35,6 +37,8 @@ struct rid_http {
     pthread_mutex_t log_mu; /* rate limit of MHD's messages (mhd_log) */
     time_t log_second;
     unsigned long log_count, log_dropped;
+    rid_watch *watch;      /* notices clients leaving while suspended (routes.c) */
+    atomic_uint n_waiting; /* requests holding a waiter slot (--max-waiters) */
 };
 
 typedef enum rid_phase { PH_NEW = 0, PH_BODY, PH_WAITING, PH_RESPONDED } rid_phase;
@@ -67,7 +71,9 @@ typedef struct rid_req {
     int too_big;
     rid_job *job; /* reference while waiting */
     rid_waiter waiter;
-    rid_task task; /* parsing on the pool */
+    rid_watched watched; /* while suspended waiting for a job */
+    int wait_slot;       /* holds one of --max-waiters */
+    rid_task task;       /* parsing on the pool */
     rid_pending pending;
     ri_api_problem pb;
     rid_submit submit_rc;
@@ -126,7 +132,7 @@ enum MHD_Result rid_route_resumed(rid_req *r);  /* after a wait ended */
 enum MHD_Result rid_route_precheck(rid_req *r, int *refused);
 void rid_route_classify(rid_req *r); /* sets route, allowed, id from the URL */
 /* The request is over (MHD's completed callback): releases what the routes hold (the
- * waiter, the job, CSV buffers). ok: the response was sent in full. */
-void rid_route_done(rid_req *r, int ok);
+ * waiter and its slot, the watch, the job, CSV buffers). */
+void rid_route_done(rid_req *r);
 
 #endif

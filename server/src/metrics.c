@@ -32,6 +32,7 @@ static struct {
     atomic_ulong hist_count, hist_sum_us;
     atomic_ulong cases;
     atomic_ulong rejects[RID_REJ_COUNT];
+    atomic_ulong gone[2]; /* GET ?wait_s, POST /v1/predict */
 } M;
 
 const char *rid_route_name(rid_route r)
@@ -80,6 +81,11 @@ void rid_metrics_reject(rid_reject why)
     if (why < RID_REJ_COUNT) {
         atomic_fetch_add(&M.rejects[why], 1);
     }
+}
+
+void rid_metrics_client_gone(int sync)
+{
+    atomic_fetch_add(&M.gone[sync ? 1 : 0], 1);
 }
 
 static void head(rid_strbuf *b, const char *name, const char *type, const char *help)
@@ -135,6 +141,12 @@ static void render_jobs(rid_strbuf *b)
     sb_printf(b, "railimpactd_job_duration_seconds_count %lu\n", count);
     head(b, "railimpactd_cases_computed_total", "counter", "Cases computed successfully.");
     sb_printf(b, "railimpactd_cases_computed_total %lu\n", atomic_load(&M.cases));
+    head(b, "railimpactd_clients_gone_total", "counter",
+         "Waiting requests whose client closed the connection (predict: job cancelled).");
+    sb_printf(b, "railimpactd_clients_gone_total{while=\"wait\"} %lu\n",
+              atomic_load(&M.gone[0]));
+    sb_printf(b, "railimpactd_clients_gone_total{while=\"predict\"} %lu\n",
+              atomic_load(&M.gone[1]));
 }
 
 static void gauge(rid_strbuf *b, const char *name, const char *help, size_t v)

@@ -37,6 +37,9 @@ void rid_metrics_request(rid_route r, unsigned status);
 void rid_metrics_job(rid_job_outcome o, double seconds); /* acceptance → final state */
 void rid_metrics_cases(unsigned long n);                 /* cases computed successfully */
 void rid_metrics_reject(rid_reject why);
+/* A client closed its connection while waiting: sync = 1 for POST /v1/predict (its job is
+ * cancelled), 0 for GET ?wait_s. */
+void rid_metrics_client_gone(int sync);
 
 /* Live values sampled by the caller at render time. */
 typedef struct rid_gauges {

@@ -307,7 +307,10 @@ static enum MHD_Result respond_unavailable(rid_req *r)
     return rid_problem_retry(r, &pb, "1");
 }
 
-static enum MHD_Result send_status(rid_req *r, rid_job *j, unsigned status, int with_location)
+/* The status document of j; with_location: a 202 with Location; retry: the answer of a
+ * wait refused (--max-waiters), with Retry-After telling the client to poll. */
+static enum MHD_Result send_status_h(rid_req *r, rid_job *j, unsigned status, int with_location,
+                                     int retry)
 {
     rid_job_view v;
     rid_engine_view(r->h->engine, j, &v);
@@ -327,20 +330,28 @@ static enum MHD_Result send_status(rid_req *r, rid_job *j, unsigned status, int 
         char *s = status_body(j, &v, with_location, &len, &splice);
         char loc[80];
         snprintf(loc, sizeof loc, PREDICTIONS "/%s", rid_job_id(j));
-        const char *loc_h = with_location ? MHD_HTTP_HEADER_LOCATION : NULL;
+        /* one optional header: Location (202) or Retry-After (a refused wait) */
+        const char *h1 = with_location ? MHD_HTTP_HEADER_LOCATION
+                                       : (retry ? MHD_HTTP_HEADER_RETRY_AFTER : NULL);
+        const char *v1 = with_location ? loc : "1";
         if (!s) {
             ret = rid_problem(r, 500, "Internal error", "", "out of memory");
         } else if (splice) {
-            ret = rid_respond_spliced(r, status, "application/json", s, len, v.result, "}",
-                                      loc_h, loc, NULL);
+            ret = rid_respond_spliced(r, status, "application/json", s, len, v.result, "}", h1,
+                                      v1, NULL);
             v.result = NULL; /* consumed */
         } else {
-            ret = rid_respond(r, status, "application/json", s, len, MHD_RESPMEM_MUST_FREE,
-                              loc_h, loc, NULL);
+            ret = rid_respond(r, status, "application/json", s, len, MHD_RESPMEM_MUST_FREE, h1,
+                              v1, NULL);
         }
     }
     rid_blob_unref(&v.result);
     return ret;
+}
+
+static enum MHD_Result send_status(rid_req *r, rid_job *j, unsigned status, int with_location)
+{
+    return send_status_h(r, j, status, with_location, 0);
 }
 
 /* The synchronous answer: exactly the bytes the CLI prints for the same request. */
@@ -381,20 +392,85 @@ static double sync_wait_s(const rid_req *r)
            60.0; /* a safety net: the job deadline comes first */
 }
 
+/* ---- waiting ------------------------------------------------------------------------- *
+ * A waiting request holds one of --max-waiters slots (beyond it: GET ?wait_s answers the
+ * status at once with Retry-After, POST /v1/predict is 503), its connection gets a
+ * timeout longer than its wait (MHD's idle timeout must not drop it while suspended), and
+ * its socket is watched: a client that leaves cancels its synchronous job, or ends its
+ * wait. */
+
+static int take_wait_slot(rid_req *r)
+{
+    if (atomic_fetch_add(&r->h->n_waiting, 1) >= r->h->cfg->max_waiters) {
+        atomic_fetch_sub(&r->h->n_waiting, 1);
+        return 0;
+    }
+    r->wait_slot = 1;
+    return 1;
+}
+
+static void set_timeout(rid_req *r, double wait_s)
+{
+    MHD_set_connection_option(r->c, MHD_CONNECTION_OPTION_TIMEOUT,
+                              (unsigned int)(wait_s + 1.0) + r->h->cfg->conn_timeout_s);
+}
+
+/* The wait is over (resumed: restore = 1, or the request ended); idempotent. */
+static void end_wait(rid_req *r, int restore)
+{
+    rid_watch_remove(r->h->watch, &r->watched);
+    if (r->wait_slot) {
+        r->wait_slot = 0;
+        atomic_fetch_sub(&r->h->n_waiting, 1);
+        if (restore) {
+            set_timeout(r, -1.0); /* back to --connection-timeout-s */
+        }
+    }
+}
+
+/* On the watch thread: the client of a suspended request closed its connection. */
+static void client_gone(rid_watched *w)
+{
+    rid_req *r = (rid_req *)((char *)w - offsetof(rid_req, watched));
+    rid_metrics_client_gone(r->sync);
+    if (r->sync) {
+        rid_engine_cancel(r->h->engine, r->job); /* its waiter is then woken */
+    } else if (rid_engine_unwait(r->h->engine, &r->waiter)) {
+        MHD_resume_connection(r->c); /* answered to nobody; the request ends */
+    }
+}
+
+static void watch_client(rid_req *r)
+{
+    const union MHD_ConnectionInfo *ci =
+        MHD_get_connection_info(r->c, MHD_CONNECTION_INFO_CONNECTION_FD);
+    if (ci) {
+        rid_watch_add(r->h->watch, &r->watched, ci->connect_fd, client_gone);
+    }
+}
+
 /* GET ...?wait_s: suspends the connection, then waits for r->job (suspending before
  * registering: a resume can never precede its suspend). */
-static void start_wait(rid_req *r, double timeout_s)
+static enum MHD_Result start_wait(rid_req *r, double timeout_s)
 {
+    if (!take_wait_slot(r)) {
+        return send_status_h(r, r->job, 200, 0, 1);
+    }
+    set_timeout(r, timeout_s);
     MHD_suspend_connection(r->c);
     r->phase = PH_WAITING;
     r->pending = PEND_STATUS;
     if (rid_engine_wait(r->h->engine, &r->waiter, r->job, timeout_s, wake, r->c) != 0) {
         MHD_resume_connection(r->c); /* already final: the handler runs again at once */
+    } else {
+        watch_client(r);
     }
+    return MHD_YES;
 }
 
 enum MHD_Result rid_route_resumed(rid_req *r)
 {
+    end_wait(r, 1);
     switch (r->pending) {
     case PEND_BUSY:
         return rid_respond_503(r, rid_engine_draining(r->h->engine));
@@ -473,6 +549,7 @@ static void parse_task(rid_task *t)
     }
     if (r->pending == PEND_SYNC &&
         rid_engine_wait(r->h->engine, &r->waiter, r->job, sync_wait_s(r), wake, r->c) == 0) {
+        watch_client(r);
         return; /* resumed when the job ends */
     }
     MHD_resume_connection(r->c);
@@ -483,6 +560,17 @@ static enum MHD_Result start_parse(rid_req *r, int sync)
 {
     r->sync = sync;
     r->csv = sync && wants_csv(r);
+    if (sync && !take_wait_slot(r)) {
+        ri_api_problem pb;
+        rid_problem_fill(&pb, 503, "Service Unavailable",
+                         "%u requests are already waiting for their results (--max-waiters); "
+                         "retry later, or submit to POST /v1/predictions and poll",
+                         r->h->cfg->max_waiters);
+        return rid_problem_retry(r, &pb, "1");
+    }
+    if (sync) {
+        set_timeout(r, sync_wait_s(r));
+    }
     r->task.run = parse_task;
     MHD_suspend_connection(r->c);
     r->phase = PH_WAITING;
@@ -543,8 +631,7 @@ static enum MHD_Result h_job(rid_req *r)
         return send_status(r, r->job, st == RID_JOB_CANCELLED ? 200 : 202, 0);
     }
     if (wait_s > 0) {
-        start_wait(r, wait_s);
-        return MHD_YES;
+        return start_wait(r, wait_s);
     }
     return send_status(r, r->job, 200, 0);
 }
@@ -603,9 +690,9 @@ static enum MHD_Result h_static(rid_req *r)
     return rid_statics_serve(r);
 }
 
-void rid_route_done(rid_req *r, int ok)
+void rid_route_done(rid_req *r)
 {
-    (void)ok;
+    end_wait(r, 0);
     rid_engine_unwait(r->h->engine, &r->waiter);
     rid_job_unref(&r->job);
     rid_blob_unref(&r->csv_src);

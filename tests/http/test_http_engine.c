@@ -370,6 +370,198 @@ static void t_large_result_kept_until_fetched(void **state)
     assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
 }
 
+/* 19 speeds x 50 loads (950 cases) with the analysis: tens of seconds for one worker. */
+#define LONG_JOB                                                                               \
+    "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[40,50,60,70,80,90,100,110,120,130,140,150,"    \
+    "160,170,180,190,200,210,220]},\"sweep\":{\"static_load_kn\":[50,52,54,56,58,60,62,64,"    \
+    "66,68,70,72,74,76,78,80,82,84,86,88,90,92,94,96,98,100,102,104,106,108,110,112,114,"      \
+    "116,118,120,122,124,126,128,130,132,134,136,138,140,142,144,146,148]},\"analysis\":{},"   \
+    "\"output\":{\"history\":false}}"
+
+/* The value of one metric line ("name{labels}"), or -1. */
+static double metric(const ht_daemon *d, const char *name)
+{
+    ht_resp r;
+    assert_int_equal(ht_request(d, "GET", "/metrics", NULL, NULL, 0, 0, &r), 0);
+    char key[160];
+    snprintf(key, sizeof key, "\n%s ", name);
+    const char *p = strstr(r.body, key);
+    double v = p ? strtod(p + strlen(key), NULL) : -1;
+    ht_resp_free(&r);
+    return v;
+}
+
+/* Polls metric name until it reaches want (at most timeout_s); returns the last value. */
+static double metric_reaches(const ht_daemon *d, const char *name, double want,
+                             double timeout_s)
+{
+    double v = -1, end = now_s() + timeout_s;
+    while (now_s() < end && (v = metric(d, name)) != want) {
+        const struct timespec tick = {0, 50L * 1000 * 1000};
+        nanosleep(&tick, NULL);
+    }
+    return v;
+}
+
+static char *submit(const ht_daemon *d, const char *body)
+{
+    ht_resp r;
+    assert_int_equal(ht_post_json(d, "/v1/predictions", body, &r), 0);
+    assert_int_equal(r.status, 202);
+    json_t *j = ht_json(&r);
+    char *id = strdup(json_string_value(json_object_get(j, "id")));
+    json_decref(j);
+    ht_resp_free(&r);
+    return id;
+}
+
+/* A raw request (method, path, JSON body or NULL) on a new loopback connection. */
+static int raw_request(const ht_daemon *d, const char *method, const char *path,
+                       const char *body)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    assert_true(fd >= 0);
+    struct sockaddr_in a = {0};
+    a.sin_family = AF_INET;
+    a.sin_port = htons((uint16_t)d->port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    assert_int_equal(connect(fd, (struct sockaddr *)&a, sizeof a), 0);
+    char req[1024];
+    size_t blen = body ? strlen(body) : 0;
+    int n = snprintf(req, sizeof req,
+                     "%s %s HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
+                     "Content-Length: %zu\r\n\r\n%s",
+                     method, path, blen, body ? body : "");
+    assert_true(n > 0 && (size_t)n < sizeof req);
+    assert_int_equal(send(fd, req, (size_t)n, 0), n);
+    return fd;
+}
+
+/* POST /v1/predict whose client leaves after 0.3 s: the job is cancelled, its remaining
+ * cases are not computed (before: all 8 cases and the answer were produced for nobody). */
+static void t_sync_cancelled_when_client_leaves(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "1", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    const char *eight = "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[40,60,80,100,120,140,160,"
+                        "180]},\"analysis\":{},\"output\":{\"history\":true}}";
+    int fd = raw_request(&d, "POST", "/v1/predict", eight);
+    const struct timespec t = {0, 300L * 1000 * 1000};
+    nanosleep(&t, NULL);
+    close(fd);
+    assert_true(
+        metric_reaches(&d, "railimpactd_clients_gone_total{while=\"predict\"}", 1, 10) == 1);
+    assert_true(metric_reaches(&d, "railimpactd_jobs_total{status=\"cancelled\"}", 1, 20) == 1);
+    double cases = metric(&d, "railimpactd_cases_computed_total");
+    print_message("  cases computed for the departed client: %.0f of 8\n", cases);
+    assert_true(cases < 8);
+    assert_int_equal(metric(&d, "railimpactd_waiting_requests"), 0);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
+/* --max-waiters 2: two long-polls wait; a third is answered at once with the status and
+ * Retry-After, a synchronous request gets 503; waiters whose clients leave free their
+ * slots. */
+static void t_waiters_bounded(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "1", "--max-waiters", "2", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    char *id = submit(&d, LONG_JOB);
+    char path[128];
+    snprintf(path, sizeof path, "/v1/predictions/%s?wait_s=20", id);
+    int fds[2];
+    for (int i = 0; i < 2; i++) {
+        fds[i] = raw_request(&d, "GET", path, NULL);
+    }
+    assert_true(metric_reaches(&d, "railimpactd_waiting_requests", 2, 10) == 2);
+    double t0 = now_s();
+    ht_resp r;
+    assert_int_equal(ht_request(&d, "GET", path, NULL, NULL, 0, 0, &r), 0);
+    assert_true(now_s() - t0 < 5.0); /* not the 20 s of its wait */
+    assert_int_equal(r.status, 200);
+    assert_non_null(strstr(r.body, "\"status\":\"running\""));
+    char retry[16];
+    assert_int_equal(ht_header(&r, "Retry-After", retry, sizeof retry), 0);
+    ht_resp_free(&r);
+    assert_int_equal(ht_post_json(&d, "/v1/predict", HT_FIG7, &r), 0);
+    assert_int_equal(r.status, 503);
+    assert_int_equal(ht_header(&r, "Retry-After", retry, sizeof retry), 0);
+    assert_non_null(strstr(r.body, "--max-waiters"));
+    ht_resp_free(&r);
+    for (int i = 0; i < 2; i++) {
+        close(fds[i]);
+    }
+    assert_true(metric_reaches(&d, "railimpactd_clients_gone_total{while=\"wait\"}", 2, 10) ==
+                2);
+    assert_true(metric_reaches(&d, "railimpactd_waiting_requests", 0, 10) == 0);
+    assert_int_equal(ht_post_json(&d, "/v1/predict", HT_FIG7, &r), 0); /* slots are free */
+    assert_int_equal(r.status, 200);
+    ht_resp_free(&r);
+    snprintf(path, sizeof path, "/v1/predictions/%s", id);
+    assert_int_equal(ht_request(&d, "DELETE", path, NULL, NULL, 0, 0, &r), 0);
+    ht_resp_free(&r);
+    free(id);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
+typedef struct poller {
+    const ht_daemon *d;
+    const char *path;
+    long status;
+} poller;
+
+static void *poll_main(void *p)
+{
+    poller *w = p;
+    ht_resp r;
+    w->status = ht_request(w->d, "GET", w->path, NULL, NULL, 0, 0, &r) == 0 ? r.status : 0;
+    ht_resp_free(&r);
+    return NULL;
+}
+
+#define N_POLLERS 60
+
+/* Long-polls longer than the idle timeout (--connection-timeout-s 2, wait_s=3), 60 at a
+ * time, three rounds: every one is answered when its wait ends (before: a few of them
+ * were dropped without an answer, ~2 % here). */
+static void t_wait_longer_than_idle_timeout(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "1", "--connection-timeout-s", "2", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    char *id = submit(&d, LONG_JOB);
+    char path[128];
+    snprintf(path, sizeof path, "/v1/predictions/%s?wait_s=3", id);
+    int answered = 0;
+    for (int round = 0; round < 3; round++) {
+        poller w[N_POLLERS];
+        pthread_t t[N_POLLERS];
+        for (int i = 0; i < N_POLLERS; i++) {
+            w[i] = (poller){&d, path, 0};
+            assert_int_equal(pthread_create(&t[i], NULL, poll_main, &w[i]), 0);
+        }
+        for (int i = 0; i < N_POLLERS; i++) {
+            pthread_join(t[i], NULL);
+            answered += w[i].status == 200;
+        }
+    }
+    print_message("  wait_s=3 with a 2 s idle timeout: %d of %d answered\n", answered,
+                  3 * N_POLLERS);
+    assert_int_equal(answered, 3 * N_POLLERS);
+    ht_resp r;
+    snprintf(path, sizeof path, "/v1/predictions/%s", id);
+    assert_int_equal(ht_request(&d, "DELETE", path, NULL, NULL, 0, 0, &r), 0);
+    assert_true(r.status == 202 || r.status == 409); /* running (or, on a fast machine, done) */
+    ht_resp_free(&r);
+    free(id);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
 int main(void)
 {
     curl_global_init(CURL_GLOBAL_DEFAULT);
@@ -380,6 +572,9 @@ int main(void)
         cmocka_unit_test(t_csv_off_http_threads),
         cmocka_unit_test(t_response_limit),
         cmocka_unit_test(t_large_result_kept_until_fetched),
+        cmocka_unit_test(t_sync_cancelled_when_client_leaves),
+        cmocka_unit_test(t_waiters_bounded),
+        cmocka_unit_test(t_wait_longer_than_idle_timeout),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     curl_global_cleanup();
