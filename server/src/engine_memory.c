@@ -81,8 +81,7 @@ typedef struct mem_engine {
     size_t n_listed;
     mem_job *fhead, *ftail; /* finished, oldest first */
     size_t n_finished, finished_bytes;
-    rid_waiter *waiters;
-    size_t n_waiters;
+    rid_waitlist waiters;
     atomic_int draining, abort_all, drain_cut;
     int stop_threads, no_waits;
     pthread_t *threads;
@@ -90,27 +89,6 @@ typedef struct mem_engine {
     pthread_t timer;
     int timer_started;
 } mem_engine;
-
-static struct timespec abs_time(double t_mono)
-{
-    struct timespec ts;
-    double s = t_mono < 0 ? 0 : t_mono;
-    ts.tv_sec = (time_t)s;
-    ts.tv_nsec = (long)((s - (double)ts.tv_sec) * 1e9);
-    if (ts.tv_nsec >= 1000000000L) {
-        ts.tv_sec++;
-        ts.tv_nsec -= 1000000000L;
-    }
-    return ts;
-}
-
-static void problem_set(ri_api_problem *pb, int status, const char *title, const char *detail)
-{
-    memset(pb, 0, sizeof *pb);
-    pb->status = status;
-    snprintf(pb->title, sizeof pb->title, "%s", title);
-    snprintf(pb->detail, sizeof pb->detail, "%s", detail);
-}
 
 /* ---- job lifetime ---------------------------------------------------------------- */
 
@@ -291,48 +269,6 @@ static void queue_remove(mem_engine *e, mem_job *j)
 
 /* ---- waiters ----------------------------------------------------------------------- */
 
-static void waiter_unlink(mem_engine *e, rid_waiter *w)
-{
-    if (w->prev) {
-        w->prev->next = w->next;
-    } else {
-        e->waiters = w->next;
-    }
-    if (w->next) {
-        w->next->prev = w->prev;
-    }
-    w->prev = w->next = NULL;
-    w->registered = 0;
-    e->n_waiters--;
-}
-
-/* Moves the waiters selected by (job == j, or deadline passed when j == NULL, or all
- * when all != 0) onto a private list; mu held. */
-static rid_waiter *take_waiters(mem_engine *e, const mem_job *j, int all, double now)
-{
-    rid_waiter *out = NULL, *w = e->waiters;
-    while (w) {
-        rid_waiter *nx = w->next;
-        if (all || (j && w->job == &j->base) || (!j && w->deadline <= now)) {
-            waiter_unlink(e, w);
-            w->next = out;
-            out = w;
-        }
-        w = nx;
-    }
-    return out;
-}
-
-static void wake_list(rid_waiter *w)
-{
-    while (w) {
-        rid_waiter *nx = w->next; /* read before fn: fn may free w */
-        w->next = NULL;
-        w->fn(w->ctx);
-        w = nx;
-    }
-}
-
 static int mem_wait(rid_engine *base, rid_waiter *w, rid_job *job, double timeout_s,
                     rid_wake_fn fn, void *ctx)
 {
@@ -343,18 +279,7 @@ static int mem_wait(rid_engine *base, rid_waiter *w, rid_job *job, double timeou
         pthread_mutex_unlock(&e->mu);
         return 1;
     }
-    w->job = job;
-    w->deadline = rid_now() + timeout_s;
-    w->fn = fn;
-    w->ctx = ctx;
-    w->prev = NULL;
-    w->next = e->waiters;
-    if (e->waiters) {
-        e->waiters->prev = w;
-    }
-    e->waiters = w;
-    w->registered = 1;
-    e->n_waiters++;
+    rid_waitlist_add(&e->waiters, w, job, timeout_s, fn, ctx);
     pthread_cond_signal(&e->timer_cv);
     pthread_mutex_unlock(&e->mu);
     return 0;
@@ -364,10 +289,7 @@ static int mem_unwait(rid_engine *base, rid_waiter *w)
 {
     mem_engine *e = (mem_engine *)base;
     pthread_mutex_lock(&e->mu);
-    int was = w->registered;
-    if (was) {
-        waiter_unlink(e, w);
-    }
+    int was = rid_waitlist_remove(&e->waiters, w);
     pthread_mutex_unlock(&e->mu);
     return was;
 }
@@ -377,9 +299,9 @@ static void mem_release_waiters(rid_engine *base)
     mem_engine *e = (mem_engine *)base;
     pthread_mutex_lock(&e->mu);
     e->no_waits = 1;
-    rid_waiter *w = take_waiters(e, NULL, 1, 0);
+    rid_waiter *w = rid_waitlist_take(&e->waiters, NULL, 1, 0);
     pthread_mutex_unlock(&e->mu);
-    wake_list(w);
+    rid_wake_all(w);
 }
 
 /* ---- finalisation ------------------------------------------------------------------- */
@@ -466,9 +388,10 @@ static rid_blob *assemble(mem_job *j)
 static rid_job_state build_final(mem_job *j, rid_blob **result, ri_api_problem *pb)
 {
     if (atomic_load(&j->cancel)) {
-        problem_set(pb, j->cancel_shutdown ? 503 : 409, "Cancelled",
-                    j->cancel_shutdown ? "the job was cancelled because the server shut down"
-                                       : "the job was cancelled by DELETE");
+        rid_problem_set(pb, j->cancel_shutdown ? 503 : 409, "Cancelled",
+                        j->cancel_shutdown
+                            ? "the job was cancelled because the server shut down"
+                            : "the job was cancelled by DELETE");
         return RID_JOB_CANCELLED;
     }
     if (atomic_load(&j->halt)) {
@@ -477,7 +400,7 @@ static rid_job_state build_final(mem_job *j, rid_blob **result, ri_api_problem *
     }
     *result = assemble(j);
     if (!*result) {
-        problem_set(pb, 500, "Internal error", "the response could not be assembled");
+        rid_problem_set(pb, 500, "Internal error", "the response could not be assembled");
         return RID_JOB_FAILED;
     }
     return RID_JOB_DONE;
@@ -515,14 +438,14 @@ static void finalize(mem_engine *e, mem_job *j)
         e->finished_bytes += job_bytes(j);
         n_ev = evict_due(e, evicted, 16);
     }
-    rid_waiter *w = take_waiters(e, j, 0, 0);
+    rid_waiter *w = rid_waitlist_take(&e->waiters, j->base.id, 0, 0);
     if (--e->active == 0) {
         pthread_cond_broadcast(&e->idle_cv);
     }
     pthread_mutex_unlock(&e->mu);
 
     rid_metrics_job(outcome_of(st), latency);
-    wake_list(w);
+    rid_wake_all(w);
     /* j itself is evicted at once under retention limits of 0: its table reference and the
      * caller's are then dropped together, in one step. */
     unsigned drop = 1;
@@ -570,7 +493,7 @@ static void record_failure(mem_engine *e, mem_job *j, int stopped, const ri_api_
         snprintf(d, sizeof d,
                  "the job exceeded its wall-time budget of %g s (--job-deadline-s)",
                  e->cfg.job_deadline_s);
-        problem_set(&j->problem, 422, "Deadline exceeded", d);
+        rid_problem_set(&j->problem, 422, "Deadline exceeded", d);
     } else {
         j->problem = *pb;
     }
@@ -594,7 +517,7 @@ static int run_one(mem_engine *e, mem_job *j, size_t i, ri_api_worker *wk)
     size_t enc_len = enc ? strlen(enc) : 0;
     if (rc == 0 && !enc) {
         rc = -1;
-        problem_set(&pb, 500, "Internal error", "out of memory (encoding a case)");
+        rid_problem_set(&pb, 500, "Internal error", "out of memory (encoding a case)");
     }
 
     pthread_mutex_lock(&e->mu);
@@ -648,7 +571,7 @@ static void *worker_main(void *arg)
             pthread_mutex_lock(&e->mu);
             if (!atomic_load(&j->halt)) {
                 atomic_store(&j->halt, 1);
-                problem_set(&j->problem, 500, "Internal error", "out of memory (worker)");
+                rid_problem_set(&j->problem, 500, "Internal error", "out of memory (worker)");
             }
             e->busy--;
             complete = ++j->finished == j->total;
@@ -673,22 +596,17 @@ static void *timer_main(void *arg)
     mem_engine *e = arg;
     pthread_mutex_lock(&e->mu);
     while (!e->stop_threads) {
-        rid_waiter *due = take_waiters(e, NULL, 0, rid_now());
+        rid_waiter *due = rid_waitlist_take(&e->waiters, NULL, 0, rid_now());
         mem_job *evicted[64];
         size_t n_ev = evict_due(e, evicted, 64);
         pthread_mutex_unlock(&e->mu);
-        wake_list(due);
+        rid_wake_all(due);
         unref_all(evicted, n_ev);
         trim_if_due();
         pthread_mutex_lock(&e->mu);
-        double next = rid_now() + 1.0;
-        for (rid_waiter *w = e->waiters; w; w = w->next) {
-            if (w->deadline < next) {
-                next = w->deadline;
-            }
-        }
+        double next = rid_waitlist_next_deadline(&e->waiters, rid_now() + 1.0);
         if (!e->stop_threads) {
-            struct timespec ts = abs_time(next);
+            struct timespec ts = rid_abs_time(next);
             pthread_cond_timedwait(&e->timer_cv, &e->mu, &ts);
         }
     }
@@ -915,7 +833,7 @@ static void mem_set_draining(rid_engine *base)
 static void wait_idle(mem_engine *e, double deadline, int cuttable)
 {
     while (e->active > 0 && rid_now() < deadline && !(cuttable && atomic_load(&e->drain_cut))) {
-        struct timespec ts = abs_time(deadline);
+        struct timespec ts = rid_abs_time(deadline);
         pthread_cond_timedwait(&e->idle_cv, &e->mu, &ts);
     }
 }
@@ -979,7 +897,7 @@ static void mem_gauges(rid_engine *base, rid_gauges *g)
     g->workers_busy = e->busy;
     g->jobs_retained = e->n_listed;
     g->retained_bytes = e->finished_bytes;
-    g->waiters = e->n_waiters;
+    g->waiters = e->waiters.n;
     pthread_mutex_unlock(&e->mu);
     g->draining = atomic_load(&e->draining);
 }

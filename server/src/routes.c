@@ -460,10 +460,9 @@ static enum MHD_Result start_wait(rid_req *r, double timeout_s)
     MHD_suspend_connection(r->c);
     r->phase = PH_WAITING;
     r->pending = PEND_STATUS;
+    watch_client(r); /* before the waiter: r is certainly alive here */
     if (rid_engine_wait(r->h->engine, &r->waiter, r->job, timeout_s, wake, r->c) != 0) {
         MHD_resume_connection(r->c); /* already final: the handler runs again at once */
-    } else {
-        watch_client(r);
     }
     return MHD_YES;
 }
@@ -547,10 +546,12 @@ static void parse_task(rid_task *t)
                                                        : (r->sync ? PEND_SYNC : PEND_ASYNC);
         }
     }
-    if (r->pending == PEND_SYNC &&
-        rid_engine_wait(r->h->engine, &r->waiter, r->job, sync_wait_s(r), wake, r->c) == 0) {
-        watch_client(r);
-        return; /* resumed when the job ends */
+    if (r->pending == PEND_SYNC) {
+        watch_client(r); /* first: once the waiter is registered, r may be gone */
+        if (rid_engine_wait(r->h->engine, &r->waiter, r->job, sync_wait_s(r), wake, r->c) ==
+            0) {
+            return; /* resumed when the job ends */
+        }
     }
     MHD_resume_connection(r->c);
 }

@@ -426,3 +426,8 @@ int ht_raw(const ht_daemon *d, const char *req, size_t n, double timeout_s, ht_r
     }
     return split_response(&b, out);
 }
+
+double ht_now(void)
+{
+    return now_s();
+}

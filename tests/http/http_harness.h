@@ -61,6 +61,9 @@ int ht_post_json(const ht_daemon *d, const char *path, const char *body, ht_resp
 /* POST /v1/predictions body: the job id (malloc'd) if the answer was 202, else NULL. */
 char *ht_submit(const ht_daemon *d, const char *body);
 
+/* Monotonic clock, s. */
+double ht_now(void);
+
 /* Reads a whole file (tests/ data); NULL on failure. */
 char *ht_read_file(const char *path, size_t *len);
 

@@ -127,13 +127,6 @@ static void t_queue_memory(void **state)
     "110,115,120,125,130,135,140,145,150,155,160,165,170,175,180,185,190,195,200,205,210,"     \
     "215,220]},\"output\":{\"history\":true}}"
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* The daemon's resident set, bytes (VmRSS of /proc/<pid>/status). */
 static double rss_bytes(const ht_daemon *d)
 {
@@ -152,17 +145,19 @@ static double rss_bytes(const ht_daemon *d)
     return kb * 1024.0;
 }
 
+static char *submit(const ht_daemon *d, const char *body)
+{
+    char *id = ht_submit(d, body);
+    assert_non_null(id);
+    return id;
+}
+
 /* Submits body and waits for the job to be done; returns its id (caller frees) and the
  * length of its status document in *len. */
 static char *run_job(const ht_daemon *d, const char *body, size_t *len)
 {
+    char *id = submit(d, body);
     ht_resp r;
-    assert_int_equal(ht_post_json(d, "/v1/predictions", body, &r), 0);
-    assert_int_equal(r.status, 202);
-    json_t *j = ht_json(&r);
-    char *id = strdup(json_string_value(json_object_get(j, "id")));
-    json_decref(j);
-    ht_resp_free(&r);
     char path[128];
     snprintf(path, sizeof path, "/v1/predictions/%s?wait_s=30", id);
     for (int k = 0; k < 20; k++) {
@@ -178,21 +173,29 @@ static char *run_job(const ht_daemon *d, const char *body, size_t *len)
     return NULL;
 }
 
+/* A raw request (method, path, JSON body or NULL) on a new loopback connection. */
+static int raw_request(const ht_daemon *d, const char *method, const char *path,
+                       const char *body)
+{
+    int fd = ht_connect(d, NULL, 30);
+    assert_true(fd >= 0);
+    char req[1024];
+    size_t blen = body ? strlen(body) : 0;
+    int n = snprintf(req, sizeof req,
+                     "%s %s HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
+                     "Content-Length: %zu\r\n\r\n%s",
+                     method, path, blen, body ? body : "");
+    assert_true(n > 0 && (size_t)n < sizeof req);
+    assert_int_equal(send(fd, req, (size_t)n, 0), n);
+    return fd;
+}
+
 /* A loopback connection that sends one request and never reads the answer. */
 static int unread_get(const ht_daemon *d, const char *path)
 {
-    int fd = socket(AF_INET, SOCK_STREAM, 0);
-    assert_true(fd >= 0);
+    int fd = raw_request(d, "GET", path, NULL);
     int small = 4096;
     setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
-    struct sockaddr_in a = {0};
-    a.sin_family = AF_INET;
-    a.sin_port = htons((uint16_t)d->port);
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    assert_int_equal(connect(fd, (struct sockaddr *)&a, sizeof a), 0);
-    char req[256];
-    int n = snprintf(req, sizeof req, "GET %s HTTP/1.1\r\nHost: t\r\n\r\n", path);
-    assert_int_equal(send(fd, req, (size_t)n, 0), n);
     return fd;
 }
 
@@ -270,12 +273,12 @@ static void t_csv_off_http_threads(void **state)
     double worst = 0;
     for (int k = 0; k < 5; k++) {
         nanosleep(&gap, NULL);
-        double t0 = now_s();
+        double t0 = ht_now();
         ht_resp r;
         assert_int_equal(ht_request(&d, "GET", "/healthz", NULL, NULL, 0, 0, &r), 0);
         assert_int_equal(r.status, 200);
         ht_resp_free(&r);
-        double dt = now_s() - t0;
+        double dt = ht_now() - t0;
         worst = dt > worst ? dt : worst;
     }
     for (int i = 0; i < 2; i++) {
@@ -334,15 +337,11 @@ static void t_large_result_kept_until_fetched(void **state)
     ht_daemon d;
     const char *args[] = {"--workers", "2", "--retain-bytes", "1000", NULL};
     assert_int_equal(ht_start(&d, args), 0);
-    ht_resp r;
-    assert_int_equal(ht_post_json(&d, "/v1/predictions", HT_SWEEP3, &r), 0);
-    assert_int_equal(r.status, 202);
-    json_t *j = ht_json(&r);
+    char *id = submit(&d, HT_SWEEP3);
     char path[128];
-    snprintf(path, sizeof path, "/v1/predictions/%s",
-             json_string_value(json_object_get(j, "id")));
-    json_decref(j);
-    ht_resp_free(&r);
+    snprintf(path, sizeof path, "/v1/predictions/%s", id);
+    free(id);
+    ht_resp r;
     long last = 0;
     int done = 0;
     for (int k = 0; k < 600 && !done; k++) { /* 60 s at most */
@@ -395,46 +394,12 @@ static double metric(const ht_daemon *d, const char *name)
 static double metric_reaches(const ht_daemon *d, const char *name, double want,
                              double timeout_s)
 {
-    double v = -1, end = now_s() + timeout_s;
-    while (now_s() < end && (v = metric(d, name)) != want) {
+    double v = -1, end = ht_now() + timeout_s;
+    while (ht_now() < end && (v = metric(d, name)) != want) {
         const struct timespec tick = {0, 50L * 1000 * 1000};
         nanosleep(&tick, NULL);
     }
     return v;
-}
-
-static char *submit(const ht_daemon *d, const char *body)
-{
-    ht_resp r;
-    assert_int_equal(ht_post_json(d, "/v1/predictions", body, &r), 0);
-    assert_int_equal(r.status, 202);
-    json_t *j = ht_json(&r);
-    char *id = strdup(json_string_value(json_object_get(j, "id")));
-    json_decref(j);
-    ht_resp_free(&r);
-    return id;
-}
-
-/* A raw request (method, path, JSON body or NULL) on a new loopback connection. */
-static int raw_request(const ht_daemon *d, const char *method, const char *path,
-                       const char *body)
-{
-    int fd = socket(AF_INET, SOCK_STREAM, 0);
-    assert_true(fd >= 0);
-    struct sockaddr_in a = {0};
-    a.sin_family = AF_INET;
-    a.sin_port = htons((uint16_t)d->port);
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    assert_int_equal(connect(fd, (struct sockaddr *)&a, sizeof a), 0);
-    char req[1024];
-    size_t blen = body ? strlen(body) : 0;
-    int n = snprintf(req, sizeof req,
-                     "%s %s HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
-                     "Content-Length: %zu\r\n\r\n%s",
-                     method, path, blen, body ? body : "");
-    assert_true(n > 0 && (size_t)n < sizeof req);
-    assert_int_equal(send(fd, req, (size_t)n, 0), n);
-    return fd;
 }
 
 /* POST /v1/predict whose client leaves after 0.3 s: the job is cancelled, its remaining
@@ -478,10 +443,10 @@ static void t_waiters_bounded(void **state)
         fds[i] = raw_request(&d, "GET", path, NULL);
     }
     assert_true(metric_reaches(&d, "railimpactd_waiting_requests", 2, 10) == 2);
-    double t0 = now_s();
+    double t0 = ht_now();
     ht_resp r;
     assert_int_equal(ht_request(&d, "GET", path, NULL, NULL, 0, 0, &r), 0);
-    assert_true(now_s() - t0 < 5.0); /* not the 20 s of its wait */
+    assert_true(ht_now() - t0 < 5.0); /* not the 20 s of its wait */
     assert_int_equal(r.status, 200);
     assert_non_null(strstr(r.body, "\"status\":\"running\""));
     char retry[16];
