@@ -94,7 +94,7 @@ static const opt_def opts[] = {
      "a result nobody fetched yet is kept this long whatever the limits (default 60)"},
     {"max-response-bytes", OPT_SIZE, OFF(max_response_bytes), 0, 4096, 1e12,
      "largest response a request may cause, estimated before computing (default "
-     "268435456)"},
+     "536870912)"},
     {"max-waiters", OPT_UINT, OFF(max_waiters), 0, 1, 1e6,
      "requests waiting for a job at once; beyond, GET ?wait_s answers at once (default "
      "1024)"},
@@ -127,7 +127,7 @@ static void defaults(rid_config *c)
     c->conn_limit = 4096;
     c->conn_limit_per_ip = 256;
     c->retain_min_s = 60;
-    c->max_response_bytes = (size_t)256 << 20;
+    c->max_response_bytes = (size_t)512 << 20;
     c->max_waiters = 1024;
 }
 

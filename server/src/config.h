@@ -37,7 +37,7 @@ typedef struct rid_config {
     unsigned max_deliveries;   /* redis: deliveries of a case before it is failed */
     char queue[256];           /* job engine: "" or "memory", redis://HOST:PORT[/DB] */
     double retain_min_s;       /* an unfetched result stays this long at least; default 60 */
-    size_t max_response_bytes; /* estimated response size refused above; default 256 MiB */
+    size_t max_response_bytes; /* estimated response size refused above; default 512 MiB */
     unsigned max_waiters;      /* suspended waiting requests; default 1024 */
 } rid_config;
 

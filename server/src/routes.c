@@ -693,6 +693,9 @@ static enum MHD_Result h_static(rid_req *r)
 
 void rid_route_done(rid_req *r)
 {
+    if (!r->h) {
+        return; /* the request ended before its headers did: nothing started */
+    }
     end_wait(r, 0);
     rid_engine_unwait(r->h->engine, &r->waiter);
     rid_job_unref(&r->job);
