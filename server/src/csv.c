@@ -141,10 +141,12 @@ enum {
     K_GROUP,  /* an object with numeric arrays (its own long table; the case's own: "bands") */
     K_BAND_PART, /* a *_db object of band-long arrays: its arrays join "bands" */
     K_OBJECTS,   /* an array of objects: one row per element */
-    K_RECORD     /* an object of scalars only: one row per case */
+    K_RECORD,    /* an object of scalars only: one row per case */
+    K_AXIS /* one axis X of an object with axes X_hz of different lengths: table <path>.X */
 };
 #define BANDS "bands"
 #define BAND_SUFFIX "_db"
+#define AXIS_SUFFIX "_hz"
 
 typedef void (*visit_fn)(void *ctx, int kind, const char *path, const json_t *v);
 
@@ -154,6 +156,7 @@ typedef void (*visit_fn)(void *ctx, int kind, const char *path, const json_t *v)
 typedef struct walk_frame {
     const json_t *o;
     void *it; /* next member of o */
+    int axes; /* o is split by its axes: its child objects are columns, not tables */
     char base[PATH_LEN];
 } walk_frame;
 
@@ -196,6 +199,38 @@ static int ends_with(const char *s, const char *suffix)
     return n >= m && strcmp(s + n - m, suffix) == 0;
 }
 
+/* The numeric arrays of o named X_hz are axes; o is split by them (one table per axis) when
+ * it has two or more of different lengths (pass_by.sound_power: third_octave_hz, octave_hz). */
+static int split_by_axes(const json_t *o)
+{
+    const char *key;
+    const json_t *v;
+    size_t n = 0, first = 0;
+    int differ = 0;
+    json_object_foreach((json_t *)o, key, v) if (is_series(v) && ends_with(key, AXIS_SUFFIX))
+    {
+        differ |= n > 0 && json_array_size(v) != first;
+        first = n++ ? first : json_array_size(v);
+    }
+    return n >= 2 && differ;
+}
+
+/* Reports the table <base>.X of each axis X_hz of o. */
+static void report_axes(const json_t *o, const char *base, visit_fn fn, void *ctx)
+{
+    const char *key;
+    const json_t *v;
+    json_object_foreach((json_t *)o, key, v) if (is_series(v) && ends_with(key, AXIS_SUFFIX))
+    {
+        char p[PATH_LEN];
+        int w = snprintf(p, sizeof p, "%s.%.*s", base, (int)(strlen(key) - strlen(AXIS_SUFFIX)),
+                         key);
+        if (w > 0 && (size_t)w < sizeof p) {
+            fn(ctx, K_AXIS, p, o);
+        }
+    }
+}
+
 /* Enters object o at path base (depth > 0 below the case) and reports what it is as a
  * table, before its members: columns then come in document order. */
 static void walk_push(walk_frame *f, const json_t *o, const char *base, size_t band_len,
@@ -204,9 +239,12 @@ static void walk_push(walk_frame *f, const json_t *o, const char *base, size_t b
     f->o = o;
     f->it = json_object_iter((json_t *)o);
     snprintf(f->base, PATH_LEN, "%s", base);
+    f->axes = base[0] && split_by_axes(o);
     int uniform;
     size_t n = series_len(o, &uniform);
-    if (!base[0]) {
+    if (f->axes) {
+        report_axes(o, base, fn, ctx);
+    } else if (!base[0]) {
         if (n) {
             fn(ctx, K_GROUP, BANDS, o);
         }
@@ -242,7 +280,7 @@ static void walk(const json_t *root, visit_fn fn, void *ctx)
         char p[PATH_LEN];
         join(p, f->base, key);
         if (json_is_object(v)) {
-            if (top + 1 < WALK_DEPTH) {
+            if (!f->axes && top + 1 < WALK_DEPTH) {
                 top++;
                 walk_push(&st[top], v, p, band_len, fn, ctx);
             }
@@ -352,6 +390,22 @@ static void add_columns(table_src *t, const char *prefix, const json_t *o, int s
     }
 }
 
+/* Table <path>.X of an object o split by its axes: X_hz, then each child object's array X. */
+static void add_axis_columns(table_src *t, const char *path, const json_t *o)
+{
+    const char *axis = strrchr(path, '.') ? strrchr(path, '.') + 1 : path;
+    char hz[PATH_LEN];
+    snprintf(hz, sizeof hz, "%s%s", axis, AXIS_SUFFIX);
+    add_column(t, "", hz, json_object_get(o, hz));
+    const char *key;
+    const json_t *v;
+    json_object_foreach((json_t *)o, key,
+                        v) if (json_is_object(v) && is_series(json_object_get(v, axis)))
+    {
+        add_column(t, key, axis, json_object_get(v, axis));
+    }
+}
+
 static void visit_table(void *ctx, int kind, const char *path, const json_t *v)
 {
     table_src *t = ctx;
@@ -362,9 +416,11 @@ static void visit_table(void *ctx, int kind, const char *path, const json_t *v)
     if (kind == K_SCALAR || kind == K_BAND_PART || strcmp(path, t->name) != 0) {
         return;
     }
-    t->kind = kind;
+    t->kind = kind == K_AXIS ? K_GROUP : kind;
     t->obj = v;
-    if (kind == K_GROUP) {
+    if (kind == K_AXIS) {
+        add_axis_columns(t, path, v);
+    } else if (kind == K_GROUP) {
         add_columns(t, "", v, 1);
     } else if (kind == K_RECORD) {
         add_columns(t, "", v, 0);

@@ -2,7 +2,8 @@
  * their names (X-Tables), their header rows, their row counts, and cells equal to the JSON
  * answer of the same request. The band quantities are one table "bands" with the band
  * centre in every row (also the sound power per component), the A-weighted totals are the
- * table "sound_power_dba", one row per case; no table is named "case". */
+ * table "sound_power_dba", one row per case; no table is named "case". A pass-by's sound power
+ * (two axes: 1/3-octave and octave bands) is one table per axis, its bands as rows. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -22,6 +23,11 @@
     "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[80,160]},\"analysis\":{\"window_s\":0.125,"    \
     "\"bands_hz\":[50,10000],\"joint_spacing_m\":18},\"output\":{\"history\":false}}"
 #define N_CASES 2
+/* one case with a train: pass_by.sound_power has two axes (22 third-octave, 8 octave bands) */
+#define REQ_TRAIN                                                                              \
+    "{" HT_JOINT ",\"vehicle\":{\"speed_kmh\":80},\"train\":{\"vehicles\":2,"                  \
+    "\"axles_per_vehicle\":4,\"length_m\":26.4,\"axle_spacing_m\":2.5},"                       \
+    "\"output\":{\"history\":false}}"
 
 static ht_daemon D;
 
@@ -39,14 +45,19 @@ static int teardown(void **state)
 }
 
 /* POST /v1/predict?table=<table> asking for CSV; the body and X-Tables. */
-static void post_csv(const char *table, ht_resp *r, char *tables, size_t n)
+static void post_csv_of(const char *req, const char *table, ht_resp *r, char *tables, size_t n)
 {
     const char *h[] = {"Content-Type: application/json", "Accept: text/csv", NULL};
     char path[128];
     snprintf(path, sizeof path, "/v1/predict?table=%s", table);
-    assert_int_equal(ht_request(&D, "POST", path, h, REQ, strlen(REQ), 0, r), 0);
+    assert_int_equal(ht_request(&D, "POST", path, h, req, strlen(req), 0, r), 0);
     assert_int_equal(r->status, 200);
     assert_int_equal(ht_header(r, "X-Tables", tables, n), 0);
+}
+
+static void post_csv(const char *table, ht_resp *r, char *tables, size_t n)
+{
+    post_csv_of(REQ, table, r, tables, n);
 }
 
 /* name is an element of the comma-separated list. */
@@ -162,10 +173,51 @@ static void t_tables(void **state)
     json_decref(doc);
 }
 
+/* An object with axes X_hz of different lengths is one table per axis, each row a band of
+ * that axis with the child objects' values for it (not zipped row by row across axes). */
+static void t_axes(void **state)
+{
+    (void)state;
+    ht_resp r;
+    char tables[1024];
+    assert_int_equal(ht_post_json(&D, "/v1/predict", REQ_TRAIN, &r), 0);
+    assert_int_equal(r.status, 200);
+    json_t *doc = ht_json(&r);
+    ht_resp_free(&r);
+    assert_non_null(doc);
+    const json_t *sp = json_object_get(
+        json_object_get(json_array_get(json_object_get(doc, "cases"), 0), "pass_by"),
+        "sound_power");
+    const char *axes[] = {"third_octave", "octave"};
+    for (size_t a = 0; a < 2; a++) {
+        char name[64], hz[32];
+        snprintf(name, sizeof name, "pass_by.sound_power.%s", axes[a]);
+        snprintf(hz, sizeof hz, "%s_hz", axes[a]);
+        const json_t *f = json_object_get(sp, hz);
+        size_t nb = json_array_size(f);
+        assert_true(nb >= 8);
+        post_csv_of(REQ_TRAIN, name, &r, tables, sizeof tables);
+        assert_false(listed(tables, "pass_by.sound_power"));
+        char head[128];
+        snprintf(head, sizeof head, "case,%s,rolling_per_vehicle_db.%s,", hz, axes[a]);
+        assert_int_equal(strncmp(r.body, head, strlen(head)), 0);
+        assert_int_equal(count_lines(r.body), 1 + nb);
+        /* the last band: its centre and the per-vehicle rolling level of the same band */
+        assert_cell_is(r.body, nb, 1, json_array_get(f, nb - 1));
+        const json_t *lv = json_array_get(
+            json_object_get(json_object_get(sp, "rolling_per_vehicle_db"), axes[a]), nb - 1);
+        if (json_is_number(lv)) {
+            assert_cell_is(r.body, nb, 2, lv);
+        }
+        ht_resp_free(&r);
+    }
+    json_decref(doc);
+}
+
 int main(void)
 {
     curl_global_init(CURL_GLOBAL_DEFAULT);
-    const struct CMUnitTest tests[] = {cmocka_unit_test(t_tables)};
+    const struct CMUnitTest tests[] = {cmocka_unit_test(t_tables), cmocka_unit_test(t_axes)};
     int rc = cmocka_run_group_tests(tests, setup, teardown);
     curl_global_cleanup();
     return rc;
