@@ -262,11 +262,44 @@ def fig08_statements():
         sym = [(abs(val[(v, h)] / val[(v, -h)] - 1.0), v, h) for v in rows_ for h in cols_ if h > 0]
         m = max(sym)
         print("* %g mm dip, step-up against step-down of the same size: within %.1f %% "
-              "(largest %s mm at %g km/h)\n" % (dd, 100.0 * m[0], hlab(m[2]), m[1]))
+              "(largest %s mm at %g km/h)" % (dd, 100.0 * m[0], hlab(m[2]), m[1]))
+        for a, b in ((100, 140), (140, 200)):
+            for sign, lab in ((1, "step-up and h = 0"), (-1, "step-down")):
+                hs = [h for h in cols_ if (h >= 0 if sign > 0 else h < 0)]
+                rise = [val[(b, h)] - val[(a, h)] for h in hs]
+                print("* %g mm dip, %s: the peak changes by %+.2f … %+.2f W from %g to %g km/h"
+                      % (dd, lab, min(rise), max(rise), a, b))
+        top = max(h for h in cols_)
+        print("* %g mm dip, %s mm against h = 0: x%.2f at %g km/h, x%.2f at %g km/h\n"
+              % (dd, hlab(top), val[(rows_[0], top)] / val[(rows_[0], ref)], rows_[0],
+                 val[(rows_[-1], top)] / val[(rows_[-1], ref)], rows_[-1]))
+
+
+def fig09_statements():
+    """The statements docs/model.md makes about Fig. 9, measured (so they cannot drift)."""
+    rows_, cols_, val = grid(load("fig09")["cases"], "speed_kmh", "height_difference_mm",
+                             lambda c: c["peak_force_ratio"])
+    dip = {(c["parameters"]["speed_kmh"], c["parameters"]["height_difference_mm"]):
+           c["peak_force_ratio"] for c in load("fig08")["cases"]
+           if c["parameters"]["dip_depth_mm"] == 5}
+    print("Fig. 9 statements (docs/model.md), measured on the table above:\n")
+    up = [abs(val[(v, h)] / dip[(v, h)] - 1.0) for v in rows_ for h in cols_
+          if h > 0 and (v, h) in dip]
+    print("* step-up against the 5 mm dip with the same step: within %.1f %%" % (100 * max(up)))
+    down = [h for h in cols_ if h < 0]
+    hi = [v for v in rows_ if v >= 50]
+    for h in down:
+        ch = max(abs(val[(v, h)] / val[(50, h)] - 1.0) for v in hi)
+        print("* step-down %s mm: changes by at most %.1f %% from 50 to %g km/h"
+              % (hlab(h), 100 * ch, hi[-1]))
+    lv = [val[(v, h)] for v in hi for h in down]
+    print("* step-down, the three sizes from 50 km/h: within %.2f-%.2f W, %.0f %% apart at most\n"
+          % (min(lv), max(lv), 100 * (max(lv) / min(lv) - 1.0)))
 
 
 fig08_statements()
 peak_tables("fig09", "## Fig. 9: peak force / static load, flat joints, w = 7 mm", None)
+fig09_statements()
 
 
 # ---------------------------------------------------------------- Figs 10, 12
