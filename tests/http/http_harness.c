@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -75,6 +76,9 @@ static pid_t spawn(const char *const *args, int out_fd, int err_fd, int close_fd
     fflush(NULL);
     pid_t pid = fork();
     if (pid == 0) {
+        /* a test that fails before its ht_stop must not leave the daemon holding ctest's
+         * output pipe (ctest then waits for it until its timeout) */
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
         dup2(out_fd, STDOUT_FILENO);
         if (err_fd >= 0) {
             dup2(err_fd, STDERR_FILENO);

@@ -410,8 +410,11 @@ static void t_sync_cancelled_when_client_leaves(void **state)
     ht_daemon d;
     const char *args[] = {"--workers", "1", NULL};
     assert_int_equal(ht_start(&d, args), 0);
-    const char *eight = "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[40,60,80,100,120,140,160,"
-                        "180]},\"analysis\":{},\"output\":{\"history\":true}}";
+    /* slow cases (walking pace, rtol 1e-10): the job cannot end within the client's 0.3 s
+     * however idle the machine (40-180 km/h at the default rtol ended first on an idle one) */
+    const char *eight =
+        "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[5,6,7,8,9,10,11,12]},"
+        "\"solver\":{\"rtol\":1e-10},\"analysis\":{},\"output\":{\"history\":true}}";
     int fd = raw_request(&d, "POST", "/v1/predict", eight);
     const struct timespec t = {0, 300L * 1000 * 1000};
     nanosleep(&t, NULL);
