@@ -115,16 +115,24 @@ static void assert_cell_is(const char *csv, size_t row, size_t col, const json_t
     }
 }
 
+/* The JSON answer of POST /v1/predict for req (caller owns it). */
+static json_t *predict_doc(const char *req)
+{
+    ht_resp r;
+    assert_int_equal(ht_post_json(&D, "/v1/predict", req, &r), 0);
+    assert_int_equal(r.status, 200);
+    json_t *doc = ht_json(&r);
+    ht_resp_free(&r);
+    assert_non_null(doc);
+    return doc;
+}
+
 static void t_tables(void **state)
 {
     (void)state;
     ht_resp r;
     char tables[512];
-    assert_int_equal(ht_post_json(&D, "/v1/predict", REQ, &r), 0);
-    assert_int_equal(r.status, 200);
-    json_t *doc = ht_json(&r);
-    ht_resp_free(&r);
-    assert_non_null(doc);
+    json_t *doc = predict_doc(REQ);
     const json_t *c1 = json_array_get(json_object_get(doc, "cases"), 1);
     const json_t *bands = json_object_get(c1, "bands_hz");
     size_t nb = json_array_size(bands);
@@ -180,11 +188,7 @@ static void t_axes(void **state)
     (void)state;
     ht_resp r;
     char tables[1024];
-    assert_int_equal(ht_post_json(&D, "/v1/predict", REQ_TRAIN, &r), 0);
-    assert_int_equal(r.status, 200);
-    json_t *doc = ht_json(&r);
-    ht_resp_free(&r);
-    assert_non_null(doc);
+    json_t *doc = predict_doc(REQ_TRAIN);
     const json_t *sp = json_object_get(
         json_object_get(json_array_get(json_object_get(doc, "cases"), 0), "pass_by"),
         "sound_power");
