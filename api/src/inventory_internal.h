@@ -197,4 +197,9 @@ double ri_inv_case_energy_a(const ri_inventory_result *r, const ri_inv_record *r
 
 int ri_inv_read_record(const ri_inventory_result *r, size_t c, ri_inv_record *rec);
 
+/* The predict request of the case (joint j, traffic entry t of its section): the class
+ * template with the joint. A shallow copy (its members are shared with the inventory: do
+ * not modify them); new reference, NULL when out of memory. */
+json_t *ri_inv_case_request(const ri_inventory *inv, const ri_inv_joint *j, size_t t);
+
 #endif

@@ -219,20 +219,54 @@ static json_t *point_of(const ri_inv_joint *j)
                : NULL;
 }
 
+/* Joint k in the JSON form of the joints table: its columns and "trains": [...], one
+ * object of train columns per traffic entry of its section. NULL when a record cannot be
+ * read or memory runs out. */
+static json_t *joint_json(const ri_inventory_result *r, size_t k)
+{
+    const ri_inv_joint *j = &r->inv->joints[k];
+    const size_t n = r->inv->sections[j->section].n_traffic;
+    json_t *item = joint_base(r, k), *list = json_array();
+    if (!item || !list || json_object_set(item, "trains", list)) {
+        json_decref(item);
+        json_decref(list);
+        return NULL;
+    }
+    json_decref(list); /* item holds it */
+    for (size_t t = 0; t < n; t++) {
+        ri_inv_record rec;
+        json_t *o = json_object();
+        if (!o || ri_inv_read_record(r, j->case0 + t, &rec) < 0) {
+            json_decref(o);
+            json_decref(item);
+            return NULL;
+        }
+        train_fields(r, &rec, o, "");
+        json_array_append_new(list, o);
+    }
+    return item;
+}
+
 static int joint_item(const ri_inventory_result *r, size_t k, sink *s)
 {
     const ri_inventory *inv = r->inv;
     const ri_inv_joint *j = &inv->joints[k];
     const size_t n = inv->sections[j->section].n_traffic;
-    /* CSV: a row per train type; JSON: the joint with "trains": [...]; GeoJSON: a feature
-     * per joint with the train fields prefixed "<train>_" (flat properties for GIS) */
-    json_t *item = s->fmt == RI_INV_CSV ? NULL : joint_base(r, k);
-    json_t *list = s->fmt == RI_INV_JSON ? json_array() : NULL;
+    if (s->fmt == RI_INV_JSON) { /* the joint with "trains": [...] */
+        json_t *item = joint_json(r, k);
+        if (!item) {
+            return -1;
+        }
+        emit(s, item, NULL);
+        return 0;
+    }
+    /* CSV: a row per train type; GeoJSON: a feature per joint with the train fields
+     * prefixed "<train>_" (flat properties for GIS) */
+    json_t *item = s->fmt == RI_INV_GEOJSON ? joint_base(r, k) : NULL;
     for (size_t t = 0; t < n; t++) {
         ri_inv_record rec;
         if (ri_inv_read_record(r, j->case0 + t, &rec) < 0) {
             json_decref(item);
-            json_decref(list);
             return -1;
         }
         if (s->fmt == RI_INV_GEOJSON && item) {
@@ -240,12 +274,6 @@ static int joint_item(const ri_inventory_result *r, size_t k, sink *s)
             const size_t tr = inv->sections[j->section].traffic[t].train;
             snprintf(prefix, sizeof prefix, "%s_", inv->trains[tr].id);
             train_fields(r, &rec, item, prefix);
-        } else if (list) {
-            json_t *o = json_object();
-            if (o) {
-                train_fields(r, &rec, o, "");
-            }
-            json_array_append_new(list, o);
         } else if (s->fmt == RI_INV_CSV) {
             json_t *row = joint_base(r, k);
             if (row) {
@@ -255,14 +283,58 @@ static int joint_item(const ri_inventory_result *r, size_t k, sink *s)
         }
     }
     if (item) {
-        if (list) {
-            json_object_set_new(item, "trains", list);
-        }
         json_t *pt = point_of(j);
         emit(s, item, pt);
         json_decref(pt);
     }
     return 0;
+}
+
+/* The cases of joint k: [{"train": {"id", "vehicles", "axles_per_vehicle"}, "request"}]. */
+static json_t *joint_cases(const ri_inventory *inv, size_t k)
+{
+    const ri_inv_joint *j = &inv->joints[k];
+    const ri_inv_section *sec = &inv->sections[j->section];
+    json_t *a = json_array();
+    for (size_t t = 0; a && t < sec->n_traffic; t++) {
+        const ri_inv_train *tr = &inv->trains[sec->traffic[t].train];
+        json_t *req = ri_inv_case_request(inv, j, t);
+        json_t *o =
+            req ? json_pack("{s:{s:s, s:f, s:f}, s:o}", "train", "id", tr->id, "vehicles",
+                            tr->vehicles, "axles_per_vehicle", tr->axles, "request", req)
+                : NULL;
+        if (!o || json_array_append_new(a, o)) {
+            json_decref(a);
+            return NULL;
+        }
+    }
+    return a;
+}
+
+int ri_inventory_joint_cases(const ri_inventory_result *r, const char *joint_id, json_t **out,
+                             ri_api_problem *pb)
+{
+    const ri_inventory *inv = r->inv;
+    *out = NULL;
+    for (size_t k = 0; k < inv->n_joints; k++) {
+        if (strcmp(inv->joints[k].id, joint_id) != 0) {
+            continue;
+        }
+        json_t *item = joint_json(r, k), *cases = joint_cases(inv, k);
+        if (!item || !cases) {
+            json_decref(item);
+            json_decref(cases);
+            return ri_api_fail(pb, 500, "", "out of memory or unreadable case records");
+        }
+        if (json_object_set_new(item, "cases", cases)) {
+            json_decref(item);
+            return ri_api_fail(pb, 500, "", "out of memory");
+        }
+        *out = item;
+        return 0;
+    }
+    return ri_api_fail(pb, 404, "", "no joint \"%.*s\" in this inventory", RI_INV_MAX_ID,
+                       joint_id);
 }
 
 static void band_key(char *key, size_t n, const char *prefix, size_t i)
@@ -408,6 +480,23 @@ int ri_inventory_write(const ri_inventory_result *r, ri_inventory_table t,
 
 /* ---------------------------------------------------------------- summary */
 
+/* [{"train", "speed_kmh", "day", "evening", "night"}] of section sec (trains per hour). */
+static json_t *summary_traffic(const ri_inventory *inv, const ri_inv_section *sec)
+{
+    json_t *a = json_array();
+    for (size_t t = 0; a && t < sec->n_traffic; t++) {
+        const ri_inv_traffic *tf = &sec->traffic[t];
+        json_t *o = json_object();
+        json_object_set_new(o, "train", json_string(inv->trains[tf->train].id));
+        set_num(o, "speed_kmh", tf->speed_kmh);
+        for (size_t p = 0; p < RI_INV_PERIODS; p++) {
+            set_num(o, ri_inv_period_names[p], tf->per_h[p]);
+        }
+        json_array_append_new(a, o);
+    }
+    return a;
+}
+
 static json_t *summary_sections(const ri_inventory_result *r)
 {
     const ri_inventory *inv = r->inv;
@@ -419,6 +508,8 @@ static json_t *summary_sections(const ri_inventory_result *r)
         set_num(o, "length_m", sec->length_m);
         json_object_set_new(o, "joints", json_integer((json_int_t)sec->n_joints));
         set_num(o, "joint_density_per_m", (double)sec->n_joints / sec->length_m);
+        set_num(o, "speed_kmh", sec->speed_kmh);
+        json_object_set_new(o, "traffic", summary_traffic(inv, sec));
         for (size_t v = 0; v < RI_INV_VARIANTS; v++) {
             json_t *pv = json_object();
             for (size_t p = 0; p < RI_INV_PERIODS; p++) {

@@ -119,13 +119,23 @@ static int extract(const json_t *cj, ri_inv_caseval *v)
                : -1;
 }
 
-static int simulate(run_ctx *r, const ri_inv_joint *j, const ri_inv_class *u, ri_api_worker *wk,
+json_t *ri_inv_case_request(const ri_inventory *inv, const ri_inv_joint *j, size_t t)
+{
+    const ri_inv_class *u = &inv->ucls[inv->sections[j->section].traffic[t].ucls];
+    json_t *req = json_copy(u->tmpl);
+    if (req && json_object_set(req, "joint", j->joint)) {
+        json_decref(req);
+        return NULL;
+    }
+    return req;
+}
+
+static int simulate(run_ctx *r, const ri_inv_joint *j, size_t t, ri_api_worker *wk,
                     ri_inv_caseval *v, ri_api_problem *pb)
 {
-    json_t *req = json_copy(u->tmpl), *cj = NULL;
+    json_t *req = ri_inv_case_request(r->inv, j, t), *cj = NULL;
     ri_request *rq = NULL;
-    if (!req || json_object_set(req, "joint", j->joint)) {
-        json_decref(req);
+    if (!req) {
         return ri_api_fail(pb, 500, "", "out of memory");
     }
     int rc = ri_api_parse_json(req, &rq, pb);
@@ -146,7 +156,6 @@ static int run_one(run_ctx *r, size_t c, ri_api_worker *wk, ri_api_problem *pb)
     const ri_inv_joint *j = &inv->joints[k];
     const size_t t = c - j->case0;
     const ri_inv_traffic *tf = &inv->sections[j->section].traffic[t];
-    const ri_inv_class *u = &inv->ucls[tf->ucls];
     ri_inv_record rec;
     memset(&rec, 0, sizeof rec);
     rec.joint = k;
@@ -158,7 +167,7 @@ static int run_one(run_ctx *r, size_t c, ri_api_worker *wk, ri_api_problem *pb)
     }
     snprintf(key, klen, "%zu|%s", tf->ucls, j->key);
     if (!ri_inv_cache_get(r->cache, key, &rec.v)) {
-        if (simulate(r, j, u, wk, &rec.v, pb)) {
+        if (simulate(r, j, t, wk, &rec.v, pb)) {
             ri_inv_cache_abandon(r->cache, key);
             free(key);
             const ri_inv_section *s = &inv->sections[j->section];

@@ -485,6 +485,76 @@ static void test_ranking_and_cache(void **state)
     ri_inventory_free(&inv);
 }
 
+/* A joint's cases: the object of the JSON joints table plus each case's predict request,
+ * which predict answers with the joint's numbers; the summary's section speeds and
+ * traffic are the input's. */
+static void test_joint_cases(void **state)
+{
+    (void)state;
+    ri_inventory *inv = parse_ok(NETWORK);
+    ri_inventory_result *r = run_ok(inv, 2);
+    json_t *rows = table_json(r, RI_INV_JOINTS), *j4 = NULL;
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    assert_int_equal(ri_inventory_joint_cases(r, "J4", &j4, &pb), 0);
+    const json_t *cases = json_object_get(j4, "cases");
+    const json_t *trains = json_object_get(j4, "trains");
+    assert_int_equal(json_array_size(cases), 2);
+    static const char *const ids[] = {"ic", "reg"};
+    static const double speeds[] = {160.0, 140.0}, vehicles[] = {8.0, 3.0};
+    for (size_t t = 0; t < 2; t++) {
+        const json_t *c = json_array_get(cases, t), *tr = json_object_get(c, "train");
+        assert_string_equal(json_string_value(json_object_get(tr, "id")), ids[t]);
+        assert_float_equal(json_number_value(json_object_get(tr, "vehicles")), vehicles[t], 0);
+        const json_t *req = json_object_get(c, "request");
+        assert_float_equal(
+            json_number_value(json_object_get(json_object_get(req, "vehicle"), "speed_kmh")),
+            speeds[t], 0);
+        assert_string_equal(
+            json_string_value(json_object_get(json_object_get(req, "joint"), "type")), "flat");
+        char *text = json_dumps(req, 0);
+        json_t *resp = ri_api_predict(text, strlen(text), &pb);
+        free(text);
+        assert_non_null(resp);
+        const json_t *pc = json_array_get(json_object_get(resp, "cases"), 0);
+        assert_float_equal(
+            json_number_value(json_object_get(json_array_get(trains, t), "peak_force_kn")),
+            json_number_value(json_object_get(pc, "peak_force_kn")), 1e-12);
+        json_decref(resp);
+    }
+    /* without "cases" it is the joints table's object of J4 */
+    json_object_del(j4, "cases");
+    size_t k;
+    const json_t *row, *found = NULL;
+    json_array_foreach(rows, k, row)
+    {
+        if (strcmp(json_string_value(json_object_get(row, "joint_id")), "J4") == 0) {
+            found = row;
+        }
+    }
+    char *a = ri_api_dumps(j4), *b = ri_api_dumps(found); /* the table's 10 digits */
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    json_t *none = NULL;
+    assert_int_equal(ri_inventory_joint_cases(r, "J9", &none, &pb), -1);
+    assert_int_equal(pb.status, 404);
+    assert_null(none);
+    json_t *s = ri_inventory_summary(r);
+    const json_t *s3 = json_array_get(json_object_get(s, "section_levels"), 2);
+    assert_string_equal(json_string_value(json_object_get(s3, "section_id")), "S3");
+    assert_float_equal(json_number_value(json_object_get(s3, "speed_kmh")), 160.0, 0);
+    const json_t *reg = json_array_get(json_object_get(s3, "traffic"), 1);
+    assert_string_equal(json_string_value(json_object_get(reg, "train")), "reg");
+    assert_float_equal(json_number_value(json_object_get(reg, "speed_kmh")), 140.0, 0);
+    assert_float_equal(json_number_value(json_object_get(reg, "evening")), 3.0, 0);
+    json_decref(s);
+    json_decref(j4);
+    json_decref(rows);
+    ri_inventory_result_free(&r);
+    ri_inventory_free(&inv);
+}
+
 static void test_cache_bounded(void **state)
 {
     (void)state;
@@ -858,6 +928,7 @@ int main(void)
         cmocka_unit_test(test_smallest_inventory),
         cmocka_unit_test(test_three_sections_hand_calculation),
         cmocka_unit_test(test_ranking_and_cache),
+        cmocka_unit_test(test_joint_cases),
         cmocka_unit_test(test_cache_bounded),
         cmocka_unit_test(test_inputs_agree),
         cmocka_unit_test(test_lw_railway_columns),

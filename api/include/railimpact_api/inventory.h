@@ -130,6 +130,15 @@ int ri_inventory_write(const ri_inventory_result *r, ri_inventory_table t,
 /* Rows of table t (joints: joints, not joint x train rows). */
 size_t ri_inventory_row_count(const ri_inventory_result *r, ri_inventory_table t);
 
+/* Joint joint_id: its object of the JSON joints table (columns and "trains": [...]) plus
+ * "cases": [{"train": {"id", "vehicles", "axles_per_vehicle"}, "request": {...}}], one per
+ * traffic entry of its section, in order: "request" is the exact predict request of the
+ * case (joint, vehicle at the entry's speed, the section's track, radiation, analysis), so
+ * POST /v1/predict with it gives the joint's numbers. *out is a new reference. 0, or -1
+ * with *pb (404: no such joint). */
+int ri_inventory_joint_cases(const ri_inventory_result *r, const char *joint_id, json_t **out,
+                             ri_api_problem *pb);
+
 /* {"joints", "sections", "cases", "cache": {"hits", "computed", "hit_rate"}, "periods",
  * "ranking", "top": [...], "sections_dba": [...], "elapsed_s"}. New reference. */
 json_t *ri_inventory_summary(const ri_inventory_result *r);
