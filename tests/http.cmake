@@ -18,7 +18,8 @@ if(RI_TESTS AND CMOCKA_FOUND AND TARGET railimpactd)
                                           ri_warnings)
     # POSIX + mkstemp/popen/fdopen
     target_compile_definitions(${name} PRIVATE _XOPEN_SOURCE=700
-                               RI_TEST_DATA_DIR="${RI_TEST_DATA_DIR}")
+                               RI_TEST_DATA_DIR="${RI_TEST_DATA_DIR}"
+                               RI_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
     if(TARGET railimpact_cli)
       target_compile_definitions(${name} PRIVATE RI_CLI_PATH="$<TARGET_FILE:railimpact_cli>")
       add_dependencies(${name} railimpact_cli)

@@ -388,16 +388,6 @@ static void section_rows(const ri_inventory_result *r, size_t si, sink *s)
     }
 }
 
-static int any_geometry(const ri_inventory *inv)
-{
-    for (size_t s = 0; s < inv->n_sections; s++) {
-        if (inv->sections[s].geometry) {
-            return 1;
-        }
-    }
-    return 0;
-}
-
 /* "LINESTRING (x y, x y)" of a GeoJSON LineString. */
 static void wkt_of(const json_t *g, char *out, size_t n)
 {
@@ -427,7 +417,7 @@ static void lw_railway_row(const ri_inventory_result *r, size_t si, sink *s)
         return;
     }
     json_object_set_new(o, "ID_SECTION", json_string(sec->id));
-    if (s->fmt != RI_INV_GEOJSON && any_geometry(inv)) {
+    if (s->fmt != RI_INV_GEOJSON && ri_inventory_has_geometry(inv)) {
         char *wkt = malloc(WKT_MAX);
         if (wkt && sec->geometry) {
             wkt_of(sec->geometry, wkt, WKT_MAX);
@@ -631,7 +621,7 @@ int ri_inventory_write_dir(const ri_inventory_result *r, const char *dir, ri_api
         {"summary.json", RI_INV_JOINTS, RI_INV_JSON, 1, ""},
         {"lw_railway.geojson", RI_INV_LW_RAILWAY, RI_INV_GEOJSON, 0, ""},
     };
-    const size_t n = any_geometry(r->inv) ? 6 : 5;
+    const size_t n = ri_inventory_has_geometry(r->inv) ? 6 : 5;
     if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
         return ri_api_fail(pb, 500, "", "cannot create the output directory %s", dir);
     }

@@ -1151,6 +1151,21 @@ size_t ri_inventory_case_count(const ri_inventory *inv)
     return inv ? inv->n_cases : 0;
 }
 
+size_t ri_inventory_section_count(const ri_inventory *inv)
+{
+    return inv ? inv->n_sections : 0;
+}
+
+int ri_inventory_has_geometry(const ri_inventory *inv)
+{
+    for (size_t s = 0; inv && s < inv->n_sections; s++) {
+        if (inv->sections[s].geometry) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
 ri_inventory_ranking ri_inventory_get_ranking(const ri_inventory *inv)
 {
     return inv->ranking;

@@ -98,6 +98,14 @@ static const opt_def opts[] = {
     {"max-waiters", OPT_UINT, OFF(max_waiters), 0, 1, 1e6,
      "requests waiting for a job at once; beyond, GET ?wait_s answers at once (default "
      "1024)"},
+    {"max-inventory-bytes", OPT_SIZE, OFF(max_inventory_bytes), 0, 64, 1e10,
+     "largest POST /v1/inventories body, JSON or the uploaded files (default 67108864)"},
+    {"inventory-runs", OPT_UINT, OFF(inventory_runs), 0, 1, 64,
+     "inventories computed at once, each on --workers threads of its own (default 1)"},
+    {"inventory-queue", OPT_UINT, OFF(inventory_queue), 0, 1, 1e5,
+     "accepted inventories waiting to be computed before 503 (default 8)"},
+    {"inventory-retain-count", OPT_UINT, OFF(inventory_retain), 0, 0, 1e5,
+     "finished inventories kept for GET, also bounded by --retain-seconds (default 32)"},
 };
 #define N_OPTS (sizeof opts / sizeof opts[0])
 
@@ -129,6 +137,10 @@ static void defaults(rid_config *c)
     c->retain_min_s = 60;
     c->max_response_bytes = (size_t)512 << 20;
     c->max_waiters = 1024;
+    c->max_inventory_bytes = (size_t)64 << 20;
+    c->inventory_runs = 1;
+    c->inventory_queue = 8;
+    c->inventory_retain = 32;
 }
 
 static int add_origins(rid_config *c, const char *list)

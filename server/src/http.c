@@ -161,7 +161,7 @@ static enum MHD_Result headers_done(rid_req *r, const char *version)
 
 static void append_body(rid_req *r, const char *data, size_t n)
 {
-    size_t max = r->h->cfg->max_body_bytes;
+    size_t max = rid_route_max_body(r);
     if (r->too_big || n > max - r->len) {
         r->too_big = 1;
         free(r->body);
@@ -200,7 +200,9 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         return headers_done(r, version);
     }
     if (*upload_data_size != 0) {
-        if (r->phase == PH_BODY) {
+        if (r->phase == PH_BODY && r->upload) {
+            rid_inv_upload_feed(r->upload, upload_data, *upload_data_size);
+        } else if (r->phase == PH_BODY) {
             append_body(r, upload_data, *upload_data_size);
         }
         *upload_data_size = 0;
@@ -344,7 +346,8 @@ static void http_free(rid_http *h, MHD_socket fd)
     free(h);
 }
 
-rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine, unsigned *bound_port)
+rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine,
+                         rid_inventories *inventories, unsigned *bound_port)
 {
     rid_http *h = calloc(1, sizeof *h);
     struct sockaddr_storage ss;
@@ -354,6 +357,7 @@ rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine, unsigned *bo
     }
     h->cfg = cfg;
     h->engine = engine;
+    h->inventories = inventories;
     pthread_mutex_init(&h->log_mu, NULL);
     if (cfg->static_dir[0] && !realpath(cfg->static_dir, h->static_root)) {
         char msg[128];

@@ -13,6 +13,8 @@
 #include "conns.h"
 #include "engine.h"
 #include "http.h"
+#include "inv_upload.h"
+#include "inventories.h"
 #include "metrics.h"
 #include "pool.h"
 #include "watch.h"
@@ -29,6 +31,7 @@ enum rid_method {
 struct rid_http {
     const rid_config *cfg;
     rid_engine *engine;
+    rid_inventories *inventories; /* NULL with --queue redis:// (501) */
     struct MHD_Daemon *d;
     int v6;
     char static_root[4096]; /* realpath of --static-dir, "" if none */
@@ -46,13 +49,15 @@ typedef enum rid_phase { PH_NEW = 0, PH_BODY, PH_WAITING, PH_RESPONDED } rid_pha
 /* What a suspended request answers when it is resumed. */
 typedef enum rid_pending {
     PEND_NONE = 0,
-    PEND_BUSY,    /* the parse pool was full or closed: 503 */
-    PEND_PROBLEM, /* problem in pb (parse or validation) */
-    PEND_REFUSED, /* submit_rc says why (queue full, draining, memory) */
-    PEND_ASYNC,   /* job accepted: 202 */
-    PEND_SYNC,    /* POST /v1/predict: the result */
-    PEND_STATUS,  /* GET ...?wait_s: the status */
-    PEND_CSV      /* a CSV table rendered on the pool: csv_out or a 404 naming tables */
+    PEND_BUSY,         /* the parse pool was full or closed: 503 */
+    PEND_PROBLEM,      /* problem in pb (parse or validation) */
+    PEND_REFUSED,      /* submit_rc says why (queue full, draining, memory) */
+    PEND_ASYNC,        /* job accepted: 202 */
+    PEND_SYNC,         /* POST /v1/predict: the result */
+    PEND_STATUS,       /* GET ...?wait_s: the status */
+    PEND_CSV,          /* a CSV table rendered on the pool: csv_out or a 404 naming tables */
+    PEND_INV_ACCEPTED, /* inventory accepted: 202 */
+    PEND_INV_TABLE     /* an inventory table page rendered on the pool: out_fd, or pb */
 } rid_pending;
 
 /* Per-request context (*con_cls), freed by the completed callback. */
@@ -82,7 +87,14 @@ typedef struct rid_req {
     rid_blob *csv_src; /* the result a CSV table is rendered from (reference) */
     char *csv_out;     /* the rendered table (owned), NULL if there is no such table */
     size_t csv_len;
-    char csv_tables[512]; /* the tables available */
+    char csv_tables[512];   /* the tables available */
+    rid_inv_upload *upload; /* POST /v1/inventories multipart: the parts so far (owned) */
+    int table;              /* /v1/inventories/{id}/{table}: ri_inventory_table */
+    int fmt;                /* and its ri_inventory_format */
+    size_t offset, limit;   /* the page (limit 0: the whole table) */
+    int out_fd;             /* the rendered page (owned while has_out_fd) */
+    int has_out_fd;
+    size_t out_size, out_total;
 } rid_req;
 
 /* respond.c --------------------------------------------------------------------------- */
@@ -102,6 +114,10 @@ enum MHD_Result rid_respond(rid_req *r, unsigned status, const char *ctype, char
  * follow (NULL-terminated). */
 enum MHD_Result rid_respond_spliced(rid_req *r, unsigned status, const char *ctype, char *head,
                                     size_t head_len, rid_blob *b, const char *tail, ...);
+/* Sends size bytes of the file fd from its start (fd is owned afterwards, also on
+ * failure); header pairs follow (NULL-terminated). */
+enum MHD_Result rid_respond_fd(rid_req *r, unsigned status, const char *ctype, int fd,
+                               size_t size, ...);
 /* Sends the bytes of b without copying; consumes the caller's reference. */
 enum MHD_Result rid_respond_blob(rid_req *r, unsigned status, const char *ctype, rid_blob *b);
 enum MHD_Result rid_respond_json(rid_req *r, unsigned status, json_t *v /* stolen */, ...);
@@ -131,6 +147,8 @@ enum MHD_Result rid_route_resumed(rid_req *r);  /* after a wait ended */
  * with now (413, 415, 503, 401, 405, 404) or 0 to go on. */
 enum MHD_Result rid_route_precheck(rid_req *r, int *refused);
 void rid_route_classify(rid_req *r); /* sets route, allowed, id from the URL */
+/* The largest body the request's route takes (--max-body-bytes, --max-inventory-bytes). */
+size_t rid_route_max_body(const rid_req *r);
 /* The request is over (MHD's completed callback): releases what the routes hold (the
  * waiter and its slot, the watch, the job, CSV buffers). */
 void rid_route_done(rid_req *r);

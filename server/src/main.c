@@ -19,6 +19,7 @@
 #include "config.h"
 #include "engine.h"
 #include "http.h"
+#include "inventories.h"
 
 static int block_signals(sigset_t *set)
 {
@@ -70,9 +71,11 @@ static int fit_fd_limit(rid_config *cfg)
     return 0;
 }
 
-/* Drains in a helper thread so that a second signal can cut the drain time short. */
+/* Drains in a helper thread so that a second signal can cut the drain time short. The
+ * prediction jobs and the inventories share the drain time. */
 typedef struct drain_arg {
     rid_engine *jobs;
+    rid_inventories *inv; /* may be NULL */
     double timeout_s;
     int rc;
     atomic_int finished;
@@ -81,24 +84,35 @@ typedef struct drain_arg {
 static void *drain_main(void *p)
 {
     drain_arg *a = p;
+    double end = rid_now() + a->timeout_s;
     a->rc = rid_engine_drain(a->jobs, a->timeout_s);
+    if (a->inv) {
+        double left = end - rid_now();
+        a->rc |= rid_inventories_drain(a->inv, left > 0 ? left : 0);
+    }
     atomic_store(&a->finished, 1);
     return NULL;
 }
 
-static void drain(rid_engine *jobs, double timeout_s, const sigset_t *set)
+static void drain(rid_engine *jobs, rid_inventories *inv, double timeout_s, const sigset_t *set)
 {
-    drain_arg a = {jobs, timeout_s, 0, 0};
+    drain_arg a = {jobs, inv, timeout_s, 0, 0};
     pthread_t t;
     rid_engine_set_draining(jobs);
+    if (inv) {
+        rid_inventories_set_draining(inv);
+    }
     if (pthread_create(&t, NULL, drain_main, &a) != 0) {
-        a.rc = rid_engine_drain(jobs, timeout_s);
+        drain_main(&a);
     } else {
         const struct timespec tick = {0, 100L * 1000 * 1000};
         while (!atomic_load(&a.finished)) {
             if (sigtimedwait(set, NULL, &tick) > 0) {
                 fprintf(stderr, "railimpactd: second signal, cancelling the remaining jobs\n");
                 rid_engine_cut_drain(jobs);
+                if (inv) {
+                    rid_inventories_cut_drain(inv);
+                }
             }
         }
         pthread_join(t, NULL);
@@ -137,9 +151,25 @@ int main(int argc, char **argv)
         fprintf(stderr, "railimpactd: %s\n", err);
         return 1;
     }
+    /* Inventories are computed by the embedded engine only (501 with --queue redis://). */
+    rid_inventories *inv = NULL;
+    if (strcmp(jobs->type->name, "memory") == 0) {
+        const rid_inventories_config ic = {.runs = cfg.inventory_runs,
+                                           .threads = cfg.workers,
+                                           .queue_capacity = cfg.inventory_queue,
+                                           .retain_count = cfg.inventory_retain,
+                                           .retain_seconds = cfg.retain_seconds};
+        inv = rid_inventories_new(&ic, err, sizeof err);
+        if (!inv) {
+            fprintf(stderr, "railimpactd: %s\n", err);
+            rid_engine_free(&jobs);
+            return 1;
+        }
+    }
     unsigned port = 0;
-    rid_http *http = rid_http_start(&cfg, jobs, &port);
+    rid_http *http = rid_http_start(&cfg, jobs, inv, &port);
     if (!http) {
+        rid_inventories_free(&inv);
         rid_engine_free(&jobs);
         return 1;
     }
@@ -153,9 +183,13 @@ int main(int argc, char **argv)
     }
     fprintf(stderr, "railimpactd: signal %d, draining (up to %g s)\n", sig,
             cfg.drain_timeout_s);
-    drain(jobs, cfg.drain_timeout_s, &set);
+    drain(jobs, inv, cfg.drain_timeout_s, &set);
     rid_engine_release_waiters(jobs);
+    if (inv) {
+        rid_inventories_release_waiters(inv);
+    }
     rid_http_stop(&http, 2.0);
+    rid_inventories_free(&inv);
     rid_engine_free(&jobs);
     fprintf(stderr, "railimpactd: stopped\n");
     return 0;

@@ -17,8 +17,11 @@ typedef enum rid_route {
     RID_ROUTE_HEALTHZ,
     RID_ROUTE_READYZ,
     RID_ROUTE_METRICS,
-    RID_ROUTE_STATIC, /* / and /static/... */
-    RID_ROUTE_OTHER,  /* anything else (404) */
+    RID_ROUTE_INVENTORIES,     /* /v1/inventories */
+    RID_ROUTE_INVENTORY,       /* /v1/inventories/{id} */
+    RID_ROUTE_INVENTORY_TABLE, /* /v1/inventories/{id}/{joints|sections|lw_railway} */
+    RID_ROUTE_STATIC,          /* / and /static/... */
+    RID_ROUTE_OTHER,           /* anything else (404) */
     RID_ROUTE_COUNT
 } rid_route;
 

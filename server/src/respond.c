@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <unistd.h>
 
 #include "http_internal.h"
 
@@ -21,8 +22,9 @@ void rid_common_headers(struct MHD_Response *resp, const rid_req *r, int page)
     if (r->origin[0]) {
         MHD_add_response_header(resp, MHD_HTTP_HEADER_ACCESS_CONTROL_ALLOW_ORIGIN, r->origin);
         MHD_add_response_header(resp, MHD_HTTP_HEADER_VARY, "Origin");
-        MHD_add_response_header(resp, "Access-Control-Expose-Headers",
-                                "Location, Retry-After, X-Tables, WWW-Authenticate");
+        MHD_add_response_header(
+            resp, "Access-Control-Expose-Headers",
+            "Location, Retry-After, X-Tables, WWW-Authenticate, X-Total-Count, Link");
     }
     MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff");
     MHD_add_response_header(resp, "Content-Security-Policy", page ? csp_page : csp_api);
@@ -144,6 +146,21 @@ enum MHD_Result rid_respond_spliced(rid_req *r, unsigned status, const char *cty
     }
     va_list ap;
     va_start(ap, tail);
+    enum MHD_Result ret = queue_v(r, status, ctype, resp, ap);
+    va_end(ap);
+    return ret;
+}
+
+enum MHD_Result rid_respond_fd(rid_req *r, unsigned status, const char *ctype, int fd,
+                               size_t size, ...)
+{
+    struct MHD_Response *resp = MHD_create_response_from_fd(size, fd);
+    if (!resp) {
+        close(fd);
+        return rid_problem(r, 500, "Internal error", "", "cannot send the file");
+    }
+    va_list ap;
+    va_start(ap, size);
     enum MHD_Result ret = queue_v(r, status, ctype, resp, ap);
     va_end(ap);
     return ret;

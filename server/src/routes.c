@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <unistd.h>
 
 #include "csv.h"
 #include "http_internal.h"
@@ -28,6 +29,9 @@ static enum MHD_Result h_healthz(rid_req *r);
 static enum MHD_Result h_readyz(rid_req *r);
 static enum MHD_Result h_metrics(rid_req *r);
 static enum MHD_Result h_static(rid_req *r);
+static enum MHD_Result h_inv_submit(rid_req *r);
+static enum MHD_Result h_inv_job(rid_req *r);
+static enum MHD_Result h_inv_table(rid_req *r);
 
 #define M_READ (RID_M_GET | RID_M_HEAD | RID_M_OPTIONS)
 
@@ -45,11 +49,16 @@ static const struct route_def {
     {"/healthz", RID_ROUTE_HEALTHZ, M_READ, 0, h_healthz},
     {"/readyz", RID_ROUTE_READYZ, M_READ, 1, h_readyz},
     {"/metrics", RID_ROUTE_METRICS, M_READ, 1, h_metrics},
+    {RID_INVENTORIES_PATH, RID_ROUTE_INVENTORIES, RID_M_POST | RID_M_OPTIONS, 1, h_inv_submit},
 };
 #define N_ROUTES (sizeof routes / sizeof routes[0])
 
 static const struct route_def job_route = {PREDICTIONS "/{id}", RID_ROUTE_PREDICTION,
                                            M_READ | RID_M_DELETE, 1, h_job};
+static const struct route_def inv_route = {RID_INVENTORIES_PATH "/{id}", RID_ROUTE_INVENTORY,
+                                           M_READ | RID_M_DELETE, 1, h_inv_job};
+static const struct route_def inv_table_route = {
+    RID_INVENTORIES_PATH "/{id}/{table}", RID_ROUTE_INVENTORY_TABLE, M_READ, 1, h_inv_table};
 static const struct route_def static_route = {"/", RID_ROUTE_STATIC, M_READ, 0, h_static};
 static const struct route_def other_route = {"", RID_ROUTE_OTHER, 0, 1, NULL};
 
@@ -61,12 +70,43 @@ static const struct route_def *route_of(const rid_req *r)
     if (r->route == RID_ROUTE_STATIC) {
         return &static_route;
     }
+    if (r->route == RID_ROUTE_INVENTORY) {
+        return &inv_route;
+    }
+    if (r->route == RID_ROUTE_INVENTORY_TABLE) {
+        return &inv_table_route;
+    }
     for (size_t i = 0; i < N_ROUTES; i++) {
         if (routes[i].id == r->route) {
             return &routes[i];
         }
     }
     return &other_route;
+}
+
+/* The result tables of an inventory, by their path segment (ri_inventory_table order). */
+static const char *const inv_tables[] = {"joints", "sections", "lw_railway"};
+
+/* /v1/inventories/{id} or /v1/inventories/{id}/{table}. */
+static void classify_inventory(rid_req *r, const char *u)
+{
+    const char *slash = strchr(u, '/');
+    size_t n = slash ? (size_t)(slash - u) : strlen(u);
+    if (n == 0 || n >= sizeof r->id) {
+        return;
+    }
+    if (!slash) {
+        r->route = RID_ROUTE_INVENTORY;
+    }
+    for (size_t t = 0; slash && t < sizeof inv_tables / sizeof inv_tables[0]; t++) {
+        if (strcmp(slash + 1, inv_tables[t]) == 0) {
+            r->route = RID_ROUTE_INVENTORY_TABLE;
+            r->table = (int)t;
+        }
+    }
+    if (r->route != RID_ROUTE_OTHER) {
+        snprintf(r->id, sizeof r->id, "%.*s", (int)n, u);
+    }
 }
 
 void rid_route_classify(rid_req *r)
@@ -84,10 +124,20 @@ void rid_route_classify(rid_req *r)
         r->route = RID_ROUTE_PREDICTION;
         snprintf(r->id, sizeof r->id, "%s", u + n);
     }
+    n = strlen(RID_INVENTORIES_PATH "/");
+    if (r->route == RID_ROUTE_OTHER && strncmp(u, RID_INVENTORIES_PATH "/", n) == 0) {
+        classify_inventory(r, u + n);
+    }
     if (r->route == RID_ROUTE_OTHER && strncmp(u, "/v1/", 4) != 0) {
         r->route = RID_ROUTE_STATIC; /* --static-dir, or the dashboard compiled in */
     }
     r->allowed = route_of(r)->methods;
+}
+
+static int is_inventory_route(const rid_req *r)
+{
+    return r->route == RID_ROUTE_INVENTORIES || r->route == RID_ROUTE_INVENTORY ||
+           r->route == RID_ROUTE_INVENTORY_TABLE;
 }
 
 static const char *header(const rid_req *r, const char *name)
@@ -158,19 +208,30 @@ static int generic_checks(rid_req *r, enum MHD_Result *ret, int with_body)
                            "%.200s does not accept this method", rt->path);
         return 1;
     }
+    if (is_inventory_route(r) && !r->h->inventories) {
+        *ret = rid_problem(r, 501, "Not Implemented", "",
+                           "inventories are computed by the embedded engine only; this "
+                           "railimpactd runs the %s engine (--queue; docs/cluster.md)",
+                           r->h->engine->type->name);
+        return 1;
+    }
     if (r->method != RID_M_POST) {
         return 0;
     }
-    if (!is_json_type(header(r, MHD_HTTP_HEADER_CONTENT_TYPE))) {
+    const char *ct = header(r, MHD_HTTP_HEADER_CONTENT_TYPE);
+    int inventory = r->route == RID_ROUTE_INVENTORIES;
+    if (!is_json_type(ct) && !(inventory && rid_inv_upload_is_multipart(ct))) {
         *ret = rid_problem(r, 415, "Unsupported Media Type", "",
-                           "the body must be sent as Content-Type: application/json");
+                           "the body must be sent as Content-Type: application/json%s",
+                           inventory ? " or multipart/form-data" : "");
         return 1;
     }
     const char *cl = header(r, MHD_HTTP_HEADER_CONTENT_LENGTH);
-    if ((cl && strtoull(cl, NULL, 10) > r->h->cfg->max_body_bytes) || r->too_big) {
-        *ret = rid_problem(r, 413, "Content Too Large", "",
-                           "the body exceeds --max-body-bytes = %zu bytes",
-                           r->h->cfg->max_body_bytes);
+    size_t max = rid_route_max_body(r);
+    if ((cl && strtoull(cl, NULL, 10) > max) || r->too_big ||
+        (r->upload && rid_inv_upload_too_big(r->upload))) {
+        *ret = rid_problem(r, 413, "Content Too Large", "", "the body exceeds %s = %zu bytes",
+                           inventory ? "--max-inventory-bytes" : "--max-body-bytes", max);
         return 1;
     }
     if (with_body && rid_engine_draining(r->h->engine)) {
@@ -180,10 +241,25 @@ static int generic_checks(rid_req *r, enum MHD_Result *ret, int with_body)
     return 0;
 }
 
+size_t rid_route_max_body(const rid_req *r)
+{
+    return r->route == RID_ROUTE_INVENTORIES ? r->h->cfg->max_inventory_bytes
+                                             : r->h->cfg->max_body_bytes;
+}
+
 enum MHD_Result rid_route_precheck(rid_req *r, int *refused)
 {
     enum MHD_Result ret = MHD_YES;
     *refused = generic_checks(r, &ret, 1);
+    if (!*refused && r->route == RID_ROUTE_INVENTORIES && r->method == RID_M_POST &&
+        rid_inv_upload_is_multipart(header(r, MHD_HTTP_HEADER_CONTENT_TYPE))) {
+        r->upload = rid_inv_upload_new(r->c, rid_route_max_body(r));
+        if (!r->upload) {
+            *refused = 1;
+            ret = rid_problem(r, 400, "Bad Request", "",
+                              "a multipart/form-data body needs a boundary parameter");
+        }
+    }
     return ret;
 }
 
@@ -263,6 +339,21 @@ static void csv_task(rid_task *t)
     rid_blob_unref(&r->csv_src);
     r->pending = PEND_CSV;
     MHD_resume_connection(r->c);
+}
+
+/* Runs fn on the pool with the connection suspended; fn resumes it. A full or closed pool
+ * resumes it at once, answered 503 (PEND_BUSY). fn's inputs must be in r already and need
+ * no release when it does not run (rid_route_done releases what r holds). */
+static enum MHD_Result run_on_pool(rid_req *r, void (*fn)(rid_task *t))
+{
+    r->task.run = fn;
+    MHD_suspend_connection(r->c);
+    r->phase = PH_WAITING;
+    r->pending = PEND_BUSY;
+    if (rid_pool_submit(r->h->parser, &r->task) != 0) {
+        MHD_resume_connection(r->c);
+    }
+    return MHD_YES;
 }
 
 /* CSV is rendered on the pool, never on an HTTP thread (a 16 MB result takes seconds to
@@ -428,6 +519,15 @@ static void end_wait(rid_req *r, int restore)
     }
 }
 
+/* Removes r's waiter from where it waits (see rid_engine_unwait). */
+static int req_unwait(rid_req *r)
+{
+    if (is_inventory_route(r)) {
+        return r->h->inventories && rid_inventories_unwait(r->h->inventories, &r->waiter);
+    }
+    return rid_engine_unwait(r->h->engine, &r->waiter);
+}
+
 /* On the watch thread: the client of a suspended request closed its connection. */
 static void client_gone(rid_watched *w)
 {
@@ -435,7 +535,7 @@ static void client_gone(rid_watched *w)
     rid_metrics_client_gone(r->sync);
     if (r->sync) {
         rid_engine_cancel(r->h->engine, r->job); /* its waiter is then woken */
-    } else if (rid_engine_unwait(r->h->engine, &r->waiter)) {
+    } else if (req_unwait(r)) {
         MHD_resume_connection(r->c); /* answered to nobody; the request ends */
     }
 }
@@ -449,22 +549,235 @@ static void watch_client(rid_req *r)
     }
 }
 
+static enum MHD_Result send_inv_status(rid_req *r, unsigned status, int with_location,
+                                       int retry);
+
 /* GET ...?wait_s: suspends the connection, then waits for r->job (suspending before
- * registering: a resume can never precede its suspend). */
+ * registering: a resume can never precede its suspend). A prediction job waits in the
+ * engine, an inventory in the inventory store (the same waiter). */
 static enum MHD_Result start_wait(rid_req *r, double timeout_s)
 {
+    int inv = is_inventory_route(r);
     if (!take_wait_slot(r)) {
-        return send_status_h(r, r->job, 200, 0, 1);
+        return inv ? send_inv_status(r, 200, 0, 1) : send_status_h(r, r->job, 200, 0, 1);
     }
     set_timeout(r, timeout_s);
     MHD_suspend_connection(r->c);
     r->phase = PH_WAITING;
     r->pending = PEND_STATUS;
     watch_client(r); /* before the waiter: r is certainly alive here */
-    if (rid_engine_wait(r->h->engine, &r->waiter, r->job, timeout_s, wake, r->c) != 0) {
+    if ((inv ? rid_inventories_wait(r->h->inventories, &r->waiter, r->job, timeout_s, wake,
+                                    r->c)
+             : rid_engine_wait(r->h->engine, &r->waiter, r->job, timeout_s, wake, r->c)) != 0) {
         MHD_resume_connection(r->c); /* already final: the handler runs again at once */
     }
     return MHD_YES;
+}
+
+/* ---- inventories (issue 8) ---------------------------------------------------------- *
+ * The store is inventories.c, the body inv_upload.c; here only the HTTP side. Parsing the
+ * upload and rendering a table page run on the parse pool, never on an HTTP thread. */
+
+static int parse_wait(rid_req *r, double *wait_s);
+
+static enum MHD_Result send_inv_status(rid_req *r, unsigned status, int with_location,
+                                       int retry)
+{
+    rid_strbuf b = {0};
+    rid_inventories_status(r->h->inventories, r->job, &b);
+    size_t len;
+    char *s = sb_take(&b, &len);
+    if (!s) {
+        return rid_problem(r, 500, "Internal error", "", "out of memory");
+    }
+    char loc[96];
+    snprintf(loc, sizeof loc, RID_INVENTORIES_PATH "/%s", rid_job_id(r->job));
+    /* one optional header: Location (202) or Retry-After (a refused wait) */
+    const char *h1 =
+        with_location ? MHD_HTTP_HEADER_LOCATION : (retry ? MHD_HTTP_HEADER_RETRY_AFTER : NULL);
+    return rid_respond(r, status, "application/json", s, len, MHD_RESPMEM_MUST_FREE, h1,
+                       with_location ? loc : "1", NULL);
+}
+
+/* Completion callbacks (CALLBACKS.md): a URL must lie under a --callback-allow prefix.
+ * Until the callback module (server/src/callback.c) is wired in, no prefix can be allowed,
+ * so a named callback is refused, as the documented default is. */
+static int callback_allowed(rid_req *r, const char *url)
+{
+    if (!url) {
+        return 1;
+    }
+    rid_problem_fill(&r->pb, 422, "Invalid request",
+                     "callback URL %.200s is not under an allowed prefix (--callback-allow)",
+                     url);
+    snprintf(r->pb.pointer, sizeof r->pb.pointer, "/callback/url");
+    return 0;
+}
+
+/* On a parse thread: the body -> a validated inventory -> the store; then resumes. */
+static void inv_parse_task(rid_task *t)
+{
+    rid_req *r = (rid_req *)((char *)t - offsetof(rid_req, task));
+    ri_inventory *inv = NULL;
+    char *url = NULL;
+    memset(&r->pb, 0, sizeof r->pb);
+    r->pending = PEND_PROBLEM;
+    if (rid_inv_upload_parse(r->upload, r->body, r->len, &inv, &url, &r->pb) == 0 &&
+        callback_allowed(r, url)) {
+        r->submit_rc = rid_inventories_submit(r->h->inventories, inv, url, &r->job);
+        inv = NULL; /* stolen */
+        r->pending = r->submit_rc == RID_SUBMIT_OK ? PEND_INV_ACCEPTED : PEND_REFUSED;
+    }
+    ri_inventory_free(&inv);
+    free(url);
+    MHD_resume_connection(r->c);
+}
+
+static enum MHD_Result h_inv_submit(rid_req *r)
+{
+    if (!r->upload && rid_inv_upload_is_multipart(header(r, MHD_HTTP_HEADER_CONTENT_TYPE))) {
+        return rid_problem(r, 422, "Invalid request", "/",
+                           "the upload has no part \"joints\" (a file, required)");
+    }
+    return run_on_pool(r, inv_parse_task);
+}
+
+static enum MHD_Result h_inv_job(rid_req *r)
+{
+    double wait_s = 0;
+    if (r->method != RID_M_DELETE && parse_wait(r, &wait_s) != 0) {
+        return rid_problem(r, 422, "Invalid request", "/wait_s",
+                           "wait_s must be a number of seconds in [0, %g]", MAX_WAIT_S);
+    }
+    r->job = rid_inventories_find(r->h->inventories, r->id);
+    if (!r->job) {
+        return rid_problem(
+            r, 404, "Not Found", "",
+            "no inventory %.40s (unknown, or expired under the retention limits)", r->id);
+    }
+    if (r->method == RID_M_DELETE) {
+        rid_job_state st = rid_inventories_cancel(r->h->inventories, r->job);
+        if (st == RID_JOB_DONE || st == RID_JOB_FAILED) {
+            return rid_problem(r, 409, "Conflict", "", "the inventory is already %s",
+                               rid_job_state_name(st));
+        }
+        return send_inv_status(r, st == RID_JOB_CANCELLED ? 200 : 202, 0, 0);
+    }
+    if (wait_s > 0) {
+        return start_wait(r, wait_s);
+    }
+    return send_inv_status(r, 200, 0, 0);
+}
+
+/* The formats of a table, in ri_inventory_format order: ?format= name, media type. */
+static const struct inv_format {
+    const char *name, *media, *ctype;
+} inv_formats[] = {{"csv", "text/csv", "text/csv; charset=utf-8"},
+                   {"geojson", "application/geo+json", "application/geo+json"},
+                   {"json", "application/json", "application/json"}};
+#define N_INV_FORMATS (sizeof inv_formats / sizeof inv_formats[0])
+
+/* ?format= wins; else the first of the three media types Accept names; else JSON (also
+ * for no Accept or * / *). Returns 0, or the status to refuse with (422, 406). */
+static unsigned inv_format_of(rid_req *r)
+{
+    const char *q = MHD_lookup_connection_value(r->c, MHD_GET_ARGUMENT_KIND, "format");
+    const char *a = header(r, MHD_HTTP_HEADER_ACCEPT);
+    const char *best = NULL;
+    r->fmt = RI_INV_JSON;
+    for (size_t f = 0; f < N_INV_FORMATS; f++) {
+        const char *at = a ? strstr(a, inv_formats[f].media) : NULL;
+        if (q && strcmp(q, inv_formats[f].name) == 0) {
+            r->fmt = (int)f;
+            return 0;
+        }
+        if (!q && at && (!best || at < best)) {
+            best = at;
+            r->fmt = (int)f;
+        }
+    }
+    if (q) {
+        return 422;
+    }
+    return best || !a || strstr(a, "*/*") || strstr(a, "application/*") ? 0 : 406;
+}
+
+/* ?name= as a count: 0 if absent (*v unchanged) or valid, -1 if not a whole number >= lo. */
+static int query_count(const rid_req *r, const char *name, size_t lo, size_t *v)
+{
+    const char *q = MHD_lookup_connection_value(r->c, MHD_GET_ARGUMENT_KIND, name);
+    if (!q) {
+        return 0;
+    }
+    char *end;
+    errno = 0;
+    unsigned long long x = strtoull(q, &end, 10);
+    if (!*q || *q == '-' || *end || errno || x < lo) {
+        return -1;
+    }
+    *v = (size_t)x;
+    return 0;
+}
+
+/* On a pool thread: renders the requested page into a temporary file, then resumes. */
+static void inv_table_task(rid_task *t)
+{
+    rid_req *r = (rid_req *)((char *)t - offsetof(rid_req, task));
+    int fd = -1;
+    r->pending = PEND_INV_TABLE;
+    if (rid_inventories_table(r->h->inventories, r->job, (ri_inventory_table)r->table,
+                              (ri_inventory_format)r->fmt, r->offset, r->limit, &fd,
+                              &r->out_size, &r->out_total, &r->pb) == 0) {
+        r->out_fd = fd;
+        r->has_out_fd = 1;
+    }
+    MHD_resume_connection(r->c);
+}
+
+static enum MHD_Result send_inv_table(rid_req *r)
+{
+    if (!r->has_out_fd) {
+        return rid_problem_pb(r, &r->pb);
+    }
+    char total[32], link[256];
+    snprintf(total, sizeof total, "%zu", r->out_total);
+    int more = r->limit && r->offset + r->limit < r->out_total;
+    snprintf(link, sizeof link,
+             "<" RID_INVENTORIES_PATH "/%s/%s?offset=%zu&limit=%zu&format=%s>; rel=\"next\"",
+             rid_job_id(r->job), inv_tables[r->table], r->offset + r->limit, r->limit,
+             inv_formats[r->fmt].name);
+    r->has_out_fd = 0; /* the response owns it */
+    return rid_respond_fd(r, 200, inv_formats[r->fmt].ctype, r->out_fd, r->out_size,
+                          "X-Total-Count", total, "Link", more ? link : NULL, NULL);
+}
+
+static enum MHD_Result h_inv_table(rid_req *r)
+{
+    unsigned refuse = inv_format_of(r);
+    if (refuse) {
+        return refuse == 422 ? rid_problem(r, 422, "Invalid request", "/format",
+                                           "format must be json, csv or geojson")
+                             : rid_problem(r, 406, "Not Acceptable", "",
+                                           "a table is served as application/json, text/csv "
+                                           "or application/geo+json");
+    }
+    if (query_count(r, "offset", 0, &r->offset) || query_count(r, "limit", 1, &r->limit)) {
+        return rid_problem(r, 422, "Invalid request", "",
+                           "offset must be a whole number >= 0 and limit one >= 1");
+    }
+    r->job = rid_inventories_find(r->h->inventories, r->id);
+    if (!r->job) {
+        return rid_problem(
+            r, 404, "Not Found", "",
+            "no inventory %.40s (unknown, or expired under the retention limits)", r->id);
+    }
+    rid_job_state st = rid_inventories_state(r->h->inventories, r->job);
+    if (st != RID_JOB_DONE) {
+        return rid_problem(r, 409, "Conflict", "",
+                           "the inventory is %s: its tables exist only when it is done",
+                           rid_job_state_name(st));
+    }
+    return run_on_pool(r, inv_table_task);
 }
 
 enum MHD_Result rid_route_resumed(rid_req *r)
@@ -489,8 +802,13 @@ enum MHD_Result rid_route_resumed(rid_req *r)
         return send_sync(r);
     case PEND_CSV:
         return send_csv(r);
+    case PEND_INV_ACCEPTED:
+        return send_inv_status(r, 202, 1, 0);
+    case PEND_INV_TABLE:
+        return send_inv_table(r);
     default:
-        return send_status(r, r->job, 200, 0);
+        return is_inventory_route(r) ? send_inv_status(r, 200, 0, 0)
+                                     : send_status(r, r->job, 200, 0);
     }
 }
 
@@ -677,6 +995,9 @@ static enum MHD_Result h_metrics(rid_req *r)
     rid_engine_gauges(r->h->engine, &g);
     rid_metrics_render(&b, &g);
     rid_engine_metrics(r->h->engine, &b);
+    if (r->h->inventories) {
+        rid_inventories_metrics(r->h->inventories, &b);
+    }
     size_t len;
     char *s = sb_take(&b, &len);
     if (!s) {
@@ -697,8 +1018,13 @@ void rid_route_done(rid_req *r)
         return; /* the request ended before its headers did: nothing started */
     }
     end_wait(r, 0);
-    rid_engine_unwait(r->h->engine, &r->waiter);
+    req_unwait(r);
     rid_job_unref(&r->job);
+    rid_inv_upload_free(&r->upload);
+    if (r->has_out_fd) {
+        close(r->out_fd);
+        r->has_out_fd = 0;
+    }
     rid_blob_unref(&r->csv_src);
     free(r->csv_out);
     r->csv_out = NULL;

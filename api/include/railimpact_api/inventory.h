@@ -56,6 +56,9 @@ void ri_inventory_free(ri_inventory **p);
 
 size_t ri_inventory_joint_count(const ri_inventory *inv);
 size_t ri_inventory_case_count(const ri_inventory *inv); /* joints x their section's trains */
+size_t ri_inventory_section_count(const ri_inventory *inv);
+/* 1 if a section has a geometry (the GeoJSON LW_RAILWAY table exists), else 0. */
+int ri_inventory_has_geometry(const ri_inventory *inv);
 
 /* ---- ranking */
 
