@@ -57,7 +57,8 @@ typedef enum rid_pending {
     PEND_STATUS,       /* GET ...?wait_s: the status */
     PEND_CSV,          /* a CSV table rendered on the pool: csv_out or a 404 naming tables */
     PEND_INV_ACCEPTED, /* inventory accepted: 202 */
-    PEND_INV_TABLE     /* an inventory table page rendered on the pool: out_fd, or pb */
+    PEND_INV_TABLE,    /* an inventory table page rendered on the pool: out_fd, or pb */
+    PEND_INV_JOINT     /* one joint of an inventory, built on the pool: inv_doc, or pb */
 } rid_pending;
 
 /* Per-request context (*con_cls), freed by the completed callback. */
@@ -90,6 +91,8 @@ typedef struct rid_req {
     char csv_tables[512];   /* the tables available */
     rid_inv_upload *upload; /* POST /v1/inventories multipart: the parts so far (owned) */
     int table;              /* /v1/inventories/{id}/{table}: ri_inventory_table */
+    char joint_id[256];     /* /v1/inventories/{id}/joints/{joint_id} (decoded) */
+    json_t *inv_doc;        /* that joint's document (owned) */
     int fmt;                /* and its ri_inventory_format */
     size_t offset, limit;   /* the page (limit 0: the whole table) */
     int out_fd;             /* the rendered page (owned while has_out_fd) */

@@ -542,21 +542,41 @@ static int write_page(const ri_inventory_result *r, ri_inventory_table t,
     return rc;
 }
 
+/* The result of a done job (freed only with the job's last reference, which the caller
+ * holds), or NULL with a 409 in *pb. */
+static const ri_inventory_result *done_result(rid_inventories *s, inv_job *j,
+                                              ri_api_problem *pb)
+{
+    pthread_mutex_lock(&s->mu);
+    const rid_job_state st = j->state;
+    const ri_inventory_result *r = j->result;
+    pthread_mutex_unlock(&s->mu);
+    if (st != RID_JOB_DONE || !r) {
+        char d[160];
+        snprintf(d, sizeof d, "the inventory is %s: its results exist only when it is done",
+                 rid_job_state_name(st));
+        rid_problem_set(pb, 409, "Conflict", d);
+        return NULL;
+    }
+    return r;
+}
+
+int rid_inventories_joint(rid_inventories *s, rid_job *job, const char *joint_id, json_t **out,
+                          ri_api_problem *pb)
+{
+    const ri_inventory_result *r = done_result(s, (inv_job *)job, pb);
+    *out = NULL;
+    return r ? ri_inventory_joint_cases(r, joint_id, out, pb) : -1;
+}
+
 int rid_inventories_table(rid_inventories *s, rid_job *job, ri_inventory_table t,
                           ri_inventory_format fmt, size_t offset, size_t limit, int *fd,
                           size_t *size, size_t *total, ri_api_problem *pb)
 {
     inv_job *j = (inv_job *)job;
-    pthread_mutex_lock(&s->mu);
-    const rid_job_state st = j->state;
-    const ri_inventory_result *r = j->result; /* freed only with the last reference */
-    pthread_mutex_unlock(&s->mu);
+    const ri_inventory_result *r = done_result(s, j, pb);
     *fd = -1;
-    if (st != RID_JOB_DONE || !r) {
-        char d[160];
-        snprintf(d, sizeof d, "the inventory is %s: its tables exist only when it is done",
-                 rid_job_state_name(st));
-        rid_problem_set(pb, 409, "Conflict", d);
+    if (!r) {
         return -1;
     }
     if (t == RI_INV_LW_RAILWAY && fmt == RI_INV_GEOJSON && !ri_inventory_has_geometry(j->inv)) {

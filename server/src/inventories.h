@@ -63,6 +63,12 @@ int rid_inventories_table(rid_inventories *s, rid_job *j, ri_inventory_table t,
                           ri_inventory_format fmt, size_t offset, size_t limit, int *fd,
                           size_t *size, size_t *total, ri_api_problem *pb);
 
+/* One joint of a done inventory (GET .../joints/{joint_id}): its row of the JSON joints
+ * table plus the exact predict request of each of its cases (ri_inventory_joint_cases).
+ * *out is a new reference. -1 with *pb: 409 while not done, 404 for an unknown joint. */
+int rid_inventories_joint(rid_inventories *s, rid_job *j, const char *joint_id, json_t **out,
+                          ri_api_problem *pb);
+
 /* Shutdown, as the engine's: refuse new jobs; give running ones timeout_s, then stop them
  * (cancelled, 503) and wait for the runners. 0 if they all stopped. */
 void rid_inventories_set_draining(rid_inventories *s);

@@ -16,19 +16,21 @@ static const double buckets[] = {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0
                                  0.5,   1,      2.5,   5,    10,    30,   60,  120};
 #define N_BUCKETS (sizeof buckets / sizeof buckets[0])
 
-static const char *const route_names[RID_ROUTE_COUNT] = {"/v1/predictions",
-                                                         "/v1/predictions/{id}",
-                                                         "/v1/predict",
-                                                         "/v1/presets",
-                                                         "/openapi.json",
-                                                         "/healthz",
-                                                         "/readyz",
-                                                         "/metrics",
-                                                         "/v1/inventories",
-                                                         "/v1/inventories/{id}",
-                                                         "/v1/inventories/{id}/{table}",
-                                                         "static",
-                                                         "other"};
+static const char *const route_names[RID_ROUTE_COUNT] = {
+    "/v1/predictions",
+    "/v1/predictions/{id}",
+    "/v1/predict",
+    "/v1/presets",
+    "/openapi.json",
+    "/healthz",
+    "/readyz",
+    "/metrics",
+    "/v1/inventories",
+    "/v1/inventories/{id}",
+    "/v1/inventories/{id}/{table}",
+    "/v1/inventories/{id}/joints/{joint_id}",
+    "static",
+    "other"};
 static const char *const outcome_names[RID_OUT_COUNT] = {"done", "failed", "cancelled"};
 static const char *const reject_names[RID_REJ_COUNT] = {"queue_full", "draining"};
 

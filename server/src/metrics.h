@@ -20,6 +20,7 @@ typedef enum rid_route {
     RID_ROUTE_INVENTORIES,     /* /v1/inventories */
     RID_ROUTE_INVENTORY,       /* /v1/inventories/{id} */
     RID_ROUTE_INVENTORY_TABLE, /* /v1/inventories/{id}/{joints|sections|lw_railway} */
+    RID_ROUTE_INVENTORY_JOINT, /* /v1/inventories/{id}/joints/{joint_id} */
     RID_ROUTE_STATIC,          /* / and /static/... */
     RID_ROUTE_OTHER,           /* anything else (404) */
     RID_ROUTE_COUNT

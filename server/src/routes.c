@@ -32,6 +32,7 @@ static enum MHD_Result h_static(rid_req *r);
 static enum MHD_Result h_inv_submit(rid_req *r);
 static enum MHD_Result h_inv_job(rid_req *r);
 static enum MHD_Result h_inv_table(rid_req *r);
+static enum MHD_Result h_inv_joint(rid_req *r);
 
 #define M_READ (RID_M_GET | RID_M_HEAD | RID_M_OPTIONS)
 
@@ -59,6 +60,9 @@ static const struct route_def inv_route = {RID_INVENTORIES_PATH "/{id}", RID_ROU
                                            M_READ | RID_M_DELETE, 1, h_inv_job};
 static const struct route_def inv_table_route = {
     RID_INVENTORIES_PATH "/{id}/{table}", RID_ROUTE_INVENTORY_TABLE, M_READ, 1, h_inv_table};
+static const struct route_def inv_joint_route = {RID_INVENTORIES_PATH "/{id}/joints/{joint_id}",
+                                                 RID_ROUTE_INVENTORY_JOINT, M_READ, 1,
+                                                 h_inv_joint};
 static const struct route_def static_route = {"/", RID_ROUTE_STATIC, M_READ, 0, h_static};
 static const struct route_def other_route = {"", RID_ROUTE_OTHER, 0, 1, NULL};
 
@@ -75,6 +79,9 @@ static const struct route_def *route_of(const rid_req *r)
     }
     if (r->route == RID_ROUTE_INVENTORY_TABLE) {
         return &inv_table_route;
+    }
+    if (r->route == RID_ROUTE_INVENTORY_JOINT) {
+        return &inv_joint_route;
     }
     for (size_t i = 0; i < N_ROUTES; i++) {
         if (routes[i].id == r->route) {
@@ -103,6 +110,12 @@ static void classify_inventory(rid_req *r, const char *u)
             r->route = RID_ROUTE_INVENTORY_TABLE;
             r->table = (int)t;
         }
+    }
+    const size_t nj = strlen("/joints/");
+    if (slash && strncmp(slash, "/joints/", nj) == 0 && slash[nj] &&
+        strlen(slash + nj) < sizeof r->joint_id) {
+        r->route = RID_ROUTE_INVENTORY_JOINT; /* the joint id may hold any character */
+        snprintf(r->joint_id, sizeof r->joint_id, "%s", slash + nj);
     }
     if (r->route != RID_ROUTE_OTHER) {
         snprintf(r->id, sizeof r->id, "%.*s", (int)n, u);
@@ -137,7 +150,7 @@ void rid_route_classify(rid_req *r)
 static int is_inventory_route(const rid_req *r)
 {
     return r->route == RID_ROUTE_INVENTORIES || r->route == RID_ROUTE_INVENTORY ||
-           r->route == RID_ROUTE_INVENTORY_TABLE;
+           r->route == RID_ROUTE_INVENTORY_TABLE || r->route == RID_ROUTE_INVENTORY_JOINT;
 }
 
 static const char *header(const rid_req *r, const char *name)
@@ -751,6 +764,26 @@ static enum MHD_Result send_inv_table(rid_req *r)
                           "X-Total-Count", total, "Link", more ? link : NULL, NULL);
 }
 
+/* The inventory of a sub-resource request, or NULL once a 404 or 409 is queued in *ret. */
+static rid_job *find_done_inventory(rid_req *r, enum MHD_Result *ret)
+{
+    r->job = rid_inventories_find(r->h->inventories, r->id);
+    if (!r->job) {
+        *ret = rid_problem(
+            r, 404, "Not Found", "",
+            "no inventory %.40s (unknown, or expired under the retention limits)", r->id);
+        return NULL;
+    }
+    rid_job_state st = rid_inventories_state(r->h->inventories, r->job);
+    if (st != RID_JOB_DONE) {
+        *ret = rid_problem(r, 409, "Conflict", "",
+                           "the inventory is %s: its results exist only when it is done",
+                           rid_job_state_name(st));
+        return NULL;
+    }
+    return r->job;
+}
+
 static enum MHD_Result h_inv_table(rid_req *r)
 {
     unsigned refuse = inv_format_of(r);
@@ -765,19 +798,33 @@ static enum MHD_Result h_inv_table(rid_req *r)
         return rid_problem(r, 422, "Invalid request", "",
                            "offset must be a whole number >= 0 and limit one >= 1");
     }
-    r->job = rid_inventories_find(r->h->inventories, r->id);
-    if (!r->job) {
-        return rid_problem(
-            r, 404, "Not Found", "",
-            "no inventory %.40s (unknown, or expired under the retention limits)", r->id);
+    enum MHD_Result ret = MHD_YES;
+    return find_done_inventory(r, &ret) ? run_on_pool(r, inv_table_task) : ret;
+}
+
+/* On a pool thread: one joint's document, then resumes. */
+static void inv_joint_task(rid_task *t)
+{
+    rid_req *r = (rid_req *)((char *)t - offsetof(rid_req, task));
+    r->pending = PEND_INV_JOINT;
+    rid_inventories_joint(r->h->inventories, r->job, r->joint_id, &r->inv_doc, &r->pb);
+    MHD_resume_connection(r->c);
+}
+
+static enum MHD_Result send_inv_joint(rid_req *r)
+{
+    if (!r->inv_doc) {
+        return rid_problem_pb(r, &r->pb);
     }
-    rid_job_state st = rid_inventories_state(r->h->inventories, r->job);
-    if (st != RID_JOB_DONE) {
-        return rid_problem(r, 409, "Conflict", "",
-                           "the inventory is %s: its tables exist only when it is done",
-                           rid_job_state_name(st));
-    }
-    return run_on_pool(r, inv_table_task);
+    json_t *doc = r->inv_doc;
+    r->inv_doc = NULL;
+    return rid_respond_json(r, 200, doc, NULL);
+}
+
+static enum MHD_Result h_inv_joint(rid_req *r)
+{
+    enum MHD_Result ret = MHD_YES;
+    return find_done_inventory(r, &ret) ? run_on_pool(r, inv_joint_task) : ret;
 }
 
 enum MHD_Result rid_route_resumed(rid_req *r)
@@ -806,6 +853,8 @@ enum MHD_Result rid_route_resumed(rid_req *r)
         return send_inv_status(r, 202, 1, 0);
     case PEND_INV_TABLE:
         return send_inv_table(r);
+    case PEND_INV_JOINT:
+        return send_inv_joint(r);
     default:
         return is_inventory_route(r) ? send_inv_status(r, 200, 0, 0)
                                      : send_status(r, r->job, 200, 0);
@@ -1021,6 +1070,8 @@ void rid_route_done(rid_req *r)
     req_unwait(r);
     rid_job_unref(&r->job);
     rid_inv_upload_free(&r->upload);
+    json_decref(r->inv_doc);
+    r->inv_doc = NULL;
     if (r->has_out_fd) {
         close(r->out_fd);
         r->has_out_fd = 0;

@@ -261,6 +261,31 @@ static void t_smallest(void **state)
                         "J1");
     json_decref(rows);
     ht_resp_free(&r);
+
+    /* one joint with the exact predict request of each case: POST /v1/predict with it
+     * gives the joint's peak force */
+    r = table(&d, id, "joints/J1", NULL, NULL);
+    assert_int_equal(r.status, 200);
+    json_t *jd = ht_json(&r);
+    ht_resp_free(&r);
+    const json_t *c0 = json_array_get(json_object_get(jd, "cases"), 0);
+    assert_non_null(json_object_get(c0, "request"));
+    char *rq = json_dumps(json_object_get(c0, "request"), JSON_COMPACT);
+    double peak = json_number_value(
+        json_object_get(json_array_get(json_object_get(jd, "trains"), 0), "peak_force_kn"));
+    json_decref(jd);
+    assert_int_equal(ht_post_json(&d, "/v1/predict", rq, &r), 0);
+    free(rq);
+    assert_int_equal(r.status, 200);
+    json_t *pr = ht_json(&r);
+    ht_resp_free(&r);
+    double got = json_number_value(
+        json_object_get(json_array_get(json_object_get(pr, "cases"), 0), "peak_force_kn"));
+    json_decref(pr);
+    assert_true(peak > 0 && got == peak);
+    r = table(&d, id, "joints/J9", NULL, NULL);
+    assert_problem(&r, 404, "J9");
+    ht_resp_free(&r);
     free(id);
     assert_int_equal(ht_stop(&d, SIGTERM, 10), 0);
 }
@@ -643,6 +668,11 @@ static void t_cancel_running(void **state)
     ht_resp r = get(&d, tpath, NULL); /* not done: 409 */
     assert_problem(&r, 409, "running");
     ht_resp_free(&r);
+    snprintf(tpath, sizeof tpath, INV "/%s/joints/J1", id);
+    r = get(&d, tpath, NULL);
+    assert_problem(&r, 409, "running");
+    ht_resp_free(&r);
+    snprintf(tpath, sizeof tpath, INV "/%s/joints", id);
 
     double t0 = ht_now();
     assert_int_equal(ht_request(&d, "DELETE", path, NULL, NULL, 0, 0, &r), 0);
