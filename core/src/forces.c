@@ -8,7 +8,9 @@
 
 #include <complex.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
+#include <string.h>
 
 #define FORCES_PI 3.14159265358979323846
 #define JENKINS_MAX_ITER 200
@@ -83,16 +85,23 @@ static struct biquad butter_section(double K, double Q)
     return s;
 }
 
-/* Filters x[0..n-1] in place in the direction step (+1 forwards, -1 backwards), zero state. */
-static void biquad_run(const struct biquad *s, double *x, size_t n, int step)
+/* Filters x[0..n-1] in place through s1 then s2 in the direction step (+1 forwards, -1
+ * backwards), zero state: the same as two passes, one section each. */
+static void cascade_run(const struct biquad *s1, const struct biquad *s2, double *x, size_t n,
+                        int step)
 {
-    double z1 = 0.0, z2 = 0.0;
-    for (size_t k = 0; k < n; k++) {
-        const size_t i = step > 0 ? k : n - 1 - k;
-        const double in = x[i], out = s->b0 * in + z1;
-        z1 = s->b1 * in - s->a1 * out + z2;
-        z2 = s->b2 * in - s->a2 * out;
-        x[i] = out;
+    const struct biquad p = *s1, q = *s2; /* locals: the stores to x cannot alias them */
+    double z1 = 0.0, z2 = 0.0, w1 = 0.0, w2 = 0.0;
+    double *v = step > 0 ? x : x + n - 1;
+    const ptrdiff_t d = step > 0 ? 1 : -1;
+    for (size_t k = 0; k < n; k++, v += d) {
+        const double in = *v, mid = p.b0 * in + z1;
+        z1 = p.b1 * in - p.a1 * mid + z2;
+        z2 = p.b2 * in - p.a2 * mid;
+        const double out = q.b0 * mid + w1;
+        w1 = q.b1 * mid - q.a1 * out + w2;
+        w2 = q.b2 * mid - q.a2 * out;
+        *v = out;
     }
 }
 
@@ -119,8 +128,51 @@ static size_t max_refined(const double *x, size_t n, double *offset, double *val
     return m;
 }
 
-int ri_p1p2_extract(const double *f, size_t n, double t0, double dt, double W, double f_c,
-                    ri_p1p2 *out, ri_error *err)
+/* The decimation factor: the largest D with a decimated rate 1 / (D dt) of at least
+ * RI_P1P2_RATE_PER_CUTOFF f_c (1: the full rate). */
+static size_t decimation_of(double dt, double f_c)
+{
+    const double d = floor(1.0 / (RI_P1P2_RATE_PER_CUTOFF * f_c * dt));
+    return d >= 2.0 ? (size_t)fmin(d, 1e6) : 1;
+}
+
+/* y_j = sum_k (D - |k|) x_(jD+k) / D^2, |k| < D, for j = 0 ... n_y - 1 with x_i = f_i - W
+ * (x = 0 outside the record), then y_j += a (2 y_j - y_(j-1) - y_(j+1)) with
+ * a = (D^2 - 1) / (12 D^2) (y = 0 outside 0 ... n_y - 1). The triangle (two boxes of D,
+ * zero phase) has gain 1 - (pi f dt)^2 (D^2 - 1) / 3 + O(f^4): the 3-tap correction
+ * cancels the f^2 term. Computed from block sums S0_m = sum_r x_(mD+r),
+ * S1_m = sum_r r x_(mD+r) (0 <= r < D): y_j = (S1_(j-1) + D S0_j - S1_j) / D^2; S1 as the
+ * sum of the suffix sums sum_(q >= r) x_(mD+q), r = 1 ... D - 1. */
+static void decimate(const double *f, size_t n, double W, size_t D, double *y, size_t n_y)
+{
+    const double inv = 1.0 / ((double)D * (double)D);
+    double s1_prev = 0.0;
+    for (size_t j = 0; j < n_y; j++) {
+        const size_t i0 = j * D;
+        const size_t len = i0 >= n ? 0 : (n - i0 < D ? n - i0 : D);
+        double acc = 0.0, s1 = 0.0;
+        for (size_t r = len; r-- > 1;) {
+            acc += f[i0 + r] - W;
+            s1 += acc;
+        }
+        const double s0 = len ? acc + (f[i0] - W) : 0.0;
+        y[j] = (s1_prev + (double)D * s0 - s1) * inv;
+        s1_prev = s1;
+    }
+    if (D < 2) {
+        return;
+    }
+    const double a = ((double)D * (double)D - 1.0) * inv / 12.0;
+    double prev = 0.0;
+    for (size_t j = 0; j < n_y; j++) {
+        const double next = j + 1 < n_y ? y[j + 1] : 0.0, cur = y[j];
+        y[j] = (1.0 + 2.0 * a) * cur - a * (prev + next);
+        prev = cur;
+    }
+}
+
+int ri_p1p2_extract_at(const double *f, size_t n, double t0, double dt, double W, double f_c,
+                       size_t decim, ri_p1p2 *out, ri_error *err)
 {
     if (!f || !out) {
         return ri_error_set(err, RI_ERR_NULL, "force record or result is NULL");
@@ -132,29 +184,46 @@ int ri_p1p2_extract(const double *f, size_t n, double t0, double dt, double W, d
                             "dt = %g s, f_c = %g Hz)",
                             n, dt, f_c);
     }
-    const size_t pad = (size_t)ceil(PAD_PERIODS / (f_c * dt));
-    double *x = calloc(n + pad, sizeof *x);
+    const size_t D = decim == 0 ? decimation_of(dt, f_c) : decim;
+    if (D > 1 && !(f_c * dt * (double)D < 0.25)) {
+        return ri_error_set(err, RI_ERR_INPUT,
+                            "P1/P2: decimation by %zu puts f_c = %g Hz above a quarter of the "
+                            "rate",
+                            D, f_c);
+    }
+    const double dt_d = dt * (double)D;
+    /* outputs centred in the record (j D <= n - 1), and one more whose triangle still
+     * reaches it */
+    const size_t n_in = (n - 1) / D + 1, n_y = D > 1 ? n_in + 1 : n_in;
+    const size_t pad = (size_t)ceil(PAD_PERIODS / (f_c * dt_d));
+    double *x = malloc((n_y + pad) * sizeof *x);
     if (!x) {
         return ri_error_set(err, RI_ERR_NOMEM, "no memory for the P2 filter");
     }
-    for (size_t i = 0; i < n; i++) {
-        x[i] = f[i] - W;
-    }
+    decimate(f, n, W, D, x, n_y);
+    memset(x + n_y, 0, pad * sizeof *x);
     /* 4th-order Butterworth: poles at angles pi/8 and 3 pi/8, Q = 1 / (2 cos angle) */
-    const double K = tan(FORCES_PI * f_c * dt);
+    const double K = tan(FORCES_PI * f_c * dt_d);
     const struct biquad s1 = butter_section(K, 1.0 / (2.0 * cos(FORCES_PI / 8.0)));
     const struct biquad s2 = butter_section(K, 1.0 / (2.0 * cos(3.0 * FORCES_PI / 8.0)));
-    for (int dir = 1; dir >= -1; dir -= 2) {
-        biquad_run(&s1, x, n + pad, dir);
-        biquad_run(&s2, x, n + pad, dir);
-    }
+    cascade_run(&s1, &s2, x, n_y + pad, 1);
+    cascade_run(&s1, &s2, x, n_y + pad, -1);
     double off, val;
-    const size_t m2 = max_refined(x, n, &off, &val);
-    out->P2 = W + val;
-    out->t2 = t0 + ((double)m2 + off) * dt;
+    const size_t m2 = max_refined(x, n_in, &off, &val);
     free(x);
-    const size_t m1 = max_refined(f, m2 + 1, &off, &val);
+    out->P2 = W + val;
+    out->t2 = t0 + ((double)m2 + off) * dt_d;
+    /* P1: the record up to the sample nearest t2 (m2 itself at the full rate) */
+    const double i2 = D > 1 ? floor(((double)m2 + off) * (double)D + 0.5) : (double)m2;
+    const size_t n1 = i2 < 0.0 ? 1 : (i2 >= (double)(n - 1) ? n : (size_t)i2 + 1);
+    const size_t m1 = max_refined(f, n1, &off, &val);
     out->P1 = val;
     out->t1 = t0 + ((double)m1 + off) * dt;
     return RI_OK;
+}
+
+int ri_p1p2_extract(const double *f, size_t n, double t0, double dt, double W, double f_c,
+                    ri_p1p2 *out, ri_error *err)
+{
+    return ri_p1p2_extract_at(f, n, t0, dt, W, f_c, 0, out, err);
 }

@@ -57,31 +57,86 @@ static void p1p2_synthetic(void **state)
 /* The zero-phase filter is a 4th-order Butterworth run twice: a long sine of frequency f in
  * the middle of the record comes out with amplitude gain 1 / (1 + (f/f_c)^8) and no shift
  * (at f = f_c / 2: 0.99611; f = f_c: 0.5; f = 2 f_c: 0.00389), within 2e-4 (edges and
- * sampling). */
+ * sampling), on a crest within 10 us. At 10 kHz (f_c = 80 Hz) the filter runs at the full
+ * rate; at 100 kHz on the record decimated by 4 (the automatic factor) and by
+ * 32, whose triangle alone would lose 5.4e-4 at f_c / 2 without the droop correction and
+ * whose off-centre triangle would move the crest by 155 us. */
 static void lowpass_gain_law(void **state)
 {
     (void)state;
-    const double dt = 1e-4, f_c = 80.0, W = 1e5;
-    const size_t n = 40000; /* 4 s */
-    double *x = malloc(n * sizeof *x);
-    assert_non_null(x);
-    const double ratio[] = {0.5, 1.0, 2.0};
-    for (size_t r = 0; r < 3; r++) {
-        const double f = ratio[r] * f_c;
-        for (size_t i = 0; i < n; i++) {
-            /* a sine that starts and ends with zero slope envelope: Hann-windowed */
-            const double t = (double)i * dt, w = sin(PI * (double)i / (double)(n - 1));
-            x[i] = W + 1e4 * w * w * cos(2.0 * PI * f * (t - 2.0));
+    const double f_c = 80.0, W = 1e5;
+    const struct {
+        double dt;
+        size_t decim;
+    } run[] = {{1e-4, 0}, {1e-5, 0}, {1e-5, 32}};
+    for (size_t c = 0; c < sizeof run / sizeof run[0]; c++) {
+        const double dt = run[c].dt;
+        const size_t n = (size_t)(4.0 / dt); /* 4 s */
+        double *x = malloc(n * sizeof *x);
+        assert_non_null(x);
+        const double ratio[] = {0.5, 1.0, 2.0};
+        for (size_t r = 0; r < 3; r++) {
+            const double f = ratio[r] * f_c;
+            for (size_t i = 0; i < n; i++) {
+                /* a sine that starts and ends with zero slope envelope: Hann-windowed */
+                const double t = (double)i * dt, w = sin(PI * (double)i / (double)(n - 1));
+                x[i] = W + 1e4 * w * w * cos(2.0 * PI * f * (t - 2.0));
+            }
+            ri_p1p2 p;
+            assert_int_equal(ri_p1p2_extract_at(x, n, 0.0, dt, W, f_c, run[c].decim, &p, NULL),
+                             RI_OK);
+            const double gain = (p.P2 - W) / 1e4, law = 1.0 / (1.0 + pow(ratio[r], 8.0));
+            print_message("dt %g s, decim %zu, f/f_c = %.1f: gain %.6f, law %.6f, P2 at "
+                          "%.7f s\n",
+                          dt, run[c].decim, ratio[r], gain, law, p.t2);
+            assert_true(fabs(gain - law) < 2e-4);
+            /* a crest of the cosine (the envelope is flat: which one is not determined) */
+            assert_true(fabs(remainder(p.t2 - 2.0, 1.0 / f)) < 1e-5 && fabs(p.t2 - 2.0) < 0.1);
         }
-        ri_p1p2 p;
-        assert_int_equal(ri_p1p2_extract(x, n, 0.0, dt, W, f_c, &p, NULL), RI_OK);
-        const double gain = (p.P2 - W) / 1e4, law = 1.0 / (1.0 + pow(ratio[r], 8.0));
-        print_message("f/f_c = %.1f: gain %.5f, law %.5f, P2 at %.4f s\n", ratio[r], gain, law,
-                      p.t2);
-        assert_true(fabs(gain - law) < 2e-4);
-        assert_true(fabs(p.t2 - 2.0) < 0.5 / f); /* the crest nearest the window centre */
+        free(x);
     }
-    free(x);
+}
+
+/* The decimated extraction (ri_p1p2_extract) against the full-rate one (decim = 1, the
+ * method before issue 10) on simulated 100 kHz records of the Fig. 7 joint, 80 and 160 km/h
+ * (both with loss of contact): P2 within 1e-5 of its dynamic part, its time within 1 us, P1
+ * and its time the same (docs/forces.md). */
+static void p2_decimated_vs_full_rate(void **state)
+{
+    (void)state;
+    ri_sim *ws = NULL;
+    assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
+    ri_rational h;
+    ri_rational_wu_thompson_2003(&h);
+    ri_jenkins_track jt;
+    assert_int_equal(ri_jenkins_track_of(&h, 600.0, &jt, NULL), RI_OK);
+    const double f_c = RI_P2_CUTOFF_FACTOR * jt.f_2;
+    const ri_joint j = ri_test_joint(RI_JOINT_DIPPED, 7e-3, 1e-3, 10e-3, 0.5);
+    ri_trajectory *t = ri_test_trajectory(&j, 0.46);
+    for (int k = 0; k < 2; k++) {
+        ri_sim_config c;
+        ri_sim_config_default(&c);
+        c.V = (80.0 + 80.0 * k) / 3.6;
+        c.W = 1e5;
+        c.sample_rate = 1e5;
+        c.output = RI_SIM_OUTPUT_FORCE;
+        ri_sim_result r;
+        assert_true(ri_sim_run(ws, &c, t, &r, NULL) >= 0);
+        assert_true(r.n_loss > 0);
+        ri_p1p2 full, dec;
+        assert_int_equal(ri_p1p2_extract_at(r.f, r.n, r.t0, r.dt, c.W, f_c, 1, &full, NULL),
+                         RI_OK);
+        assert_int_equal(ri_p1p2_extract(r.f, r.n, r.t0, r.dt, c.W, f_c, &dec, NULL), RI_OK);
+        print_message(
+            "%.0f km/h: P2 %.4f / %.4f kN at %.4f / %.4f ms (full rate / decimated)\n",
+            c.V * 3.6, full.P2 * 1e-3, dec.P2 * 1e-3, full.t2 * 1e3, dec.t2 * 1e3);
+        assert_true(fabs(dec.P2 - full.P2) <= 1e-5 * (full.P2 - c.W));
+        assert_true(fabs(dec.t2 - full.t2) <= 1e-6);
+        assert_true(dec.P1 == full.P1 && dec.t1 == full.t1);
+        ri_sim_result_free(&r);
+    }
+    ri_trajectory_free(&t);
+    ri_sim_free(&ws);
 }
 
 /* Jenkins' formula on a hand-computed case (the classic British values Mt = 245 kg,
@@ -219,9 +274,13 @@ static void p2_vs_jenkins_small_dips(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(p1p2_synthetic),     cmocka_unit_test(lowpass_gain_law),
-        cmocka_unit_test(jenkins_hand_case),  cmocka_unit_test(jenkins_track_of_sdof),
-        cmocka_unit_test(dip_angle_of_joint), cmocka_unit_test(p2_vs_jenkins_small_dips),
+        cmocka_unit_test(p1p2_synthetic),
+        cmocka_unit_test(lowpass_gain_law),
+        cmocka_unit_test(jenkins_hand_case),
+        cmocka_unit_test(jenkins_track_of_sdof),
+        cmocka_unit_test(dip_angle_of_joint),
+        cmocka_unit_test(p2_vs_jenkins_small_dips),
+        cmocka_unit_test(p2_decimated_vs_full_rate),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
