@@ -1004,6 +1004,12 @@ double ri_trajectory_eval(const ri_trajectory *T, double z, double *slope, size_
     return x0 + t * (m0 + t * (c2 + t * c3));
 }
 
+void ri_trajectory_table_range(const ri_trajectory *T, double *z_lo, double *z_hi)
+{
+    *z_lo = T->nz[0];
+    *z_hi = T->nz[T->nn - 1];
+}
+
 size_t ri_trajectory_kinks(const ri_trajectory *T, const double **z)
 {
     *z = T->kz;

@@ -76,6 +76,7 @@ typedef struct run {
     const ri_sim_config *cfg;
     const ri_trajectory *traj;
     double V, h_max, h_free, t_start, t_limit, t_past;
+    double z_lo, z_hi, xo_end; /* x_o is 0 below z_lo and xo_end from z_hi on */
     size_t cur, cur_out;
     /* kinks as times */
     const double *kink_z;
@@ -545,6 +546,14 @@ static double locate(run *r, double tb, double fa, trial *Tb)
 
 /* ---------------------------------------------------------------- accepting */
 
+/* x_o on the samples of the step a -> b: constant (*xo_const, returns 1) when the step lies
+ * where the trajectory table is (before its first node or from its last on), else 0. */
+static int xo_constant(const run *r, const pt *a, const pt *b, double *xo_const)
+{
+    *xo_const = r->V * a->t >= r->z_hi ? r->xo_end : 0.0;
+    return r->V * a->t >= r->z_hi || r->V * b->t < r->z_lo;
+}
+
 static int output_step(run *r, const pt *a, const pt *b, int contact)
 {
     ri_sim *ws = r->ws;
@@ -554,20 +563,25 @@ static int output_step(run *r, const pt *a, const pt *b, int contact)
         ws_reserve(ws, r->n + (size_t)(h * fs) + 2) < 0) { /* >= the grid points in (a, b] */
         return r->cfg->output == RI_SIM_OUTPUT_NONE ? RI_OK : RI_ERR_NOMEM;
     }
+    if (!all && !contact) { /* free flight: f = 0, nothing else sampled */
+        while ((double)(r->i0 + (long)r->n) / fs <= b->t) {
+            ws->buf[1][r->n++] = 0.0;
+        }
+        return RI_OK;
+    }
     const cubic cw = hermite_cubic(a->xw, a->dxw * h, b->xw, b->dxw * h);
     const cubic cr = hermite_cubic(a->xr, a->dxr * h, b->xr, b->dxr * h);
+    double xo_c;
+    const int flat = xo_constant(r, a, b, &xo_c);
     for (;;) {
         const double ti = (double)(r->i0 + (long)r->n) / fs;
         if (ti > b->t) {
             return RI_OK;
         }
-        if (!all && !contact) { /* free flight: f = 0, nothing else sampled */
-            ws->buf[1][r->n++] = 0.0;
-            continue;
-        }
         const double u = h > 0.0 ? (ti - a->t) / h : 1.0;
         const double xw = cubic_at(&cw, u), xr = cubic_at(&cr, u);
-        const double xo = ri_trajectory_eval(r->traj, r->V * ti, NULL, &r->cur_out);
+        const double xo =
+            flat ? xo_c : ri_trajectory_eval(r->traj, r->V * ti, NULL, &r->cur_out);
         const double d = r->m.delta0 + xw - xr - xo;
         ws->buf[1][r->n] = (contact && d > 0.0) ? r->m.C_H * d * sqrt(d) : 0.0; /* eq. (7) */
         if (all) {
@@ -939,6 +953,8 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     r->m.newton_tol = 1e-4 * cfg->rtol * r->m.delta0;
     double z_begin, z_end, xo_end;
     ri_trajectory_extent(traj, &z_begin, &z_end, &xo_end);
+    ri_trajectory_table_range(traj, &r->z_lo, &r->z_hi);
+    r->xo_end = xo_end;
     r->t_start = (z_begin - cfg->lead_in) / r->V;
     r->t_limit = r->t_start + cfg->max_duration;
     r->t_past = z_end / r->V;

@@ -97,6 +97,11 @@ void ri_trajectory_free(ri_trajectory **p);
  * monotone sweeps O(1); initialise it to 0. */
 double ri_trajectory_eval(const ri_trajectory *t, double z, double *slope, size_t *cursor);
 
+/* Where ri_trajectory_eval is constant: it returns exactly 0 (slope 0) for z < z_lo and
+ * exactly x_o_end (slope 0) for z >= z_hi (the ends of its node table, just outside
+ * [z_begin, z_end] of ri_trajectory_extent). */
+void ri_trajectory_table_range(const ri_trajectory *t, double *z_lo, double *z_hi);
+
 /* Positions (m, increasing) where x_o has a slope discontinuity (contact jumps from one
  * point of the surface to another). Borrowed, valid while t lives. */
 size_t ri_trajectory_kinks(const ri_trajectory *t, const double **z);
