@@ -77,6 +77,7 @@ typedef struct run {
     const ri_trajectory *traj;
     double V, h_max, h_free, t_start, t_limit, t_past;
     double z_lo, z_hi, xo_end; /* x_o is 0 below z_lo and xo_end from z_hi on */
+    double dt_out;             /* 1 / sample_rate */
     size_t cur, cur_out;
     /* kinks as times */
     const double *kink_z;
@@ -563,8 +564,11 @@ static int output_step(run *r, const pt *a, const pt *b, int contact)
         ws_reserve(ws, r->n + (size_t)(h * fs) + 2) < 0) { /* >= the grid points in (a, b] */
         return r->cfg->output == RI_SIM_OUTPUT_NONE ? RI_OK : RI_ERR_NOMEM;
     }
+    /* grid times t_i = (i0 + i) dt_out and u = (t_i - t_a) / h by products: a division per
+     * sample would keep the divider busy longer than the rest of the sample */
+    const double dt_out = r->dt_out;
     if (!all && !contact) { /* free flight: f = 0, nothing else sampled */
-        while ((double)(r->i0 + (long)r->n) / fs <= b->t) {
+        while ((double)(r->i0 + (long)r->n) * dt_out <= b->t) {
             ws->buf[1][r->n++] = 0.0;
         }
         return RI_OK;
@@ -573,12 +577,13 @@ static int output_step(run *r, const pt *a, const pt *b, int contact)
     const cubic cr = hermite_cubic(a->xr, a->dxr * h, b->xr, b->dxr * h);
     double xo_c;
     const int flat = xo_constant(r, a, b, &xo_c);
+    const double inv_h = h > 0.0 ? 1.0 / h : 0.0;
     for (;;) {
-        const double ti = (double)(r->i0 + (long)r->n) / fs;
+        const double ti = (double)(r->i0 + (long)r->n) * dt_out;
         if (ti > b->t) {
             return RI_OK;
         }
-        const double u = h > 0.0 ? (ti - a->t) / h : 1.0;
+        const double u = h > 0.0 ? (ti - a->t) * inv_h : 1.0;
         const double xw = cubic_at(&cw, u), xr = cubic_at(&cr, u);
         const double xo =
             flat ? xo_c : ri_trajectory_eval(r->traj, r->V * ti, NULL, &r->cur_out);
@@ -960,6 +965,7 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     r->t_past = z_end / r->V;
     r->n_kinks = ri_trajectory_kinks(traj, &r->kink_z);
     r->i0 = (long)ceil(r->t_start * cfg->sample_rate - 1e-9);
+    r->dt_out = 1.0 / cfg->sample_rate;
     r->contact = 1;
     r->restart = 1;
     r->k = 2 * LADDER_PER_OCTAVE;

@@ -307,9 +307,29 @@ static size_t halfband_stage(const double *in, long o_in, size_t n_in, const hal
     /* j with 2j - M <= o_in + n_in - 1 and 2j + M >= o_in */
     const long j_lo = (long)ceil(0.5 * (double)(o_in - M));
     const long j_hi = (long)floor(0.5 * (double)(o_in + (long)n_in - 1 + M));
-    for (long j = j_lo; j <= j_hi; j++) {
+    long j = j_lo;
+    /* four outputs at a time: four independent sums (each in the order of the one-output
+     * loop below, so the results are the same) */
+    for (; j + 3 <= j_hi; j += 4) {
         const double *x = in + (2 * j - o_in); /* x[0] is sample 2j */
-        double y = 0.5 * x[0];                 /* the padding holds the zeros outside */
+        double y0 = 0.5 * x[0], y1 = 0.5 * x[2], y2 = 0.5 * x[4], y3 = 0.5 * x[6];
+        for (int k = 0; k < hb->L; k++) {
+            const double c = hb->c[k];
+            const double *lo = x - (2 * k + 1), *hi = x + (2 * k + 1);
+            y0 += c * (lo[0] + hi[0]);
+            y1 += c * (lo[2] + hi[2]);
+            y2 += c * (lo[4] + hi[4]);
+            y3 += c * (lo[6] + hi[6]);
+        }
+        double *o = out + (j - j_lo);
+        o[0] = y0;
+        o[1] = y1;
+        o[2] = y2;
+        o[3] = y3;
+    }
+    for (; j <= j_hi; j++) {
+        const double *x = in + (2 * j - o_in);
+        double y = 0.5 * x[0]; /* the padding holds the zeros outside */
         for (int k = 0; k < hb->L; k++) {
             y += hb->c[k] * (x[-(2 * k + 1)] + x[2 * k + 1]);
         }
