@@ -72,10 +72,16 @@ stop_pid() {
     rm -f "$1"
 }
 
+# A port below the kernel's ephemeral range (ip_local_port_range), so that no port-0 bind
+# or outgoing connection of another program on this host is handed it while one of ours
+# is restarted on it (a restarted replica or redis-server keeps its port): 20000 up to
+# the range's start (32767 by default). od reads 2 random bytes, portable without $RANDOM.
 random_port() {
-    # 20000-59999; od reads 2 random bytes, portable without $RANDOM
+    lo=$(cut -f1 /proc/sys/net/ipv4/ip_local_port_range 2>/dev/null || echo 32768)
+    span=$((lo - 20000))
+    [ "$span" -ge 1000 ] || span=40000
     r=$(od -An -N2 -tu2 /dev/urandom | tr -d ' ')
-    echo $((20000 + r % 40000))
+    echo $((20000 + r % span))
 }
 
 start_redis() {
@@ -99,25 +105,39 @@ start_redis() {
     done
 }
 
+# Starts replica K on a port of random_port (a busy one is retried with another), or, when
+# restarted, on its recorded port (HAProxy's configuration names it).
 start_replica() {
     k=$1
     log="$dir/replica-$k.log"
-    port=0 # a restarted replica keeps its port (HAProxy's configuration names it)
-    [ -f "$dir/replica-$k.port" ] && port=$(cat "$dir/replica-$k.port")
-    : >"$log"
-    rm -f "$dir/replica-$k.pid" "$dir/replica-$k.exit"
-    # a subshell waits for the replica and records its exit status (replica-K.exit)
-    (
-        # shellcheck disable=SC2086 # the recorded arguments are words
-        "$bin" --port "$port" --queue "redis://127.0.0.1:$(cat "$dir/redis.port")" \
-            $(cat "$dir/daemon.args") >"$log" 2>&1 &
-        echo $! >"$dir/replica-$k.pid"
-        rc=0
-        wait $! || rc=$?
-        echo "$rc" >"$dir/replica-$k.exit"
-    ) >/dev/null 2>&1 &
-    wait_for "$log" 200 "listening on" || die "replica $k did not start (see $log)"
-    sed -n 's/^listening on .*:\([0-9][0-9]*\)$/\1/p' "$log" | head -n 1 >"$dir/replica-$k.port"
+    fixed=""
+    [ -f "$dir/replica-$k.port" ] && fixed=$(cat "$dir/replica-$k.port")
+    tries=0
+    while :; do
+        port=${fixed:-$(random_port)}
+        : >"$log"
+        rm -f "$dir/replica-$k.pid" "$dir/replica-$k.exit"
+        # a subshell waits for the replica and records its exit status (replica-K.exit)
+        (
+            # shellcheck disable=SC2086 # the recorded arguments are words
+            "$bin" --port "$port" --queue "redis://127.0.0.1:$(cat "$dir/redis.port")" \
+                $(cat "$dir/daemon.args") >"$log" 2>&1 &
+            echo $! >"$dir/replica-$k.pid"
+            rc=0
+            wait $! || rc=$?
+            echo "$rc" >"$dir/replica-$k.exit"
+        ) >/dev/null 2>&1 &
+        i=0
+        while [ "$i" -lt 200 ] && ! grep -q "listening on" "$log" && [ ! -f "$dir/replica-$k.exit" ]; do
+            sleep 0.1
+            i=$((i + 1))
+        done
+        grep -q "listening on" "$log" && break
+        tries=$((tries + 1))
+        [ -z "$fixed" ] && [ "$tries" -lt 5 ] && [ -f "$dir/replica-$k.exit" ] ||
+            die "replica $k did not start (see $log)"
+    done
+    echo "$port" >"$dir/replica-$k.port"
 }
 
 write_haproxy_cfg() {
@@ -139,6 +159,8 @@ frontend railimpact
     default_backend replicas
 backend replicas
     balance roundrobin
+    # a POST is retried only when it never reached a replica (docs/cluster.md)
+    http-request disable-l7-retry if METH_POST
     option httpchk
     http-check send meth GET uri /readyz
     default-server inter 500ms fall 2 rise 1

@@ -128,8 +128,9 @@ if(RI_CLANG_TIDY AND CMAKE_EXPORT_COMPILE_COMMANDS)
            COMMAND ${CMAKE_COMMAND} -DRI_LINT_MODE=tidy -DRI_TOOL=${RI_CLANG_TIDY}
                    -DRI_RUNNER=${runner} -DRI_SRC=${CMAKE_SOURCE_DIR}
                    -DRI_BIN=${CMAKE_BINARY_DIR} -P ${CMAKE_CURRENT_LIST_FILE})
-  # Two clang-tidy instances: ctest -j should not start other tests beside it.
-  set_tests_properties(lint_clang_tidy PROPERTIES LABELS lint PROCESSORS 2 TIMEOUT 300)
+  # Two clang-tidy instances: ctest -j should not start other tests beside it. 600 s: about
+  # 60 s on an idle 2-core machine, over 300 s seen when the machine is shared.
+  set_tests_properties(lint_clang_tidy PROPERTIES LABELS lint PROCESSORS 2 TIMEOUT 600)
 else()
   message(STATUS "lint: clang-tidy not found (or no compile_commands.json), "
                  "lint_clang_tidy not registered")

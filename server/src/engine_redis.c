@@ -51,7 +51,7 @@
 #define GROUP "ri:workers"
 #define N_HTTP_CONNS 4
 #define UNLISTED_TTL_S 600
-#define N_SCRIPTS 8
+#define N_SCRIPTS 10
 
 /* ---- Lua scripts (KEYS/ARGV documented at each) ------------------------------------- */
 
@@ -226,6 +226,23 @@ static const char lua_handback[] =
     "if att <= 0 then redis.call('HINCRBY', KEYS[1], 'running', -1) end\n"
     "return 1\n";
 
+/* KEYS: stream. ARGV: group, idle ms. Removes the group's consumers that hold no pending
+ * entry and have not read for longer than the idle time: those of replicas that died or
+ * were stopped (a live worker reads at least every 0.5 s; one computing a case holds its
+ * entry, so it is never removed). Atomic, so no read of a consumer can interleave.
+ * Returns the number removed. */
+static const char lua_reap[] =
+    "local n = 0\n"
+    "for _, c in ipairs(redis.call('XINFO', 'CONSUMERS', KEYS[1], ARGV[1])) do\n"
+    "  local f = {}\n"
+    "  for i = 1, #c, 2 do f[c[i]] = c[i + 1] end\n"
+    "  if tonumber(f['pending']) == 0 and tonumber(f['idle']) > tonumber(ARGV[2]) then\n"
+    "    redis.call('XGROUP', 'DELCONSUMER', KEYS[1], ARGV[1], f['name'])\n"
+    "    n = n + 1\n"
+    "  end\n"
+    "end\n"
+    "return n\n";
+
 /* ---- connections ---------------------------------------------------------------------- */
 
 typedef struct rconn {
@@ -240,6 +257,7 @@ typedef struct rid_redis_config {
     unsigned workers, retain_count, retain_seconds, max_deliveries;
     size_t retain_bytes, max_stream_len;
     double job_deadline_s, claim_idle_s, claim_every_s, command_timeout_s, retain_min_s;
+    double reap_idle_s; /* a consumer silent this long with nothing pending is removed */
 } rid_redis_config;
 
 typedef struct rid_redis rid_redis;
@@ -300,7 +318,7 @@ struct rid_redis {
     pthread_t timer, sub;
     int timer_started, sub_started;
     atomic_int stop, draining, abort_cases, up, no_waits;
-    atomic_ulong claims, redeliveries, poisoned, worker_redis_us, cases_handled;
+    atomic_ulong claims, redeliveries, poisoned, worker_redis_us, cases_handled, reaped;
     atomic_long rtt_us;
     atomic_size_t stream_len, pending;
 };
@@ -807,12 +825,21 @@ static int rr_wait(rid_engine *base, rid_waiter *w, rid_job *j, double timeout_s
     rid_waitlist_add(&e->wl, w, j, timeout_s, fn, ctx);
     pthread_cond_signal(&e->timer_cv);
     pthread_mutex_unlock(&e->mu);
-    /* registered first, then checked: a final message cannot fall between the two */
-    if (job_is_final(e, j->id) != 1) {
+    /* Registered first, then checked: a final message cannot fall between the two. From
+     * here on w and j belong to the waker: once fn ran, the request (which holds both) may
+     * be gone, so the check uses a copy of the id, and w is only touched if it is still
+     * in the list. */
+    char id[sizeof j->id];
+    memcpy(id, j->id, sizeof id);
+    if (job_is_final(e, id) != 1) {
         return 0; /* unreachable: the deadline or a later final message wakes it */
     }
     pthread_mutex_lock(&e->mu);
-    int mine = rid_waitlist_remove(&e->wl, w);
+    const rid_waiter *p = e->wl.head;
+    while (p && p != w) {
+        p = p->next;
+    }
+    int mine = p && rid_waitlist_remove(&e->wl, w);
     pthread_mutex_unlock(&e->mu);
     return mine ? 1 : 0; /* not mine: the subscriber already called fn */
 }
@@ -1147,6 +1174,7 @@ static case_kind run_case(worker *w, const redisReply *p, char **payload)
     /* the poison-case tests: case 0 of a marked job kills the replica, or hangs its worker
      * (no stop checks, no heartbeats) until the engine stops */
     if (w->cached_hook == 1 && w->idx == 0) {
+        fprintf(stderr, "railimpactd: test hook: SIGKILL on case 0 of job %s\n", w->job_id);
         raise(SIGKILL);
     }
     while (w->cached_hook == 2 && w->idx == 0 && !atomic_load(&e->stop)) {
@@ -1513,16 +1541,32 @@ static void probe(rid_redis *e)
     freeReplyObject(r);
 }
 
+/* Removes the consumers of dead or stopped replicas (lua_reap). */
+static void reap_consumers(rid_redis *e)
+{
+    char idle[24];
+    snprintf(idle, sizeof idle, "%.0f", e->cfg.reap_idle_s * 1000.0);
+    const char *keys[] = {STREAM};
+    const char *args[] = {GROUP, idle};
+    redisReply *r = reval(e, &e->timer_conn, lua_reap, 1, keys, 2, args, NULL);
+    atomic_fetch_add(&e->reaped, int_reply(r));
+    freeReplyObject(r);
+}
+
 static void *timer_main(void *arg)
 {
     rid_redis *e = arg;
-    double next_probe = 0;
+    double next_probe = 0, next_reap = now_s() + e->cfg.claim_idle_s;
     pthread_mutex_lock(&e->mu);
     while (!atomic_load(&e->stop)) {
         double now = now_s();
         if (now >= next_probe) {
             pthread_mutex_unlock(&e->mu);
             probe(e);
+            if (now >= next_reap && atomic_load(&e->up)) {
+                reap_consumers(e);
+                next_reap = now + e->cfg.claim_idle_s;
+            }
             pthread_mutex_lock(&e->mu);
             next_probe = now_s() + 1.0;
             continue;
@@ -1665,6 +1709,7 @@ static void settings(const rid_engine_config *cfg, rid_redis_config *rc)
         cfg->job_deadline_s < 5 ? 5 : (cfg->job_deadline_s > 60 ? 60 : cfg->job_deadline_s);
     rc->claim_idle_s = cfg->claim_idle_s > 0 ? cfg->claim_idle_s : idle;
     rc->claim_every_s = rc->claim_idle_s / 4 < 1.0 ? rc->claim_idle_s / 4 : 1.0;
+    rc->reap_idle_s = 5 * rc->claim_idle_s;
     rc->max_deliveries = cfg->max_deliveries ? cfg->max_deliveries : 3;
     rc->max_stream_len = (size_t)cfg->queue_capacity * 1000;
     rc->command_timeout_s = 2.0;
@@ -1794,13 +1839,19 @@ static void rr_metrics(rid_engine *base, rid_strbuf *b)
          "Workers' time per case outside the computation (Redis calls, result assembly)."},
         {"railimpactd_redis_cases_handled_total", "counter",
          "Stream entries handled by workers."},
+        {"railimpactd_redis_consumers_removed_total", "counter",
+         "Consumers of dead or stopped replicas removed from the group by this replica."},
     };
-    double v[] = {
-        (double)atomic_load(&e->up),           (double)atomic_load(&e->rtt_us) * 1e-6,
-        (double)atomic_load(&e->stream_len),   (double)atomic_load(&e->pending),
-        (double)atomic_load(&e->claims),       (double)atomic_load(&e->redeliveries),
-        (double)atomic_load(&e->poisoned),     (double)atomic_load(&e->worker_redis_us) * 1e-6,
-        (double)atomic_load(&e->cases_handled)};
+    double v[] = {(double)atomic_load(&e->up),
+                  (double)atomic_load(&e->rtt_us) * 1e-6,
+                  (double)atomic_load(&e->stream_len),
+                  (double)atomic_load(&e->pending),
+                  (double)atomic_load(&e->claims),
+                  (double)atomic_load(&e->redeliveries),
+                  (double)atomic_load(&e->poisoned),
+                  (double)atomic_load(&e->worker_redis_us) * 1e-6,
+                  (double)atomic_load(&e->cases_handled),
+                  (double)atomic_load(&e->reaped)};
     for (size_t i = 0; i < sizeof m / sizeof m[0]; i++) {
         sb_printf(b, "# HELP %s %s\n# TYPE %s %s\n%s %.9g\n", m[i].name, m[i].help, m[i].name,
                   m[i].type, m[i].name, v[i]);

@@ -271,6 +271,45 @@ long long cl_redis_int(const cl_cluster *c, const char *command)
     return v;
 }
 
+int cl_job_with(const cl_cluster *c, const char *needle, char id[33])
+{
+    redisReply *keys = redis_cmd(c, "KEYS ri:job:*");
+    int rc = -1;
+    for (size_t i = 0; rc != 0 && keys && keys->type == REDIS_REPLY_ARRAY && i < keys->elements;
+         i++) {
+        const char *k = keys->element[i]->str;
+        char cmd[128];
+        snprintf(cmd, sizeof cmd, "HGET %s body", k);
+        redisReply *b = redis_cmd(c, cmd);
+        if (b && b->type == REDIS_REPLY_STRING && strstr(b->str, needle) && strlen(k) == 39) {
+            memcpy(id, k + 7, 32);
+            id[32] = '\0';
+            rc = 0;
+        }
+        freeReplyObject(b);
+    }
+    freeReplyObject(keys);
+    return rc;
+}
+
+long long cl_consumers(const cl_cluster *c, pid_t pid)
+{
+    redisReply *r = redis_cmd(c, "XINFO CONSUMERS ri:cases ri:workers");
+    char mark[32];
+    snprintf(mark, sizeof mark, "-%ld-", (long)pid);
+    long long n = r && r->type == REDIS_REPLY_ARRAY ? 0 : -1;
+    /* [[name, NAME, pending, N, idle, MS], ...] */
+    for (size_t i = 0; n >= 0 && i < r->elements; i++) {
+        const redisReply *e = r->element[i];
+        if (e->type == REDIS_REPLY_ARRAY && e->elements >= 2 &&
+            e->element[1]->type == REDIS_REPLY_STRING) {
+            n += pid <= 0 || strstr(e->element[1]->str, mark) != NULL;
+        }
+    }
+    freeReplyObject(r);
+    return n;
+}
+
 long long cl_pending_of(const cl_cluster *c, unsigned k)
 {
     redisReply *r = redis_cmd(c, "XPENDING ri:cases ri:workers");

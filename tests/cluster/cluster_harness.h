@@ -39,6 +39,13 @@ int cl_wait_ready(const cl_cluster *c, double timeout_s);
 
 /* Redis: an integer reply of the command (e.g. "XLEN ri:cases"), -1 on failure. */
 long long cl_redis_int(const cl_cluster *c, const char *command);
+/* Consumers in the group ri:workers; with pid > 0, only those of that replica process
+ * (their names carry its PID). Redis 7 creates a consumer at its first delivered entry.
+ * -1 on failure. */
+long long cl_consumers(const cl_cluster *c, pid_t pid);
+/* The id (into id[33]) of the job whose stored request contains needle; 0 if one does. For
+ * a submission whose answer was lost (the replica died after storing the job). */
+int cl_job_with(const cl_cluster *c, const char *needle, char id[33]);
 /* Entries pending for the consumers of replica k (their names carry its PID). */
 long long cl_pending_of(const cl_cluster *c, unsigned k);
 

@@ -405,8 +405,15 @@ static void poison(const char *mark, int hang)
              "{\"joint\":{\"type\":\"flat\",\"gap_mm\":7,\"height_difference_mm\":2},"
              "\"vehicle\":{\"speeds_kmh\":[%s,60]},\"output\":{\"history\":false}}",
              mark);
-    /* straight to the replicas: HAProxy may count them all down while two are dying */
-    assert_int_equal(submit(&C.replica[2], body, id), 202);
+    /* straight to the replicas: HAProxy may count them all down while two are dying. The
+     * replica's own worker may take case 0 and die before the 202 is out: the job is
+     * stored all the same (that is the point), so its id is then read from Redis. */
+    long sub = submit(&C.replica[2], body, id);
+    if (sub == 0) {
+        assert_int_equal(cl_job_with(&C, mark, id), 0);
+    } else {
+        assert_int_equal(sub, 202);
+    }
     char *fin = NULL;
     for (int t = 0; t < 12 && !fin; t++) {
         for (unsigned k = 1; k <= C.n && !fin; k++) {
@@ -466,6 +473,43 @@ static void t_poison_hang(void **state)
     poison(HANG_MARK, 1);
 }
 
+/* The consumer of a replica killed with SIGKILL after a sweep (nothing pending) is removed
+ * from the group after 5 visibility timeouts, and the cluster goes on computing (removing
+ * a live consumer with nothing pending loses nothing: its next read recreates it). */
+static void t_dead_consumers_removed(void **state)
+{
+    (void)state;
+    char id[33];
+    pid_t victim = 0;
+    /* a replica becomes a consumer when it is delivered an entry */
+    for (int round = 0; round < 5 && !victim; round++) {
+        assert_int_equal(submit(&C.proxy, SWEEP, id), 202);
+        sweep_ends_done(id);
+        for (unsigned k = 1; k <= C.n && !victim; k++) {
+            victim = cl_consumers(&C, C.replica[k - 1].pid) == 1 ? C.replica[k - 1].pid : 0;
+            if (victim) {
+                /* the others' count (the victim's goes with it) */
+                double removed0 =
+                    cl_metric_sum(&C, "railimpactd_redis_consumers_removed_total") -
+                    cl_metric(&C, k, "railimpactd_redis_consumers_removed_total");
+                kill(victim, SIGKILL);
+                assert_int_equal(cl_exit_status(&C, k, 5), 128 + SIGKILL);
+                restart_replica(k);
+                /* silent for 5 x 2 s, checked every 2 s: bounded at 40 s */
+                for (int t = 0; t < 400 && cl_consumers(&C, victim) != 0; t++) {
+                    nap(0.1);
+                }
+                assert_int_equal(cl_consumers(&C, victim), 0);
+                assert_true(cl_metric_sum(&C, "railimpactd_redis_consumers_removed_total") >
+                            removed0);
+            }
+        }
+    }
+    assert_true(victim > 0);
+    assert_int_equal(submit(&C.proxy, SWEEP, id), 202);
+    sweep_ends_done(id);
+}
+
 static int setup(void **state)
 {
     (void)state;
@@ -510,10 +554,11 @@ int main(int argc, char **argv)
         return 77;
     }
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(t_api_identical),      cmocka_unit_test(t_wait_any_replica),
-        cmocka_unit_test(t_cancel_any_replica), cmocka_unit_test(t_kill9_mid_sweep),
-        cmocka_unit_test(t_sigterm_mid_sweep),  cmocka_unit_test(t_redis_restart),
-        cmocka_unit_test(t_poison_crash),       cmocka_unit_test(t_poison_hang),
+        cmocka_unit_test(t_api_identical),          cmocka_unit_test(t_wait_any_replica),
+        cmocka_unit_test(t_cancel_any_replica),     cmocka_unit_test(t_kill9_mid_sweep),
+        cmocka_unit_test(t_sigterm_mid_sweep),      cmocka_unit_test(t_redis_restart),
+        cmocka_unit_test(t_poison_crash),           cmocka_unit_test(t_poison_hang),
+        cmocka_unit_test(t_dead_consumers_removed),
     };
     if (argc > 1) {
         cmocka_set_test_filter(argv[1]); /* e.g. test_cluster 't_poison*' */
