@@ -48,6 +48,9 @@ void ri_api_case_config(const ri_request *rq, size_t i, ri_sim_config *cfg)
     /* sample only what is returned: the history needs every array; the analysis and P1/P2
      * (forces.c, every case) the force */
     cfg->output = rq->history ? RI_SIM_OUTPUT_ALL : RI_SIM_OUTPUT_FORCE;
+    /* the record lives only while the case is converted (ri_api_run_config) on this
+     * worker's workspace: it is not copied out */
+    cfg->borrow = 1;
     cfg->max_duration = ri_api_case_duration(rq, v, g, cfg->lead_in);
 }
 

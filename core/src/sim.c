@@ -141,7 +141,9 @@ void ri_sim_result_free(ri_sim_result *res)
     if (!res) {
         return;
     }
-    free(res->t ? res->t : res->f); /* the base of the block holding the arrays */
+    if (!res->borrowed) {
+        free(res->t ? res->t : res->f); /* the base of the block holding the arrays */
+    }
     free(res->loss);
     memset(res, 0, sizeof *res);
 }
@@ -994,9 +996,10 @@ static int fill_result(run *r, ri_sim_result *res)
     const size_t n = r->n ? r->n : 1;
     const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
     const int n_arr = all ? 5 : r->cfg->output == RI_SIM_OUTPUT_FORCE ? 1 : 0;
-    double *block = n_arr ? malloc((size_t)n_arr * n * sizeof *block) : NULL;
+    const int borrow = r->cfg->borrow && n_arr && ws_reserve(ws, n) == RI_OK;
+    double *block = n_arr && !borrow ? malloc((size_t)n_arr * n * sizeof *block) : NULL;
     res->loss = malloc((r->n_loss ? r->n_loss : 1) * sizeof *res->loss);
-    if ((n_arr && !block) || !res->loss) {
+    if ((n_arr && !borrow && !block) || !res->loss) {
         free(block);
         free(res->loss);
         res->loss = NULL;
@@ -1004,7 +1007,12 @@ static int fill_result(run *r, ri_sim_result *res)
     }
     double **dst[5] = {&res->f, &res->t, &res->x_w, &res->x_r, &res->x_o};
     const int src[5] = {1, 0, 2, 3, 4}; /* workspace buffer of each */
+    res->borrowed = borrow;
     for (int i = 0; i < n_arr; i++) {
+        if (borrow) {
+            *dst[i] = ws->buf[src[i]];
+            continue;
+        }
         /* t first in the block when all are sampled (the base ri_sim_result_free frees) */
         *dst[i] = block + (size_t)(all ? src[i] : 0) * n;
         if (r->n) {

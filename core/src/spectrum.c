@@ -43,7 +43,9 @@ struct ri_spectrum {
     size_t cap_fft;   /* capacity of x (reals) and X (n/2 + 1 complexes) */
     double *stage[2]; /* decimation scratch (malloc), cap_stage doubles each */
     size_t cap_stage;
-    double *x;         /* fftw_malloc */
+    double *x;  /* fftw_malloc */
+    size_t x_n; /* x[0 .. x_n) is zero except x[0 .. x_head) and x[x_n - x_tail ..) */
+    size_t x_head, x_tail;
     fftw_complex *X;   /* fftw_malloc; holds F after scaling */
     double complex *R; /* malloc, cap_fft / 2 + 1 */
     double complex *alpha;
@@ -398,6 +400,7 @@ static int reserve(ri_spectrum *ws, size_t n_fft, ri_error *err)
         return ri_error_set(err, RI_ERR_NOMEM, "spectrum: buffers for %zu points", n_fft);
     }
     ws->cap_fft = n_fft;
+    ws->x_n = 0;
     ws->alpha_n = 0;
     return RI_OK;
 }
@@ -439,6 +442,22 @@ static int reserve_stages(ri_spectrum *ws, size_t n, ri_error *err)
     return RI_OK;
 }
 
+/* Zeros x[0 .. n_fft) where the previous input may have left values (all of it if its
+ * length was different), and records head / tail as what this input writes. The transform
+ * (out of place, FFTW_ESTIMATE) preserves its input. */
+static void clear_input(ri_spectrum *ws, size_t n_fft, size_t head, size_t tail)
+{
+    if (ws->x_n != n_fft) {
+        memset(ws->x, 0, n_fft * sizeof *ws->x);
+    } else {
+        memset(ws->x, 0, ws->x_head * sizeof *ws->x);
+        memset(ws->x + n_fft - ws->x_tail, 0, ws->x_tail * sizeof *ws->x);
+    }
+    ws->x_n = n_fft;
+    ws->x_head = head;
+    ws->x_tail = tail;
+}
+
 /* The transform input: the window (decimated by the planned stages) in x[0 .. n_fft),
  * zero elsewhere; a decimated sample j < 0 (before the window start, the filters' spread)
  * goes to x[n_fft + j] (the transform's periodic time axis, the phase reference stays
@@ -446,9 +465,8 @@ static int reserve_stages(ri_spectrum *ws, size_t n, ri_error *err)
 static double fill_input(ri_spectrum *ws, const ri_force_record *rec, const window *w)
 {
     if (w->n_stages == 0) {
-        const double ms = fill_window(ws->x, rec, w);
-        memset(ws->x + w->n_win, 0, (w->n_fft - w->n_win) * sizeof *ws->x);
-        return ms;
+        clear_input(ws, w->n_fft, w->n_win, 0);
+        return fill_window(ws->x, rec, w);
     }
     const size_t pad = STAGE_PAD;
     double *in = ws->stage[0] + pad, *out = ws->stage[1] + pad;
@@ -464,7 +482,9 @@ static double fill_input(ri_spectrum *ws, const ri_force_record *rec, const wind
         in = out;
         out = tmp;
     }
-    memset(ws->x, 0, w->n_fft * sizeof *ws->x);
+    /* the outputs o ... o + n - 1: negative ones at the end, at most n_fft / 2 of each */
+    const long end = (long)n + o;
+    clear_input(ws, w->n_fft, end > 0 ? (size_t)end : 0, o < 0 ? (size_t)(-o) : 0);
     for (size_t i = 0; i < n; i++) {
         const long j = o + (long)i;
         ws->x[j < 0 ? (long)w->n_fft + j : j] = in[i];

@@ -695,6 +695,34 @@ static void output_modes_sample_only(void **state)
     ri_sim_result_free(&none);
 }
 
+/* A borrowed result (config borrow = 1) holds the workspace's buffers, not a copy: the same
+ * samples as an owned result, arrays at the workspace's addresses (the same for the next
+ * borrowed run), left alone by ri_sim_result_free (under ASan a free() of them would be
+ * reported when the workspace frees them); the owned result stays valid after the next
+ * run. */
+static void borrowed_result(void **state)
+{
+    fixture *fx = *state;
+    ri_sim_config c;
+    config(&c, 80.0);
+    ri_sim_result own, lent, lent2;
+    assert_int_equal(run(fx->ws, &c, fx->t, &own), RI_OK);
+    c.borrow = 1;
+    assert_int_equal(run(fx->ws, &c, fx->t, &lent), RI_OK);
+    assert_true(lent.borrowed && !own.borrowed && lent.n == own.n && lent.n > 1000);
+    assert_memory_equal(lent.f, own.f, own.n * sizeof *own.f);
+    assert_memory_equal(lent.x_r, own.x_r, own.n * sizeof *own.x_r);
+    assert_true(lent.f != own.f);
+    const double *f = lent.f, *t = lent.t;
+    ri_sim_result_free(&lent);
+    c.output = RI_SIM_OUTPUT_FORCE;
+    assert_int_equal(run(fx->ws, &c, fx->t, &lent2), RI_OK);
+    assert_true(lent2.borrowed && lent2.f == f && lent2.t == NULL && f != t);
+    assert_memory_equal(lent2.f, own.f, own.n * sizeof *own.f);
+    ri_sim_result_free(&lent2);
+    ri_sim_result_free(&own);
+}
+
 /* ---------------------------------------------------------------- API */
 
 static void expect_input_error(ri_sim *ws, const ri_sim_config *c, const ri_trajectory *t,
@@ -820,6 +848,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(workspace_reuse_is_deterministic, fig7_setup,
                                         fig7_teardown),
         cmocka_unit_test_setup_teardown(output_modes_sample_only, fig7_setup, fig7_teardown),
+        cmocka_unit_test_setup_teardown(borrowed_result, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(config_validation, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(status_codes_and_grid, fig7_setup, fig7_teardown),
     };

@@ -344,6 +344,41 @@ static void decimation_keeps_lines(void **state)
     ri_spectrum_free(&ws2);
 }
 
+/* A workspace keeps the transform input between calls and clears only what the previous
+ * input wrote: a short window after a long one (same transform length, with and without the
+ * decimation, whose output starts before the window) gives exactly the lines of a fresh
+ * workspace. Stale samples of the long window would change them. */
+static void workspace_reuse_clears_input(void **state)
+{
+    (void)state;
+    const double fs = 100000.0;
+    const size_t n = 20000;
+    double *f = make_record(hf_record, NULL, n, fs, -0.01);
+    const ri_force_record rec = {f, n, 1.0 / fs, -0.01, W0};
+    for (int decimate = 0; decimate <= 1; decimate++) {
+        ri_spectrum *used = NULL, *fresh = NULL;
+        assert_int_equal(ri_spectrum_new(&used, NULL), RI_OK);
+        assert_int_equal(ri_spectrum_new(&fresh, NULL), RI_OK);
+        ri_spectrum_opts o;
+        ri_spectrum_opts_default(&o);
+        o.decimate = decimate;
+        o.t_start = -0.005;
+        o.tail_tol = 1.0; /* the window as asked */
+        ri_spectrum_result a, b, c;
+        ri_error err = {0, ""};
+        assert_true(ri_spectrum_compute(used, &rec, &o, NULL, &a, &err) >= 0);
+        o.T = 0.03;
+        o.t_start = 0.02;
+        assert_true(ri_spectrum_compute(used, &rec, &o, NULL, &b, &err) >= 0);
+        assert_true(ri_spectrum_compute(fresh, &rec, &o, NULL, &c, &err) >= 0);
+        assert_true(a.n_fft == b.n_fft && b.n_fft == c.n_fft && b.n_win < a.n_win);
+        assert_memory_equal(b.F, c.F, c.n_lines * sizeof *c.F);
+        ri_spectrum_free(&used);
+        ri_spectrum_free(&fresh);
+    }
+    free(f);
+}
+
 /* Padding convergence: the trapezoid band levels approach the exact band integrals of the
  * same sampled record at second order in df; with the default (32 lines in the 50 Hz band)
  * every band is within 0.005 dB. The test signal is an impact-like record: a half-sine
@@ -834,6 +869,7 @@ int main(void)
         cmocka_unit_test(half_sine_pulse),
         cmocka_unit_test(padding_convergence),
         cmocka_unit_test(decimation_keeps_lines),
+        cmocka_unit_test(workspace_reuse_clears_input),
         cmocka_unit_test(window_rule),
         cmocka_unit_test(bad_input),
         cmocka_unit_test(roughness_round_trip),

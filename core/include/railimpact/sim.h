@@ -54,6 +54,9 @@ typedef struct ri_sim_config {
     long max_steps;       /* step budget (default 2,000,000 if 0) */
     ri_sim_scheme scheme; /* contact steps (default RI_SIM_SCHEME_EXP3 = 0) */
     ri_sim_output output; /* sampled arrays (default RI_SIM_OUTPUT_ALL = 0) */
+    int borrow;           /* 1: the result's sampled arrays are the workspace's own buffers
+                           * (no copy), valid until the next ri_sim_run on it or ri_sim_free;
+                           * 0 (default): the result owns a copy */
     /* Optional cancellation: checked every few hundred steps; non-zero return stops the
      * run with RI_ERR_CANCELLED. Called from the computing thread. */
     int (*should_stop)(void *ctx);
@@ -70,7 +73,8 @@ typedef struct ri_interval {
 
 /* All arrays are owned by the result and released by ri_sim_result_free() (t, f, x_w,
  * x_r and x_o share one allocation whose base is t, or f when only the force is sampled:
- * never free() them one by one). Arrays the config's output did not ask for are NULL. */
+ * never free() them one by one), unless the config asked to borrow them (borrowed = 1:
+ * they belong to the workspace). Arrays the config's output did not ask for are NULL. */
 typedef struct ri_sim_result {
     size_t n;              /* samples on the uniform grid t_i = t0 + i dt */
     double t0, dt;         /* s */
@@ -88,6 +92,7 @@ typedef struct ri_sim_result {
                        * held 20 ms); the end time if RI_NOT_SETTLED */
     long n_steps, n_rejected, n_events; /* accepted, rejected steps; losses + re-contacts */
     double t_end; /* s: where the run stopped (the end of its last step) */
+    int borrowed; /* the sampled arrays are the workspace's (ri_sim_config.borrow) */
 } ri_sim_result;
 
 typedef struct ri_sim ri_sim; /* per-worker workspace; not shared between threads */
