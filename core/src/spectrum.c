@@ -549,7 +549,11 @@ static void equivalent_roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t 
     }
     ws->R[0] = 0.0;
     for (size_t k = 1; k < n_R; k++) {
-        ws->R[k] = -ws->X[k] * ws->alpha[k]; /* eq. (9) */
+        /* eq. (9), R = -X alpha, in real arithmetic (the C99 complex product adds a
+         * NaN/inf recovery test per line that finite lines never need) */
+        const double xr = creal(ws->X[k]), xi = cimag(ws->X[k]);
+        const double ar = creal(ws->alpha[k]), ai = cimag(ws->alpha[k]);
+        ws->R[k] = CMPLX(-(xr * ar - xi * ai), -(xr * ai + xi * ar));
     }
 }
 
