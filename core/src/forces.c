@@ -86,21 +86,27 @@ static struct biquad butter_section(double K, double Q)
 }
 
 /* Filters x[0..n-1] in place through s1 then s2 in the direction step (+1 forwards, -1
- * backwards), zero state: the same as two passes, one section each. */
+ * backwards), zero state. Direct form I with the feedback ordered so that the chain from
+ * one output to the next is one product and one difference (y_n = (u_n - a2 y_(n-2)) -
+ * a1 y_(n-1), u_n the feed-forward part): the recursion, not the arithmetic, sets the
+ * speed. */
 static void cascade_run(const struct biquad *s1, const struct biquad *s2, double *x, size_t n,
                         int step)
 {
     const struct biquad p = *s1, q = *s2; /* locals: the stores to x cannot alias them */
-    double z1 = 0.0, z2 = 0.0, w1 = 0.0, w2 = 0.0;
+    double x1 = 0.0, x2 = 0.0, m1 = 0.0, m2 = 0.0, y1 = 0.0, y2 = 0.0;
     double *v = step > 0 ? x : x + n - 1;
     const ptrdiff_t d = step > 0 ? 1 : -1;
     for (size_t k = 0; k < n; k++, v += d) {
-        const double in = *v, mid = p.b0 * in + z1;
-        z1 = p.b1 * in - p.a1 * mid + z2;
-        z2 = p.b2 * in - p.a2 * mid;
-        const double out = q.b0 * mid + w1;
-        w1 = q.b1 * mid - q.a1 * out + w2;
-        w2 = q.b2 * mid - q.a2 * out;
+        const double in = *v;
+        const double mid = (p.b0 * in + p.b1 * x1 + p.b2 * x2 - p.a2 * m2) - p.a1 * m1;
+        const double out = (q.b0 * mid + q.b1 * m1 + q.b2 * m2 - q.a2 * y2) - q.a1 * y1;
+        x2 = x1;
+        x1 = in;
+        m2 = m1;
+        m1 = mid;
+        y2 = y1;
+        y1 = out;
         *v = out;
     }
 }
