@@ -5,7 +5,11 @@
  *
  * Scenarios: fig7 = POST /v1/predict, the Fig. 7 joint at 80 km/h without history;
  * fig7-history = the same with the 20 kHz history; sweep19 = POST /v1/predictions with 19
- * speeds (40-220 km/h), then GET ?wait_s=30 until done (latency = whole job).
+ * speeds (40-220 km/h), then GET ?wait_s=30 until done (latency = whole job);
+ * mix = the soak's traffic, request by request in a fixed cycle of ten: six fig7, two
+ * 4-speed jobs (polled until done), one malformed JSON body (must be 400) and one
+ * invalid field (must be 422). An error is any other answer or a transport failure; a
+ * lost job is one that was accepted (202) and did not end "done". Not part of "all".
  * --rate 0 is closed loop (as fast as `concurrency` clients go: throughput); --rate R
  * sends R requests/s on a fixed schedule (open loop; latency is measured from the
  * scheduled time, so a stalled server is not hidden). --pid P prints the daemon's VmRSS
@@ -25,19 +29,39 @@
 
 typedef struct scenario {
     const char *name, *path, *body;
-    int job; /* 1: asynchronous job, poll until done */
+    int job;     /* 1: asynchronous job, poll until done */
+    long expect; /* the answer that counts as success (200 when 0; a job: 202 then done) */
 } scenario;
 
 static const scenario scenarios[] = {
     {"fig7", "/v1/predict",
-     "{" JOINT ",\"vehicle\":{\"speed_kmh\":80},\"output\":{\"history\":false}}", 0},
+     "{" JOINT ",\"vehicle\":{\"speed_kmh\":80},\"output\":{\"history\":false}}", 0, 0},
     {"fig7-history", "/v1/predict",
-     "{" JOINT ",\"vehicle\":{\"speed_kmh\":80},\"output\":{\"history\":true}}", 0},
+     "{" JOINT ",\"vehicle\":{\"speed_kmh\":80},\"output\":{\"history\":true}}", 0, 0},
     {"sweep19", "/v1/predictions",
      "{" JOINT ",\"vehicle\":{\"speeds_kmh\":[40,50,60,70,80,90,100,110,120,130,140,150,160,"
      "170,180,190,200,210,220]},\"output\":{\"history\":false}}",
-     1},
+     1, 0},
 };
+
+/* The cycle of the "mix" scenario. */
+static const scenario mix_fig7 = {
+    "fig7", "/v1/predict",
+    "{" JOINT ",\"vehicle\":{\"speed_kmh\":80},\"output\":{\"history\":false}}", 0, 0};
+static const scenario mix_job = {
+    "job4", "/v1/predictions",
+    "{" JOINT ",\"vehicle\":{\"speeds_kmh\":[60,90,120,150]},\"output\":{\"history\":false}}",
+    1, 0};
+static const scenario mix_bad_json = {"bad-json", "/v1/predict", "{\"joint\":", 0, 400};
+static const scenario mix_bad_field = {
+    "bad-field", "/v1/predict",
+    "{\"joint\":{\"type\":\"dipped\",\"gap_mm\":-7,\"height_difference_mm\":1,"
+    "\"dip_depth_mm\":10,\"dip_length_m\":0.5},\"vehicle\":{\"speed_kmh\":80}}",
+    0, 422};
+static const scenario *const mix_cycle[10] = {&mix_fig7,      &mix_fig7, &mix_job, &mix_fig7,
+                                              &mix_bad_json,  &mix_fig7, &mix_job, &mix_fig7,
+                                              &mix_bad_field, &mix_fig7};
+static const scenario mix = {"mix", NULL, NULL, 0, 0};
 
 typedef struct opts {
     const char *url, *which, *token;
@@ -52,7 +76,8 @@ typedef struct slot {
     char *buf;
     size_t len, cap;
     double t0;
-    int busy, phase; /* phase 1: polling a job */
+    int busy, phase;    /* phase 1: polling a job */
+    const scenario *sc; /* of the request in flight (mix: one of mix_cycle) */
     char url[256];
 } slot;
 
@@ -60,7 +85,15 @@ typedef struct stats {
     double *lat;
     size_t n, cap;
     size_t errors;
+    size_t jobs_accepted, jobs_done;
+    size_t by_code[6]; /* errors: transport failure, 2xx, 3xx, 4xx, 5xx other than 503, 503 */
 } stats;
+
+static void error(stats *st, long code)
+{
+    st->errors++;
+    st->by_code[code == 503 ? 5 : (code >= 200 && code < 600 ? code / 100 - 1 : 0)]++;
+}
 
 static double now_s(void)
 {
@@ -132,24 +165,31 @@ static void start(CURLM *m, slot *s, const opts *o, const scenario *sc, const ch
 }
 
 /* A response arrived: returns 1 when the logical request is complete. */
-static int finish(CURLM *m, slot *s, const opts *o, const scenario *sc, stats *st, long code)
+static int finish(CURLM *m, slot *s, const opts *o, stats *st, long code)
 {
+    const scenario *sc = s->sc;
     curl_multi_remove_handle(m, s->e);
-    if (!sc->job || (s->phase == 1 && code == 200 && strstr(s->buf, "\"status\":\"done\""))) {
-        if (code == 200) {
+    if (!sc->job) {
+        if (code == (sc->expect ? sc->expect : 200)) {
             record(st, now_s() - s->t0);
         } else {
-            st->errors++;
+            error(st, code);
         }
+        return 1;
+    }
+    if (s->phase == 1 && code == 200 && strstr(s->buf, "\"status\":\"done\"")) {
+        record(st, now_s() - s->t0);
+        st->jobs_done++;
         return 1;
     }
     if (s->phase == 0 && code == 202) {
         const char *p = strstr(s->buf, "\"id\":\"");
         char path[128];
         if (!p) {
-            st->errors++;
+            error(st, code);
             return 1;
         }
+        st->jobs_accepted++;
         snprintf(path, sizeof path, "/v1/predictions/%.32s?wait_s=30", p + 6);
         s->phase = 1;
         start(m, s, o, sc, path, 0);
@@ -160,7 +200,7 @@ static int finish(CURLM *m, slot *s, const opts *o, const scenario *sc, stats *s
         start(m, s, o, sc, strstr(s->url, "/v1/"), 0); /* still running: wait again */
         return 0;
     }
-    st->errors++;
+    error(st, code);
     return 1;
 }
 
@@ -190,7 +230,7 @@ static void run(const opts *o, const scenario *sc)
     long rss0 = o->pid ? rss_kb(o->pid) : -1;
     double t_start = now_s(), t_end = t_start + o->duration, next = t_start,
            next_rss = t_start + 10;
-    size_t in_flight = 0, late = 0;
+    size_t in_flight = 0, late = 0, n_started = 0;
     for (;;) {
         double t = now_s();
         for (int i = 0; i < o->concurrency && t < t_end; i++) {
@@ -203,7 +243,9 @@ static void run(const opts *o, const scenario *sc)
                 next += 1.0 / o->rate;
             }
             s->phase = 0;
-            start(m, s, o, sc, sc->path, 1);
+            s->sc = sc == &mix ? mix_cycle[n_started % 10] : sc;
+            n_started++;
+            start(m, s, o, s->sc, s->sc->path, 1);
             in_flight++;
         }
         if (o->rate > 0 && next < t - 1.0) {
@@ -227,7 +269,7 @@ static void run(const opts *o, const scenario *sc)
             if (msg->data.result != CURLE_OK) {
                 code = 0;
             }
-            if (finish(m, s, o, sc, &st, code)) {
+            if (finish(m, s, o, &st, code)) {
                 s->busy = 0;
                 in_flight--;
             }
@@ -246,6 +288,15 @@ static void run(const opts *o, const scenario *sc)
            sc->name, sc->job ? "jobs" : "requests", o->concurrency, o->rate > 0 ? "" : "max ",
            o->rate, st.n, st.errors, wall, (double)st.n / wall, 1e3 * pct(&st, 50),
            1e3 * pct(&st, 90), 1e3 * pct(&st, 99), 1e3 * pct(&st, 100));
+    if (st.errors) {
+        printf("; errors: %zu transport, %zu 2xx, %zu 3xx, %zu 4xx, %zu 5xx, %zu 503",
+               st.by_code[0], st.by_code[1], st.by_code[2], st.by_code[3], st.by_code[4],
+               st.by_code[5]);
+    }
+    if (st.jobs_accepted) {
+        printf("; jobs accepted %zu, done %zu, lost %zu", st.jobs_accepted, st.jobs_done,
+               st.jobs_accepted - st.jobs_done);
+    }
     if (late) {
         printf(" (client fell behind the schedule)");
     }
@@ -287,9 +338,10 @@ static int parse(opts *o, int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !v) {
-            printf("usage: bench_load [--url U] [--duration S] [--concurrency N] [--rate R]\n"
-                   "                  [--scenario all|fig7|fig7-history|sweep19] [--token T]"
-                   " [--pid P]\n");
+            printf(
+                "usage: bench_load [--url U] [--duration S] [--concurrency N] [--rate R]\n"
+                "                  [--scenario all|fig7|fig7-history|sweep19|mix] [--token T]"
+                " [--pid P]\n");
             return strcmp(a, "--help") ? -1 : 1;
         }
         i++;
@@ -334,6 +386,9 @@ int main(int argc, char **argv)
         if (!strcmp(o.which, "all") || !strcmp(o.which, scenarios[i].name)) {
             run(&o, &scenarios[i]);
         }
+    }
+    if (!strcmp(o.which, mix.name)) {
+        run(&o, &mix);
     }
     curl_global_cleanup();
     return 0;
