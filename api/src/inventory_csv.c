@@ -9,7 +9,8 @@
  * origin (file, row, header) so that later messages still name the file, row and column.
  *
  *   joints.csv    id, section, chainage_m, x, y, type, gap_mm, height_difference_mm,
- *                 dip_depth_mm, dip_length_m, dip_angle_mrad
+ *                 dip_depth_mm, dip_length_m, dip_angle_mrad, profile_x_m, profile_dip_mm
+ *                 (a profile joint's points: numbers separated by spaces in one cell)
  *   sections.csv  id, length_m, speed_kmh, track, track_type, rail_roughness, geometry (WKT),
  *                 track.<group>.<key> (the twelve track parameters of predict)
  *   traffic.csv   section, train, day, evening, night, speed_kmh, vehicles,
@@ -23,7 +24,11 @@
 
 enum { F_JOINTS = 0, F_SECTIONS, F_TRAFFIC, F_COUNT };
 
-typedef enum col_kind { COL_STRING = 0, COL_NUMBER } col_kind;
+typedef enum col_kind {
+    COL_STRING = 0,
+    COL_NUMBER,
+    COL_NUMBERS /* a list in one cell, separated by spaces: "-0.3 -0.1 0.1 0.3" */
+} col_kind;
 
 typedef struct col_def {
     const char *name;
@@ -43,6 +48,8 @@ static const col_def joint_cols[] = {
     {"dip_depth_mm", COL_NUMBER, "joint/dip_depth_mm"},
     {"dip_length_m", COL_NUMBER, "joint/dip_length_m"},
     {"dip_angle_mrad", COL_NUMBER, "joint/dip_angle_mrad"},
+    {"profile_x_m", COL_NUMBERS, "joint/profile/x_m"},
+    {"profile_dip_mm", COL_NUMBERS, "joint/profile/dip_mm"},
 };
 
 static const col_def section_cols[] = {
@@ -268,6 +275,52 @@ static int decimal_comma_text(const char *s)
     return strchr(comma + 1, ',') == NULL && comma[1] != '\0';
 }
 
+/* One number of a cell: the text up to *end (NUL or a space for a list). */
+static int cell_number(cctx *c, const ri_inv_origin *org, const char *col, const char *text,
+                       int list, json_t **out)
+{
+    if (decimal_comma_text(text)) {
+        return ri_inv_fail(c->pb, org, "", col,
+                           "\"%s\" has a decimal comma: write numbers with a decimal point",
+                           text);
+    }
+    char *end;
+    const double x = strtod(text, &end);
+    while (*end == ' ' && !list) {
+        end++;
+    }
+    if (end == text || *end || !isfinite(x)) {
+        return ri_inv_fail(c->pb, org, "", col, "\"%s\" is not a number%s", text,
+                           list ? " (a list is numbers separated by spaces)" : "");
+    }
+    *out = json_real(x);
+    return *out ? 0 : oom(c);
+}
+
+/* A COL_NUMBERS cell: the numbers separated by spaces (or tabs) as an array. */
+static int cell_list(cctx *c, const ri_inv_origin *org, const char *col, const char *text,
+                     json_t **out)
+{
+    json_t *a = json_array();
+    char item[128];
+    for (const char *p = text; a && *p;) {
+        const size_t skip = strspn(p, " \t"), n = strcspn(p + skip, " \t");
+        json_t *v = NULL;
+        p += skip;
+        if (n == 0) {
+            break;
+        }
+        snprintf(item, sizeof item, "%.*s", (int)n, p);
+        p += n;
+        if (cell_number(c, org, col, item, 1, &v) || json_array_append_new(a, v)) {
+            json_decref(a);
+            return -1;
+        }
+    }
+    *out = a;
+    return a ? 0 : oom(c);
+}
+
 /* The value of a cell (NULL for an empty one) or -1 with a problem. */
 static int cell_value(cctx *c, const ri_inv_origin *org, const char *col, col_kind kind,
                       const char *text, json_t **out)
@@ -280,21 +333,8 @@ static int cell_value(cctx *c, const ri_inv_origin *org, const char *col, col_ki
         *out = json_string(text);
         return *out ? 0 : oom(c);
     }
-    if (decimal_comma_text(text)) {
-        return ri_inv_fail(c->pb, org, "", col,
-                           "\"%s\" has a decimal comma: write numbers with a decimal point",
-                           text);
-    }
-    char *end;
-    const double x = strtod(text, &end);
-    while (*end == ' ') {
-        end++;
-    }
-    if (end == text || *end || !isfinite(x)) {
-        return ri_inv_fail(c->pb, org, "", col, "\"%s\" is not a number", text);
-    }
-    *out = json_real(x);
-    return *out ? 0 : oom(c);
+    return kind == COL_NUMBERS ? cell_list(c, org, col, text, out)
+                               : cell_number(c, org, col, text, 0, out);
 }
 
 /* ---------------------------------------------------------------- headers */

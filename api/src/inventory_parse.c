@@ -28,19 +28,52 @@ const char *const ri_rank_metric_names[RI_RANK_METRIC_COUNT] = {
 
 /* ---------------------------------------------------------------- messages */
 
+/* The list column of a list member or of one of its points: "joint/profile/x_m/3" and
+ * "joint/profile/x_m" -> "profile_x_m" (the last two names joined by '_', an index dropped);
+ * "" for a field of one name. */
+static void list_column(const char *field, char *out, size_t n)
+{
+    const char *seg[3] = {NULL, NULL, NULL}; /* starts of the last three segments */
+    size_t k = 0;
+    for (const char *p = field; p; p = strchr(p, '/')) {
+        p += *p == '/';
+        seg[k % 3] = p;
+        k++;
+    }
+    const size_t last = (k + 2) % 3, before = (k + 1) % 3, third = k % 3;
+    const int index =
+        k >= 1 && *seg[last] && strspn(seg[last], "0123456789") == strlen(seg[last]);
+    const size_t need = index ? 3 : 2;
+    out[0] = '\0';
+    if (k < need) {
+        return;
+    }
+    const char *group = index ? seg[third] : seg[before],
+               *name = index ? seg[before] : seg[last];
+    const size_t gl = strcspn(group, "/"), nl = strcspn(name, "/");
+    if (gl + nl + 2 <= n) {
+        memcpy(out, group, gl);
+        out[gl] = '_';
+        memcpy(out + gl + 1, name, nl);
+        out[gl + 1 + nl] = '\0';
+    }
+}
+
 /* Index of the column of a CSV origin named like the last segment of field ('/'-separated,
- * or the whole path with '.' for '/'); -1 if none. */
+ * or the whole path with '.' for '/', or a list column for a list's point); -1 if none. */
 static long csv_column(const ri_inv_origin *org, const char *field)
 {
-    char dotted[PTR_LEN];
+    char dotted[PTR_LEN], list[PTR_LEN];
     snprintf(dotted, sizeof dotted, "%s", field);
     for (char *p = strchr(dotted, '/'); p; p = strchr(p, '/')) {
         *p = '.';
     }
+    list_column(field, list, sizeof list);
     const char *last = strrchr(field, '/');
     last = last ? last + 1 : field;
     for (size_t k = 0; k < org->n_header; k++) {
-        if (strcmp(org->header[k], dotted) == 0 || strcmp(org->header[k], last) == 0) {
+        if (strcmp(org->header[k], dotted) == 0 || strcmp(org->header[k], last) == 0 ||
+            (list[0] && strcmp(org->header[k], list) == 0)) {
             return (long)k;
         }
     }

@@ -680,6 +680,11 @@ typedef struct bad_case {
 #define OKS "id,length_m,speed_kmh\nS1,100,100\n"
 #define OKT "section,train,day,evening,night,vehicles,axles_per_vehicle\nS1,ic,1,1,1,8,4\n"
 
+/* A profile joint in joints.csv: its points as space-separated lists in two cells. */
+#define PROFJ(x, dip)                                                                          \
+    "id,section,chainage_m,type,gap_mm,profile_x_m,profile_dip_mm\nJ1,S1,10,profile,5," x      \
+    "," dip "\n"
+
 static const bad_case bad_cases[] = {
     {"empty JSON", "", NULL, NULL, NULL, {"net.json", "empty", NULL}},
     {"unknown section",
@@ -817,6 +822,30 @@ static const bad_case bad_cases[] = {
      OKS,
      OKT "S1,ic,1,1,1,9,4\n",
      {"traffic.csv row 3, column vehicles", "another vehicles", NULL}},
+    {"profile point out of order",
+     NULL,
+     PROFJ("-0.3 -0.1 0.1 0.05", "0 1 1 0"),
+     OKS,
+     OKT,
+     {"joints row 2, column profile_x_m", "/joint/profile/x_m/3", NULL}},
+    {"profile lists of different lengths",
+     NULL,
+     PROFJ("-0.3 -0.1 0.1 0.3", "0 1 1"),
+     OKS,
+     OKT,
+     {"joints row 2, column profile_", NULL, NULL}},
+    {"profile decimal comma",
+     NULL,
+     PROFJ("\"-0,3 -0,1 0,1 0,3\"", "0 1 1 0"),
+     OKS,
+     OKT,
+     {"joints row 2, column profile_x_m", "decimal comma", NULL}},
+    {"profile not numbers",
+     NULL,
+     PROFJ("-0.3 -0.1 x 0.3", "0 1 1 0"),
+     OKS,
+     OKT,
+     {"joints row 2, column profile_x_m", "\"x\" is not a number", NULL}},
 };
 
 static void test_bad_input(void **state)
@@ -850,6 +879,39 @@ static void test_bad_input(void **state)
 }
 
 /* ---------------------------------------------------------------- the generator */
+
+/* A profile joint (predict's third joint type) from joints.csv — its points in the cells
+ * profile_x_m and profile_dip_mm — gives the tables of the same joint in the JSON form. */
+static void test_profile_joint_csv(void **state)
+{
+    (void)state;
+    static const char json[] =
+        "{" TR ", " SEC(TRF) ", \"joints\": [{\"id\": \"J1\", \"section\": \"S1\", "
+                             "\"chainage_m\": 10, \"joint\": {\"type\": \"profile\", "
+                             "\"gap_mm\": 5, \"profile\": "
+                             "{\"x_m\": [-0.3, -0.1, -0.01, 0.01, 0.1, 0.3], \"dip_mm\": [0, "
+                             "0.5, 1.2, 0.9, 0.4, "
+                             "0]}}}]}";
+    ri_inventory *a = parse_ok(json);
+    ri_inventory *b = parse_files_ok(
+        PROFJ("-0.3 -0.1 -0.01 0.01 0.1 0.3", "0 0.5 1.2  0.9 0.4 0"), OKS, OKT, NULL);
+    ri_inventory_result *ra = run_ok(a, 1), *rb = run_ok(b, 1);
+    for (int t = RI_INV_JOINTS; t <= RI_INV_LW_RAILWAY; t++) {
+        char *x = table_text(ra, (ri_inventory_table)t, RI_INV_CSV);
+        char *y = table_text(rb, (ri_inventory_table)t, RI_INV_CSV);
+        assert_string_equal(x, y);
+        free(x);
+        free(y);
+    }
+    json_t *rows = table_json(rb, RI_INV_JOINTS);
+    const json_t *tr = json_array_get(json_object_get(json_array_get(rows, 0), "trains"), 0);
+    assert_true(json_number_value(json_object_get(tr, "peak_force_kn")) > 0);
+    json_decref(rows);
+    ri_inventory_result_free(&ra);
+    ri_inventory_result_free(&rb);
+    ri_inventory_free(&a);
+    ri_inventory_free(&b);
+}
 
 static char *read_text(const char *dir, const char *name, size_t *len)
 {
@@ -931,6 +993,7 @@ int main(void)
         cmocka_unit_test(test_joint_cases),
         cmocka_unit_test(test_cache_bounded),
         cmocka_unit_test(test_inputs_agree),
+        cmocka_unit_test(test_profile_joint_csv),
         cmocka_unit_test(test_lw_railway_columns),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_generator),
