@@ -36,3 +36,10 @@ if(TARGET bench_load)
   target_link_libraries(bench_load PRIVATE CURL::libcurl)
   target_compile_definitions(bench_load PRIVATE _XOPEN_SOURCE=700)
 endif()
+
+# The daemon path of the inventory benchmark (tests/bench/bench_inventory_http.c) talks libcurl.
+if(TARGET bench_inventory_http)
+  find_package(CURL REQUIRED)
+  target_link_libraries(bench_inventory_http PRIVATE CURL::libcurl PkgConfig::JANSSON)
+  target_compile_definitions(bench_inventory_http PRIVATE _XOPEN_SOURCE=700)
+endif()

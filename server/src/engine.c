@@ -272,3 +272,12 @@ void rid_problem_set(ri_api_problem *pb, int status, const char *title, const ch
     snprintf(pb->title, sizeof pb->title, "%s", title);
     snprintf(pb->detail, sizeof pb->detail, "%s", detail);
 }
+
+void rid_problem_append(rid_strbuf *b, const ri_api_problem *pb)
+{
+    json_t *p = ri_api_problem_json(pb);
+    char *s = p ? ri_api_dumps(p) : NULL;
+    json_decref(p);
+    sb_puts(b, s ? s : "null");
+    free(s);
+}

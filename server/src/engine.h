@@ -172,6 +172,9 @@ void rid_wake_all(rid_waiter *w);
 struct timespec rid_abs_time(double t_mono);
 /* A problem with a status, a fixed title and a detail. */
 void rid_problem_set(ri_api_problem *pb, int status, const char *title, const char *detail);
+/* Appends pb as its problem+json object (status documents' "error"; "null" if out of
+ * memory). */
+void rid_problem_append(rid_strbuf *b, const ri_api_problem *pb);
 
 struct rid_engine_type {
     const char *name; /* "memory", "redis" */

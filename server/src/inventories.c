@@ -457,15 +457,6 @@ rid_job_state rid_inventories_cancel(rid_inventories *s, rid_job *job)
 
 /* ---- status document ------------------------------------------------------------------ */
 
-static void put_problem(rid_strbuf *b, const ri_api_problem *pb)
-{
-    json_t *p = ri_api_problem_json(pb);
-    char *t = p ? ri_api_dumps(p) : NULL;
-    json_decref(p);
-    sb_puts(b, t ? t : "null");
-    free(t);
-}
-
 void rid_inventories_status(rid_inventories *s, rid_job *job, rid_strbuf *b)
 {
     inv_job *j = (inv_job *)job;
@@ -496,7 +487,7 @@ void rid_inventories_status(rid_inventories *s, rid_job *job, rid_strbuf *b)
     }
     if (st == RID_JOB_FAILED || st == RID_JOB_CANCELLED) {
         sb_puts(b, ",\"error\":");
-        put_problem(b, &pb);
+        rid_problem_append(b, &pb);
     }
     sb_puts(b, "}");
 }

@@ -287,15 +287,6 @@ enum MHD_Result rid_route_dispatch(rid_req *r)
 
 /* ---- job bodies --------------------------------------------------------------------- */
 
-static void put_problem(rid_strbuf *b, const ri_api_problem *pb)
-{
-    json_t *p = ri_api_problem_json(pb);
-    char *s = p ? ri_api_dumps(p) : NULL;
-    json_decref(p);
-    sb_puts(b, s ? s : "null");
-    free(s);
-}
-
 /* {"id","status","progress":{done,total}[,"cancel_requested"][,"result"|"error"]}. The
  * result is not copied in: when *splice is set on return, the document is left open after
  * "result": and the caller sends the shared result bytes and "}" after it. The 202 of a
@@ -316,7 +307,7 @@ static char *status_body(const rid_job *j, const rid_job_view *v, int brief, siz
     }
     if (!brief && (v->state == RID_JOB_FAILED || v->state == RID_JOB_CANCELLED)) {
         sb_puts(&b, ",\"error\":");
-        put_problem(&b, &v->problem);
+        rid_problem_append(&b, &v->problem);
     }
     sb_puts(&b, "}");
     return sb_take(&b, len);

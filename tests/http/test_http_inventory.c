@@ -19,21 +19,13 @@
 #include <string.h>
 #include <time.h>
 
+#include "../common/ri_inventory_smallest.h"
 #include "http_harness.h"
 
 #define INV "/v1/inventories"
 #define EXAMPLE RI_EXAMPLES_DIR "/inventory"
 
-/* The smallest inventory of issue 8, as written there. */
-static const char smallest[] =
-    "{\"trains\": {\"ic\": {\"vehicles\": 8, \"axles_per_vehicle\": 4,"
-    " \"vehicle\": {\"static_load_kn\": 75, \"unsprung_mass_kg\": 600, \"wheel_radius_m\": "
-    "0.46}}},"
-    " \"sections\": [{\"id\": \"S1\", \"length_m\": 1000, \"speed_kmh\": 120,"
-    " \"traffic\": [{\"train\": \"ic\", \"day\": 4, \"evening\": 2, \"night\": 1}]}],"
-    " \"joints\": [{\"id\": \"J1\", \"section\": \"S1\", \"chainage_m\": 120,"
-    " \"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"height_difference_mm\": 1, "
-    "\"dip_depth_mm\": 10, \"dip_length_m\": 0.5}}]}";
+static const char smallest[] = RI_INVENTORY_SMALLEST;
 
 /* ---- helpers ---------------------------------------------------------------------------- */
 
@@ -612,6 +604,22 @@ static char *network(int n, int same)
     return b;
 }
 
+/* Polls GET path (10 per second, at most 60 s) until cases_done >= n; that document. */
+static json_t *wait_cases_done(const ht_daemon *d, const char *path, long n)
+{
+    for (int i = 0; i < 600; i++) {
+        json_t *j = get_json(d, path, 200);
+        if (num_of(j, "cases_done") >= n) {
+            return j;
+        }
+        json_decref(j);
+        struct timespec ts = {0, 100L * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+    fail_msg("%s: fewer than %ld cases done after 60 s", path, n);
+    return NULL;
+}
+
 static void t_progress_counts(void **state)
 {
     (void)state;
@@ -647,18 +655,7 @@ static void t_cancel_running(void **state)
     snprintf(path, sizeof path, INV "/%s", id);
     snprintf(tpath, sizeof tpath, INV "/%s/joints", id);
     /* progress: wait until some cases are done, the counts grow and stay consistent */
-    json_t *j = NULL;
-    for (int i = 0; i < 600; i++) {
-        j = get_json(&d, path, 200);
-        if (num_of(j, "cases_done") >= 2) {
-            break;
-        }
-        json_decref(j);
-        j = NULL;
-        struct timespec ts = {0, 100L * 1000 * 1000};
-        nanosleep(&ts, NULL);
-    }
-    assert_non_null(j);
+    json_t *j = wait_cases_done(&d, path, 2);
     assert_string_equal(status_of(j), "running");
     assert_int_equal(num_of(j, "cases_total"), 400);
     assert_true(num_of(j, "cases_done") < 400);
@@ -776,16 +773,7 @@ static void t_drain(void **state)
     free(body);
     char path[160];
     snprintf(path, sizeof path, INV "/%s", id);
-    for (int i = 0; i < 300; i++) {
-        json_t *j = get_json(&d, path, 200);
-        int started = num_of(j, "cases_done") >= 1;
-        json_decref(j);
-        if (started) {
-            break;
-        }
-        struct timespec ts = {0, 100L * 1000 * 1000};
-        nanosleep(&ts, NULL);
-    }
+    json_decref(wait_cases_done(&d, path, 1));
     double t0 = ht_now();
     assert_int_equal(ht_stop(&d, SIGTERM, 30), 0); /* exits 0: the run was stopped */
     assert_true(ht_now() - t0 < 20.0);

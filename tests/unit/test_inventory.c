@@ -15,6 +15,7 @@
 
 #include <cmocka.h>
 
+#include "../common/ri_inventory_smallest.h"
 #include "../common/ri_netgen.h"
 #include "railimpact/radiation.h"
 #include "railimpact/spectrum.h"
@@ -188,16 +189,7 @@ static double level_add(double a, double b)
 static void test_smallest_inventory(void **state)
 {
     (void)state;
-    const char *body =
-        "{\"trains\": {\"ic\": {\"vehicles\": 8, \"axles_per_vehicle\": 4,"
-        "  \"vehicle\": {\"static_load_kn\": 75, \"unsprung_mass_kg\": 600, "
-        "\"wheel_radius_m\": "
-        "0.46}}},"
-        " \"sections\": [{\"id\": \"S1\", \"length_m\": 1000, \"speed_kmh\": 120,"
-        "  \"traffic\": [{\"train\": \"ic\", \"day\": 4, \"evening\": 2, \"night\": 1}]}],"
-        " \"joints\": [{\"id\": \"J1\", \"section\": \"S1\", \"chainage_m\": 120,"
-        "  \"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, \"height_difference_mm\": 1, "
-        "\"dip_depth_mm\": 10, \"dip_length_m\": 0.5}}]}";
+    const char *body = RI_INVENTORY_SMALLEST;
     ri_inventory *inv = parse_ok(body);
     assert_int_equal(ri_inventory_case_count(inv), 1);
     ri_inventory_result *r = run_ok(inv, 1);
