@@ -34,6 +34,9 @@ pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 pkg_check_modules(MHD IMPORTED_TARGET libmicrohttpd)
+# railimpactd's completion callbacks: libcurl (client) and libcrypto (HMAC-SHA256).
+pkg_check_modules(LIBCURL IMPORTED_TARGET libcurl)
+pkg_check_modules(LIBCRYPTO IMPORTED_TARGET libcrypto)
 # Optional: the Redis Streams job engine of railimpactd (--queue redis://...).
 pkg_check_modules(HIREDIS IMPORTED_TARGET hiredis)
 

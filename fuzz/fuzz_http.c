@@ -83,7 +83,9 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
                             .job_deadline_s = cfg.job_deadline_s};
     char err[256];
     engine = rid_engine_open(&ec, err, sizeof err);
-    http = engine ? rid_http_start(&cfg, engine, NULL, &port) : NULL;
+    http = engine ? rid_http_start(&cfg, engine, NULL, NULL,
+                                   &port) /* no inventories, callbacks refused */
+                  : NULL;
     if (!http) {
         fprintf(stderr, "fuzz_http: cannot start the daemon: %s\n", engine ? "" : err);
         abort();

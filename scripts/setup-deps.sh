@@ -14,6 +14,8 @@ pkgs="$pkgs curl"
 pkgs="$pkgs file"
 # tests/bench/bench_load.c (make bench) is a libcurl client
 pkgs="$pkgs libcurl4-openssl-dev"
+# railimpactd's completion callbacks (server/src/callback.c): libcurl client, OpenSSL HMAC
+pkgs="$pkgs libssl-dev"
 # the Redis Streams job engine (--queue redis://...; server/src/engine_redis.c)
 pkgs="$pkgs libhiredis-dev"
 # dashboard (npm ci in dashboard/, optional: without it the daemon serves a page saying so):

@@ -3,6 +3,10 @@ if(NOT MHD_FOUND)
   message(WARNING "libmicrohttpd not found: railimpactd is not built")
   return()
 endif()
+if(NOT LIBCURL_FOUND OR NOT LIBCRYPTO_FOUND)
+  message(FATAL_ERROR "railimpactd needs libcurl and libcrypto (completion callbacks): "
+                      "scripts/setup-deps.sh installs libcurl4-openssl-dev and libssl-dev")
+endif()
 if(NOT TARGET railimpact_api)
   message(WARNING "railimpact_api not built yet: railimpactd is not built")
   return()
@@ -51,6 +55,7 @@ if(TARGET dashboard_deps)
 endif()
 target_include_directories(railimpactd_objs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(railimpactd_objs PUBLIC railimpact_api PkgConfig::MHD PkgConfig::JANSSON
+                                              PkgConfig::LIBCURL PkgConfig::LIBCRYPTO
                                               Threads::Threads PRIVATE ri_warnings)
 if(HIREDIS_FOUND)
   target_link_libraries(railimpactd_objs PUBLIC PkgConfig::HIREDIS)

@@ -10,9 +10,12 @@ if(RI_TESTS AND CMOCKA_FOUND AND TARGET railimpactd AND HIREDIS_FOUND)
   endif()
   # http_harness.c is compiled in again here (tests/http.cmake is included after this file)
   add_library(ri_cluster_harness STATIC ${CMAKE_CURRENT_SOURCE_DIR}/cluster/cluster_harness.c
-                                        ${CMAKE_CURRENT_SOURCE_DIR}/http/http_harness.c)
+                                        ${CMAKE_CURRENT_SOURCE_DIR}/http/http_harness.c
+                                        ${CMAKE_CURRENT_SOURCE_DIR}/http/http_receiver.c)
   target_link_libraries(ri_cluster_harness PUBLIC CURL::libcurl PkgConfig::JANSSON
-                                                  PkgConfig::HIREDIS PRIVATE ri_warnings)
+                                                  PkgConfig::HIREDIS PkgConfig::MHD
+                                                  PkgConfig::LIBCRYPTO Threads::Threads
+                                           PRIVATE ri_warnings)
   target_compile_definitions(ri_cluster_harness PRIVATE _XOPEN_SOURCE=700
       RID_DAEMON_PATH="$<TARGET_FILE:railimpactd>"
       RI_CLUSTER_SH="${CMAKE_SOURCE_DIR}/scripts/cluster.sh")

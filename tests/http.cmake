@@ -6,8 +6,12 @@ if(RI_TESTS AND CMOCKA_FOUND AND TARGET railimpactd)
     message(WARNING "libcurl not found: HTTP tests are not built")
     return()
   endif()
-  add_library(ri_http_harness STATIC ${CMAKE_CURRENT_SOURCE_DIR}/http/http_harness.c)
-  target_link_libraries(ri_http_harness PUBLIC CURL::libcurl PkgConfig::JANSSON PRIVATE ri_warnings)
+  # http_receiver.c: the callback receiver (libmicrohttpd) and the HMAC the tests recompute
+  add_library(ri_http_harness STATIC ${CMAKE_CURRENT_SOURCE_DIR}/http/http_harness.c
+                                     ${CMAKE_CURRENT_SOURCE_DIR}/http/http_receiver.c)
+  target_link_libraries(ri_http_harness PUBLIC CURL::libcurl PkgConfig::JANSSON PkgConfig::MHD
+                                               PkgConfig::LIBCRYPTO Threads::Threads
+                                        PRIVATE ri_warnings)
   target_compile_definitions(ri_http_harness PUBLIC RID_DAEMON_PATH="$<TARGET_FILE:railimpactd>")
   target_include_directories(ri_http_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/http)
   file(GLOB RI_HTTP_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/http/test_*.c)

@@ -20,8 +20,10 @@ typedef enum opt_kind {
     OPT_SIZE,
     OPT_DOUBLE,
     OPT_ORIGINS,
-    OPT_TOKEN,     /* a non-empty string into token */
-    OPT_TOKEN_FILE /* the first line of a file into token */
+    OPT_TOKEN,      /* a non-empty string into token */
+    OPT_TOKEN_FILE, /* the first line of a file into token */
+    OPT_ALLOW, /* URL prefixes into callback_allow (repeatable, or a blank-separated list) */
+    OPT_SECRET_FILE /* the first line of a file into a string (never argv in clear) */
 } opt_kind;
 
 typedef struct opt_def {
@@ -106,6 +108,20 @@ static const opt_def opts[] = {
      "accepted inventories waiting to be computed before 503 (default 8)"},
     {"inventory-retain-count", OPT_UINT, OFF(inventory_retain), 0, 0, 1e5,
      "finished inventories kept for GET, also bounded by --retain-seconds (default 32)"},
+    {"callback-allow", OPT_ALLOW, 0, 0, 0, 0,
+     "URL prefix a job's completion callback may go to; repeatable (default: none, callbacks "
+     "refused)"},
+    {"callback-secret-file", STR_OF(OPT_SECRET_FILE, callback_secret), 0, 0,
+     "HMAC-SHA256 key of the callbacks' signature, first line of this file (or "
+     "RAILIMPACTD_CALLBACK_SECRET)"},
+    {"callback-timeout-s", OPT_DOUBLE, OFF(callback_timeout_s), 0, 0.1, 600,
+     "time one callback delivery attempt may take (default 10)"},
+    {"callback-max-s", OPT_DOUBLE, OFF(callback_max_s), 0, 0, 86400,
+     "no callback attempt starts later than this after the job ended (default 300)"},
+    {"callback-backoff-s", OPT_DOUBLE, OFF(callback_backoff_s), 0, 0.01, 3600,
+     "delay before the first callback retry, doubling at each (default 1, at most 300)"},
+    {"callback-drain-s", OPT_DOUBLE, OFF(callback_drain_s), 0, 0, 600,
+     "on SIGTERM, time given to pending callbacks for one last attempt (default 2)"},
 };
 #define N_OPTS (sizeof opts / sizeof opts[0])
 
@@ -141,6 +157,31 @@ static void defaults(rid_config *c)
     c->inventory_runs = 1;
     c->inventory_queue = 8;
     c->inventory_retain = 32;
+    c->callback_timeout_s = 10;
+    c->callback_max_s = 300;
+    c->callback_backoff_s = 1;
+    c->callback_drain_s = 2;
+}
+
+/* Blank-separated URL prefixes (a URL has no blanks) appended to callback_allow. */
+static int add_allow(rid_config *c, const char *list)
+{
+    for (const char *p = list; *p;) {
+        p += strspn(p, " \t\r\n");
+        size_t n = strcspn(p, " \t\r\n");
+        if (n == 0) {
+            break;
+        }
+        if (c->n_callback_allow == RID_MAX_CALLBACK_ALLOW || n >= sizeof c->callback_allow[0]) {
+            fprintf(stderr, "railimpactd: too many (max %d) or too long callback prefixes\n",
+                    RID_MAX_CALLBACK_ALLOW);
+            return -1;
+        }
+        memcpy(c->callback_allow[c->n_callback_allow], p, n);
+        c->callback_allow[c->n_callback_allow++][n] = '\0';
+        p += n;
+    }
+    return 0;
 }
 
 static int add_origins(rid_config *c, const char *list)
@@ -188,8 +229,8 @@ static int set_str(void *dst, const opt_def *o, const char *v, size_t n, const c
     return 0;
 }
 
-/* The token file's first line, trailing white space removed. Opened non-blocking (a FIFO
- * must not hang the start) and read only if it is a regular file. */
+/* The first line of a token or secret file, trailing white space removed. Opened non-blocking
+ * (a FIFO must not hang the start) and read only if it is a regular file. */
 static int read_token_file(void *dst, const opt_def *o, const char *path, const char *src)
 {
     char buf[512];
@@ -199,7 +240,7 @@ static int read_token_file(void *dst, const opt_def *o, const char *path, const 
     if (fd >= 0 && fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) {
         n = read(fd, buf, sizeof buf - 1);
         if (st.st_mode & (S_IRWXG | S_IRWXO)) {
-            fprintf(stderr, "railimpactd: warning: token file %s is readable by others\n",
+            fprintf(stderr, "railimpactd: warning: --%s %s is readable by others\n", o->name,
                     path);
         }
     }
@@ -217,7 +258,7 @@ static int read_token_file(void *dst, const opt_def *o, const char *path, const 
         len--;
     }
     if (len == 0) {
-        fprintf(stderr, "railimpactd: %s %s: '%s' holds no token\n", src, o->name, path);
+        fprintf(stderr, "railimpactd: %s %s: '%s' holds nothing\n", src, o->name, path);
         return -1;
     }
     return set_str(dst, o, buf, len, src);
@@ -260,6 +301,10 @@ static int set_opt(rid_config *c, const opt_def *o, const char *v, const char *s
         return set_token(c, o, v, src);
     case OPT_ORIGINS:
         return add_origins(c, v);
+    case OPT_ALLOW:
+        return add_allow(c, v);
+    case OPT_SECRET_FILE:
+        return read_token_file(dst, o, v, src);
     case OPT_DOUBLE:
         d = strtod(v, &end);
         break;
@@ -305,6 +350,24 @@ static int load_env(rid_config *c)
     return 0;
 }
 
+/* RAILIMPACTD_CALLBACK_SECRET: the secret itself (a --callback-secret-file replaces it);
+ * never a flag, so that it is not in argv. */
+static int env_secret(rid_config *c)
+{
+    /* getenv is safe here: rid_config_load runs in main before any thread starts. */
+    const char *v = getenv("RAILIMPACTD_CALLBACK_SECRET"); /* NOLINT(concurrency-mt-unsafe) */
+    if (!v || !*v || c->callback_secret[0]) {
+        return 0;
+    }
+    if (strlen(v) >= sizeof c->callback_secret) {
+        fprintf(stderr, "railimpactd: RAILIMPACTD_CALLBACK_SECRET: too long (max %zu bytes)\n",
+                sizeof c->callback_secret - 1);
+        return -1;
+    }
+    snprintf(c->callback_secret, sizeof c->callback_secret, "%s", v);
+    return 0;
+}
+
 static void usage(void)
 {
     printf("usage: railimpactd [options]\n"
@@ -328,9 +391,9 @@ static const opt_def *find_opt(const char *name, size_t n)
 
 int rid_config_load(rid_config *c, int argc, char **argv)
 {
-    int env_origins = 1;
+    int env_origins = 1, env_allow = 1;
     defaults(c);
-    if (load_env(c) != 0) {
+    if (load_env(c) != 0 || env_secret(c) != 0) {
         return -1;
     }
     for (int i = 1; i < argc; i++) {
@@ -359,6 +422,10 @@ int rid_config_load(rid_config *c, int argc, char **argv)
         if (o->kind == OPT_ORIGINS && env_origins) {
             c->n_origins = 0; /* flags replace the environment's list */
             env_origins = 0;
+        }
+        if (o->kind == OPT_ALLOW && env_allow) {
+            c->n_callback_allow = 0; /* likewise */
+            env_allow = 0;
         }
         if (set_opt(c, o, v, "option") != 0) {
             return -1;

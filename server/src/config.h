@@ -6,6 +6,7 @@
 #include <stddef.h>
 
 #define RID_MAX_ORIGINS 16
+#define RID_MAX_CALLBACK_ALLOW 16
 
 typedef struct rid_config {
     char listen[64];            /* IPv4 or IPv6 literal; default 127.0.0.1 */
@@ -43,6 +44,13 @@ typedef struct rid_config {
     size_t max_inventory_bytes; /* POST /v1/inventories body; default 64 MiB */
     unsigned inventory_queue;   /* accepted inventories waiting; default 8 */
     unsigned inventory_retain;  /* finished inventories kept; default 32 */
+    char callback_allow[RID_MAX_CALLBACK_ALLOW][512]; /* URL prefixes callbacks may go to */
+    size_t n_callback_allow;
+    char callback_secret[256]; /* --callback-secret-file / RAILIMPACTD_CALLBACK_SECRET */
+    double callback_timeout_s; /* one delivery attempt; default 10 */
+    double callback_max_s;     /* no attempt later than this after the job ended; 300 */
+    double callback_backoff_s; /* first retry delay, doubling; default 1 */
+    double callback_drain_s;   /* on SIGTERM, the last chance of pending deliveries; 2 */
 } rid_config;
 
 /* Defaults, then the environment, then argv. Returns 0 to run, 1 when --help was printed,

@@ -30,6 +30,42 @@ double rid_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* ---- views and status documents ----------------------------------------------------- */
+
+void rid_job_view_release(rid_job_view *v)
+{
+    rid_blob_unref(&v->result);
+    free(v->callback);
+    v->callback = NULL;
+}
+
+char *rid_job_status_doc(const rid_job *j, const rid_job_view *v, unsigned what, size_t *len,
+                         int *open)
+{
+    rid_strbuf b = {0};
+    sb_printf(&b, "{\"id\":\"%s\",\"status\":\"%s\",\"progress\":{\"done\":%zu,\"total\":%zu}",
+              rid_job_id(j), rid_job_state_name(v->state), v->done, v->total);
+    if (v->cancel_requested && !rid_job_state_final(v->state)) {
+        sb_puts(&b, ",\"cancel_requested\":true");
+    }
+    if ((what & RID_DOC_CALLBACK) && v->callback) {
+        sb_puts(&b, ",\"callback\":");
+        sb_puts(&b, v->callback);
+    }
+    *open = (what & RID_DOC_RESULT) && v->result;
+    if (*open) {
+        sb_puts(&b, ",\"result\":");
+        return sb_take(&b, len);
+    }
+    if ((what & RID_DOC_ERROR) &&
+        (v->state == RID_JOB_FAILED || v->state == RID_JOB_CANCELLED)) {
+        sb_puts(&b, ",\"error\":");
+        rid_problem_append(&b, &v->problem);
+    }
+    sb_puts(&b, "}");
+    return sb_take(&b, len);
+}
+
 /* ---- blobs ------------------------------------------------------------------------------ */
 
 static rid_blob *blob_alloc(size_t n_parts, void (*release)(void *owner), void *owner)

@@ -81,6 +81,9 @@ size_t rid_blob_read(const rid_blob *b, size_t pos, char *out, size_t n);
 
 /* ---- configuration --------------------------------------------------------------------- */
 
+struct rid_job;
+struct rid_job_view;
+
 typedef struct rid_engine_config {
     const char *queue;       /* --queue: NULL/"" or "memory", or redis://HOST:PORT[/DB] */
     unsigned workers;        /* case-computing threads of this process */
@@ -91,6 +94,11 @@ typedef struct rid_engine_config {
     double job_deadline_s;   /* wall time from the first case's start */
     double claim_idle_s;     /* redis: visibility timeout before XAUTOCLAIM; 0 = derived */
     unsigned max_deliveries; /* redis: a case picked up more often is failed; 0 = 3 */
+    /* Called once per job that named a callback, by the process and thread that made it
+     * final (worker, or the caller of cancel/drain), with no engine lock held: j is
+     * borrowed, v has state, progress, problem and callback (no result). May be NULL. */
+    void (*on_final)(void *ctx, struct rid_job *j, const struct rid_job_view *v);
+    void *on_final_ctx;
 } rid_engine_config;
 
 /* ---- handles ----------------------------------------------------------------------------- */
@@ -134,7 +142,24 @@ typedef struct rid_job_view {
     rid_blob *result;       /* new reference when DONE (the JSON bytes), else NULL */
     ri_api_problem problem; /* when FAILED or CANCELLED */
     int unavailable;        /* the store could not be read now: answer 503 + Retry-After */
+    char *callback;         /* malloc'd JSON of the "callback" member, or NULL (none named) */
 } rid_job_view;
+
+/* Drops what a view holds (the result reference, the callback string). */
+void rid_job_view_release(rid_job_view *v);
+
+/* What a status document of a job carries beyond {"id","status","progress"}. */
+enum {
+    RID_DOC_CALLBACK = 1, /* "callback" (when one was named) */
+    RID_DOC_ERROR = 2,    /* "error" of a failed or cancelled job */
+    RID_DOC_RESULT = 4    /* "result" of a done job: left open, see below */
+};
+/* {"id","status","progress":{done,total}[,"cancel_requested"][,"callback"][,"result"|
+ * "error"]}: the same bytes whichever engine serves the job. With RID_DOC_RESULT and a
+ * result, the document is left open after "result": (*open = 1): the caller sends the
+ * result bytes and "}" after it (the result is never copied). NULL if out of memory. */
+char *rid_job_status_doc(const rid_job *j, const rid_job_view *v, unsigned what, size_t *len,
+                         int *open);
 
 /* A request waiting for a job; embedded in the caller's per-request context. The fields
  * are the engine's while registered. */
@@ -181,14 +206,19 @@ struct rid_engine_type {
     /* Accepts a validated request. rq is stolen (even on refusal); body/len are its JSON
      * bytes (borrowed: an engine that hands cases to other processes stores them).
      * listed: 1 makes the job reachable by find() and subject to retention; 0 for
-     * synchronous requests. On RID_SUBMIT_OK *out is a new reference. */
+     * synchronous requests. callback: the "callback" member's JSON (borrowed; NULL: none),
+     * kept with the job, shown by view, replaced by set_callback, and the reason on_final
+     * is called. On RID_SUBMIT_OK *out is a new reference. */
     rid_submit (*submit)(rid_engine *e, ri_request *rq, const char *body, size_t len,
-                         int listed, rid_job **out);
+                         int listed, const char *callback, rid_job **out);
     /* A listed job by id: a new reference, or NULL (unknown, evicted, or id malformed). */
     rid_job *(*find)(rid_engine *e, const char *id);
     /* Called by rid_job_unref on the last reference. */
     void (*job_free)(rid_job *j);
     void (*view)(rid_engine *e, rid_job *j, rid_job_view *v);
+    /* Replaces the job's callback JSON (len bytes, borrowed) as its delivery progresses;
+     * nothing if the job is gone. Called from the callback delivery thread. */
+    void (*set_callback)(rid_engine *e, rid_job *j, const char *json, size_t len);
     /* DELETE: a queued job is cancelled now; a running one stops at its next stop check.
      * Returns the state after the call (final states are left unchanged). */
     rid_job_state (*cancel)(rid_engine *e, rid_job *j);
@@ -228,9 +258,10 @@ void rid_engine_free(rid_engine **e);
 /* ---- the calls routes.c and http.c make ------------------------------------------------ */
 
 static inline rid_submit rid_engine_submit(rid_engine *e, ri_request *rq, const char *body,
-                                           size_t len, int listed, rid_job **out)
+                                           size_t len, int listed, const char *callback,
+                                           rid_job **out)
 {
-    return e->type->submit(e, rq, body, len, listed, out);
+    return e->type->submit(e, rq, body, len, listed, callback, out);
 }
 static inline rid_job *rid_engine_find(rid_engine *e, const char *id)
 {
@@ -239,6 +270,11 @@ static inline rid_job *rid_engine_find(rid_engine *e, const char *id)
 static inline void rid_engine_view(rid_engine *e, rid_job *j, rid_job_view *v)
 {
     e->type->view(e, j, v);
+}
+static inline void rid_engine_set_callback(rid_engine *e, rid_job *j, const char *json,
+                                           size_t len)
+{
+    e->type->set_callback(e, j, json, len);
 }
 static inline rid_job_state rid_engine_cancel(rid_engine *e, rid_job *j)
 {

@@ -63,6 +63,7 @@ struct mem_job {
     rid_blob *result; /* when DONE */
     int listed, in_queue;
     int fetched;            /* a request has been given the result */
+    char *callback;         /* the "callback" member's JSON (callback.c), or NULL */
     mem_job *qnext;         /* queue */
     mem_job *hnext;         /* hash chain */
     mem_job *fprev, *fnext; /* finished list */
@@ -109,6 +110,7 @@ static void job_free(rid_job *base)
     ri_request_free(&j->rq);
     free_cases(j);
     rid_blob_unref(&j->result);
+    free(j->callback);
     free(j);
 }
 
@@ -406,6 +408,24 @@ static rid_job_state build_final(mem_job *j, rid_blob **result, ri_api_problem *
     return RID_JOB_DONE;
 }
 
+/* Hands a job that named a callback to on_final (mu NOT held). */
+static void announce(mem_engine *e, mem_job *j, rid_job_state st, const ri_api_problem *pb)
+{
+    rid_job_view v;
+    memset(&v, 0, sizeof v);
+    v.state = st;
+    v.total = j->total;
+    v.problem = *pb;
+    pthread_mutex_lock(&e->mu);
+    v.done = j->done_ok;
+    v.callback = j->callback ? strdup(j->callback) : NULL;
+    pthread_mutex_unlock(&e->mu);
+    if (v.callback) {
+        e->cfg.on_final(e->cfg.on_final_ctx, &j->base, &v);
+    }
+    rid_job_view_release(&v);
+}
+
 /* Called by the thread whose update made finished == total (mu NOT held). Consumes the
  * caller's reference to j. */
 static void finalize(mem_engine *e, mem_job *j)
@@ -446,6 +466,9 @@ static void finalize(mem_engine *e, mem_job *j)
 
     rid_metrics_job(outcome_of(st), latency);
     rid_wake_all(w);
+    if (j->callback && e->cfg.on_final) {
+        announce(e, j, st, &pb);
+    }
     /* j itself is evicted at once under retention limits of 0: its table reference and the
      * caller's are then dropped together, in one step. */
     unsigned drop = 1;
@@ -688,7 +711,7 @@ static mem_job *job_new(mem_engine *e, ri_request *rq, int listed)
 }
 
 static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body, size_t len,
-                             int listed, rid_job **out)
+                             int listed, const char *callback, rid_job **out)
 {
     mem_engine *e = (mem_engine *)base;
     (void)body; /* rq is all this engine needs */
@@ -702,6 +725,10 @@ static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body,
     mem_job *j = job_new(e, rq, listed);
     if (!j) {
         ri_request_free(&rq);
+        return RID_SUBMIT_NOMEM;
+    }
+    if (callback && !(j->callback = strdup(callback))) {
+        job_unref(&j);
         return RID_SUBMIT_NOMEM;
     }
     pthread_mutex_lock(&e->mu);
@@ -761,6 +788,7 @@ static void mem_view(rid_engine *base, rid_job *job, rid_job_view *v)
     v->total = j->total;
     v->cancel_requested = atomic_load(&j->cancel);
     v->result = rid_blob_ref(j->result);
+    v->callback = j->callback ? strdup(j->callback) : NULL;
     if (j->state == RID_JOB_FAILED || j->state == RID_JOB_CANCELLED) {
         v->problem = j->problem;
     }
@@ -772,6 +800,23 @@ static void mem_view(rid_engine *base, rid_job *job, rid_job_view *v)
     }
     pthread_mutex_unlock(&e->mu);
     unref_all(evicted, n_ev);
+}
+
+static void mem_set_callback(rid_engine *base, rid_job *job, const char *json, size_t len)
+{
+    mem_engine *e = (mem_engine *)base;
+    mem_job *j = (mem_job *)job;
+    char *s = malloc(len + 1);
+    if (!s) {
+        return; /* the job keeps showing the previous state */
+    }
+    memcpy(s, json, len);
+    s[len] = '\0';
+    pthread_mutex_lock(&e->mu);
+    char *old = j->callback;
+    j->callback = s;
+    pthread_mutex_unlock(&e->mu);
+    free(old);
 }
 
 /* Cancels j (mu held): drops its undispatched cases. If j was queued, it leaves the queue
@@ -917,6 +962,7 @@ static const rid_engine_type memory_type = {
     .find = mem_find,
     .job_free = job_free,
     .view = mem_view,
+    .set_callback = mem_set_callback,
     .cancel = mem_cancel,
     .wait = mem_wait,
     .unwait = mem_unwait,

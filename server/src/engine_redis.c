@@ -4,7 +4,8 @@
  * the case it is computing, so any replica answers for any job and a dead replica loses
  * nothing that was acknowledged. Key layout (docs/cluster.md):
  *   ri:job:{id}   hash: body (the request JSON, until final), total, listed, state, done,
- *                 finished, running, cancel, halt, problem, started, result, att:{i}
+ *                 finished, running, cancel, halt, problem, started, result, att:{i},
+ *                 callback (the completion callback's status member, callback.c)
  *   ri:res:{id}   hash: case index -> case JSON ("" for a case failed or skipped)
  *   ri:cases      stream, one entry {job, case} per case; consumer group ri:workers
  *   ri:finished   zset id -> time finished (listed jobs; count/bytes/age retention)
@@ -51,12 +52,12 @@
 #define GROUP "ri:workers"
 #define N_HTTP_CONNS 4
 #define UNLISTED_TTL_S 600
-#define N_SCRIPTS 10
+#define N_SCRIPTS 12
 
 /* ---- Lua scripts (KEYS/ARGV documented at each) ------------------------------------- */
 
-/* KEYS: job, stream. ARGV: id, body, total, listed, max stream length. 1 ok (also when
- * the job exists: a resent submit), 0 full. */
+/* KEYS: job, stream. ARGV: id, body, total, listed, max stream length, callback ('' none).
+ * 1 ok (also when the job exists: a resent submit), 0 full. */
 static const char lua_submit[] =
     "if redis.call('EXISTS', KEYS[1]) == 1 then return 1 end\n"
     "if redis.call('XLEN', KEYS[2]) + tonumber(ARGV[3]) > tonumber(ARGV[5]) then return 0 end\n"
@@ -64,6 +65,7 @@ static const char lua_submit[] =
     "redis.call('HSET', KEYS[1], 'body', ARGV[2], 'total', ARGV[3], 'listed', ARGV[4],\n"
     "  'state', 'queued', 'done', 0, 'finished', 0, 'running', 0, 'cancel', 0, 'halt', 0,\n"
     "  'accepted', t[1] * 1000 + math.floor(t[2] / 1000))\n"
+    "if ARGV[6] ~= '' then redis.call('HSET', KEYS[1], 'callback', ARGV[6]) end\n"
     "for i = 0, tonumber(ARGV[3]) - 1 do\n"
     "  redis.call('XADD', KEYS[2], '*', 'job', ARGV[1], 'case', i)\n"
     "end\n"
@@ -162,12 +164,16 @@ static const char lua_step[] = LUA_FN_PICKUP LUA_FN_STORE
 /* KEYS: job, res, stream, finished zset, bytes hash. ARGV: state, result, problem JSON,
  * entry id ('' for none), retain seconds, retain count, retain bytes, unlisted ttl, id,
  * retain min seconds (a job younger than that is not evicted by count or bytes).
- * Returns -1, or the ms from acceptance when this call made the job final. Evicts the oldest
+ * Returns {ms, callback, done, total}: ms -1, or the ms from acceptance when this call made
+ * the job final, with its callback member ('' none) and case counts. Evicts the oldest
  * finished jobs past the limits (their keys are named from the id: a standalone Redis, not
  * Redis Cluster). */
 static const char lua_finalize[] =
     "local s = redis.call('HMGET', KEYS[1], 'state', 'listed')\n"
     "local made = -1\n"
+    "local cb = redis.call('HGET', KEYS[1], 'callback') or ''\n"
+    "local done = redis.call('HGET', KEYS[1], 'done') or '0'\n"
+    "local total = redis.call('HGET', KEYS[1], 'total') or '0'\n"
     "if s[1] == 'queued' or s[1] == 'running' then\n"
     "  local t = redis.call('TIME')\n"
     "  local now = tonumber(t[1])\n"
@@ -206,7 +212,13 @@ static const char lua_finalize[] =
     "  redis.call('XACK', KEYS[3], '" GROUP "', ARGV[4])\n"
     "  redis.call('XDEL', KEYS[3], ARGV[4])\n"
     "end\n"
-    "return made\n";
+    "return {made, cb, done, total}\n";
+
+/* KEYS: job. ARGV: the callback member. Replaced only while the job exists. */
+static const char lua_set_callback[] =
+    "if redis.call('EXISTS', KEYS[1]) == 0 then return 0 end\n"
+    "redis.call('HSET', KEYS[1], 'callback', ARGV[1])\n"
+    "return 1\n";
 
 /* KEYS: job. ARGV: id. Returns the final state, 'gone', 'finalize' (nothing in flight:
  * the caller finalises it as cancelled now) or 'running'. */
@@ -258,6 +270,8 @@ typedef struct rid_redis_config {
     size_t retain_bytes, max_stream_len;
     double job_deadline_s, claim_idle_s, claim_every_s, command_timeout_s, retain_min_s;
     double reap_idle_s; /* a consumer silent this long with nothing pending is removed */
+    void (*on_final)(void *ctx, rid_job *j, const rid_job_view *v);
+    void *on_final_ctx;
 } rid_redis_config;
 
 typedef struct rid_redis rid_redis;
@@ -582,7 +596,7 @@ static void rr_job_free(rid_job *j)
 /* ---- submit, find, view, cancel ------------------------------------------------------ */
 
 static rid_submit rr_submit(rid_engine *base, ri_request *rq, const char *body, size_t len,
-                            int listed, rid_job **out)
+                            int listed, const char *callback, rid_job **out)
 {
     rid_redis *e = E(base);
     *out = NULL;
@@ -602,10 +616,11 @@ static rid_submit rr_submit(rid_engine *base, ri_request *rq, const char *body, 
     snprintf(tot, sizeof tot, "%zu", total);
     snprintf(cap, sizeof cap, "%zu", e->cfg.max_stream_len);
     const char *keys[] = {key, STREAM};
-    const char *args[] = {id, body, tot, listed ? "1" : "0", cap};
-    const size_t lens[] = {strlen(id), len, strlen(tot), 1, strlen(cap)};
+    const char *cb = callback ? callback : "";
+    const char *args[] = {id, body, tot, listed ? "1" : "0", cap, cb};
+    const size_t lens[] = {strlen(id), len, strlen(tot), 1, strlen(cap), strlen(cb)};
     rconn *rc = pool_take(e);
-    redisReply *r = reval(e, rc, lua_submit, 2, keys, 5, args, lens);
+    redisReply *r = reval(e, rc, lua_submit, 2, keys, 6, args, lens);
     pool_give(e, rc);
     if (!reply_ok(r)) {
         if (r) {
@@ -626,9 +641,9 @@ static rid_submit rr_submit(rid_engine *base, ri_request *rq, const char *body, 
     return RID_SUBMIT_OK;
 }
 
-static const char *const field_names[] = {"state",   "done",   "total", "cancel",
-                                          "problem", "result", "listed"};
-enum { F_STATE, F_DONE, F_TOTAL, F_CANCEL, F_PROBLEM, F_RESULT, F_LISTED, F_COUNT };
+static const char *const field_names[] = {"state",   "done",   "total",  "cancel",
+                                          "problem", "result", "listed", "callback"};
+enum { F_STATE, F_DONE, F_TOTAL, F_CANCEL, F_PROBLEM, F_RESULT, F_LISTED, F_CALLBACK, F_COUNT };
 
 /* HMGET of the job's fields (all, or all but the result); NULL if unreachable. */
 static redisReply *job_fields(rid_redis *e, const char *id, int with_result)
@@ -710,6 +725,8 @@ static void rr_view(rid_engine *base, rid_job *j, rid_job_view *v)
     v->done = strtoull(fstr(r, F_DONE) ? fstr(r, F_DONE) : "0", NULL, 10);
     v->cancel_requested = fstr(r, F_CANCEL) && strcmp(fstr(r, F_CANCEL), "1") == 0;
     const redisReply *res = r->element[F_RESULT], *pb = r->element[F_PROBLEM];
+    const char *cb = fstr(r, F_CALLBACK);
+    v->callback = cb && cb[0] ? strdup(cb) : NULL;
     if ((v->state == RID_JOB_FAILED || v->state == RID_JOB_CANCELLED) &&
         pb->type == REDIS_REPLY_STRING) {
         problem_decode(pb->str, pb->len, &v->problem);
@@ -725,6 +742,48 @@ static void rr_view(rid_engine *base, rid_job *j, rid_job_view *v)
         }
     }
     freeReplyObject(r);
+}
+
+static size_t count_of(const redisReply *r)
+{
+    return r->type == REDIS_REPLY_STRING ? strtoull(r->str, NULL, 10) : 0;
+}
+
+/* Hands a job this replica just made final to on_final when it named a callback (f: its
+ * member as stored, its cases done and total, from the finalise script). */
+static void announce(rid_redis *e, const char *id, rid_job_state st, const ri_api_problem *pb,
+                     redisReply *const *f)
+{
+    if (!e->cfg.on_final || f[0]->type != REDIS_REPLY_STRING || f[0]->len == 0) {
+        return;
+    }
+    rid_job_view v;
+    memset(&v, 0, sizeof v);
+    v.state = st;
+    v.done = count_of(f[1]);
+    v.total = count_of(f[2]);
+    if (pb) {
+        v.problem = *pb;
+    }
+    v.callback = strdup(f[0]->str);
+    rid_job *j = v.callback ? handle_new(e, id, v.total) : NULL;
+    if (j) {
+        e->cfg.on_final(e->cfg.on_final_ctx, j, &v);
+    }
+    rid_job_view_release(&v);
+    rid_job_unref(&j);
+}
+
+static void rr_set_callback(rid_engine *base, rid_job *j, const char *json, size_t len)
+{
+    rid_redis *e = E(base);
+    char jk[64];
+    key_of(jk, sizeof jk, "job", j->id);
+    const char *keys[] = {jk};
+    const char *args[] = {json};
+    rconn *rc = pool_take(e);
+    freeReplyObject(reval(e, rc, lua_set_callback, 1, keys, 1, args, &len));
+    pool_give(e, rc);
 }
 
 /* Finalises job id in state st with problem pb (failed/cancelled) or result (done); acks
@@ -760,8 +819,13 @@ static int finalize(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
     lens[1] = result ? result_len : 0;
     redisReply *r = reval(e, rc, lua_finalize, 5, keys, 10, args, lens);
     free(pj);
-    long long ms = r && r->type == REDIS_REPLY_INTEGER ? r->integer : -1;
+    int is4 = r && r->type == REDIS_REPLY_ARRAY && r->elements == 4;
+    long long ms =
+        is4 && r->element[0]->type == REDIS_REPLY_INTEGER ? r->element[0]->integer : -1;
     int ok = reply_ok(r);
+    if (ms >= 0) {
+        announce(e, id, st, pb, r->element + 1);
+    }
     freeReplyObject(r);
     if (ms >= 0) {
         rid_metrics_job(st == RID_JOB_DONE
@@ -1713,6 +1777,8 @@ static void settings(const rid_engine_config *cfg, rid_redis_config *rc)
     rc->max_deliveries = cfg->max_deliveries ? cfg->max_deliveries : 3;
     rc->max_stream_len = (size_t)cfg->queue_capacity * 1000;
     rc->command_timeout_s = 2.0;
+    rc->on_final = cfg->on_final;
+    rc->on_final_ctx = cfg->on_final_ctx;
 }
 
 rid_engine *rid_engine_redis_new(const rid_engine_config *cfg, char *err, size_t err_cap)
@@ -1864,6 +1930,7 @@ static const rid_engine_type redis_type = {
     .find = rr_find,
     .job_free = rr_job_free,
     .view = rr_view,
+    .set_callback = rr_set_callback,
     .cancel = rr_cancel,
     .wait = rr_wait,
     .unwait = rr_unwait,

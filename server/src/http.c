@@ -347,7 +347,8 @@ static void http_free(rid_http *h, MHD_socket fd)
 }
 
 rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine,
-                         rid_inventories *inventories, unsigned *bound_port)
+                         rid_inventories *inventories, rid_callbacks *callbacks,
+                         unsigned *bound_port)
 {
     rid_http *h = calloc(1, sizeof *h);
     struct sockaddr_storage ss;
@@ -358,6 +359,7 @@ rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine,
     h->cfg = cfg;
     h->engine = engine;
     h->inventories = inventories;
+    h->callbacks = callbacks;
     pthread_mutex_init(&h->log_mu, NULL);
     if (cfg->static_dir[0] && !realpath(cfg->static_dir, h->static_root)) {
         char msg[128];

@@ -9,6 +9,7 @@
 #include <stddef.h>
 #include <time.h>
 
+#include "callback.h"
 #include "config.h"
 #include "conns.h"
 #include "engine.h"
@@ -32,6 +33,7 @@ struct rid_http {
     const rid_config *cfg;
     rid_engine *engine;
     rid_inventories *inventories; /* NULL with --queue redis:// (501) */
+    rid_callbacks *callbacks;     /* completion callbacks: the allow-list (callback.c) */
     struct MHD_Daemon *d;
     int v6;
     char static_root[4096]; /* realpath of --static-dir, "" if none */

@@ -4,8 +4,9 @@
  * taken with sigwait() here. Shutdown: flag draining (readyz 503, new jobs 503) while
  * still answering status requests; give accepted jobs --drain-timeout-s, then cancel the
  * rest; release every suspended request; stop accepting, let open connections finish
- * (bounded), stop MHD, join the workers, exit 0. A second signal during the drain skips
- * the rest of the drain time. */
+ * (bounded), stop MHD; give pending completion callbacks one last attempt
+ * (--callback-drain-s, callback.c); join the workers, exit 0. A second signal during the drain
+ * skips the rest of the drain time. */
 #include <pthread.h>
 #include <signal.h>
 #include <stdatomic.h>
@@ -16,6 +17,7 @@
 
 #include <jansson.h>
 
+#include "callback.h"
 #include "config.h"
 #include "engine.h"
 #include "http.h"
@@ -122,6 +124,26 @@ static void drain(rid_engine *jobs, rid_inventories *inv, double timeout_s, cons
     }
 }
 
+static rid_callbacks *start_callbacks(const rid_config *cfg)
+{
+    const char *allow[RID_MAX_CALLBACK_ALLOW];
+    for (size_t i = 0; i < cfg->n_callback_allow; i++) {
+        allow[i] = cfg->callback_allow[i];
+    }
+    rid_callbacks_config cc = {.allow = allow,
+                               .n_allow = cfg->n_callback_allow,
+                               .secret = cfg->callback_secret,
+                               .timeout_s = cfg->callback_timeout_s,
+                               .max_s = cfg->callback_max_s,
+                               .backoff_s = cfg->callback_backoff_s};
+    char err[256];
+    rid_callbacks *cbs = rid_callbacks_new(&cc, err, sizeof err);
+    if (!cbs) {
+        fprintf(stderr, "railimpactd: %s\n", err);
+    }
+    return cbs;
+}
+
 int main(int argc, char **argv)
 {
     rid_config cfg;
@@ -134,6 +156,10 @@ int main(int argc, char **argv)
         return 1;
     }
     json_object_seed(0);
+    rid_callbacks *cbs = start_callbacks(&cfg);
+    if (!cbs) {
+        return 2;
+    }
 
     rid_engine_config ec = {.queue = cfg.queue,
                             .workers = cfg.workers,
@@ -144,11 +170,14 @@ int main(int argc, char **argv)
                             .retain_min_s = cfg.retain_min_s,
                             .job_deadline_s = cfg.job_deadline_s,
                             .claim_idle_s = cfg.claim_idle_s,
-                            .max_deliveries = cfg.max_deliveries};
+                            .max_deliveries = cfg.max_deliveries,
+                            .on_final = rid_callbacks_job_final,
+                            .on_final_ctx = cbs};
     char err[512];
     rid_engine *jobs = rid_engine_open(&ec, err, sizeof err);
     if (!jobs) {
         fprintf(stderr, "railimpactd: %s\n", err);
+        rid_callbacks_free(&cbs);
         return 1;
     }
     /* Inventories are computed by the embedded engine only (501 with --queue redis://). */
@@ -163,14 +192,16 @@ int main(int argc, char **argv)
         if (!inv) {
             fprintf(stderr, "railimpactd: %s\n", err);
             rid_engine_free(&jobs);
+            rid_callbacks_free(&cbs);
             return 1;
         }
     }
     unsigned port = 0;
-    rid_http *http = rid_http_start(&cfg, jobs, inv, &port);
+    rid_http *http = rid_http_start(&cfg, jobs, inv, cbs, &port);
     if (!http) {
         rid_inventories_free(&inv);
         rid_engine_free(&jobs);
+        rid_callbacks_free(&cbs);
         return 1;
     }
     print_listening(&cfg, port);
@@ -189,8 +220,10 @@ int main(int argc, char **argv)
         rid_inventories_release_waiters(inv);
     }
     rid_http_stop(&http, 2.0);
+    rid_callbacks_stop(cbs, cfg.callback_drain_s); /* before the stores: it records there */
     rid_inventories_free(&inv);
     rid_engine_free(&jobs);
+    rid_callbacks_free(&cbs);
     fprintf(stderr, "railimpactd: stopped\n");
     return 0;
 }

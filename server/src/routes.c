@@ -8,6 +8,7 @@
 #include <strings.h>
 #include <unistd.h>
 
+#include "callback.h"
 #include "csv.h"
 #include "http_internal.h"
 #include "openapi.h"
@@ -287,32 +288,6 @@ enum MHD_Result rid_route_dispatch(rid_req *r)
 
 /* ---- job bodies --------------------------------------------------------------------- */
 
-/* {"id","status","progress":{done,total}[,"cancel_requested"][,"result"|"error"]}. The
- * result is not copied in: when *splice is set on return, the document is left open after
- * "result": and the caller sends the shared result bytes and "}" after it. The 202 of a
- * submission (brief = 1) never carries the result: GET the Location for it. */
-static char *status_body(const rid_job *j, const rid_job_view *v, int brief, size_t *len,
-                         int *splice)
-{
-    rid_strbuf b = {0};
-    sb_printf(&b, "{\"id\":\"%s\",\"status\":\"%s\",\"progress\":{\"done\":%zu,\"total\":%zu}",
-              rid_job_id(j), rid_job_state_name(v->state), v->done, v->total);
-    if (v->cancel_requested && !rid_job_state_final(v->state)) {
-        sb_puts(&b, ",\"cancel_requested\":true");
-    }
-    *splice = !brief && v->result;
-    if (*splice) {
-        sb_puts(&b, ",\"result\":");
-        return sb_take(&b, len);
-    }
-    if (!brief && (v->state == RID_JOB_FAILED || v->state == RID_JOB_CANCELLED)) {
-        sb_puts(&b, ",\"error\":");
-        rid_problem_append(&b, &v->problem);
-    }
-    sb_puts(&b, "}");
-    return sb_take(&b, len);
-}
-
 /* json_load_callback over the parts of a blob. */
 typedef struct blob_cursor {
     const rid_blob *b;
@@ -422,7 +397,8 @@ static enum MHD_Result send_status_h(rid_req *r, rid_job *j, unsigned status, in
     } else {
         size_t len;
         int splice = 0;
-        char *s = status_body(j, &v, with_location, &len, &splice);
+        unsigned what = RID_DOC_CALLBACK | (with_location ? 0 : RID_DOC_ERROR | RID_DOC_RESULT);
+        char *s = rid_job_status_doc(j, &v, what, &len, &splice);
         char loc[80];
         snprintf(loc, sizeof loc, PREDICTIONS "/%s", rid_job_id(j));
         /* one optional header: Location (202) or Retry-After (a refused wait) */
@@ -440,7 +416,7 @@ static enum MHD_Result send_status_h(rid_req *r, rid_job *j, unsigned status, in
                               v1, NULL);
         }
     }
-    rid_blob_unref(&v.result);
+    rid_job_view_release(&v);
     return ret;
 }
 
@@ -472,7 +448,7 @@ static enum MHD_Result send_sync(rid_req *r)
                   : rid_problem(r, 503, "Service Unavailable", "",
                                 "the computation did not finish in time");
     }
-    rid_blob_unref(&v.result);
+    rid_job_view_release(&v);
     return ret;
 }
 
@@ -874,14 +850,70 @@ static int response_too_large(rid_req *r, const ri_request *rq)
 /* On a parse thread, while the connection is suspended: parse and validate the body,
  * submit the job, then resume the connection (or, for /v1/predict, leave it suspended
  * until the job ends). */
+/* The server's own member "callback" (a completion callback, callback.c): validated
+ * against --callback-allow and taken out of root, which the API parser then sees without
+ * it. 0 (*state: the callback's status member, malloc'd, or NULL when none was named) or
+ * -1 with the problem in r->pb. */
+static int take_callback(rid_req *r, json_t *root, char **state)
+{
+    json_t *m = json_is_object(root) ? json_object_get(root, "callback") : NULL;
+    *state = NULL;
+    if (!m) {
+        return 0;
+    }
+    if (r->sync) {
+        rid_problem_fill(&r->pb, 422, "Invalid request",
+                         "a callback is for asynchronous jobs: submit to POST /v1/predictions");
+        snprintf(r->pb.pointer, sizeof r->pb.pointer, "/callback");
+        return -1;
+    }
+    if (rid_callback_member(r->h->callbacks, m, state, &r->pb) != 0) {
+        return -1;
+    }
+    json_object_del(root, "callback");
+    return 0;
+}
+
+/* Parses and validates the body into *rq; a named callback is taken out (*state), and
+ * the bytes to store (*len) are then the body without it (malloc'd in *own), else r's own
+ * bytes. */
+static int parse_body(rid_req *r, ri_request **rq, char **state, char **own, size_t *len)
+{
+    json_error_t jerr;
+    const char *body = r->body ? r->body : "";
+    json_t *root = json_loadb(body, r->len, JSON_REJECT_DUPLICATES | JSON_DECODE_ANY, &jerr);
+    *state = *own = NULL;
+    *len = r->len;
+    if (!root) {
+        return ri_api_parse(body, r->len, rq, &r->pb); /* its precise 400 */
+    }
+    int rc = take_callback(r, root, state);
+    if (rc == 0) {
+        rc = ri_api_parse_json(root, rq, &r->pb);
+    }
+    if (rc == 0 && *state) {
+        *own = json_dumps(root, JSON_COMPACT | JSON_ENSURE_ASCII);
+        *len = *own ? strlen(*own) : 0;
+        if (!*own) {
+            ri_request_free(rq);
+            rid_problem_fill(&r->pb, 500, "Internal error", "out of memory");
+            rc = -1;
+        }
+    }
+    json_decref(root);
+    return rc;
+}
+
 static void parse_task(rid_task *t)
 {
     rid_req *r = (rid_req *)((char *)t - offsetof(rid_req, task));
     size_t max_cases = r->sync ? r->h->cfg->sync_max_cases : r->h->cfg->max_cases;
     ri_request *rq = NULL;
+    char *cb = NULL, *own = NULL;
+    size_t len = 0;
     memset(&r->pb, 0, sizeof r->pb);
     r->pending = PEND_PROBLEM;
-    if (ri_api_parse(r->body ? r->body : "", r->len, &rq, &r->pb) == 0) {
+    if (parse_body(r, &rq, &cb, &own, &len) == 0) {
         size_t n = ri_request_case_count(rq);
         if (n > max_cases) {
             ri_request_free(&rq);
@@ -898,12 +930,14 @@ static void parse_task(rid_task *t)
         } else if (response_too_large(r, rq)) {
             ri_request_free(&rq);
         } else {
-            r->submit_rc =
-                rid_engine_submit(r->h->engine, rq, r->body, r->len, !r->sync, &r->job);
+            r->submit_rc = rid_engine_submit(r->h->engine, rq, own ? own : r->body, len,
+                                             !r->sync, cb, &r->job);
             r->pending = r->submit_rc != RID_SUBMIT_OK ? PEND_REFUSED
                                                        : (r->sync ? PEND_SYNC : PEND_ASYNC);
         }
     }
+    free(cb);
+    free(own);
     if (r->pending == PEND_SYNC) {
         watch_client(r); /* first: once the waiter is registered, r may be gone */
         if (rid_engine_wait(r->h->engine, &r->waiter, r->job, sync_wait_s(r), wake, r->c) ==
