@@ -27,6 +27,8 @@ add_library(ri_warnings INTERFACE) # the main build enforces the warnings (gcc)
 add_subdirectory(${RI_ROOT}/core core)
 add_subdirectory(${RI_ROOT}/api api)
 pkg_check_modules(MHD IMPORTED_TARGET libmicrohttpd)
+pkg_check_modules(LIBCURL IMPORTED_TARGET libcurl) # railimpactd's completion callbacks
+pkg_check_modules(LIBCRYPTO IMPORTED_TARGET libcrypto)
 if(MHD_FOUND)
   # the compiled-in dashboard without npm (dashboard/deps.cmake is not run here): the page
   # files only, the uPlot files reported missing

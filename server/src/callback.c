@@ -61,7 +61,7 @@ struct delivery {
     char *body; /* owned */
     size_t len;
     char id[72];
-    char sig[sizeof SIG_HEADER + 2 * EVP_MAX_MD_SIZE];
+    char sig[sizeof SIG_HEADER + 2 * (size_t)EVP_MAX_MD_SIZE];
     rid_callback_sink sink;
     void *ctx;
     void (*release)(void *ctx);
@@ -323,6 +323,8 @@ int rid_callbacks_deliver(rid_callbacks *cbs, const char *state, const char *id,
 
 /* ---- the delivery thread ------------------------------------------------------------- */
 
+/* libcurl's write callback type: the answer's body is not kept */
+/* NOLINTNEXTLINE(readability-non-const-parameter) */
 static size_t discard(char *p, size_t size, size_t n, void *ctx)
 {
     (void)p;
@@ -607,8 +609,9 @@ rid_callbacks *rid_callbacks_new(const rid_callbacks_config *cfg, char *err, siz
     return c;
 }
 
-void rid_callbacks_stop(rid_callbacks *c, double grace_s)
+void rid_callbacks_stop(rid_callbacks *cbs, double grace_s)
 {
+    rid_callbacks *c = cbs;
     if (!c || !c->started || c->joined) {
         return;
     }
@@ -621,9 +624,9 @@ void rid_callbacks_stop(rid_callbacks *c, double grace_s)
     c->joined = 1;
 }
 
-void rid_callbacks_free(rid_callbacks **p)
+void rid_callbacks_free(rid_callbacks **cbs)
 {
-    rid_callbacks *c = *p;
+    rid_callbacks *c = *cbs;
     if (!c) {
         return;
     }
@@ -631,7 +634,7 @@ void rid_callbacks_free(rid_callbacks **p)
     if (c->multi) {
         curl_multi_cleanup(c->multi);
     }
-    for (size_t i = 0; i < c->n_allow; i++) {
+    for (size_t i = 0; c->allow && i < c->n_allow; i++) {
         free(c->allow[i]);
     }
     free(c->allow);
@@ -642,7 +645,7 @@ void rid_callbacks_free(rid_callbacks **p)
     pthread_mutex_destroy(&c->mu);
     curl_global_cleanup();
     free(c);
-    *p = NULL;
+    *cbs = NULL;
 }
 
 /* ---- jobs of the engine ----------------------------------------------------------------- */

@@ -12,7 +12,10 @@
  *  - redis-server stopped mid-run: submit 503 + Retry-After, /readyz 503, /healthz 200;
  *    restarted (AOF): the replicas reconnect and the accepted job ends done;
  *  - a poison case (the test build's hooks: it crashes, or hangs, its worker) is failed
- *    after the delivery limit.
+ *    after the delivery limit;
+ *  - a completion callback named on one replica is delivered (retried after a 503, signed)
+ *    by the replica that ended the job, and every replica shows the same attempts; the job
+ *    document apart from the callback is the embedded engine's.
  * Skipped (exit 77) where redis-server or haproxy is not installed. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -28,6 +31,7 @@
 #include <time.h>
 
 #include "cluster_harness.h"
+#include "http_receiver.h"
 
 #define DRAIN_S 4
 #define CLAIM_IDLE_S "2"
@@ -38,6 +42,11 @@ static cl_cluster C;
 static ht_daemon MEM;
 static char *SWEEP;      /* the 200-case sweep request */
 static char *SWEEP_DONE; /* its final document from the embedded engine (id as "ID") */
+/* callback receivers of the cluster and of the embedded engine: each refuses its first
+ * request (503) */
+static ht_receiver *RX_C, *RX_M;
+static char CB_ALLOW[200];
+#define CB_SECRET "cluster-callback-secret"
 
 static void nap(double s)
 {
@@ -299,6 +308,109 @@ static void t_cancel_any_replica(void **state)
     free(fin);
 }
 
+/* The job's "callback" member on d, once its state is final (bounded); new reference. */
+static json_t *final_callback(const ht_daemon *d, const char *id, double timeout_s)
+{
+    char path[128];
+    snprintf(path, sizeof path, "/v1/predictions/%s", id);
+    for (int k = 0; k < (int)(timeout_s / 0.1); k++) {
+        ht_resp r;
+        json_t *doc =
+            ht_request(d, "GET", path, NULL, NULL, 0, 0, &r) == 0 ? ht_json(&r) : NULL;
+        ht_resp_free(&r);
+        json_t *cb = json_incref(json_object_get(doc, "callback"));
+        json_decref(doc);
+        const char *st = json_string_value(json_object_get(cb, "state"));
+        if (st && (strcmp(st, "delivered") == 0 || strcmp(st, "failed") == 0)) {
+            return cb;
+        }
+        json_decref(cb);
+        nap(0.1);
+    }
+    return NULL;
+}
+
+/* Attempt i's HTTP status. */
+static json_int_t attempt_status(const json_t *cb, size_t i)
+{
+    json_t *a = json_array_get(json_object_get(cb, "attempts"), i);
+    return json_integer_value(json_object_get(a, "http_status"));
+}
+
+/* Submits HT-like body with a callback to rx on d; the job id into id. */
+static void submit_with_callback(const ht_daemon *d, ht_receiver *rx, char id[33])
+{
+    char body[1024];
+    snprintf(body, sizeof body,
+             "{\"callback\":{\"url\":\"http://127.0.0.1:%u/hooks/x\"},\"joint\":{\"type\":"
+             "\"flat\",\"gap_mm\":7,\"height_difference_mm\":2},\"vehicle\":{\"speeds_kmh\":"
+             "[51,52]},\"output\":{\"history\":false}}",
+             ht_receiver_port(rx));
+    assert_int_equal(submit(d, body, id), 202);
+}
+
+/* The receiver's two requests: the same signed status document of job id, done. */
+static void check_received(ht_receiver *rx, const char *id)
+{
+    assert_int_equal(ht_receiver_wait(rx, 2, 10), 2);
+    ht_hook h[2];
+    for (int i = 0; i < 2; i++) {
+        char expect[80];
+        assert_int_equal(ht_receiver_get(rx, (size_t)i, &h[i]), 0);
+        assert_string_equal(h[i].job, id);
+        ht_hmac_sha256(CB_SECRET, h[i].body, h[i].len, expect);
+        assert_string_equal(h[i].signature, expect);
+        assert_non_null(strstr(h[i].body, "\"status\":\"done\""));
+    }
+    assert_string_equal(h[0].body, h[1].body);
+    ht_hook_free(&h[0]);
+    ht_hook_free(&h[1]);
+}
+
+static void t_callback_any_replica(void **state)
+{
+    (void)state;
+    char id[33], id_m[33];
+    submit_with_callback(&C.replica[0], RX_C, id);
+    submit_with_callback(&MEM, RX_M, id_m);
+    json_t *cb = final_callback(&C.replica[2], id, 60);
+    assert_non_null(cb);
+    assert_string_equal(json_string_value(json_object_get(cb, "state")), "delivered");
+    assert_int_equal(json_array_size(json_object_get(cb, "attempts")), 2);
+    assert_int_equal(attempt_status(cb, 0), 503);
+    assert_int_equal(attempt_status(cb, 1), 200);
+    check_received(RX_C, id);
+    /* every replica reads the same attempts from the job's hash */
+    char *mine = json_dumps(cb, JSON_COMPACT);
+    for (unsigned k = 0; k < C.n; k++) {
+        json_t *other = final_callback(&C.replica[k], id, 5);
+        char *theirs = json_dumps(other, JSON_COMPACT);
+        assert_string_equal(theirs, mine);
+        free(theirs);
+        json_decref(other);
+    }
+    free(mine);
+    /* the embedded engine: the same story, and the same document apart from the callback */
+    json_t *cb_m = final_callback(&MEM, id_m, 60);
+    assert_non_null(cb_m);
+    assert_string_equal(json_string_value(json_object_get(cb_m, "state")), "delivered");
+    assert_int_equal(attempt_status(cb_m, 0), 503);
+    check_received(RX_M, id_m);
+    char *fc = wait_final(&C.proxy, id, 10), *fm = wait_final(&MEM, id_m, 10);
+    assert_non_null(fc);
+    assert_non_null(fm);
+    json_t *dc = json_loads(fc, 0, NULL), *dm = json_loads(fm, 0, NULL);
+    json_object_del(dc, "callback");
+    json_object_del(dm, "callback");
+    assert_true(json_equal(dc, dm));
+    json_decref(dc);
+    json_decref(dm);
+    free(fc);
+    free(fm);
+    json_decref(cb);
+    json_decref(cb_m);
+}
+
 static void restart_replica(unsigned k)
 {
     assert_int_equal(cl_run(&C, "replica-start", k), 0);
@@ -523,9 +635,28 @@ static int setup(void **state)
                                        "4",
                                        NULL};
     static const char *const env[] = {"RAILIMPACTD_TEST_CRASH_MARK=" CRASH_MARK,
-                                      "RAILIMPACTD_TEST_HANG_MARK=" HANG_MARK, NULL};
+                                      "RAILIMPACTD_TEST_HANG_MARK=" HANG_MARK,
+                                      CB_ALLOW,
+                                      "RAILIMPACTD_CALLBACK_SECRET=" CB_SECRET,
+                                      "RAILIMPACTD_CALLBACK_BACKOFF_S=0.2",
+                                      NULL};
     static const char *const mem_args[] = {"--workers", "2", NULL};
+    static const int refuse_first[] = {503};
     SWEEP = sweep_body();
+    RX_C = ht_receiver_start(refuse_first, 1);
+    RX_M = ht_receiver_start(refuse_first, 1);
+    if (!RX_C || !RX_M) {
+        return -1;
+    }
+    snprintf(CB_ALLOW, sizeof CB_ALLOW,
+             "RAILIMPACTD_CALLBACK_ALLOW=http://127.0.0.1:%u/hooks http://127.0.0.1:%u/hooks",
+             ht_receiver_port(RX_C), ht_receiver_port(RX_M));
+    /* the embedded engine's daemon gets them too */
+    /* (the receivers' threads read no environment) */
+    /* NOLINTNEXTLINE(concurrency-mt-unsafe) */
+    setenv("RAILIMPACTD_CALLBACK_ALLOW", strchr(CB_ALLOW, '=') + 1, 1);
+    setenv("RAILIMPACTD_CALLBACK_SECRET", CB_SECRET, 1); /* NOLINT(concurrency-mt-unsafe) */
+    setenv("RAILIMPACTD_CALLBACK_BACKOFF_S", "0.2", 1);  /* NOLINT(concurrency-mt-unsafe) */
     if (cl_start(&C, 3, args, env) != 0 || ht_start(&MEM, mem_args) != 0) {
         fprintf(stderr, "cluster: cannot start (RI_KEEP_CLUSTER=1 keeps %s)\n", C.dir);
         return -1;
@@ -542,6 +673,8 @@ static int teardown(void **state)
     (void)state;
     cl_stop(&C);
     ht_stop(&MEM, SIGTERM, 10);
+    ht_receiver_stop(&RX_C);
+    ht_receiver_stop(&RX_M);
     free(SWEEP);
     free(SWEEP_DONE);
     return 0;
@@ -554,11 +687,11 @@ int main(int argc, char **argv)
         return 77;
     }
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(t_api_identical),          cmocka_unit_test(t_wait_any_replica),
-        cmocka_unit_test(t_cancel_any_replica),     cmocka_unit_test(t_kill9_mid_sweep),
-        cmocka_unit_test(t_sigterm_mid_sweep),      cmocka_unit_test(t_redis_restart),
-        cmocka_unit_test(t_poison_crash),           cmocka_unit_test(t_poison_hang),
-        cmocka_unit_test(t_dead_consumers_removed),
+        cmocka_unit_test(t_api_identical),    cmocka_unit_test(t_callback_any_replica),
+        cmocka_unit_test(t_wait_any_replica), cmocka_unit_test(t_cancel_any_replica),
+        cmocka_unit_test(t_kill9_mid_sweep),  cmocka_unit_test(t_sigterm_mid_sweep),
+        cmocka_unit_test(t_redis_restart),    cmocka_unit_test(t_poison_crash),
+        cmocka_unit_test(t_poison_hang),      cmocka_unit_test(t_dead_consumers_removed),
     };
     if (argc > 1) {
         cmocka_set_test_filter(argv[1]); /* e.g. test_cluster 't_poison*' */

@@ -175,7 +175,7 @@ size_t ht_receiver_wait(ht_receiver *r, size_t n, double timeout_s)
     while (r->n < n && mono() < end) {
         struct timespec ts;
         clock_gettime(CLOCK_MONOTONIC, &ts);
-        ts.tv_nsec += 50 * 1000 * 1000;
+        ts.tv_nsec += 50L * 1000 * 1000;
         if (ts.tv_nsec >= 1000000000L) {
             ts.tv_sec++;
             ts.tv_nsec -= 1000000000L;
@@ -209,9 +209,9 @@ void ht_hook_free(ht_hook *h)
     h->body = NULL;
 }
 
-void ht_receiver_stop(ht_receiver **p)
+void ht_receiver_stop(ht_receiver **r_)
 {
-    ht_receiver *r = *p;
+    ht_receiver *r = *r_;
     if (!r) {
         return;
     }
@@ -224,7 +224,7 @@ void ht_receiver_stop(ht_receiver **p)
     pthread_mutex_destroy(&r->mu);
     pthread_cond_destroy(&r->cv);
     free(r);
-    *p = NULL;
+    *r_ = NULL;
 }
 
 void ht_hmac_sha256(const char *key, const char *body, size_t len, char *out)

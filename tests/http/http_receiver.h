@@ -31,7 +31,7 @@ size_t ht_receiver_wait(ht_receiver *r, size_t n, double timeout_s);
 /* A copy of request i (body malloc'd: ht_hook_free); 0 if it exists. */
 int ht_receiver_get(ht_receiver *r, size_t i, ht_hook *out);
 void ht_hook_free(ht_hook *h);
-void ht_receiver_stop(ht_receiver **r);
+void ht_receiver_stop(ht_receiver **r_);
 
 /* "sha256=" + lower-case hex HMAC-SHA256(key, body) into out (at least 72 bytes). */
 void ht_hmac_sha256(const char *key, const char *body, size_t len, char *out);

@@ -476,6 +476,8 @@ static void t_sigterm_last_chance(void **state)
     const int script[] = {503};
     ht_receiver *rx = ht_receiver_start(script, 1);
     ht_daemon d;
+    /* the receiver's threads read no environment */
+    /* NOLINTNEXTLINE(concurrency-mt-unsafe) */
     setenv("RAILIMPACTD_CALLBACK_SECRET", "from-the-environment", 1);
     char allow[96];
     snprintf(allow, sizeof allow, "http://127.0.0.1:%u/hooks", ht_receiver_port(rx));
@@ -489,7 +491,7 @@ static void t_sigterm_last_chance(void **state)
                           "5",
                           NULL};
     int started = ht_start(&d, args);
-    unsetenv("RAILIMPACTD_CALLBACK_SECRET");
+    unsetenv("RAILIMPACTD_CALLBACK_SECRET"); /* NOLINT(concurrency-mt-unsafe) */
     assert_int_equal(started, 0);
     char url[128];
     snprintf(url, sizeof url, "http://127.0.0.1:%u/hooks", ht_receiver_port(rx));
