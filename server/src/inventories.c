@@ -23,9 +23,10 @@
  *    when the job becomes final or its deadline passes (the timer thread, once a second).
  *  - Handles are rid_job (id, references), so a request holds one in r->job like a
  *    prediction job; the store embeds a rid_engine whose type has only job_free.
- *  - Completion callbacks (CALLBACKS.md): the job keeps its callback URL; the hook is
- *    job_final_hook(), called once per job after it becomes final, with the status
- *    document GET would answer.
+ *  - Completion callbacks (callback.c, CALLBACKS.md): the job keeps its "callback" member
+ *    (JSON, shown by GET); job_final_hook(), called once per job after it becomes final,
+ *    hands the status document (without the member) to rid_callbacks_deliver, whose sink
+ *    replaces the member under the mutex as the attempts go.
  * References: the job list, the queue, a running runner and every request hold one. */
 #include "inventories.h"
 
@@ -44,7 +45,7 @@ struct inv_job {
     ri_inventory *inv;
     ri_inventory_result *result; /* when DONE; borrows inv */
     char *summary;               /* its JSON text when DONE (immutable once set) */
-    char *callback_url;          /* NULL: none */
+    char *callback;              /* the "callback" member's JSON (callback.c); NULL: none */
     size_t joints, sections;
     ri_inventory_progress prog;
     rid_job_state state;
@@ -87,7 +88,7 @@ static void job_free(rid_job *base)
     ri_inventory_result_free(&j->result); /* closes the (unlinked) record file */
     ri_inventory_free(&j->inv);
     free(j->summary);
-    free(j->callback_url);
+    free(j->callback);
     free(j);
 }
 
@@ -180,17 +181,50 @@ static void unref_all(inv_job **v, size_t n)
 
 /* ---- finalisation -------------------------------------------------------------------- */
 
-/* Completion callbacks (CALLBACKS.md) hook here: j is final, the status document below is
- * exactly what GET answers. Runs on the runner (or the cancelling) thread, unlocked. */
+static void status_doc(rid_inventories *s, inv_job *j, rid_strbuf *b, int with_callback);
+
+/* The delivery's sink: the job shows the callback's new state (delivery thread). */
+static void callback_sink(void *ctx, const char *state, size_t len)
+{
+    inv_job *j = ctx;
+    rid_inventories *s = (rid_inventories *)j->base.engine;
+    char *copy = malloc(len + 1);
+    if (!copy) {
+        return; /* the job keeps showing the previous state */
+    }
+    memcpy(copy, state, len);
+    copy[len] = '\0';
+    pthread_mutex_lock(&s->mu);
+    char *old = j->callback;
+    j->callback = copy;
+    pthread_mutex_unlock(&s->mu);
+    free(old);
+}
+
+static void callback_release(void *ctx)
+{
+    inv_job *j = ctx;
+    job_unref(&j);
+}
+
+/* j is final: its status document as GET answers it, without "callback", goes to the
+ * callback's URL (queued; delivered by callback.c's thread). Runs on the runner (or the
+ * cancelling) thread, unlocked. */
 static void job_final_hook(rid_inventories *s, inv_job *j)
 {
-    if (!j->callback_url) {
+    pthread_mutex_lock(&s->mu);
+    char *state = j->callback ? strdup(j->callback) : NULL;
+    pthread_mutex_unlock(&s->mu);
+    if (!state) {
         return;
     }
     rid_strbuf b = {0};
-    rid_inventories_status(s, &j->base, &b);
-    /* rid_callback_deliver(...) when server/src/callback.h lands: see CALLBACKS.md */
-    sb_free(&b);
+    status_doc(s, j, &b, 0);
+    size_t len = 0;
+    char *body = sb_take(&b, &len);
+    rid_callbacks_deliver(s->cfg.callbacks, state, rid_job_id(&j->base), body, len,
+                          callback_sink, job_ref(j), callback_release);
+    free(state);
 }
 
 /* Publishes j's final state (mu NOT held); consumes the caller's reference. */
@@ -352,13 +386,13 @@ static void *timer_main(void *arg)
 
 /* ---- jobs ----------------------------------------------------------------------------- */
 
-rid_submit rid_inventories_submit(rid_inventories *s, ri_inventory *inv,
-                                  const char *callback_url, rid_job **out)
+rid_submit rid_inventories_submit(rid_inventories *s, ri_inventory *inv, const char *callback,
+                                  rid_job **out)
 {
     *out = NULL;
     inv_job *j = calloc(1, sizeof *j);
     if (!j || rid_job_base_init(&j->base, &s->base) != 0 ||
-        (callback_url && !(j->callback_url = strdup(callback_url)))) {
+        (callback && !(j->callback = strdup(callback)))) {
         ri_inventory_free(&inv);
         free(j);
         return RID_SUBMIT_NOMEM;
@@ -459,8 +493,14 @@ rid_job_state rid_inventories_cancel(rid_inventories *s, rid_job *job)
 
 void rid_inventories_status(rid_inventories *s, rid_job *job, rid_strbuf *b)
 {
-    inv_job *j = (inv_job *)job;
+    status_doc(s, (inv_job *)job, b, 1);
+}
+
+static void status_doc(rid_inventories *s, inv_job *j, rid_strbuf *b, int with_callback)
+{
+    rid_job *job = &j->base;
     pthread_mutex_lock(&s->mu);
+    char *callback = with_callback && j->callback ? strdup(j->callback) : NULL;
     const rid_job_state st = j->state;
     const ri_inventory_progress p = j->prog;
     const int cancel = atomic_load(&j->cancel);
@@ -488,6 +528,11 @@ void rid_inventories_status(rid_inventories *s, rid_job *job, rid_strbuf *b)
     if (st == RID_JOB_FAILED || st == RID_JOB_CANCELLED) {
         sb_puts(b, ",\"error\":");
         rid_problem_append(b, &pb);
+    }
+    if (callback) {
+        sb_puts(b, ",\"callback\":");
+        sb_puts(b, callback);
+        free(callback);
     }
     sb_puts(b, "}");
 }

@@ -7,6 +7,7 @@
 
 #include <stddef.h>
 
+#include "callback.h"
 #include "engine.h"
 #include "railimpact_api/inventory.h"
 #include "strbuf.h"
@@ -20,6 +21,7 @@ typedef struct rid_inventories_config {
     unsigned retain_count;   /* finished inventories kept (--inventory-retain-count) */
     unsigned retain_seconds; /* and for at most this long (--retain-seconds) */
     const char *tmp_dir;     /* record files and rendered tables (NULL: $TMPDIR or /tmp) */
+    rid_callbacks *callbacks; /* completion callbacks (borrowed; NULL: refused) */
 } rid_inventories_config;
 
 typedef struct rid_inventories rid_inventories;
@@ -32,11 +34,11 @@ rid_inventories *rid_inventories_new(const rid_inventories_config *cfg, char *er
 void rid_inventories_free(rid_inventories **s);
 
 /* A job handle is a rid_job (id, references; rid_job_ref / rid_job_unref work on it).
- * Accepts a validated inventory (stolen, also on refusal). callback_url (borrowed, may be
- * NULL) is kept with the job for its completion callback. On RID_SUBMIT_OK *out is a new
- * reference. */
-rid_submit rid_inventories_submit(rid_inventories *s, ri_inventory *inv,
-                                  const char *callback_url, rid_job **out);
+ * Accepts a validated inventory (stolen, also on refusal). callback (borrowed, may be
+ * NULL): the "callback" member rid_callback_url gave, kept with the job, shown by GET and
+ * delivered when the job ends. On RID_SUBMIT_OK *out is a new reference. */
+rid_submit rid_inventories_submit(rid_inventories *s, ri_inventory *inv, const char *callback,
+                                  rid_job **out);
 /* A job by id: a new reference, or NULL (unknown, evicted, or not an inventory id). */
 rid_job *rid_inventories_find(rid_inventories *s, const char *id);
 /* DELETE: a queued job is cancelled now, a running one at its next stop check. Returns

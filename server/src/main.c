@@ -187,7 +187,8 @@ int main(int argc, char **argv)
                                            .threads = cfg.workers,
                                            .queue_capacity = cfg.inventory_queue,
                                            .retain_count = cfg.inventory_retain,
-                                           .retain_seconds = cfg.retain_seconds};
+                                           .retain_seconds = cfg.retain_seconds,
+                                           .callbacks = cbs};
         inv = rid_inventories_new(&ic, err, sizeof err);
         if (!inv) {
             fprintf(stderr, "railimpactd: %s\n", err);

@@ -579,19 +579,14 @@ static enum MHD_Result send_inv_status(rid_req *r, unsigned status, int with_loc
                        with_location ? loc : "1", NULL);
 }
 
-/* Completion callbacks (CALLBACKS.md): a URL must lie under a --callback-allow prefix.
- * Until the callback module (server/src/callback.c) is wired in, no prefix can be allowed,
- * so a named callback is refused, as the documented default is. */
-static int callback_allowed(rid_req *r, const char *url)
+/* Completion callbacks (callback.c): a named URL must lie under a --callback-allow prefix;
+ * *state is then the job's "callback" member (malloc'd), NULL when none was named. */
+static int callback_allowed(rid_req *r, const char *url, char **state)
 {
-    if (!url) {
-        return 1;
-    }
-    rid_problem_fill(&r->pb, 422, "Invalid request",
-                     "callback URL %.200s is not under an allowed prefix (--callback-allow)",
-                     url);
-    snprintf(r->pb.pointer, sizeof r->pb.pointer, "/callback/url");
-    return 0;
+    *state = NULL;
+    return !url ||
+           rid_callback_url(r->h->callbacks, url, r->upload ? "callback_url" : "/callback/url",
+                            state, &r->pb) == 0;
 }
 
 /* On a parse thread: the body -> a validated inventory -> the store; then resumes. */
@@ -599,17 +594,18 @@ static void inv_parse_task(rid_task *t)
 {
     rid_req *r = (rid_req *)((char *)t - offsetof(rid_req, task));
     ri_inventory *inv = NULL;
-    char *url = NULL;
+    char *url = NULL, *cb = NULL;
     memset(&r->pb, 0, sizeof r->pb);
     r->pending = PEND_PROBLEM;
     if (rid_inv_upload_parse(r->upload, r->body, r->len, &inv, &url, &r->pb) == 0 &&
-        callback_allowed(r, url)) {
-        r->submit_rc = rid_inventories_submit(r->h->inventories, inv, url, &r->job);
+        callback_allowed(r, url, &cb)) {
+        r->submit_rc = rid_inventories_submit(r->h->inventories, inv, cb, &r->job);
         inv = NULL; /* stolen */
         r->pending = r->submit_rc == RID_SUBMIT_OK ? PEND_INV_ACCEPTED : PEND_REFUSED;
     }
     ri_inventory_free(&inv);
     free(url);
+    free(cb);
     MHD_resume_connection(r->c);
 }
 

@@ -5,8 +5,9 @@
  * outside the allow-list (or any, without one) are refused with 422 naming /callback/url
  * and nothing is queued; an unreachable receiver ends "failed" after --callback-max-s with
  * every attempt recorded; a cancelled job's callback carries its error; on SIGTERM a
- * delivery waiting for its retry gets its last chance at once. Each test has its own
- * daemon and receiver. */
+ * delivery waiting for its retry gets its last chance at once. Inventory jobs (JSON
+ * "callback" member, multipart part callback_url) are delivered the same way. Each test has
+ * its own daemon and receiver. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -21,6 +22,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "../common/ri_inventory_smallest.h"
 #include "http_harness.h"
 #include "http_receiver.h"
 #include "http_requests.h"
@@ -516,6 +518,130 @@ static void t_sigterm_last_chance(void **state)
     ht_receiver_stop(&rx);
 }
 
+/* GET path until its callback state is final (bounded). */
+static json_t *wait_callback_at(const ht_daemon *d, const char *path, double timeout_s)
+{
+    double end = ht_now() + timeout_s;
+    json_t *j = NULL;
+    do {
+        json_decref(j);
+        nap(0.05);
+        ht_resp r;
+        j = ht_request(d, "GET", path, NULL, NULL, 0, 0, &r) == 0 ? ht_json(&r) : NULL;
+        ht_resp_free(&r);
+        const char *st = cb_state(j);
+        if (st && (strcmp(st, "delivered") == 0 || strcmp(st, "failed") == 0)) {
+            break;
+        }
+    } while (ht_now() < end);
+    return j;
+}
+
+static char *example(const char *name)
+{
+    char path[512];
+    snprintf(path, sizeof path, RI_EXAMPLES_DIR "/inventory/%s", name);
+    char *s = ht_read_file(path, NULL);
+    assert_non_null(s);
+    return s;
+}
+
+/* The example network as a multipart upload with a callback_url part. */
+static long post_example_multipart(const ht_daemon *d, const char *url, char *field, size_t n,
+                                   char id[40])
+{
+    static const char *const names[] = {"joints", "sections", "traffic", "callback_url"};
+    static const char *const files[] = {"joints.csv", "sections.csv", "traffic.csv", NULL};
+    char *data[4] = {example("joints.csv"), example("sections.csv"), example("traffic.csv"),
+                     (char *)url};
+    char *body = malloc(65536);
+    size_t at = 0;
+    for (size_t k = 0; k < 4; k++) {
+        at +=
+            (size_t)snprintf(body + at, 65536 - at,
+                             "--RIBOUNDARYcb\r\nContent-Disposition: form-data; name=\"%s\"%s%s"
+                             "%s\r\n\r\n%s\r\n",
+                             names[k], files[k] ? "; filename=\"" : "",
+                             files[k] ? files[k] : "", files[k] ? "\"" : "", data[k]);
+    }
+    at += (size_t)snprintf(body + at, 65536 - at, "--RIBOUNDARYcb--\r\n");
+    const char *h[] = {"Content-Type: multipart/form-data; boundary=RIBOUNDARYcb", NULL};
+    ht_resp r;
+    assert_int_equal(ht_request(d, "POST", "/v1/inventories", h, body, at, 0, &r), 0);
+    json_t *doc = ht_json(&r);
+    const char *f = json_string_value(json_object_get(doc, "field"));
+    const char *i = json_string_value(json_object_get(doc, "id"));
+    snprintf(field, n, "%s", f ? f : "");
+    snprintf(id, 40, "%s", i ? i : "");
+    json_decref(doc);
+    long st = r.status;
+    ht_resp_free(&r);
+    for (size_t k = 0; k < 3; k++) {
+        free(data[k]);
+    }
+    free(body);
+    return st;
+}
+
+/* Inventory jobs: the JSON member (refused first with 503, then delivered: 2 attempts) and
+ * the multipart part callback_url (refused outside the allow-list, naming the part;
+ * delivered inside it). The delivered document is the inventory's status without the
+ * callback member, with its summary. */
+static void t_inventory_callbacks(void **state)
+{
+    (void)state;
+    const int script[] = {503};
+    ht_receiver *rx = ht_receiver_start(script, 1);
+    ht_daemon d;
+    start_daemon(&d, ht_receiver_port(rx), "10", "0.2", NULL);
+    char url[128], body[4096], path[128], field[64], id[40];
+    snprintf(url, sizeof url, "http://127.0.0.1:%u/hooks/inv", ht_receiver_port(rx));
+    snprintf(body, sizeof body, "{\"callback\":{\"url\":\"%s\"},%s", url,
+             RI_INVENTORY_SMALLEST + 1);
+    ht_resp r;
+    assert_int_equal(ht_post_json(&d, "/v1/inventories", body, &r), 0);
+    assert_int_equal(r.status, 202);
+    json_t *acc = ht_json(&r);
+    ht_resp_free(&r);
+    snprintf(id, sizeof id, "%s", json_string_value(json_object_get(acc, "id")));
+    assert_string_equal(cb_state(acc), "pending");
+    json_decref(acc);
+    snprintf(path, sizeof path, "/v1/inventories/%s", id);
+    json_t *job = wait_callback_at(&d, path, 60);
+    assert_string_equal(json_string_value(json_object_get(job, "status")), "done");
+    assert_string_equal(cb_state(job), "delivered");
+    assert_int_equal(json_array_size(cb_attempts(job)), 2);
+    assert_int_equal(attempt_status(job, 0), 503);
+    assert_int_equal(attempt_status(job, 1), 200);
+    json_decref(job);
+    assert_int_equal(ht_receiver_wait(rx, 2, 5), 2);
+    ht_hook h;
+    assert_int_equal(ht_receiver_get(rx, 1, &h), 0);
+    check_delivery(&h, id, "/hooks/inv", "done");
+    json_t *doc = json_loads(h.body, 0, NULL);
+    assert_true(json_is_object(json_object_get(doc, "summary")));
+    assert_int_equal(json_integer_value(json_object_get(doc, "joints")), 1);
+    json_decref(doc);
+    ht_hook_free(&h);
+
+    /* multipart: outside the allow-list, then inside */
+    char bad[128];
+    snprintf(bad, sizeof bad, "http://127.0.0.1:%u/elsewhere", ht_receiver_port(rx));
+    assert_int_equal(post_example_multipart(&d, bad, field, sizeof field, id), 422);
+    assert_string_equal(field, "callback_url");
+    assert_int_equal(post_example_multipart(&d, url, field, sizeof field, id), 202);
+    snprintf(path, sizeof path, "/v1/inventories/%s", id);
+    job = wait_callback_at(&d, path, 60);
+    assert_string_equal(cb_state(job), "delivered");
+    json_decref(job);
+    assert_int_equal(ht_receiver_wait(rx, 3, 5), 3);
+    assert_int_equal(ht_receiver_get(rx, 2, &h), 0);
+    check_delivery(&h, id, "/hooks/inv", "done");
+    ht_hook_free(&h);
+    assert_int_equal(ht_stop(&d, SIGTERM, 20), 0);
+    ht_receiver_stop(&rx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -528,6 +654,7 @@ int main(void)
         cmocka_unit_test(t_unreachable_fails_after_bound),
         cmocka_unit_test(t_cancelled_job),
         cmocka_unit_test(t_sigterm_last_chance),
+        cmocka_unit_test(t_inventory_callbacks),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
