@@ -24,17 +24,21 @@ add_custom_command(
 # The dashboard compiled in (served without --static-dir): its files and the npm files it
 # loads, or a page naming what is missing when npm could not be had (dashboard/deps.cmake).
 file(GLOB RID_DASHBOARD_FILES CONFIGURE_DEPENDS RELATIVE ${RI_DASHBOARD_DIR}
-     ${RI_DASHBOARD_DIR}/index.html ${RI_DASHBOARD_DIR}/css/*.css ${RI_DASHBOARD_DIR}/js/*.js)
+     ${RI_DASHBOARD_DIR}/*.html ${RI_DASHBOARD_DIR}/css/*.css ${RI_DASHBOARD_DIR}/js/*.js)
 list(TRANSFORM RID_DASHBOARD_FILES PREPEND ${RI_DASHBOARD_DIR}/ OUTPUT_VARIABLE RID_DASHBOARD_DEPS)
+# The inventory page's bundled example network, served at /examples/inventory/<file>.
+file(GLOB RID_EXAMPLE_FILES CONFIGURE_DEPENDS RELATIVE ${CMAKE_SOURCE_DIR}
+     ${CMAKE_SOURCE_DIR}/examples/inventory/*.json ${CMAKE_SOURCE_DIR}/examples/inventory/*.csv)
+list(TRANSFORM RID_EXAMPLE_FILES PREPEND ${CMAKE_SOURCE_DIR}/ OUTPUT_VARIABLE RID_EXAMPLE_DEPS)
 set(RID_DASHBOARD_C ${CMAKE_CURRENT_BINARY_DIR}/dashboard_embed.c)
 set(RID_MISSING ${CMAKE_CURRENT_SOURCE_DIR}/dashboard-missing.html.in)
 add_custom_command(
   OUTPUT ${RID_DASHBOARD_C}
   COMMAND ${CMAKE_COMMAND} -DDASHBOARD=${RI_DASHBOARD_DIR} "-DFILES=${RID_DASHBOARD_FILES}"
           "-DNPM_FILES=${RI_DASHBOARD_NPM_FILES}" -DSTATUS=${RI_DASHBOARD_NPM_STATUS}
-          -DMISSING=${RID_MISSING} -DOUT=${RID_DASHBOARD_C} -P
-          ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
-  DEPENDS ${RID_DASHBOARD_DEPS} ${RI_DASHBOARD_NPM_STATUS} ${RID_MISSING}
+          -DMISSING=${RID_MISSING} -DEXTRA_DIR=${CMAKE_SOURCE_DIR} "-DEXTRA=${RID_EXAMPLE_FILES}"
+          -DOUT=${RID_DASHBOARD_C} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  DEPENDS ${RID_DASHBOARD_DEPS} ${RID_EXAMPLE_DEPS} ${RI_DASHBOARD_NPM_STATUS} ${RID_MISSING}
           ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
   COMMENT "Embedding the dashboard"
   VERBATIM)

@@ -4,12 +4,13 @@
 #       OUT defines rid_openapi_json[] (NUL-terminated) and rid_openapi_json_len from IN
 #       (server/openapi.json; declared in server/src/openapi.h).
 #   cmake -DDASHBOARD=<dir> -DFILES=<a;b> -DNPM_FILES=<c;d> -DSTATUS=<file>
-#         -DMISSING=<page.html.in> -DOUT=<file.c> -P embed.cmake
+#         -DMISSING=<page.html.in> [-DEXTRA_DIR=<dir> -DEXTRA=<e;f>] -DOUT=<file.c> -P embed.cmake
 #       OUT defines rid_dashboard_assets[] (server/src/dashboard.h): FILES and NPM_FILES,
-#       paths relative to DASHBOARD, served at /<path>. When an NPM_FILES file is absent
-#       (npm missing or `npm ci` failed, see dashboard/deps.cmake), the one asset is
-#       /index.html made from MISSING, which names what is missing and why (the line in
-#       STATUS).
+#       paths relative to DASHBOARD, and EXTRA, paths relative to EXTRA_DIR (the bundled
+#       example network, examples/inventory/...), each served at /<path>. When an NPM_FILES
+#       file is absent (npm missing or `npm ci` failed, see dashboard/deps.cmake), the one
+#       asset is /index.html made from MISSING, which names what is missing and why (the
+#       line in STATUS).
 # OUT is rewritten only when its text changes, so an unchanged dashboard relinks nothing.
 
 # Sets ${var} to "0x..,0x..,...0x00" (the bytes of text file f and a NUL, 12 per line) and
@@ -52,7 +53,7 @@ foreach(f ${NPM_FILES})
     list(APPEND missing ${f})
   endif()
 endforeach()
-set(files ${FILES} ${NPM_FILES})
+set(files ${FILES} ${NPM_FILES} ${EXTRA})
 if(missing)
   file(STRINGS ${STATUS} REASON LIMIT_COUNT 1)
   list(JOIN missing ", " MISSING_FILES)
@@ -66,8 +67,11 @@ set(arrays "")
 set(table "")
 set(i 0)
 foreach(f ${files})
+  list(FIND EXTRA "${f}" extra_at)
   if(missing)
     ri_embed_bytes(b ${page})
+  elseif(NOT extra_at EQUAL -1)
+    ri_embed_bytes(b ${EXTRA_DIR}/${f})
   else()
     ri_embed_bytes(b ${DASHBOARD}/${f})
   endif()

@@ -1,7 +1,8 @@
-# tests/e2e.cmake — the dashboard's headless-browser test (tests/e2e/), and a node unit
-# test of the dashboard's pure modules. Needs node, the railimpactd target, the npm packages
-# (dashboard_deps runs `npm ci`) and Debian's /usr/bin/chromium (scripts/setup-deps.sh test);
-# without the last two dashboard_e2e skips.
+# tests/e2e.cmake — the dashboard's headless-browser tests (tests/e2e/: the single-joint
+# page, dashboard_e2e, and the network inventory page, dashboard_inventory_e2e), and a
+# node unit test of the dashboard's pure modules. Needs node, the railimpactd target, the
+# npm packages (dashboard_deps runs `npm ci`) and Debian's /usr/bin/chromium
+# (scripts/setup-deps.sh test); without the last two the browser tests skip.
 include(${CMAKE_SOURCE_DIR}/dashboard/deps.cmake)
 find_program(RI_NODE node)
 if(RI_NODE)
@@ -22,9 +23,15 @@ if(RI_NODE AND TARGET railimpactd)
                    ${RI_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.e2e.mjs
                    --railimpactd $<TARGET_FILE:railimpactd>
                    --dashboard ${CMAKE_SOURCE_DIR}/dashboard)
+  # the network inventory page (dashboard/inventory.html) against /v1/inventories
+  add_test(NAME dashboard_inventory_e2e
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/e2e/run-or-skip.sh ${_ri_e2e_need} --
+                   ${RI_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/inventory.e2e.mjs
+                   --railimpactd $<TARGET_FILE:railimpactd>
+                   --dashboard ${CMAKE_SOURCE_DIR}/dashboard)
   # screenshots and artifacts in the build dir; RI_UPDATE_SCREENSHOTS=1 also refreshes
   # docs/screenshots/
-  set_tests_properties(dashboard_e2e PROPERTIES
+  set_tests_properties(dashboard_e2e dashboard_inventory_e2e PROPERTIES
     TIMEOUT 480 LABELS dashboard RUN_SERIAL TRUE SKIP_RETURN_CODE 77
     ENVIRONMENT "RI_E2E_ARTIFACTS=${CMAKE_BINARY_DIR}/tests/e2e-artifacts")
 elseif(RI_NODE)

@@ -5,6 +5,11 @@
 //   GET  {Location}            {status, progress: {done, total}, result}, polled
 //   DELETE {Location}          cancel
 //   GET  v1/presets            track presets (and radiation choices, when listed)
+//   POST v1/inventories        a network inventory (JSON, or a multipart upload of its
+//                              files): 202 + Location, polled like a job ({status,
+//                              cases_done, cases_total, cache_hits, summary})
+//   GET  {Location}/joints     the ranked joints (?offset=&limit=, X-Total-Count)
+//   GET  {Location}/joints/{id} one joint with the predict request of each of its cases
 // Errors are RFC 9457 problems; ApiError carries the parsed problem (field, detail).
 
 export class ApiError extends Error {
@@ -42,21 +47,25 @@ export function setToken(t) {
 }
 export const getToken = () => token;
 
-async function call(method, url, body, { signal, timeoutMs = 120000 } = {}) {
+// body: undefined, a FormData (sent as multipart/form-data, the browser sets the
+// boundary) or a value sent as JSON. accept: the Accept header.
+async function call(method, url, body, { signal, timeoutMs = 120000, accept = 'application/json' } = {}) {
   const ctl = new AbortController();
   const timer = setTimeout(() => ctl.abort(new Error(`no answer from ${url} within ${timeoutMs / 1000} s`)), timeoutMs);
   const onAbort = () => ctl.abort(signal.reason);
   if (signal) signal.addEventListener('abort', onAbort, { once: true });
   try {
-    const headers = { Accept: 'application/json' };
-    if (body !== undefined) headers['Content-Type'] = 'application/json';
+    const headers = { Accept: accept };
+    const form = typeof FormData !== 'undefined' && body instanceof FormData;
+    if (body !== undefined && !form) headers['Content-Type'] = 'application/json';
     if (token) headers.Authorization = `Bearer ${token}`;
     const res = await fetch(url, {
       method,
       headers,
-      body: body === undefined ? undefined : JSON.stringify(body),
+      body: body === undefined || form ? body : JSON.stringify(body),
       signal: ctl.signal,
     });
+    if (res.ok && accept !== 'application/json') return { res, data: await res.blob() };
     const data = await readBody(res);
     if (!res.ok) throw new ApiError(res.status, data);
     return { res, data };
@@ -83,9 +92,33 @@ const FAILED = new Set(['failed', 'error', 'errored']);
 const CANCELLED = new Set(['cancelled', 'canceled', 'cancelling', 'canceling']);
 
 // A job handle: {url, cancel(), done: Promise<result>}. onProgress(done, total, status).
-export async function startJob(req, onProgress, { pollMs = 250, maxWaitMs = 30 * 60 * 1000 } = {}) {
+export async function startJob(req, onProgress, opts) {
   const { res, data } = await call('POST', 'v1/predictions', req, { timeoutMs: 30000 });
   const loc = res.headers.get('Location') || (data && (data.location || data.href || (data.id && `v1/predictions/${data.id}`)));
+  const progress = (d) => [d.progress?.done ?? 0, d.progress?.total];
+  return watch(res, loc, data, progress, (d) => d.result ?? d, onProgress, opts);
+}
+
+// The same for a network inventory: body is the inventory JSON or a FormData of its files
+// (parts joints, sections, traffic, options). The result is the final status document
+// (summary, links); onProgress(done, total, status, doc) also gets the cache hits in doc.
+export async function startInventory(body, onProgress, opts) {
+  const { res, data } = await call('POST', 'v1/inventories', body, { timeoutMs: 120000 });
+  const loc = res.headers.get('Location') || (data && data.id && `v1/inventories/${encodeURIComponent(data.id)}`);
+  return watch(res, loc, data, inventoryProgress, (d) => d, onProgress, opts);
+}
+
+// An inventory already submitted (a reloaded page): the same handle from its URL.
+export async function watchInventory(url, onProgress, opts) {
+  const { res, data } = await call('GET', url, undefined, { timeoutMs: 30000 });
+  return watch(res, url, data, inventoryProgress, (d) => d, onProgress, opts);
+}
+
+const inventoryProgress = (d) => [d.cases_done ?? 0, d.cases_total];
+
+// Polls the job at loc (first answer: data) until it ends. progressOf(doc) → [done,
+// total]; resultOf(doc) → what `done` resolves to.
+function watch(res, loc, data, progressOf, resultOf, onProgress, { pollMs = 250, maxWaitMs = 30 * 60 * 1000 } = {}) {
   if (!loc) throw new Error('the server accepted the job but gave no Location');
   const url = new URL(loc, res.url).toString();
   let cancelled = false;
@@ -94,10 +127,10 @@ export async function startJob(req, onProgress, { pollMs = 250, maxWaitMs = 30 *
     let last = data;
     for (;;) {
       const st = String((last && last.status) || '').toLowerCase();
-      const pr = (last && last.progress) || {};
-      if (Number.isFinite(pr.total)) onProgress(pr.done ?? 0, pr.total, st);
+      const [n, total] = last ? progressOf(last) : [0, undefined];
+      if (Number.isFinite(total)) onProgress(n, total, st, last);
       if (last && (DONE.has(st) || (!st && Array.isArray(last.cases)))) {
-        return last.result ?? last;
+        return resultOf(last);
       }
       if (FAILED.has(st)) {
         const pb = last.error || last.problem || last;
@@ -126,4 +159,28 @@ export async function startJob(req, onProgress, { pollMs = 250, maxWaitMs = 30 *
       }
     },
   };
+}
+
+// Rows [offset, offset + limit) of an inventory table as JSON, and the table's row count
+// (X-Total-Count).
+export async function inventoryRows(url, table, offset, limit, opts) {
+  const { res, data } = await call('GET', `${url}/${table}?offset=${offset}&limit=${limit}`, undefined, { timeoutMs: 60000, ...opts });
+  const total = Number(res.headers.get('X-Total-Count'));
+  return { rows: Array.isArray(data) ? data : [], total: Number.isFinite(total) ? total : null };
+}
+
+// One joint of an inventory with its cases' predict requests.
+export async function inventoryJoint(url, jointId, opts) {
+  return (await call('GET', `${url}/joints/${encodeURIComponent(jointId)}`, undefined, { timeoutMs: 30000, ...opts })).data;
+}
+
+// A table as a file (a Blob) in format fmt: 'csv' or 'geojson'.
+export async function inventoryFile(url, table, fmt, opts) {
+  const accept = fmt === 'csv' ? 'text/csv' : 'application/geo+json';
+  return (await call('GET', `${url}/${table}`, undefined, { timeoutMs: 120000, accept, ...opts })).data;
+}
+
+// A file the page's origin serves (the bundled example network), as text.
+export async function staticText(path, opts) {
+  return (await call('GET', path, undefined, { timeoutMs: 10000, accept: '*/*', ...opts })).data.text();
 }

@@ -8,8 +8,7 @@ import { ApiError, getToken, predict, presets, setToken, startJob } from './api.
 import { DEFAULTS, FAMILY_FIELDS, PROFILE_EXAMPLE, TRACK_FIELDS, TRACK_PARAMETERS, assignColours, buildRequest, decodeView, describe, encodeView, fieldForPointer, impactSpan, inWords, normalise, sweepSpeeds } from './model.js';
 import { contactLossTotal, historyCsv, spectraCsv, summaryCsv } from './export.js';
 import { PALETTE, chart, resizeAll } from './plots.js';
-
-const $ = (id) => document.getElementById(id);
+import { $, download } from './dom.js';
 const form = $('form');
 const DASHES = [undefined, [7, 4], [2, 3], [10, 3, 2, 3], [4, 2], [12, 6]];
 
@@ -66,6 +65,14 @@ function writeForm(s) {
     }
   }
   syncVisibility();
+  showOrigin();
+}
+
+// Where the view came from (a joint opened from the inventory page), above the cards.
+function showOrigin() {
+  const t = form.elements.origin.value;
+  $('origin-text').textContent = t;
+  $('origin').hidden = t === '';
 }
 
 function syncVisibility() {
@@ -724,18 +731,6 @@ function render() {
 
 // ---------- downloads ----------
 
-function download(name, type, text) {
-  const a = document.createElement('a');
-  a.href = URL.createObjectURL(new Blob([text], { type }));
-  a.download = name;
-  document.body.append(a);
-  a.click();
-  setTimeout(() => {
-    URL.revokeObjectURL(a.href);
-    a.remove();
-  }, 1000);
-}
-
 function exportRuns() {
   return runs().map((r, i) => ({ label: `${runName(r, i)}: ${r.label}`, cases: [...(detailCase(r) ? [detailCase(r)] : []), ...(r.sweep ? r.sweep.cases : [])] }));
 }
@@ -889,6 +884,11 @@ function wire() {
   $('profile-example').addEventListener('click', () => {
     form.elements.profile_csv.value = PROFILE_EXAMPLE;
     form.elements.profile_csv.dispatchEvent(new Event('input', { bubbles: true }));
+    saveUrl();
+  });
+  $('origin-clear').addEventListener('click', () => {
+    form.elements.origin.value = '';
+    showOrigin();
     saveUrl();
   });
   $('pin').addEventListener('click', () => {

@@ -89,6 +89,9 @@ export const DEFAULTS = Object.freeze({
   train_axle_spacing_m: '',
   train_receiver_distance_m: '',
   train_receiver_height_m: '',
+  // where the view came from, shown above the cards (a joint opened from the inventory
+  // page: inventory-model.js caseState)
+  origin: '',
 });
 
 // Second sweep axis of the vs-speed plots (one curve per value, as in Figs 8, 9, 13, 15):

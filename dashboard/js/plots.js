@@ -184,3 +184,97 @@ export function resizeAll() {
     if (el && el.clientWidth) u.setSize({ width: el.clientWidth, height: u.height });
   }
 }
+
+// Vertical boundaries of the strip chart's sections, each labelled at the top of the plot
+// ("S3 · 160 km/h"), alternate sections shaded so each reads as a band of the line.
+function drawSections(u, sections) {
+  const { ctx } = u;
+  const { left, top, width, height } = u.bbox;
+  const px = devicePixelRatio || 1;
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(left, top, width, height);
+  ctx.clip();
+  ctx.font = `${11 * px}px sans-serif`;
+  ctx.textBaseline = 'top';
+  sections.forEach((s, i) => {
+    const x0 = u.valToPos(s.start_m, 'x', true);
+    const x1 = u.valToPos(s.end_m, 'x', true);
+    if (i % 2 === 1) {
+      ctx.fillStyle = 'rgba(20, 50, 79, 0.05)';
+      ctx.fillRect(x0, top, x1 - x0, height);
+    }
+    ctx.strokeStyle = '#8a96a3';
+    ctx.lineWidth = px;
+    ctx.setLineDash([5 * px, 4 * px]);
+    for (const x of i === 0 ? [x0, x1] : [x1]) {
+      ctx.beginPath();
+      ctx.moveTo(x, top);
+      ctx.lineTo(x, top + height);
+      ctx.stroke();
+    }
+    ctx.setLineDash([]);
+    ctx.fillStyle = '#14324f';
+    ctx.textAlign = 'left';
+    const text = s.label;
+    const room = x1 - x0 - 8 * px;
+    if (room > 20 * px) {
+      let t = text;
+      while (t.length > 1 && ctx.measureText(t).width > room) t = `${t.slice(0, -2)}…`;
+      ctx.fillText(t, Math.max(x0, left) + 4 * px, top + 4 * px);
+    }
+  });
+  ctx.restore();
+}
+
+// The strip chart of a line: spec {x: [line chainage, m], ratio: [...], excess: [...],
+// sections: [{start_m, end_m, label}], names: [joint label per point], onPick(i), height}.
+// Peak force ratio on the left axis, level excess on the right one, one point per joint;
+// a click picks the joint nearest to the cursor.
+export function stripChart(el, spec) {
+  const old = charts.get(el.id);
+  if (old) old.destroy();
+  charts.delete(el.id);
+  el.replaceChildren();
+  const end = spec.sections.length ? spec.sections[spec.sections.length - 1].end_m : Math.max(1, ...spec.x);
+  const pointSeries = (label, stroke, scale, unit, digits, shape) => ({
+    label,
+    scale,
+    stroke,
+    width: 0,
+    paths: () => null,
+    points: { show: true, size: 9, width: 1.5, stroke, fill: shape === 'open' ? '#fff' : stroke },
+    value: (u, v) => (v == null ? '–' : `${fmt(v, digits)}${unit ? ` ${unit}` : ''}`),
+  });
+  const opts = {
+    width: Math.max(280, el.clientWidth || 800),
+    height: spec.height || 300,
+    cursor: { drag: { x: true, y: false, setScale: true }, points: { size: 12 } },
+    legend: { live: true },
+    scales: { x: { time: false, range: (u, min, max) => (min === spec.x[0] && max === spec.x[spec.x.length - 1] ? [0, end] : [min, max]) }, ratio: { range: (u, min, max) => [0, Math.max(1, max) * 1.1] }, excess: { range: (u, min, max) => [Math.min(0, min) * 1.1, Math.max(1, max) * 1.1] } },
+    axes: [
+      { label: 'line chainage (m): the sections end to end, in the order of the inventory', stroke: '#333', grid: { stroke: '#e6e6e6' }, ticks: { stroke: '#ccc' } },
+      { scale: 'ratio', label: 'peak force / static wheel load (–)', stroke: '#1f5fa8', grid: { stroke: '#e6e6e6' }, ticks: { stroke: '#ccc' }, size: 60 },
+      { scale: 'excess', side: 1, label: 'level excess over rolling noise (dB(A))', stroke: '#d1495b', grid: { show: false }, ticks: { stroke: '#ccc' }, size: 60 },
+    ],
+    series: [
+      { label: 'joint', value: (u, v, sid, i) => (i == null || spec.names[i] == null ? '–' : spec.names[i]) },
+      pointSeries('peak force / static load, max over trains', '#1f5fa8', 'ratio', '', 3, 'filled'),
+      pointSeries('level excess, max over trains', '#d1495b', 'excess', 'dB(A)', 1, 'open'),
+    ],
+    hooks: { drawClear: [(u) => drawSections(u, spec.sections)] },
+  };
+  const u = new uPlot(opts, [spec.x, spec.ratio, spec.excess], el);
+  u.over.style.cursor = 'pointer';
+  // a click (not the end of a drag zoom) opens the joint under the cursor
+  let down = null;
+  u.over.addEventListener('mousedown', (e) => (down = [e.clientX, e.clientY]));
+  u.over.addEventListener('click', (e) => {
+    const moved = down && Math.hypot(e.clientX - down[0], e.clientY - down[1]) > 4;
+    if (!moved && u.cursor.idx != null && spec.onPick) spec.onPick(u.cursor.idx);
+  });
+  charts.set(el.id, u);
+  el.uplot = u;
+  el.dataset.drawn = 'true';
+  return u;
+}

@@ -4,7 +4,9 @@
  * component may start with '.', and what is opened (non-blocking) must be a regular file. MHD
  * streams it with sendfile (MHD_create_response_from_fd).
  * Without it, the copy compiled into the binary (dashboard.h), sent from static memory:
- * the page, or, when the build had no npm, a page naming what is missing. `GET /` asking
+ * the pages, or, when the build had no npm, a page naming what is missing. The bundled
+ * example network (/examples/inventory/..., from examples/ of the source tree, not from
+ * dashboard/) is always the compiled-in copy, also with --static-dir. `GET /` asking
  * for JSON only (Accept: application/json) gets a small JSON index of the service instead.
  * These files carry no data, so they need no bearer token (a browser cannot send one when
  * it loads the page); every /v1 call the page makes does. */
@@ -32,6 +34,7 @@ static const char *mime_of(const char *path)
              {".png", "image/png"},
              {".ico", "image/x-icon"},
              {".txt", "text/plain; charset=utf-8"},
+             {".csv", "text/csv; charset=utf-8"},
              {".map", "application/json"},
              {".woff2", "font/woff2"}};
     const char *dot = strrchr(path, '.');
@@ -112,7 +115,7 @@ enum MHD_Result rid_statics_serve(rid_req *r)
         return index_json(r);
     }
     const char *rel = strcmp(r->url, "/") == 0 ? "/index.html" : r->url;
-    if (h->static_root[0] == '\0') {
+    if (h->static_root[0] == '\0' || strncmp(rel, "/examples/", 10) == 0) {
         return serve_embedded(r, rel);
     }
     if (strstr(rel, "..") || strlen(h->static_root) + strlen(rel) >= PATH_MAX) {

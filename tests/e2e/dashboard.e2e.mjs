@@ -11,77 +11,18 @@
 //
 // Usage: node tests/e2e/dashboard.e2e.mjs --railimpactd PATH [--dashboard DIR]
 // Every wait is bounded; the whole run is bounded by RI_E2E_TIMEOUT_S (default 420 s).
-import { spawn } from 'node:child_process';
-import { copyFileSync, mkdirSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
-import { createRequire } from 'node:module';
-import { tmpdir } from 'node:os';
-import { dirname, join, resolve } from 'node:path';
+import { readFileSync } from 'node:fs';
 import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
-import { fileURLToPath } from 'node:url';
-
-const here = dirname(fileURLToPath(import.meta.url));
-const repo = resolve(here, '..', '..');
-const arg = (name, def) => {
-  const i = process.argv.indexOf(`--${name}`);
-  return i > 0 && process.argv[i + 1] ? process.argv[i + 1] : def;
-};
-const DASHBOARD = resolve(arg('dashboard', join(repo, 'dashboard')));
-const RAILIMPACTD = arg('railimpactd', process.env.RAILIMPACTD || join(repo, 'build', 'server', 'railimpactd'));
-const CHROMIUM = process.env.RI_CHROMIUM || '/usr/bin/chromium';
-const ARTIFACTS = resolve(process.env.RI_E2E_ARTIFACTS || 'e2e-artifacts');
-const UPDATE_SHOTS = process.env.RI_UPDATE_SCREENSHOTS === '1';
-const TOTAL_S = Number(process.env.RI_E2E_TIMEOUT_S || 420);
-
-const { chromium } = createRequire(join(DASHBOARD, 'package.json'))('playwright-core');
-
-// Every railimpactd this test started; stopped on the way out, however the run ends.
-const servers = new Set();
-const stopServers = () => servers.forEach((p) => p.exitCode === null && p.kill('SIGKILL'));
-process.on('exit', stopServers);
-
-// Hard stop for the whole run, whatever hangs.
-const killer = setTimeout(() => {
-  console.error(`e2e: still running after ${TOTAL_S} s; giving up`);
-  process.exit(1);
-}, TOTAL_S * 1000);
-killer.unref();
+import { colouredPixels as pixelsOf, launchBrowser, shot as shotOf, startServer, waitStatus as waitStatusOf } from './harness.mjs';
 
 let server;
 let base;
-let ctx;
+let browser;
 let page;
-let profileDir;
-const offsite = [];
-const origins = new Set(); // the railimpactd servers this test started
-const pageErrors = [];
-
-function startServer(extra = []) {
-  return new Promise((ok, fail) => {
-    const p = spawn(RAILIMPACTD, ['--listen', '127.0.0.1', '--port', '0', '--static-dir', DASHBOARD, ...extra], { stdio: ['ignore', 'pipe', 'pipe'] });
-    servers.add(p);
-    let out = '';
-    const timer = setTimeout(() => fail(new Error(`railimpactd printed no "listening on" within 20 s:\n${out}`)), 20000);
-    const onData = (d) => {
-      out += d;
-      const m = /listening on (\S+):(\d+)/.exec(out);
-      if (m) {
-        clearTimeout(timer);
-        ok({ proc: p, url: `http://${m[1]}:${m[2]}/` });
-      }
-    };
-    p.stdout.on('data', onData);
-    p.stderr.on('data', onData);
-    p.on('error', (e) => {
-      clearTimeout(timer);
-      fail(e);
-    });
-    p.on('exit', (code) => {
-      clearTimeout(timer);
-      fail(new Error(`railimpactd exited with ${code} before listening:\n${out}`));
-    });
-  });
-}
+let offsite;
+let origins; // the railimpactd servers this test started
+let pageErrors;
 
 async function api(path, body, method = 'POST') {
   const res = await fetch(new URL(path, base), {
@@ -93,33 +34,9 @@ async function api(path, body, method = 'POST') {
   return { status: res.status, type: res.headers.get('content-type') || '', json: await res.json() };
 }
 
-async function shot(name) {
-  const file = join(ARTIFACTS, `${name}.png`);
-  await page.evaluate(() => window.scrollTo(0, 0)); // the header and the form are sticky
-  await page.screenshot({ path: file, fullPage: true, timeout: 30000 });
-  if (UPDATE_SHOTS) {
-    const dir = join(repo, 'docs', 'screenshots');
-    mkdirSync(dir, { recursive: true });
-    copyFileSync(file, join(dir, `${name}.png`));
-  }
-}
-
-const waitStatus = (want, timeout = 180000) =>
-  page.waitForFunction((w) => w.includes(document.body.dataset.status), want, { timeout, polling: 100 });
-
-// Pixels of a plot's canvas that are clearly coloured (series, markers), not the grey of
-// axes and grid lines: > 0 means a curve was drawn.
-const colouredPixels = (id) =>
-  page.evaluate((pid) => {
-    const c = document.querySelector(`#${pid} canvas`);
-    if (!c || !c.width || !c.height) return 0;
-    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-    let n = 0;
-    for (let i = 0; i < d.length; i += 4) {
-      if (d[i + 3] > 128 && Math.max(d[i], d[i + 1], d[i + 2]) - Math.min(d[i], d[i + 1], d[i + 2]) > 60) n++;
-    }
-    return n;
-  }, id);
+const shot = (name) => shotOf(page, name);
+const waitStatus = (want, timeout) => waitStatusOf(page, want, timeout);
+const colouredPixels = (id) => pixelsOf(page, id);
 
 // The x range a time plot shows, in its unit (ms).
 const xRange = (id) => page.evaluate((pid) => {
@@ -202,34 +119,15 @@ let exampleRatio = NaN; // the page's peak ratio of the example profile
 const FIG7_FORM = { type: 'dipped', gap_mm: 7, h_mm: 1, step: 'up', dip_depth_mm: 10, dip_length_m: 0.5, speed_kmh: 80, static_load_kn: 100, sweep: false };
 
 before(async () => {
-  mkdirSync(ARTIFACTS, { recursive: true });
   ({ proc: server, url: base } = await startServer());
-  profileDir = mkdtempSync(join(tmpdir(), 'ri-e2e-chromium-'));
-  ctx = await chromium.launchPersistentContext(profileDir, {
-    executablePath: CHROMIUM,
-    headless: true,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-    viewport: { width: 1400, height: 1000 },
-    timeout: 60000,
-  });
-  ctx.setDefaultTimeout(30000);
+  browser = await launchBrowser();
+  ({ page, offsite, origins, pageErrors } = browser);
   origins.add(new URL(base).origin);
-  ctx.on('request', (r) => {
-    const u = r.url();
-    if (!/^(data|blob|about):/.test(u) && !origins.has(new URL(u).origin)) offsite.push(u);
-  });
-  page = ctx.pages()[0] || (await ctx.newPage());
-  page.on('pageerror', (e) => pageErrors.push(String(e)));
-  page.on('console', (m) => {
-    // the browser's own report of a non-2xx answer (a 422 this test provokes) is not a page error
-    if (m.type() === 'error' && !/^Failed to load resource/.test(m.text())) pageErrors.push(m.text());
-  });
 });
 
 after(async () => {
-  if (ctx) await ctx.close().catch(() => {});
+  if (browser) await browser.close();
   if (server) server.kill('SIGTERM');
-  if (profileDir) rmSync(profileDir, { recursive: true, force: true });
 });
 
 test('first load runs the default Fig. 7 case and a speed sweep, and draws every plot', { timeout: 240000 }, async () => {
@@ -399,7 +297,7 @@ test('a dip given by its angle 2α gives the run of the equivalent depth', { tim
 test('a link reproduces the view', { timeout: 120000 }, async () => {
   const url = page.url();
   assert.match(url, /#/, 'the view is not in the URL');
-  const p2 = await ctx.newPage();
+  const p2 = await browser.ctx.newPage();
   try {
     await p2.goto(url, { waitUntil: 'load', timeout: 30000 });
     await p2.waitForFunction(() => document.body.dataset.status === 'done', null, { timeout: 120000, polling: 100 });
@@ -435,7 +333,7 @@ test('a pinned run stays on the plots and travels with the link', { timeout: 180
   const ratio = await strokes('plot-ratio');
   assert.equal(new Set(ratio).size, ratio.length, `ratio-vs-speed colours ${ratio}`);
   assert.equal(await page.locator('#runs-table tbody tr').count(), 2);
-  const p2 = await ctx.newPage();
+  const p2 = await browser.ctx.newPage();
   try {
     await p2.goto(page.url(), { waitUntil: 'load', timeout: 30000 });
     await p2.waitForFunction(() => document.body.dataset.status === 'done', null, { timeout: 120000, polling: 100 });
@@ -656,7 +554,7 @@ test('a server started with --token asks for the token and then works', { timeou
   const secret = 'e2e-secret-token';
   const { proc, url } = await startServer(['--token', secret]);
   origins.add(new URL(url).origin);
-  const p2 = await ctx.newPage();
+  const p2 = await browser.ctx.newPage();
   try {
     await p2.goto(`${url}#sweep=false`, { waitUntil: 'load', timeout: 30000 });
     await p2.waitForFunction(() => document.body.dataset.status === 'error', null, { timeout: 60000, polling: 100 });

@@ -1,11 +1,15 @@
-// unit.test.mjs — the dashboard's pure modules (dashboard/js/model.js, export.js) in node:
+// unit.test.mjs — the dashboard's pure modules (dashboard/js/model.js, export.js,
+// inventory-model.js) in node:
 // request building per joint type and track form, JSON-pointer → field mapping, server
 // messages in the form's words, URL round trip of a view, profile CSV parsing (decimal
-// commas), the impact span the time plots open on, run colours and the CSV exports.
+// commas), the impact span the time plots open on, run colours and the CSV exports; the
+// inventory page's detail view of a case (the same request back), line layout and strip
+// chart series.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { DEFAULTS, PROFILE_EXAMPLE, TRACK_PARAMETERS, assignColours, buildRequest, decodeView, encodeView, fieldForPointer, impactSpan, inWords, normalise, parseProfileCsv, pointerWords, sweepSpeeds } from '../../dashboard/js/model.js';
 import { contactLossTotal, historyCsv, spectraCsv, summaryCsv } from '../../dashboard/js/export.js';
+import { caseState, detailHref, lineLayout, sectionLabel, stripSeries, worstTrain } from '../../dashboard/js/inventory-model.js';
 
 test('the default request is the Fig. 7 joint at 80 km/h and 100 kN', () => {
   const r = buildRequest(DEFAULTS, { history: true, geometry: true, radiation: false });
@@ -258,4 +262,91 @@ test('a dip given by its angle sends dip_angle_mrad instead of the depth; sweepi
   assert.equal(depth.joint.dip_angle_mrad, undefined);
   // the default angle is the default depth's: 2α = 4 d / L
   assert.equal(DEFAULTS.dip_angle_mrad, (4 * DEFAULTS.dip_depth_mm) / DEFAULTS.dip_length_m);
+});
+
+// ---------- the inventory page (dashboard/js/inventory-model.js) ----------
+
+const IC = { id: 'ic', vehicles: 8, axles_per_vehicle: 4 };
+const VEH = { static_load_kn: 75, unsprung_mass_kg: 600, wheel_radius_m: 0.46 };
+// An inventory case's request as the library builds it (class template + joint).
+const invRequest = (joint, extra = {}) => ({ vehicle: { ...VEH, speed_kmh: 160 }, output: { history: false }, analysis: {}, radiation: {}, joint, ...extra });
+// The members of `want` that `got` carries, with their values (the page adds defaults).
+const subset = (got, want) => Object.fromEntries(Object.keys(want).map((k) => [k, got[k]]));
+
+test('a case of the inventory opens as a detail view that sends the same request', () => {
+  const joints = [
+    { type: 'dipped', gap_mm: 9, height_difference_mm: 1.5, dip_depth_mm: 8, dip_length_m: 0.5 },
+    { type: 'dipped', gap_mm: 7, height_difference_mm: 1, dip_angle_mrad: 32, dip_length_m: 0.5 },
+    { type: 'flat', gap_mm: 10, height_difference_mm: -2 },
+    { type: 'profile', gap_mm: 7, profile: { x_m: [-0.5, -0.1, 0.1, 0.5], dip_mm: [0, 2.5, 1.5, 0] } },
+  ];
+  for (const joint of joints) {
+    const req = invRequest(joint);
+    const { state, notes } = caseState({ train: IC, request: req }, { peak_force_ratio: 5.8236 }, 'J3', 'S1');
+    assert.deepEqual(notes, []);
+    const back = buildRequest(state, { history: true });
+    assert.deepEqual(back.joint, joint);
+    assert.deepEqual(subset(back.vehicle, req.vehicle), req.vehicle);
+    assert.deepEqual(back.track, { preset: 'wu-thompson-2003' }); // predict's default track
+    assert.equal(back.train.vehicles, 8);
+    assert.equal(back.train.axles_per_vehicle, 4);
+    assert.match(state.origin, /^Joint J3 of an inventory \(section S1, train ic at 160 km\/h; the inventory's peak \/ static load 5\.824\)\.$/);
+    // and through the link
+    const view = decodeView(detailHref(state).replace(/^index\.html/, ''));
+    assert.deepEqual(buildRequest(view.state, { history: true }), back);
+  }
+});
+
+test('the section track, radiation and analysis of a case reach the detail view', () => {
+  const track = { pad: { stiffness_n_per_m2: 1.2e9 }, sleeper: { mass_kg_per_m: 150 } };
+  const req = invRequest({ type: 'flat', gap_mm: 5, height_difference_mm: 0.5 }, { track, radiation: { wheel_roughness: 'composite', rail_roughness: 'M', track_type: 'mono_block_sleeper_hard_pad' }, analysis: { window_s: 0.25, joint_spacing_m: 25, bands_hz: [100, 5000] } });
+  const { state, notes } = caseState({ train: IC, request: req }, null, 'J5', 'S3');
+  assert.deepEqual(notes, []);
+  const back = buildRequest(state);
+  assert.deepEqual(back.track, track);
+  assert.deepEqual(subset(back.radiation, req.radiation), req.radiation);
+  assert.deepEqual(back.analysis, req.analysis);
+  assert.equal(caseState({ train: IC, request: invRequest(req.joint, { track: { preset: 'table1' } }) }).state.preset, 'table1');
+});
+
+test('what the detail view cannot show is said, and trains beyond its limits get no pass-by', () => {
+  const req = invRequest({ type: 'flat', gap_mm: 5, height_difference_mm: 0.5 }, { track: { receptance_fit: { a: [1, 2, 3, 4], b: [1, 2, 3, 4] } } });
+  const long = caseState({ train: { id: 'freight', vehicles: 300, axles_per_vehicle: 4 }, request: req }, null, 'J1', 'S1');
+  assert.equal(long.state.train, false);
+  assert.equal(long.notes.length, 2);
+  assert.match(long.notes.join('\n'), /receptance_fit/);
+  assert.match(long.notes.join('\n'), /300 vehicles/);
+  assert.match(long.state.origin, /Not shown here, so the numbers may differ: /);
+  const twoAxle = caseState({ train: { id: 'wagon', vehicles: 20, axles_per_vehicle: 2 }, request: invRequest({ type: 'flat', gap_mm: 5, height_difference_mm: 0.5 }) }).state;
+  const t = buildRequest(twoAxle).train;
+  assert.equal(t.axle_positions_m, undefined);
+  assert.equal(t.axle_spacing_m, 13.2); // uniform over the 26.4 m vehicle
+});
+
+test('the line lays the sections end to end and puts each joint at its line chainage', () => {
+  const layout = lineLayout([
+    { section_id: 'S1', length_m: 1000, speed_kmh: 120, traffic: [{ train: 'ic', speed_kmh: 120 }] },
+    { section_id: 'S2', length_m: 500, speed_kmh: 80, traffic: [] },
+    { section_id: 'S3', length_m: 2000, speed_kmh: 160, traffic: [{ train: 'ic', speed_kmh: 160 }, { train: 'reg', speed_kmh: 140 }] },
+  ]);
+  assert.deepEqual(layout.map((s) => [s.id, s.start_m, s.end_m]), [['S1', 0, 1000], ['S2', 1000, 1500], ['S3', 1500, 3500]]);
+  assert.deepEqual(layout.map(sectionLabel), ['S1 · 120 km/h', 'S2 · 80 km/h', 'S3 · 160 km/h (reg 140 km/h)']);
+  const joints = [
+    { joint_id: 'J4', section_id: 'S3', chainage_m: 50, peak_force_ratio_max: 8.4, excess_over_rolling_dba_max: 24.2 },
+    { joint_id: 'J3', section_id: 'S1', chainage_m: 800, peak_force_ratio_max: 5.8, excess_over_rolling_dba_max: null },
+    { joint_id: 'J9', section_id: 'S7', chainage_m: 5, peak_force_ratio_max: 1 },
+  ];
+  const s = stripSeries(joints, layout);
+  assert.deepEqual(s.x, [800, 1550]);
+  assert.deepEqual(s.joints.map((j) => j.joint_id), ['J3', 'J4']);
+  assert.deepEqual(s.ratio, [5.8, 8.4]);
+  assert.deepEqual(s.excess, [null, 24.2]);
+  assert.deepEqual(s.missing.map((j) => j.joint_id), ['J9']);
+});
+
+test('a click on the strip chart opens the train with the highest peak force ratio', () => {
+  assert.equal(worstTrain({ trains: [{ peak_force_ratio: 7.78 }, { peak_force_ratio: 8.43 }] }), 1);
+  assert.equal(worstTrain({ trains: [{ peak_force_ratio: null }, { peak_force_ratio: 2 }] }), 1);
+  assert.equal(worstTrain({ trains: [{ peak_force_ratio: 3 }, { peak_force_ratio: 3 }] }), 0);
+  assert.equal(worstTrain({ trains: [] }), -1);
 });

@@ -95,6 +95,8 @@ static void t_page(void **state)
     assert_serves_file("/index.html", "text/html");
     assert_serves_file("/js/app.js", "text/javascript");
     assert_serves_file("/js/plots.js", "text/javascript");
+    assert_serves_file("/inventory.html", "text/html");
+    assert_serves_file("/js/inventory.js", "text/javascript");
     assert_serves_file("/css/dashboard.css", "text/css");
     assert_serves_file(UPLOT, "text/javascript");
     assert_serves_file("/node_modules/uplot/dist/uPlot.min.css", "text/css");
