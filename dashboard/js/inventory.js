@@ -22,6 +22,7 @@ const inv = {
   url: null, // absolute URL of the inventory being shown
   doc: null, // its last status document
   job: null,
+  running: false, // the job is still computing
   joints: [], // rows of the JSON joints table, in rank order
   total: 0,
   shown: 0,
@@ -72,7 +73,7 @@ function showProblem(e, what) {
 
 async function submit(body, label) {
   clearErrors();
-  if (inv.job) await inv.job.cancel();
+  if (inv.job && inv.running) await inv.job.cancel(); // the one still computing
   const token = ++inv.token;
   resetResults();
   setStatus(`Sending ${label}…`, 'running');
@@ -98,9 +99,11 @@ function relative(url) {
 async function follow(job, token, label) {
   inv.url = job.url;
   $('job').hidden = false;
+  inv.running = true;
   try {
     inv.doc = await job.done;
   } catch (e) {
+    inv.running = false;
     if (token !== inv.token) return;
     $('job').hidden = true;
     if (e.cancelled) setStatus(`${label}: cancelled.`, 'cancelled');
@@ -110,6 +113,7 @@ async function follow(job, token, label) {
     }
     return;
   }
+  inv.running = false;
   if (token !== inv.token) return;
   $('job').hidden = true;
   setStatus(`${label}: loading the ranked joints…`, 'running');

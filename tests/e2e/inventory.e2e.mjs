@@ -9,7 +9,8 @@
 // view with the joint's, the train's and the section's parameters in the form and the
 // inventory's own peak force ratio on the card; Back shows the inventory again. The CSV
 // files uploaded from the page give the same ranked joints; a bad CSV is named beside its
-// file. The compiled-in copy serves the page and the example files. No request leaves the
+// file. An inventory JSON file runs with rising progress and Cancel stops it. The
+// compiled-in copy serves the page and the example files. No request leaves the
 // server's origin and the page logs no error.
 //
 // Usage: node tests/e2e/inventory.e2e.mjs --railimpactd PATH [--dashboard DIR]
@@ -228,6 +229,36 @@ test('a bad CSV is refused beside its file, naming the row and column, and nothi
   assert.equal(await page.locator('[name="joints"]').getAttribute('aria-invalid'), 'true');
   assert.doesNotMatch(page.url(), /#inventory=/);
   await shot(page, 'inventory-bad-csv');
+});
+
+test('an inventory JSON file runs with rising progress, and Cancel stops it', { timeout: 180000 }, async () => {
+  // 400 distinct joints on one section: long enough to be cancelled while it runs
+  const net = {
+    trains: example.trains,
+    sections: [{ id: 'L1', length_m: 4000, speed_kmh: 100, traffic: [{ train: 'ic', day: 4, evening: 2, night: 1 }] }],
+    joints: Array.from({ length: 400 }, (_, k) => ({ id: `K${k + 1}`, section: 'L1', chainage_m: 10 * k + 5, joint: { type: 'flat', gap_mm: 5 + k / 100, height_difference_mm: 1 } })),
+  };
+  writeFileSync(join(tmp, 'long-line.json'), JSON.stringify(net));
+  await page.goto(new URL('inventory.html', base).toString(), { waitUntil: 'load', timeout: 30000 });
+  await waitStatus(page, ['idle'], 20000);
+  await page.setInputFiles('#form [name="inventory"]', join(tmp, 'long-line.json'));
+  await page.evaluate(() => {
+    window.seenDone = [];
+    const p = document.getElementById('progress');
+    new MutationObserver(() => window.seenDone.push([p.value, p.max])).observe(p, { attributes: true });
+  });
+  await page.click('#upload');
+  await page.waitForFunction(() => window.seenDone.some(([v]) => v >= 2), null, { timeout: 120000, polling: 100 });
+  await page.click('#cancel');
+  await waitStatus(page, ['cancelled', 'done', 'error'], 60000);
+  assert.equal(await page.evaluate(() => document.body.dataset.status), 'cancelled', await page.locator('#banner').textContent());
+  const seen = await page.evaluate(() => window.seenDone);
+  assert.ok(seen.every(([, max]) => max === 1 || max === 400), JSON.stringify(seen.slice(0, 5)));
+  for (let k = 1; k < seen.length; k++) assert.ok(seen[k][0] >= seen[k - 1][0], 'the progress went back');
+  const url = await page.evaluate(() => window.railimpactInventory.url);
+  const { json } = await getJson(url);
+  assert.equal(json.status, 'cancelled');
+  assert.ok(json.cases_done < 400, `cancelled after all ${json.cases_done} cases`);
 });
 
 test('the compiled-in copy serves the page and the example network', { timeout: 60000 }, async () => {
