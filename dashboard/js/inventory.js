@@ -213,12 +213,16 @@ function renderLine(summary) {
   });
 }
 
+// The joint's flags in words, with the ranking's top N and thresholds.
 function flagsOf(j) {
+  const rk = (inv.doc && inv.doc.summary && inv.doc.summary.ranking) || {};
+  const thr = rk.thresholds || {};
+  const at = (k, unit) => (Number.isFinite(thr[k]) ? ` ≥ ${thr[k]}${unit}` : ' ≥ threshold');
   const f = [];
-  if (j.top_n) f.push('top N');
-  if (j.flag_peak_force_ratio) f.push('ratio ≥ threshold');
-  if (j.flag_excess_over_rolling_dba) f.push('excess ≥ threshold');
-  if (j.flag_lden_contribution_dba_per_m) f.push('L_den ≥ threshold');
+  if (j.top_n) f.push(`top ${rk.top_n ?? 'N'}`);
+  if (j.flag_peak_force_ratio) f.push(`ratio${at('peak_force_ratio', '')}`);
+  if (j.flag_excess_over_rolling_dba) f.push(`excess${at('excess_over_rolling_dba', ' dB(A)')}`);
+  if (j.flag_lden_contribution_dba_per_m) f.push(`L_den${at('lden_contribution_dba_per_m', ' dB(A)/m')}`);
   return f.join(', ');
 }
 
@@ -240,7 +244,9 @@ function tableRow(j) {
   cell(tr, fixed(j.excess_over_rolling_dba_max, 1), 'num');
   cell(tr, fixed(j.lden_contribution_dba_per_m, 1), 'num');
   cell(tr, flagsOf(j));
-  const td = cell(tr, '', 'trains');
+  const box = document.createElement('div');
+  box.className = 'trains';
+  cell(tr, '').append(box);
   (j.trains || []).forEach((t, i) => {
     const b = document.createElement('button');
     b.type = 'button';
@@ -249,9 +255,9 @@ function tableRow(j) {
     b.title = `Open joint ${j.joint_id} with train ${t.train} in the detail view`;
     b.textContent = `${t.train} ${fixed(t.speed_kmh, 0)} km/h: ${fixed(t.peak_force_kn, 1)} kN, ${fixed(t.peak_force_ratio, 3)}, ${fixed(t.contact_loss_ms, 2)} ms`;
     b.addEventListener('click', () => openJoint(j, i));
-    td.append(b);
+    box.append(b);
   });
-  if (j.top_n) tr.className = 'top';
+  if (j.top_n) tr.className = 'top-n';
   return tr;
 }
 

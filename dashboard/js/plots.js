@@ -237,13 +237,15 @@ export function stripChart(el, spec) {
   charts.delete(el.id);
   el.replaceChildren();
   const end = spec.sections.length ? spec.sections[spec.sections.length - 1].end_m : Math.max(1, ...spec.x);
+  // filled dots for the ratio, larger open rings for the excess: a joint's two points may
+  // coincide, and the dot then shows inside the ring
   const pointSeries = (label, stroke, scale, unit, digits, shape) => ({
     label,
     scale,
     stroke,
     width: 0,
     paths: () => null,
-    points: { show: true, size: 9, width: 1.5, stroke, fill: shape === 'open' ? '#fff' : stroke },
+    points: { show: true, size: shape === 'open' ? 13 : 8, width: 1.8, stroke, fill: shape === 'open' ? 'rgba(0, 0, 0, 0)' : stroke },
     value: (u, v) => (v == null ? '–' : `${fmt(v, digits)}${unit ? ` ${unit}` : ''}`),
   });
   const opts = {
