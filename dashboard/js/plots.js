@@ -28,14 +28,20 @@ function seriesOf(c, i, unit, digits) {
   };
 }
 
-function drawMarkers(u, marks) {
+// Saves the canvas state and clips it to the plot area: {ctx, left, top, width, height,
+// px (device pixels per CSS pixel)}; the caller restores ctx.
+function clipToPlot(u) {
   const { ctx } = u;
   const { left, top, width, height } = u.bbox;
-  const px = devicePixelRatio || 1;
   ctx.save();
   ctx.beginPath();
   ctx.rect(left, top, width, height);
   ctx.clip();
+  return { ctx, left, top, width, height, px: devicePixelRatio || 1 };
+}
+
+function drawMarkers(u, marks) {
+  const { ctx, left, top, width, height, px } = clipToPlot(u);
   if (marks.window && Number.isFinite(marks.window.start) && Number.isFinite(marks.window.end)) {
     const x0 = u.valToPos(marks.window.start, 'x', true);
     const x1 = u.valToPos(marks.window.end, 'x', true);
@@ -188,13 +194,7 @@ export function resizeAll() {
 // Vertical boundaries of the strip chart's sections, each labelled at the top of the plot
 // ("S3 · 160 km/h"), alternate sections shaded so each reads as a band of the line.
 function drawSections(u, sections) {
-  const { ctx } = u;
-  const { left, top, width, height } = u.bbox;
-  const px = devicePixelRatio || 1;
-  ctx.save();
-  ctx.beginPath();
-  ctx.rect(left, top, width, height);
-  ctx.clip();
+  const { ctx, left, top, height, px } = clipToPlot(u);
   ctx.font = `${11 * px}px sans-serif`;
   ctx.textBaseline = 'top';
   sections.forEach((s, i) => {

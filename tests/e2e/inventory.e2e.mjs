@@ -279,6 +279,30 @@ test('the compiled-in copy serves the page and the example network', { timeout: 
   assert.equal(await res.text(), readFileSync(join(EXAMPLE_DIR, 'traffic.csv'), 'utf8'));
 });
 
+test('a server started with --token asks for the token on the inventory page, then computes', { timeout: 180000 }, async () => {
+  const secret = 'e2e-inventory-token';
+  const { proc, url } = await startServer(['--token', secret]);
+  browser.origins.add(new URL(url).origin);
+  const p2 = await browser.ctx.newPage();
+  try {
+    await p2.goto(new URL('inventory.html', url).toString(), { waitUntil: 'load', timeout: 30000 });
+    await p2.click('#example');
+    await waitStatus(p2, ['error', 'done'], 60000);
+    assert.equal(await p2.evaluate(() => document.body.dataset.status), 'error');
+    assert.equal(await p2.locator('#access').isVisible(), true);
+    await p2.fill('#token', secret);
+    await p2.locator('#token').dispatchEvent('change');
+    await p2.click('#example');
+    await waitStatus(p2, ['error', 'done'], 150000);
+    assert.equal(await p2.evaluate(() => document.body.dataset.status), 'done', await p2.locator('#banner').textContent());
+    assert.equal(await p2.locator('#ranked-table tbody tr').count(), example.joints.length);
+    assert.doesNotMatch(p2.url(), new RegExp(secret), 'the token leaked into the URL');
+  } finally {
+    await p2.close();
+    proc.kill('SIGTERM');
+  }
+});
+
 test('no request left the server origin and the page logged no error', () => {
   assert.deepEqual(browser.offsite, []);
   assert.deepEqual(browser.pageErrors, []);
