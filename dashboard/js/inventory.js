@@ -322,8 +322,9 @@ async function computeUpload() {
     return;
   }
   const data = new FormData();
-  for (const part of ['joints', 'sections', 'traffic', 'options']) if (f(part)) data.append(part, f(part), f(part).name);
-  await submit(data, `${f('joints').name} + ${f('sections').name}`);
+  const parts = ['joints', 'sections', 'traffic', 'options'].filter(f);
+  for (const part of parts) data.append(part, f(part), f(part).name);
+  await submit(data, `The files ${parts.map((p) => f(p).name).join(', ')}`);
 }
 
 // A table as a file: fetched with the token (a plain link could not send it).

@@ -191,21 +191,31 @@ export function resizeAll() {
   }
 }
 
-// Vertical boundaries of the strip chart's sections, each labelled at the top of the plot
-// ("S3 · 160 km/h"), alternate sections shaded so each reads as a band of the line.
-function drawSections(u, sections) {
+// The strip chart's sections: alternate ones shaded (under the grid and the points, so
+// each reads as a band of the line) ...
+function shadeSections(u, sections) {
+  const { ctx, top, height } = clipToPlot(u);
+  ctx.fillStyle = 'rgba(20, 50, 79, 0.05)';
+  sections.forEach((s, i) => {
+    if (i % 2 === 0) return;
+    const x0 = u.valToPos(s.start_m, 'x', true);
+    ctx.fillRect(x0, top, u.valToPos(s.end_m, 'x', true) - x0, height);
+  });
+  ctx.restore();
+}
+
+// ... and, over the grid, their boundaries (dashed) and labels at the top of the plot
+// ("S3 · 160 km/h"), cut to the section's width.
+function markSections(u, sections) {
   const { ctx, left, top, height, px } = clipToPlot(u);
   ctx.font = `${11 * px}px sans-serif`;
   ctx.textBaseline = 'top';
+  ctx.textAlign = 'left';
   sections.forEach((s, i) => {
     const x0 = u.valToPos(s.start_m, 'x', true);
     const x1 = u.valToPos(s.end_m, 'x', true);
-    if (i % 2 === 1) {
-      ctx.fillStyle = 'rgba(20, 50, 79, 0.05)';
-      ctx.fillRect(x0, top, x1 - x0, height);
-    }
-    ctx.strokeStyle = '#8a96a3';
-    ctx.lineWidth = px;
+    ctx.strokeStyle = '#6b7885';
+    ctx.lineWidth = 1.2 * px;
     ctx.setLineDash([5 * px, 4 * px]);
     for (const x of i === 0 ? [x0, x1] : [x1]) {
       ctx.beginPath();
@@ -214,18 +224,20 @@ function drawSections(u, sections) {
       ctx.stroke();
     }
     ctx.setLineDash([]);
-    ctx.fillStyle = '#14324f';
-    ctx.textAlign = 'left';
-    const text = s.label;
-    const room = x1 - x0 - 8 * px;
+    const room = x1 - Math.max(x0, left) - 8 * px;
     if (room > 20 * px) {
-      let t = text;
+      let t = s.label;
       while (t.length > 1 && ctx.measureText(t).width > room) t = `${t.slice(0, -2)}…`;
+      ctx.fillStyle = '#14324f';
       ctx.fillText(t, Math.max(x0, left) + 4 * px, top + 4 * px);
     }
   });
   ctx.restore();
 }
+
+// The y scales of the strip chart reach this much above their highest point: room for the
+// section labels.
+const HEADROOM = 1.3;
 
 // The strip chart of a line: spec {x: [line chainage, m], ratio: [...], excess: [...],
 // sections: [{start_m, end_m, label}], names: [joint label per point], onPick(i), height}.
@@ -253,7 +265,7 @@ export function stripChart(el, spec) {
     height: spec.height || 300,
     cursor: { drag: { x: true, y: false, setScale: true }, points: { size: 12 } },
     legend: { live: true },
-    scales: { x: { time: false, range: (u, min, max) => (min === spec.x[0] && max === spec.x[spec.x.length - 1] ? [0, end] : [min, max]) }, ratio: { range: (u, min, max) => [0, Math.max(1, max) * 1.1] }, excess: { range: (u, min, max) => [Math.min(0, min) * 1.1, Math.max(1, max) * 1.1] } },
+    scales: { x: { time: false, range: (u, min, max) => (min === spec.x[0] && max === spec.x[spec.x.length - 1] ? [0, end] : [min, max]) }, ratio: { range: (u, min, max) => [0, Math.max(1, max) * HEADROOM] }, excess: { range: (u, min, max) => [Math.min(0, min) * HEADROOM, Math.max(1, max) * HEADROOM] } },
     axes: [
       { label: 'line chainage (m): the sections end to end, in the order of the inventory', stroke: '#333', grid: { stroke: '#e6e6e6' }, ticks: { stroke: '#ccc' } },
       { scale: 'ratio', label: 'peak force / static wheel load (–)', stroke: '#1f5fa8', grid: { stroke: '#e6e6e6' }, ticks: { stroke: '#ccc' }, size: 60 },
@@ -264,7 +276,7 @@ export function stripChart(el, spec) {
       pointSeries('peak force / static load, max over trains', '#1f5fa8', 'ratio', '', 3, 'filled'),
       pointSeries('level excess, max over trains', '#d1495b', 'excess', 'dB(A)', 1, 'open'),
     ],
-    hooks: { drawClear: [(u) => drawSections(u, spec.sections)] },
+    hooks: { drawClear: [(u) => shadeSections(u, spec.sections)], drawAxes: [(u) => markSections(u, spec.sections)] },
   };
   const u = new uPlot(opts, [spec.x, spec.ratio, spec.excess], el);
   u.over.style.cursor = 'pointer';

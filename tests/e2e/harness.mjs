@@ -105,11 +105,12 @@ export async function launchBrowser() {
   return b;
 }
 
-// A full-page screenshot named name (also into docs/screenshots/ when asked).
-export async function shot(page, name) {
+// A screenshot named name, of the full page or of the window (also into
+// docs/screenshots/ when asked).
+export async function shot(page, name, { fullPage = true } = {}) {
   const file = join(ARTIFACTS, `${name}.png`);
   await page.evaluate(() => window.scrollTo(0, 0)); // the header and the form are sticky
-  await page.screenshot({ path: file, fullPage: true, timeout: 30000 });
+  await page.screenshot({ path: file, fullPage, timeout: 30000 });
   if (UPDATE_SHOTS) {
     const dir = join(repo, 'docs', 'screenshots');
     mkdirSync(dir, { recursive: true });

@@ -174,7 +174,7 @@ test('a click on a joint of the strip chart opens its worst case in the detail v
   assert.ok(Math.abs(ratio / worst.peak_force_ratio - 1) < 1e-9, `detail ${ratio} vs inventory ${worst.peak_force_ratio}`);
   assert.equal(await page.locator('#v-ratio').textContent(), worst.peak_force_ratio.toFixed(3));
   assert.match(await page.locator('#origin-text').textContent(), new RegExp(`^Joint ${top.joint_id} of an inventory \\(section ${section.id}, train ${worst.train} at ${entry.speed_kmh ?? section.speed_kmh} km/h; the inventory's peak / static load ${worst.peak_force_ratio.toFixed(3)}\\)\\.$`));
-  await shot(page, 'inventory-detail');
+  await shot(page, 'inventory-detail', { fullPage: false });
   // Back: the inventory again, from the link
   await page.goBack({ waitUntil: 'load' });
   await waitStatus(page, ['done', 'error'], 60000);
