@@ -292,9 +292,12 @@ async function openJoint(joint, t) {
 
 async function computeExample() {
   let body;
+  clearErrors();
+  setStatus('Reading the example…', 'running');
   try {
     body = JSON.parse(await staticText(EXAMPLE));
   } catch (e) {
+    setStatus('The example could not be read.', 'error');
     showProblem(e, `The example (${EXAMPLE}) could not be read`);
     return;
   }

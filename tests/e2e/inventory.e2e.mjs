@@ -255,8 +255,14 @@ test('an inventory JSON file runs with rising progress, and Cancel stops it', { 
   const seen = await page.evaluate(() => window.seenDone);
   assert.ok(seen.every(([, max]) => max === 1 || max === 400), JSON.stringify(seen.slice(0, 5)));
   for (let k = 1; k < seen.length; k++) assert.ok(seen[k][0] >= seen[k - 1][0], 'the progress went back');
+  // the server stops the run when its workers see the request (cancel_requested until then)
   const url = await page.evaluate(() => window.railimpactInventory.url);
-  const { json } = await getJson(url);
+  let json;
+  for (const t0 = Date.now(); Date.now() - t0 < 60000; await new Promise((r) => setTimeout(r, 200))) {
+    ({ json } = await getJson(url));
+    if (json.status === 'cancelled') break;
+    assert.equal(json.cancel_requested, true, `after DELETE: ${JSON.stringify(json).slice(0, 300)}`);
+  }
   assert.equal(json.status, 'cancelled');
   assert.ok(json.cases_done < 400, `cancelled after all ${json.cases_done} cases`);
 });
@@ -292,6 +298,7 @@ test('a server started with --token asks for the token on the inventory page, th
     assert.equal(await p2.locator('#access').isVisible(), true);
     await p2.fill('#token', secret);
     await p2.locator('#token').dispatchEvent('change');
+    await p2.evaluate(() => (document.body.dataset.status = 'clicked')); // not the last error
     await p2.click('#example');
     await waitStatus(p2, ['error', 'done'], 150000);
     assert.equal(await p2.evaluate(() => document.body.dataset.status), 'done', await p2.locator('#banner').textContent());
