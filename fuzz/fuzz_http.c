@@ -1,8 +1,8 @@
 /* fuzz_http.c — libFuzzer target for the HTTP layer of railimpactd: the real daemon
- * (rid_http_start + the memory engine, built from server/src) runs in this process on a
- * loopback port; every input is sent as raw bytes on a new connection and what comes back
- * is read until the server closes or stays silent for QUIET_MS. What may come back:
- * nothing (MHD drops what it cannot parse; an incomplete request waits for its deadline)
+ * (rid_http_start + the memory engine and the inventory store, built from server/src) runs
+ * in this process on a loopback port; every input is sent as raw bytes on a new connection and
+ * what comes back is read until the server closes or stays silent for QUIET_MS. What may come
+ * back: nothing (MHD drops what it cannot parse; an incomplete request waits for its deadline)
  * or HTTP/1.x responses. Every HEALTH_EVERY inputs /healthz must answer.
  * The fuzzer sees the coverage of our code (routes, framing checks, deadlines, CSV,
  * statics, problems); libmicrohttpd itself is the system library, not instrumented.
@@ -26,6 +26,7 @@
 #include "config.h"
 #include "engine.h"
 #include "http.h"
+#include "inventories.h"
 
 #define QUIET_MS 100 /* silence after which an answer is taken as complete */
 
@@ -34,6 +35,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static rid_config cfg;
 static rid_engine *engine;
+static rid_inventories *inventories;
 static rid_http *http;
 static unsigned port;
 
@@ -83,9 +85,12 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
                             .job_deadline_s = cfg.job_deadline_s};
     char err[256];
     engine = rid_engine_open(&ec, err, sizeof err);
-    http = engine ? rid_http_start(&cfg, engine, NULL, NULL,
-                                   &port) /* no inventories, callbacks refused */
-                  : NULL;
+    const rid_inventories_config ic = {
+        .runs = 1, .threads = 1, .queue_capacity = 2, .retain_count = 4, .retain_seconds = 60};
+    inventories = engine ? rid_inventories_new(&ic, err, sizeof err) : NULL;
+    http = inventories
+               ? rid_http_start(&cfg, engine, inventories, NULL, &port) /* callbacks refused */
+               : NULL;
     if (!http) {
         fprintf(stderr, "fuzz_http: cannot start the daemon: %s\n", engine ? "" : err);
         abort();

@@ -805,6 +805,14 @@ enum MHD_Result rid_route_resumed(rid_req *r)
         if (r->submit_rc == RID_SUBMIT_UNAVAILABLE) {
             return respond_unavailable(r);
         }
+        if (r->submit_rc == RID_SUBMIT_FULL && is_inventory_route(r)) {
+            ri_api_problem pb;
+            rid_problem_fill(&pb, 503, "Service Unavailable",
+                             "%u inventories are already waiting to be computed "
+                             "(--inventory-queue); retry later",
+                             r->h->cfg->inventory_queue);
+            return rid_problem_retry(r, &pb, "5");
+        }
         return rid_respond_503(r, r->submit_rc == RID_SUBMIT_DRAINING);
     case PEND_ASYNC:
         return send_status(r, r->job, 202, 1);

@@ -758,6 +758,124 @@ static void t_not_found_and_refusals(void **state)
     assert_int_equal(ht_stop(&d, SIGTERM, 10), 0);
 }
 
+/* ---- limits ---------------------------------------------------------------------------- */
+
+static void t_limits(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {
+        "--workers", "1", "--max-inventory-bytes", "12000", "--inventory-queue", "1", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    char *big = network(100, 0); /* > 12000 bytes */
+    ht_resp r;
+    assert_true(strlen(big) > 12000);
+    assert_int_equal(ht_post_json(&d, INV, big, &r), 0); /* by Content-Length */
+    assert_problem(&r, 413, "--max-inventory-bytes");
+    ht_resp_free(&r);
+    const char *ct[] = {"Content-Type: application/json", NULL};
+    assert_int_equal(ht_request(&d, "POST", INV, ct, big, strlen(big), HT_CHUNKED, &r), 0);
+    assert_problem(&r, 413, "--max-inventory-bytes"); /* while it arrives */
+    ht_resp_free(&r);
+    /* a multipart upload whose parts exceed the limit, chunked: the post processor's bound */
+    const char *names[] = {"joints", "sections"};
+    const char *files[] = {"joints.csv", "sections.csv"};
+    const char *data[] = {big, "id,length_m,speed_kmh\nS1,10000,100\n"};
+    size_t len;
+    char *mp = multipart(2, names, files, data, &len);
+    const char *mct[] = {"Content-Type: multipart/form-data; boundary=RIBOUNDARY7x", NULL};
+    assert_int_equal(ht_request(&d, "POST", INV, mct, mp, len, HT_CHUNKED, &r), 0);
+    assert_problem(&r, 413, "--max-inventory-bytes");
+    ht_resp_free(&r);
+    free(mp);
+    free(big);
+
+    /* --inventory-queue 1: one running, one waiting, the next refused */
+    char *body = network(60, 0); /* under 12000 bytes, 60 distinct cases */
+    assert_true(strlen(body) < 12000);
+    char *running = post_json_id(&d, body), path[160];
+    snprintf(path, sizeof path, INV "/%s", running);
+    json_decref(wait_cases_done(&d, path, 1)); /* the runner has it: the queue is empty */
+    char *queued = post_json_id(&d, body);
+    assert_int_equal(ht_post_json(&d, INV, body, &r), 0);
+    assert_problem(&r, 503, "--inventory-queue");
+    char retry[16];
+    assert_int_equal(ht_header(&r, "Retry-After", retry, sizeof retry), 0);
+    ht_resp_free(&r);
+    free(body);
+    /* a queued inventory is cancelled at once */
+    snprintf(path, sizeof path, INV "/%s", queued);
+    assert_int_equal(ht_request(&d, "DELETE", path, NULL, NULL, 0, 0, &r), 0);
+    assert_int_equal(r.status, 200);
+    json_t *j = ht_json(&r);
+    assert_string_equal(status_of(j), "cancelled");
+    assert_int_equal(num_of(j, "cases_done"), 0);
+    json_decref(j);
+    ht_resp_free(&r);
+    wait_done(&d, running);
+    free(running);
+    free(queued);
+    assert_int_equal(ht_stop(&d, SIGTERM, 10), 0);
+}
+
+/* GeoJSON files: sections carrying their traffic (no traffic part), trains in options. */
+static void t_geojson_upload(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "2", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    const char *joints =
+        "{\"type\": \"FeatureCollection\", \"features\": [{\"type\": \"Feature\", "
+        "\"geometry\": {\"type\": \"Point\", \"coordinates\": [120, 5]}, \"properties\": "
+        "{\"id\": \"J1\", \"section\": \"S1\", \"chainage_m\": 120, \"type\": \"dipped\", "
+        "\"gap_mm\": 7, \"height_difference_mm\": 1, \"dip_depth_mm\": 10, \"dip_length_m\": "
+        "0.5}}]}";
+    const char *sections =
+        "{\"type\": \"FeatureCollection\", \"features\": [{\"type\": \"Feature\", "
+        "\"geometry\": {\"type\": \"LineString\", \"coordinates\": [[0, 0], [1000, 0]]}, "
+        "\"properties\": {\"id\": \"S1\", \"length_m\": 1000, \"speed_kmh\": 120, "
+        "\"traffic\": [{\"train\": \"ic\", \"day\": 4, \"evening\": 2, \"night\": 1}]}}]}";
+    const char *options =
+        "{\"trains\": {\"ic\": {\"vehicles\": 8, \"axles_per_vehicle\": 4, \"vehicle\": "
+        "{\"static_load_kn\": 75, \"unsprung_mass_kg\": 600, \"wheel_radius_m\": 0.46}}}}";
+    const char *names[] = {"joints", "sections", "options"};
+    const char *files[] = {"joints.geojson", "sections.geojson", NULL};
+    const char *data[] = {joints, sections, options};
+    ht_resp r = post_multipart(&d, 3, names, files, data);
+    char *g = accepted_id(&r);
+    ht_resp_free(&r);
+    assert_non_null(g);
+    char *a = post_json_id(&d, smallest); /* the same network as JSON, without geometries */
+    wait_done(&d, g);
+    wait_done(&d, a);
+    /* the numbers agree with the JSON form; only the geometry differs */
+    ht_resp x = table(&d, g, "sections", "format=csv", NULL);
+    ht_resp y = table(&d, a, "sections", "format=csv", NULL);
+    assert_int_equal(x.status, 200);
+    assert_string_equal(x.body, y.body);
+    ht_resp_free(&x);
+    ht_resp_free(&y);
+    r = table(&d, g, "lw_railway", NULL, "application/geo+json");
+    assert_int_equal(r.status, 200);
+    json_t *fc = ht_json(&r);
+    ht_resp_free(&r);
+    const json_t *geom =
+        json_object_get(json_array_get(json_object_get(fc, "features"), 0), "geometry");
+    assert_string_equal(json_string_value(json_object_get(geom, "type")), "LineString");
+    json_decref(fc);
+    r = table(&d, g, "joints", "format=geojson", NULL);
+    fc = ht_json(&r);
+    ht_resp_free(&r);
+    geom = json_object_get(json_array_get(json_object_get(fc, "features"), 0), "geometry");
+    assert_true(json_number_value(json_array_get(json_object_get(geom, "coordinates"), 1)) ==
+                5.0);
+    json_decref(fc);
+    free(g);
+    free(a);
+    assert_int_equal(ht_stop(&d, SIGTERM, 10), 0);
+}
+
 /* ---- shutdown ------------------------------------------------------------------------------
  */
 
@@ -812,6 +930,8 @@ int main(void)
         cmocka_unit_test(t_progress_counts),
         cmocka_unit_test(t_cancel_running),
         cmocka_unit_test(t_not_found_and_refusals),
+        cmocka_unit_test(t_limits),
+        cmocka_unit_test(t_geojson_upload),
         cmocka_unit_test(t_drain),
         cmocka_unit_test(t_redis_engine_501),
     };
