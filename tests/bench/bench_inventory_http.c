@@ -125,6 +125,26 @@ static long vm_hwm_kb(pid_t pid)
     return kb;
 }
 
+/* The daemon's CPU time (user + system), s, from /proc/PID/stat; -1 if unreadable. */
+static double cpu_s(pid_t pid)
+{
+    char path[64], buf[1024];
+    snprintf(path, sizeof path, "/proc/%d/stat", (int)pid);
+    FILE *f = fopen(path, "r");
+    size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+    if (f) {
+        fclose(f);
+    }
+    buf[n] = '\0';
+    const char *p = strrchr(buf, ')'); /* the fields after the command name */
+    unsigned long ut = 0, st = 0;
+    if (!p ||
+        sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &st) != 2) {
+        return -1;
+    }
+    return (double)(ut + st) / (double)sysconf(_SC_CLK_TCK);
+}
+
 static curl_mime *upload(CURL *c, const char *dir)
 {
     static const char *const parts[] = {"joints", "sections", "traffic"};
@@ -207,6 +227,7 @@ static int run(const char *daemon, const char *dir, const char *workers)
     const size_t lw_bytes = download(base, loc, "lw_railway");
     const double t3 = now_s();
     const long hwm = vm_hwm_kb(pid);
+    const double cpu = cpu_s(pid);
     const json_t *sum = json_object_get(fin, "summary");
     printf("daemon inventory: %lld joints, %lld cases, %s workers, status %s\n",
            (long long)json_integer_value(json_object_get(fin, "joints")),
@@ -216,12 +237,13 @@ static int run(const char *daemon, const char *dir, const char *workers)
            "download joints.csv %.1f MB + lw_railway.csv %.2f MB %.2f s, end to end %.2f s\n",
            t1 - t0, t2 - t1, (double)joints_bytes / 1e6, (double)lw_bytes / 1e6, t3 - t2,
            t3 - t0);
-    printf("  distinct cases computed %lld, cache hits %lld, hit rate %.1f %%, daemon peak RSS "
-           "(VmHWM) %.0f MB\n",
-           (long long)json_integer_value(json_object_get(sum, "cases_computed")),
-           (long long)json_integer_value(json_object_get(sum, "cache_hits")),
+    const double computed = (double)json_integer_value(json_object_get(sum, "cases_computed"));
+    printf("  distinct cases computed %.0f, cache hits %lld, hit rate %.1f %%, daemon peak RSS "
+           "(VmHWM) %.0f MB, daemon CPU %.1f s (%.3f ms per computed case: the figure that "
+           "does not depend on the machine's load)\n",
+           computed, (long long)json_integer_value(json_object_get(sum, "cache_hits")),
            100.0 * json_number_value(json_object_get(sum, "cache_hit_rate")),
-           (double)hwm / 1024.0);
+           (double)hwm / 1024.0, cpu, computed > 0 ? 1e3 * cpu / computed : 0.0);
     json_decref(fin);
     kill(pid, SIGTERM);
     int ws = 0;
