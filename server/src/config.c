@@ -47,7 +47,8 @@ static const opt_def opts[] = {
     {"parse-threads", OPT_UINT, OFF(parse_threads), 0, 1, 64,
      "request-parsing threads, off the HTTP threads (default 2)"},
     {"queue-capacity", OPT_UINT, OFF(queue_capacity), 0, 1, 1e6,
-     "jobs waiting for a worker before 503 (default 64)"},
+     "asynchronous jobs waiting for a worker before 503 (default 64; synchronous requests "
+     "are bounded by --max-waiters)"},
     {"max-body-bytes", OPT_SIZE, OFF(max_body_bytes), 0, 64, 1e9,
      "largest request body (default 1048576)"},
     {"max-cases", OPT_SIZE, OFF(max_cases), 0, 1, 1e6,

@@ -78,6 +78,7 @@ typedef struct mem_engine {
     pthread_cond_t timer_cv; /* waiter added / stopping */
     mem_job *qhead, *qtail;
     size_t qlen, queued_cases, active, busy;
+    size_t qlisted; /* listed (asynchronous) jobs among qlen: what --queue-capacity bounds */
     mem_job *buckets[N_BUCKETS];
     size_t n_listed;
     mem_job *fhead, *ftail; /* finished, oldest first */
@@ -267,6 +268,7 @@ static void queue_remove(mem_engine *e, mem_job *j)
     j->qnext = NULL;
     j->in_queue = 0;
     e->qlen--;
+    e->qlisted -= j->listed != 0;
 }
 
 /* ---- waiters ----------------------------------------------------------------------- */
@@ -732,7 +734,8 @@ static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body,
         return RID_SUBMIT_NOMEM;
     }
     pthread_mutex_lock(&e->mu);
-    if (e->qlen >= e->cfg.queue_capacity || atomic_load(&e->draining)) {
+    /* synchronous requests are not counted: each one holds a --max-waiters slot already */
+    if ((listed && e->qlisted >= e->cfg.queue_capacity) || atomic_load(&e->draining)) {
         int draining = atomic_load(&e->draining);
         pthread_mutex_unlock(&e->mu);
         job_unref(&j);
@@ -751,6 +754,7 @@ static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body,
     }
     e->qtail = j;
     e->qlen++;
+    e->qlisted += listed != 0;
     e->queued_cases += j->total;
     e->active++;
     pthread_cond_broadcast(&e->work_cv);

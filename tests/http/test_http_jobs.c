@@ -122,25 +122,34 @@ static void t_queue_full(void **state)
     }
     assert_true(rejected);
     assert_true(n_ids >= 2);
+    /* a synchronous request is not refused for the queue of jobs (it holds a waiter slot):
+     * it is computed after the queued ones' cases */
+    ht_resp s;
+    assert_int_equal(ht_post_json(&d, "/v1/predict", HT_FIG7, &s), 0);
+    assert_int_equal(s.status, 200);
+    ht_resp_free(&s);
     /* the metrics count the rejection */
     ht_resp m;
     assert_int_equal(ht_request(&d, "GET", "/metrics", NULL, NULL, 0, 0, &m), 0);
     assert_null(strstr(m.body, "railimpactd_jobs_rejected_total{reason=\"queue_full\"} 0\n"));
     ht_resp_free(&m);
-    /* cancel all but the first accepted job so the test stays short; nothing is dropped */
+    /* cancel all but the first accepted job so the test stays short (one may have ended
+     * while the synchronous request waited: 409); nothing is dropped */
     for (size_t i = 1; i < n_ids; i++) {
         char path[128];
         ht_resp r;
         snprintf(path, sizeof path, "/v1/predictions/%s", ids[i]);
         assert_int_equal(ht_request(&d, "DELETE", path, NULL, NULL, 0, 0, &r), 0);
-        assert_true(r.status == 200 || r.status == 202);
+        assert_true(r.status == 200 || r.status == 202 || r.status == 409);
         ht_resp_free(&r);
     }
     for (size_t i = 0; i < n_ids; i++) {
         json_t *j = ht_wait_final(&d, ids[i], 200);
         assert_non_null(j);
         char *st = status_of(j);
-        assert_string_equal(st, i == 0 ? "done" : "cancelled");
+        if (i == 0 || strcmp(st, "done") != 0) {
+            assert_string_equal(st, i == 0 ? "done" : "cancelled");
+        }
         free(st);
         json_decref(j);
         free(ids[i]);
