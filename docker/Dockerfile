@@ -7,8 +7,8 @@
 FROM debian:bookworm AS build
 RUN apt-get update \
  && apt-get install -y --no-install-recommends build-essential cmake pkg-config \
-      libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev libhiredis-dev nodejs npm \
-      ca-certificates \
+      libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev libhiredis-dev \
+      libcurl4-openssl-dev libssl-dev nodejs npm ca-certificates \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
@@ -21,7 +21,7 @@ RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DRI_TESTS=OFF \
 FROM debian:bookworm-slim
 RUN apt-get update \
  && apt-get install -y --no-install-recommends libmicrohttpd12 libjansson4 libfftw3-double3 \
-      liblapacke libhiredis0.14 curl ca-certificates \
+      liblapacke libhiredis0.14 libcurl4 libssl3 curl ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin railimpact
 COPY --from=build /build/server/railimpactd /usr/local/bin/railimpactd

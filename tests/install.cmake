@@ -9,3 +9,12 @@ if(RI_TESTS AND TARGET railimpactd AND TARGET railimpact_cli)
                    ${CMAKE_SOURCE_DIR} ${CMAKE_C_COMPILER} "${_ri_flags}")
   set_tests_properties(install_prefix PROPERTIES TIMEOUT 240 LABELS install)
 endif()
+
+# docker_deps: the image's runtime packages cover the binaries' shared libraries.
+if(RI_TESTS AND TARGET railimpactd AND TARGET railimpact_cli)
+  add_test(NAME docker_deps
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/docker_deps.sh
+                   ${CMAKE_SOURCE_DIR}/docker/Dockerfile $<TARGET_FILE:railimpactd>
+                   $<TARGET_FILE:railimpact_cli>)
+  set_tests_properties(docker_deps PROPERTIES TIMEOUT 60 LABELS install SKIP_RETURN_CODE 77)
+endif()
