@@ -5,7 +5,8 @@
  * 2 f_2 = 88.5 Hz of the published track with M_u = 600 kg.
  *
  * Side by side in one run: "old" (ri_p1p2_extract_at with decim = 1: the Butterworth pair
- * over the whole record padded with zeros, the method before issue 10) and "new"
+ * over the whole record padded with zeros, the method before issue 10 with today's filter
+ * code) and "new"
  * (ri_p1p2_extract: decimated first, docs/forces.md). Also printed: the largest change of
  * P2 (N, and relative to P2 - W) and of t2, P1 and t1 between the two. Each variant is
  * repeated until it has used >= 0.2 s of CPU; best of three batches.

@@ -81,8 +81,8 @@ int ri_p1p2_extract(const double *f, size_t n, double t0, double dt, double W, d
  * zero-phase triangle of 2 D - 1 samples at every D-th sample, its f^2 droop cancelled by a
  * 3-tap correction (passband gain 1 - O((f D dt)^4)), and the Butterworth pair runs at the
  * rate 1 / (D dt) (docs/forces.md: the cost and the numerical effect). decim = 0: the D of
- * RI_P1P2_RATE_PER_CUTOFF; decim = 1: the full record, the method before issue 10.
- * RI_ERR_INPUT also if f_c >= 0.25 / (D dt). */
+ * RI_P1P2_RATE_PER_CUTOFF; decim = 1: the full record (the method before issue 10, to
+ * rounding). RI_ERR_INPUT also if f_c >= 0.25 / (D dt). */
 int ri_p1p2_extract_at(const double *f, size_t n, double t0, double dt, double W, double f_c,
                        size_t decim, ri_p1p2 *out, ri_error *err);
 
