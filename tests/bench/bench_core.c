@@ -14,16 +14,9 @@
  * Usage: bench_core [min_seconds_per_batch]   (default 0.3) */
 #include <stdio.h>
 #include <stdlib.h>
-#include <time.h>
 
+#include "bench_fig7.h"
 #include "railimpact/sim.h"
-
-static double cpu_now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 /* The variant timed now: contact scheme and sampled output. */
 static ri_sim_scheme scheme;
@@ -68,7 +61,7 @@ static double time_cases(ri_sim *ws, const ri_trajectory *t, const double *kmh, 
     double best = 1e30;
     for (int batch = 0; batch < 3; batch++) {
         long reps = 0;
-        const double t0 = cpu_now();
+        const double t0 = bench_cpu_now();
         double el = 0.0;
         do {
             for (int i = 0; i < n; i++) {
@@ -77,7 +70,7 @@ static double time_cases(ri_sim *ws, const ri_trajectory *t, const double *kmh, 
                 }
             }
             reps++;
-            el = cpu_now() - t0;
+            el = bench_cpu_now() - t0;
         } while (el < min_s || reps < 5);
         const double per = el / (double)reps;
         best = per < best ? per : best;
@@ -88,12 +81,9 @@ static double time_cases(ri_sim *ws, const ri_trajectory *t, const double *kmh, 
 int main(int argc, char **argv)
 {
     const double min_s = argc > 1 ? strtod(argv[1], NULL) : 0.3;
-    ri_joint j = {.type = RI_JOINT_DIPPED, .w = 0.007, .h = 0.001, .d = 0.010, .L = 0.5};
     ri_trajectory *t = NULL;
     ri_sim *ws = NULL;
-    ri_error err;
-    if (ri_trajectory_new(&j, 0.46, &t, &err) != RI_OK || ri_sim_new(&ws, &err) != RI_OK) {
-        fprintf(stderr, "setup: %s\n", err.msg);
+    if (bench_fig7_setup(&t, &ws) < 0) {
         return 1;
     }
     ri_sim_config c;

@@ -15,19 +15,12 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <time.h>
 
+#include "bench_fig7.h"
 #include "railimpact/forces.h"
 #include "railimpact/sim.h"
 
 #define N_SPEEDS 19
-
-static double cpu_now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 typedef struct record {
     ri_sim_result r;
@@ -40,7 +33,7 @@ static double time_extract(const record *rec, int n, double f_c, size_t decim, d
     double best = 1e30;
     for (int batch = 0; batch < 3; batch++) {
         long reps = 0;
-        const double t0 = cpu_now();
+        const double t0 = bench_cpu_now();
         double el = 0.0;
         do {
             for (int i = 0; i < n; i++) {
@@ -52,7 +45,7 @@ static double time_extract(const record *rec, int n, double f_c, size_t decim, d
                 }
             }
             reps++;
-            el = cpu_now() - t0;
+            el = bench_cpu_now() - t0;
         } while (el < min_s || reps < 5);
         const double per = el / (double)reps / (double)n;
         best = per < best ? per : best;
@@ -89,14 +82,12 @@ static void row(const char *label, const record *rec, int n, double f_c, double 
 int main(int argc, char **argv)
 {
     const double min_s = argc > 1 ? strtod(argv[1], NULL) : 0.2;
-    ri_joint j = {.type = RI_JOINT_DIPPED, .w = 0.007, .h = 0.001, .d = 0.010, .L = 0.5};
     ri_trajectory *t = NULL;
     ri_sim *ws = NULL;
-    ri_error err;
-    if (ri_trajectory_new(&j, 0.46, &t, &err) != RI_OK || ri_sim_new(&ws, &err) != RI_OK) {
-        fprintf(stderr, "setup: %s\n", err.msg);
+    if (bench_fig7_setup(&t, &ws) < 0) {
         return 1;
     }
+    ri_error err;
     ri_rational h;
     ri_rational_wu_thompson_2003(&h);
     ri_jenkins_track jt;

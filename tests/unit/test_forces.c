@@ -97,6 +97,33 @@ static void lowpass_gain_law(void **state)
     }
 }
 
+/* The equivalent Jenkins track of the published eq. (5) for M_u = 600 kg (Table 1). */
+static ri_jenkins_track table1_track(void)
+{
+    ri_rational h;
+    ri_rational_wu_thompson_2003(&h);
+    ri_jenkins_track jt;
+    assert_int_equal(ri_jenkins_track_of(&h, 600.0, &jt, NULL), RI_OK);
+    return jt;
+}
+
+/* Simulates the joint of t at kmh with W = 100 kN into r (fs > 0: the force alone at that
+ * rate; 0: the default output). Returns the config used. */
+static ri_sim_config simulate(ri_sim *ws, const ri_trajectory *t, double kmh, double fs,
+                              ri_sim_result *r)
+{
+    ri_sim_config c;
+    ri_sim_config_default(&c);
+    c.V = kmh / 3.6;
+    c.W = 1e5;
+    if (fs > 0.0) {
+        c.sample_rate = fs;
+        c.output = RI_SIM_OUTPUT_FORCE;
+    }
+    assert_true(ri_sim_run(ws, &c, t, r, NULL) >= 0);
+    return c;
+}
+
 /* The decimated extraction (ri_p1p2_extract) against the full-rate one (decim = 1, the
  * method before issue 10) on simulated 100 kHz records of the Fig. 7 joint, 80 and 160 km/h
  * (both with loss of contact): P2 within 1e-5 of its dynamic part, its time within 1 us, P1
@@ -106,22 +133,12 @@ static void p2_decimated_vs_full_rate(void **state)
     (void)state;
     ri_sim *ws = NULL;
     assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
-    ri_rational h;
-    ri_rational_wu_thompson_2003(&h);
-    ri_jenkins_track jt;
-    assert_int_equal(ri_jenkins_track_of(&h, 600.0, &jt, NULL), RI_OK);
-    const double f_c = RI_P2_CUTOFF_FACTOR * jt.f_2;
+    const double f_c = RI_P2_CUTOFF_FACTOR * table1_track().f_2;
     const ri_joint j = ri_test_joint(RI_JOINT_DIPPED, 7e-3, 1e-3, 10e-3, 0.5);
     ri_trajectory *t = ri_test_trajectory(&j, 0.46);
     for (int k = 0; k < 2; k++) {
-        ri_sim_config c;
-        ri_sim_config_default(&c);
-        c.V = (80.0 + 80.0 * k) / 3.6;
-        c.W = 1e5;
-        c.sample_rate = 1e5;
-        c.output = RI_SIM_OUTPUT_FORCE;
         ri_sim_result r;
-        assert_true(ri_sim_run(ws, &c, t, &r, NULL) >= 0);
+        const ri_sim_config c = simulate(ws, t, 80.0 + 80.0 * k, 1e5, &r);
         assert_true(r.n_loss > 0);
         ri_p1p2 full, dec;
         assert_int_equal(ri_p1p2_extract_at(r.f, r.n, r.t0, r.dt, c.W, f_c, 1, &full, NULL),
@@ -229,10 +246,7 @@ static void p2_vs_jenkins_small_dips(void **state)
     (void)state;
     ri_sim *ws = NULL;
     assert_int_equal(ri_sim_new(&ws, NULL), RI_OK);
-    ri_rational h;
-    ri_rational_wu_thompson_2003(&h);
-    ri_jenkins_track jt;
-    assert_int_equal(ri_jenkins_track_of(&h, 600.0, &jt, NULL), RI_OK);
+    const ri_jenkins_track jt = table1_track();
     const double depth[] = {0.5e-3, 2e-3, 5e-3}, len[] = {0.5, 1.0};
     double lo = 1e9, hi = -1e9;
     for (size_t a = 0; a < 3; a++) {
@@ -241,12 +255,8 @@ static void p2_vs_jenkins_small_dips(void **state)
                 const double kmh = 40.0 + 40.0 * k;
                 ri_joint j = ri_test_joint(RI_JOINT_DIPPED, 0.0, 0.0, depth[a], len[b]);
                 ri_trajectory *t = ri_test_trajectory(&j, 0.46);
-                ri_sim_config c;
-                ri_sim_config_default(&c);
-                c.V = kmh / 3.6;
-                c.W = 1e5;
                 ri_sim_result r;
-                assert_true(ri_sim_run(ws, &c, t, &r, NULL) >= 0);
+                const ri_sim_config c = simulate(ws, t, kmh, 0.0, &r);
                 ri_p1p2 p;
                 assert_int_equal(ri_p1p2_extract(r.f, r.n, r.t0, r.dt, c.W,
                                                  RI_P2_CUTOFF_FACTOR * jt.f_2, &p, NULL),
