@@ -553,7 +553,9 @@ static void equivalent_roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t 
          * NaN/inf recovery test per line that finite lines never need) */
         const double xr = creal(ws->X[k]), xi = cimag(ws->X[k]);
         const double ar = creal(ws->alpha[k]), ai = cimag(ws->alpha[k]);
-        ws->R[k] = CMPLX(-(xr * ar - xi * ai), -(xr * ai + xi * ar));
+        double *R = (double *)&ws->R[k]; /* C11 6.2.5: a complex is double[2] (re, im) */
+        R[0] = -(xr * ar - xi * ai);
+        R[1] = -(xr * ai + xi * ar);
     }
 }
 
