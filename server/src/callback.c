@@ -209,6 +209,21 @@ int rid_callback_member(const rid_callbacks *cbs, const json_t *member, char **s
     return rid_callback_url(cbs, json_string_value(url), "/callback/url", state, pb);
 }
 
+void rid_callback_store(pthread_mutex_t *mu, char **slot, const char *state, size_t len)
+{
+    char *copy = malloc(len + 1);
+    if (!copy) {
+        return;
+    }
+    memcpy(copy, state, len);
+    copy[len] = '\0';
+    pthread_mutex_lock(mu);
+    char *old = *slot;
+    *slot = copy;
+    pthread_mutex_unlock(mu);
+    free(old);
+}
+
 /* ---- deliveries ------------------------------------------------------------------------ */
 
 static void notify(delivery *d, const char *state, const char *error)

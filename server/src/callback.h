@@ -5,6 +5,7 @@
 #define RID_CALLBACK_H
 
 #include <jansson.h>
+#include <pthread.h>
 #include <stddef.h>
 
 #include "engine.h"
@@ -45,6 +46,10 @@ int rid_callback_url(const rid_callbacks *cbs, const char *url, const char *poin
  * delivery began, an attempt ended, it was delivered or given up. Called from the delivery
  * thread (or the caller's, when the delivery is refused). */
 typedef void (*rid_callback_sink)(void *ctx, const char *state, size_t len);
+
+/* For sinks: replaces *slot (malloc'd or NULL) with a NUL-terminated copy of the len bytes
+ * of state, under mu; the old string is freed. Out of memory: *slot is left as it was. */
+void rid_callback_store(pthread_mutex_t *mu, char **slot, const char *state, size_t len);
 
 /* Queues the delivery of body (malloc'd, stolen even on refusal; len bytes) to the URL of
  * state (the string rid_callback_member gave) for job id. Returns at once: 0 queued, -1

@@ -38,6 +38,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "callback.h"
 #include "metrics.h"
 
 #define N_BUCKETS 1024
@@ -810,17 +811,7 @@ static void mem_set_callback(rid_engine *base, rid_job *job, const char *json, s
 {
     mem_engine *e = (mem_engine *)base;
     mem_job *j = (mem_job *)job;
-    char *s = malloc(len + 1);
-    if (!s) {
-        return; /* the job keeps showing the previous state */
-    }
-    memcpy(s, json, len);
-    s[len] = '\0';
-    pthread_mutex_lock(&e->mu);
-    char *old = j->callback;
-    j->callback = s;
-    pthread_mutex_unlock(&e->mu);
-    free(old);
+    rid_callback_store(&e->mu, &j->callback, json, len);
 }
 
 /* Cancels j (mu held): drops its undispatched cases. If j was queued, it leaves the queue

@@ -188,17 +188,7 @@ static void callback_sink(void *ctx, const char *state, size_t len)
 {
     inv_job *j = ctx;
     rid_inventories *s = (rid_inventories *)j->base.engine;
-    char *copy = malloc(len + 1);
-    if (!copy) {
-        return; /* the job keeps showing the previous state */
-    }
-    memcpy(copy, state, len);
-    copy[len] = '\0';
-    pthread_mutex_lock(&s->mu);
-    char *old = j->callback;
-    j->callback = copy;
-    pthread_mutex_unlock(&s->mu);
-    free(old);
+    rid_callback_store(&s->mu, &j->callback, state, len);
 }
 
 static void callback_release(void *ctx)

@@ -84,6 +84,25 @@ static void start_daemon(ht_daemon *d, unsigned port, const char *max_s, const c
     assert_int_equal(ht_start(d, args), 0);
 }
 
+/* A receiver answering script (then 200), a daemon allowing it (retries every 0.2 s,
+ * doubling, within max_s), and the URL of path on the receiver into url[128]. */
+static ht_receiver *with_receiver(ht_daemon *d, const int *script, size_t n, const char *max_s,
+                                  const char *path, char *url)
+{
+    ht_receiver *rx = ht_receiver_start(script, n);
+    assert_non_null(rx);
+    start_daemon(d, ht_receiver_port(rx), max_s, "0.2", NULL);
+    snprintf(url, 128, "http://127.0.0.1:%u%s", ht_receiver_port(rx), path);
+    return rx;
+}
+
+/* The daemon exits 0 on SIGTERM; the receiver stops. */
+static void stop_both(ht_daemon *d, ht_receiver **rx)
+{
+    assert_int_equal(ht_stop(d, SIGTERM, 20), 0);
+    ht_receiver_stop(rx);
+}
+
 /* HT_FIG7 (or req) with "callback": {"url": url}. */
 static char *with_callback(const char *url, const char *req)
 {
@@ -105,25 +124,6 @@ static json_t *get_job(const ht_daemon *d, const char *id)
     return j;
 }
 
-/* Polls the job until its callback state is final (delivered/failed), at most timeout_s;
- * returns the last status document. */
-static json_t *wait_callback(const ht_daemon *d, const char *id, double timeout_s)
-{
-    double end = ht_now() + timeout_s;
-    json_t *j = NULL;
-    do {
-        json_decref(j);
-        nap(0.05);
-        j = get_job(d, id);
-        const char *st =
-            json_string_value(json_object_get(json_object_get(j, "callback"), "state"));
-        if (st && (strcmp(st, "delivered") == 0 || strcmp(st, "failed") == 0)) {
-            break;
-        }
-    } while (ht_now() < end);
-    return j;
-}
-
 static const char *cb_state(const json_t *job)
 {
     return json_string_value(json_object_get(json_object_get(job, "callback"), "state"));
@@ -132,6 +132,34 @@ static const char *cb_state(const json_t *job)
 static json_t *cb_attempts(const json_t *job)
 {
     return json_object_get(json_object_get(job, "callback"), "attempts");
+}
+
+/* GET path until its callback state is final (bounded). */
+static json_t *wait_callback_at(const ht_daemon *d, const char *path, double timeout_s)
+{
+    double end = ht_now() + timeout_s;
+    json_t *j = NULL;
+    do {
+        json_decref(j);
+        nap(0.05);
+        ht_resp r;
+        j = ht_request(d, "GET", path, NULL, NULL, 0, 0, &r) == 0 ? ht_json(&r) : NULL;
+        ht_resp_free(&r);
+        const char *st = cb_state(j);
+        if (st && (strcmp(st, "delivered") == 0 || strcmp(st, "failed") == 0)) {
+            break;
+        }
+    } while (ht_now() < end);
+    return j;
+}
+
+/* Polls prediction job id until its callback state is final, at most timeout_s; returns
+ * the last status document. */
+static json_t *wait_callback(const ht_daemon *d, const char *id, double timeout_s)
+{
+    char path[128];
+    snprintf(path, sizeof path, "/v1/predictions/%s", id);
+    return wait_callback_at(d, path, timeout_s);
 }
 
 static long attempt_status(const json_t *job, size_t i)
@@ -164,12 +192,9 @@ static void check_delivery(const ht_hook *h, const char *id, const char *path,
 static void t_delivered_signed(void **state)
 {
     (void)state;
-    ht_receiver *rx = ht_receiver_start(NULL, 0);
-    assert_non_null(rx);
     ht_daemon d;
-    start_daemon(&d, ht_receiver_port(rx), "10", "0.2", NULL);
     char url[128];
-    snprintf(url, sizeof url, "http://127.0.0.1:%u/hooks/a?x=1", ht_receiver_port(rx));
+    ht_receiver *rx = with_receiver(&d, NULL, 0, "10", "/hooks/a?x=1", url);
     char *body = with_callback(url, NULL);
     ht_resp r;
     assert_int_equal(ht_post_json(&d, "/v1/predictions", body, &r), 0);
@@ -207,20 +232,16 @@ static void t_delivered_signed(void **state)
     assert_int_equal(ht_receiver_count(rx), 1); /* once */
     json_decref(job);
     free(body);
-    assert_int_equal(ht_stop(&d, SIGTERM, 20), 0);
-    ht_receiver_stop(&rx);
+    stop_both(&d, &rx);
 }
 
 static void t_retried_after_503(void **state)
 {
     (void)state;
     const int script[] = {503};
-    ht_receiver *rx = ht_receiver_start(script, 1);
-    assert_non_null(rx);
     ht_daemon d;
-    start_daemon(&d, ht_receiver_port(rx), "10", "0.2", NULL);
     char url[128];
-    snprintf(url, sizeof url, "http://127.0.0.1:%u/hooks", ht_receiver_port(rx));
+    ht_receiver *rx = with_receiver(&d, script, 1, "10", "/hooks", url);
     char *body = with_callback(url, NULL);
     char *id = ht_submit(&d, body);
     assert_non_null(id);
@@ -244,8 +265,7 @@ static void t_retried_after_503(void **state)
     json_decref(job);
     free(id);
     free(body);
-    assert_int_equal(ht_stop(&d, SIGTERM, 20), 0);
-    ht_receiver_stop(&rx);
+    stop_both(&d, &rx);
 }
 
 /* A 302 is an answer like any other non-2xx: retried, never followed. */
@@ -253,11 +273,9 @@ static void t_redirect_not_followed(void **state)
 {
     (void)state;
     const int script[] = {302, 302, 302, 302, 302, 302, 302, 302, 302, 302, 302, 302};
-    ht_receiver *rx = ht_receiver_start(script, 12);
     ht_daemon d;
-    start_daemon(&d, ht_receiver_port(rx), "0.5", "0.2", NULL);
     char url[128];
-    snprintf(url, sizeof url, "http://127.0.0.1:%u/hooks", ht_receiver_port(rx));
+    ht_receiver *rx = with_receiver(&d, script, 12, "0.5", "/hooks", url);
     char *body = with_callback(url, NULL);
     char *id = ht_submit(&d, body);
     assert_non_null(id);
@@ -279,8 +297,7 @@ static void t_redirect_not_followed(void **state)
     json_decref(job);
     free(id);
     free(body);
-    assert_int_equal(ht_stop(&d, SIGTERM, 20), 0);
-    ht_receiver_stop(&rx);
+    stop_both(&d, &rx);
 }
 
 /* POST body to path: the answer's status and its problem's field. */
@@ -438,11 +455,9 @@ static void t_unreachable_fails_after_bound(void **state)
 static void t_cancelled_job(void **state)
 {
     (void)state;
-    ht_receiver *rx = ht_receiver_start(NULL, 0);
     ht_daemon d;
-    start_daemon(&d, ht_receiver_port(rx), "10", "0.2", NULL);
     char url[128];
-    snprintf(url, sizeof url, "http://127.0.0.1:%u/hooks", ht_receiver_port(rx));
+    ht_receiver *rx = with_receiver(&d, NULL, 0, "10", "/hooks", url);
     char *body = with_callback(url, HT_BIG);
     char *id = ht_submit(&d, body);
     assert_non_null(id);
@@ -465,8 +480,7 @@ static void t_cancelled_job(void **state)
     json_decref(job);
     free(id);
     free(body);
-    assert_int_equal(ht_stop(&d, SIGTERM, 20), 0);
-    ht_receiver_stop(&rx);
+    stop_both(&d, &rx);
 }
 
 /* SIGTERM while a delivery waits 30 s for its retry: the retry happens at once (the last
@@ -516,25 +530,6 @@ static void t_sigterm_last_chance(void **state)
     free(id);
     free(body);
     ht_receiver_stop(&rx);
-}
-
-/* GET path until its callback state is final (bounded). */
-static json_t *wait_callback_at(const ht_daemon *d, const char *path, double timeout_s)
-{
-    double end = ht_now() + timeout_s;
-    json_t *j = NULL;
-    do {
-        json_decref(j);
-        nap(0.05);
-        ht_resp r;
-        j = ht_request(d, "GET", path, NULL, NULL, 0, 0, &r) == 0 ? ht_json(&r) : NULL;
-        ht_resp_free(&r);
-        const char *st = cb_state(j);
-        if (st && (strcmp(st, "delivered") == 0 || strcmp(st, "failed") == 0)) {
-            break;
-        }
-    } while (ht_now() < end);
-    return j;
 }
 
 static char *example(const char *name)
@@ -591,11 +586,9 @@ static void t_inventory_callbacks(void **state)
 {
     (void)state;
     const int script[] = {503};
-    ht_receiver *rx = ht_receiver_start(script, 1);
     ht_daemon d;
-    start_daemon(&d, ht_receiver_port(rx), "10", "0.2", NULL);
     char url[128], body[4096], path[128], field[64], id[40];
-    snprintf(url, sizeof url, "http://127.0.0.1:%u/hooks/inv", ht_receiver_port(rx));
+    ht_receiver *rx = with_receiver(&d, script, 1, "10", "/hooks/inv", url);
     snprintf(body, sizeof body, "{\"callback\":{\"url\":\"%s\"},%s", url,
              RI_INVENTORY_SMALLEST + 1);
     ht_resp r;
@@ -638,8 +631,7 @@ static void t_inventory_callbacks(void **state)
     assert_int_equal(ht_receiver_get(rx, 2, &h), 0);
     check_delivery(&h, id, "/hooks/inv", "done");
     ht_hook_free(&h);
-    assert_int_equal(ht_stop(&d, SIGTERM, 20), 0);
-    ht_receiver_stop(&rx);
+    stop_both(&d, &rx);
 }
 
 int main(void)
