@@ -14,7 +14,7 @@ import { $, download } from './dom.js';
 
 const form = $('form');
 const PAGE_ROWS = 1000; // joints per request for the strip chart and the table
-const MAX_CHART_JOINTS = 200000; // beyond: the first (worst) ones only, said under the chart
+const MAX_CHART_JOINTS = 50000; // the page holds these rows (~1 kB each): beyond, the worst ones only, said under the chart
 const TABLE_STEP = 100; // table rows shown per "show more"
 const EXAMPLE = 'examples/inventory/inventory.json';
 
@@ -118,7 +118,7 @@ async function follow(job, token, label) {
   $('job').hidden = true;
   setStatus(`${label}: loading the ranked joints…`, 'running');
   try {
-    await loadJoints(token);
+    await loadJoints(token, label);
   } catch (e) {
     if (token !== inv.token) return;
     setStatus(`${label}: computed, but the joints could not be read.`, 'error');
@@ -141,16 +141,18 @@ function progress(done, total, st, doc) {
   else if (st === 'running') setStatus('Computing the cases (every joint × the train types of its section)…', 'running');
 }
 
-async function loadJoints(token) {
+// The joints table in pages of PAGE_ROWS, worst first, up to MAX_CHART_JOINTS.
+async function loadJoints(token, label) {
   inv.joints = [];
   inv.total = 0;
   for (let offset = 0; offset < MAX_CHART_JOINTS; ) {
-    const { rows, total } = await inventoryRows(inv.url, 'joints', offset, PAGE_ROWS);
+    const { rows, total } = await inventoryRows(inv.url, 'joints', offset, Math.min(PAGE_ROWS, MAX_CHART_JOINTS - offset));
     if (token !== inv.token) return;
     inv.joints.push(...rows);
     inv.total = total ?? inv.joints.length;
     offset += rows.length;
-    if (rows.length < PAGE_ROWS || offset >= inv.total) break;
+    if (rows.length === 0 || offset >= inv.total) break;
+    setStatus(`${label}: loading the ranked joints (${offset} of ${inv.total})…`, 'running');
   }
 }
 

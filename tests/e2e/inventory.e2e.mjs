@@ -231,6 +231,37 @@ test('a bad CSV is refused beside its file, naming the row and column, and nothi
   await shot(page, 'inventory-bad-csv');
 });
 
+test('1200 identical joints: one case simulated, the rest from the cache, read in pages', { timeout: 180000 }, async () => {
+  const n = 1200;
+  const net = {
+    trains: { ic: example.trains.ic },
+    sections: [{ id: 'L1', length_m: 10 * n, speed_kmh: 100, traffic: [{ train: 'ic', day: 4, evening: 2, night: 1 }] }],
+    joints: Array.from({ length: n }, (_, k) => ({ id: `C${k + 1}`, section: 'L1', chainage_m: 10 * k + 5, joint: { type: 'flat', gap_mm: 6, height_difference_mm: 1 } })),
+  };
+  writeFileSync(join(tmp, 'catalogue.json'), JSON.stringify(net));
+  const pages = [];
+  const onRequest = (r) => /\/joints\?/.test(r.url()) && pages.push(new URL(r.url()).searchParams.get('offset'));
+  page.on('request', onRequest);
+  await page.goto(new URL('inventory.html', base).toString(), { waitUntil: 'load', timeout: 30000 });
+  await waitStatus(page, ['idle'], 20000);
+  await page.setInputFiles('#form [name="inventory"]', join(tmp, 'catalogue.json'));
+  await page.click('#upload');
+  await waitStatus(page, ['done', 'error', 'cancelled'], 150000);
+  page.off('request', onRequest);
+  assert.equal(await page.evaluate(() => document.body.dataset.status), 'done', await page.locator('#banner').textContent());
+  const { status, joints } = await apiOfPage();
+  assert.equal(status.summary.cases_computed, 1);
+  assert.equal(status.summary.cache_hits, n - 1);
+  assert.equal(await page.locator('#v-cache').textContent(), `1 / ${n - 1}`);
+  assert.deepEqual(pages, ['0', '1000'], 'the joints are read in pages of 1000');
+  assert.equal(await page.locator('#plot-line').getAttribute('data-points'), String(n));
+  assert.equal(await page.locator('#ranked-table tbody tr').count(), 100);
+  await page.click('#more');
+  assert.equal(await page.locator('#ranked-table tbody tr').count(), 200);
+  assert.match(await page.locator('#ranked-note').textContent(), new RegExp(`^200 of ${n} joints`));
+  assert.deepEqual((await tableJoints()).map((r) => r[0]), joints.slice(0, 200).map((j) => j.joint_id));
+});
+
 test('an inventory JSON file runs with rising progress, and Cancel stops it', { timeout: 180000 }, async () => {
   // 400 distinct joints on one section: long enough to be cancelled while it runs
   const net = {
