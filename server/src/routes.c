@@ -558,8 +558,6 @@ static enum MHD_Result start_wait(rid_req *r, double timeout_s)
  * The store is inventories.c, the body inv_upload.c; here only the HTTP side. Parsing the
  * upload and rendering a table page run on the parse pool, never on an HTTP thread. */
 
-static int parse_wait(rid_req *r, double *wait_s);
-
 static enum MHD_Result send_inv_status(rid_req *r, unsigned status, int with_location,
                                        int retry)
 {
@@ -616,33 +614,6 @@ static enum MHD_Result h_inv_submit(rid_req *r)
                            "the upload has no part \"joints\" (a file, required)");
     }
     return run_on_pool(r, inv_parse_task);
-}
-
-static enum MHD_Result h_inv_job(rid_req *r)
-{
-    double wait_s = 0;
-    if (r->method != RID_M_DELETE && parse_wait(r, &wait_s) != 0) {
-        return rid_problem(r, 422, "Invalid request", "/wait_s",
-                           "wait_s must be a number of seconds in [0, %g]", MAX_WAIT_S);
-    }
-    r->job = rid_inventories_find(r->h->inventories, r->id);
-    if (!r->job) {
-        return rid_problem(
-            r, 404, "Not Found", "",
-            "no inventory %.40s (unknown, or expired under the retention limits)", r->id);
-    }
-    if (r->method == RID_M_DELETE) {
-        rid_job_state st = rid_inventories_cancel(r->h->inventories, r->job);
-        if (st == RID_JOB_DONE || st == RID_JOB_FAILED) {
-            return rid_problem(r, 409, "Conflict", "", "the inventory is already %s",
-                               rid_job_state_name(st));
-        }
-        return send_inv_status(r, st == RID_JOB_CANCELLED ? 200 : 202, 0, 0);
-    }
-    if (wait_s > 0) {
-        return start_wait(r, wait_s);
-    }
-    return send_inv_status(r, 200, 0, 0);
 }
 
 /* The formats of a table, in ri_inventory_format order: ?format= name, media type. */
@@ -1001,36 +972,56 @@ static int parse_wait(rid_req *r, double *wait_s)
     return (end == w || *end || errno || !(*wait_s >= 0 && *wait_s <= MAX_WAIT_S)) ? -1 : 0;
 }
 
-static enum MHD_Result h_job(rid_req *r)
+static enum MHD_Result send_job(rid_req *r, int inventory, unsigned status)
 {
+    return inventory ? send_inv_status(r, status, 0, 0) : send_status(r, r->job, status, 0);
+}
+
+/* GET (?wait_s=) and DELETE of /v1/predictions/{id} and of /v1/inventories/{id}: one flow,
+ * the job found in the engine or in the inventory store. */
+static enum MHD_Result job_resource(rid_req *r, int inventory)
+{
+    const char *what = inventory ? "inventory" : "job";
     double wait_s = 0;
     if (r->method != RID_M_DELETE && parse_wait(r, &wait_s) != 0) {
         return rid_problem(r, 422, "Invalid request", "/wait_s",
                            "wait_s must be a number of seconds in [0, %g]", MAX_WAIT_S);
     }
-    r->job = rid_engine_find(r->h->engine, r->id);
-    if (!r->job && !rid_engine_ready(r->h->engine, NULL, 0)) {
+    r->job = inventory ? rid_inventories_find(r->h->inventories, r->id)
+                       : rid_engine_find(r->h->engine, r->id);
+    if (!inventory && !r->job && !rid_engine_ready(r->h->engine, NULL, 0)) {
         return respond_unavailable(r); /* not known to be absent: the store is away */
     }
     if (!r->job) {
         return rid_problem(r, 404, "Not Found", "",
-                           "no job %.40s (unknown, or expired under the retention limits)",
+                           "no %s %.40s (unknown, or expired under the retention limits)", what,
                            r->id);
     }
-    r->csv = wants_csv(r);
+    r->csv = !inventory && wants_csv(r);
     if (r->method == RID_M_DELETE) {
-        rid_job_state st = rid_engine_cancel(r->h->engine, r->job);
+        rid_job_state st = inventory ? rid_inventories_cancel(r->h->inventories, r->job)
+                                     : rid_engine_cancel(r->h->engine, r->job);
         if (st == RID_JOB_DONE || st == RID_JOB_FAILED) {
-            return rid_problem(r, 409, "Conflict", "", "the job is already %s",
+            return rid_problem(r, 409, "Conflict", "", "the %s is already %s", what,
                                rid_job_state_name(st));
         }
         r->csv = 0;
-        return send_status(r, r->job, st == RID_JOB_CANCELLED ? 200 : 202, 0);
+        return send_job(r, inventory, st == RID_JOB_CANCELLED ? 200 : 202);
     }
     if (wait_s > 0) {
         return start_wait(r, wait_s);
     }
-    return send_status(r, r->job, 200, 0);
+    return send_job(r, inventory, 200);
+}
+
+static enum MHD_Result h_job(rid_req *r)
+{
+    return job_resource(r, 0);
+}
+
+static enum MHD_Result h_inv_job(rid_req *r)
+{
+    return job_resource(r, 1);
 }
 
 /* ---- small documents --------------------------------------------------------------- */
