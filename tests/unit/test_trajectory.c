@@ -743,6 +743,15 @@ static void eval_cursor_and_kink_slope(void **state)
     assert_true(ze < 0.5 && ze > 0.5 - 1e-4);
     assert_true(xe == -j.h);
     assert_true(fabs(xo(t, zb - 1e-7)) <= 1e-12 && fabs(xo(t, zb + 1e-5)) > 1e-12);
+    /* outside the table range the value and slope are exactly the far-field ones (the
+     * simulation's output skips the evaluation there), and the range holds the extent */
+    double z_lo, z_hi, sl_lo, sl_hi;
+    ri_trajectory_table_range(t, &z_lo, &z_hi);
+    assert_true(z_lo <= zb && z_hi >= ze);
+    assert_true(ri_trajectory_eval(t, nextafter(z_lo, -1.0), &sl_lo, NULL) == 0.0 &&
+                sl_lo == 0.0);
+    assert_true(ri_trajectory_eval(t, z_hi, &sl_hi, NULL) == xe && sl_hi == 0.0);
+    assert_true(ri_trajectory_eval(t, z_hi + 1.0, NULL, NULL) == xe);
     ri_trajectory_free(&t);
 }
 
