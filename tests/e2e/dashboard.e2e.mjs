@@ -516,7 +516,9 @@ test('cancel stops a running sweep job', { timeout: 300000 }, async () => {
     if (r.method() === 'DELETE' && /\/v1\/predictions\//.test(r.url())) deletes.push(r.url());
   };
   page.on('request', onReq);
-  await setForm({ sweep: true, sweep_from: 1, sweep_to: 500, sweep_step: 1 });
+  // 901 cases at walking pace (the slowest cases per step): seconds of work however idle the
+  // machine, so the click lands while the job runs
+  await setForm({ sweep: true, sweep_from: 1, sweep_to: 10, sweep_step: 0.01 });
   await page.click('#run');
   await page.locator('#job').waitFor({ state: 'visible', timeout: 60000 });
   await page.click('#cancel');

@@ -263,10 +263,11 @@ test('1200 identical joints: one case simulated, the rest from the cache, read i
 });
 
 test('an inventory JSON file runs with rising progress, and Cancel stops it', { timeout: 180000 }, async () => {
-  // 400 distinct joints on one section: long enough to be cancelled while it runs
+  // 400 distinct joints on one section at walking pace: seconds of work however idle the
+  // machine, so the click lands while it runs
   const net = {
     trains: example.trains,
-    sections: [{ id: 'L1', length_m: 4000, speed_kmh: 100, traffic: [{ train: 'ic', day: 4, evening: 2, night: 1 }] }],
+    sections: [{ id: 'L1', length_m: 4000, speed_kmh: 4, traffic: [{ train: 'ic', day: 4, evening: 2, night: 1 }] }],
     joints: Array.from({ length: 400 }, (_, k) => ({ id: `K${k + 1}`, section: 'L1', chainage_m: 10 * k + 5, joint: { type: 'flat', gap_mm: 5 + k / 100, height_difference_mm: 1 } })),
   };
   writeFileSync(join(tmp, 'long-line.json'), JSON.stringify(net));

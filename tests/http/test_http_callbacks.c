@@ -458,7 +458,7 @@ static void t_cancelled_job(void **state)
     ht_daemon d;
     char url[128];
     ht_receiver *rx = with_receiver(&d, NULL, 0, "10", "/hooks", url);
-    char *body = with_callback(url, HT_BIG);
+    char *body = with_callback(url, HT_SLOW);
     char *id = ht_submit(&d, body);
     assert_non_null(id);
     char path[128];

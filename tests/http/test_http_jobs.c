@@ -293,7 +293,7 @@ static void t_drain(void **state)
     const char *args[] = {"--workers", "1", "--drain-timeout-s", "120", NULL};
     assert_int_equal(ht_start(&d, args), 0);
     char *id = submit_id(&d, HT_SWEEP3);
-    char *big = submit_id(&d, HT_BIG); /* keeps the drain busy while we probe */
+    char *big = submit_id(&d, HT_SLOW); /* keeps the drain busy while we probe */
     waiter w = {&d, id, ""};
     pthread_t t;
     assert_int_equal(pthread_create(&t, NULL, wait_main, &w), 0);
@@ -331,7 +331,7 @@ static void t_drain_timeout(void **state)
     ht_daemon d;
     const char *args[] = {"--workers", "1", "--drain-timeout-s", "0.2", NULL};
     assert_int_equal(ht_start(&d, args), 0);
-    char *id = submit_id(&d, HT_BIG);
+    char *id = submit_id(&d, HT_SLOW);
     json_t *j = NULL;
     for (int k = 0; k < 500; k++) { /* until it runs */
         char path[128];
@@ -367,7 +367,7 @@ static void t_drain_queued(void **state)
     ht_daemon d;
     const char *args[] = {"--workers", "1", "--drain-timeout-s", "0.2", NULL};
     assert_int_equal(ht_start(&d, args), 0);
-    char *big = submit_id(&d, HT_BIG);
+    char *big = submit_id(&d, HT_SLOW);
     char *queued = submit_id(&d, HT_FIG7);
     sync_client c = {&d, 0};
     pthread_t ts;
@@ -395,7 +395,7 @@ static void t_retain_zero(void **state)
     ht_daemon d;
     const char *args[] = {"--workers", "1", "--retain-count", "0", NULL};
     assert_int_equal(ht_start(&d, args), 0);
-    char *big = submit_id(&d, HT_BIG);
+    char *big = submit_id(&d, HT_SLOW);
     char *id = submit_id(&d, HT_FIG7); /* queued behind big */
     waiter w = {&d, id, ""};
     pthread_t t;
