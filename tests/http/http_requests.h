@@ -19,11 +19,14 @@
     "160,170,180,190,200,210,220]},\"sweep\":{\"static_load_kn\":[50,60,70,80,90,100,110,"     \
     "120,130,140]},\"output\":{\"history\":false}}"
 
-/* Eight cases at walking pace with a 1e-10 tolerance: seconds of work per case however idle
- * the machine, for tests that need a job still running when they act on it (cancel, drain).
- * The computation is cancellable inside a case, so stopping it stays prompt. */
+/* 100 cases with loss of contact (120-210 km/h x 10 loads) at a 1e-10 tolerance: ~30 ms each
+ * in a Release build, ~3 s of work per worker however idle the machine (walking pace is no
+ * help: without loss of contact 1e-10 costs little). For tests that need a job still running
+ * when they act on it (cancel, drain); the computation is cancellable inside a case, so
+ * stopping it stays prompt. */
 #define HT_SLOW                                                                                \
-    "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[5,6,7,8,9,10,11,12]},"                         \
+    "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[120,130,140,150,160,170,180,190,200,210]},"    \
+    "\"sweep\":{\"static_load_kn\":[50,60,70,80,90,100,110,120,130,140]},"                     \
     "\"solver\":{\"rtol\":1e-10},\"output\":{\"history\":false}}"
 
 #endif
