@@ -47,7 +47,7 @@ static const opt_def opts[] = {
     {"parse-threads", OPT_UINT, OFF(parse_threads), 0, 1, 64,
      "request-parsing threads, off the HTTP threads (default 2)"},
     {"queue-capacity", OPT_UINT, OFF(queue_capacity), 0, 1, 1e6,
-     "asynchronous jobs waiting for a worker before 503 (default 64; synchronous requests "
+     "asynchronous jobs waiting for a worker before 503 (default 256; synchronous requests "
      "are bounded by --max-waiters)"},
     {"max-body-bytes", OPT_SIZE, OFF(max_body_bytes), 0, 64, 1e9,
      "largest request body (default 1048576)"},
@@ -135,7 +135,7 @@ static void defaults(rid_config *c)
     c->workers = ncpu > 0 ? (unsigned)ncpu : 1;
     c->http_threads = 2;
     c->parse_threads = 2;
-    c->queue_capacity = 64;
+    c->queue_capacity = 256;
     c->max_deliveries = 3;
     c->max_body_bytes = 1u << 20;
     c->max_cases = 1000;
