@@ -16,8 +16,9 @@
  * frequency the caller needs (f_max), with the wheel of eq. (6), alpha^C = 1/k_H(W) and the
  * track H_r(i omega) of eq. (5), the models of the time-domain simulation.
  * The workspace owns all arrays; it grows and never shrinks. The total receptance per line
- * is kept between calls while the models and the line grid do not change (it costs more
- * than the transform: ~17 ns per line, ~15 000 lines up to 11.2 kHz). */
+ * (real arithmetic; it costs more than the transform: ~15 000 lines up to 11.2 kHz) is kept
+ * for the last RI_SPECTRUM_ALPHA_SLOTS distinct (wheel, track, W, df), reused for equal
+ * keys only. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -39,6 +40,17 @@ typedef struct halfband {
     int L;
 } halfband;
 
+/* The total receptance of eq. (9) on the lines 0 ... n - 1 of one model and line grid. */
+typedef struct alpha_slot {
+    double complex *alpha; /* malloc, cap lines */
+    size_t cap;
+    size_t n; /* valid lines (0: empty) */
+    ri_wheel wheel;
+    ri_rational track;
+    double W, df;
+    unsigned long used; /* stamp of the last use (least recently used is replaced) */
+} alpha_slot;
+
 struct ri_spectrum {
     size_t cap_fft;   /* capacity of x (reals) and X (n/2 + 1 complexes) */
     double *stage[2]; /* decimation scratch (malloc), cap_stage doubles each */
@@ -48,13 +60,11 @@ struct ri_spectrum {
     size_t x_head, x_tail;
     fftw_complex *X;   /* fftw_malloc; holds F after scaling */
     double complex *R; /* malloc, cap_fft / 2 + 1 */
-    double complex *alpha;
-    /* alpha depends only on the models and the line grid: it is kept for the next case
-     * with the same wheel, track, W, df and at least as many lines (speed sweeps). */
-    ri_wheel alpha_wheel;
-    ri_rational alpha_track;
-    double alpha_W, alpha_df;
-    size_t alpha_n; /* valid lines of alpha (0: none) */
+    /* alpha depends only on the models and the line grid: kept for the next cases with
+     * the same wheel, track, W, df and at least as many lines (speed sweeps; inventories,
+     * whose train types alternate between a few wheels and loads). */
+    alpha_slot slot[RI_SPECTRUM_ALPHA_SLOTS];
+    unsigned long stamp;
 };
 
 int ri_spectrum_new(ri_spectrum **out, ri_error *err)
@@ -79,7 +89,9 @@ void ri_spectrum_free(ri_spectrum **p)
     free((*p)->stage[0]);
     free((*p)->stage[1]);
     free((*p)->R);
-    free((*p)->alpha);
+    for (size_t i = 0; i < RI_SPECTRUM_ALPHA_SLOTS; i++) {
+        free((*p)->slot[i].alpha);
+    }
     free(*p);
     *p = NULL;
 }
@@ -392,16 +404,13 @@ static int reserve(ri_spectrum *ws, size_t n_fft, ri_error *err)
     ws->x = ri_fft_malloc(sizeof(double) * n_fft);
     ws->X = ri_fft_malloc(sizeof(fftw_complex) * (n_fft / 2 + 1));
     free(ws->R);
-    free(ws->alpha);
     ws->R = malloc(sizeof(double complex) * (n_fft / 2 + 1));
-    ws->alpha = malloc(sizeof(double complex) * (n_fft / 2 + 1));
-    if (ws->x == NULL || ws->X == NULL || ws->R == NULL || ws->alpha == NULL) {
+    if (ws->x == NULL || ws->X == NULL || ws->R == NULL) {
         ws->cap_fft = 0;
         return ri_error_set(err, RI_ERR_NOMEM, "spectrum: buffers for %zu points", n_fft);
     }
     ws->cap_fft = n_fft;
     ws->x_n = 0;
-    ws->alpha_n = 0;
     return RI_OK;
 }
 
@@ -509,54 +518,112 @@ static int check_model(const ri_eq9_model *m, ri_error *err)
     return RI_OK;
 }
 
+/* The members alpha depends on: M, K, c (eq. 6), C_H (with W, alpha^C); not the radius. */
 static int wheel_equal(const ri_wheel *x, const ri_wheel *y)
 {
-    return x->M == y->M && x->K == y->K && x->c == y->c && x->C_H == y->C_H && x->r == y->r;
+    return x->M == y->M && x->K == y->K && x->c == y->c && x->C_H == y->C_H;
 }
 
-/* The cached receptances are valid for the same wheel, track, load and line spacing
- * (member-wise comparisons of the parameters). */
-static int alpha_cached(const ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df)
+/* A slot is valid for the same wheel, track, load and line spacing (member-wise
+ * comparisons of the parameters) and at least n_R lines. */
+static int slot_matches(const alpha_slot *sl, const ri_eq9_model *m, size_t n_R, double df)
 {
-    return ws->alpha_n >= n_R && ws->alpha_df == df && ws->alpha_W == m->W &&
-           wheel_equal(&ws->alpha_wheel, m->wheel) &&
-           ri_rational_equal(&ws->alpha_track, m->track);
+    return sl->n >= n_R && sl->df == df && sl->W == m->W && wheel_equal(&sl->wheel, m->wheel) &&
+           ri_rational_equal(&sl->track, m->track);
 }
 
-/* alpha^W + alpha^C + alpha^R on lines 0 ... n_R - 1 (line 0: the wheel mass makes it
- * infinite). */
-static void total_receptance(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df)
+/* (nr + i ni) / (dr + i di) in real arithmetic, Smith's scaling (no overflow of |d|^2). */
+static void real_cdiv(double nr, double ni, double dr, double di, double *qr, double *qi)
 {
+    if (fabs(dr) >= fabs(di)) {
+        const double r = di / dr, den = dr + di * r;
+        *qr = (nr + ni * r) / den;
+        *qi = (ni - nr * r) / den;
+    } else {
+        const double r = dr / di, den = dr * r + di;
+        *qr = (nr * r + ni) / den;
+        *qi = (ni * r - nr) / den;
+    }
+}
+
+/* alpha^W + alpha^C + alpha^R at omega > 0 in real arithmetic (the C99 complex division
+ * adds a NaN/inf recovery and a scaling by logb per call: ~14 % of an inventory case).
+ * eq. (6) rearranged: alpha^W = -(K - M w^2 + i w c) / (M w^2 (K + i w c))
+ * = 1 / (K + i w c) - 1 / (M w^2). eq. (5) at s = i w, h = (b1 s^3 + b2 s^2 + b3 s + b4) /
+ * (s^4 + a1 s^3 + a2 s^2 + a3 s + a4): numerator (b4 - b2 w^2) + i (b3 w - b1 w^3),
+ * denominator (w^4 - a2 w^2 + a4) + i (a3 w - a1 w^3). Equal to ri_wheel_receptance +
+ * alpha_C + ri_rational_eval to rounding (test_spectrum: receptance_real_equals_complex). */
+static double complex total_receptance_at(const ri_wheel *wh, const ri_rational *h,
+                                          double alpha_C, double omega)
+{
+    const double w2 = omega * omega;
+    double wr, wi, tr, ti;
+    real_cdiv(1.0, 0.0, wh->K, omega * wh->c, &wr, &wi);
+    real_cdiv(h->b[3] - h->b[1] * w2, omega * (h->b[2] - h->b[0] * w2),
+              (w2 - h->a[1]) * w2 + h->a[3], omega * (h->a[2] - h->a[0] * w2), &tr, &ti);
+    return CMPLX(wr - 1.0 / (wh->M * w2) + alpha_C + tr, wi + ti);
+}
+
+/* The slot for the model and line grid: a matching one (*reused = 1), else the least
+ * recently used one filled with alpha^W + alpha^C + alpha^R on lines 0 ... n_R - 1 (line
+ * 0: the wheel mass makes it infinite). NULL if out of memory. */
+static const alpha_slot *total_receptance(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R,
+                                          double df, int *reused)
+{
+    alpha_slot *sl = &ws->slot[0];
+    for (size_t i = 0; i < RI_SPECTRUM_ALPHA_SLOTS; i++) {
+        if (slot_matches(&ws->slot[i], m, n_R, df)) {
+            ws->slot[i].used = ++ws->stamp;
+            *reused = 1;
+            return &ws->slot[i];
+        }
+        sl = ws->slot[i].used < sl->used ? &ws->slot[i] : sl;
+    }
+    *reused = 0;
+    if (n_R > sl->cap) {
+        free(sl->alpha);
+        sl->alpha = malloc(sizeof(double complex) * n_R);
+        sl->cap = sl->alpha != NULL ? n_R : 0;
+        sl->n = 0;
+        if (sl->alpha == NULL) {
+            return NULL;
+        }
+    }
     const double alpha_C = 1.0 / ri_hertz_stiffness(m->wheel, m->W);
-    ws->alpha[0] = INFINITY;
+    sl->alpha[0] = INFINITY;
     for (size_t k = 1; k < n_R; k++) {
-        const double omega = two_pi * (double)k * df;
-        ws->alpha[k] = ri_wheel_receptance(m->wheel, omega) + alpha_C +
-                       ri_rational_eval(m->track, I * omega);
+        sl->alpha[k] =
+            total_receptance_at(m->wheel, m->track, alpha_C, two_pi * (double)k * df);
     }
-    ws->alpha_wheel = *m->wheel;
-    ws->alpha_track = *m->track;
-    ws->alpha_W = m->W;
-    ws->alpha_df = df;
-    ws->alpha_n = n_R;
+    sl->wheel = *m->wheel;
+    sl->track = *m->track;
+    sl->W = m->W;
+    sl->df = df;
+    sl->n = n_R;
+    sl->used = ++ws->stamp;
+    return sl;
 }
 
-/* eq. (9) on lines 1 ... n_R - 1; line 0 gets R = 0. */
-static void equivalent_roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df)
+/* eq. (9) on lines 1 ... n_R - 1; line 0 gets R = 0. Returns alpha (NULL: no memory). */
+static const double complex *equivalent_roughness(ri_spectrum *ws, const ri_eq9_model *m,
+                                                  size_t n_R, double df, int *reused)
 {
-    if (!alpha_cached(ws, m, n_R, df)) {
-        total_receptance(ws, m, n_R, df);
+    const alpha_slot *sl = total_receptance(ws, m, n_R, df, reused);
+    if (sl == NULL) {
+        return NULL;
     }
+    const double complex *alpha = sl->alpha;
     ws->R[0] = 0.0;
     for (size_t k = 1; k < n_R; k++) {
         /* eq. (9), R = -X alpha, in real arithmetic (the C99 complex product adds a
          * NaN/inf recovery test per line that finite lines never need) */
         const double xr = creal(ws->X[k]), xi = cimag(ws->X[k]);
-        const double ar = creal(ws->alpha[k]), ai = cimag(ws->alpha[k]);
+        const double ar = creal(alpha[k]), ai = cimag(alpha[k]);
         double *R = (double *)&ws->R[k]; /* C11 6.2.5: a complex is double[2] (re, im) */
         R[0] = -(xr * ar - xi * ai);
         R[1] = -(xr * ai + xi * ar);
     }
+    return alpha;
 }
 
 static void clear_result(ri_spectrum_result *res)
@@ -628,10 +695,12 @@ int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_sp
     if (model != NULL) {
         double k_top = ceil(w.f_max / df) + 1.0;
         size_t n_R = k_top + 1.0 < (double)n_lines ? (size_t)k_top + 1 : n_lines;
-        equivalent_roughness(ws, model, n_R, df);
+        res->alpha = equivalent_roughness(ws, model, n_R, df, &res->alpha_reused);
+        if (res->alpha == NULL) {
+            return ri_error_set(err, RI_ERR_NOMEM, "spectrum: receptance of %zu lines", n_R);
+        }
         res->n_R = n_R;
         res->R = ws->R;
-        res->alpha = ws->alpha;
         ri_lines_to_bands(ws->R, n_R, df, res->T, 1e-6, res->L_R);
     }
     return w.status;

@@ -623,6 +623,129 @@ static void roughness_round_trip(void **state)
     ri_spectrum_free(&ws);
 }
 
+/* The receptance per line, computed in real arithmetic, equals the complex-arithmetic sum
+ * ri_wheel_receptance + 1 / k_H + ri_rational_eval (eq. 6, 7, 5) to rounding on every line,
+ * for the paper's wheel and track and for a wheel and track far from them. */
+static void receptance_real_equals_complex(void **state)
+{
+    (void)state;
+    const double fs = 50000.0;
+    const size_t n = 6250;
+    const double p[3] = {5e4, 0.04, 2e-4};
+    double *f = make_record(gauss_doublet, p, n, fs, 0.0);
+    for (int variant = 0; variant < 2; variant++) {
+        ri_spectrum *ws = NULL;
+        assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+        ri_wheel w;
+        ri_wheel_table1(&w);
+        ri_rational h;
+        ri_rational_wu_thompson_2003(&h);
+        if (variant == 1) { /* light stiff wheel, heavily damped, softer track */
+            w.M = 250.0;
+            w.K = 2e10;
+            w.c = 3e5;
+            h.b[0] *= 3.0;
+            h.a[1] *= 0.5;
+        }
+        ri_eq9_model m = {&w, &h, W0};
+        ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, 0, &m, RI_OK);
+        assert_int_equal(r.alpha_reused, 0);
+        const double alpha_C = 1.0 / ri_hertz_stiffness(&w, W0);
+        double worst = 0.0;
+        for (size_t k = 1; k < r.n_R; k++) {
+            const double om = 2 * pi * (double)k * r.df;
+            const double complex ref =
+                ri_wheel_receptance(&w, om) + alpha_C + ri_rational_eval(&h, I * om);
+            worst = fmax(worst, cabs(r.alpha[k] - ref) / cabs(ref));
+        }
+        print_message("receptance, variant %d: max relative difference real / complex %.2e "
+                      "over %zu lines\n",
+                      variant, worst, r.n_R - 1);
+        assert_true(worst < 1e-13);
+        assert_true(isinf(creal(r.alpha[0])));
+        ri_spectrum_free(&ws);
+    }
+    free(f);
+}
+
+/* The receptance cache: a workspace that has seen other models gives, for every model,
+ * bitwise the alpha and L_R of a fresh workspace; it reuses alpha exactly when wheel (M, K,
+ * c, C_H), track, W and line spacing are all equal (radius: not a key), and a change of
+ * any one of them gives a different alpha. */
+static void receptance_cache_keys(void **state)
+{
+    (void)state;
+    const double fs = 50000.0;
+    const size_t n = 6250;
+    const double p[3] = {5e4, 0.04, 2e-4};
+    double *f = make_record(gauss_doublet, p, n, fs, 0.0);
+    ri_wheel w0;
+    ri_wheel_table1(&w0);
+    ri_rational h0;
+    ri_rational_wu_thompson_2003(&h0);
+    ri_spectrum *ws = NULL, *fresh = NULL;
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    const ri_eq9_model m0 = {&w0, &h0, W0};
+    ri_spectrum_result r0 = run(ws, f, n, fs, 0.0, 0.0, 0, &m0, RI_OK);
+    assert_int_equal(r0.alpha_reused, 0);
+    const size_t n_R0 = r0.n_R;
+    const double k_probe = (double)(n_R0 / 3);
+    const double complex alpha0 = r0.alpha[(size_t)k_probe];
+    /* one variant per key field (index 13: the line spacing, through min_lines) */
+    for (int v = 0; v < 14; v++) {
+        ri_wheel w = w0;
+        ri_rational h = h0;
+        double W = W0;
+        size_t min_lines = 0;
+        double *fields[] = {&w.M,    &w.K,    &w.c,    &w.C_H,  &W,      &h.a[0], &h.a[1],
+                            &h.a[2], &h.a[3], &h.b[0], &h.b[1], &h.b[2], &h.b[3]};
+        if (v < 13) {
+            *fields[v] *= 1.0 + 1e-9;
+        } else {
+            min_lines = 2 * RI_SPECTRUM_MIN_LINES_DEFAULT;
+        }
+        const ri_eq9_model m = {&w, &h, W};
+        ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, min_lines, &m, RI_OK);
+        assert_int_equal(r.alpha_reused, 0);
+        assert_int_equal(ri_spectrum_new(&fresh, NULL), RI_OK);
+        ri_spectrum_result rf = run(fresh, f, n, fs, 0.0, 0.0, min_lines, &m, RI_OK);
+        assert_int_equal(r.n_R, rf.n_R);
+        assert_memory_equal(r.alpha + 1, rf.alpha + 1, (r.n_R - 1) * sizeof *r.alpha);
+        assert_memory_equal(r.L_R, rf.L_R, sizeof r.L_R);
+        /* the same frequency on the other grid, or the same line on this one */
+        const size_t k = v < 13 ? (size_t)k_probe : (size_t)(k_probe * r0.df / r.df + 0.5);
+        assert_true(fabs(k * r.df - k_probe * r0.df) < 1e-9 * r0.df);
+        assert_true(r.alpha[k] != alpha0 || v == 13);
+        if (v == 13) {
+            assert_true(r.df != r0.df);
+        }
+        ri_spectrum_free(&fresh);
+        /* m0 again: still cached (used more recently than the oldest variants) */
+        ri_spectrum_result again = run(ws, f, n, fs, 0.0, 0.0, 0, &m0, RI_OK);
+        assert_int_equal(again.alpha_reused, 1);
+        assert_true(again.alpha[(size_t)k_probe] == alpha0);
+        assert_memory_equal(again.L_R, r0.L_R, sizeof r0.L_R);
+    }
+    /* not a key: the radius */
+    ri_wheel wr = w0;
+    wr.r *= 2.0;
+    const ri_eq9_model mr = {&wr, &h0, W0};
+    ri_spectrum_result rr = run(ws, f, n, fs, 0.0, 0.0, 0, &mr, RI_OK);
+    assert_int_equal(rr.alpha_reused, 1);
+    assert_memory_equal(rr.L_R, r0.L_R, sizeof r0.L_R);
+    /* fewer lines of the same model (lower f_max) reuse the longer alpha */
+    ri_force_record rec = {f, n, 1.0 / fs, 0.0, W0};
+    ri_spectrum_opts o;
+    ri_spectrum_opts_default(&o);
+    o.f_max = ri_band_upper(15);
+    ri_spectrum_result rs;
+    assert_int_equal(ri_spectrum_compute(ws, &rec, &o, &m0, &rs, NULL), RI_OK);
+    assert_true(rs.n_R < n_R0);
+    assert_int_equal(rs.alpha_reused, 1);
+    ri_spectrum_free(&ws);
+    free(f);
+}
+
 /* Workers with their own workspaces run concurrently (plans are shared, made under the
  * library's lock) and get the same result as a single thread. */
 typedef struct job {
@@ -873,6 +996,8 @@ int main(void)
         cmocka_unit_test(window_rule),
         cmocka_unit_test(bad_input),
         cmocka_unit_test(roughness_round_trip),
+        cmocka_unit_test(receptance_real_equals_complex),
+        cmocka_unit_test(receptance_cache_keys),
         cmocka_unit_test(threads_share_plans),
         cmocka_unit_test(linear_limit_roughness_is_excitation),
         cmocka_unit_test(fig10_fig12_spectra),

@@ -180,7 +180,12 @@ typedef struct ri_spectrum_result {
     const double complex *R;
     /* alpha^W + alpha^C + alpha^R at f_k, m/N, alpha[0] = inf (NULL if no model) */
     const double complex *alpha;
+    int alpha_reused; /* 1: alpha came from the workspace's receptance cache */
 } ri_spectrum_result;
+
+/* Distinct (wheel, track, W, line spacing) receptances a workspace keeps (least recently
+ * used replaced): an inventory's train types alternate between a few wheels and loads. */
+#define RI_SPECTRUM_ALPHA_SLOTS 8
 
 typedef struct ri_spectrum ri_spectrum; /* per-worker workspace; not shared between threads */
 
