@@ -53,7 +53,8 @@ typedef struct alpha_slot {
 
 struct ri_spectrum {
     size_t cap_fft;   /* capacity of x (reals) and X (n/2 + 1 complexes) */
-    double *stage[2]; /* decimation scratch (malloc), cap_stage doubles each */
+    double *stage[3]; /* decimation scratch (malloc), cap_stage doubles each: input,
+                       * output, and the input split into its two phases */
     size_t cap_stage;
     double *x;  /* fftw_malloc */
     size_t x_n; /* x[0 .. x_n) is zero except x[0 .. x_head) and x[x_n - x_tail ..) */
@@ -86,8 +87,9 @@ void ri_spectrum_free(ri_spectrum **p)
     }
     ri_fft_free((*p)->x);
     ri_fft_free((*p)->X);
-    free((*p)->stage[0]);
-    free((*p)->stage[1]);
+    for (size_t i = 0; i < 3; i++) {
+        free((*p)->stage[i]);
+    }
     free((*p)->R);
     for (size_t i = 0; i < RI_SPECTRUM_ALPHA_SLOTS; i++) {
         free((*p)->slot[i].alpha);
@@ -149,9 +151,11 @@ double ri_lines_mean_square(const double complex *X, size_t n, double df, double
         s = 0.5 * (p_a + p_b) * (f_b - f_a);
     } else {
         s = 0.5 * (p_a + line_power(X, ka + 1)) * ((double)(ka + 1) * df - f_a);
-        double inner = 0.0;
+        double inner = 0.0, p_k = line_power(X, ka + 1);
         for (size_t k = ka + 1; k < kb; k++) {
-            inner += line_power(X, k) + line_power(X, k + 1);
+            const double p_next = line_power(X, k + 1); /* each line's power once */
+            inner += p_k + p_next;
+            p_k = p_next;
         }
         s += 0.5 * df * inner;
         s += 0.5 * (line_power(X, kb) + p_b) * (f_b - (double)kb * df);
@@ -309,48 +313,66 @@ static void plan_stages(window *w, double dt)
     }
 }
 
+#define STAGE_BLOCK                                                                            \
+    256 /* outputs per block of the tap loop (they and their inputs stay in L1) */
+
 /* One stage: in[i] is sample o_in + i (zero outside 0 <= i < n_in: padded with STAGE_PAD
  * zeros on both sides, in points at the first real sample of a buffer with that much
  * room before and after). Writes the outputs y_j = x_{2j}/2 + sum_k c_k (x_{2j-2k-1}
  * + x_{2j+2k+1}) that can be non-zero to out, sets *o_out (index of out[0]); returns
- * their count. */
+ * their count. Polyphase form: with e_q = x_{2q}, o_q = x_{2q+1} (split into poly, room
+ * for n_in + 4 M + 4 doubles), y_j = e_j / 2 + sum_k c_k (o_{j-k-1} + o_{j+k}): for each
+ * tap a contiguous multiply-add over a block of outputs, which the compiler vectorises.
+ * Every output is summed in the same order (x_{2j}/2, then k = 0, 1, ...) as the direct
+ * form, so the results do not depend on the blocking. */
 static size_t halfband_stage(const double *in, long o_in, size_t n_in, const halfband *hb,
-                             double *out, long *o_out)
+                             double *poly, double *out, long *o_out)
 {
-    const long M = 2L * hb->L - 1;
+    const long L = hb->L, M = 2L * hb->L - 1;
     /* j with 2j - M <= o_in + n_in - 1 and 2j + M >= o_in */
     const long j_lo = (long)ceil(0.5 * (double)(o_in - M));
     const long j_hi = (long)floor(0.5 * (double)(o_in + (long)n_in - 1 + M));
-    long j = j_lo;
-    /* four outputs at a time: four independent sums (each in the order of the one-output
-     * loop below, so the results are the same) */
-    for (; j + 3 <= j_hi; j += 4) {
-        const double *x = in + (2 * j - o_in); /* x[0] is sample 2j */
-        double y0 = 0.5 * x[0], y1 = 0.5 * x[2], y2 = 0.5 * x[4], y3 = 0.5 * x[6];
-        for (int k = 0; k < hb->L; k++) {
-            const double c = hb->c[k];
-            const double *lo = x - (2 * k + 1), *hi = x + (2 * k + 1);
-            y0 += c * (lo[0] + hi[0]);
-            y1 += c * (lo[2] + hi[2]);
-            y2 += c * (lo[4] + hi[4]);
-            y3 += c * (lo[6] + hi[6]);
-        }
-        double *o = out + (j - j_lo);
-        o[0] = y0;
-        o[1] = y1;
-        o[2] = y2;
-        o[3] = y3;
+    const size_t n_out = (size_t)(j_hi - j_lo + 1), n_q = n_out + 2 * (size_t)L - 1;
+    /* phase q holds samples 2 (j_lo - L + q) and 2 (j_lo - L + q) + 1: offsets from in
+     * between -(2 M + 1) and n_in - 1 + 2 M, inside the padding */
+    const double *x = in + (2 * (j_lo - L) - o_in);
+    double *restrict ev = poly, *restrict od = poly + n_q;
+    for (size_t q = 0; q < n_q; q++) {
+        ev[q] = x[2 * q];
+        od[q] = x[2 * q + 1];
     }
-    for (; j <= j_hi; j++) {
-        const double *x = in + (2 * j - o_in);
-        double y = 0.5 * x[0]; /* the padding holds the zeros outside */
-        for (int k = 0; k < hb->L; k++) {
-            y += hb->c[k] * (x[-(2 * k + 1)] + x[2 * k + 1]);
+    for (size_t b = 0; b < n_out; b += STAGE_BLOCK) {
+        const size_t nb = n_out - b < STAGE_BLOCK ? n_out - b : STAGE_BLOCK;
+        double *restrict y = out + b;
+        const double *e = ev + b + (size_t)L, *o = od + b + (size_t)L;
+        for (size_t i = 0; i < nb; i++) {
+            y[i] = 0.5 * e[i];
         }
-        out[j - j_lo] = y;
+        long k = 0;
+        for (; k + 4 <= L;
+             k += 4) { /* four taps per pass over y (in the order k, k + 1, ...) */
+            const double *c = hb->c + k;
+            const double *restrict o0 = o - k - 1, *restrict o1 = o - k - 2;
+            const double *restrict o2 = o - k - 3, *restrict o3 = o - k - 4;
+            const double *restrict p0 = o + k, *restrict p1 = o + k + 1;
+            const double *restrict p2 = o + k + 2, *restrict p3 = o + k + 3;
+            for (size_t i = 0; i < nb; i++) {
+                double v = y[i] + c[0] * (o0[i] + p0[i]);
+                v += c[1] * (o1[i] + p1[i]);
+                v += c[2] * (o2[i] + p2[i]);
+                y[i] = v + c[3] * (o3[i] + p3[i]);
+            }
+        }
+        for (; k < L; k++) {
+            const double c = hb->c[k];
+            const double *restrict lo = o - k - 1, *restrict hi = o + k;
+            for (size_t i = 0; i < nb; i++) {
+                y[i] += c * (lo[i] + hi[i]);
+            }
+        }
     }
     *o_out = j_lo;
-    return (size_t)(j_hi - j_lo + 1);
+    return n_out;
 }
 
 static int plan_window(const ri_force_record *rec, const ri_spectrum_opts *o, window *w,
@@ -428,7 +450,8 @@ static double fill_window(double *x, const ri_force_record *rec, const window *w
     return isfinite(sum2) ? sum2 / (double)w->n_win : NAN;
 }
 
-/* Room the decimation scratch needs: the window plus the widest padding on both sides. */
+/* Room the decimation scratch needs: the window plus the widest padding on both sides
+ * (also the two phases of a stage input: n_in + 4 M + 4 <= n_win + 512). */
 static size_t stage_room(const window *w)
 {
     return w->n_win + 2 * (size_t)STAGE_PAD + 8;
@@ -439,11 +462,11 @@ static int reserve_stages(ri_spectrum *ws, size_t n, ri_error *err)
     if (n <= ws->cap_stage) {
         return RI_OK;
     }
-    for (int i = 0; i < 2; i++) {
+    for (int i = 0; i < 3; i++) {
         free(ws->stage[i]);
         ws->stage[i] = calloc(n, sizeof(double));
     }
-    if (ws->stage[0] == NULL || ws->stage[1] == NULL) {
+    if (ws->stage[0] == NULL || ws->stage[1] == NULL || ws->stage[2] == NULL) {
         ws->cap_stage = 0;
         return ri_error_set(err, RI_ERR_NOMEM, "spectrum: decimation buffers");
     }
@@ -485,7 +508,7 @@ static double fill_input(ri_spectrum *ws, const ri_force_record *rec, const wind
     for (int s = 0; s < w->n_stages; s++) {
         memset(in - pad, 0, pad * sizeof *in);
         memset(in + n, 0, pad * sizeof *in);
-        n = halfband_stage(in, o, n, &w->hb[s], out, &o_out);
+        n = halfband_stage(in, o, n, &w->hb[s], ws->stage[2], out, &o_out);
         o = o_out;
         double *tmp = in;
         in = out;
