@@ -576,15 +576,17 @@ static void real_cdiv(double nr, double ni, double dr, double di, double *qr, do
  * (s^4 + a1 s^3 + a2 s^2 + a3 s + a4): numerator (b4 - b2 w^2) + i (b3 w - b1 w^3),
  * denominator (w^4 - a2 w^2 + a4) + i (a3 w - a1 w^3). Equal to ri_wheel_receptance +
  * alpha_C + ri_rational_eval to rounding (test_spectrum: receptance_real_equals_complex). */
-static double complex total_receptance_at(const ri_wheel *wh, const ri_rational *h,
-                                          double alpha_C, double omega)
+static void total_receptance_at(const ri_wheel *wh, const ri_rational *h, double alpha_C,
+                                double omega, double complex *alpha)
 {
     const double w2 = omega * omega;
     double wr, wi, tr, ti;
     real_cdiv(1.0, 0.0, wh->K, omega * wh->c, &wr, &wi);
     real_cdiv(h->b[3] - h->b[1] * w2, omega * (h->b[2] - h->b[0] * w2),
               (w2 - h->a[1]) * w2 + h->a[3], omega * (h->a[2] - h->a[0] * w2), &tr, &ti);
-    return CMPLX(wr - 1.0 / (wh->M * w2) + alpha_C + tr, wi + ti);
+    double *a = (double *)alpha; /* C11 6.2.5: a complex is double[2] (re, im) */
+    a[0] = wr - 1.0 / (wh->M * w2) + alpha_C + tr;
+    a[1] = wi + ti;
 }
 
 /* The slot for the model and line grid: a matching one (*reused = 1), else the least
@@ -615,8 +617,8 @@ static const alpha_slot *total_receptance(ri_spectrum *ws, const ri_eq9_model *m
     const double alpha_C = 1.0 / ri_hertz_stiffness(m->wheel, m->W);
     sl->alpha[0] = INFINITY;
     for (size_t k = 1; k < n_R; k++) {
-        sl->alpha[k] =
-            total_receptance_at(m->wheel, m->track, alpha_C, two_pi * (double)k * df);
+        total_receptance_at(m->wheel, m->track, alpha_C, two_pi * (double)k * df,
+                            &sl->alpha[k]);
     }
     sl->wheel = *m->wheel;
     sl->track = *m->track;
