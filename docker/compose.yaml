@@ -11,7 +11,6 @@ services:
       - "127.0.0.1:8080:8080"
     environment:
       RAILIMPACTD_WORKERS: "2"
-      RAILIMPACTD_QUEUE_CAPACITY: "64"
       RAILIMPACTD_TOKEN: "${RAILIMPACTD_TOKEN:-}"
       RAILIMPACTD_CORS_ORIGIN: "${RAILIMPACTD_CORS_ORIGIN:-}"
     read_only: true

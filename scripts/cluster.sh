@@ -13,6 +13,7 @@
 # writes them to DIR/env too. Ports: redis-server and haproxy are started on random free-looking
 # ports and retried on a bind failure; replicas pick a free port themselves (--port 0).
 set -eu
+root=$(cd "$(dirname "$0")/.." && pwd)
 
 cmd=${1:-}
 [ $# -gt 0 ] && shift
@@ -140,31 +141,16 @@ start_replica() {
     echo "$port" >"$dir/replica-$k.port"
 }
 
+# The shipped docker/haproxy.cfg, made local: the frontend binds loopback port $1, the Docker
+# DNS resolver and the server template give way to one static server per replica, and the
+# health checks run every 500 ms (1 s in containers). Every other directive -- retries,
+# redispatch, no resend of a POST, the /readyz check -- is the shipped one, so the cluster
+# tests exercise the file the compose cluster uses.
 write_haproxy_cfg() {
-    cat >"$dir/haproxy.cfg" <<EOF
-global
-    maxconn 2048
-defaults
-    mode http
-    timeout connect 2s
-    # a health check may take this long (default: inter, 0.5 s: too short on a loaded host)
-    timeout check 2s
-    timeout client 60s
-    timeout server 60s
-    retries 3
-    option redispatch
-    retry-on conn-failure empty-response
-frontend railimpact
-    bind 127.0.0.1:$1
-    default_backend replicas
-backend replicas
-    balance roundrobin
-    # a POST is retried only when it never reached a replica (docs/cluster.md)
-    http-request disable-l7-retry if METH_POST
-    option httpchk
-    http-check send meth GET uri /readyz
-    default-server inter 500ms fall 2 rise 1
-EOF
+    sed -e '/^resolvers docker/,/^$/d' \
+        -e "s/^\( *bind \).*/\1127.0.0.1:$1/" \
+        -e 's/ init-addr none resolvers docker//' -e 's/inter 1s/inter 500ms/' \
+        -e '/^ *server-template /d' "$root/docker/haproxy.cfg" >"$dir/haproxy.cfg"
     k=1
     while [ "$k" -le "$n" ]; do
         echo "    server r$k 127.0.0.1:$(cat "$dir/replica-$k.port") check" >>"$dir/haproxy.cfg"
@@ -212,9 +198,8 @@ start)
     command -v redis-server >/dev/null || die "redis-server not found (scripts/setup-deps.sh test)"
     command -v haproxy >/dev/null || die "haproxy not found (scripts/setup-deps.sh test)"
     if [ -z "$bin" ]; then
-        here=$(cd "$(dirname "$0")/.." && pwd)
-        bin="$here/build/server/railimpactd" # make build; else the release tree of the docs
-        [ -x "$bin" ] || bin="$here/build-rel/server/railimpactd"
+        bin="$root/build/server/railimpactd" # make build; else the release tree of the docs
+        [ -x "$bin" ] || bin="$root/build-rel/server/railimpactd"
     fi
     [ -x "$bin" ] || die "no railimpactd at $bin (-b PATH or RAILIMPACTD=...)"
     [ -n "$dir" ] || dir=$(mktemp -d "${TMPDIR:-/tmp}/ri-cluster.XXXXXX")

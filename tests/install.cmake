@@ -18,3 +18,11 @@ if(RI_TESTS AND TARGET railimpactd AND TARGET railimpact_cli)
                    $<TARGET_FILE:railimpact_cli>)
   set_tests_properties(docker_deps PROPERTIES TIMEOUT 60 LABELS install SKIP_RETURN_CODE 77)
 endif()
+
+# docker_config: docker/haproxy.cfg is valid, and docker/ sets only variables that name a flag.
+if(RI_TESTS AND TARGET railimpactd)
+  add_test(NAME docker_config
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/docker_config.sh ${CMAKE_SOURCE_DIR}
+                   $<TARGET_FILE:railimpactd>)
+  set_tests_properties(docker_config PROPERTIES TIMEOUT 60 LABELS install SKIP_RETURN_CODE 77)
+endif()
