@@ -116,6 +116,24 @@ static double line_power(const double complex *X, size_t k)
     return re * re + im * im;
 }
 
+/* sum of |X_k|^2 over a <= k < b: four partial sums (independent add chains, about four
+ * times the speed of one running sum), added in a fixed order. */
+static double power_sum(const double complex *X, size_t a, size_t b)
+{
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    size_t k = a;
+    for (; k + 4 <= b; k += 4) {
+        s0 += line_power(X, k);
+        s1 += line_power(X, k + 1);
+        s2 += line_power(X, k + 2);
+        s3 += line_power(X, k + 3);
+    }
+    for (; k < b; k++) {
+        s0 += line_power(X, k);
+    }
+    return (s0 + s1) + (s2 + s3);
+}
+
 /* |X|^2 interpolated linearly at f inside line interval k (k df <= f <= (k+1) df). */
 static double power_at(const double complex *X, size_t k, double df, double f)
 {
@@ -151,13 +169,12 @@ double ri_lines_mean_square(const double complex *X, size_t n, double df, double
         s = 0.5 * (p_a + p_b) * (f_b - f_a);
     } else {
         s = 0.5 * (p_a + line_power(X, ka + 1)) * ((double)(ka + 1) * df - f_a);
-        double inner = 0.0, p_k = line_power(X, ka + 1);
-        for (size_t k = ka + 1; k < kb; k++) {
-            const double p_next = line_power(X, k + 1); /* each line's power once */
-            inner += p_k + p_next;
-            p_k = p_next;
+        /* the whole intervals ka + 1 ... kb - 1: sum of |X_k|^2 + |X_k+1|^2 */
+        if (kb > ka + 1) {
+            const double inner =
+                line_power(X, ka + 1) + line_power(X, kb) + 2.0 * power_sum(X, ka + 2, kb);
+            s += 0.5 * df * inner;
         }
-        s += 0.5 * df * inner;
         s += 0.5 * (line_power(X, kb) + p_b) * (f_b - (double)kb * df);
     }
     return 2.0 / T * s;
@@ -212,6 +229,23 @@ static int check_inputs(const ri_force_record *rec, const ri_spectrum_opts *o, r
     return RI_OK;
 }
 
+/* sum of (x_j - c)^2 over 0 <= j < n: four partial sums, added in a fixed order. */
+static double sum_sq(const double *x, size_t n, double c)
+{
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    size_t j = 0;
+    for (; j + 4 <= n; j += 4) {
+        s0 += (x[j] - c) * (x[j] - c);
+        s1 += (x[j + 1] - c) * (x[j + 1] - c);
+        s2 += (x[j + 2] - c) * (x[j + 2] - c);
+        s3 += (x[j + 3] - c) * (x[j + 3] - c);
+    }
+    for (; j < n; j++) {
+        s0 += (x[j] - c) * (x[j] - c);
+    }
+    return (s0 + s1) + (s2 + s3);
+}
+
 /* The window rule: at least n_req samples from j0; longer (RI_WINDOW_EXTENDED) only as far
  * as needed to keep all but a fraction tail_tol of the dynamic energy of the record from
  * j0 on. Sets n_win, status and e_dropped (energy sum of the samples left out). -1 if
@@ -219,10 +253,8 @@ static int check_inputs(const ri_force_record *rec, const ri_spectrum_opts *o, r
 static int window_length(const ri_force_record *rec, window *w, size_t n_req, double tail_tol)
 {
     const long n = (long)rec->n, first = w->j0 > 0 ? w->j0 : 0;
-    double e_total = 0.0;
-    for (long j = first; j < n; j++) {
-        e_total += (rec->f[j] - rec->W) * (rec->f[j] - rec->W);
-    }
+    const double e_total =
+        first < n ? sum_sq(rec->f + first, (size_t)(n - first), rec->W) : 0.0;
     if (!isfinite(e_total)) {
         return -1;
     }
@@ -440,13 +472,11 @@ static int reserve(ri_spectrum *ws, size_t n_fft, ri_error *err)
  * square over the window, or NaN if a sample is not finite. */
 static double fill_window(double *x, const ri_force_record *rec, const window *w)
 {
-    double sum2 = 0.0;
     for (size_t m = 0; m < w->n_win; m++) {
         long j = w->j0 + (long)m;
-        double v = (j >= 0 && j < (long)rec->n) ? rec->f[j] - rec->W : 0.0;
-        x[m] = v;
-        sum2 += v * v;
+        x[m] = (j >= 0 && j < (long)rec->n) ? rec->f[j] - rec->W : 0.0;
     }
+    const double sum2 = sum_sq(x, w->n_win, 0.0);
     return isfinite(sum2) ? sum2 / (double)w->n_win : NAN;
 }
 
@@ -555,17 +585,18 @@ static int slot_matches(const alpha_slot *sl, const ri_eq9_model *m, size_t n_R,
            ri_rational_equal(&sl->track, m->track);
 }
 
-/* (nr + i ni) / (dr + i di) in real arithmetic, Smith's scaling (no overflow of |d|^2). */
+/* (nr + i ni) / (dr + i di) in real arithmetic, Smith's scaling (no overflow of |d|^2),
+ * one reciprocal. */
 static void real_cdiv(double nr, double ni, double dr, double di, double *qr, double *qi)
 {
     if (fabs(dr) >= fabs(di)) {
-        const double r = di / dr, den = dr + di * r;
-        *qr = (nr + ni * r) / den;
-        *qi = (ni - nr * r) / den;
+        const double r = di / dr, inv = 1.0 / (dr + di * r);
+        *qr = (nr + ni * r) * inv;
+        *qi = (ni - nr * r) * inv;
     } else {
-        const double r = dr / di, den = dr * r + di;
-        *qr = (nr * r + ni) / den;
-        *qi = (ni * r - nr) / den;
+        const double r = dr / di, inv = 1.0 / (dr * r + di);
+        *qr = (nr * r + ni) * inv;
+        *qi = (ni * r - nr) * inv;
     }
 }
 
