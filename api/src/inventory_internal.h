@@ -181,6 +181,7 @@ struct ri_inventory_result {
     double (*lw)[RI_INV_VARIANTS][RI_INV_PERIODS][RI_BANDS_N];
     double (*lwa)[RI_INV_VARIANTS][RI_INV_PERIODS]; /* A-weighted, dB(A) per metre */
     size_t *traffic0; /* [section]: index of its first traffic entry in the flat order */
+    double a_weight_db[RI_BANDS_N]; /* ri_band_a_weight, computed once */
     size_t hits, computed;
     unsigned threads;
     double elapsed_s;

@@ -70,6 +70,22 @@ static json_t *joint_base(const ri_inventory_result *r, size_t k)
 }
 
 /* The per-train fields of record rec into o, each key prefixed by prefix. */
+/* prefix + name in key (n bytes; truncated like snprintf), or name itself if no prefix. */
+static const char *prefixed_key(char *key, size_t n, const char *prefix, size_t plen,
+                                const char *name)
+{
+    if (plen == 0) {
+        return name;
+    }
+    const size_t nlen = strlen(name);
+    const size_t a = plen < n - 1 ? plen : n - 1;
+    const size_t b = nlen < n - 1 - a ? nlen : n - 1 - a;
+    memcpy(key, prefix, a);
+    memcpy(key + a, name, b);
+    key[a + b] = '\0';
+    return key;
+}
+
 static void train_fields(const ri_inventory_result *r, const ri_inv_record *rec, json_t *o,
                          const char *prefix)
 {
@@ -81,7 +97,8 @@ static void train_fields(const ri_inventory_result *r, const ri_inv_record *rec,
     const double wheels = 2.0 * tr->axles * tr->vehicles; /* both rails are jointed */
     const double pass = v->lwa_wheel_dba + 10.0 * log10(v->window_s);
     char key[128];
-#define KEY(name) (snprintf(key, sizeof key, "%s%s", prefix, name), key)
+    const size_t plen = strlen(prefix);
+#define KEY(name) prefixed_key(key, sizeof key, prefix, plen, name)
     if (!*prefix) {
         json_object_set_new(o, "train", json_string(tr->id));
     }

@@ -291,11 +291,17 @@ static const ri_inv_traffic *traffic_of(const ri_inventory *inv, const ri_inv_re
     return &inv->sections[inv->joints[rec->joint].section].traffic[rec->traffic];
 }
 
-double ri_inv_spread_db(const ri_inventory *inv, const ri_inv_record *rec, size_t band)
+/* 10 lg(T V / length): the case's window energy spread along its section. */
+static double spread_offset_db(const ri_inventory *inv, const ri_inv_record *rec)
 {
     const ri_inv_section *s = &inv->sections[inv->joints[rec->joint].section];
     const double V = traffic_of(inv, rec)->speed_kmh / 3.6;
-    return rec->v.L_req_db[band] + 10.0 * log10(rec->v.window_s * V / s->length_m);
+    return 10.0 * log10(rec->v.window_s * V / s->length_m);
+}
+
+double ri_inv_spread_db(const ri_inventory *inv, const ri_inv_record *rec, size_t band)
+{
+    return rec->v.L_req_db[band] + spread_offset_db(inv, rec);
 }
 
 double ri_inv_line_offset_db(const ri_inventory *inv, const ri_inv_section *s,
@@ -317,11 +323,16 @@ double ri_inv_case_energy_a(const ri_inventory_result *r, const ri_inv_record *r
     const ri_inv_traffic *t = traffic_of(inv, rec);
     const ri_inv_class_em *em = &r->em[t->ucls];
     const double off = ri_inv_line_offset_db(inv, s, t, p);
+    if (!isfinite(off)) {
+        return 0.0;
+    }
+    /* ri_inv_spread_db per band, its offset (and the A-weights) computed once */
+    const double spread = spread_offset_db(inv, rec);
     double e = 0.0;
-    for (size_t i = em->bands.lo; isfinite(off) && i <= em->bands.hi; i++) {
-        const double L = ri_inv_spread_db(inv, rec, i);
+    for (size_t i = em->bands.lo; i <= em->bands.hi; i++) {
+        const double L = rec->v.L_req_db[i] + spread;
         if (isfinite(L)) {
-            e += pow(10.0, (L + em->transfer_wheel_db[i] + off + ri_band_a_weight(i)) / 10.0);
+            e += pow(10.0, (L + em->transfer_wheel_db[i] + off + r->a_weight_db[i]) / 10.0);
         }
     }
     return e;
@@ -525,6 +536,9 @@ static int open_records(const ri_inventory_run_opts *o, int *fd, ri_api_problem 
 
 static int alloc_result(const ri_inventory *inv, ri_inventory_result *r)
 {
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
+        r->a_weight_db[i] = ri_band_a_weight(i);
+    }
     size_t nt = 0;
     r->traffic0 = calloc(inv->n_sections, sizeof *r->traffic0);
     for (size_t s = 0; r->traffic0 && s < inv->n_sections; s++) {
