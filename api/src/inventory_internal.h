@@ -198,6 +198,10 @@ double ri_inv_case_energy_a(const ri_inventory_result *r, const ri_inv_record *r
 
 int ri_inv_read_record(const ri_inventory_result *r, size_t c, ri_inv_record *rec);
 
+/* x as printf's "%.10g" writes it (the CSV tables' reals), without printf for finite x;
+ * returns the length. */
+size_t ri_inv_format_g10(double x, char out[32]);
+
 /* The predict request of the case (joint j, traffic entry t of its section): the class
  * template with the joint. A shallow copy (its members are shared with the inventory: do
  * not modify them); new reference, NULL when out of memory. */

@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "encode.h"
 #include "inventory_internal.h"
 
 #define PERIOD_LETTERS "DEN"
@@ -148,6 +149,40 @@ static void csv_text(FILE *f, const char *s)
     fputc('"', f);
 }
 
+size_t ri_inv_format_g10(double x, char out[32])
+{
+    if (!isfinite(x)) {
+        const int n = snprintf(out, 32, "%.10g", x);
+        return n > 0 ? (size_t)n : 0;
+    }
+    /* jansson's text of x is printf's with ".0" after an integer-looking mantissa and the
+     * exponent without "+" and leading zeros: undo both */
+    char j[32];
+    size_t n = ri_api_format_real(x, j);
+    const char *e = memchr(j, 'e', n);
+    if (!e) {
+        n -= n >= 2 && j[n - 2] == '.' && j[n - 1] == '0' ? 2 : 0;
+        memcpy(out, j, n);
+        out[n] = '\0';
+        return n;
+    }
+    const size_t m = (size_t)(e - j);
+    const int neg = e[1] == '-';
+    const char *d = e + 1 + neg;
+    const size_t nd = n - (size_t)(d - j);
+    memcpy(out, j, m);
+    size_t k = m;
+    out[k++] = 'e';
+    out[k++] = neg ? '-' : '+';
+    if (nd < 2) {
+        out[k++] = '0';
+    }
+    memcpy(out + k, d, nd);
+    k += nd;
+    out[k] = '\0';
+    return k;
+}
+
 static void csv_cell(FILE *f, const json_t *v)
 {
     if (json_is_string(v)) {
@@ -155,7 +190,8 @@ static void csv_cell(FILE *f, const json_t *v)
     } else if (json_is_integer(v)) {
         fprintf(f, "%lld", (long long)json_integer_value(v));
     } else if (json_is_real(v)) {
-        fprintf(f, "%.10g", json_real_value(v));
+        char num[32];
+        fwrite(num, 1, ri_inv_format_g10(json_real_value(v), num), f);
     } else if (json_is_boolean(v)) {
         fputs(json_is_true(v) ? "true" : "false", f);
     }
