@@ -1215,3 +1215,15 @@ int ri_inventory_parse_files(const ri_inventory_file *joints, const ri_inventory
 {
     return ri_inv_from_files(joints, sections, traffic, options, out, pb);
 }
+
+char *ri_inventory_dump(const ri_inventory *inv, size_t *len)
+{
+    char *s = inv ? json_dumps(inv->root, JSON_COMPACT) : NULL;
+    *len = s ? strlen(s) : 0;
+    return s;
+}
+
+const char *ri_inventory_name(const ri_inventory *inv)
+{
+    return inv->name ? inv->name : "";
+}

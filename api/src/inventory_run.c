@@ -130,17 +130,17 @@ json_t *ri_inv_case_request(const ri_inventory *inv, const ri_inv_joint *j, size
     return req;
 }
 
-static int simulate(run_ctx *r, const ri_inv_joint *j, size_t t, ri_api_worker *wk,
-                    ri_inv_caseval *v, ri_api_problem *pb)
+static int simulate(const ri_inventory *inv, const ri_inv_joint *j, size_t t, ri_api_worker *wk,
+                    ri_api_stop_fn stop, void *stop_ctx, ri_inv_caseval *v, ri_api_problem *pb)
 {
-    json_t *req = ri_inv_case_request(r->inv, j, t), *cj = NULL;
+    json_t *req = ri_inv_case_request(inv, j, t), *cj = NULL;
     ri_request *rq = NULL;
     if (!req) {
         return ri_api_fail(pb, 500, "", "out of memory");
     }
     int rc = ri_api_parse_json(req, &rq, pb);
     json_decref(req);
-    rc = rc ? rc : ri_api_run_case(rq, 0, wk, stop_cb, r, &cj, pb);
+    rc = rc ? rc : ri_api_run_case(rq, 0, wk, stop, stop_ctx, &cj, pb);
     ri_request_free(&rq);
     if (rc == 0 && extract(cj, v) < 0) {
         rc = ri_api_fail(pb, 500, "", "the case result lacks a value the inventory needs");
@@ -149,42 +149,59 @@ static int simulate(run_ctx *r, const ri_inv_joint *j, size_t t, ri_api_worker *
     return rc;
 }
 
-static int run_one(run_ctx *r, size_t c, ri_api_worker *wk, ri_api_problem *pb)
+/* Prefixes pb's detail with the case it is about. Returns -1. */
+static int case_failed(const ri_inventory *inv, const ri_inv_joint *j, const ri_inv_traffic *tf,
+                       ri_api_problem *pb)
 {
-    const ri_inventory *inv = r->inv;
+    const ri_inv_section *s = &inv->sections[j->section];
+    char detail[sizeof pb->detail];
+    snprintf(detail, sizeof detail, "%s", pb->detail);
+    const int w = snprintf(pb->detail, sizeof pb->detail,
+                           "joint \"%s\" (section \"%s\") x train \"%s\": ", j->id, s->id,
+                           inv->trains[tf->train].id);
+    if (w > 0 && (size_t)w < sizeof pb->detail) {
+        snprintf(pb->detail + w, sizeof pb->detail - (size_t)w, "%.*s",
+                 (int)(sizeof pb->detail - (size_t)w - 1), detail);
+    }
+    return -1;
+}
+
+/* Case c's record (joint k, its traffic entry t, the values) from the cache or computed. */
+static int case_value(const ri_inventory *inv, ri_inv_cache *cache, size_t c, ri_api_worker *wk,
+                      ri_api_stop_fn stop, void *stop_ctx, ri_inv_record *rec,
+                      ri_api_problem *pb)
+{
     const size_t k = joint_of_case(inv, c);
     const ri_inv_joint *j = &inv->joints[k];
     const size_t t = c - j->case0;
     const ri_inv_traffic *tf = &inv->sections[j->section].traffic[t];
-    ri_inv_record rec;
-    memset(&rec, 0, sizeof rec);
-    rec.joint = k;
-    rec.traffic = t;
+    memset(rec, 0, sizeof *rec);
+    rec->joint = k;
+    rec->traffic = t;
     const size_t klen = strlen(j->key) + KEY_EXTRA;
     char *key = malloc(klen);
     if (!key) {
         return ri_api_fail(pb, 500, "", "out of memory");
     }
     snprintf(key, klen, "%zu|%s", tf->ucls, j->key);
-    if (!ri_inv_cache_get(r->cache, key, &rec.v)) {
-        if (simulate(r, j, t, wk, &rec.v, pb)) {
-            ri_inv_cache_abandon(r->cache, key);
+    if (!ri_inv_cache_get(cache, key, &rec->v)) {
+        if (simulate(inv, j, t, wk, stop, stop_ctx, &rec->v, pb)) {
+            ri_inv_cache_abandon(cache, key);
             free(key);
-            const ri_inv_section *s = &inv->sections[j->section];
-            char detail[sizeof pb->detail];
-            snprintf(detail, sizeof detail, "%s", pb->detail);
-            const int w = snprintf(pb->detail, sizeof pb->detail,
-                                   "joint \"%s\" (section \"%s\") x train \"%s\": ", j->id,
-                                   s->id, inv->trains[tf->train].id);
-            if (w > 0 && (size_t)w < sizeof pb->detail) {
-                snprintf(pb->detail + w, sizeof pb->detail - (size_t)w, "%.*s",
-                         (int)(sizeof pb->detail - (size_t)w - 1), detail);
-            }
-            return -1;
+            return case_failed(inv, j, tf, pb);
         }
-        ri_inv_cache_put(r->cache, key, &rec.v);
+        ri_inv_cache_put(cache, key, &rec->v);
     }
     free(key);
+    return 0;
+}
+
+static int run_one(run_ctx *r, size_t c, ri_api_worker *wk, ri_api_problem *pb)
+{
+    ri_inv_record rec;
+    if (case_value(r->inv, r->cache, c, wk, stop_cb, r, &rec, pb)) {
+        return -1;
+    }
     const off_t at = (off_t)(c * sizeof rec);
     if (pwrite(r->fd, &rec, sizeof rec, at) != (ssize_t)sizeof rec) {
         return ri_api_fail(pb, 500, "", "writing the case records: %s",
@@ -517,9 +534,8 @@ static void rank_joints(ri_inventory_result *r)
 
 /* ---------------------------------------------------------------- entry points */
 
-static int open_records(const ri_inventory_run_opts *o, int *fd, ri_api_problem *pb)
+static int open_records(const char *dir, int *fd, ri_api_problem *pb)
 {
-    const char *dir = o->tmp_dir;
     if (!dir) {
         dir = getenv("TMPDIR"); /* NOLINT(concurrency-mt-unsafe): read, never set, here */
     }
@@ -586,7 +602,7 @@ static int run_all(ri_inventory_result *r, run_ctx *ctx, ri_api_problem *pb)
     unsigned n = ctx->o->threads ? ctx->o->threads : (unsigned)(ncpu > 0 ? ncpu : 1);
     n = inv->n_cases && n > inv->n_cases ? (unsigned)inv->n_cases : n;
     r->threads = n ? n : 1;
-    if (open_records(ctx->o, &r->fd, pb)) {
+    if (open_records(ctx->o->tmp_dir, &r->fd, pb)) {
         return -1;
     }
     ctx->fd = r->fd;
@@ -634,6 +650,138 @@ int ri_inventory_run(const ri_inventory *inv, const ri_inventory_run_opts *o,
         return -1;
     }
     r->elapsed_s = now_s() - t0;
+    *out = r;
+    return 0;
+}
+
+/* ---------------------------------------------------------------- distributed runs */
+
+struct ri_inventory_cases {
+    const ri_inventory *inv;
+    ri_inv_cache *cache;
+};
+
+size_t ri_inventory_record_size(void)
+{
+    return sizeof(ri_inv_caseval);
+}
+
+ri_inventory_cases *ri_inventory_cases_new(const ri_inventory *inv, size_t cache_capacity)
+{
+    ri_inventory_cases *w = calloc(1, sizeof *w);
+    if (w) {
+        w->inv = inv;
+        w->cache = ri_inv_cache_new(cache_capacity ? cache_capacity : 65536);
+    }
+    if (w && !w->cache) {
+        free(w);
+        w = NULL;
+    }
+    return w;
+}
+
+void ri_inventory_cases_free(ri_inventory_cases **p)
+{
+    if (p && *p) {
+        ri_inv_cache_free(&(*p)->cache);
+        free(*p);
+        *p = NULL;
+    }
+}
+
+int ri_inventory_cases_run(ri_inventory_cases *w, size_t c0, size_t n, ri_api_worker *wk,
+                           ri_api_stop_fn stop, void *stop_ctx, void *recs, size_t *hits,
+                           size_t *computed, ri_api_problem *pb)
+{
+    const ri_inventory *inv = w->inv;
+    if (c0 > inv->n_cases || n > inv->n_cases - c0) {
+        return ri_api_fail(pb, 500, "", "cases %zu..%zu: the inventory has %zu", c0, c0 + n,
+                           inv->n_cases);
+    }
+    size_t h0 = 0, m0 = 0, h1 = 0, m1 = 0;
+    ri_inv_cache_stats(w->cache, &h0, &m0);
+    ri_inv_caseval *out = recs;
+    for (size_t a = 0; a < n; a++) {
+        ri_inv_record rec;
+        if (stop && stop(stop_ctx)) {
+            return ri_api_fail(pb, 503, "", "stopped after %zu of %zu cases", a, n);
+        }
+        if (case_value(inv, w->cache, c0 + a, wk, stop, stop_ctx, &rec, pb)) {
+            return -1;
+        }
+        memcpy(&out[a], &rec.v, sizeof rec.v);
+    }
+    ri_inv_cache_stats(w->cache, &h1, &m1);
+    *hits = h1 - h0;
+    *computed = m1 - m0;
+    return 0;
+}
+
+/* Writes the records next() gives, in case order, to r's record file. */
+static int store_records(ri_inventory_result *r, ri_inventory_records_fn next, void *ctx,
+                         ri_api_problem *pb)
+{
+    const ri_inventory *inv = r->inv;
+    size_t c = 0, k = 0;
+    for (;;) {
+        const void *recs = NULL;
+        size_t n = 0;
+        if (next(ctx, &recs, &n) != 0) {
+            return ri_api_fail(pb, 503, "", "the case records could not be read");
+        }
+        if (n == 0) {
+            break;
+        }
+        if (n > inv->n_cases - c) {
+            return ri_api_fail(pb, 500, "", "more case records than cases (%zu)", inv->n_cases);
+        }
+        const ri_inv_caseval *v = recs;
+        for (size_t a = 0; a < n; a++, c++) {
+            while (k + 1 < inv->n_joints && inv->joints[k + 1].case0 <= c) {
+                k++;
+            }
+            ri_inv_record rec;
+            memset(&rec, 0, sizeof rec);
+            rec.joint = k;
+            rec.traffic = c - inv->joints[k].case0;
+            memcpy(&rec.v, &v[a], sizeof rec.v);
+            if (pwrite(r->fd, &rec, sizeof rec, (off_t)(c * sizeof rec)) !=
+                (ssize_t)sizeof rec) {
+                return ri_api_fail(pb, 500, "", "writing the case records: I/O error");
+            }
+        }
+    }
+    return c == inv->n_cases
+               ? 0
+               : ri_api_fail(pb, 500, "", "%zu case records for %zu cases", c, inv->n_cases);
+}
+
+int ri_inventory_result_from_records(const ri_inventory *inv, const char *tmp_dir,
+                                     ri_inventory_records_fn next, void *ctx, size_t hits,
+                                     size_t computed, double elapsed_s,
+                                     ri_inventory_result **out, ri_api_problem *pb)
+{
+    *out = NULL;
+    ri_inventory_result *r = calloc(1, sizeof *r);
+    if (!r) {
+        return ri_api_fail(pb, 500, "", "out of memory");
+    }
+    r->inv = inv;
+    r->fd = -1;
+    r->threads = 1;
+    if (alloc_result(inv, r) != 0) {
+        ri_inventory_result_free(&r);
+        return ri_api_fail(pb, 500, "", "out of memory");
+    }
+    if (open_records(tmp_dir, &r->fd, pb) || store_records(r, next, ctx, pb) ||
+        emission(r, pb)) {
+        ri_inventory_result_free(&r);
+        return -1;
+    }
+    rank_joints(r);
+    r->hits = hits;
+    r->computed = computed;
+    r->elapsed_s = elapsed_s;
     *out = r;
     return 0;
 }

@@ -151,6 +151,43 @@ json_t *ri_inventory_summary(const ri_inventory_result *r);
  * a temporary file in dir, all renamed into place only when every one is complete. */
 int ri_inventory_write_dir(const ri_inventory_result *r, const char *dir, ri_api_problem *pb);
 
+/* ---- distributed runs: a job engine spreading one inventory's cases over processes
+ * (railimpactd's Redis engine). Each process computes ranges of cases into records with
+ * ri_inventory_cases_run, the records travel as bytes, and one process assembles the
+ * result from all of them, in case order, with ri_inventory_result_from_records: the same
+ * tables as ri_inventory_run (a case's values do not depend on where or whether it came
+ * from a cache). A record is ri_inventory_record_size() bytes in the machine's own layout:
+ * every process of a run must be the same build on the same architecture. */
+
+typedef struct ri_inventory_cases ri_inventory_cases; /* one thread's cache of case values */
+
+/* For inv (borrowed; it must outlive the object); cache_capacity 0: 65536 distinct cases. */
+ri_inventory_cases *ri_inventory_cases_new(const ri_inventory *inv, size_t cache_capacity);
+void ri_inventory_cases_free(ri_inventory_cases **p);
+size_t ri_inventory_record_size(void);
+/* Computes cases [c0, c0 + n) into recs (n records), from the object's cache where it can;
+ * *hits and *computed count this call's cases answered from the cache and simulated. Not
+ * for two threads at once on one object. 0, or -1 with *pb (503 when stopped). */
+int ri_inventory_cases_run(ri_inventory_cases *w, size_t c0, size_t n, ri_api_worker *wk,
+                           ri_api_stop_fn stop, void *stop_ctx, void *recs, size_t *hits,
+                           size_t *computed, ri_api_problem *pb);
+/* Gives the next records in case order: *recs (valid until the next call) and their count
+ * *n, 0 at the end. Returns 0, or -1 when they cannot be had. */
+typedef int (*ri_inventory_records_fn)(void *ctx, const void **recs, size_t *n);
+/* The result of inv from all of its case records (exactly ri_inventory_case_count of them),
+ * its record file in tmp_dir (NULL: $TMPDIR or /tmp); hits, computed and elapsed_s are what
+ * its summary reports. 0, or -1 with *pb. */
+int ri_inventory_result_from_records(const ri_inventory *inv, const char *tmp_dir,
+                                     ri_inventory_records_fn next, void *ctx, size_t hits,
+                                     size_t computed, double elapsed_s,
+                                     ri_inventory_result **out, ri_api_problem *pb);
+/* The validated inventory as its JSON form (CSV and GeoJSON inputs converted): the text
+ * ri_inventory_parse reads back as the same network. malloc'd, *len bytes; NULL when out
+ * of memory. */
+char *ri_inventory_dump(const ri_inventory *inv, size_t *len);
+/* The name its parse was given (the main file's: its summary's "inventory"). */
+const char *ri_inventory_name(const ri_inventory *inv);
+
 #ifdef __cplusplus
 }
 #endif
