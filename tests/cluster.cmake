@@ -1,5 +1,5 @@
 # tests/cluster.cmake — the Redis Streams engine on a real local cluster
-# (tests/cluster/test_cluster.c): scripts/cluster.sh starts redis-server, three replicas and
+# (tests/cluster/test_cluster.c; inventories: test_cluster_inventory.c): scripts/cluster.sh starts redis-server, three replicas and
 # HAProxy on loopback ports in a temporary directory. Needs hiredis (the daemon built with the
 # Redis engine) and libcurl; skips (exit 77) where redis-server or haproxy is not installed.
 if(RI_TESTS AND CMOCKA_FOUND AND TARGET railimpactd AND HIREDIS_FOUND)
@@ -32,4 +32,15 @@ if(RI_TESTS AND CMOCKA_FOUND AND TARGET railimpactd AND HIREDIS_FOUND)
   add_test(NAME test_cluster COMMAND test_cluster)
   set_tests_properties(test_cluster PROPERTIES TIMEOUT 300 LABELS "cluster;http"
                                                SKIP_RETURN_CODE 77)
+  # inventories on the cluster (tests/cluster/test_cluster_inventory.c): their own cluster
+  add_executable(test_cluster_inventory
+                 ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_cluster_inventory.c)
+  target_link_libraries(test_cluster_inventory PRIVATE ri_cluster_harness PkgConfig::CMOCKA
+                                                       ri_warnings)
+  target_compile_definitions(test_cluster_inventory PRIVATE _XOPEN_SOURCE=700
+                             RI_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+  add_dependencies(test_cluster_inventory railimpactd)
+  add_test(NAME test_cluster_inventory COMMAND test_cluster_inventory)
+  set_tests_properties(test_cluster_inventory PROPERTIES TIMEOUT 400 LABELS "cluster;http"
+                                                         SKIP_RETURN_CODE 77)
 endif()

@@ -681,7 +681,8 @@ void rid_callbacks_job_final(void *cbs, rid_job *j, const rid_job_view *v)
 {
     size_t len = 0;
     int open = 0;
-    char *body = rid_job_status_doc(j, v, RID_DOC_ERROR, &len, &open);
+    char *body = v->doc ? strdup(v->doc) : rid_job_status_doc(j, v, RID_DOC_ERROR, &len, &open);
+    len = v->doc && body ? strlen(body) : len;
     rid_callbacks_deliver(cbs, v->callback, rid_job_id(j), body, len, job_sink, rid_job_ref(j),
                           job_release);
 }

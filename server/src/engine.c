@@ -37,6 +37,48 @@ void rid_job_view_release(rid_job_view *v)
     rid_blob_unref(&v->result);
     free(v->callback);
     v->callback = NULL;
+    free(v->doc);
+    v->doc = NULL;
+}
+
+void rid_inv_view_release(rid_inv_view *v)
+{
+    free(v->summary);
+    free(v->callback);
+    v->summary = v->callback = NULL;
+}
+
+rid_inv_done *rid_inv_done_new(const char *id, ri_inventory *inv, ri_inventory_result *result)
+{
+    rid_inv_done *d = inv && result ? calloc(1, sizeof *d) : NULL;
+    if (!d) {
+        ri_inventory_result_free(&result);
+        ri_inventory_free(&inv);
+        return NULL;
+    }
+    atomic_init(&d->refs, 1);
+    snprintf(d->id, sizeof d->id, "%s", id);
+    d->inv = inv;
+    d->result = result;
+    return d;
+}
+
+rid_inv_done *rid_inv_done_ref(rid_inv_done *d)
+{
+    if (d) {
+        atomic_fetch_add(&d->refs, 1);
+    }
+    return d;
+}
+
+void rid_inv_done_unref(rid_inv_done **d)
+{
+    if (*d && atomic_fetch_sub(&(*d)->refs, 1) == 1) {
+        ri_inventory_result_free(&(*d)->result);
+        ri_inventory_free(&(*d)->inv);
+        free(*d);
+    }
+    *d = NULL;
 }
 
 char *rid_job_status_doc(const rid_job *j, const rid_job_view *v, unsigned what, size_t *len,

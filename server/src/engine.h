@@ -29,6 +29,7 @@
 
 #include "metrics.h"
 #include "railimpact_api/api.h"
+#include "railimpact_api/inventory.h"
 #include "strbuf.h"
 
 /* ---- job states ---------------------------------------------------------------------- */
@@ -90,10 +91,11 @@ typedef struct rid_engine_config {
     unsigned queue_capacity; /* jobs waiting for a worker before submit refuses */
     unsigned retain_count, retain_seconds;
     size_t retain_bytes;
-    double retain_min_s;     /* a finished job stays at least this long, or until fetched */
-    double job_deadline_s;   /* wall time from the first case's start */
-    double claim_idle_s;     /* redis: visibility timeout before XAUTOCLAIM; 0 = derived */
-    unsigned max_deliveries; /* redis: a case picked up more often is failed; 0 = 3 */
+    double retain_min_s;       /* a finished job stays at least this long, or until fetched */
+    double job_deadline_s;     /* wall time from the first case's start */
+    double claim_idle_s;       /* redis: visibility timeout before XAUTOCLAIM; 0 = derived */
+    unsigned max_deliveries;   /* redis: a case picked up more often is failed; 0 = 3 */
+    unsigned inventory_retain; /* redis: finished inventories kept (count; age as jobs) */
     /* Called once per job that named a callback, by the process and thread that made it
      * final (worker, or the caller of cancel/drain), with no engine lock held: j is
      * borrowed, v has state, progress, problem and callback (no result). May be NULL. */
@@ -143,7 +145,34 @@ typedef struct rid_job_view {
     ri_api_problem problem; /* when FAILED or CANCELLED */
     int unavailable;        /* the store could not be read now: answer 503 + Retry-After */
     char *callback;         /* malloc'd JSON of the "callback" member, or NULL (none named) */
+    char *doc; /* on_final of an inventory: its status document (malloc'd), else NULL */
 } rid_job_view;
+
+/* An inventory job (issue 8) as a request sees it, from an engine that computes them. */
+typedef struct rid_inv_view {
+    rid_job_state state;
+    ri_inventory_progress prog;
+    size_t joints, sections;
+    int cancel_requested;
+    char *summary; /* malloc'd JSON of its summary when DONE, else NULL */
+    ri_api_problem problem;
+    char *callback; /* malloc'd "callback" member, or NULL */
+    int unavailable;
+} rid_inv_view;
+void rid_inv_view_release(rid_inv_view *v);
+
+/* A done inventory held for its tables: the network and its result, reference-counted
+ * (the engine keeps a few; a table being written holds one). */
+typedef struct rid_inv_done {
+    atomic_uint refs;
+    char id[33];
+    ri_inventory *inv;
+    ri_inventory_result *result; /* borrows inv */
+} rid_inv_done;
+/* Takes inv and result (also on failure: NULL). */
+rid_inv_done *rid_inv_done_new(const char *id, ri_inventory *inv, ri_inventory_result *result);
+rid_inv_done *rid_inv_done_ref(rid_inv_done *d);
+void rid_inv_done_unref(rid_inv_done **d);
 
 /* Drops what a view holds (the result reference, the callback string). */
 void rid_job_view_release(rid_job_view *v);
@@ -248,6 +277,19 @@ struct rid_engine_type {
     void (*metrics)(rid_engine *e, rid_strbuf *b);
     /* Joins every thread and frees the engine (after drain). */
     void (*free)(rid_engine *e);
+    /* Inventories (optional: NULL in an engine that leaves them to inventories.c's own
+     * runners). inv_submit: a validated inventory (borrowed) with its callback member
+     * (borrowed, may be NULL); inv_find: an inventory job by id (find() never returns one,
+     * inv_find never returns a prediction job); inv_view: its state (on an HTTP thread:
+     * one round trip at most); inv_result: a done inventory's network and result, built
+     * on first use (slow: never on an HTTP thread), a new reference, or NULL with *pb
+     * (409 not done, 503 store unreachable, 500). cancel, wait and unwait take these jobs
+     * too. */
+    rid_submit (*inv_submit)(rid_engine *e, const ri_inventory *inv, const char *callback,
+                             rid_job **out);
+    rid_job *(*inv_find)(rid_engine *e, const char *id);
+    void (*inv_view)(rid_engine *e, rid_job *j, rid_inv_view *v);
+    rid_inv_done *(*inv_result)(rid_engine *e, rid_job *j, ri_api_problem *pb);
 };
 
 /* Opens the engine cfg->queue names. NULL on failure with a message in err (e.g. an

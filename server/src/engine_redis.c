@@ -34,9 +34,23 @@
  *    dropped and retried with exponential backoff; submit answers RID_SUBMIT_UNAVAILABLE.
  *  - Drain: stop reading; cases in hand get the drain time, then are stopped and handed
  *    back (attempt not counted, idle time set huge so another replica claims at once).
+ *  - Inventories (issue 8; inv_* of the engine type): an inventory is a job (kind
+ *    'inventory') whose stream entries are chunks of its cases (chunk_cases): its body is
+ *    the inventory's JSON form, a worker computes a chunk's cases with the library's
+ *    ri_inventory_cases_run (parsed inventory and a case cache kept per worker while its
+ *    entries are of that inventory) and stores the chunk's case records (binary) with the
+ *    same HSETNX store, whose counters add the chunk's cases, cache hits and simulated cases
+ *    once. The worker whose store completes it builds the result from the records in case
+ *    order (ri_inventory_result_from_records: the embedded engine's tables, byte for byte),
+ *    stores the summary as the result and keeps body and records for the tables (expiring
+ *    with the job, retained on ri:ifinished by --inventory-retain-count). Any replica serves
+ *    the tables from a result it holds (the N_DONE most recent: built at completion, or from
+ *    Redis on first use, on the parse pool); its callback document is rendered by
+ *    inventories.c's rid_inv_status_render.
  * Handles (rid_job here) are small reference-counted {id,total} records; state is always
  * read from Redis. */
 #include "engine.h"
+#include "inventories.h"
 
 #include <hiredis/hiredis.h>
 #include <poll.h>
@@ -56,7 +70,8 @@
 
 /* ---- Lua scripts (KEYS/ARGV documented at each) ------------------------------------- */
 
-/* KEYS: job, stream. ARGV: id, body, total, listed, max stream length, callback ('' none).
+/* KEYS: job, stream. ARGV: id, body, total, listed, max stream length, callback ('' none),
+ * then name/value pairs of further fields (an inventory's kind, chunk, cases, ...).
  * 1 ok (also when the job exists: a resent submit), 0 full. */
 static const char lua_submit[] =
     "if redis.call('EXISTS', KEYS[1]) == 1 then return 1 end\n"
@@ -66,16 +81,20 @@ static const char lua_submit[] =
     "  'state', 'queued', 'done', 0, 'finished', 0, 'running', 0, 'cancel', 0, 'halt', 0,\n"
     "  'accepted', t[1] * 1000 + math.floor(t[2] / 1000))\n"
     "if ARGV[6] ~= '' then redis.call('HSET', KEYS[1], 'callback', ARGV[6]) end\n"
+    "for i = 7, #ARGV - 1, 2 do redis.call('HSET', KEYS[1], ARGV[i], ARGV[i + 1]) end\n"
     "for i = 0, tonumber(ARGV[3]) - 1 do\n"
     "  redis.call('XADD', KEYS[2], '*', 'job', ARGV[1], 'case', i)\n"
     "end\n"
     "return 1\n";
 
-/* pickup(job key, res key, case index, want body '0'/'1'): one delivery of a case.
- * Returns {'gone'|'final'|'stored'} or {'run', attempt, cancel, halt, elapsed_s, body}. */
+/* pickup(job key, res key, case index, want body '0'/'1'): one delivery of a case (of an
+ * inventory: of a chunk of its cases). Returns {'gone'|'final'|'stored'} or {'run',
+ * attempt, cancel, halt, elapsed_s, body, kind ('' or 'inventory'), chunk ('' or cases per
+ * chunk), name (an inventory's main file name)}. */
 #define LUA_FN_PICKUP                                                                          \
     "local function pickup(jk, rk, idx, want)\n"                                               \
-    "  local s = redis.call('HMGET', jk, 'state', 'cancel', 'halt', 'started')\n"              \
+    "  local s = redis.call('HMGET', jk, 'state', 'cancel', 'halt', 'started', 'kind', "       \
+    "'chunk', 'name')\n"                                                                       \
     "  if not s[1] then return {'gone'} end\n"                                                 \
     "  if s[1] ~= 'queued' and s[1] ~= 'running' then return {'final'} end\n"                  \
     "  if redis.call('HEXISTS', rk, idx) == 1 then return {'stored'} end\n"                    \
@@ -89,14 +108,17 @@ static const char lua_submit[] =
     "  end\n"                                                                                  \
     "  local body = ''\n"                                                                      \
     "  if want == '1' then body = redis.call('HGET', jk, 'body') end\n"                        \
-    "  return {'run', att, s[2], s[3], tostring(now - tonumber(s[4])), body}\n"                \
+    "  return {'run', att, s[2], s[3], tostring(now - tonumber(s[4])), body, s[5] or '',\n"    \
+    "    s[6] or '', s[7] or ''}\n"                                                            \
     "end\n"
 
-/* store(job key, res key, case index, kind ok|fail|skip|none, payload (case JSON or
- * problem JSON), entry id): the outcome of a case, once (HSETNX). Returns {complete,
- * first store}; acks the entry unless the job is complete (the finaliser acks it then). */
+/* store(job key, res key, case index, kind ok|fail|skip|none, payload (case JSON, problem
+ * JSON, or an inventory chunk's case records), entry id, counters ("field n field n ...":
+ * added to the job's fields with the first store only, e.g. an inventory chunk's cases and
+ * cache hits)): the outcome of a case, once (HSETNX). Returns {complete, first store};
+ * acks the entry unless the job is complete (the finaliser acks it then). */
 #define LUA_FN_STORE                                                                           \
-    "local function store(jk, rk, idx, kind, payload, entry)\n"                                \
+    "local function store(jk, rk, idx, kind, payload, entry, cnt)\n"                           \
     "  local first = 0\n"                                                                      \
     "  local st = redis.call('HGET', jk, 'state')\n"                                           \
     "  local live = st == 'queued' or st == 'running'\n"                                       \
@@ -108,6 +130,10 @@ static const char lua_submit[] =
     "      redis.call('HINCRBY', jk, 'running', -1)\n"                                         \
     "      redis.call('HINCRBY', jk, 'finished', 1)\n"                                         \
     "      if kind == 'ok' then redis.call('HINCRBY', jk, 'done', 1) end\n"                    \
+    "      local f = nil\n"                                                                    \
+    "      for w in string.gmatch(cnt or '', '%S+') do\n"                                      \
+    "        if f then redis.call('HINCRBY', jk, f, tonumber(w)); f = nil else f = w end\n"    \
+    "      end\n"                                                                              \
     "      if kind == 'fail' and redis.call('HSETNX', jk, 'problem', payload) == 1 then\n"     \
     "        redis.call('HSET', jk, 'halt', 1)\n"                                              \
     "        redis.call('PUBLISH', 'ri:cancel', string.sub(jk, 8))\n"                          \
@@ -131,20 +157,21 @@ static const char lua_submit[] =
 static const char lua_pickup[] =
     LUA_FN_PICKUP "return pickup(KEYS[1], KEYS[2], ARGV[1], ARGV[2])\n";
 
-/* KEYS: job, res. ARGV: case index, kind, payload, entry id. */
-static const char lua_store[] =
-    LUA_FN_STORE "return store(KEYS[1], KEYS[2], ARGV[1], ARGV[2], ARGV[3], ARGV[4])\n";
+/* KEYS: job, res. ARGV: case index, kind, payload, entry id, counters. */
+static const char lua_store[] = LUA_FN_STORE
+    "return store(KEYS[1], KEYS[2], ARGV[1], ARGV[2], ARGV[3], ARGV[4], ARGV[5])\n";
 
 /* One round trip per case in a busy worker: stores the outcome of the previous case (when
  * ARGV has one) and delivers the next entry with its pickup. The job keys are named from
  * the ids inside the script (a standalone Redis, not Redis Cluster).
- * KEYS: stream. ARGV: consumer, cached job id[, job id, case index, kind, payload, entry].
+ * KEYS: stream. ARGV: consumer, cached job id[, job id, case index, kind, payload, entry,
+ * counters].
  * Returns {complete, first[, entry id, job id, case index, pickup reply]}. */
 static const char lua_step[] = LUA_FN_PICKUP LUA_FN_STORE
     "local res = {0, 0}\n"
     "if #ARGV > 2 then\n"
     "  res = store('ri:job:' .. ARGV[3], 'ri:res:' .. ARGV[3], ARGV[4], ARGV[5], ARGV[6], "
-    "ARGV[7])\n"
+    "ARGV[7], ARGV[8])\n"
     "end\n"
     "local r = redis.call('XREADGROUP', 'GROUP', '" GROUP "', ARGV[1], 'COUNT', 1,\n"
     "  'STREAMS', KEYS[1], '>')\n"
@@ -163,14 +190,21 @@ static const char lua_step[] = LUA_FN_PICKUP LUA_FN_STORE
 
 /* KEYS: job, res, stream, finished zset, bytes hash. ARGV: state, result, problem JSON,
  * entry id ('' for none), retain seconds, retain count, retain bytes, unlisted ttl, id,
- * retain min seconds (a job younger than that is not evicted by count or bytes).
- * Returns {ms, callback, done, total}: ms -1, or the ms from acceptance when this call made
- * the job final, with its callback member ('' none) and case counts. Evicts the oldest
+ * retain min seconds (a job younger than that is not evicted by count or bytes), retain
+ * count of inventories. An inventory (kind 'inventory') is retained on its own zset and
+ * bytes hash (ri:ifinished, ri:ifbytes: by count and age only), and a done one keeps its
+ * body and its chunks' records (ri:res) for the tables, expiring with the job.
+ * Returns {ms, callback, done, total, kind}: ms -1, or the ms from acceptance when this call
+ * made the job final, with its callback member ('' none) and case counts. Evicts the oldest
  * finished jobs past the limits (their keys are named from the id: a standalone Redis, not
  * Redis Cluster). */
 static const char lua_finalize[] =
-    "local s = redis.call('HMGET', KEYS[1], 'state', 'listed')\n"
+    "local s = redis.call('HMGET', KEYS[1], 'state', 'listed', 'kind')\n"
     "local made = -1\n"
+    "local inv = s[3] == 'inventory'\n"
+    "local zk, bk, rn, rb = KEYS[4], KEYS[5], ARGV[6], ARGV[7]\n"
+    "if inv then zk, bk, rn, rb = 'ri:ifinished', 'ri:ifbytes', ARGV[11], '1e18' end\n"
+    "local keep = inv and ARGV[1] == 'done'\n"
     "local cb = redis.call('HGET', KEYS[1], 'callback') or ''\n"
     "local done = redis.call('HGET', KEYS[1], 'done') or '0'\n"
     "local total = redis.call('HGET', KEYS[1], 'total') or '0'\n"
@@ -180,27 +214,30 @@ static const char lua_finalize[] =
     "  local acc = tonumber(redis.call('HGET', KEYS[1], 'accepted') or '0')\n"
     "  made = math.max(0, now * 1000 + math.floor(tonumber(t[2]) / 1000) - acc)\n"
     "  redis.call('HSET', KEYS[1], 'state', ARGV[1], 'result', ARGV[2], 'problem', ARGV[3])\n"
-    "  redis.call('HDEL', KEYS[1], 'body')\n"
-    "  redis.call('DEL', KEYS[2])\n"
+    "  if not keep then\n"
+    "    redis.call('HDEL', KEYS[1], 'body')\n"
+    "    redis.call('DEL', KEYS[2])\n"
+    "  end\n"
     "  if s[2] == '1' then\n"
     "    redis.call('EXPIRE', KEYS[1], ARGV[5])\n"
-    "    redis.call('ZADD', KEYS[4], now, ARGV[9])\n"
-    "    redis.call('HSET', KEYS[5], ARGV[9], #ARGV[2])\n"
+    "    if keep then redis.call('EXPIRE', KEYS[2], ARGV[5]) end\n"
+    "    redis.call('ZADD', zk, now, ARGV[9])\n"
+    "    redis.call('HSET', bk, ARGV[9], #ARGV[2])\n"
     "    local total = 0\n"
-    "    for _, b in ipairs(redis.call('HVALS', KEYS[5])) do total = total + tonumber(b) end\n"
+    "    for _, b in ipairs(redis.call('HVALS', bk)) do total = total + tonumber(b) end\n"
     "    while true do\n"
-    "      local old = redis.call('ZRANGE', KEYS[4], 0, 0, 'WITHSCORES')\n"
+    "      local old = redis.call('ZRANGE', zk, 0, 0, 'WITHSCORES')\n"
     "      if #old == 0 then break end\n"
-    "      local n = redis.call('ZCARD', KEYS[4])\n"
+    "      local n = redis.call('ZCARD', zk)\n"
     "      local age = now - tonumber(old[2])\n"
-    "      local over = n > tonumber(ARGV[6]) or total > tonumber(ARGV[7])\n"
+    "      local over = n > tonumber(rn) or total > tonumber(rb)\n"
     "      if age <= tonumber(ARGV[5]) and not (over and age >= tonumber(ARGV[10])) then\n"
     "        break\n"
     "      end\n"
-    "      local b = tonumber(redis.call('HGET', KEYS[5], old[1]) or '0')\n"
+    "      local b = tonumber(redis.call('HGET', bk, old[1]) or '0')\n"
     "      total = total - b\n"
-    "      redis.call('ZREM', KEYS[4], old[1])\n"
-    "      redis.call('HDEL', KEYS[5], old[1])\n"
+    "      redis.call('ZREM', zk, old[1])\n"
+    "      redis.call('HDEL', bk, old[1])\n"
     "      redis.call('DEL', 'ri:job:' .. old[1], 'ri:res:' .. old[1])\n"
     "    end\n"
     "  else\n"
@@ -212,7 +249,7 @@ static const char lua_finalize[] =
     "  redis.call('XACK', KEYS[3], '" GROUP "', ARGV[4])\n"
     "  redis.call('XDEL', KEYS[3], ARGV[4])\n"
     "end\n"
-    "return {made, cb, done, total}\n";
+    "return {made, cb, done, total, s[3] or ''}\n";
 
 /* KEYS: job. ARGV: the callback member. Replaced only while the job exists. */
 static const char lua_set_callback[] =
@@ -266,7 +303,7 @@ typedef struct rconn {
 typedef struct rid_redis_config {
     char host[256];
     unsigned port, db;
-    unsigned workers, retain_count, retain_seconds, max_deliveries;
+    unsigned workers, retain_count, retain_seconds, max_deliveries, inventory_retain;
     size_t retain_bytes, max_stream_len;
     double job_deadline_s, claim_idle_s, claim_every_s, command_timeout_s, retain_min_s;
     double reap_idle_s; /* a consumer silent this long with nothing pending is removed */
@@ -280,7 +317,10 @@ typedef struct rid_redis rid_redis;
 typedef struct rr_job {
     rid_job base;
     size_t total;
+    int inventory; /* an inventory job (its cases are chunks of the inventory's cases) */
 } rr_job;
+
+#define N_DONE 2 /* done inventories held for their tables by one replica */
 
 typedef struct worker {
     rid_redis *e;
@@ -302,10 +342,15 @@ typedef struct worker {
         size_t idx;
         int kind; /* case_kind */
         char *payload;
+        size_t payload_len;
+        char counters[96]; /* lua store's counters ("" none) */
     } out;
-    /* the parsed request of the last job seen */
+    /* the parsed request (or inventory, with this worker's cache of its case values) of
+     * the last job seen */
     char cached_id[33];
     ri_request *cached_rq;
+    ri_inventory *cached_inv;
+    ri_inventory_cases *inv_cases;
     int cached_hook; /* RID_TEST_HOOKS: the cached job carries the crash (1) or hang (2) mark */
     double last_claim;
     char claim_cursor[64]; /* XAUTOCLAIM's scan position ("0-0" = from the start) */
@@ -335,6 +380,8 @@ struct rid_redis {
     atomic_ulong claims, redeliveries, poisoned, worker_redis_us, cases_handled, reaped;
     atomic_long rtt_us;
     atomic_size_t stream_len, pending;
+    rid_inv_done *done[N_DONE]; /* under mu; done[0] the newest */
+    atomic_ulong inv_builds;
 };
 
 static double now_s(void)
@@ -467,8 +514,8 @@ static int script_sha(rid_redis *e, rconn *rc, const char *script, char sha[41])
 static redisReply *reval(rid_redis *e, rconn *rc, const char *script, int nk, const char **keys,
                          int na, const char **args, const size_t *alens)
 {
-    const char *argv[24];
-    size_t lens[24];
+    const char *argv[32];
+    size_t lens[32];
     char nks[8], sha[41];
     int k = 0;
     snprintf(nks, sizeof nks, "%d", nk);
@@ -595,32 +642,21 @@ static void rr_job_free(rid_job *j)
 
 /* ---- submit, find, view, cancel ------------------------------------------------------ */
 
-static rid_submit rr_submit(rid_engine *base, ri_request *rq, const char *body, size_t len,
-                            int listed, const char *callback, rid_job **out)
+/* Runs lua_submit for the new job j with its args (the first 6 as lua_submit documents,
+ * then field pairs; lens of each): j becomes *out on RID_SUBMIT_OK, else is dropped. */
+static rid_submit submit_script(rid_redis *e, rid_job *j, const char **args, size_t *lens,
+                                int na, rid_job **out)
 {
-    rid_redis *e = E(base);
-    *out = NULL;
-    size_t total = ri_request_case_count(rq);
-    ri_request_free(&rq);
-    if (atomic_load(&e->draining)) {
-        rid_metrics_reject(RID_REJ_DRAINING);
-        return RID_SUBMIT_DRAINING;
-    }
-    char key[64], tot[24], cap[24];
-    rid_job *j = total ? handle_new(e, NULL, total) : NULL;
-    if (!j) {
-        return RID_SUBMIT_NOMEM;
-    }
-    const char *id = j->id;
-    key_of(key, sizeof key, "job", id);
-    snprintf(tot, sizeof tot, "%zu", total);
+    char key[64], cap[24];
+    key_of(key, sizeof key, "job", j->id);
     snprintf(cap, sizeof cap, "%zu", e->cfg.max_stream_len);
+    args[0] = j->id;
+    lens[0] = strlen(j->id);
+    args[4] = cap;
+    lens[4] = strlen(cap);
     const char *keys[] = {key, STREAM};
-    const char *cb = callback ? callback : "";
-    const char *args[] = {id, body, tot, listed ? "1" : "0", cap, cb};
-    const size_t lens[] = {strlen(id), len, strlen(tot), 1, strlen(cap), strlen(cb)};
     rconn *rc = pool_take(e);
-    redisReply *r = reval(e, rc, lua_submit, 2, keys, 6, args, lens);
+    redisReply *r = reval(e, rc, lua_submit, 2, keys, na, args, lens);
     pool_give(e, rc);
     if (!reply_ok(r)) {
         if (r) {
@@ -641,9 +677,43 @@ static rid_submit rr_submit(rid_engine *base, ri_request *rq, const char *body, 
     return RID_SUBMIT_OK;
 }
 
-static const char *const field_names[] = {"state",   "done",   "total",  "cancel",
-                                          "problem", "result", "listed", "callback"};
-enum { F_STATE, F_DONE, F_TOTAL, F_CANCEL, F_PROBLEM, F_RESULT, F_LISTED, F_CALLBACK, F_COUNT };
+static rid_submit rr_submit(rid_engine *base, ri_request *rq, const char *body, size_t len,
+                            int listed, const char *callback, rid_job **out)
+{
+    rid_redis *e = E(base);
+    *out = NULL;
+    size_t total = ri_request_case_count(rq);
+    ri_request_free(&rq);
+    if (atomic_load(&e->draining)) {
+        rid_metrics_reject(RID_REJ_DRAINING);
+        return RID_SUBMIT_DRAINING;
+    }
+    char tot[24];
+    rid_job *j = total ? handle_new(e, NULL, total) : NULL;
+    if (!j) {
+        return RID_SUBMIT_NOMEM;
+    }
+    snprintf(tot, sizeof tot, "%zu", total);
+    const char *cb = callback ? callback : "";
+    const char *args[] = {"", body, tot, listed ? "1" : "0", "", cb};
+    size_t lens[] = {0, len, strlen(tot), 1, 0, strlen(cb)};
+    return submit_script(e, j, args, lens, 6, out);
+}
+
+static const char *const field_names[] = {"state",  "done",   "total",    "cancel", "problem",
+                                          "result", "listed", "callback", "kind"};
+enum {
+    F_STATE,
+    F_DONE,
+    F_TOTAL,
+    F_CANCEL,
+    F_PROBLEM,
+    F_RESULT,
+    F_LISTED,
+    F_CALLBACK,
+    F_KIND,
+    F_COUNT
+};
 
 /* HMGET of the job's fields (all, or all but the result); NULL if unreachable. */
 static redisReply *job_fields(rid_redis *e, const char *id, int with_result)
@@ -681,20 +751,30 @@ static rid_job_state state_of(const char *s)
     return RID_JOB_QUEUED;
 }
 
-static rid_job *rr_find(rid_engine *base, const char *id)
+/* A listed job by id whose kind is an inventory (inventory 1) or a prediction (0). */
+static rid_job *find_kind(rid_redis *e, const char *id, int inventory)
 {
-    rid_redis *e = E(base);
     if (strlen(id) != 32 || strspn(id, "0123456789abcdef") != 32) {
         return NULL;
     }
     redisReply *r = job_fields(e, id, 0);
     rid_job *j = NULL;
     const char *listed = r ? fstr(r, F_LISTED) : NULL;
-    if (listed && fstr(r, F_STATE) && strcmp(listed, "1") == 0) {
+    const char *kind = r ? fstr(r, F_KIND) : NULL;
+    if (listed && fstr(r, F_STATE) && strcmp(listed, "1") == 0 &&
+        (kind && strcmp(kind, "inventory") == 0) == inventory) {
         j = handle_new(e, id, strtoull(fstr(r, F_TOTAL) ? fstr(r, F_TOTAL) : "0", NULL, 10));
+    }
+    if (j) {
+        ((rr_job *)j)->inventory = inventory;
     }
     freeReplyObject(r);
     return j;
+}
+
+static rid_job *rr_find(rid_engine *base, const char *id)
+{
+    return find_kind(E(base), id, 0);
 }
 
 /* A result blob's storage: one part inside a Redis reply. */
@@ -744,15 +824,186 @@ static void rr_view(rid_engine *base, rid_job *j, rid_job_view *v)
     freeReplyObject(r);
 }
 
+/* ---- inventories: views and the replica's done results ------------------------------- */
+
+/* Cases per chunk (one stream entry): about 64 chunks an inventory, 1 to 256 cases each —
+ * enough entries to spread one inventory over every replica's workers and to lose at most
+ * one chunk's work per dead worker, few enough that the per-entry Redis cost (about three
+ * round trips) stays negligible next to a case's computation. */
+static size_t chunk_cases(size_t cases)
+{
+    size_t c = (cases + 63) / 64;
+    return c < 1 ? 1 : (c > 256 ? 256 : c);
+}
+
+static const char *const inv_fields[] = {"state",    "cdone",  "cases",    "hits",
+                                         "computed", "joints", "sections", "cancel",
+                                         "problem",  "result", "callback"};
+enum {
+    I_STATE,
+    I_CDONE,
+    I_CASES,
+    I_HITS,
+    I_COMPUTED,
+    I_JOINTS,
+    I_SECTIONS,
+    I_CANCEL,
+    I_PROBLEM,
+    I_SUMMARY,
+    I_CALLBACK,
+    I_COUNT
+};
+
 static size_t count_of(const redisReply *r)
 {
     return r->type == REDIS_REPLY_STRING ? strtoull(r->str, NULL, 10) : 0;
 }
 
+/* Inventory id's view, read on rc. */
+static void inv_view_on(rid_redis *e, rconn *rc, const char *id, rid_inv_view *v)
+{
+    char jk[64];
+    key_of(jk, sizeof jk, "job", id);
+    const char *argv[2 + I_COUNT] = {"HMGET", jk};
+    memcpy((void *)(argv + 2), (const void *)inv_fields, sizeof inv_fields);
+    redisReply *r = rcmd(e, rc, 2 + I_COUNT, argv, NULL);
+    memset(v, 0, sizeof *v);
+    if (!r || r->type != REDIS_REPLY_ARRAY || r->elements != I_COUNT || !fstr(r, I_STATE)) {
+        freeReplyObject(r); /* unreachable, or expired since it was found */
+        v->unavailable = 1;
+        return;
+    }
+    v->state = state_of(fstr(r, I_STATE));
+    v->prog.cases_done = count_of(r->element[I_CDONE]);
+    v->prog.cases_total = count_of(r->element[I_CASES]);
+    v->prog.cache_hits = count_of(r->element[I_HITS]);
+    v->prog.cases_computed = count_of(r->element[I_COMPUTED]);
+    v->joints = count_of(r->element[I_JOINTS]);
+    v->sections = count_of(r->element[I_SECTIONS]);
+    v->cancel_requested = fstr(r, I_CANCEL) && strcmp(fstr(r, I_CANCEL), "1") == 0;
+    const redisReply *pb = r->element[I_PROBLEM];
+    if ((v->state == RID_JOB_FAILED || v->state == RID_JOB_CANCELLED) &&
+        pb->type == REDIS_REPLY_STRING) {
+        problem_decode(pb->str, pb->len, &v->problem);
+    }
+    const char *sum = fstr(r, I_SUMMARY), *cb = fstr(r, I_CALLBACK);
+    v->summary = v->state == RID_JOB_DONE && sum && sum[0] ? strdup(sum) : NULL;
+    v->callback = cb && cb[0] ? strdup(cb) : NULL;
+    freeReplyObject(r);
+}
+
+/* The done inventory id held by this replica (a new reference), or NULL. */
+static rid_inv_done *done_find(rid_redis *e, const char *id)
+{
+    rid_inv_done *d = NULL;
+    pthread_mutex_lock(&e->mu);
+    for (size_t i = 0; i < N_DONE && !d; i++) {
+        if (e->done[i] && strcmp(e->done[i]->id, id) == 0) {
+            d = rid_inv_done_ref(e->done[i]);
+        }
+    }
+    pthread_mutex_unlock(&e->mu);
+    return d;
+}
+
+/* Holds d (the caller's reference) as the newest, dropping the oldest; when the same
+ * inventory is held already (two builds raced), that one stays and d goes. Returns a new
+ * reference to the one held. */
+static rid_inv_done *done_put(rid_redis *e, rid_inv_done *d)
+{
+    rid_inv_done *drop = NULL, *held = NULL;
+    pthread_mutex_lock(&e->mu);
+    for (size_t i = 0; i < N_DONE && !held; i++) {
+        if (e->done[i] && strcmp(e->done[i]->id, d->id) == 0) {
+            held = rid_inv_done_ref(e->done[i]);
+        }
+    }
+    if (!held) {
+        drop = e->done[N_DONE - 1];
+        memmove((void *)&e->done[1], (const void *)&e->done[0],
+                (N_DONE - 1) * sizeof e->done[0]);
+        e->done[0] = d;
+        held = rid_inv_done_ref(d);
+        d = NULL;
+    }
+    pthread_mutex_unlock(&e->mu);
+    rid_inv_done_unref(&drop);
+    rid_inv_done_unref(&d);
+    return held;
+}
+
+/* Reads an inventory's chunk records in order (ri_inventory_records_fn): one HGET of
+ * ri:res:{id} per chunk, each reply kept until the next call. */
+typedef struct rec_reader {
+    rid_redis *e;
+    rconn *rc;
+    char rk[64];
+    size_t i, n;
+    redisReply *r;
+} rec_reader;
+
+static int next_records(void *ctx, const void **recs, size_t *n)
+{
+    rec_reader *rr = ctx;
+    freeReplyObject(rr->r);
+    rr->r = NULL;
+    *n = 0;
+    if (rr->i >= rr->n) {
+        return 0;
+    }
+    char idx[24];
+    snprintf(idx, sizeof idx, "%zu", rr->i++);
+    const char *argv[] = {"HGET", rr->rk, idx};
+    rr->r = rcmd(rr->e, rr->rc, 3, argv, NULL);
+    const size_t size = ri_inventory_record_size();
+    if (!rr->r || rr->r->type != REDIS_REPLY_STRING || rr->r->len == 0 ||
+        rr->r->len % size != 0) {
+        return -1;
+    }
+    *recs = rr->r->str;
+    *n = rr->r->len / size;
+    return 0;
+}
+
+/* The result of done (or completing) inventory id from its stored chunks, read on rc: inv
+ * is its network (stolen; NULL: parsed from the stored body). elapsed_s goes to its
+ * summary. NULL with *pb (503: Redis could not be read). */
+static rid_inv_done *build_done(rid_redis *e, rconn *rc, const char *id, ri_inventory *inv,
+                                double elapsed_s, ri_api_problem *pb)
+{
+    char jk[64];
+    key_of(jk, sizeof jk, "job", id);
+    const char *argv[] = {"HMGET", jk, "total", "hits", "computed", "name", "body"};
+    redisReply *f = rcmd(e, rc, inv ? 6 : 7, argv, NULL);
+    rid_inv_done *d = NULL;
+    if (!f || f->type != REDIS_REPLY_ARRAY || f->elements < 4 || !fstr(f, 0) || !fstr(f, 3) ||
+        (!inv && !fstr(f, 4))) {
+        rid_problem_set(pb, 503, "Service Unavailable",
+                        "the inventory's stored results could not be read");
+    } else if (inv || ri_inventory_parse(f->element[4]->str, f->element[4]->len, fstr(f, 3),
+                                         &inv, pb) == 0) {
+        rec_reader rr = {.e = e, .rc = rc, .n = count_of(f->element[0])};
+        key_of(rr.rk, sizeof rr.rk, "res", id);
+        ri_inventory_result *res = NULL;
+        if (ri_inventory_result_from_records(inv, NULL, next_records, &rr,
+                                             count_of(f->element[1]), count_of(f->element[2]),
+                                             elapsed_s, &res, pb) == 0) {
+            d = rid_inv_done_new(id, inv, res);
+            inv = NULL;
+            atomic_fetch_add(&e->inv_builds, 1);
+        }
+        freeReplyObject(rr.r);
+    }
+    ri_inventory_free(&inv);
+    freeReplyObject(f);
+    return d;
+}
+
 /* Hands a job this replica just made final to on_final when it named a callback (f: its
- * member as stored, its cases done and total, from the finalise script). */
-static void announce(rid_redis *e, const char *id, rid_job_state st, const ri_api_problem *pb,
-                     redisReply *const *f)
+ * member as stored, its cases done and total, its kind, from the finalise script); an
+ * inventory's status document is read on rc and rendered here. */
+static void announce(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
+                     const ri_api_problem *pb, redisReply *const *f)
 {
     if (!e->cfg.on_final || f[0]->type != REDIS_REPLY_STRING || f[0]->len == 0) {
         return;
@@ -766,6 +1017,14 @@ static void announce(rid_redis *e, const char *id, rid_job_state st, const ri_ap
         v.problem = *pb;
     }
     v.callback = strdup(f[0]->str);
+    if (f[3]->type == REDIS_REPLY_STRING && strcmp(f[3]->str, "inventory") == 0) {
+        rid_inv_view iv;
+        rid_strbuf b = {0};
+        inv_view_on(e, rc, id, &iv);
+        rid_inv_status_render(id, &iv, 0, &b);
+        rid_inv_view_release(&iv);
+        v.doc = sb_take(&b, NULL);
+    }
     rid_job *j = v.callback ? handle_new(e, id, v.total) : NULL;
     if (j) {
         e->cfg.on_final(e->cfg.on_final_ctx, j, &v);
@@ -792,7 +1051,7 @@ static int finalize(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
                     const char *result, size_t result_len, const ri_api_problem *pb,
                     const char *entry)
 {
-    char jk[64], rk[64], rs[24], rn[24], rb[24], ttl[24], rmin[32];
+    char jk[64], rk[64], rs[24], rn[24], rb[24], ttl[24], rmin[32], ri[24];
     key_of(jk, sizeof jk, "job", id);
     key_of(rk, sizeof rk, "res", id);
     snprintf(rs, sizeof rs, "%u", e->cfg.retain_seconds);
@@ -800,6 +1059,7 @@ static int finalize(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
     snprintf(rb, sizeof rb, "%zu", e->cfg.retain_bytes);
     snprintf(ttl, sizeof ttl, "%d", UNLISTED_TTL_S);
     snprintf(rmin, sizeof rmin, "%.3f", e->cfg.retain_min_s);
+    snprintf(ri, sizeof ri, "%u", e->cfg.inventory_retain);
     char *pj = pb ? problem_encode(pb) : NULL;
     const char *keys[] = {jk, rk, STREAM, "ri:finished", "ri:fbytes"};
     const char *args[] = {rid_job_state_name(st),
@@ -811,20 +1071,21 @@ static int finalize(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
                           rb,
                           ttl,
                           id,
-                          rmin};
-    size_t lens[10];
-    for (int i = 0; i < 10; i++) {
+                          rmin,
+                          ri};
+    size_t lens[11];
+    for (int i = 0; i < 11; i++) {
         lens[i] = strlen(args[i]);
     }
     lens[1] = result ? result_len : 0;
-    redisReply *r = reval(e, rc, lua_finalize, 5, keys, 10, args, lens);
+    redisReply *r = reval(e, rc, lua_finalize, 5, keys, 11, args, lens);
     free(pj);
-    int is4 = r && r->type == REDIS_REPLY_ARRAY && r->elements == 4;
+    int is4 = r && r->type == REDIS_REPLY_ARRAY && r->elements == 5;
     long long ms =
         is4 && r->element[0]->type == REDIS_REPLY_INTEGER ? r->element[0]->integer : -1;
     int ok = reply_ok(r);
     if (ms >= 0) {
-        announce(e, id, st, pb, r->element + 1);
+        announce(e, rc, id, st, pb, r->element + 1);
     }
     freeReplyObject(r);
     if (ms >= 0) {
@@ -836,9 +1097,11 @@ static int finalize(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
     return ok ? 0 : -1;
 }
 
-static void cancel_problem(ri_api_problem *pb)
+static void cancel_problem(ri_api_problem *pb, int inventory)
 {
-    rid_problem_set(pb, 409, "Cancelled", "the job was cancelled by DELETE");
+    rid_problem_set(pb, 409, "Cancelled",
+                    inventory ? "the inventory was cancelled by DELETE"
+                              : "the job was cancelled by DELETE");
 }
 
 static rid_job_state rr_cancel(rid_engine *base, rid_job *j)
@@ -854,7 +1117,7 @@ static rid_job_state rr_cancel(rid_engine *base, rid_job *j)
     if (r && r->type == REDIS_REPLY_STRING) {
         if (strcmp(r->str, "finalize") == 0) {
             ri_api_problem pb;
-            cancel_problem(&pb);
+            cancel_problem(&pb, ((rr_job *)j)->inventory);
             finalize(e, rc, j->id, RID_JOB_CANCELLED, NULL, 0, &pb, "");
             st = RID_JOB_CANCELLED;
         } else if (strcmp(r->str, "running") != 0 && strcmp(r->str, "gone") != 0) {
@@ -864,6 +1127,94 @@ static rid_job_state rr_cancel(rid_engine *base, rid_job *j)
     freeReplyObject(r);
     pool_give(e, rc);
     return st;
+}
+
+/* ---- inventories: submit, find, view, result ------------------------------------------ */
+
+/* An inventory is one job whose "cases" are chunks of its cases (chunk_cases): its body is
+ * the inventory's JSON form, and its hash adds kind, chunk, cases, joints, sections and the
+ * counters cdone, hits and computed that every chunk's first store adds to. */
+static rid_submit rr_inv_submit(rid_engine *base, const ri_inventory *inv, const char *callback,
+                                rid_job **out)
+{
+    rid_redis *e = E(base);
+    *out = NULL;
+    if (atomic_load(&e->draining)) {
+        rid_metrics_reject(RID_REJ_DRAINING);
+        return RID_SUBMIT_DRAINING;
+    }
+    const size_t cases = ri_inventory_case_count(inv), per = chunk_cases(cases);
+    const size_t chunks = (cases + per - 1) / per;
+    size_t len = 0;
+    char *body = ri_inventory_dump(inv, &len);
+    rid_job *j = body && chunks ? handle_new(e, NULL, chunks) : NULL;
+    if (!j) {
+        free(body);
+        return RID_SUBMIT_NOMEM;
+    }
+    ((rr_job *)j)->inventory = 1;
+    char num[5][24];
+    snprintf(num[0], sizeof num[0], "%zu", chunks);
+    snprintf(num[1], sizeof num[1], "%zu", per);
+    snprintf(num[2], sizeof num[2], "%zu", cases);
+    snprintf(num[3], sizeof num[3], "%zu", ri_inventory_joint_count(inv));
+    snprintf(num[4], sizeof num[4], "%zu", ri_inventory_section_count(inv));
+    const char *cb = callback ? callback : "";
+    const char *args[] = {
+        "",       body,        num[0],     "1",    "",      cb,
+        "kind",   "inventory", "chunk",    num[1], "cases", num[2],
+        "joints", num[3],      "sections", num[4], "cdone", "0",
+        "hits",   "0",         "computed", "0",    "name",  ri_inventory_name(inv)};
+    size_t lens[24];
+    for (int i = 0; i < 24; i++) {
+        lens[i] = i == 1 ? len : strlen(args[i]);
+    }
+    rid_submit rc = submit_script(e, j, args, lens, 24, out);
+    free(body);
+    return rc;
+}
+
+static rid_job *rr_inv_find(rid_engine *base, const char *id)
+{
+    return find_kind(E(base), id, 1);
+}
+
+static void rr_inv_view(rid_engine *base, rid_job *j, rid_inv_view *v)
+{
+    rid_redis *e = E(base);
+    rconn *rc = pool_take(e);
+    inv_view_on(e, rc, j->id, v);
+    pool_give(e, rc);
+}
+
+/* A done inventory's network and result: held by this replica (it completed it or built
+ * it for an earlier table), else built from Redis now and held. */
+static rid_inv_done *rr_inv_result(rid_engine *base, rid_job *j, ri_api_problem *pb)
+{
+    rid_redis *e = E(base);
+    rid_inv_done *d = done_find(e, j->id);
+    if (d) {
+        return d;
+    }
+    rid_inv_view v;
+    rr_inv_view(base, j, &v);
+    rid_inv_view_release(&v);
+    if (v.unavailable) {
+        rid_problem_set(pb, 503, "Service Unavailable", "the job store cannot be reached");
+        return NULL;
+    }
+    if (v.state != RID_JOB_DONE) {
+        char detail[160];
+        snprintf(detail, sizeof detail,
+                 "the inventory is %s: its results exist only when it is done",
+                 rid_job_state_name(v.state));
+        rid_problem_set(pb, 409, "Conflict", detail);
+        return NULL;
+    }
+    rconn *rc = pool_take(e);
+    d = build_done(e, rc, j->id, NULL, 0, pb);
+    pool_give(e, rc);
+    return d ? done_put(e, d) : NULL;
 }
 
 /* ---- waiters ----------------------------------------------------------------------- */
@@ -1142,14 +1493,22 @@ static int case_should_stop(void *ctx)
 
 /* The parsed request of job id (cached per worker); body is the stored request when the
  * pickup returned it, else it is read. NULL with *pb set when it cannot be had. */
-static const ri_request *request_of(worker *w, const char *id, const char *body, size_t len,
-                                    ri_api_problem *pb)
+/* Drops the worker's parsed job (request, or inventory with its case cache). */
+static void forget_cached(worker *w)
 {
-    if (w->cached_rq && strcmp(w->cached_id, id) == 0) {
-        return w->cached_rq;
-    }
     ri_request_free(&w->cached_rq);
+    ri_inventory_cases_free(&w->inv_cases);
+    ri_inventory_free(&w->cached_inv);
     w->cached_id[0] = '\0';
+}
+
+/* Parses job id (a prediction request, or with inventory, its name, an inventory) into the
+ * worker's cache; body is the stored body when the pickup returned it, else it is read. 0,
+ * or -1 with *pb. */
+static int cache_job(worker *w, const char *id, const char *body, size_t len,
+                     const char *inventory, ri_api_problem *pb)
+{
+    forget_cached(w);
     redisReply *r = NULL;
     if (!body || !len) {
         char jk[64];
@@ -1162,9 +1521,14 @@ static const ri_request *request_of(worker *w, const char *id, const char *body,
     if (!body) {
         freeReplyObject(r);
         rid_problem_set(pb, 503, "Service Unavailable", "the job's request could not be read");
-        return NULL;
+        return -1;
     }
-    int rc = ri_api_parse(body, len, &w->cached_rq, pb);
+    int rc = inventory ? ri_inventory_parse(body, len, inventory, &w->cached_inv, pb)
+                       : ri_api_parse(body, len, &w->cached_rq, pb);
+    if (rc == 0 && inventory && !(w->inv_cases = ri_inventory_cases_new(w->cached_inv, 0))) {
+        rid_problem_set(pb, 500, "Internal error", "out of memory (inventory cache)");
+        rc = -1;
+    }
 #ifdef RID_TEST_HOOKS
     const char *crash =
         getenv("RAILIMPACTD_TEST_CRASH_MARK");               /* NOLINT(concurrency-mt-unsafe) */
@@ -1175,10 +1539,47 @@ static const ri_request *request_of(worker *w, const char *id, const char *body,
 #endif
     freeReplyObject(r);
     if (rc != 0) {
-        return NULL;
+        forget_cached(w);
+        return -1;
     }
     snprintf(w->cached_id, sizeof w->cached_id, "%s", id);
+    return 0;
+}
+
+/* The parsed request of job id (cached per worker). NULL with *pb set when it cannot be
+ * had. */
+static const ri_request *request_of(worker *w, const char *id, const char *body, size_t len,
+                                    ri_api_problem *pb)
+{
+    if (!(w->cached_rq && strcmp(w->cached_id, id) == 0) &&
+        cache_job(w, id, body, len, NULL, pb) != 0) {
+        return NULL;
+    }
     return w->cached_rq;
+}
+
+/* The parsed inventory of job id (cached per worker, with its case cache), or NULL. */
+static const ri_inventory *inventory_of(worker *w, const char *id, const char *body, size_t len,
+                                        const char *name, ri_api_problem *pb)
+{
+    if (!(w->cached_inv && strcmp(w->cached_id, id) == 0) &&
+        cache_job(w, id, body, len, name && *name ? name : "inventory.json", pb) != 0) {
+        return NULL;
+    }
+    return w->cached_inv;
+}
+
+/* Gives the worker's parsed inventory of job id away (NULL if it holds another). */
+static ri_inventory *take_inventory(worker *w, const char *id)
+{
+    ri_inventory *inv = NULL;
+    if (w->cached_inv && strcmp(w->cached_id, id) == 0) {
+        ri_inventory_cases_free(&w->inv_cases); /* it borrows the inventory */
+        inv = w->cached_inv;
+        w->cached_inv = NULL;
+        forget_cached(w);
+    }
+    return inv;
 }
 
 typedef enum { K_OK, K_FAIL, K_SKIP, K_NONE, K_HANDBACK } case_kind;
@@ -1194,6 +1595,57 @@ static void deadline_problem(const rid_redis *e, ri_api_problem *pb)
 static int is_one(const redisReply *r)
 {
     return r->type == REDIS_REPLY_STRING && strcmp(r->str, "1") == 0;
+}
+
+/* The chunk of an inventory in hand (pickup reply p: its body, kind and cases per chunk):
+ * its cases' records as *payload (w->out.payload_len bytes) with the counters the store
+ * adds (cases, cache hits, cases computed). No wall-time budget: an inventory has none in
+ * the embedded engine either; a dead or stuck worker is covered by the claim. */
+static case_kind run_chunk(worker *w, const redisReply *p, char **payload)
+{
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    const redisReply *b = p->element[5];
+    const ri_inventory *inv =
+        inventory_of(w, w->job_id, b->str, b->type == REDIS_REPLY_STRING ? b->len : 0,
+                     p->element[8]->str, &pb);
+    const size_t per = strtoull(p->element[7]->str ? p->element[7]->str : "0", NULL, 10);
+    const size_t cases = inv ? ri_inventory_case_count(inv) : 0, c0 = per * w->idx;
+    if (inv && (per == 0 || c0 >= cases)) {
+        rid_problem_set(&pb, 500, "Internal error", "a chunk outside its inventory");
+        inv = NULL;
+    }
+    const size_t n = cases - c0 < per ? cases - c0 : per;
+    char *recs = inv ? malloc(n * ri_inventory_record_size()) : NULL;
+    if (inv && !recs) {
+        rid_problem_set(&pb, 500, "Internal error", "out of memory (case records)");
+    }
+    size_t hits = 0, computed = 0;
+    double t0 = now_s();
+    w->deadline = t0 + 1e12;
+    w->next_beat = t0 + w->e->cfg.claim_idle_s / 4;
+    int rc = recs ? ri_inventory_cases_run(w->inv_cases, c0, n, w->wk, case_should_stop, w,
+                                           recs, &hits, &computed, &pb)
+                  : -1;
+    w->untimed += now_s() - t0;
+    if (rc == 0) {
+        *payload = recs;
+        w->out.payload_len = n * ri_inventory_record_size();
+        snprintf(w->out.counters, sizeof w->out.counters, "cdone %zu hits %zu computed %zu", n,
+                 hits, computed);
+        return K_OK;
+    }
+    free(recs);
+    if (recs && case_should_stop(w)) {
+        if (atomic_load(&w->e->abort_cases)) {
+            return K_HANDBACK;
+        }
+        if (atomic_load(&w->cancel)) {
+            return K_SKIP;
+        }
+    }
+    *payload = problem_encode(&pb);
+    return K_FAIL;
 }
 
 /* The case in hand from its pickup reply {'run', attempt, cancel, halt, elapsed, body}:
@@ -1221,6 +1673,9 @@ static case_kind run_case(worker *w, const redisReply *p, char **payload)
     }
     if (is_one(p->element[2]) || is_one(p->element[3])) {
         return K_SKIP; /* cancelled, or another case failed */
+    }
+    if (p->element[6]->str && strcmp(p->element[6]->str, "inventory") == 0) {
+        return run_chunk(w, p, payload);
     }
     if (elapsed > e->cfg.job_deadline_s) {
         deadline_problem(e, &pb);
@@ -1300,6 +1755,33 @@ static json_t *stored_cases(worker *w, const char *id, size_t total)
     return cases;
 }
 
+/* Inventory id is complete: its result from the stored chunks (this worker's parsed
+ * inventory when it has it), held by this replica for the tables; returns its summary JSON
+ * (malloc'd), or NULL with *pb (503: retry later). started: the Redis time of its first
+ * pickup (s), for the summary's elapsed_s. */
+static char *inventory_summary(worker *w, const char *id, const char *started,
+                               ri_api_problem *pb)
+{
+    struct timespec now;
+    clock_gettime(CLOCK_REALTIME, &now);
+    double t0 = started ? strtod(started, NULL) : 0;
+    double elapsed = (double)now.tv_sec + 1e-9 * (double)now.tv_nsec - t0;
+    rid_inv_done *d = build_done(w->e, &w->conn, id, take_inventory(w, id),
+                                 t0 > 0 && elapsed > 0 ? elapsed : 0, pb);
+    if (!d) {
+        return NULL;
+    }
+    json_t *v = ri_inventory_summary(d->result);
+    char *sum = v ? ri_api_dumps(v) : NULL;
+    json_decref(v);
+    rid_inv_done *held = done_put(w->e, d);
+    rid_inv_done_unref(&held);
+    if (!sum) {
+        rid_problem_set(pb, 500, "Internal error", "out of memory (inventory summary)");
+    }
+    return sum;
+}
+
 /* Job id is complete (entry: the one whose store made it so): builds its final state as
  * the memory engine does (cancel first, then the first failure, else the response over
  * the stored case objects), then finalises it and acks the entry. */
@@ -1308,9 +1790,9 @@ static void complete_job(worker *w, const char *id, const char *entry)
     rid_redis *e = w->e;
     char jk[64];
     key_of(jk, sizeof jk, "job", id);
-    const char *argv[] = {"HMGET", jk, "cancel", "halt", "problem", "total"};
-    redisReply *r = rcmd(e, &w->conn, 6, argv, NULL);
-    if (!r || r->type != REDIS_REPLY_ARRAY || r->elements != 4) {
+    const char *argv[] = {"HMGET", jk, "cancel", "halt", "problem", "total", "kind", "started"};
+    redisReply *r = rcmd(e, &w->conn, 8, argv, NULL);
+    if (!r || r->type != REDIS_REPLY_ARRAY || r->elements != 6) {
         freeReplyObject(r);
         return; /* the entry stays pending: claimed and completed later */
     }
@@ -1318,13 +1800,21 @@ static void complete_job(worker *w, const char *id, const char *entry)
     memset(&pb, 0, sizeof pb);
     rid_job_state st = RID_JOB_DONE;
     char *result = NULL;
+    const int inventory = fstr(r, 4) && strcmp(fstr(r, 4), "inventory") == 0;
     if (is_one(r->element[0])) {
-        cancel_problem(&pb);
+        cancel_problem(&pb, inventory);
         st = RID_JOB_CANCELLED;
     } else if (is_one(r->element[1])) {
         const redisReply *p = r->element[2];
         problem_decode(p->str ? p->str : "", p->str ? p->len : 0, &pb);
         st = RID_JOB_FAILED;
+    } else if (inventory) {
+        result = inventory_summary(w, id, fstr(r, 5), &pb);
+        if (!result && pb.status == 503) {
+            freeReplyObject(r);
+            return; /* Redis went away: left pending, retried by a claim */
+        }
+        st = result ? RID_JOB_DONE : RID_JOB_FAILED;
     } else {
         size_t total = strtoull(r->element[3]->str ? r->element[3]->str : "0", NULL, 10);
         json_t *cases = stored_cases(w, id, total);
@@ -1408,8 +1898,10 @@ static void flush(worker *w, int final)
     snprintf(idx, sizeof idx, "%zu", w->out.idx);
     const char *keys[] = {jk, rk};
     const char *args[] = {idx, kind_names[w->out.kind], w->out.payload ? w->out.payload : "",
-                          w->out.entry};
-    redisReply *r = reval(w->e, &w->conn, lua_store, 2, keys, 4, args, NULL);
+                          w->out.entry, w->out.counters};
+    const size_t lens[] = {strlen(idx), strlen(args[1]), w->out.payload_len,
+                           strlen(w->out.entry), strlen(w->out.counters)};
+    redisReply *r = reval(w->e, &w->conn, lua_store, 2, keys, 5, args, lens);
     int ok = r && r->type == REDIS_REPLY_ARRAY && r->elements == 2;
     if (r && !ok) {
         fprintf(stderr, "railimpactd: redis store: %s\n", r->str ? r->str : "?");
@@ -1436,7 +1928,7 @@ static void handle_pickup(worker *w, const redisReply *p)
         put_down(w); /* no workspace here: left pending for another worker */
         return;
     }
-    if (strcmp(what, "run") == 0 && p->elements == 6) {
+    if (strcmp(what, "run") == 0 && p->elements == 9) {
         k = run_case(w, p, &payload);
     } else if (strcmp(what, "stored") != 0) {
         ack(w); /* job gone or final, or an entry that is not ours to understand */
@@ -1457,6 +1949,9 @@ static void handle_pickup(worker *w, const redisReply *p)
     w->out.idx = w->idx;
     w->out.kind = k;
     w->out.payload = payload;
+    if (payload && !w->out.payload_len) {
+        w->out.payload_len = strlen(payload);
+    }
 }
 
 /* Picks up the entry just claimed or read with a blocking read (its own round trip). */
@@ -1486,9 +1981,14 @@ static int step(worker *w)
                           idx,
                           kind_names[w->out.kind],
                           w->out.payload ? w->out.payload : "",
-                          w->out.entry};
+                          w->out.entry,
+                          w->out.counters};
+    size_t lens[8];
+    for (int i = 0; i < 8; i++) {
+        lens[i] = i == 5 ? w->out.payload_len : strlen(args[i]); /* 5: maybe binary */
+    }
     const char *keys[] = {STREAM};
-    redisReply *r = reval(w->e, &w->conn, lua_step, 1, keys, w->out.has ? 7 : 2, args, NULL);
+    redisReply *r = reval(w->e, &w->conn, lua_step, 1, keys, w->out.has ? 8 : 2, args, lens);
     int ok = r && r->type == REDIS_REPLY_ARRAY && r->elements >= 2;
     if (r && !ok) {
         fprintf(stderr, "railimpactd: redis step: %s\n", r->str ? r->str : "?");
@@ -1736,7 +2236,7 @@ static void rr_free(rid_engine *base)
     for (size_t i = 0; i < e->n_workers; i++) {
         pthread_join(e->workers[i].thread, NULL);
         ri_api_worker_free(&e->workers[i].wk);
-        ri_request_free(&e->workers[i].cached_rq);
+        forget_cached(&e->workers[i]);
         rconn_drop(&e->workers[i].conn);
     }
     if (e->sub_started) {
@@ -1751,6 +2251,9 @@ static void rr_free(rid_engine *base)
     rconn_drop(&e->sub_conn);
     rconn_drop(&e->timer_conn);
     free(e->workers);
+    for (size_t i = 0; i < N_DONE; i++) {
+        rid_inv_done_unref(&e->done[i]);
+    }
     pthread_mutex_destroy(&e->mu);
     pthread_cond_destroy(&e->pool_cv);
     pthread_cond_destroy(&e->timer_cv);
@@ -1775,6 +2278,7 @@ static void settings(const rid_engine_config *cfg, rid_redis_config *rc)
     rc->claim_every_s = rc->claim_idle_s / 4 < 1.0 ? rc->claim_idle_s / 4 : 1.0;
     rc->reap_idle_s = 5 * rc->claim_idle_s;
     rc->max_deliveries = cfg->max_deliveries ? cfg->max_deliveries : 3;
+    rc->inventory_retain = cfg->inventory_retain;
     rc->max_stream_len = (size_t)cfg->queue_capacity * 1000;
     rc->command_timeout_s = 2.0;
     rc->on_final = cfg->on_final;
@@ -1907,6 +2411,8 @@ static void rr_metrics(rid_engine *base, rid_strbuf *b)
          "Stream entries handled by workers."},
         {"railimpactd_redis_consumers_removed_total", "counter",
          "Consumers of dead or stopped replicas removed from the group by this replica."},
+        {"railimpactd_redis_inventory_builds_total", "counter",
+         "Done inventories' results built by this replica (at completion, or for a table)."},
     };
     double v[] = {(double)atomic_load(&e->up),
                   (double)atomic_load(&e->rtt_us) * 1e-6,
@@ -1917,7 +2423,8 @@ static void rr_metrics(rid_engine *base, rid_strbuf *b)
                   (double)atomic_load(&e->poisoned),
                   (double)atomic_load(&e->worker_redis_us) * 1e-6,
                   (double)atomic_load(&e->cases_handled),
-                  (double)atomic_load(&e->reaped)};
+                  (double)atomic_load(&e->reaped),
+                  (double)atomic_load(&e->inv_builds)};
     for (size_t i = 0; i < sizeof m / sizeof m[0]; i++) {
         sb_printf(b, "# HELP %s %s\n# TYPE %s %s\n%s %.9g\n", m[i].name, m[i].help, m[i].name,
                   m[i].type, m[i].name, v[i]);
@@ -1943,4 +2450,8 @@ static const rid_engine_type redis_type = {
     .gauges = rr_gauges,
     .metrics = rr_metrics,
     .free = rr_free,
+    .inv_submit = rr_inv_submit,
+    .inv_find = rr_inv_find,
+    .inv_view = rr_inv_view,
+    .inv_result = rr_inv_result,
 };

@@ -9,10 +9,10 @@
 
 typedef struct rid_http rid_http;
 
-/* Starts the daemon (internal epoll thread pool). cfg, engine, inventories (NULL: the
- * inventory routes answer 501) and callbacks (NULL: callbacks refused) are borrowed and must
- * outlive the daemon. On success *bound_port is the port actually bound. NULL on failure
- * (message on stderr). */
+/* Starts the daemon (internal epoll thread pool). cfg, engine, inventories (required: its
+ * own runners, or the engine's inventory jobs) and callbacks (NULL: callbacks refused) are
+ * borrowed and must outlive the daemon. On success *bound_port is the port actually bound. NULL
+ * on failure (message on stderr). */
 rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine,
                          rid_inventories *inventories, rid_callbacks *callbacks,
                          unsigned *bound_port);

@@ -32,7 +32,7 @@ enum rid_method {
 struct rid_http {
     const rid_config *cfg;
     rid_engine *engine;
-    rid_inventories *inventories; /* NULL with --queue redis:// (501) */
+    rid_inventories *inventories; /* its own runners, or the engine's jobs (Redis) */
     rid_callbacks *callbacks;     /* completion callbacks: the allow-list (callback.c) */
     struct MHD_Daemon *d;
     int v6;

@@ -1,11 +1,18 @@
 /* inventories.c — the inventory jobs of railimpactd (issue 8): POST /v1/inventories
  * accepts a validated network inventory, a runner thread computes it with the library's
  * ri_inventory_run, GET shows its progress, DELETE cancels it, and the result tables are
- * rendered page by page from the run's record file. Inventories are computed by the
- * embedded engine only (with --queue redis:// routes.c answers 501).
+ * rendered page by page from the run's record file.
  *
- * Design. One mutex (s->mu) guards the queue, the job list, every job's mutable fields and
- * the waiter list; nothing slow runs under it.
+ * Two backends behind the same functions. With the embedded engine (cfg.engine NULL) this
+ * module keeps and computes the inventories itself, as below. With an engine that computes
+ * inventories (the Redis engine: cfg.engine, its inv_* functions) every function hands the
+ * job to that engine (its handles are the engine's rid_job), which stores it in Redis and
+ * spreads its chunks of cases over every replica (engine_redis.c, docs/cluster.md); only the
+ * status document (rid_inv_status_render, from a rid_inv_view either backend fills) and the
+ * rendering of a table page into a temporary file are shared.
+ *
+ * Design of the embedded backend. One mutex (s->mu) guards the queue, the job list, every job's
+ * mutable fields and the waiter list; nothing slow runs under it.
  *  - Runners: --inventory-runs threads take the queue's head job (FIFO, at most
  *    --inventory-queue waiting) and call ri_inventory_run with --workers threads of its
  *    own; an inventory is one long computation whose cases the library spreads over its
@@ -62,6 +69,7 @@ struct inv_job {
 struct rid_inventories {
     rid_engine base; /* the handles' engine: only job_free */
     rid_inventories_config cfg;
+    rid_engine *engine; /* cfg.engine: the jobs are that engine's (no local runners) */
     pthread_mutex_t mu;
     pthread_cond_t work_cv, idle_cv, timer_cv;
     inv_job *qhead, *qtail;
@@ -374,12 +382,19 @@ static void *timer_main(void *arg)
     return NULL;
 }
 
+static void view_of(rid_inventories *s, rid_job *job, rid_inv_view *v);
+
 /* ---- jobs ----------------------------------------------------------------------------- */
 
 rid_submit rid_inventories_submit(rid_inventories *s, ri_inventory *inv, const char *callback,
                                   rid_job **out)
 {
     *out = NULL;
+    if (s->engine) {
+        const rid_submit rc = s->engine->type->inv_submit(s->engine, inv, callback, out);
+        ri_inventory_free(&inv);
+        return rc;
+    }
     inv_job *j = calloc(1, sizeof *j);
     if (!j || rid_job_base_init(&j->base, &s->base) != 0 ||
         (callback && !(j->callback = strdup(callback)))) {
@@ -421,6 +436,9 @@ rid_submit rid_inventories_submit(rid_inventories *s, ri_inventory *inv, const c
 
 rid_job *rid_inventories_find(rid_inventories *s, const char *id)
 {
+    if (s->engine) {
+        return s->engine->type->inv_find(s->engine, id);
+    }
     inv_job *found = NULL;
     pthread_mutex_lock(&s->mu);
     for (inv_job *j = s->jobs; j && !found; j = j->next) {
@@ -434,6 +452,12 @@ rid_job *rid_inventories_find(rid_inventories *s, const char *id)
 
 rid_job_state rid_inventories_state(rid_inventories *s, rid_job *job)
 {
+    if (s->engine) {
+        rid_inv_view v;
+        view_of(s, job, &v);
+        rid_inv_view_release(&v);
+        return v.state;
+    }
     pthread_mutex_lock(&s->mu);
     const rid_job_state st = ((inv_job *)job)->state;
     pthread_mutex_unlock(&s->mu);
@@ -467,6 +491,9 @@ static void finalize_cancelled(rid_inventories *s, inv_job *q)
 
 rid_job_state rid_inventories_cancel(rid_inventories *s, rid_job *job)
 {
+    if (s->engine) {
+        return rid_engine_cancel(s->engine, job);
+    }
     inv_job *j = (inv_job *)job;
     pthread_mutex_lock(&s->mu);
     inv_job *q = cancel_locked(j, 0, s);
@@ -481,29 +508,16 @@ rid_job_state rid_inventories_cancel(rid_inventories *s, rid_job *job)
 
 /* ---- status document ------------------------------------------------------------------ */
 
-void rid_inventories_status(rid_inventories *s, rid_job *job, rid_strbuf *b)
+void rid_inv_status_render(const char *id, const rid_inv_view *v, int with_callback,
+                           rid_strbuf *b)
 {
-    status_doc(s, (inv_job *)job, b, 1);
-}
-
-static void status_doc(rid_inventories *s, inv_job *j, rid_strbuf *b, int with_callback)
-{
-    rid_job *job = &j->base;
-    pthread_mutex_lock(&s->mu);
-    char *callback = with_callback && j->callback ? strdup(j->callback) : NULL;
-    const rid_job_state st = j->state;
-    const ri_inventory_progress p = j->prog;
-    const int cancel = atomic_load(&j->cancel);
-    const ri_api_problem pb = j->problem;
-    const char *summary = j->summary; /* immutable once set; the caller holds a reference */
-    pthread_mutex_unlock(&s->mu);
-    const char *id = rid_job_id(job);
+    const ri_inventory_progress *p = &v->prog;
     sb_printf(b,
               "{\"id\":\"%s\",\"status\":\"%s\",\"cases_done\":%zu,\"cases_total\":%zu,"
               "\"cache_hits\":%zu,\"cases_computed\":%zu,\"joints\":%zu,\"sections\":%zu",
-              id, rid_job_state_name(st), p.cases_done, p.cases_total, p.cache_hits,
-              p.cases_computed, j->joints, j->sections);
-    if (cancel && !rid_job_state_final(st)) {
+              id, rid_job_state_name(v->state), p->cases_done, p->cases_total, p->cache_hits,
+              p->cases_computed, v->joints, v->sections);
+    if (v->cancel_requested && !rid_job_state_final(v->state)) {
         sb_puts(b, ",\"cancel_requested\":true");
     }
     sb_printf(b,
@@ -511,20 +525,59 @@ static void status_doc(rid_inventories *s, inv_job *j, rid_strbuf *b, int with_c
               "\"sections\":\"%s/%s/sections\",\"lw_railway\":\"%s/%s/lw_railway\"}",
               RID_INVENTORIES_PATH, id, RID_INVENTORIES_PATH, id, RID_INVENTORIES_PATH, id,
               RID_INVENTORIES_PATH, id);
-    if (summary) {
+    if (v->summary) {
         sb_puts(b, ",\"summary\":");
-        sb_puts(b, summary);
+        sb_puts(b, v->summary);
     }
-    if (st == RID_JOB_FAILED || st == RID_JOB_CANCELLED) {
+    if (v->state == RID_JOB_FAILED || v->state == RID_JOB_CANCELLED) {
         sb_puts(b, ",\"error\":");
-        rid_problem_append(b, &pb);
+        rid_problem_append(b, &v->problem);
     }
-    if (callback) {
+    if (with_callback && v->callback) {
         sb_puts(b, ",\"callback\":");
-        sb_puts(b, callback);
-        free(callback);
+        sb_puts(b, v->callback);
     }
     sb_puts(b, "}");
+}
+
+/* j's view (the engine's, or the local job's fields copied under the mutex). */
+static void view_of(rid_inventories *s, rid_job *job, rid_inv_view *v)
+{
+    memset(v, 0, sizeof *v);
+    if (s->engine) {
+        s->engine->type->inv_view(s->engine, job, v);
+        return;
+    }
+    inv_job *j = (inv_job *)job;
+    pthread_mutex_lock(&s->mu);
+    v->callback = j->callback ? strdup(j->callback) : NULL;
+    v->summary = j->summary ? strdup(j->summary) : NULL;
+    v->state = j->state;
+    v->prog = j->prog;
+    v->cancel_requested = atomic_load(&j->cancel);
+    v->problem = j->problem;
+    v->joints = j->joints;
+    v->sections = j->sections;
+    pthread_mutex_unlock(&s->mu);
+}
+
+int rid_inventories_status(rid_inventories *s, rid_job *job, rid_strbuf *b)
+{
+    rid_inv_view v;
+    view_of(s, job, &v);
+    if (!v.unavailable) {
+        rid_inv_status_render(rid_job_id(job), &v, 1, b);
+    }
+    rid_inv_view_release(&v);
+    return v.unavailable ? -1 : 0;
+}
+
+static void status_doc(rid_inventories *s, inv_job *j, rid_strbuf *b, int with_callback)
+{
+    rid_inv_view v;
+    view_of(s, &j->base, &v);
+    rid_inv_status_render(rid_job_id(&j->base), &v, with_callback, b);
+    rid_inv_view_release(&v);
 }
 
 /* ---- tables ---------------------------------------------------------------------------- */
@@ -568,11 +621,18 @@ static int write_page(const ri_inventory_result *r, ri_inventory_table t,
     return rc;
 }
 
-/* The result of a done job (freed only with the job's last reference, which the caller
- * holds), or NULL with a 409 in *pb. */
-static const ri_inventory_result *done_result(rid_inventories *s, inv_job *j,
-                                              ri_api_problem *pb)
+/* The result of a done job: the local job's (freed only with its last reference, which
+ * the caller holds), or the engine's, held by *hold. NULL with a 409 (or the engine's
+ * problem) in *pb. */
+static const ri_inventory_result *done_result(rid_inventories *s, rid_job *job,
+                                              rid_inv_done **hold, ri_api_problem *pb)
 {
+    *hold = NULL;
+    if (s->engine) {
+        *hold = s->engine->type->inv_result(s->engine, job, pb);
+        return *hold ? (*hold)->result : NULL;
+    }
+    inv_job *j = (inv_job *)job;
     pthread_mutex_lock(&s->mu);
     const rid_job_state st = j->state;
     const ri_inventory_result *r = j->result;
@@ -590,22 +650,19 @@ static const ri_inventory_result *done_result(rid_inventories *s, inv_job *j,
 int rid_inventories_joint(rid_inventories *s, rid_job *job, const char *joint_id, json_t **out,
                           ri_api_problem *pb)
 {
-    const ri_inventory_result *r = done_result(s, (inv_job *)job, pb);
+    rid_inv_done *hold = NULL;
+    const ri_inventory_result *r = done_result(s, job, &hold, pb);
     *out = NULL;
-    return r ? ri_inventory_joint_cases(r, joint_id, out, pb) : -1;
+    const int rc = r ? ri_inventory_joint_cases(r, joint_id, out, pb) : -1;
+    rid_inv_done_unref(&hold);
+    return rc;
 }
 
-int rid_inventories_table(rid_inventories *s, rid_job *job, ri_inventory_table t,
-                          ri_inventory_format fmt, size_t offset, size_t limit, int *fd,
-                          size_t *size, size_t *total, ri_api_problem *pb)
+static int table_into(rid_inventories *s, const ri_inventory_result *r, const ri_inventory *inv,
+                      ri_inventory_table t, ri_inventory_format fmt, size_t offset,
+                      size_t limit, int *fd, size_t *size, size_t *total, ri_api_problem *pb)
 {
-    inv_job *j = (inv_job *)job;
-    const ri_inventory_result *r = done_result(s, j, pb);
-    *fd = -1;
-    if (!r) {
-        return -1;
-    }
-    if (t == RI_INV_LW_RAILWAY && fmt == RI_INV_GEOJSON && !ri_inventory_has_geometry(j->inv)) {
+    if (t == RI_INV_LW_RAILWAY && fmt == RI_INV_GEOJSON && !ri_inventory_has_geometry(inv)) {
         rid_problem_set(pb, 404, "Not Found",
                         "no section of this inventory has a geometry: lw_railway exists as "
                         "CSV and JSON only");
@@ -625,11 +682,28 @@ int rid_inventories_table(rid_inventories *s, rid_job *job, ri_inventory_table t
     return 0;
 }
 
+int rid_inventories_table(rid_inventories *s, rid_job *job, ri_inventory_table t,
+                          ri_inventory_format fmt, size_t offset, size_t limit, int *fd,
+                          size_t *size, size_t *total, ri_api_problem *pb)
+{
+    rid_inv_done *hold = NULL;
+    const ri_inventory_result *r = done_result(s, job, &hold, pb);
+    *fd = -1;
+    const int rc = r ? table_into(s, r, hold ? hold->inv : ((inv_job *)job)->inv, t, fmt,
+                                  offset, limit, fd, size, total, pb)
+                     : -1;
+    rid_inv_done_unref(&hold);
+    return rc;
+}
+
 /* ---- waiters ---------------------------------------------------------------------------- */
 
 int rid_inventories_wait(rid_inventories *s, rid_waiter *w, rid_job *job, double timeout_s,
                          rid_wake_fn fn, void *ctx)
 {
+    if (s->engine) {
+        return rid_engine_wait(s->engine, w, job, timeout_s, fn, ctx);
+    }
     pthread_mutex_lock(&s->mu);
     if (s->no_waits || rid_job_state_final(((inv_job *)job)->state)) {
         pthread_mutex_unlock(&s->mu);
@@ -643,6 +717,9 @@ int rid_inventories_wait(rid_inventories *s, rid_waiter *w, rid_job *job, double
 
 int rid_inventories_unwait(rid_inventories *s, rid_waiter *w)
 {
+    if (s->engine) {
+        return rid_engine_unwait(s->engine, w);
+    }
     pthread_mutex_lock(&s->mu);
     const int was = rid_waitlist_remove(&s->waiters, w);
     pthread_mutex_unlock(&s->mu);
@@ -709,6 +786,9 @@ int rid_inventories_drain(rid_inventories *s, double timeout_s)
 
 void rid_inventories_metrics(rid_inventories *s, rid_strbuf *b)
 {
+    if (s->engine) {
+        return; /* the engine's own lines cover its jobs */
+    }
     pthread_mutex_lock(&s->mu);
     const size_t queued = s->qlen, running = s->running, retained = s->n_jobs;
     unsigned long out[3];
@@ -792,6 +872,10 @@ rid_inventories *rid_inventories_new(const rid_inventories_config *cfg, char *er
     }
     s->base.type = &inventory_handles;
     s->cfg = *cfg;
+    s->engine = cfg->engine;
+    if (s->engine) {
+        return s; /* the engine computes them: no runners, no timer */
+    }
     s->runners = calloc(cfg->runs ? cfg->runs : 1, sizeof *s->runners);
     int ok = s->runners != NULL;
     while (ok && s->n_runners < cfg->runs) {

@@ -22,6 +22,9 @@ typedef struct rid_inventories_config {
     unsigned retain_seconds; /* and for at most this long (--retain-seconds) */
     const char *tmp_dir;     /* record files and rendered tables (NULL: $TMPDIR or /tmp) */
     rid_callbacks *callbacks; /* completion callbacks (borrowed; NULL: refused) */
+    /* An engine with inventory functions (the Redis engine, borrowed): inventories are its
+     * jobs, computed by its workers; NULL: by this store's runners (the embedded engine). */
+    rid_engine *engine;
 } rid_inventories_config;
 
 typedef struct rid_inventories rid_inventories;
@@ -47,8 +50,13 @@ rid_job_state rid_inventories_cancel(rid_inventories *s, rid_job *j);
 rid_job_state rid_inventories_state(rid_inventories *s, rid_job *j);
 
 /* The status document GET /v1/inventories/{id} answers (the bytes a completion callback
- * posts): appended to b. */
-void rid_inventories_status(rid_inventories *s, rid_job *j, rid_strbuf *b);
+ * posts, without "callback"): appended to b. 0, or -1 when the engine's store cannot be
+ * read now (nothing appended: answer 503). */
+int rid_inventories_status(rid_inventories *s, rid_job *j, rid_strbuf *b);
+/* The status document of inventory id as v shows it (both backends; the Redis engine's
+ * callbacks): appended to b, with the "callback" member when with_callback. */
+void rid_inv_status_render(const char *id, const rid_inv_view *v, int with_callback,
+                           rid_strbuf *b);
 
 /* Waiters, as rid_engine_wait / rid_engine_unwait (the same rid_waiter). */
 int rid_inventories_wait(rid_inventories *s, rid_waiter *w, rid_job *j, double timeout_s,

@@ -171,6 +171,7 @@ int main(int argc, char **argv)
                             .job_deadline_s = cfg.job_deadline_s,
                             .claim_idle_s = cfg.claim_idle_s,
                             .max_deliveries = cfg.max_deliveries,
+                            .inventory_retain = cfg.inventory_retain,
                             .on_final = rid_callbacks_job_final,
                             .on_final_ctx = cbs};
     char err[512];
@@ -180,22 +181,21 @@ int main(int argc, char **argv)
         rid_callbacks_free(&cbs);
         return 1;
     }
-    /* Inventories are computed by the embedded engine only (501 with --queue redis://). */
-    rid_inventories *inv = NULL;
-    if (strcmp(jobs->type->name, "memory") == 0) {
-        const rid_inventories_config ic = {.runs = cfg.inventory_runs,
-                                           .threads = cfg.workers,
-                                           .queue_capacity = cfg.inventory_queue,
-                                           .retain_count = cfg.inventory_retain,
-                                           .retain_seconds = cfg.retain_seconds,
-                                           .callbacks = cbs};
-        inv = rid_inventories_new(&ic, err, sizeof err);
-        if (!inv) {
-            fprintf(stderr, "railimpactd: %s\n", err);
-            rid_engine_free(&jobs);
-            rid_callbacks_free(&cbs);
-            return 1;
-        }
+    /* Inventories: jobs of the engine when it computes them (Redis), else computed by the
+     * inventory store's own runners (the embedded engine). */
+    const rid_inventories_config ic = {.runs = cfg.inventory_runs,
+                                       .threads = cfg.workers,
+                                       .queue_capacity = cfg.inventory_queue,
+                                       .retain_count = cfg.inventory_retain,
+                                       .retain_seconds = cfg.retain_seconds,
+                                       .callbacks = cbs,
+                                       .engine = jobs->type->inv_submit ? jobs : NULL};
+    rid_inventories *inv = rid_inventories_new(&ic, err, sizeof err);
+    if (!inv) {
+        fprintf(stderr, "railimpactd: %s\n", err);
+        rid_engine_free(&jobs);
+        rid_callbacks_free(&cbs);
+        return 1;
     }
     unsigned port = 0;
     rid_http *http = rid_http_start(&cfg, jobs, inv, cbs, &port);

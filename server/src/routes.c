@@ -222,13 +222,6 @@ static int generic_checks(rid_req *r, enum MHD_Result *ret, int with_body)
                            "%.200s does not accept this method", rt->path);
         return 1;
     }
-    if (is_inventory_route(r) && !r->h->inventories) {
-        *ret = rid_problem(r, 501, "Not Implemented", "",
-                           "inventories are computed by the embedded engine only; this "
-                           "railimpactd runs the %s engine (--queue; docs/cluster.md)",
-                           r->h->engine->type->name);
-        return 1;
-    }
     if (r->method != RID_M_POST) {
         return 0;
     }
@@ -562,7 +555,9 @@ static enum MHD_Result send_inv_status(rid_req *r, unsigned status, int with_loc
                                        int retry)
 {
     rid_strbuf b = {0};
-    rid_inventories_status(r->h->inventories, r->job, &b);
+    if (rid_inventories_status(r->h->inventories, r->job, &b) != 0) {
+        return respond_unavailable(r);
+    }
     size_t len;
     char *s = sb_take(&b, &len);
     if (!s) {
@@ -702,6 +697,10 @@ static enum MHD_Result send_inv_table(rid_req *r)
 static rid_job *find_done_inventory(rid_req *r, enum MHD_Result *ret)
 {
     r->job = rid_inventories_find(r->h->inventories, r->id);
+    if (!r->job && !rid_engine_ready(r->h->engine, NULL, 0)) {
+        *ret = respond_unavailable(r); /* not known to be absent: the store is away */
+        return NULL;
+    }
     if (!r->job) {
         *ret = rid_problem(
             r, 404, "Not Found", "",
@@ -989,7 +988,7 @@ static enum MHD_Result job_resource(rid_req *r, int inventory)
     }
     r->job = inventory ? rid_inventories_find(r->h->inventories, r->id)
                        : rid_engine_find(r->h->engine, r->id);
-    if (!inventory && !r->job && !rid_engine_ready(r->h->engine, NULL, 0)) {
+    if (!r->job && !rid_engine_ready(r->h->engine, NULL, 0)) {
         return respond_unavailable(r); /* not known to be absent: the store is away */
     }
     if (!r->job) {

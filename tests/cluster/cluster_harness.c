@@ -360,3 +360,31 @@ double cl_metric_sum(const cl_cluster *c, const char *name)
     }
     return sum;
 }
+
+int cl_kill9_holding(const cl_cluster *c, unsigned k)
+{
+    const pid_t victim = c->replica[k - 1].pid;
+    int held = 0;
+    for (int i = 0; i < 500 && !held; i++) {
+        kill(victim, SIGSTOP);
+        held = cl_pending_of(c, k) > 0;
+        if (!held) {
+            kill(victim, SIGCONT);
+            nap(0.003);
+        }
+    }
+    kill(victim, SIGKILL);
+    return held && cl_exit_status(c, k, 5) == 128 + SIGKILL ? 0 : -1;
+}
+
+int cl_wait_stream_empty(const cl_cluster *c, double timeout_s)
+{
+    const double t0 = now_s();
+    while (cl_redis_int(c, "XLEN ri:cases") != 0) {
+        if (now_s() - t0 > timeout_s) {
+            return -1;
+        }
+        nap(0.05);
+    }
+    return 0;
+}

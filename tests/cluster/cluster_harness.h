@@ -49,6 +49,13 @@ int cl_job_with(const cl_cluster *c, const char *needle, char id[33]);
 /* Entries pending for the consumers of replica k (their names carry its PID). */
 long long cl_pending_of(const cl_cluster *c, unsigned k);
 
+/* Waits (bounded) until ri:cases is empty: no entry of an earlier job is left that a
+ * replica could be holding. 0 when it is. */
+int cl_wait_stream_empty(const cl_cluster *c, double timeout_s);
+/* Freezes replica k (SIGSTOP) at a moment it holds a pending entry (retried, bounded),
+ * then kills it (SIGKILL) and waits for its exit: 0 when it died holding one. */
+int cl_kill9_holding(const cl_cluster *c, unsigned k);
+
 /* A /metrics sample of replica k (e.g. "railimpactd_workers_busy"); -1 if unavailable. */
 double cl_metric(const cl_cluster *c, unsigned k, const char *name);
 /* Sum over the live replicas of a sample (e.g. "railimpactd_redis_claims_total"). */

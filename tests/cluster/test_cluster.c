@@ -432,23 +432,13 @@ static void t_kill9_mid_sweep(void **state)
 {
     (void)state;
     char id[33];
+    /* the entry the victim holds must be of this job, not one left by an earlier test */
+    assert_int_equal(cl_wait_stream_empty(&C, 60), 0);
     double claims0 = cl_metric_sum(&C, "railimpactd_redis_claims_total");
     assert_int_equal(submit(&C.proxy, SWEEP, id), 202);
     assert_int_equal(wait_progress(&C.proxy, id, 10), 0);
     /* freeze replica 1 while it holds an entry, then kill it: that entry must be claimed */
-    pid_t victim = C.replica[0].pid;
-    int held = 0;
-    for (int k = 0; k < 500 && !held; k++) {
-        kill(victim, SIGSTOP);
-        held = cl_pending_of(&C, 1) > 0;
-        if (!held) {
-            kill(victim, SIGCONT);
-            nap(0.003);
-        }
-    }
-    assert_true(held);
-    kill(victim, SIGKILL);
-    assert_int_equal(cl_exit_status(&C, 1, 5), 128 + SIGKILL);
+    assert_int_equal(cl_kill9_holding(&C, 1), 0);
     sweep_ends_done(id);
     assert_true(cl_metric_sum(&C, "railimpactd_redis_claims_total") > claims0);
     restart_replica(1);

@@ -899,9 +899,11 @@ static void t_drain(void **state)
     free(queued);
 }
 
-/* With the Redis engine inventories are refused, 501 problem+json (docs/cluster.md), before
- * the body is read. Redis need not be reachable for that (the engine starts without it). */
-static void t_redis_engine_501(void **state)
+/* With the Redis engine inventories are jobs in Redis (docs/cluster.md; computed on a real
+ * cluster in tests/cluster/test_cluster_inventory.c): while Redis cannot be reached, a
+ * submission and the sub-resources answer 503 problem+json with Retry-After, not 404. The
+ * engine starts without Redis. */
+static void t_redis_engine_unreachable(void **state)
 {
     (void)state;
     ht_daemon d;
@@ -909,13 +911,20 @@ static void t_redis_engine_501(void **state)
     if (ht_start(&d, args) != 0) {
         skip(); /* a build without the Redis engine refuses --queue redis:// */
     }
+    static const char *const paths[] = {INV "/0123456789abcdef0123456789abcdef/joints",
+                                        INV "/0123456789abcdef0123456789abcdef"};
     ht_resp r;
+    char ra[16];
     assert_int_equal(ht_post_json(&d, INV, smallest, &r), 0);
-    assert_problem(&r, 501, "embedded engine only");
+    assert_problem(&r, 503, "job store");
+    assert_int_equal(ht_header(&r, "Retry-After", ra, sizeof ra), 0);
     ht_resp_free(&r);
-    r = get(&d, INV "/0123456789abcdef0123456789abcdef/joints", NULL);
-    assert_problem(&r, 501, "embedded engine only");
-    ht_resp_free(&r);
+    for (size_t k = 0; k < 2; k++) {
+        r = get(&d, paths[k], NULL);
+        assert_problem(&r, 503, "job store");
+        assert_int_equal(ht_header(&r, "Retry-After", ra, sizeof ra), 0);
+        ht_resp_free(&r);
+    }
     assert_int_equal(ht_stop(&d, SIGTERM, 10), 0);
 }
 
@@ -933,7 +942,7 @@ int main(void)
         cmocka_unit_test(t_limits),
         cmocka_unit_test(t_geojson_upload),
         cmocka_unit_test(t_drain),
-        cmocka_unit_test(t_redis_engine_501),
+        cmocka_unit_test(t_redis_engine_unreachable),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     curl_global_cleanup();
