@@ -271,6 +271,25 @@ long long cl_redis_int(const cl_cluster *c, const char *command)
     return v;
 }
 
+int cl_redis_str(const cl_cluster *c, const char *command, char *out, size_t n)
+{
+    redisReply *r = redis_cmd(c, command);
+    int ok = r && r->type == REDIS_REPLY_STRING;
+    snprintf(out, n, "%s", ok ? r->str : "");
+    freeReplyObject(r);
+    return ok ? 0 : -1;
+}
+
+unsigned cl_replica_of(const cl_cluster *c, pid_t pid)
+{
+    for (unsigned k = 0; k < c->n; k++) {
+        if (c->replica[k].pid == pid) {
+            return k + 1;
+        }
+    }
+    return 0;
+}
+
 int cl_job_with(const cl_cluster *c, const char *needle, char id[33])
 {
     redisReply *keys = redis_cmd(c, "KEYS ri:job:*");
@@ -353,9 +372,14 @@ double cl_metric(const cl_cluster *c, unsigned k, const char *name)
 
 double cl_metric_sum(const cl_cluster *c, const char *name)
 {
+    return cl_metric_sum_except(c, 0, name);
+}
+
+double cl_metric_sum_except(const cl_cluster *c, unsigned skip, const char *name)
+{
     double sum = 0;
     for (unsigned k = 1; k <= c->n; k++) {
-        double v = cl_metric(c, k, name);
+        double v = k == skip ? 0 : cl_metric(c, k, name);
         sum += v > 0 ? v : 0;
     }
     return sum;

@@ -39,6 +39,10 @@ int cl_wait_ready(const cl_cluster *c, double timeout_s);
 
 /* Redis: an integer reply of the command (e.g. "XLEN ri:cases"), -1 on failure. */
 long long cl_redis_int(const cl_cluster *c, const char *command);
+/* Redis: a string reply of the command (e.g. "HGET ri:cbowner ID") into out; 0 if one came. */
+int cl_redis_str(const cl_cluster *c, const char *command, char *out, size_t n);
+/* The replica (1-based) whose process has this PID, 0 if none. */
+unsigned cl_replica_of(const cl_cluster *c, pid_t pid);
 /* Consumers in the group ri:workers; with pid > 0, only those of that replica process
  * (their names carry its PID). Redis 7 creates a consumer at its first delivered entry.
  * -1 on failure. */
@@ -60,5 +64,8 @@ int cl_kill9_holding(const cl_cluster *c, unsigned k);
 double cl_metric(const cl_cluster *c, unsigned k, const char *name);
 /* Sum over the live replicas of a sample (e.g. "railimpactd_redis_claims_total"). */
 double cl_metric_sum(const cl_cluster *c, const char *name);
+/* The same without replica skip (1-based): the replicas that survive a kill of skip, so
+ * that the sum after the kill can be compared with the one before. */
+double cl_metric_sum_except(const cl_cluster *c, unsigned skip, const char *name);
 
 #endif
