@@ -36,7 +36,13 @@
  *    is still in flight or not started then is abandoned and shown "failed" ("railimpactd
  *    stopped before the callback was delivered"). Lost: the retries those deliveries would
  *    still have had; nothing resumes them after a restart (the memory engine loses the jobs
- *    anyway; with Redis the job's hash keeps the failed state). */
+ *    anyway; with Redis the job's hash keeps the failed state).
+ *  - Taken over (Redis engine): a replica that dies (kill -9, OOM) while it holds a delivery
+ *    cannot finish it; another replica takes it over (engine_redis.c's callback leases) and
+ *    hands it to its own rid_callbacks_resume with the member as last stored: the attempts
+ *    continue from those recorded (numbers, backoff), bounded by --callback-max-s from the
+ *    job's end. Delivery is at least once: an attempt in flight when its replica died may
+ *    have reached the receiver (X-Railimpact-Attempt tells them apart). */
 #include "callback.h"
 
 #include <curl/curl.h>
@@ -269,17 +275,23 @@ static void sign(const rid_callbacks *c, delivery *d)
     }
 }
 
-static char *url_of_state(const char *state)
+/* The URL of a callback member, and its attempts so far (a new array: empty for a new
+ * delivery, those of the replica that died for one taken over). */
+static char *url_of_state(const char *state, json_t **attempts)
 {
     json_t *o = state ? json_loads(state, 0, NULL) : NULL;
     const char *u = json_string_value(json_object_get(o, "url"));
     char *url = u ? strdup(u) : NULL;
+    json_t *a = json_object_get(o, "attempts");
+    *attempts = json_is_array(a) ? json_deep_copy(a) : json_array();
     json_decref(o);
     return url;
 }
 
-/* Appends d to the incoming list; NULL, or why it is refused. */
-static const char *enqueue(rid_callbacks *c, delivery *d)
+/* Appends d to the incoming list, its job ended ended_ago_s ago; NULL, or why it is
+ * refused. A delivery that has attempts already (taken over) starts at once, and its next
+ * retry waits as long as it would have after them. */
+static const char *enqueue(rid_callbacks *c, delivery *d, double ended_ago_s)
 {
     const char *why = NULL;
     sign(c, d);
@@ -289,8 +301,13 @@ static const char *enqueue(rid_callbacks *c, delivery *d)
     } else if (c->held >= QUEUE_CAP) {
         why = "the callback delivery queue is full (4096 held)";
     } else {
-        d->t_end = d->next_at = rid_now();
+        d->next_at = rid_now();
+        d->t_end = d->next_at - (ended_ago_s > 0 ? ended_ago_s : 0);
         d->backoff = c->backoff_s;
+        for (size_t k = json_array_size(d->attempts); k > 0 && d->backoff < MAX_BACKOFF_S;
+             k--) {
+            d->backoff = d->backoff * 2 > MAX_BACKOFF_S ? MAX_BACKOFF_S : d->backoff * 2;
+        }
         d->next = c->incoming;
         c->incoming = d;
         c->held++;
@@ -302,6 +319,13 @@ static const char *enqueue(rid_callbacks *c, delivery *d)
 int rid_callbacks_deliver(rid_callbacks *cbs, const char *state, const char *id, char *body,
                           size_t len, rid_callback_sink sink, void *ctx,
                           void (*release)(void *ctx))
+{
+    return rid_callbacks_resume(cbs, state, id, body, len, 0, sink, ctx, release);
+}
+
+int rid_callbacks_resume(rid_callbacks *cbs, const char *state, const char *id, char *body,
+                         size_t len, double ended_ago_s, rid_callback_sink sink, void *ctx,
+                         void (*release)(void *ctx))
 {
     delivery *d = calloc(1, sizeof *d);
     if (!d) {
@@ -316,8 +340,7 @@ int rid_callbacks_deliver(rid_callbacks *cbs, const char *state, const char *id,
     d->sink = sink;
     d->ctx = ctx;
     d->release = release;
-    d->url = url_of_state(state);
-    d->attempts = json_array();
+    d->url = url_of_state(state, &d->attempts);
     snprintf(d->id, sizeof d->id, "%s", id);
     const char *why = NULL;
     if (!d->url || !d->attempts || !body) {
@@ -325,7 +348,7 @@ int rid_callbacks_deliver(rid_callbacks *cbs, const char *state, const char *id,
     } else if (!cbs || !cbs->started) {
         why = "this server sends no callbacks";
     } else {
-        why = enqueue(cbs, d);
+        why = enqueue(cbs, d, ended_ago_s);
     }
     if (why) {
         notify(d, "failed", why);
@@ -683,6 +706,6 @@ void rid_callbacks_job_final(void *cbs, rid_job *j, const rid_job_view *v)
     int open = 0;
     char *body = v->doc ? strdup(v->doc) : rid_job_status_doc(j, v, RID_DOC_ERROR, &len, &open);
     len = v->doc && body ? strlen(body) : len;
-    rid_callbacks_deliver(cbs, v->callback, rid_job_id(j), body, len, job_sink, rid_job_ref(j),
-                          job_release);
+    rid_callbacks_resume(cbs, v->callback, rid_job_id(j), body, len, v->ended_ago_s, job_sink,
+                         rid_job_ref(j), job_release);
 }

@@ -59,6 +59,13 @@ int rid_callbacks_deliver(rid_callbacks *cbs, const char *state, const char *id,
                           size_t len, rid_callback_sink sink, void *ctx,
                           void (*release)(void *ctx));
 
+/* The same for a delivery another process began (state: the member as it stored it, with
+ * its attempts): the attempts continue from those, the first one now, and none starts
+ * later than --callback-max-s after the job's end, ended_ago_s ago. */
+int rid_callbacks_resume(rid_callbacks *cbs, const char *state, const char *id, char *body,
+                         size_t len, double ended_ago_s, rid_callback_sink sink, void *ctx,
+                         void (*release)(void *ctx));
+
 /* rid_engine_config.on_final: j (borrowed) has ended as v says (v->callback set, no
  * result); queues the POST of its status document, attempts recorded with
  * rid_engine_set_callback. Any thread; never waits on the network. */

@@ -98,7 +98,9 @@ typedef struct rid_engine_config {
     unsigned inventory_retain; /* redis: finished inventories kept (count; age as jobs) */
     /* Called once per job that named a callback, by the process and thread that made it
      * final (worker, or the caller of cancel/drain), with no engine lock held: j is
-     * borrowed, v has state, progress, problem and callback (no result). May be NULL. */
+     * borrowed, v has state, progress, problem and callback (no result). The Redis engine
+     * calls it again on another replica when the one delivering died (v->callback then has
+     * the attempts so far, v->ended_ago_s is set). May be NULL. */
     void (*on_final)(void *ctx, struct rid_job *j, const struct rid_job_view *v);
     void *on_final_ctx;
 } rid_engine_config;
@@ -146,6 +148,8 @@ typedef struct rid_job_view {
     int unavailable;        /* the store could not be read now: answer 503 + Retry-After */
     char *callback;         /* malloc'd JSON of the "callback" member, or NULL (none named) */
     char *doc; /* on_final of an inventory: its status document (malloc'd), else NULL */
+    double ended_ago_s; /* on_final of a callback taken over from a dead replica: the job
+                         * ended this long ago (0: just now) */
 } rid_job_view;
 
 /* An inventory job (issue 8) as a request sees it, from an engine that computes them. */

@@ -47,6 +47,12 @@
  *    the tables from a result it holds (the N_DONE most recent: built at completion, or from
  *    Redis on first use, on the parse pool); its callback document is rendered by
  *    inventories.c's rid_inv_status_render.
+ *  - Callbacks: the finalise script leases a job's callback delivery to the replica that
+ *    made it final (ri:cbq: id -> lease expiry; ri:cbowner: id -> HOST-PID); the timer renews
+ *    the leases of the deliveries this replica holds (held[]) once a second and takes over,
+ *    in one script, any lease that ran out (its holder died): the delivery is resumed here
+ *    from the stored member (callback.c's rid_callbacks_resume: attempts numbered on). The
+ *    store of a delivered / failed state drops the lease. At least once, not exactly once.
  * Handles (rid_job here) are small reference-counted {id,total} records; state is always
  * read from Redis. */
 #include "engine.h"
@@ -66,7 +72,7 @@
 #define GROUP "ri:workers"
 #define N_HTTP_CONNS 4
 #define UNLISTED_TTL_S 600
-#define N_SCRIPTS 12
+#define N_SCRIPTS 16
 
 /* ---- Lua scripts (KEYS/ARGV documented at each) ------------------------------------- */
 
@@ -191,13 +197,14 @@ static const char lua_step[] = LUA_FN_PICKUP LUA_FN_STORE
 /* KEYS: job, res, stream, finished zset, bytes hash. ARGV: state, result, problem JSON,
  * entry id ('' for none), retain seconds, retain count, retain bytes, unlisted ttl, id,
  * retain min seconds (a job younger than that is not evicted by count or bytes), retain
- * count of inventories. An inventory (kind 'inventory') is retained on its own zset and
- * bytes hash (ri:ifinished, ri:ifbytes: by count and age only), and a done one keeps its
- * body and its chunks' records (ri:res) for the tables, expiring with the job.
- * Returns {ms, callback, done, total, kind}: ms -1, or the ms from acceptance when this call
- * made the job final, with its callback member ('' none) and case counts. Evicts the oldest
- * finished jobs past the limits (their keys are named from the id: a standalone Redis, not
- * Redis Cluster). */
+ * count of inventories, this replica's name, the callback lease (s). A job with a callback
+ * records when it ended ('ended') and its delivery is leased to this replica (ri:cbq, by
+ * lease expiry; ri:cbowner, the holder). An inventory (kind 'inventory') is retained on its own
+ * zset and bytes hash (ri:ifinished, ri:ifbytes: by count and age only), and a done one keeps
+ * its body and its chunks' records (ri:res) for the tables, expiring with the job. Returns {ms,
+ * callback, done, total, kind}: ms -1, or the ms from acceptance when this call made the job
+ * final, with its callback member ('' none) and case counts. Evicts the oldest finished jobs
+ * past the limits (their keys are named from the id: a standalone Redis, not Redis Cluster). */
 static const char lua_finalize[] =
     "local s = redis.call('HMGET', KEYS[1], 'state', 'listed', 'kind')\n"
     "local made = -1\n"
@@ -244,6 +251,12 @@ static const char lua_finalize[] =
     "    redis.call('EXPIRE', KEYS[1], ARGV[8])\n"
     "  end\n"
     "  redis.call('PUBLISH', 'ri:final', ARGV[9])\n"
+    "  if cb ~= '' then\n"
+    "    local ts = tonumber(t[1]) + tonumber(t[2]) / 1e6\n"
+    "    redis.call('HSET', KEYS[1], 'ended', tostring(ts))\n"
+    "    redis.call('ZADD', 'ri:cbq', ts + tonumber(ARGV[13]), ARGV[9])\n"
+    "    redis.call('HSET', 'ri:cbowner', ARGV[9], ARGV[12])\n"
+    "  end\n"
     "end\n"
     "if ARGV[4] ~= '' then\n"
     "  redis.call('XACK', KEYS[3], '" GROUP "', ARGV[4])\n"
@@ -251,11 +264,52 @@ static const char lua_finalize[] =
     "end\n"
     "return {made, cb, done, total, s[3] or ''}\n";
 
-/* KEYS: job. ARGV: the callback member. Replaced only while the job exists. */
+/* KEYS: job. ARGV: the callback member, id, '1' when the delivery is over (delivered or
+ * failed: its lease goes). Replaced only while the job exists. */
 static const char lua_set_callback[] =
+    "if redis.call('EXISTS', KEYS[1]) == 0 or ARGV[3] == '1' then\n"
+    "  redis.call('ZREM', 'ri:cbq', ARGV[2])\n"
+    "  redis.call('HDEL', 'ri:cbowner', ARGV[2])\n"
+    "end\n"
     "if redis.call('EXISTS', KEYS[1]) == 0 then return 0 end\n"
     "redis.call('HSET', KEYS[1], 'callback', ARGV[1])\n"
     "return 1\n";
+
+/* KEYS: ri:cbq, ri:cbowner. ARGV: this replica's name, lease (s). Takes over the callback
+ * delivery whose lease ran out first (its holder died or stalled): the lease becomes this
+ * replica's. Returns {} (none due), {id, ''} (its job is gone: dropped), or {id, member,
+ * s since the job ended, state, kind, done, total, problem}. */
+static const char lua_cb_take[] =
+    "local t = redis.call('TIME')\n"
+    "local now = tonumber(t[1]) + tonumber(t[2]) / 1e6\n"
+    "local due = redis.call('ZRANGEBYSCORE', KEYS[1], '-inf', now, 'LIMIT', 0, 1)\n"
+    "if #due == 0 then return {} end\n"
+    "local id = due[1]\n"
+    "local f = redis.call('HMGET', 'ri:job:' .. id, 'callback', 'ended', 'state', 'kind',\n"
+    "  'done', 'total', 'problem')\n"
+    "if not f[1] or f[1] == '' then\n"
+    "  redis.call('ZREM', KEYS[1], id)\n"
+    "  redis.call('HDEL', KEYS[2], id)\n"
+    "  return {id, ''}\n"
+    "end\n"
+    "redis.call('ZADD', KEYS[1], now + tonumber(ARGV[2]), id)\n"
+    "redis.call('HSET', KEYS[2], id, ARGV[1])\n"
+    "return {id, f[1], tostring(now - tonumber(f[2] or now)), f[3] or '', f[4] or '',\n"
+    "  f[5] or '0', f[6] or '0', f[7] or ''}\n";
+
+/* KEYS: ri:cbq, ri:cbowner. ARGV: this replica's name, lease (s), ids: renews the leases of
+ * the deliveries it holds (not one another replica took over). Returns the count. */
+static const char lua_cb_renew[] =
+    "local t = redis.call('TIME')\n"
+    "local exp = tonumber(t[1]) + tonumber(t[2]) / 1e6 + tonumber(ARGV[2])\n"
+    "local n = 0\n"
+    "for i = 3, #ARGV do\n"
+    "  if redis.call('HGET', KEYS[2], ARGV[i]) == ARGV[1] then\n"
+    "    redis.call('ZADD', KEYS[1], 'XX', exp, ARGV[i])\n"
+    "    n = n + 1\n"
+    "  end\n"
+    "end\n"
+    "return n\n";
 
 /* KEYS: job. ARGV: id. Returns the final state, 'gone', 'finalize' (nothing in flight:
  * the caller finalises it as cancelled now) or 'running'. */
@@ -307,6 +361,7 @@ typedef struct rid_redis_config {
     size_t retain_bytes, max_stream_len;
     double job_deadline_s, claim_idle_s, claim_every_s, command_timeout_s, retain_min_s;
     double reap_idle_s; /* a consumer silent this long with nothing pending is removed */
+    double cb_lease_s;  /* a callback delivery not renewed this long is taken over */
     void (*on_final)(void *ctx, rid_job *j, const rid_job_view *v);
     void *on_final_ctx;
 } rid_redis_config;
@@ -381,7 +436,10 @@ struct rid_redis {
     atomic_long rtt_us;
     atomic_size_t stream_len, pending;
     rid_inv_done *done[N_DONE]; /* under mu; done[0] the newest */
-    atomic_ulong inv_builds;
+    atomic_ulong inv_builds, cb_taken;
+    char name[96];    /* HOST-PID: the callback leases' holder */
+    char (*held)[33]; /* under mu: ids of the callback deliveries this replica holds */
+    size_t n_held, cap_held;
 };
 
 static double now_s(void)
@@ -920,8 +978,9 @@ static rid_inv_done *done_put(rid_redis *e, rid_inv_done *d)
     }
     if (!held) {
         drop = e->done[N_DONE - 1];
-        memmove((void *)&e->done[1], (const void *)&e->done[0],
-                (N_DONE - 1) * sizeof e->done[0]);
+        for (size_t i = N_DONE - 1; i > 0; i--) {
+            e->done[i] = e->done[i - 1];
+        }
         e->done[0] = d;
         held = rid_inv_done_ref(d);
         d = NULL;
@@ -999,25 +1058,57 @@ static rid_inv_done *build_done(rid_redis *e, rconn *rc, const char *id, ri_inve
     return d;
 }
 
-/* Hands a job this replica just made final to on_final when it named a callback (f: its
- * member as stored, its cases done and total, its kind, from the finalise script); an
- * inventory's status document is read on rc and rendered here. */
-static void announce(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
-                     const ri_api_problem *pb, redisReply *const *f)
+/* The callback deliveries this replica holds (their leases are renewed by the timer). */
+static void held_add(rid_redis *e, const char *id)
 {
-    if (!e->cfg.on_final || f[0]->type != REDIS_REPLY_STRING || f[0]->len == 0) {
+    pthread_mutex_lock(&e->mu);
+    if (e->n_held == e->cap_held) {
+        size_t cap = e->cap_held ? 2 * e->cap_held : 16;
+        void *p = realloc((void *)e->held, cap * sizeof *e->held);
+        if (p) {
+            e->held = p;
+            e->cap_held = cap;
+        }
+    }
+    if (e->n_held < e->cap_held) {
+        snprintf(e->held[e->n_held++], sizeof e->held[0], "%s", id);
+    }
+    pthread_mutex_unlock(&e->mu);
+}
+
+static void held_remove(rid_redis *e, const char *id)
+{
+    pthread_mutex_lock(&e->mu);
+    for (size_t i = 0; i < e->n_held; i++) {
+        if (strcmp(e->held[i], id) == 0) {
+            memcpy(e->held[i], e->held[--e->n_held], sizeof e->held[0]);
+            break;
+        }
+    }
+    pthread_mutex_unlock(&e->mu);
+}
+
+/* Hands job id's callback delivery to this replica's on_final: its state st, problem pb,
+ * member cb (as stored), case counts, kind (an inventory's status document is read on rc
+ * and rendered here), and when it ended (0: now). The delivery is then held here. */
+static void hand_over(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
+                      const ri_api_problem *pb, const char *cb, size_t done, size_t total,
+                      const char *kind, double ended_ago_s)
+{
+    if (!e->cfg.on_final || !cb || !cb[0]) {
         return;
     }
     rid_job_view v;
     memset(&v, 0, sizeof v);
     v.state = st;
-    v.done = count_of(f[1]);
-    v.total = count_of(f[2]);
+    v.done = done;
+    v.total = total;
+    v.ended_ago_s = ended_ago_s;
     if (pb) {
         v.problem = *pb;
     }
-    v.callback = strdup(f[0]->str);
-    if (f[3]->type == REDIS_REPLY_STRING && strcmp(f[3]->str, "inventory") == 0) {
+    v.callback = strdup(cb);
+    if (kind && strcmp(kind, "inventory") == 0) {
         rid_inv_view iv;
         rid_strbuf b = {0};
         inv_view_on(e, rc, id, &iv);
@@ -1027,10 +1118,21 @@ static void announce(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
     }
     rid_job *j = v.callback ? handle_new(e, id, v.total) : NULL;
     if (j) {
+        held_add(e, id);
         e->cfg.on_final(e->cfg.on_final_ctx, j, &v);
     }
     rid_job_view_release(&v);
     rid_job_unref(&j);
+}
+
+/* A job this replica just made final (f: its callback member, cases done and total and
+ * kind, from the finalise script). */
+static void announce(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
+                     const ri_api_problem *pb, redisReply *const *f)
+{
+    hand_over(e, rc, id, st, pb, f[0]->type == REDIS_REPLY_STRING ? f[0]->str : NULL,
+              count_of(f[1]), count_of(f[2]),
+              f[3]->type == REDIS_REPLY_STRING ? f[3]->str : NULL, 0);
 }
 
 static void rr_set_callback(rid_engine *base, rid_job *j, const char *json, size_t len)
@@ -1038,11 +1140,17 @@ static void rr_set_callback(rid_engine *base, rid_job *j, const char *json, size
     rid_redis *e = E(base);
     char jk[64];
     key_of(jk, sizeof jk, "job", j->id);
+    const int over =
+        strstr(json, "\"state\":\"delivered\"") || strstr(json, "\"state\":\"failed\"");
     const char *keys[] = {jk};
-    const char *args[] = {json};
+    const char *args[] = {json, j->id, over ? "1" : "0"};
+    const size_t lens[] = {len, strlen(j->id), 1};
     rconn *rc = pool_take(e);
-    freeReplyObject(reval(e, rc, lua_set_callback, 1, keys, 1, args, &len));
+    freeReplyObject(reval(e, rc, lua_set_callback, 1, keys, 3, args, lens));
     pool_give(e, rc);
+    if (over) {
+        held_remove(e, j->id);
+    }
 }
 
 /* Finalises job id in state st with problem pb (failed/cancelled) or result (done); acks
@@ -1051,7 +1159,7 @@ static int finalize(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
                     const char *result, size_t result_len, const ri_api_problem *pb,
                     const char *entry)
 {
-    char jk[64], rk[64], rs[24], rn[24], rb[24], ttl[24], rmin[32], ri[24];
+    char jk[64], rk[64], rs[24], rn[24], rb[24], ttl[24], rmin[32], ri[24], lease[32];
     key_of(jk, sizeof jk, "job", id);
     key_of(rk, sizeof rk, "res", id);
     snprintf(rs, sizeof rs, "%u", e->cfg.retain_seconds);
@@ -1060,6 +1168,7 @@ static int finalize(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
     snprintf(ttl, sizeof ttl, "%d", UNLISTED_TTL_S);
     snprintf(rmin, sizeof rmin, "%.3f", e->cfg.retain_min_s);
     snprintf(ri, sizeof ri, "%u", e->cfg.inventory_retain);
+    snprintf(lease, sizeof lease, "%.3f", e->cfg.cb_lease_s);
     char *pj = pb ? problem_encode(pb) : NULL;
     const char *keys[] = {jk, rk, STREAM, "ri:finished", "ri:fbytes"};
     const char *args[] = {rid_job_state_name(st),
@@ -1072,13 +1181,14 @@ static int finalize(rid_redis *e, rconn *rc, const char *id, rid_job_state st,
                           ttl,
                           id,
                           rmin,
-                          ri};
-    size_t lens[11];
-    for (int i = 0; i < 11; i++) {
-        lens[i] = strlen(args[i]);
+                          ri,
+                          e->name,
+                          lease};
+    size_t lens[13];
+    for (int i = 0; i < 13; i++) {
+        lens[i] = i == 1 ? (result ? result_len : 0) : strlen(args[i]);
     }
-    lens[1] = result ? result_len : 0;
-    redisReply *r = reval(e, rc, lua_finalize, 5, keys, 11, args, lens);
+    redisReply *r = reval(e, rc, lua_finalize, 5, keys, 13, args, lens);
     free(pj);
     int is4 = r && r->type == REDIS_REPLY_ARRAY && r->elements == 5;
     long long ms =
@@ -2117,6 +2227,61 @@ static void reap_consumers(rid_redis *e)
     freeReplyObject(r);
 }
 
+/* Renews the leases of the callback deliveries this replica holds (batches of 24 ids). */
+static void renew_callbacks(rid_redis *e)
+{
+    pthread_mutex_lock(&e->mu);
+    size_t n = e->n_held;
+    char(*ids)[33] = n ? malloc(n * sizeof *ids) : NULL;
+    if (ids) {
+        memcpy((void *)ids, (const void *)e->held, n * sizeof *ids);
+    }
+    pthread_mutex_unlock(&e->mu);
+    char lease[32];
+    snprintf(lease, sizeof lease, "%.3f", e->cfg.cb_lease_s);
+    const char *keys[] = {"ri:cbq", "ri:cbowner"};
+    for (size_t i = 0; ids && i < n; i += 24) {
+        const char *args[26] = {e->name, lease};
+        int na = 2;
+        for (size_t k = i; k < n && k < i + 24; k++) {
+            args[na++] = ids[k];
+        }
+        freeReplyObject(reval(e, &e->timer_conn, lua_cb_renew, 2, keys, na, args, NULL));
+    }
+    free((void *)ids);
+}
+
+/* Takes over the callback deliveries whose holder stopped renewing them (it died): each is
+ * resumed here from the attempts it recorded (at most 16 a second). */
+static void take_callbacks(rid_redis *e)
+{
+    char lease[32];
+    snprintf(lease, sizeof lease, "%.3f", e->cfg.cb_lease_s);
+    const char *keys[] = {"ri:cbq", "ri:cbowner"};
+    const char *args[] = {e->name, lease};
+    for (int k = 0; k < 16; k++) {
+        redisReply *r = reval(e, &e->timer_conn, lua_cb_take, 2, keys, 2, args, NULL);
+        int more = r && r->type == REDIS_REPLY_ARRAY && r->elements >= 2;
+        if (more && r->elements == 8) {
+            const char *id = fstr(r, 0);
+            rid_job_state st = state_of(fstr(r, 3));
+            ri_api_problem pb;
+            memset(&pb, 0, sizeof pb);
+            if ((st == RID_JOB_FAILED || st == RID_JOB_CANCELLED) && r->element[7]->len) {
+                problem_decode(r->element[7]->str, r->element[7]->len, &pb);
+            }
+            atomic_fetch_add(&e->cb_taken, 1);
+            fprintf(stderr, "railimpactd: taking over the callback of job %s\n", id);
+            hand_over(e, &e->timer_conn, id, st, &pb, fstr(r, 1), count_of(r->element[5]),
+                      count_of(r->element[6]), fstr(r, 4), strtod(fstr(r, 2), NULL));
+        }
+        freeReplyObject(r);
+        if (!more) {
+            break;
+        }
+    }
+}
+
 static void *timer_main(void *arg)
 {
     rid_redis *e = arg;
@@ -2127,6 +2292,10 @@ static void *timer_main(void *arg)
         if (now >= next_probe) {
             pthread_mutex_unlock(&e->mu);
             probe(e);
+            if (atomic_load(&e->up) && e->cfg.on_final) {
+                renew_callbacks(e);
+                take_callbacks(e);
+            }
             if (now >= next_reap && atomic_load(&e->up)) {
                 reap_consumers(e);
                 next_reap = now + e->cfg.claim_idle_s;
@@ -2254,6 +2423,7 @@ static void rr_free(rid_engine *base)
     for (size_t i = 0; i < N_DONE; i++) {
         rid_inv_done_unref(&e->done[i]);
     }
+    free((void *)e->held);
     pthread_mutex_destroy(&e->mu);
     pthread_cond_destroy(&e->pool_cv);
     pthread_cond_destroy(&e->timer_cv);
@@ -2277,6 +2447,7 @@ static void settings(const rid_engine_config *cfg, rid_redis_config *rc)
     rc->claim_idle_s = cfg->claim_idle_s > 0 ? cfg->claim_idle_s : idle;
     rc->claim_every_s = rc->claim_idle_s / 4 < 1.0 ? rc->claim_idle_s / 4 : 1.0;
     rc->reap_idle_s = 5 * rc->claim_idle_s;
+    rc->cb_lease_s = 2 * rc->claim_idle_s;
     rc->max_deliveries = cfg->max_deliveries ? cfg->max_deliveries : 3;
     rc->inventory_retain = cfg->inventory_retain;
     rc->max_stream_len = (size_t)cfg->queue_capacity * 1000;
@@ -2303,6 +2474,9 @@ rid_engine *rid_engine_redis_new(const rid_engine_config *cfg, char *err, size_t
     }
     e->base.type = &redis_type;
     e->cfg = rc;
+    char host[64] = "host";
+    gethostname(host, sizeof host - 1);
+    snprintf(e->name, sizeof e->name, "%s-%ld", host, (long)getpid());
     if (start_workers(e) != 0 || pthread_create(&e->sub, NULL, sub_main, e) != 0) {
         snprintf(err, err_cap, "cannot start the Redis engine's threads");
         rr_free(&e->base);
@@ -2413,6 +2587,8 @@ static void rr_metrics(rid_engine *base, rid_strbuf *b)
          "Consumers of dead or stopped replicas removed from the group by this replica."},
         {"railimpactd_redis_inventory_builds_total", "counter",
          "Done inventories' results built by this replica (at completion, or for a table)."},
+        {"railimpactd_redis_callbacks_taken_over_total", "counter",
+         "Callback deliveries of a dead replica resumed by this replica."},
     };
     double v[] = {(double)atomic_load(&e->up),
                   (double)atomic_load(&e->rtt_us) * 1e-6,
@@ -2424,7 +2600,8 @@ static void rr_metrics(rid_engine *base, rid_strbuf *b)
                   (double)atomic_load(&e->worker_redis_us) * 1e-6,
                   (double)atomic_load(&e->cases_handled),
                   (double)atomic_load(&e->reaped),
-                  (double)atomic_load(&e->inv_builds)};
+                  (double)atomic_load(&e->inv_builds),
+                  (double)atomic_load(&e->cb_taken)};
     for (size_t i = 0; i < sizeof m / sizeof m[0]; i++) {
         sb_printf(b, "# HELP %s %s\n# TYPE %s %s\n%s %.9g\n", m[i].name, m[i].help, m[i].name,
                   m[i].type, m[i].name, v[i]);

@@ -15,7 +15,10 @@
  *    after the delivery limit;
  *  - a completion callback named on one replica is delivered (retried after a 503, signed)
  *    by the replica that ended the job, and every replica shows the same attempts; the job
- *    document apart from the callback is the embedded engine's.
+ *    document apart from the callback is the embedded engine's;
+ *  - kill -9 of the replica delivering a callback (its receiver refuses three attempts):
+ * another replica takes the delivery over, the attempts go on numbered from the dead one's, the
+ *    same signed body, and it ends delivered.
  * Skipped (exit 77) where redis-server or haproxy is not installed. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -45,7 +48,8 @@ static char *SWEEP_DONE; /* its final document from the embedded engine (id as "
 /* callback receivers of the cluster and of the embedded engine: each refuses its first
  * request (503) */
 static ht_receiver *RX_C, *RX_M;
-static char CB_ALLOW[200];
+static ht_receiver *RX_T; /* refuses its first three requests: the takeover test's */
+static char CB_ALLOW[300];
 #define CB_SECRET "cluster-callback-secret"
 
 static void nap(double s)
@@ -411,6 +415,68 @@ static void t_callback_any_replica(void **state)
     json_decref(cb_m);
 }
 
+/* The replica holding the delivery of job id's callback (ri:cbowner: HOST-PID), 0 if none. */
+static unsigned callback_holder(const char *id)
+{
+    char cmd[96], owner[160];
+    snprintf(cmd, sizeof cmd, "HGET ri:cbowner %s", id);
+    if (cl_redis_str(&C, cmd, owner, sizeof owner) != 0 || !strrchr(owner, '-')) {
+        return 0;
+    }
+    return cl_replica_of(&C, (pid_t)strtol(strrchr(owner, '-') + 1, NULL, 10));
+}
+
+static void restart_replica(unsigned k);
+
+static void t_callback_taken_over(void **state)
+{
+    (void)state;
+    char id[33];
+    submit_with_callback(&C.proxy, RX_T, id);
+    assert_true(ht_receiver_wait(RX_T, 1, 60) >= 1); /* the first attempt was refused */
+    unsigned k = callback_holder(id);
+    assert_true(k >= 1);
+    double taken0 = cl_metric_sum_except(&C, k, "railimpactd_redis_callbacks_taken_over_total");
+    kill(C.replica[k - 1].pid, SIGKILL);
+    assert_int_equal(cl_exit_status(&C, k, 5), 128 + SIGKILL);
+    json_t *cb = final_callback(&C.replica[k % C.n], id, 60);
+    assert_non_null(cb);
+    assert_string_equal(json_string_value(json_object_get(cb, "state")), "delivered");
+    /* the attempts recorded: numbered 1..n across both replicas, refused until the last */
+    size_t n = json_array_size(json_object_get(cb, "attempts"));
+    assert_true(n >= 3);
+    for (size_t i = 0; i < n; i++) {
+        json_t *a = json_array_get(json_object_get(cb, "attempts"), i);
+        assert_int_equal(json_integer_value(json_object_get(a, "attempt")), (json_int_t)i + 1);
+        assert_int_equal(attempt_status(cb, i), i + 1 < n ? 503 : 200);
+    }
+    json_decref(cb);
+    /* the receiver got them (and at most one more: an attempt in flight when the replica
+     * died is sent again), all the same signed document of the done job */
+    size_t got = ht_receiver_count(RX_T);
+    assert_true(got >= n && got <= n + 1);
+    ht_hook first, h;
+    assert_int_equal(ht_receiver_get(RX_T, 0, &first), 0);
+    for (size_t i = 0; i < got; i++) {
+        char expect[80];
+        assert_int_equal(ht_receiver_get(RX_T, i, &h), 0);
+        assert_string_equal(h.job, id);
+        ht_hmac_sha256(CB_SECRET, h.body, h.len, expect);
+        assert_string_equal(h.signature, expect);
+        assert_string_equal(h.body, first.body);
+        ht_hook_free(&h);
+    }
+    assert_non_null(strstr(first.body, "\"status\":\"done\""));
+    ht_hook_free(&first);
+    assert_true(cl_metric_sum_except(&C, k, "railimpactd_redis_callbacks_taken_over_total") >
+                taken0);
+    char cmd[96];
+    snprintf(cmd, sizeof cmd, "ZSCORE ri:cbq %s", id);
+    char score[64];
+    assert_int_equal(cl_redis_str(&C, cmd, score, sizeof score), -1); /* lease gone */
+    restart_replica(k);
+}
+
 static void restart_replica(unsigned k)
 {
     assert_int_equal(cl_run(&C, "replica-start", k), 0);
@@ -434,13 +500,14 @@ static void t_kill9_mid_sweep(void **state)
     char id[33];
     /* the entry the victim holds must be of this job, not one left by an earlier test */
     assert_int_equal(cl_wait_stream_empty(&C, 60), 0);
-    double claims0 = cl_metric_sum(&C, "railimpactd_redis_claims_total");
+    /* the survivors' claims (replica 1's own go with it) */
+    double claims0 = cl_metric_sum_except(&C, 1, "railimpactd_redis_claims_total");
     assert_int_equal(submit(&C.proxy, SWEEP, id), 202);
     assert_int_equal(wait_progress(&C.proxy, id, 10), 0);
     /* freeze replica 1 while it holds an entry, then kill it: that entry must be claimed */
     assert_int_equal(cl_kill9_holding(&C, 1), 0);
     sweep_ends_done(id);
-    assert_true(cl_metric_sum(&C, "railimpactd_redis_claims_total") > claims0);
+    assert_true(cl_metric_sum_except(&C, 1, "railimpactd_redis_claims_total") > claims0);
     restart_replica(1);
 }
 
@@ -631,16 +698,18 @@ static int setup(void **state)
                                       "RAILIMPACTD_CALLBACK_BACKOFF_S=0.2",
                                       NULL};
     static const char *const mem_args[] = {"--workers", "2", NULL};
-    static const int refuse_first[] = {503};
+    static const int refuse_first[] = {503}, refuse_three[] = {503, 503, 503};
     SWEEP = sweep_body();
     RX_C = ht_receiver_start(refuse_first, 1);
     RX_M = ht_receiver_start(refuse_first, 1);
-    if (!RX_C || !RX_M) {
+    RX_T = ht_receiver_start(refuse_three, 3);
+    if (!RX_C || !RX_M || !RX_T) {
         return -1;
     }
     snprintf(CB_ALLOW, sizeof CB_ALLOW,
-             "RAILIMPACTD_CALLBACK_ALLOW=http://127.0.0.1:%u/hooks http://127.0.0.1:%u/hooks",
-             ht_receiver_port(RX_C), ht_receiver_port(RX_M));
+             "RAILIMPACTD_CALLBACK_ALLOW=http://127.0.0.1:%u/hooks http://127.0.0.1:%u/hooks "
+             "http://127.0.0.1:%u/hooks",
+             ht_receiver_port(RX_C), ht_receiver_port(RX_M), ht_receiver_port(RX_T));
     /* the embedded engine's daemon gets them too */
     /* (the receivers' threads read no environment) */
     /* NOLINTNEXTLINE(concurrency-mt-unsafe) */
@@ -665,6 +734,7 @@ static int teardown(void **state)
     ht_stop(&MEM, SIGTERM, 10);
     ht_receiver_stop(&RX_C);
     ht_receiver_stop(&RX_M);
+    ht_receiver_stop(&RX_T);
     free(SWEEP);
     free(SWEEP_DONE);
     return 0;
@@ -677,11 +747,12 @@ int main(int argc, char **argv)
         return 77;
     }
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(t_api_identical),    cmocka_unit_test(t_callback_any_replica),
-        cmocka_unit_test(t_wait_any_replica), cmocka_unit_test(t_cancel_any_replica),
-        cmocka_unit_test(t_kill9_mid_sweep),  cmocka_unit_test(t_sigterm_mid_sweep),
-        cmocka_unit_test(t_redis_restart),    cmocka_unit_test(t_poison_crash),
-        cmocka_unit_test(t_poison_hang),      cmocka_unit_test(t_dead_consumers_removed),
+        cmocka_unit_test(t_api_identical),          cmocka_unit_test(t_callback_any_replica),
+        cmocka_unit_test(t_callback_taken_over),    cmocka_unit_test(t_wait_any_replica),
+        cmocka_unit_test(t_cancel_any_replica),     cmocka_unit_test(t_kill9_mid_sweep),
+        cmocka_unit_test(t_sigterm_mid_sweep),      cmocka_unit_test(t_redis_restart),
+        cmocka_unit_test(t_poison_crash),           cmocka_unit_test(t_poison_hang),
+        cmocka_unit_test(t_dead_consumers_removed),
     };
     if (argc > 1) {
         cmocka_set_test_filter(argv[1]); /* e.g. test_cluster 't_poison*' */

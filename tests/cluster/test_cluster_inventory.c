@@ -264,9 +264,12 @@ static void each_joint_once(const char *csv, int n)
     int *seen = calloc((size_t)n, sizeof *seen);
     int rows = 0;
     for (const char *line = strchr(csv, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
-        int rank = 0, k = -1;
-        assert_int_equal(sscanf(line + 1, "%d,J%d,", &rank, &k), 2);
-        assert_true(k >= 0 && k < n);
+        const char *id = strchr(line + 1, ','); /* rank,joint_id,... */
+        assert_non_null(id);
+        assert_true(strncmp(id, ",J", 2) == 0);
+        char *end = NULL;
+        long k = strtol(id + 2, &end, 10);
+        assert_true(end && *end == ',' && k >= 0 && k < n);
         seen[k]++;
         rows++;
     }
@@ -285,7 +288,8 @@ static void t_kill9_mid_inventory(void **state)
     char id[33];
     /* the entry the victim holds must be of this job, not one left by an earlier test */
     assert_int_equal(cl_wait_stream_empty(&C, 60), 0);
-    double claims0 = cl_metric_sum(&C, "railimpactd_redis_claims_total");
+    /* the survivors' claims (replica 1's own go with it) */
+    double claims0 = cl_metric_sum_except(&C, 1, "railimpactd_redis_claims_total");
     assert_int_equal(submit(&C.proxy, SLOW, id), 202);
     assert_int_equal(wait_cases(&C.proxy, id, 1), 0);
     /* replica 1 is killed while it computes a chunk: that chunk must be claimed and done
@@ -298,7 +302,7 @@ static void t_kill9_mid_inventory(void **state)
     assert_int_equal(num(fin, "cases_done"), SLOW_JOINTS);
     assert_int_equal(num(fin, "cache_hits") + num(fin, "cases_computed"), SLOW_JOINTS);
     json_decref(fin);
-    assert_true(cl_metric_sum(&C, "railimpactd_redis_claims_total") > claims0);
+    assert_true(cl_metric_sum_except(&C, 1, "railimpactd_redis_claims_total") > claims0);
     assert_int_equal(cl_redis_int(&C, "XLEN ri:cases"), 0);
     char *csv = joints_csv(&C.proxy, id);
     assert_non_null(csv);
