@@ -13,14 +13,23 @@
 #      at 1000 cases), until the last is done; embedded (2 workers) vs 2 replicas x 1 worker;
 #      wall time and CPU time (under a shared load, wall time favours the setup with more
 #      runnable processes: read the CPU figures for the cost).
-# Usage: tests/bench/bench_cluster.sh [BUILD_DIR]   (default build-rel; needs bench_load,
-# i.e. a build with -DRI_BENCH=ON, for part 2). Not run by ctest.
+#   4. an inventory end to end (bench_inventory_http: the seeded synthetic network of
+#      INV_JOINTS joints (default 5000) x 3 train types uploaded as CSV, computed, its ranked
+#      joints and LW_RAILWAY downloaded): its own embedded daemon with 2 workers, then
+#      through HAProxy to 2 replicas x 1 worker (chunks of cases on the stream; the tables
+#      of the replica that did not complete it are built from Redis), wall and CPU.
+# Usage: tests/bench/bench_cluster.sh [BUILD_DIR]   (default build-rel; needs bench_load and
+# bench_inventory_http, i.e. a build with -DRI_BENCH=ON, for parts 2 and 4). PARTS=14 runs
+# parts 1 and 4 only (default 1234). Not run by ctest.
 set -eu
 here=$(cd "$(dirname "$0")/../.." && pwd)
 build=$(cd "${1:-$here/build-rel}" && pwd)
 bin=$build/server/railimpactd
 load=$build/tests/bench/bench_load
 rounds=${ROUNDS:-3}
+parts=${PARTS:-1234}
+invb=$build/tests/bench/bench_inventory_http
+inv_joints=${INV_JOINTS:-5000}
 [ -x "$bin" ] || { echo "bench_cluster: no $bin" >&2; exit 1; }
 work=$(mktemp -d "${TMPDIR:-/tmp}/ri-bench-cluster.XXXXXX")
 mem_pid=""
@@ -109,6 +118,8 @@ run_jobs() {
 echo "bench_cluster: $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg) (shared machine: figures are noisy)"
 
 # ---- 1. per-case overhead --------------------------------------------------------------
+case $parts in *1*) ;; *) rounds1=0 ;; esac
+if [ "${rounds1:-1}" != 0 ]; then
 body 1000 0 >"$work/j1000.json"
 start_mem 1
 start_cluster 1
@@ -134,8 +145,10 @@ while [ "$r" -le "$rounds" ]; do
 done
 stop_cluster
 stop_mem
+fi
 
 # ---- 2. single-case throughput -----------------------------------------------------------
+case $parts in *2*) ;; *) load=/nonexistent ;; esac
 if [ -x "$load" ]; then
     start_mem 2
     start_cluster 2
@@ -155,6 +168,8 @@ else
 fi
 
 # ---- 3. 10 000 cases end to end ------------------------------------------------------------
+case $parts in *3*) ;; *) rounds3=0 ;; esac
+if [ "${rounds3:-1}" != 0 ]; then
 k=0
 files=""
 while [ "$k" -lt 10 ]; do
@@ -181,3 +196,26 @@ while [ "$r" -le "$rounds" ]; do
     echo "   round $r: embedded (2 workers) ${tm} s wall, ${cm} s CPU; redis (2 replicas x 1 worker, via HAProxy) ${tr} s wall, ${cr} s CPU (replicas + redis-server + haproxy)"
     r=$((r + 1))
 done
+stop_cluster
+stop_mem
+fi
+
+# ---- 4. an inventory end to end ------------------------------------------------------------
+case $parts in *4*) ;; *) exit 0 ;; esac
+[ -x "$invb" ] || { echo "4. skipped: no $invb (configure with -DRI_BENCH=ON)"; exit 0; }
+echo "4. inventory of $inv_joints joints x 3 train types (seed 1), CSV upload to the tables:"
+start_cluster 2
+pids="$(cat "$work/c/replica-1.pid") $(cat "$work/c/replica-2.pid") $(cat "$work/c/redis.pid") $(cat "$work/c/haproxy.pid")"
+r=1
+while [ "$r" -le "$rounds" ]; do
+    echo "   round $r, embedded (its own daemon, 2 workers):"
+    "$invb" "$bin" "$inv_joints" 3 1 0 2 | sed 's/^/     /'
+    echo "   round $r, HAProxy -> 2 replicas x 1 worker:"
+    # shellcheck disable=SC2086 # the PID list is words
+    c0=$(cpu_s $pids)
+    "$invb" "$proxy_url" "$inv_joints" 3 1 0 | sed 's/^/     /'
+    # shellcheck disable=SC2086
+    echo "$(cpu_s $pids) $c0" | awk '{ printf "     cluster CPU (replicas + redis-server + haproxy) %.1f s\n", $1 - $2 }'
+    r=$((r + 1))
+done
+stop_cluster

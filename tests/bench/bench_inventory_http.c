@@ -7,6 +7,9 @@
  *
  *   bench_inventory_http DAEMON [JOINTS [TRAIN_TYPES [SEED [CATALOGUE [WORKERS]]]]]
  *   (default 100000 3 1 0 2; the network of bench_inventory with the same arguments)
+ *   DAEMON may be the base URL of a running server instead (http://HOST:PORT, e.g. the
+ *   HAProxy of scripts/cluster.sh: tests/bench/bench_cluster.sh part 4): then nothing is
+ *   started and the server's memory and CPU are not read here.
  *
  * A benchmark prints figures; it asserts nothing about time. */
 #include <curl/curl.h>
@@ -164,7 +167,7 @@ static curl_mime *upload(CURL *c, const char *dir)
 /* Polls the status until final; the final document (new reference) or NULL. */
 static json_t *wait_final(const char *base, const char *loc)
 {
-    char url[512];
+    char url[640];
     snprintf(url, sizeof url, "%s%s?wait_s=10", base, loc);
     for (;;) {
         body b = {0};
@@ -190,7 +193,7 @@ static json_t *wait_final(const char *base, const char *loc)
 
 static size_t download(const char *base, const char *loc, const char *table)
 {
-    char url[512];
+    char url[640];
     snprintf(url, sizeof url, "%s%s/%s?format=csv", base, loc, table);
     body b = {.discard = 1};
     return request(url, NULL, &b, NULL, 0) == 200 ? b.bytes : 0;
@@ -199,13 +202,18 @@ static size_t download(const char *base, const char *loc, const char *table)
 static int run(const char *daemon, const char *dir, const char *workers)
 {
     unsigned port = 0;
-    pid_t pid = start_daemon(daemon, workers, &port);
+    const int remote = strncmp(daemon, "http://", 7) == 0;
+    pid_t pid = remote ? 0 : start_daemon(daemon, workers, &port);
     if (pid < 0) {
         fprintf(stderr, "cannot start %s\n", daemon);
         return 1;
     }
-    char base[64], url[128], loc[256] = "";
-    snprintf(base, sizeof base, "http://127.0.0.1:%u", port);
+    char base[256], url[320], loc[256] = "";
+    if (remote) {
+        snprintf(base, sizeof base, "%s", daemon);
+    } else {
+        snprintf(base, sizeof base, "http://127.0.0.1:%u", port);
+    }
     snprintf(url, sizeof url, "%s/v1/inventories", base);
     CURL *c = curl_easy_init();
     curl_mime *m = upload(c, dir);
@@ -217,7 +225,9 @@ static int run(const char *daemon, const char *dir, const char *workers)
     curl_easy_cleanup(c);
     if (st != 202) {
         fprintf(stderr, "POST: %ld %s\n", st, b.p ? b.p : "");
-        kill(pid, SIGKILL);
+        if (pid > 0) {
+            kill(pid, SIGKILL);
+        }
         return 1;
     }
     free(b.p);
@@ -226,8 +236,8 @@ static int run(const char *daemon, const char *dir, const char *workers)
     const size_t joints_bytes = download(base, loc, "joints");
     const size_t lw_bytes = download(base, loc, "lw_railway");
     const double t3 = now_s();
-    const long hwm = vm_hwm_kb(pid);
-    const double cpu = cpu_s(pid);
+    const long hwm = pid > 0 ? vm_hwm_kb(pid) : 0;
+    const double cpu = pid > 0 ? cpu_s(pid) : 0;
     const json_t *sum = json_object_get(fin, "summary");
     printf("daemon inventory: %lld joints, %lld cases, %s workers, status %s\n",
            (long long)json_integer_value(json_object_get(fin, "joints")),
@@ -238,16 +248,26 @@ static int run(const char *daemon, const char *dir, const char *workers)
            t1 - t0, t2 - t1, (double)joints_bytes / 1e6, (double)lw_bytes / 1e6, t3 - t2,
            t3 - t0);
     const double computed = (double)json_integer_value(json_object_get(sum, "cases_computed"));
-    printf("  distinct cases computed %.0f, cache hits %lld, hit rate %.1f %%, daemon peak RSS "
-           "(VmHWM) %.0f MB, daemon CPU %.1f s (%.3f ms per computed case: the figure that "
-           "does not depend on the machine's load)\n",
-           computed, (long long)json_integer_value(json_object_get(sum, "cache_hits")),
-           100.0 * json_number_value(json_object_get(sum, "cache_hit_rate")),
-           (double)hwm / 1024.0, cpu, computed > 0 ? 1e3 * cpu / computed : 0.0);
+    if (remote) {
+        printf("  distinct cases computed %.0f, cache hits %lld, hit rate %.1f %% (per worker "
+               "on a cluster)\n",
+               computed, (long long)json_integer_value(json_object_get(sum, "cache_hits")),
+               100.0 * json_number_value(json_object_get(sum, "cache_hit_rate")));
+    } else {
+        printf("  distinct cases computed %.0f, cache hits %lld, hit rate %.1f %%, daemon peak "
+               "RSS "
+               "(VmHWM) %.0f MB, daemon CPU %.1f s (%.3f ms per computed case: the figure that "
+               "does not depend on the machine's load)\n",
+               computed, (long long)json_integer_value(json_object_get(sum, "cache_hits")),
+               100.0 * json_number_value(json_object_get(sum, "cache_hit_rate")),
+               (double)hwm / 1024.0, cpu, computed > 0 ? 1e3 * cpu / computed : 0.0);
+    }
     json_decref(fin);
-    kill(pid, SIGTERM);
-    int ws = 0;
-    waitpid(pid, &ws, 0);
+    if (pid > 0) {
+        kill(pid, SIGTERM);
+        int ws = 0;
+        waitpid(pid, &ws, 0);
+    }
     return 0;
 }
 
