@@ -32,6 +32,7 @@
 #define EVENT_TOL_REL 1e-10 /* relative to the step length */
 #define KINK_MIN_GAP 1e-13  /* s: breakpoints closer than this are merged */
 #define CONTACT_DIV 5.0     /* contact step cap: shortest track period / 5 */
+#define CONTACT_DIV4 2.5    /* EXP4: T_min / 2.5 (h |p| <= 2.5, far below its unstable 3.9) */
 #define FREE_DIV 20.0       /* free-flight step cap: shortest track period / 20 */
 #define J_MAX_COUNT 28      /* rung changes -19 .. +8 of the controller */
 #define GRAZE 1e-3          /* in-step crossings shallower than GRAZE rtol delta0 are ignored */
@@ -39,6 +40,8 @@
 
 #define RI_SIM_DEFAULT_RTOL 1e-5
 #define EMBEDDED_AS_DOUBLED 0.75 /* EXP3 estimate in the measure of step doubling */
+#define EMBEDDED4_SCALE 1.0      /* EXP4: the embedded third-order step's local error */
+#define REJECT_UNSOLVED 1e3      /* error of an EXP4 attempt whose end force was not found */
 
 /* What the ladder coefficients depend on. */
 typedef struct ladder_key {
@@ -251,8 +254,9 @@ static int check_config(const ri_sim_config *c, ri_error *err)
         return ri_error_set(err, RI_ERR_INPUT, "sim config: output must be 0, 1 or 2 (got %d)",
                             (int)c->output);
     }
-    if (c->scheme != RI_SIM_SCHEME_EXP3 && c->scheme != RI_SIM_SCHEME_DOUBLING) {
-        return ri_error_set(err, RI_ERR_INPUT, "sim config: scheme must be 0 or 1 (got %d)",
+    if (c->scheme != RI_SIM_SCHEME_EXP4 && c->scheme != RI_SIM_SCHEME_DOUBLING &&
+        c->scheme != RI_SIM_SCHEME_EXP3) {
+        return ri_error_set(err, RI_ERR_INPUT, "sim config: scheme must be 0, 1 or 2 (got %d)",
                             (int)c->scheme);
     }
     if (c->max_duration * c->sample_rate > 2e7) {
@@ -486,6 +490,36 @@ static void trial_contact3(run *r, const ri_sim_coef *cf, trial *T)
              (r->cfg->rtol * r->m.delta0);
 }
 
+/* The fourth-order step with its embedded estimate from the current state, step h;
+ * end_kink: the step ends on a kink of x_o (its own end rate is the left slope). */
+static void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T)
+{
+    const double h = cf->h, t1 = r->a.t + h;
+    const double d_a = pt_delta(r, &r->a), dd_a = pt_ddelta(&r->a);
+    const double gdot = 1.5 * r->m.C_H * sqrt(fabs(d_a)) * dd_a; /* eq. (7) */
+    T->xo = xo_at(r, t1, &T->dxo, &r->cur);
+    const double dxo1 = end_kink ? left_rate(r, t1) : T->dxo;
+    /* x_o is a C^1 piecewise cubic: where a step spans its nodes, its deviation from the
+     * cubic Hermite of the step's end data, at mid-step (0 where x_o is constant) */
+    double eps_o = 0.0;
+    if (r->V * r->a.t < r->z_hi && r->V * t1 > r->z_lo) {
+        const double xm = ri_trajectory_eval(r->traj, r->V * (r->a.t + 0.5 * h), NULL, &r->cur);
+        eps_o = xm - (0.5 * (r->a.xo + T->xo) + 0.125 * h * (r->a.dxo - dxo1));
+    }
+    ri_sim_est est;
+    T->d = ri_sim_step4(&r->m, cf, &r->y, r->g, gdot, T->xo, dxo1, eps_o, d_a + h * dd_a, &T->y,
+                        &T->g, &est);
+    if (!isfinite(T->d)) { /* no end force found: reject, retry shorter */
+        T->d = d_a;
+        T->y = r->y;
+        T->g = r->g;
+        T->err = REJECT_UNSOLVED;
+        return;
+    }
+    T->err = EMBEDDED4_SCALE * fmax(1.5 * fabs(est.d), fmax(fabs(est.xw), fabs(est.xr))) /
+             (r->cfg->rtol * r->m.delta0);
+}
+
 /* Free flight (f = 0): exact. */
 static void trial_free(run *r, const ri_sim_coef *cf, trial *T)
 {
@@ -502,7 +536,9 @@ static void trial_any(run *r, double tau, trial *T)
 {
     ri_sim_coef cf, ch;
     ri_sim_coef_make(&r->m, tau, &cf);
-    if (r->contact && r->cfg->scheme == RI_SIM_SCHEME_EXP3 && !r->restart) {
+    if (r->contact && r->cfg->scheme == RI_SIM_SCHEME_EXP4 && !r->restart) {
+        trial_contact4(r, &cf, 0, T);
+    } else if (r->contact && r->cfg->scheme == RI_SIM_SCHEME_EXP3 && !r->restart) {
         trial_contact3(r, &cf, T);
     } else if (r->contact) {
         ri_sim_coef_make(&r->m, 0.5 * tau, &ch);
@@ -702,8 +738,11 @@ static int start_event(run *r, int to_contact)
 
 static void controller_init(run *r)
 {
+    /* the estimate's local error goes as h^q: q = 4 for EXP4 (the embedded third-order
+     * step), 3 for the others (second-order base steps); factor 0.9 err^(-1/q) */
+    const double q = r->cfg->scheme == RI_SIM_SCHEME_EXP4 ? 4.0 : 3.0;
     for (int j = J_MIN; j <= J_MAX; j++) {
-        r->thr[j - J_MIN] = 0.729 * exp2(-3.0 * j / LADDER_PER_OCTAVE);
+        r->thr[j - J_MIN] = pow(0.9, q) * exp2(-q * j / LADDER_PER_OCTAVE);
     }
 }
 
@@ -832,6 +871,8 @@ static int attempt_contact(run *r, int *advanced)
     trial T;
     if (doubled) {
         trial_contact(r, p.cf, p.ch, &T);
+    } else if (r->cfg->scheme == RI_SIM_SCHEME_EXP4) {
+        trial_contact4(r, p.cf, p.cut && p.is_kink, &T);
     } else {
         trial_contact3(r, p.cf, &T);
     }
@@ -952,7 +993,8 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
      * contact T / CONTACT_DIV (the error control decides below that), in free flight
      * T / FREE_DIV so that a brief re-contact cannot hide inside a step. */
     const double T_min = r->m.omega_max > 0.0 ? TWO_PI / r->m.omega_max : 4e-3;
-    r->h_max = fmin(T_min, 4e-3) / CONTACT_DIV;
+    r->h_max =
+        fmin(T_min, 4e-3) / (cfg->scheme == RI_SIM_SCHEME_EXP4 ? CONTACT_DIV4 : CONTACT_DIV);
     r->h_free = fmin(T_min, 4e-3) / FREE_DIV;
     r->k_free = rung_for(r, r->h_free);
     ladder_prepare(r);

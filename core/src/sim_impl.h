@@ -50,6 +50,20 @@ typedef struct ri_sim_coef {
     double cm, cv, ce;
     double cq_re[RI_SIM_MAX_MODES], cq_im[RI_SIM_MAX_MODES];
     double bw, br, kw, kr, beta3;
+    /* The cubic force term of the fourth-order scheme (RI_SIM_SCHEME_EXP4): g_4(s) =
+     * c4 s^2 (s - h) moves the end state by x -= cm4 c4, v -= cv4 c4, e -= ce4 c4,
+     * q += cq4 c4, cm4 = -h^5/(30M), cv4 = -h^4/(12M), ce4 = h^4 (6 phi4 - 2 phi3)/c,
+     * cq4 = h^4 (6 phi4 - 2 phi3); the wheel and rail displacements by -kw4 c4, +kr4 c4.
+     * The end rate of delta drops by rg g1 + rc cc + r4 c4 (rg includes the direct terms
+     * -g/c of dx_w/dt and Re sum resw g of dx_r/dt). With the Hermite data of the step,
+     * cc = (g1 - G)/h^2, c4 = (h g1' - 2 g1 + P)/h^3 (G = g0 + h g0', P = 2 g0 + h g0'):
+     *   delta1 = a0 - A1 g1 - A2 g1',  a0 = delta_known + kkh2 G - k4h3 P,
+     *   rate1  = b0 - B1 g1 - B2 g1',  b0 = rate_known + rch2 G - r4h3 P,
+     * with kkh2 = (kw + kr)/h^2, k4h3 = (kw4 + kr4)/h^3, rch2 = rc/h^2, r4h3 = r4/h^3. */
+    double cm4, cv4, ce4;
+    double cq4_re[RI_SIM_MAX_MODES], cq4_im[RI_SIM_MAX_MODES];
+    double kw4, kr4, rg, rc, r4;
+    double kkh2, k4h3, rch2, r4h3, A1, A2, B1, B2, inv_h2, inv_h3;
 } ri_sim_coef;
 
 typedef struct ri_sim_state {
@@ -61,10 +75,9 @@ typedef struct ri_sim_state {
 int ri_sim_model_init(ri_sim_model *m, const ri_wheel *w, const ri_rational *tr, double W,
                       ri_error *err);
 
-/* phi1(z) = (e^z - 1)/z, phi2(z) = (e^z - 1 - z)/z^2 and (if phi3 is not NULL)
- * phi3(z) = (e^z - 1 - z - z^2/2)/z^3 without cancellation. */
-void ri_sim_phi(double complex z, double complex *phi1, double complex *phi2,
-                double complex *phi3);
+/* phi[k-1] = phi_k(z) = sum_n z^n/(n+k)!, k = 1..4: phi1 = (e^z - 1)/z, phi2 = (e^z - 1 -
+ * z)/z^2, phi3 = (e^z - 1 - z - z^2/2)/z^3, phi4 = (phi3 - 1/6)/z, without cancellation. */
+void ri_sim_phi(double complex z, double complex phi[4]);
 
 void ri_sim_coef_make(const ri_sim_model *m, double h, ri_sim_coef *c);
 
@@ -102,5 +115,18 @@ typedef struct ri_sim_est {
 double ri_sim_step3(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_state *y0,
                     double g0, double gdot0, double xo1, double guess, ri_sim_state *y1,
                     double *g1, ri_sim_est *est);
+
+/* One fourth-order step of c->h in contact (sim.c, RI_SIM_SCHEME_EXP4): the force is the
+ * cubic Hermite interpolant of g0, its rate gdot0 at the start and the implicit end force
+ * g1 and end rate g1' = k_H(delta1) d(delta1)/dt, every linear part propagated exactly for
+ * it; dxo1 is d x_o/dt at the step end (the left slope at a kink). One scalar equation in
+ * delta1 (safeguarded Newton). Writes y1, *g1 and *est (the embedded third-order step of
+ * ri_sim_step3 minus this one, linearised; plus, if eps_o != 0, the effect of x_o
+ * deviating by eps_o from its cubic Hermite at mid-step, which the force model does not
+ * see), returns delta at the step end, or NAN if the end force was not found (the caller
+ * rejects the step). */
+double ri_sim_step4(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_state *y0,
+                    double g0, double gdot0, double xo1, double dxo1, double eps_o,
+                    double guess, ri_sim_state *y1, double *g1, ri_sim_est *est);
 
 #endif

@@ -67,59 +67,77 @@ int ri_sim_model_init(ri_sim_model *m, const ri_wheel *w, const ri_rational *tr,
     return RI_OK;
 }
 
-void ri_sim_phi(double complex z, double complex *phi1, double complex *phi2,
-                double complex *phi3)
+void ri_sim_phi(double complex z, double complex phi[4])
 {
-    if (cabs(z) < 0.5) {
-        /* phi_k = sum z^n/(n+k)!: phi1 = sum u_n, phi2 = sum u_n/(n+2), phi3 = sum
-         * u_n/((n+2)(n+3)), u_n = z^n/(n+1)!; |z| < 0.5: 18 terms leave < 1e-22 */
-        double complex u = 1.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-        for (int n = 0; n < 18; n++) {
+    if (cabs(z) < 1.0) {
+        /* phi_k = sum_n z^n/(n+k)! = sum_n u_n (n+1)!/(n+k)!, u_n = z^n/(n+1)!; |z| < 1:
+         * 22 terms leave < 1e-21 */
+        double complex u = 1.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0;
+        for (int n = 0; n < 22; n++) {
+            const double a = (double)(n + 2), b = a * (double)(n + 3);
             s1 += u;
-            s2 += u / (double)(n + 2);
-            s3 += u / ((double)(n + 2) * (double)(n + 3));
+            s2 += u / a;
+            s3 += u / b;
+            s4 += u / (b * (double)(n + 4));
             u *= z / (double)(n + 2);
         }
-        *phi1 = s1;
-        *phi2 = s2;
-        if (phi3) {
-            *phi3 = s3;
-        }
+        phi[0] = s1;
+        phi[1] = s2;
+        phi[2] = s3;
+        phi[3] = s4;
         return;
     }
-    const double complex ez = cexp(z);
-    const double complex em1 = (cimag(z) == 0.0) ? expm1(creal(z)) : ez - 1.0;
-    *phi1 = em1 / z;
-    *phi2 = (em1 - z) / (z * z);
-    if (phi3) {
-        *phi3 = (*phi2 - 0.5) / z; /* phi_{k+1} = (phi_k - 1/k!)/z */
+    const double complex em1 = (cimag(z) == 0.0) ? expm1(creal(z)) : cexp(z) - 1.0;
+    phi[0] = em1 / z;
+    phi[1] = (em1 - z) / (z * z);
+    phi[2] = (phi[1] - 0.5) / z;       /* phi_{k+1} = (phi_k - 1/k!)/z */
+    phi[3] = (phi[2] - 1.0 / 6.0) / z; /* |z| >= 1: at most a digit lost per step */
+}
+
+/* The rate of delta (d x_w/dt - d x_r/dt) changed by a state increment dv, de, dq. */
+static double rate_of(const ri_sim_model *m, double dv, double de, const double *dq_re,
+                      const double *dq_im)
+{
+    double r = dv + m->lambda_e * de;
+    for (int k = 0; k < m->n_modes; k++) {
+        const double pq_re = m->p_re[k] * dq_re[k] - m->p_im[k] * dq_im[k];
+        const double pq_im = m->p_re[k] * dq_im[k] + m->p_im[k] * dq_re[k];
+        r -= m->r_re[k] * pq_re - m->r_im[k] * pq_im;
     }
+    return r;
 }
 
 void ri_sim_coef_make(const ri_sim_model *m, double h, ri_sim_coef *c)
 {
     memset(c, 0, sizeof *c);
     c->h = h;
-    const double h2 = h * h, h3 = h2 * h;
+    const double h2 = h * h, h3 = h2 * h, h4 = h2 * h2;
     c->m3 = h2 / (3.0 * m->M);
     c->m6 = h2 / (6.0 * m->M);
     c->mv = h / (2.0 * m->M);
-    c->cm = -h2 * h2 / (12.0 * m->M); /* int_0^h (h - s) s (s - h) ds / M */
+    c->cm = -h4 / (12.0 * m->M);      /* int_0^h (h - s) s (s - h) ds / M */
     c->cv = -h3 / (6.0 * m->M);       /* int_0^h s (s - h) ds / M */
-    double complex p1, p2, p3;
+    c->cm4 = -h4 * h / (30.0 * m->M); /* int_0^h (h - s) s^2 (s - h) ds / M */
+    c->cv4 = -h4 / (12.0 * m->M);     /* int_0^h s^2 (s - h) ds / M */
+    double complex ph[4];
     const double ze = m->lambda_e * h;
-    ri_sim_phi(ze, &p1, &p2, &p3);
+    ri_sim_phi(ze, ph);
     c->Ee = exp(ze);
-    c->ae = h * creal(p1 - p2) / m->c;
-    c->be = h * creal(p2) / m->c;
-    c->ce = h3 * creal(2.0 * p3 - p2) / m->c;
+    c->ae = h * creal(ph[0] - ph[1]) / m->c;
+    c->be = h * creal(ph[1]) / m->c;
+    c->ce = h3 * creal(2.0 * ph[2] - ph[1]) / m->c;
+    c->ce4 = h4 * creal(6.0 * ph[3] - 2.0 * ph[2]) / m->c;
     c->bw = c->m6 + c->be;
     c->kw = c->cm + c->ce;
+    c->kw4 = c->cm4 + c->ce4;
+    double sum_r = 0.0; /* Re sum resw: the direct term of dx_r/dt */
     for (int k = 0; k < m->n_modes; k++) {
         const double complex z = (m->p_re[k] + I * m->p_im[k]) * h;
-        ri_sim_phi(z, &p1, &p2, &p3);
-        const double complex E = cexp(z), a = h * (p1 - p2), b = h * p2;
-        const double complex cq = h3 * (2.0 * p3 - p2);
+        ri_sim_phi(z, ph);
+        const double complex E = cexp(z), a = h * (ph[0] - ph[1]), b = h * ph[1];
+        /* int_0^h e^{p (h - s)} s^n ds = n! h^(n+1) phi_{n+1}(p h) */
+        const double complex cq = h3 * (2.0 * ph[2] - ph[1]);
+        const double complex cq4 = h4 * (6.0 * ph[3] - 2.0 * ph[2]);
         c->Eq_re[k] = creal(E);
         c->Eq_im[k] = cimag(E);
         c->aq_re[k] = creal(a);
@@ -128,11 +146,29 @@ void ri_sim_coef_make(const ri_sim_model *m, double h, ri_sim_coef *c)
         c->bq_im[k] = cimag(b);
         c->cq_re[k] = creal(cq);
         c->cq_im[k] = cimag(cq);
-        c->br += m->r_re[k] * creal(b) - m->r_im[k] * cimag(b);   /* Re(resw b) */
-        c->kr += m->r_re[k] * creal(cq) - m->r_im[k] * cimag(cq); /* Re(resw cq) */
+        c->cq4_re[k] = creal(cq4);
+        c->cq4_im[k] = cimag(cq4);
+        c->br += m->r_re[k] * creal(b) - m->r_im[k] * cimag(b);      /* Re(resw b) */
+        c->kr += m->r_re[k] * creal(cq) - m->r_im[k] * cimag(cq);    /* Re(resw cq) */
+        c->kr4 += m->r_re[k] * creal(cq4) - m->r_im[k] * cimag(cq4); /* Re(resw cq4) */
+        sum_r += m->r_re[k];
     }
     c->beta = c->bw + c->br;
     c->beta3 = c->beta + (c->kw + c->kr) / h2;
+    /* rate responses: state increments of a unit g1, cc, c4 (signs as in step_add) */
+    c->rg = -rate_of(m, -c->mv, -c->be, c->bq_re, c->bq_im) + 1.0 / m->c + sum_r;
+    c->rc = -rate_of(m, -c->cv, -c->ce, c->cq_re, c->cq_im);
+    c->r4 = -rate_of(m, -c->cv4, -c->ce4, c->cq4_re, c->cq4_im);
+    c->inv_h2 = 1.0 / h2;
+    c->inv_h3 = 1.0 / h3;
+    c->kkh2 = (c->kw + c->kr) * c->inv_h2;
+    c->k4h3 = (c->kw4 + c->kr4) * c->inv_h3;
+    c->rch2 = c->rc * c->inv_h2;
+    c->r4h3 = c->r4 * c->inv_h3;
+    c->A1 = c->beta + c->kkh2 - 2.0 * c->k4h3;
+    c->A2 = (c->kw4 + c->kr4) * c->inv_h2;
+    c->B1 = c->rg + c->rch2 - 2.0 * c->r4h3;
+    c->B2 = c->r4 * c->inv_h2;
 }
 
 double ri_sim_xw(const ri_sim_state *y)
@@ -224,16 +260,16 @@ static double step_known(const ri_sim_model *m, const ri_sim_coef *c, const ri_s
     return m->delta0 + y1->xM + y1->e - xr - xo1;
 }
 
-/* Adds the end force g1 and the quadratic term cc to the known part y1. */
+/* Adds the end force g1, the quadratic term cc and the cubic term c4 to the known part y1. */
 static void step_add(const ri_sim_model *m, const ri_sim_coef *c, double g1, double cc,
-                     ri_sim_state *y1)
+                     double c4, ri_sim_state *y1)
 {
-    y1->xM -= c->m6 * g1 + c->cm * cc;
-    y1->v -= c->mv * g1 + c->cv * cc;
-    y1->e -= c->be * g1 + c->ce * cc;
+    y1->xM -= c->m6 * g1 + c->cm * cc + c->cm4 * c4;
+    y1->v -= c->mv * g1 + c->cv * cc + c->cv4 * c4;
+    y1->e -= c->be * g1 + c->ce * cc + c->ce4 * c4;
     for (int k = 0; k < m->n_modes; k++) {
-        y1->q_re[k] += c->bq_re[k] * g1 + c->cq_re[k] * cc;
-        y1->q_im[k] += c->bq_im[k] * g1 + c->cq_im[k] * cc;
+        y1->q_re[k] += c->bq_re[k] * g1 + c->cq_re[k] * cc + c->cq4_re[k] * c4;
+        y1->q_im[k] += c->bq_im[k] * g1 + c->cq_im[k] * cc + c->cq4_im[k] * c4;
     }
 }
 
@@ -251,7 +287,7 @@ double ri_sim_step(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_sta
         g = -m->W;
         d = alpha + c->beta * m->W;
     }
-    step_add(m, c, g, 0.0, y1);
+    step_add(m, c, g, 0.0, 0.0, y1);
     *g1 = g;
     return d;
 }
@@ -269,7 +305,7 @@ double ri_sim_step3(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_st
         ri_sim_hertz_solve(alpha + c->beta3 * m->W, c->beta3 * m->C_H, guess, m->newton_tol);
     const double g = m->C_H * d * sqrt(fabs(d)) - m->W; /* eq. (7), sign-extended */
     const double cc = (g - G) / h2;
-    step_add(m, c, g, cc, y1);
+    step_add(m, c, g, cc, 0.0, y1);
     *g1 = g;
     /* The second-order step solves F2(delta) = delta - alpha2 + beta g(delta) = 0; at this
      * solution F2 = -(kw + kr) cc, so one Newton step gives its deflection, and its end
@@ -280,5 +316,104 @@ double ri_sim_step3(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_st
     est->d = dd;
     est->xw = -(c->bw * dg + c->kw * cc);
     est->xr = c->br * dg + c->kr * cc;
+    return d;
+}
+
+/* The residual of the fourth-order step's end condition at deflection d (solve4): R,
+ * dR/dd, the end rate q of delta and dq/dd. */
+typedef struct res4 {
+    double R, dR, q, dq;
+} res4;
+
+static res4 residual4(const ri_sim_model *m, const ri_sim_coef *c, double a0, double b0,
+                      double d)
+{
+    const double CH = m->C_H, s = sqrt(fabs(d)), k = 1.5 * CH * s, g = CH * d * s - m->W;
+    const double D = 1.0 / (1.0 + c->B2 * k);
+    res4 o;
+    o.q = (b0 - c->B1 * g) * D;
+    o.R = d + c->A1 * g + c->A2 * k * o.q - a0;
+    const double kp = s > 0.0 ? (d > 0.0 ? 0.75 : -0.75) * CH / s : 0.0; /* dk/dd */
+    o.dq = -(c->B1 * k + o.q * c->B2 * kp) * D;
+    o.dR = 1.0 + c->A1 * k + c->A2 * (kp * o.q + k * o.dq);
+    return o;
+}
+
+/* The end deflection of the fourth-order step: root of
+ *   R(d) = d + A1 g(d) + A2 k(d) q(d) - a0,  q(d) = (b0 - B1 g(d)) / (1 + B2 k(d)),
+ * g = C_H psi(d) - W, k = dg/dd = 1.5 C_H |d|^(1/2) (q is the end rate of delta, g1' = k q).
+ * Newton from guess; it stops as ri_sim_hertz_solve does (in the quadratic phase the error
+ * after a step is ~ step^2 |R''| / (2 R') <= 0.25 step^2 / |d|), else a step that does not
+ * reduce |R| is halved. *rate = q at the root (linearised over the last step). Returns NAN
+ * if it does not converge (the step is then rejected and retried shorter, where the A2
+ * term, ~h^2, is small and R is close to the monotone residual of the third-order step). */
+static double solve4(const ri_sim_model *m, const ri_sim_coef *c, double a0, double b0,
+                     double guess, double *rate)
+{
+    double d = guess;
+    res4 r = residual4(m, c, a0, b0, d);
+    for (int it = 0; it < 30; it++) {
+        const double step = -r.R / r.dR, st = fabs(step), ad = fabs(d + step);
+        if (st <= 3e-8 * ad || (st <= 1e-3 * ad && 0.25 * st * st <= m->newton_tol * ad) ||
+            r.R == 0.0) {
+            *rate = r.q + r.dq * step;
+            return d + step;
+        }
+        double lam = 1.0;
+        res4 rn = residual4(m, c, a0, b0, d + step);
+        while (!(fabs(rn.R) < fabs(r.R)) && lam > 1e-3) {
+            lam *= 0.5;
+            rn = residual4(m, c, a0, b0, d + lam * step);
+        }
+        d += lam * step;
+        r = rn;
+    }
+    return NAN;
+}
+
+/* The end-state change (delta, x_w, x_r) of a cubic force term c4 s^2 (s - h) with the end
+ * force re-solved (linearised about the solution, contact stiffness kH) into est. */
+static void cubic_response(const ri_sim_coef *c, double c4, double kH, ri_sim_est *est)
+{
+    const double dd = (c->kw4 + c->kr4) * c4 / (1.0 + c->beta3 * kH);
+    const double dg = kH * dd;
+    est->d = dd;
+    est->xw = -(c->bw + c->kw * c->inv_h2) * dg + c->kw4 * c4;
+    est->xr = (c->br + c->kr * c->inv_h2) * dg - c->kr4 * c4;
+}
+
+double ri_sim_step4(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_state *y0,
+                    double g0, double gdot0, double xo1, double dxo1, double eps_o,
+                    double guess, ri_sim_state *y1, double *g1, ri_sim_est *est)
+{
+    const double h = c->h, G = g0 + gdot0 * h, P = 2.0 * g0 + gdot0 * h;
+    const double dk = step_known(m, c, y0, g0, xo1, y1);
+    const double rk = rate_of(m, y1->v, y1->e, y1->q_re, y1->q_im) - dxo1;
+    const double a0 = dk + c->kkh2 * G - c->k4h3 * P;
+    const double b0 = rk + c->rch2 * G - c->r4h3 * P;
+    double rate = 0.0;
+    const double d = solve4(m, c, a0, b0, guess, &rate);
+    if (!isfinite(d)) {
+        return NAN;
+    }
+    const double s = sqrt(fabs(d)), kH = 1.5 * m->C_H * s;
+    const double g = m->C_H * d * s - m->W; /* eq. (7), sign-extended */
+    const double gd = kH * rate;            /* g1' */
+    const double cc = (g - G) * c->inv_h2, c4 = (h * gd - 2.0 * g + P) * c->inv_h3;
+    step_add(m, c, g, cc, c4, y1);
+    *g1 = g;
+    /* The third-order step solves F3(delta) = delta - a3 + beta3 g(delta) = 0; at this
+     * solution F3 = -(kw4 + kr4) c4, so one Newton step gives its deflection: the end
+     * state differs by the response to the cubic term with the end force re-solved */
+    cubic_response(c, c4, kH, est);
+    if (eps_o != 0.0) {
+        /* x_o off its cubic by eps_o at mid-step moves the force there by about
+         * kH eps_o / (1 + beta3 kH); modelled as a cubic term of that amplitude */
+        ri_sim_est eo;
+        cubic_response(c, 8.0 * kH * eps_o / (1.0 + c->beta3 * kH) * c->inv_h3, kH, &eo);
+        est->d = fabs(est->d) + fabs(eo.d);
+        est->xw = fabs(est->xw) + fabs(eo.xw);
+        est->xr = fabs(est->xr) + fabs(eo.xr);
+    }
     return d;
 }

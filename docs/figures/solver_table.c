@@ -2,11 +2,11 @@
  * (issue 10), printed from the core library; built and run by scripts/solver-table.sh
  * (not part of the product):
  *
- *   solver_table sim       rtol ladder for the two contact schemes (RI_SIM_SCHEME_EXP3,
- *                          the default, and RI_SIM_SCHEME_DOUBLING, the former scheme) on
- *                          the Fig. 7 cases: peak/W, its error against the converged peak
- *                          (EXP3 at rtol = 1e-10), accepted + rejected steps and Hertz
- *                          solves per attempt.
+ *   solver_table sim       rtol ladder for the three contact schemes (RI_SIM_SCHEME_EXP4,
+ *                          the default, RI_SIM_SCHEME_EXP3 and RI_SIM_SCHEME_DOUBLING, the
+ *                          former ones) on the Fig. 7 cases: peak/W, its error against the
+ *                          converged peak (EXP4 at rtol = 1e-10), accepted + rejected steps
+ *                          and Hertz solves per attempt.
  *   solver_table spectrum  force band levels of the Fig. 7 case at 80 km/h sampled at
  *                          100 kHz, transformed at the record's rate and after the
  *                          half-band decimation (opts.decimate): transform lengths and the
@@ -54,29 +54,35 @@ static int sim_table(ri_sim *ws, const ri_trajectory *t)
 {
     const double kmh[2] = {80.0, 160.0};
     const double rtol[5] = {1e-3, 1e-4, 1e-5, 1e-6, 1e-7};
-    printf("| case | rtol | EXP3 peak/W | error | steps | DOUBLING peak/W | error | steps |\n");
-    printf("|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    const ri_sim_scheme sch[3] = {RI_SIM_SCHEME_EXP4, RI_SIM_SCHEME_EXP3,
+                                  RI_SIM_SCHEME_DOUBLING};
+    printf("| case | rtol | EXP4 peak/W | error | steps | EXP3 peak/W | error | steps | "
+           "DOUBLING peak/W | error | steps |\n");
+    printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (int i = 0; i < 2; i++) {
-        const outcome ref = run(ws, t, kmh[i], 1e-10, RI_SIM_SCHEME_EXP3);
+        const outcome ref = run(ws, t, kmh[i], 1e-10, RI_SIM_SCHEME_EXP4);
         if (!ref.ok) {
             return 1;
         }
         for (int k = 0; k < 5; k++) {
-            const outcome a = run(ws, t, kmh[i], rtol[k], RI_SIM_SCHEME_EXP3);
-            const outcome b = run(ws, t, kmh[i], rtol[k], RI_SIM_SCHEME_DOUBLING);
-            if (!a.ok || !b.ok) {
-                return 1;
+            printf("| Fig. 7, %.0f km/h | %.0e%s |", kmh[i], rtol[k],
+                   rtol[k] == 1e-5 ? " (default)" : "");
+            for (int j = 0; j < 3; j++) {
+                const outcome a = run(ws, t, kmh[i], rtol[k], sch[j]);
+                if (!a.ok) {
+                    return 1;
+                }
+                printf(" %.7f | %.1e | %ld |", a.peak, fabs(a.peak - ref.peak) / ref.peak,
+                       a.steps);
             }
-            printf("| Fig. 7, %.0f km/h | %.0e%s | %.7f | %.1e | %ld | %.7f | %.1e | %ld |\n",
-                   kmh[i], rtol[k], rtol[k] == 1e-5 ? " (default)" : "", a.peak,
-                   fabs(a.peak - ref.peak) / ref.peak, a.steps, b.peak,
-                   fabs(b.peak - ref.peak) / ref.peak, b.steps);
+            printf("\n");
         }
-        printf("| Fig. 7, %.0f km/h | converged (EXP3, 1e-10) | %.8f | | %ld | | | |\n", kmh[i],
-               ref.peak, ref.steps);
+        printf("| Fig. 7, %.0f km/h | converged (EXP4, 1e-10) | %.8f | | %ld | | | | | | |\n",
+               kmh[i], ref.peak, ref.steps);
     }
-    printf("\nHertz solves per attempted contact step: EXP3 1 (3 on the first step after a "
-           "kink of x_o or an event), DOUBLING 3.\n");
+    printf("\nHertz solves per attempted contact step: EXP4 1 (a scalar Newton on the end "
+           "deflection with the end rate eliminated), EXP3 1; both 3 on the first step after "
+           "a kink of x_o or an event (step doubling); DOUBLING 3.\n");
     return 0;
 }
 

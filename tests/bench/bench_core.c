@@ -5,11 +5,12 @@
  * (one trajectory shared by all speeds, one workspace), at the default rtol. Each
  * case is repeated until it has used >= 0.3 s of CPU (CLOCK_PROCESS_CPUTIME_ID) and
  * the mean per run is printed, with the best of three such batches. Also printed:
- * the self-convergence of the peak force (default rtol against rtol/10). Both contact
+ * the self-convergence of the peak force (default rtol against rtol/10). The contact
  * schemes run side by side in one process: "old" (RI_SIM_SCHEME_DOUBLING with every array
- * sampled, the path before issue 10), and RI_SIM_SCHEME_EXP3 (the default) with every
- * array sampled ("exp3 all", a request with history) and with none ("exp3 none"). Target (issue
- * 10): <= 0.1 ms per case.
+ * sampled, the path before issue 10), "exp3 none" (RI_SIM_SCHEME_EXP3, the default of issue
+ * 10's second session, nothing sampled) and RI_SIM_SCHEME_EXP4 (the default) with every
+ * array sampled ("exp4 all", a request with history) and with none ("exp4 none"). Target
+ * (issue 10): <= 0.1 ms per case.
  *
  * Usage: bench_core [min_seconds_per_batch]   (default 0.3) */
 #include <stdio.h>
@@ -92,14 +93,15 @@ int main(int argc, char **argv)
            c.sample_rate);
     printf("%-22s %-9s %9s %8s %12s %16s\n", "case", "variant", "ms/case", "steps", "peak/W",
            "|dpeak| rtol/10");
-    /* old: the path before issue 10 (step doubling, every array sampled); new: EXP3 with
-     * every array (a request with history) and with nothing sampled (without history) */
-    enum { N_VARIANTS = 3 };
+    /* old: the path before issue 10 (step doubling, every array sampled); exp3: session 2's
+     * default; new: EXP4 with every array (a request with history) and with nothing sampled
+     * (without history) */
+    enum { N_VARIANTS = 4 };
     const ri_sim_scheme schemes[N_VARIANTS] = {RI_SIM_SCHEME_DOUBLING, RI_SIM_SCHEME_EXP3,
-                                               RI_SIM_SCHEME_EXP3};
-    const ri_sim_output outputs[N_VARIANTS] = {RI_SIM_OUTPUT_ALL, RI_SIM_OUTPUT_ALL,
-                                               RI_SIM_OUTPUT_NONE};
-    const char *names[N_VARIANTS] = {"old", "exp3 all", "exp3 none"};
+                                               RI_SIM_SCHEME_EXP4, RI_SIM_SCHEME_EXP4};
+    const ri_sim_output outputs[N_VARIANTS] = {RI_SIM_OUTPUT_ALL, RI_SIM_OUTPUT_NONE,
+                                               RI_SIM_OUTPUT_ALL, RI_SIM_OUTPUT_NONE};
+    const char *names[N_VARIANTS] = {"old", "exp3 none", "exp4 all", "exp4 none"};
     const double fig7[2] = {80.0, 160.0};
     for (int i = 0; i < 2; i++) {
         for (int m = 0; m < N_VARIANTS; m++) {

@@ -213,28 +213,45 @@ static void linear_limit_eq8(void **state)
 
 /* ---------------------------------------------------------------- step pieces */
 
-/* phi1, phi2 against their defining formulas in long double, and continuity across
- * the switch between series and closed form (|z| = 0.5). */
+/* phi1 .. phi4 against their defining formulas in long double, and continuity across
+ * the switch between series and closed form (|z| = 1). */
 static void phi_functions(void **state)
 {
     (void)state;
-    const double complex zs[] = {1e-9,           -1e-4,        0.3 + 0.2 * I,  -0.49,
-                                 0.51 * I,       -0.5001,      -3.0 + 2.0 * I, -40.0,
-                                 -0.2 + 3.0 * I, 2.0 - 1.0 * I};
+    const double complex zs[] = {1e-9,           -1e-4,   0.3 + 0.2 * I,  -0.49,
+                                 0.51 * I,       -0.5001, -0.999,         1.001 * I,
+                                 -3.0 + 2.0 * I, -40.0,   -0.2 + 3.0 * I, 2.0 - 1.0 * I};
     for (size_t i = 0; i < sizeof zs / sizeof zs[0]; i++) {
-        double complex p1, p2;
-        ri_sim_phi(zs[i], &p1, &p2, NULL);
+        double complex ph[4];
+        ri_sim_phi(zs[i], ph);
         const long double complex z = zs[i];
-        long double complex r1, r2;
+        long double complex r[4];
         if (cabsl(z) < 1e-3L) { /* short series in long double */
-            r1 = 1.0L + z / 2.0L + z * z / 6.0L + z * z * z / 24.0L;
-            r2 = 0.5L + z / 6.0L + z * z / 24.0L + z * z * z / 120.0L;
+            r[0] = 1.0L + z / 2.0L + z * z / 6.0L + z * z * z / 24.0L;
+            r[1] = 0.5L + z / 6.0L + z * z / 24.0L + z * z * z / 120.0L;
+            r[2] = 1.0L / 6.0L + z / 24.0L + z * z / 120.0L + z * z * z / 720.0L;
+            r[3] = 1.0L / 24.0L + z / 120.0L + z * z / 720.0L + z * z * z / 5040.0L;
+        } else if (cabsl(z) < 2.0L) { /* long double series: 40 terms leave < 1e-30 */
+            long double complex u = 1.0L;
+            r[0] = r[1] = r[2] = r[3] = 0.0L;
+            for (int n = 0; n < 40; n++) { /* u = z^n / (n + 4)! after the update below */
+                r[3] += u / 24.0L;
+                u *= z / (long double)(n + 5);
+            }
+            r[2] = 1.0L / 6.0L + z * r[3]; /* phi_k = 1/k! + z phi_{k+1} */
+            r[1] = 0.5L + z * r[2];
+            r[0] = 1.0L + z * r[1];
         } else {
-            r1 = (cexpl(z) - 1.0L) / z;
-            r2 = (cexpl(z) - 1.0L - z) / (z * z);
+            r[0] = (cexpl(z) - 1.0L) / z;
+            r[1] = (cexpl(z) - 1.0L - z) / (z * z);
+            r[2] = (r[1] - 0.5L) / z;
+            r[3] = (r[2] - 1.0L / 6.0L) / z;
         }
-        assert_true(cabs(p1 - (double complex)r1) <= 1e-14 * cabs((double complex)r1));
-        assert_true(cabs(p2 - (double complex)r2) <= 1e-13 * cabs((double complex)r2));
+        const double tol[4] = {1e-14, 1e-13, 1e-13, 1e-13};
+        for (int k = 0; k < 4; k++) {
+            assert_true(cabs(ph[k] - (double complex)r[k]) <=
+                        tol[k] * cabs((double complex)r[k]));
+        }
     }
 }
 
@@ -354,6 +371,112 @@ static void hertz_solve_residual(void **state)
 }
 
 /* ---------------------------------------------------------------- convergence */
+
+/* delta, g and dg/dt of a state in contact on a flat rail (x_o = 0). */
+static double state_force(const ri_sim_model *m, const ri_sim_state *y, double *g, double *gdot)
+{
+    const double d = m->delta0 + ri_sim_xw(y) - ri_sim_xr(m, y);
+    *g = m->C_H * d * sqrt(d) - m->W;
+    *gdot = 1.5 * m->C_H * sqrt(d) * (ri_sim_dxw(m, y, *g) - ri_sim_dxr(m, y, *g));
+    return d;
+}
+
+/* n fixed steps of T / n from y (the scheme's order: 4 = ri_sim_step4, 3 = ri_sim_step3);
+ * returns delta at T, the state there in *end if not NULL. */
+static double fixed_steps(const ri_sim_model *m, int order, ri_sim_state y, double T, int n,
+                          ri_sim_state *end)
+{
+    ri_sim_coef c;
+    ri_sim_coef_make(m, T / n, &c);
+    for (int i = 0; i < n; i++) {
+        double g, gdot, g1;
+        const double d = state_force(m, &y, &g, &gdot);
+        ri_sim_state y1;
+        ri_sim_est est;
+        const double d1 =
+            order == 4 ? ri_sim_step4(m, &c, &y, g, gdot, 0.0, 0.0, 0.0, d, &y1, &g1, &est)
+                       : ri_sim_step3(m, &c, &y, g, gdot, 0.0, d, &y1, &g1, &est);
+        assert_true(isfinite(d1) && d1 > 0.0);
+        y = y1;
+    }
+    if (end) {
+        *end = y;
+    }
+    double g, gdot;
+    return state_force(m, &y, &g, &gdot);
+}
+
+/* The contact steps with the step control off: a wheel moving down at 0.05 m/s onto the
+ * flat rail at static load, a smooth non-linear contact oscillation (delta within about
+ * +-30 % of delta0), started on its slow manifold (the state after 1 ms from v = 0.05 m/s,
+ * e = 0, whose 3-us transient of the spring node would otherwise dominate coarse steps)
+ * and integrated over 4 ms with n = 16 .. 128 fixed steps (h = 250 .. 31 us, the steps
+ * the error control takes); the error of delta at the end against 4096 steps falls by
+ * 2^order per halving: observed orders (log2 of the error ratios) asserted within 0.5 of
+ * 4 for EXP4 (cubic Hermite force) and of 3 for EXP3 (quadratic force). */
+static void fixed_step_order(void **state)
+{
+    (void)state;
+    ri_sim_config c;
+    config(&c, 100.0);
+    ri_sim_model m;
+    assert_int_equal(ri_sim_model_init(&m, &c.wheel, &c.track, c.W, NULL), RI_OK);
+    m.newton_tol = 0.0; /* end force to rounding */
+    ri_sim_state y0, y;
+    memset(&y0, 0, sizeof y0);
+    y0.v = 0.05;
+    (void)fixed_steps(&m, 4, y0, 1e-3, 4096, &y);
+    const double T = 4e-3;
+    const int orders[2] = {4, 3};
+    for (int k = 0; k < 2; k++) {
+        const double ref = fixed_steps(&m, orders[k], y, T, 4096, NULL);
+        double e[4];
+        for (int i = 0; i < 4; i++) {
+            e[i] = fabs(fixed_steps(&m, orders[k], y, T, 16 << i, NULL) - ref) / m.delta0;
+        }
+        for (int i = 0; i < 3; i++) {
+            const double p = log2(e[i] / e[i + 1]);
+            print_message("EXP%d fixed steps %d -> %d: error %.3e -> %.3e delta0, order %.2f\n",
+                          orders[k], 16 << i, 32 << i, e[i], e[i + 1], p);
+            assert_true(fabs(p - orders[k]) <= 0.5);
+        }
+    }
+}
+
+/* The three contact schemes locate the same events and peak at the default rtol (Fig. 7,
+ * 160 km/h: two losses of contact): loss starts and ends within 1e-7 s of each other
+ * (1/500 of the 20 kHz sample interval), peaks within 1e-6 (relative). */
+static void schemes_agree(void **state)
+{
+    const fixture *fx = *state;
+    ri_sim_result res[3];
+    const ri_sim_scheme sch[3] = {RI_SIM_SCHEME_EXP4, RI_SIM_SCHEME_EXP3,
+                                  RI_SIM_SCHEME_DOUBLING};
+    for (int k = 0; k < 3; k++) {
+        ri_sim_config c;
+        config(&c, 160.0);
+        c.scheme = sch[k];
+        c.output = RI_SIM_OUTPUT_NONE;
+        assert_int_equal(run(fx->ws, &c, fx->t, &res[k]), RI_OK);
+        print_message("scheme %d: peak/W %.8f, %ld steps, %zu losses\n", (int)sch[k],
+                      res[k].peak_f / c.W, res[k].n_steps + res[k].n_rejected, res[k].n_loss);
+    }
+    for (int k = 1; k < 3; k++) {
+        assert_true(fabs(res[k].peak_f - res[0].peak_f) <= 1e-6 * res[0].peak_f);
+        assert_int_equal(res[k].n_loss, res[0].n_loss);
+        for (size_t i = 0; i < res[0].n_loss; i++) {
+            const double ds = res[k].loss[i].start - res[0].loss[i].start;
+            const double de = res[k].loss[i].end - res[0].loss[i].end;
+            print_message("  loss %zu vs scheme %d: start %+.2e s, end %+.2e s\n", i,
+                          (int)sch[k], ds, de);
+            assert_true(fabs(ds) <= 1e-7 && fabs(de) <= 1e-7);
+        }
+    }
+    assert_true(res[0].n_loss == 2);
+    for (int k = 0; k < 3; k++) {
+        ri_sim_result_free(&res[k]);
+    }
+}
 
 static double peak_ratio(ri_sim *ws, const ri_trajectory *t, double kmh, double rtol)
 {
@@ -842,7 +965,9 @@ int main(void)
         cmocka_unit_test(exponential_step_is_exact),
         cmocka_unit_test(coefficients_integrate_linear_force),
         cmocka_unit_test(hertz_solve_residual),
+        cmocka_unit_test(fixed_step_order),
         cmocka_unit_test_setup_teardown(convergence_order, fig7_setup, fig7_teardown),
+        cmocka_unit_test_setup_teardown(schemes_agree, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(matches_independent_rk4, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(events_on_delta_zero, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(workspace_reuse_is_deterministic, fig7_setup,

@@ -27,10 +27,13 @@ extern "C" {
 
 /* The contact-step scheme (docs/time-domain.md). */
 typedef enum ri_sim_scheme {
-    RI_SIM_SCHEME_EXP3 = 0,    /* default: one implicit step with a quadratic force
-                                * (third order) and an embedded second-order estimate */
-    RI_SIM_SCHEME_DOUBLING = 1 /* step doubling with local extrapolation (three steps per
-                                * attempt; the scheme before issue 10, kept to compare) */
+    RI_SIM_SCHEME_EXP4 = 0,     /* default: one implicit step with a cubic Hermite force
+                                 * (fourth order) and an embedded third-order estimate */
+    RI_SIM_SCHEME_DOUBLING = 1, /* step doubling with local extrapolation (three steps per
+                                 * attempt; the scheme before issue 10, kept to compare) */
+    RI_SIM_SCHEME_EXP3 = 2      /* one implicit step with a quadratic force (third order)
+                                 * and an embedded second-order estimate (issue 10, session
+                                 * 2; kept to compare) */
 } ri_sim_scheme;
 
 /* What the run samples on its uniform output grid (docs/time-domain.md). */
@@ -52,7 +55,7 @@ typedef struct ri_sim_config {
     double settle_tol;    /* |f - W| / W below which the force counts as settled (1e-4 if 0) */
     double max_duration;  /* s: hard cap on simulated time (default 5 s if 0) */
     long max_steps;       /* step budget (default 2,000,000 if 0) */
-    ri_sim_scheme scheme; /* contact steps (default RI_SIM_SCHEME_EXP3 = 0) */
+    ri_sim_scheme scheme; /* contact steps (default RI_SIM_SCHEME_EXP4 = 0) */
     ri_sim_output output; /* sampled arrays (default RI_SIM_OUTPUT_ALL = 0) */
     int borrow;           /* 1: the result's sampled arrays are the workspace's own buffers
                            * (no copy), valid until the next ri_sim_run on it or ri_sim_free;
