@@ -36,6 +36,7 @@
 #define FREE_DIV 20.0       /* free-flight step cap: shortest track period / 20 */
 #define J_MAX_COUNT 28      /* rung changes -19 .. +8 of the controller */
 #define GRAZE 1e-3          /* in-step crossings shallower than GRAZE rtol delta0 are ignored */
+#define FREE_MARGIN 0.25    /* EXP4 free flight: Hermite error of delta <= 1/4 of -delta */
 #define TWO_PI 6.283185307179586476925286766559
 
 #define RI_SIM_DEFAULT_RTOL 1e-5
@@ -52,6 +53,13 @@ typedef struct ladder_key {
 struct ri_sim {
     ladder_key key;
     int key_valid;
+    /* the model of the last run (poles and residues need an eigensolver): reused while the
+     * wheel, track and W are the same */
+    ri_sim_model model;
+    ri_wheel model_wheel;
+    ri_rational model_track;
+    double model_W;
+    int model_valid;
     ri_sim_coef ladder[LADDER_N];
     unsigned char ladder_ok[LADDER_N];
     /* output buffers, grown geometrically and kept between runs */
@@ -89,6 +97,11 @@ typedef struct run {
     ri_sim_state y;
     double g;
     int contact, k, k_free;
+    int exact_free;     /* EXP4: free flight by margin, exact samples (docs/time-domain.md) */
+    double free_margin; /* m: how far the cubic Hermite of delta may be off over this free
+                         * step (0: the step's own bound keeps it below rtol delta0) */
+    double einf, qinf_re[RI_SIM_MAX_MODES], qinf_im[RI_SIM_MAX_MODES]; /* free-flight limits */
+    double Edt_e, Edt_re[RI_SIM_MAX_MODES], Edt_im[RI_SIM_MAX_MODES];  /* e^{lambda dt_out} */
     int restart; /* the next contact step starts at a kink or an event (doubled) */
     pt a;
     /* output */
@@ -490,6 +503,18 @@ static void trial_contact3(run *r, const ri_sim_coef *cf, trial *T)
              (r->cfg->rtol * r->m.delta0);
 }
 
+/* x_o at mid-step minus the cubic Hermite of its end data (x_o is a C^1 piecewise cubic:
+ * nonzero where the step spans its nodes); 0 where x_o is constant over the step. */
+static double xo_off_cubic(run *r, double h, double xo1, double dxo1)
+{
+    const double t0 = r->a.t;
+    if (!(r->V * t0 < r->z_hi && r->V * (t0 + h) > r->z_lo)) {
+        return 0.0;
+    }
+    const double xm = ri_trajectory_eval(r->traj, r->V * (t0 + 0.5 * h), NULL, &r->cur);
+    return xm - (0.5 * (r->a.xo + xo1) + 0.125 * h * (r->a.dxo - dxo1));
+}
+
 /* The fourth-order step with its embedded estimate from the current state, step h;
  * end_kink: the step ends on a kink of x_o (its own end rate is the left slope). */
 static void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T)
@@ -499,13 +524,7 @@ static void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T
     const double gdot = 1.5 * r->m.C_H * sqrt(fabs(d_a)) * dd_a; /* eq. (7) */
     T->xo = xo_at(r, t1, &T->dxo, &r->cur);
     const double dxo1 = end_kink ? left_rate(r, t1) : T->dxo;
-    /* x_o is a C^1 piecewise cubic: where a step spans its nodes, its deviation from the
-     * cubic Hermite of the step's end data, at mid-step (0 where x_o is constant) */
-    double eps_o = 0.0;
-    if (r->V * r->a.t < r->z_hi && r->V * t1 > r->z_lo) {
-        const double xm = ri_trajectory_eval(r->traj, r->V * (r->a.t + 0.5 * h), NULL, &r->cur);
-        eps_o = xm - (0.5 * (r->a.xo + T->xo) + 0.125 * h * (r->a.dxo - dxo1));
-    }
+    const double eps_o = xo_off_cubic(r, h, T->xo, dxo1);
     ri_sim_est est;
     T->d = ri_sim_step4(&r->m, cf, &r->y, r->g, gdot, T->xo, dxo1, eps_o, d_a + h * dd_a, &T->y,
                         &T->g, &est);
@@ -593,6 +612,54 @@ static int xo_constant(const run *r, const pt *a, const pt *b, double *xo_const)
     return r->V * a->t >= r->z_hi || r->V * b->t < r->z_lo;
 }
 
+/* Every array on the samples of a free step a -> b (EXP4), from the exact free motion of
+ * the state at a (r->y): x_M + v t + W t^2 / 2M, e -> einf and q_k -> qinf_k by
+ * e^{lambda t}, the exponentials stepped from sample to sample by e^{lambda dt_out}. */
+static void output_free(run *r, const pt *a, const pt *b)
+{
+    ri_sim *ws = r->ws;
+    const ri_sim_model *m = &r->m;
+    const double ti0 = (double)(r->i0 + (long)r->n) * r->dt_out;
+    if (ti0 > b->t) {
+        return;
+    }
+    const double tau0 = ti0 - a->t;
+    double Ee = exp(m->lambda_e * tau0), E_re[RI_SIM_MAX_MODES], E_im[RI_SIM_MAX_MODES];
+    for (int k = 0; k < m->n_modes; k++) {
+        const double mag = exp(m->p_re[k] * tau0);
+        E_re[k] = mag * cos(m->p_im[k] * tau0);
+        E_im[k] = mag * sin(m->p_im[k] * tau0);
+    }
+    double xo_c;
+    const int flat = xo_constant(r, a, b, &xo_c);
+    for (;;) {
+        const double ti = (double)(r->i0 + (long)r->n) * r->dt_out;
+        if (ti > b->t) {
+            return;
+        }
+        const double tau = ti - a->t;
+        double xr = 0.0;
+        for (int k = 0; k < m->n_modes; k++) {
+            const double dr = r->y.q_re[k] - r->qinf_re[k], di = r->y.q_im[k] - r->qinf_im[k];
+            const double q_re = r->qinf_re[k] + dr * E_re[k] - di * E_im[k];
+            const double q_im = r->qinf_im[k] + dr * E_im[k] + di * E_re[k];
+            xr += m->r_re[k] * q_re - m->r_im[k] * q_im;
+            const double nr = E_re[k] * r->Edt_re[k] - E_im[k] * r->Edt_im[k];
+            E_im[k] = E_re[k] * r->Edt_im[k] + E_im[k] * r->Edt_re[k];
+            E_re[k] = nr;
+        }
+        const double e = r->einf + (r->y.e - r->einf) * Ee;
+        Ee *= r->Edt_e;
+        ws->buf[0][r->n] = ti;
+        ws->buf[1][r->n] = 0.0;
+        ws->buf[2][r->n] = r->y.xM + r->y.v * tau + 0.5 * m->W / m->M * tau * tau + e;
+        ws->buf[3][r->n] = xr;
+        ws->buf[4][r->n] =
+            flat ? xo_c : ri_trajectory_eval(r->traj, r->V * ti, NULL, &r->cur_out);
+        r->n++;
+    }
+}
+
 static int output_step(run *r, const pt *a, const pt *b, int contact)
 {
     ri_sim *ws = r->ws;
@@ -609,6 +676,10 @@ static int output_step(run *r, const pt *a, const pt *b, int contact)
         while ((double)(r->i0 + (long)r->n) * dt_out <= b->t) {
             ws->buf[1][r->n++] = 0.0;
         }
+        return RI_OK;
+    }
+    if (!contact && r->exact_free) {
+        output_free(r, a, b);
         return RI_OK;
     }
     const cubic cw = hermite_cubic(a->xw, a->dxw * h, b->xw, b->dxw * h);
@@ -651,7 +722,8 @@ static void step_extrema(const run *r, const pt *a, const pt *b, extrema *x)
      * shows no new extremum and no crossing of zero, the end points suffice */
     const double D = y1 - y0, B = (4.0 / 27.0) * (fabs(s0 - D) + fabs(s1 - D));
     const double hi = fmax(y0, y1) + B, lo = fmin(y0, y1) - B;
-    const int needed = r->contact ? (hi > r->peak_d || lo < r->min_d || lo < 0.0) : hi > 0.0;
+    const int needed =
+        r->contact ? (hi > r->peak_d || lo < r->min_d || lo < 0.0) : hi + r->free_margin > 0.0;
     if (needed) {
         hermite_extrema(y0, s0, y1, s1, &x->umax, &x->dmax, &x->umin, &x->dmin);
         return;
@@ -807,13 +879,19 @@ static void make_plan(run *r, int k, int doubled, plan *p)
 static double probe_inside(run *r, double h, const extrema *x, int to_neg, trial *T,
                            int *crossed)
 {
-    const double u = to_neg ? x->umin : x->umax;
+    double u = to_neg ? x->umin : x->umax;
     const double dv = to_neg ? x->dmin : x->dmax;
     /* a crossing deeper than GRAZE rtol delta0 is looked for: shallower ones carry
-     * forces below ~1e-9 W, and probing them could make grazing contact chatter */
+     * forces below ~1e-9 W, and probing them could make grazing contact chatter; in free
+     * flight the Hermite may be off by free_margin, so a maximum that close is probed
+     * (mid-step if the Hermite peaks at an end) */
     const double depth = GRAZE * r->cfg->rtol * r->m.delta0;
+    const double margin = to_neg ? 0.0 : r->free_margin;
     *crossed = 0;
-    if (!(u > 0.0 && u < 1.0) || (to_neg ? dv >= -depth : dv <= depth)) {
+    if (margin > 0.0 && !(u > 0.0 && u < 1.0) && dv + margin > depth) {
+        u = 0.5;
+    }
+    if (!(u > 0.0 && u < 1.0) || (to_neg ? dv >= -depth : dv + margin <= depth)) {
         return h;
     }
     trial Tm;
@@ -903,28 +981,69 @@ static int free_rung(run *r)
     double s = 0.0;
     for (int k = 0; k < r->m.n_modes; k++) {
         const double p2 = r->m.p_re[k] * r->m.p_re[k] + r->m.p_im[k] * r->m.p_im[k];
-        const double a = hypot(r->m.r_re[k], r->m.r_im[k]) * hypot(r->y.q_re[k], r->y.q_im[k]);
-        s += p2 * p2 * a;
+        const double r2 = r->m.r_re[k] * r->m.r_re[k] + r->m.r_im[k] * r->m.r_im[k];
+        const double q2 = r->y.q_re[k] * r->y.q_re[k] + r->y.q_im[k] * r->y.q_im[k];
+        s += p2 * p2 * sqrt(r2 * q2); /* |p|^4 |resw| |q| */
     }
-    const double bound = 384.0 * r->cfg->rtol * r->m.delta0;
-    if (s <= 0.0 || s * pow(r->h_free, 4.0) <= bound) {
+    const double bound = 384.0 * r->cfg->rtol * r->m.delta0, h2 = r->h_free * r->h_free;
+    if (s <= 0.0 || s * h2 * h2 <= bound) {
         return r->k_free;
     }
     const int k = rung_for(r, sqrt(sqrt(bound / s)));
     return k > r->k_free ? k : r->k_free;
 }
 
+/* A bound on |d^4 delta/dt^4| over a free step from the current state: the free motion
+ * is x_M quadratic, e -> einf and q_k -> qinf_k exponentially (|e^{lambda t}| <= 1), so
+ * |e''''| <= lambda_e^4 |e - einf|, |x_r''''| <= sum |p_k|^4 |resw_k| |q_k - qinf_k|
+ * (x_o: its own check, xo_off_cubic). */
+static double free_d4(const run *r)
+{
+    const double le2 = r->m.lambda_e * r->m.lambda_e;
+    double s = le2 * le2 * fabs(r->y.e - r->einf);
+    for (int k = 0; k < r->m.n_modes; k++) {
+        const double p2 = r->m.p_re[k] * r->m.p_re[k] + r->m.p_im[k] * r->m.p_im[k];
+        const double r2 = r->m.r_re[k] * r->m.r_re[k] + r->m.r_im[k] * r->m.r_im[k];
+        const double dr = r->y.q_re[k] - r->qinf_re[k], di = r->y.q_im[k] - r->qinf_im[k];
+        s += p2 * p2 * sqrt(r2 * (dr * dr + di * di));
+    }
+    return s;
+}
+
+/* EXP4's free-flight rung: the motion is exact and the samples are too (output_free), so
+ * the step only has to keep the re-contact check honest: the Hermite of delta is off by
+ * at most h^4 free_d4 / 384, held below FREE_MARGIN of the distance -delta from contact
+ * (and never below rtol delta0); whatever margin is left is probed (probe_inside). */
+static int free_rung_margin(run *r, double *d4)
+{
+    *d4 = free_d4(r);
+    const double tol = fmax(r->cfg->rtol * r->m.delta0, -FREE_MARGIN * pt_delta(r, &r->a));
+    const double h2 = r->h_max * r->h_max;
+    if (*d4 <= 0.0 || *d4 * h2 * h2 <= 384.0 * tol) {
+        return 0;
+    }
+    return rung_for(r, sqrt(sqrt(384.0 * tol / *d4)));
+}
+
 /* One step in free flight (exact). */
 static int attempt_free(run *r)
 {
     plan p;
-    make_plan(r, free_rung(r), 0, &p);
+    double d4 = 0.0;
+    make_plan(r, r->exact_free ? free_rung_margin(r, &d4) : free_rung(r), 0, &p);
     trial T;
     trial_free(r, p.cf, &T);
     if (!isfinite(T.d) || !isfinite(T.y.v)) {
         return RI_ERR_NUMERIC;
     }
-    return finish_step(r, &p, &T);
+    if (r->exact_free) {
+        const double h2 = p.h * p.h;
+        const double dxo1 = p.cut && p.is_kink ? left_rate(r, r->a.t + p.h) : T.dxo;
+        r->free_margin = h2 * h2 * d4 / 384.0 + 2.0 * fabs(xo_off_cubic(r, p.h, T.xo, dxo1));
+    }
+    const int rc = finish_step(r, &p, &T);
+    r->free_margin = 0.0;
+    return rc;
 }
 
 /* Settling (docs/time-domain.md): past z_end, in contact, |f - W| <= tol W, wheel mass
@@ -977,6 +1096,51 @@ static int integrate(run *r)
 
 /* ---------------------------------------------------------------- run */
 
+static int wheel_equal(const ri_wheel *a, const ri_wheel *b)
+{
+    return a->M == b->M && a->K == b->K && a->c == b->c && a->C_H == b->C_H;
+}
+
+/* The model of cfg into *m, from the workspace's cache when it matches. */
+static int model_prepare(ri_sim *ws, const ri_sim_config *cfg, ri_sim_model *m, ri_error *err)
+{
+    if (ws->model_valid && ws->model_W == cfg->W &&
+        wheel_equal(&ws->model_wheel, &cfg->wheel) &&
+        ri_rational_equal(&ws->model_track, &cfg->track)) {
+        *m = ws->model;
+        return RI_OK;
+    }
+    ws->model_valid = 0;
+    const int rc = ri_sim_model_init(m, &cfg->wheel, &cfg->track, cfg->W, err);
+    if (rc < 0) {
+        return rc;
+    }
+    ws->model = *m;
+    ws->model_wheel = cfg->wheel;
+    ws->model_track = cfg->track;
+    ws->model_W = cfg->W;
+    ws->model_valid = 1;
+    return RI_OK;
+}
+
+/* The free-flight limits (g = -W: e -> W/K, q_k -> W/p_k) and e^{lambda dt_out}. */
+static void free_init(run *r)
+{
+    const ri_sim_model *m = &r->m;
+    r->exact_free = r->cfg->scheme == RI_SIM_SCHEME_EXP4;
+    r->einf = m->W / m->K;
+    const double dt = 1.0 / r->cfg->sample_rate;
+    r->Edt_e = exp(m->lambda_e * dt);
+    for (int k = 0; k < m->n_modes; k++) {
+        const double p2 = m->p_re[k] * m->p_re[k] + m->p_im[k] * m->p_im[k];
+        r->qinf_re[k] = m->W * m->p_re[k] / p2;
+        r->qinf_im[k] = -m->W * m->p_im[k] / p2;
+        const double mag = exp(m->p_re[k] * dt);
+        r->Edt_re[k] = mag * cos(m->p_im[k] * dt);
+        r->Edt_im[k] = mag * sin(m->p_im[k] * dt);
+    }
+}
+
 static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_trajectory *traj,
                     ri_error *err)
 {
@@ -985,7 +1149,7 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     r->cfg = cfg;
     r->traj = traj;
     r->V = cfg->V;
-    const int rc = ri_sim_model_init(&r->m, &cfg->wheel, &cfg->track, cfg->W, err);
+    const int rc = model_prepare(ws, cfg, &r->m, err);
     if (rc < 0) {
         return rc;
     }
@@ -998,6 +1162,7 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     r->h_free = fmin(T_min, 4e-3) / FREE_DIV;
     r->k_free = rung_for(r, r->h_free);
     ladder_prepare(r);
+    free_init(r);
     /* the implicit solve is kept 1e4 times below the step error tolerance */
     r->m.newton_tol = 1e-4 * cfg->rtol * r->m.delta0;
     double z_begin, z_end, xo_end;

@@ -69,9 +69,9 @@ int ri_sim_model_init(ri_sim_model *m, const ri_wheel *w, const ri_rational *tr,
 
 void ri_sim_phi(double complex z, double complex phi[4])
 {
-    if (cabs(z) < 1.0) {
+    if (creal(z) * creal(z) + cimag(z) * cimag(z) < 1.0) {
         /* phi_k = sum_n z^n/(n+k)! = sum_n u_n (n+1)!/(n+k)!, u_n = z^n/(n+1)!; |z| < 1:
-         * 22 terms leave < 1e-21 */
+         * at most 22 terms (< 1e-21), fewer once |u_n| < 1e-17 (phi_k >= 1/(3 k!) there) */
         double complex u = 1.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0;
         for (int n = 0; n < 22; n++) {
             const double a = (double)(n + 2), b = a * (double)(n + 3);
@@ -79,7 +79,10 @@ void ri_sim_phi(double complex z, double complex phi[4])
             s2 += u / a;
             s3 += u / b;
             s4 += u / (b * (double)(n + 4));
-            u *= z / (double)(n + 2);
+            u *= z / a;
+            if (fabs(creal(u)) + fabs(cimag(u)) < 1e-17) {
+                break;
+            }
         }
         phi[0] = s1;
         phi[1] = s2;
