@@ -79,6 +79,8 @@ typedef struct trial {
     ri_sim_state y;
     double g, d, err;
     double xo, dxo; /* x_o and d x_o/dt at the end (slope on the right) */
+    int has_rail;   /* rail: x_r, d x_r/dt of y (EXP4 steps), else computed from y */
+    ri_sim_rail rail;
 } trial;
 
 typedef struct run {
@@ -460,6 +462,7 @@ static void trial_contact(run *r, const ri_sim_coef *cf, const ri_sim_coef *ch, 
     const double xo_m = xo_at(r, t + 0.5 * h, &dxo_m, &r->cur);
     const double xo_1 = xo_at(r, t + h, &T->dxo, &r->cur);
     T->xo = xo_1;
+    T->has_rail = 0;
     ri_sim_state yf, ym, yh;
     double gf, gm, gh;
     /* half steps first; each Newton starts from the best prediction at hand */
@@ -493,6 +496,7 @@ static void trial_contact3(run *r, const ri_sim_coef *cf, trial *T)
     /* df/dt = 1.5 C_H |delta|^(1/2) d(delta)/dt (eq. 7), exact from the state */
     const double gdot = 1.5 * r->m.C_H * sqrt(fabs(d_a)) * dd_a;
     T->xo = xo_at(r, r->a.t + h, &T->dxo, &r->cur);
+    T->has_rail = 0;
     ri_sim_est est;
     T->d =
         ri_sim_step3(&r->m, cf, &r->y, r->g, gdot, T->xo, d_a + h * dd_a, &T->y, &T->g, &est);
@@ -527,8 +531,9 @@ static void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T
     const double eps_o = xo_off_cubic(r, h, T->xo, dxo1);
     ri_sim_est est;
     T->d = ri_sim_step4(&r->m, cf, &r->y, r->g, gdot, T->xo, dxo1, eps_o, d_a + h * dd_a, &T->y,
-                        &T->g, &est);
-    if (!isfinite(T->d)) { /* no end force found: reject, retry shorter */
+                        &T->g, &est, &T->rail);
+    T->has_rail = isfinite(T->d);
+    if (!T->has_rail) { /* no end force found: reject, retry shorter */
         T->d = d_a;
         T->y = r->y;
         T->g = r->g;
@@ -544,6 +549,7 @@ static void trial_free(run *r, const ri_sim_coef *cf, trial *T)
 {
     const double xo_1 = xo_at(r, r->a.t + cf->h, &T->dxo, &r->cur);
     T->xo = xo_1;
+    T->has_rail = 0;
     double g1;
     T->d = ri_sim_step(&r->m, cf, &r->y, -r->m.W, xo_1, 0, 0.0, &T->y, &g1);
     T->g = -r->m.W;
@@ -624,7 +630,8 @@ static void output_free(run *r, const pt *a, const pt *b)
         return;
     }
     const double tau0 = ti0 - a->t;
-    double Ee = exp(m->lambda_e * tau0), E_re[RI_SIM_MAX_MODES], E_im[RI_SIM_MAX_MODES];
+    double Ee = exp(m->lambda_e * tau0), E_re[RI_SIM_MAX_MODES] = {0},
+           E_im[RI_SIM_MAX_MODES] = {0};
     for (int k = 0; k < m->n_modes; k++) {
         const double mag = exp(m->p_re[k] * tau0);
         E_re[k] = mag * cos(m->p_im[k] * tau0);
@@ -721,7 +728,8 @@ static void step_extrema(const run *r, const pt *a, const pt *b, extrema *x)
     /* H - chord = h10 (s0 - D) + h11 (s1 - D) with |h10|, |h11| <= 4/27: if that bound
      * shows no new extremum and no crossing of zero, the end points suffice */
     const double D = y1 - y0, B = (4.0 / 27.0) * (fabs(s0 - D) + fabs(s1 - D));
-    const double hi = fmax(y0, y1) + B, lo = fmin(y0, y1) - B;
+    const double ymax = y0 > y1 ? y0 : y1, ymin = y0 < y1 ? y0 : y1;
+    const double hi = ymax + B, lo = ymin - B;
     const int needed =
         r->contact ? (hi > r->peak_d || lo < r->min_d || lo < 0.0) : hi + r->free_margin > 0.0;
     if (needed) {
@@ -729,9 +737,9 @@ static void step_extrema(const run *r, const pt *a, const pt *b, extrema *x)
         return;
     }
     x->umax = y1 > y0 ? 1.0 : 0.0;
-    x->dmax = fmax(y0, y1);
+    x->dmax = ymax;
     x->umin = y1 < y0 ? 1.0 : 0.0;
-    x->dmin = fmin(y0, y1);
+    x->dmin = ymin;
 }
 
 static void track_extrema(run *r, const pt *a, const pt *b, const extrema *x)
@@ -751,7 +759,18 @@ static void track_extrema(run *r, const pt *a, const pt *b, const extrema *x)
 /* The point at the end of trial T, at t_end; at a kink the x_o slope is the left one. */
 static void end_point(run *r, const trial *T, double t_end, int at_kink, pt *b)
 {
-    make_point(r, t_end, &T->y, T->g, T->xo, at_kink ? left_rate(r, t_end) : T->dxo, b);
+    const double dxo = at_kink ? left_rate(r, t_end) : T->dxo;
+    if (!T->has_rail) {
+        make_point(r, t_end, &T->y, T->g, T->xo, dxo, b);
+        return;
+    }
+    b->t = t_end;
+    b->xw = ri_sim_xw(&T->y);
+    b->dxw = ri_sim_dxw(&r->m, &T->y, T->g);
+    b->xr = T->rail.xr;
+    b->dxr = T->rail.dxr;
+    b->xo = T->xo;
+    b->dxo = dxo;
 }
 
 /* Makes trial T (ending at point b) the current state. x: the extrema of delta over

@@ -63,6 +63,7 @@ typedef struct ri_sim_coef {
     double cm4, cv4, ce4;
     double cq4_re[RI_SIM_MAX_MODES], cq4_im[RI_SIM_MAX_MODES];
     double kw4, kr4, rg, rc, r4;
+    double pg, pc, p4; /* d x_r/dt at the end rises by pg g1 + pc cc + p4 c4 */
     double kkh2, k4h3, rch2, r4h3, A1, A2, B1, B2, inv_h2, inv_h3;
 } ri_sim_coef;
 
@@ -123,10 +124,15 @@ double ri_sim_step3(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_st
  * delta1 (safeguarded Newton). Writes y1, *g1 and *est (the embedded third-order step of
  * ri_sim_step3 minus this one, linearised; plus, if eps_o != 0, the effect of x_o
  * deviating by eps_o from its cubic Hermite at mid-step, which the force model does not
- * see), returns delta at the step end, or NAN if the end force was not found (the caller
- * rejects the step). */
+ * see) and *rail (x_r and its rate at the end, from the step's own sums), returns delta
+ * at the step end, or NAN if the end force was not found (the caller rejects the step). */
+typedef struct ri_sim_rail {
+    double xr, dxr; /* m, m/s: x_r and d x_r/dt of the end state */
+} ri_sim_rail;
+
 double ri_sim_step4(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_state *y0,
                     double g0, double gdot0, double xo1, double dxo1, double eps_o,
-                    double guess, ri_sim_state *y1, double *g1, ri_sim_est *est);
+                    double guess, ri_sim_state *y1, double *g1, ri_sim_est *est,
+                    ri_sim_rail *rail);
 
 #endif

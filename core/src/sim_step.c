@@ -97,17 +97,23 @@ void ri_sim_phi(double complex z, double complex phi[4])
     phi[3] = (phi[2] - 1.0 / 6.0) / z; /* |z| >= 1: at most a digit lost per step */
 }
 
+/* Re sum_k resw_k p_k x_k: the modal part of d x_r/dt for modal state x. */
+static double rail_rate(const ri_sim_model *m, const double *x_re, const double *x_im)
+{
+    double r = 0.0;
+    for (int k = 0; k < m->n_modes; k++) {
+        const double pq_re = m->p_re[k] * x_re[k] - m->p_im[k] * x_im[k];
+        const double pq_im = m->p_re[k] * x_im[k] + m->p_im[k] * x_re[k];
+        r += m->r_re[k] * pq_re - m->r_im[k] * pq_im;
+    }
+    return r;
+}
+
 /* The rate of delta (d x_w/dt - d x_r/dt) changed by a state increment dv, de, dq. */
 static double rate_of(const ri_sim_model *m, double dv, double de, const double *dq_re,
                       const double *dq_im)
 {
-    double r = dv + m->lambda_e * de;
-    for (int k = 0; k < m->n_modes; k++) {
-        const double pq_re = m->p_re[k] * dq_re[k] - m->p_im[k] * dq_im[k];
-        const double pq_im = m->p_re[k] * dq_im[k] + m->p_im[k] * dq_re[k];
-        r -= m->r_re[k] * pq_re - m->r_im[k] * pq_im;
-    }
-    return r;
+    return dv + m->lambda_e * de - rail_rate(m, dq_re, dq_im);
 }
 
 void ri_sim_coef_make(const ri_sim_model *m, double h, ri_sim_coef *c)
@@ -162,6 +168,9 @@ void ri_sim_coef_make(const ri_sim_model *m, double h, ri_sim_coef *c)
     c->rg = -rate_of(m, -c->mv, -c->be, c->bq_re, c->bq_im) + 1.0 / m->c + sum_r;
     c->rc = -rate_of(m, -c->cv, -c->ce, c->cq_re, c->cq_im);
     c->r4 = -rate_of(m, -c->cv4, -c->ce4, c->cq4_re, c->cq4_im);
+    c->pg = rail_rate(m, c->bq_re, c->bq_im) + sum_r;
+    c->pc = rail_rate(m, c->cq_re, c->cq_im);
+    c->p4 = rail_rate(m, c->cq4_re, c->cq4_im);
     c->inv_h2 = 1.0 / h2;
     c->inv_h3 = 1.0 / h3;
     c->kkh2 = (c->kw + c->kr) * c->inv_h2;
@@ -244,8 +253,9 @@ double ri_sim_hertz_solve(double a, double bC, double guess, double tol)
 
 /* The end state with the end force g1 = 0 (what is known at the start) into y1; returns
  * alpha of delta1 = alpha - beta g1. */
-static double step_known(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_state *y0,
-                         double g0, double xo1, ri_sim_state *y1)
+static double step_known(const ri_sim_model *m, const ri_sim_coef *c,
+                         const ri_sim_state *restrict y0, double g0, double xo1,
+                         ri_sim_state *restrict y1, double *xr_known)
 {
     y1->xM = y0->xM + y0->v * c->h - c->m3 * g0;
     y1->v = y0->v - c->mv * g0;
@@ -260,12 +270,13 @@ static double step_known(const ri_sim_model *m, const ri_sim_coef *c, const ri_s
         y1->q_im[k] = qi;
         xr += m->r_re[k] * qr - m->r_im[k] * qi;
     }
+    *xr_known = xr;
     return m->delta0 + y1->xM + y1->e - xr - xo1;
 }
 
 /* Adds the end force g1, the quadratic term cc and the cubic term c4 to the known part y1. */
-static void step_add(const ri_sim_model *m, const ri_sim_coef *c, double g1, double cc,
-                     double c4, ri_sim_state *y1)
+static void step_add(const ri_sim_model *m, const ri_sim_coef *restrict c, double g1, double cc,
+                     double c4, ri_sim_state *restrict y1)
 {
     y1->xM -= c->m6 * g1 + c->cm * cc + c->cm4 * c4;
     y1->v -= c->mv * g1 + c->cv * cc + c->cv4 * c4;
@@ -280,7 +291,8 @@ double ri_sim_step(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_sta
                    double g0, double xo1, int contact, double guess, ri_sim_state *y1,
                    double *g1)
 {
-    const double alpha = step_known(m, c, y0, g0, xo1, y1); /* delta1 = alpha - beta g1 */
+    double xr;
+    const double alpha = step_known(m, c, y0, g0, xo1, y1, &xr); /* delta1 = alpha - beta g1 */
     double d, g;
     if (contact) {
         /* f1 = W + g1 = C_H psi(delta1): delta1 + beta C_H psi(delta1) = alpha + beta W */
@@ -303,7 +315,8 @@ double ri_sim_step3(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_st
      * cc s (s - h), cc = (g1 - G) / h^2 with G = g0 + gdot0 h: the end deflection stays
      * affine in g1, delta1 = alpha + (kw + kr) G / h^2 - beta3 g1 */
     const double h2 = c->h * c->h, G = g0 + gdot0 * c->h;
-    const double alpha = step_known(m, c, y0, g0, xo1, y1) + (c->kw + c->kr) * G / h2;
+    double xr;
+    const double alpha = step_known(m, c, y0, g0, xo1, y1, &xr) + (c->kw + c->kr) * G / h2;
     const double d =
         ri_sim_hertz_solve(alpha + c->beta3 * m->W, c->beta3 * m->C_H, guess, m->newton_tol);
     const double g = m->C_H * d * sqrt(fabs(d)) - m->W; /* eq. (7), sign-extended */
@@ -387,11 +400,14 @@ static void cubic_response(const ri_sim_coef *c, double c4, double kH, ri_sim_es
 
 double ri_sim_step4(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_state *y0,
                     double g0, double gdot0, double xo1, double dxo1, double eps_o,
-                    double guess, ri_sim_state *y1, double *g1, ri_sim_est *est)
+                    double guess, ri_sim_state *y1, double *g1, ri_sim_est *est,
+                    ri_sim_rail *rail)
 {
     const double h = c->h, G = g0 + gdot0 * h, P = 2.0 * g0 + gdot0 * h;
-    const double dk = step_known(m, c, y0, g0, xo1, y1);
-    const double rk = rate_of(m, y1->v, y1->e, y1->q_re, y1->q_im) - dxo1;
+    double xrk;
+    const double dk = step_known(m, c, y0, g0, xo1, y1, &xrk);
+    const double prk = rail_rate(m, y1->q_re, y1->q_im);
+    const double rk = y1->v + m->lambda_e * y1->e - prk - dxo1;
     const double a0 = dk + c->kkh2 * G - c->k4h3 * P;
     const double b0 = rk + c->rch2 * G - c->r4h3 * P;
     double rate = 0.0;
@@ -405,6 +421,8 @@ double ri_sim_step4(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_st
     const double cc = (g - G) * c->inv_h2, c4 = (h * gd - 2.0 * g + P) * c->inv_h3;
     step_add(m, c, g, cc, c4, y1);
     *g1 = g;
+    rail->xr = xrk + c->br * g + c->kr * cc + c->kr4 * c4;
+    rail->dxr = prk + c->pg * g + c->pc * cc + c->p4 * c4;
     /* The third-order step solves F3(delta) = delta - a3 + beta3 g(delta) = 0; at this
      * solution F3 = -(kw4 + kr4) c4, so one Newton step gives its deflection: the end
      * state differs by the response to the cubic term with the end force re-solved */

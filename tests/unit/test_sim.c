@@ -393,10 +393,16 @@ static double fixed_steps(const ri_sim_model *m, int order, ri_sim_state y, doub
         const double d = state_force(m, &y, &g, &gdot);
         ri_sim_state y1;
         ri_sim_est est;
-        const double d1 =
-            order == 4 ? ri_sim_step4(m, &c, &y, g, gdot, 0.0, 0.0, 0.0, d, &y1, &g1, &est)
-                       : ri_sim_step3(m, &c, &y, g, gdot, 0.0, d, &y1, &g1, &est);
+        ri_sim_rail rail;
+        const double d1 = order == 4 ? ri_sim_step4(m, &c, &y, g, gdot, 0.0, 0.0, 0.0, d, &y1,
+                                                    &g1, &est, &rail)
+                                     : ri_sim_step3(m, &c, &y, g, gdot, 0.0, d, &y1, &g1, &est);
         assert_true(isfinite(d1) && d1 > 0.0);
+        if (order == 4) { /* the step's own x_r and rate are those of its end state */
+            const double xr = ri_sim_xr(m, &y1), dxr = ri_sim_dxr(m, &y1, g1);
+            assert_true(fabs(rail.xr - xr) <= 1e-12 * m->delta0);
+            assert_true(fabs(rail.dxr - dxr) <= 1e-9 * (fabs(dxr) + 1e-3));
+        }
         y = y1;
     }
     if (end) {
