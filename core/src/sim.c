@@ -1,22 +1,27 @@
 /* sim.c — time-domain wheel/rail interaction (section 3, eqs 5–7): the driver.
  *
- * Design: in contact, one implicit exponential step of sim_step.c with the force
- * quadratic over the step (through f and df/dt at the start, which the state gives
- * exactly, and the unknown end force: third order) carries the solution; the same step
- * with the force linear (second order), linearised about it, gives the error estimate
- * (RI_SIM_SCHEME_EXP3: one Hertz solve per attempt). The former scheme, step doubling
- * (one step of h against two of h/2: the error estimate and, by local Richardson
- * extrapolation, a third-order result; three solves per attempt) is kept as
- * RI_SIM_SCHEME_DOUBLING for comparison. Step sizes live on a geometric ladder
- * h_max 2^(-k/8) whose coefficients are cached in the workspace (reused across runs
- * with the same wheel, track and h_max); steps cut short by a kink of x_o or by an
- * event use coefficients computed on the fly. Two regimes: CONTACT (implicit Hertz
- * force, error-controlled, step capped at 1/5 of the shortest track period) and
- * FREE (f = 0, exact; step capped at 1/20 of that period and by the accuracy of the
- * Hermite output, and checked by the cubic Hermite of delta for a brief re-contact). Loss of
- * contact and re-contact are located by Illinois iteration on the step length and stepped onto
- * exactly. Output samples, peaks and minima come from the cubic Hermite interpolants of x_w,
- * x_r (and delta) on accepted steps, with exact end derivatives. See docs/time-domain.md. */
+ * Design: in contact, one implicit exponential step of sim_step.c with the force a cubic
+ * Hermite over the step (through f and df/dt at both ends: the start's from the state,
+ * the end's implicit with the end force; fourth order) carries the solution; the same
+ * step with the force quadratic (third order), linearised about it, gives the error
+ * estimate (RI_SIM_SCHEME_EXP4: one scalar Hertz solve per attempt), plus x_o's deviation
+ * from its cubic at mid-step. The former schemes are kept for comparison: RI_SIM_SCHEME_EXP3
+ * (quadratic force, embedded linear-force estimate) and RI_SIM_SCHEME_DOUBLING (one step
+ * of h against two of h/2: the error estimate and, by local Richardson extrapolation, a
+ * third-order result; three solves per attempt). Step sizes live on a geometric ladder
+ * h_max 2^(-k/8) whose coefficients are cached in the workspace (reused across runs with
+ * the same wheel, track and h_max; the model's poles too); steps cut short by a kink of
+ * x_o or by an event use coefficients computed on the fly. Two regimes: CONTACT
+ * (implicit Hertz force, error-controlled, step capped at 1/2.5 of the shortest track
+ * period for EXP4, inside its stable range, 1/5 for the others) and FREE (f = 0, exact;
+ * checked by the cubic Hermite of delta for a brief re-contact: EXP4 bounds that
+ * Hermite's error from the exact free motion and steps by the distance from contact,
+ * the others cap the step at 1/20 of the period and by the accuracy of the Hermite
+ * output). Loss of contact and re-contact are located by Illinois iteration on the step
+ * length and stepped onto exactly. Output samples, peaks and minima come from the cubic
+ * Hermite interpolants of x_w, x_r (and delta) on accepted steps, with exact end
+ * derivatives (EXP4's free-flight samples from the exact free motion). See
+ * docs/time-domain.md. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

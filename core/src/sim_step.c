@@ -1,11 +1,13 @@
 /* sim_step.c — the exponential step of the wheel/rail interaction (eqs 5–7).
  *
  * Design: every linear part (wheel mass, wheel spring node, track modes) is propagated
- * exactly for a force that is linear in time over the step, using e^{lambda h},
- * phi1 and phi2 (series for small |z|). Only the end force is unknown; the contact
- * deflection at the step end is affine in it, delta1 = alpha - beta g1, so the step
- * reduces to one monotone scalar equation solved by safeguarded Newton. The inner
- * step uses no pow() and no complex library calls (real arithmetic on re/im pairs). */
+ * exactly for a force that is a polynomial in time over the step (linear, quadratic or
+ * cubic), using e^{lambda h} and phi1 .. phi4 (series for small |z|). Only the end force
+ * (and, for the cubic, the end rate) is unknown; the contact deflection and its rate at
+ * the step end are affine in them, so the step reduces to one scalar equation in the end
+ * deflection solved by safeguarded Newton (monotone for the linear and quadratic forces).
+ * The inner step uses no pow() and no complex library calls (real arithmetic on re/im
+ * pairs). */
 #include <float.h>
 #include <math.h>
 #include <string.h>

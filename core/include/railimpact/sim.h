@@ -2,12 +2,13 @@
  *
  * The wheel (eq. 6: mass M, spring K and damper c to the contact point) and the track
  * (eq. 5, as the sum of its modes) are linear and are integrated exactly for a force
- * that varies quadratically over a step (through the force and its rate at the start and
- * the end force); the Hertzian force f = C_H delta^(3/2) (eq. 7) is solved implicitly at
- * each step end. The same step with the force linear gives the error estimate (embedded
- * pair of orders 3 and 2); loss of contact, re-contact and the kinks of x_o are
- * located in time and stepped onto exactly. The run starts from static equilibrium
- * under W (the total static contact force) and moves x_o(V t) past the contact.
+ * that varies as a cubic over a step (the Hermite interpolant of the force and its rate
+ * at both ends); the Hertzian force f = C_H delta^(3/2) (eq. 7) and its rate are solved
+ * implicitly at each step end. The same step with the force quadratic gives the error
+ * estimate (embedded pair of orders 4 and 3); loss of contact, re-contact and the kinks
+ * of x_o are located in time and stepped onto exactly. The run starts from static
+ * equilibrium under W (the total static contact force) and moves x_o(V t) past the
+ * contact.
  *
  * Time t = z / V: t = 0 when the wheel centre is over the middle of the gap.
  * Displacements are reported relative to the initial static equilibrium, positive down. */
