@@ -4,12 +4,15 @@
  * Design: every table is a sequence of flat JSON row objects (keys in column order) built
  * one at a time from the record file and the in-memory section spectra, then rendered as
  * CSV, as GeoJSON features or as a JSON array and written at once: a table is never held
- * whole in memory. The column names and units are documented in docs/inventory.md; the
- * LW_RAILWAY layout follows NoiseModelling (ID_SECTION, THE_GEOM, DIR_ID, LWD50 ...
- * LWN10000: commit 638c7df4 of Universite-Gustave-Eiffel/NoiseModelling, 2022,
- * noisemodelling-jdbc utils/MakeLWTable.java), DIR_ID 1 being its rolling-noise source. */
+ * whole in memory. The output directory's joints.geojson (the largest file) is written on
+ * a second thread while the calling one writes the other files. The column names and units are
+ * documented in docs/inventory.md; the LW_RAILWAY layout follows NoiseModelling (ID_SECTION,
+ * THE_GEOM, DIR_ID, LWD50 ... LWN10000: commit 638c7df4 of
+ * Universite-Gustave-Eiffel/NoiseModelling, 2022, noisemodelling-jdbc utils/MakeLWTable.java),
+ * DIR_ID 1 being its rolling-noise source. */
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -70,7 +73,6 @@ static json_t *joint_base(const ri_inventory_result *r, size_t k)
     return o;
 }
 
-/* The per-train fields of record rec into o, each key prefixed by prefix. */
 /* prefix + name in key (n bytes; truncated like snprintf), or name itself if no prefix. */
 static const char *prefixed_key(char *key, size_t n, const char *prefix, size_t plen,
                                 const char *name)
@@ -87,6 +89,7 @@ static const char *prefixed_key(char *key, size_t n, const char *prefix, size_t 
     return key;
 }
 
+/* The per-train fields of record rec into o, each key prefixed by prefix. */
 static void train_fields(const ri_inventory_result *r, const ri_inv_record *rec, json_t *o,
                          const char *prefix)
 {
@@ -664,6 +667,23 @@ static int write_one(const ri_inventory_result *r, const char *dir, out_file *of
     return rc;
 }
 
+/* joints.geojson, the largest file, is written by a second thread while the calling one
+ * writes the others (the result is only read: records through pread, new JSON per row). */
+typedef struct write_job {
+    const ri_inventory_result *r;
+    const char *dir;
+    out_file *of;
+    ri_api_problem pb;
+    int rc;
+} write_job;
+
+static void *write_thread(void *arg)
+{
+    write_job *w = arg;
+    w->rc = write_one(w->r, w->dir, w->of, &w->pb);
+    return NULL;
+}
+
 int ri_inventory_write_dir(const ri_inventory_result *r, const char *dir, ri_api_problem *pb)
 {
     out_file files[] = {
@@ -678,9 +698,22 @@ int ri_inventory_write_dir(const ri_inventory_result *r, const char *dir, ri_api
     if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
         return ri_api_fail(pb, 500, "", "cannot create the output directory %s", dir);
     }
+    enum { PARALLEL = 3 }; /* files[PARALLEL]: joints.geojson */
+    write_job job = {r, dir, &files[PARALLEL], {0}, 0};
+    pthread_t tid;
+    const int threaded = pthread_create(&tid, NULL, write_thread, &job) == 0;
     int rc = 0;
     for (size_t k = 0; rc == 0 && k < n; k++) {
-        rc = write_one(r, dir, &files[k], pb);
+        if (k != PARALLEL || !threaded) {
+            rc = write_one(r, dir, &files[k], pb);
+        }
+    }
+    if (threaded) {
+        pthread_join(tid, NULL);
+        if (rc == 0 && job.rc != 0) {
+            rc = job.rc;
+            *pb = job.pb;
+        }
     }
     for (size_t k = 0; k < n; k++) {
         char final[PATH_LEN];
