@@ -5,7 +5,8 @@
  *  - ri_test_verbose: opt-in diagnostics from an environment variable;
  *  - ri_test_joint / ri_test_trajectory: a joint, and its trajectory (the test fails with
  *    the library's message if it cannot be built);
- *  - ri_test_read_file: a whole file, NUL-terminated. */
+ *  - ri_test_read_file: a whole file, NUL-terminated;
+ *  - ri_test_xorshift64: a seeded pseudo-random 64-bit sequence (Marsaglia's xorshift). */
 #ifndef RI_TEST_UTIL_H
 #define RI_TEST_UTIL_H
 
@@ -89,6 +90,15 @@ static inline char *ri_test_read_file(const char *path, size_t *len)
         *len = (size_t)n;
     }
     return buf;
+}
+
+/* The next value of the xorshift64 sequence of state *s (s != 0). */
+static inline uint64_t ri_test_xorshift64(uint64_t *s)
+{
+    *s ^= *s << 13;
+    *s ^= *s >> 7;
+    *s ^= *s << 17;
+    return *s;
 }
 
 #endif

@@ -32,10 +32,7 @@ static int check(double x)
 static uint64_t rng = 0x2545F4914F6CDD1DULL;
 static uint64_t next_u64(void)
 {
-    rng ^= rng << 13;
-    rng ^= rng >> 7;
-    rng ^= rng << 17;
-    return rng;
+    return ri_test_xorshift64(&rng);
 }
 
 static void random_doubles(void **state)

@@ -563,6 +563,19 @@ static void bad_input(void **state)
     ri_spectrum_free(NULL);
 }
 
+/* The eq. (9) test record: a Gaussian doublet of peak DOUBLET_PEAK at 50 kHz (0.125 s), with
+ * the paper's wheel and track in w and h. */
+#define DOUBLET_FS 50000.0
+#define DOUBLET_N 6250
+#define DOUBLET_PEAK 5e4
+static double *doublet_record(ri_wheel *w, ri_rational *h)
+{
+    static const double p[3] = {DOUBLET_PEAK, 0.04, 2e-4};
+    ri_wheel_table1(w);
+    ri_rational_wu_thompson_2003(h);
+    return make_record(gauss_doublet, p, DOUBLET_N, DOUBLET_FS, 0.0);
+}
+
 /* eq. (9) round trip: feed R_eq to the linear contact, F = -R / (alpha^W + alpha^C +
  * alpha^R) per line, back to the time domain through c2r: the force record returns (to
  * 1e-9 of its peak) and so do its band levels. The pulse is zero-mean and band-limited
@@ -572,14 +585,11 @@ static void roughness_round_trip(void **state)
     (void)state;
     ri_spectrum *ws = NULL;
     assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
-    const double fs = 50000.0;
-    const size_t n = 6250;
-    const double p[3] = {5e4, 0.04, 2e-4};
-    double *f = make_record(gauss_doublet, p, n, fs, 0.0);
+    const double fs = DOUBLET_FS;
+    const size_t n = DOUBLET_N;
     ri_wheel w;
-    ri_wheel_table1(&w);
     ri_rational h;
-    ri_rational_wu_thompson_2003(&h);
+    double *f = doublet_record(&w, &h);
     ri_eq9_model m = {&w, &h, W0};
     ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, 0, &m, RI_OK);
     assert_non_null(r.R);
@@ -604,7 +614,7 @@ static void roughness_round_trip(void **state)
         double ref = k < n ? f[k] - W0 : 0.0;
         err = fmax(err, fabs(x - ref));
     }
-    assert_true(err < 1e-9 * p[0]);
+    assert_true(err < 1e-9 * DOUBLET_PEAK);
     for (size_t i = 0; i < RI_BANDS_N; i++) {
         assert_true(fabs(L_back[i] - r.L_F[i]) < 1e-9);
     }
@@ -629,17 +639,12 @@ static void roughness_round_trip(void **state)
 static void receptance_real_equals_complex(void **state)
 {
     (void)state;
-    const double fs = 50000.0;
-    const size_t n = 6250;
-    const double p[3] = {5e4, 0.04, 2e-4};
-    double *f = make_record(gauss_doublet, p, n, fs, 0.0);
     for (int variant = 0; variant < 2; variant++) {
         ri_spectrum *ws = NULL;
         assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
         ri_wheel w;
-        ri_wheel_table1(&w);
         ri_rational h;
-        ri_rational_wu_thompson_2003(&h);
+        double *f = doublet_record(&w, &h);
         if (variant == 1) { /* light stiff wheel, heavily damped, softer track */
             w.M = 250.0;
             w.K = 2e10;
@@ -648,7 +653,7 @@ static void receptance_real_equals_complex(void **state)
             h.a[1] *= 0.5;
         }
         ri_eq9_model m = {&w, &h, W0};
-        ri_spectrum_result r = run(ws, f, n, fs, 0.0, 0.0, 0, &m, RI_OK);
+        ri_spectrum_result r = run(ws, f, DOUBLET_N, DOUBLET_FS, 0.0, 0.0, 0, &m, RI_OK);
         assert_int_equal(r.alpha_reused, 0);
         const double alpha_C = 1.0 / ri_hertz_stiffness(&w, W0);
         double worst = 0.0;
@@ -664,8 +669,8 @@ static void receptance_real_equals_complex(void **state)
         assert_true(worst < 1e-13);
         assert_true(isinf(creal(r.alpha[0])));
         ri_spectrum_free(&ws);
+        free(f);
     }
-    free(f);
 }
 
 /* The receptance cache: a workspace that has seen other models gives, for every model,
@@ -675,14 +680,11 @@ static void receptance_real_equals_complex(void **state)
 static void receptance_cache_keys(void **state)
 {
     (void)state;
-    const double fs = 50000.0;
-    const size_t n = 6250;
-    const double p[3] = {5e4, 0.04, 2e-4};
-    double *f = make_record(gauss_doublet, p, n, fs, 0.0);
+    const double fs = DOUBLET_FS;
+    const size_t n = DOUBLET_N;
     ri_wheel w0;
-    ri_wheel_table1(&w0);
     ri_rational h0;
-    ri_rational_wu_thompson_2003(&h0);
+    double *f = doublet_record(&w0, &h0);
     ri_spectrum *ws = NULL, *fresh = NULL;
     assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
     const ri_eq9_model m0 = {&w0, &h0, W0};
