@@ -188,10 +188,9 @@ int rid_callback_url(const rid_callbacks *cbs, const char *url, const char *poin
     return 0;
 }
 
-int rid_callback_member(const rid_callbacks *cbs, const json_t *member, char **state,
-                        ri_api_problem *pb)
+int rid_callback_member_url(const json_t *member, const char **url, ri_api_problem *pb)
 {
-    *state = NULL;
+    *url = NULL;
     if (!json_is_object(member)) {
         problem(pb, "/callback", "%s", "callback must be an object {\"url\": \"https://...\"}");
         return -1;
@@ -207,12 +206,23 @@ int rid_callback_member(const rid_callbacks *cbs, const json_t *member, char **s
             return -1;
         }
     }
-    const json_t *url = json_object_get(member, "url");
-    if (!json_is_string(url)) {
+    const json_t *u = json_object_get(member, "url");
+    if (!json_is_string(u)) {
         problem(pb, "/callback/url", "%s", "callback.url must be a string: an http(s) URL");
         return -1;
     }
-    return rid_callback_url(cbs, json_string_value(url), "/callback/url", state, pb);
+    *url = json_string_value(u);
+    return 0;
+}
+
+int rid_callback_member(const rid_callbacks *cbs, const json_t *member, char **state,
+                        ri_api_problem *pb)
+{
+    const char *url;
+    *state = NULL;
+    return rid_callback_member_url(member, &url, pb) != 0
+               ? -1
+               : rid_callback_url(cbs, url, "/callback/url", state, pb);
 }
 
 void rid_callback_store(pthread_mutex_t *mu, char **slot, const char *state, size_t len)

@@ -32,6 +32,10 @@ void rid_callbacks_stop(rid_callbacks *cbs, double grace_s);
 /* Stops (grace 0) if not yet stopped and frees. */
 void rid_callbacks_free(rid_callbacks **cbs);
 
+/* The shape of a submission's "callback" member (borrowed), needing no server: an object
+ * whose only member is "url", a string. 0 with *url (borrowed from member), or -1 with a 422
+ * in pb naming /callback, the unknown member (/callback/<name>) or /callback/url. */
+int rid_callback_member_url(const json_t *member, const char **url, ri_api_problem *pb);
 /* Validates the "callback" member of a submission (borrowed): an object {"url": string}
  * whose URL is http(s) and under an allowed prefix. 0 and *state = the member as a job's
  * status shows it before the job ends ({"url","state":"pending","attempts":[]}, malloc'd);

@@ -21,6 +21,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "callback.h"
 #include "strbuf.h"
 
 enum { P_JOINTS = 0, P_SECTIONS, P_TRAFFIC, P_OPTIONS, P_CALLBACK, P_COUNT };
@@ -149,19 +150,20 @@ __attribute__((format(printf, 4, 5))) static int fail(ri_api_problem *pb, int st
     return -1;
 }
 
-/* The "callback" member of a JSON submission (removed from root): its url, or NULL. */
+/* The "callback" member of a JSON submission (removed from root): its url, or NULL. Its
+ * shape is checked as a prediction job's (callback.c; unknown members refused); whether the
+ * URL is allowed, by the caller (rid_callback_url). */
 static int take_callback(json_t *root, char **url, ri_api_problem *pb)
 {
-    json_t *cb = json_object_get(root, "callback");
+    const json_t *cb = json_object_get(root, "callback");
+    const char *u;
     if (!cb) {
         return 0;
     }
-    const json_t *u = json_object_get(cb, "url");
-    if (!json_is_object(cb) || !json_is_string(u) || !*json_string_value(u)) {
-        return fail(pb, 422, "/callback/url",
-                    "/callback must be an object {\"url\": \"https://...\"}");
+    if (rid_callback_member_url(cb, &u, pb) != 0) {
+        return -1;
     }
-    *url = strdup(json_string_value(u));
+    *url = strdup(u);
     json_object_del(root, "callback");
     return *url ? 0 : fail(pb, 500, "", "out of memory");
 }

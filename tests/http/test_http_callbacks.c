@@ -578,7 +578,9 @@ static long post_example_multipart(const ht_daemon *d, const char *url, char *fi
     return st;
 }
 
-/* Inventory jobs: the JSON member (refused first with 503, then delivered: 2 attempts) and
+/* Inventory jobs: the JSON member (its shape checked as a job's: an unknown member, a
+ * string, a URL that is not a string are 422 naming the member; refused first with 503,
+ * then delivered: 2 attempts) and
  * the multipart part callback_url (refused outside the allow-list, naming the part;
  * delivered inside it). The delivered document is the inventory's status without the
  * callback member, with its summary. */
@@ -589,6 +591,20 @@ static void t_inventory_callbacks(void **state)
     ht_daemon d;
     char url[128], body[4096], path[128], field[64], id[40];
     ht_receiver *rx = with_receiver(&d, script, 1, "10", "/hooks/inv", url);
+    /* the member's shape, checked as a prediction job's: 422 naming the member, nothing
+     * queued (the receiver's first answer, 503, is still for the job below) */
+    static const struct {
+        const char *member, *field;
+    } shapes[] = {{"{\"url\":\"http://x/\",\"secret\":\"x\"}", "/callback/secret"},
+                  {"\"http://x/\"", "/callback"},
+                  {"{\"url\":7}", "/callback/url"}};
+    for (size_t k = 0; k < sizeof shapes / sizeof shapes[0]; k++) {
+        snprintf(body, sizeof body, "{\"callback\":%s,%s", shapes[k].member,
+                 RI_INVENTORY_SMALLEST + 1);
+        assert_int_equal(refused(&d, "/v1/inventories", body, field, sizeof field, NULL, 0),
+                         422);
+        assert_string_equal(field, shapes[k].field);
+    }
     snprintf(body, sizeof body, "{\"callback\":{\"url\":\"%s\"},%s", url,
              RI_INVENTORY_SMALLEST + 1);
     ht_resp r;
