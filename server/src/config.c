@@ -109,6 +109,9 @@ static const opt_def opts[] = {
      "accepted inventories waiting to be computed before 503 (default 8)"},
     {"inventory-retain-count", OPT_UINT, OFF(inventory_retain), 0, 0, 1e5,
      "finished inventories kept for GET, also bounded by --retain-seconds (default 32)"},
+    {"inventory-tmp-dir", STR(inventory_tmp_dir), 0, 0,
+     "directory of the inventories' record files and table pages, unlinked when created "
+     "(default: $TMPDIR, else /tmp); checked at start"},
     {"callback-allow", OPT_ALLOW, 0, 0, 0, 0,
      "URL prefix a job's completion callback may go to; repeatable (default: none, callbacks "
      "refused)"},
@@ -388,6 +391,34 @@ static const opt_def *find_opt(const char *name, size_t n)
         }
     }
     return NULL;
+}
+
+int rid_config_check_dirs(const rid_config *c)
+{
+    const char *dir = c->inventory_tmp_dir;
+    struct stat st;
+    if (!dir[0]) {
+        return 0; /* $TMPDIR or /tmp, as the library chooses */
+    }
+    /* strerror is safe here: rid_config_check_dirs runs in main before any thread starts */
+    const int found = stat(dir, &st) == 0;
+    if (!found || !S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "railimpactd: --inventory-tmp-dir %s: %s\n", dir,
+                found ? "not a directory"
+                      : strerror(errno)); /* NOLINT(concurrency-mt-unsafe) */
+        return -1;
+    }
+    char path[sizeof c->inventory_tmp_dir + 32];
+    snprintf(path, sizeof path, "%s/railimpactd-check-XXXXXX", dir);
+    const int fd = mkstemp(path); /* what the inventories will do; access() ignores root */
+    if (fd < 0) {
+        fprintf(stderr, "railimpactd: --inventory-tmp-dir %s: cannot create a file there: %s\n",
+                dir, strerror(errno)); /* NOLINT(concurrency-mt-unsafe) */
+        return -1;
+    }
+    close(fd);
+    unlink(path);
+    return 0;
 }
 
 int rid_config_load(rid_config *c, int argc, char **argv)

@@ -33,17 +33,18 @@ typedef struct rid_config {
     unsigned token_layers;      /* 1 environment, 2 command line: set at most once each */
     char origins[RID_MAX_ORIGINS][128]; /* CORS allow-list; "*" allows any */
     size_t n_origins;
-    char static_dir[512];       /* "" = none */
-    double claim_idle_s;        /* redis: visibility timeout (XAUTOCLAIM); 0 = derived */
-    unsigned max_deliveries;    /* redis: deliveries of a case before it is failed */
-    char queue[256];            /* job engine: "" or "memory", redis://HOST:PORT[/DB] */
-    double retain_min_s;        /* an unfetched result stays this long at least; default 60 */
-    size_t max_response_bytes;  /* estimated response size refused above; default 512 MiB */
-    unsigned max_waiters;       /* suspended waiting requests; default 1024 */
-    unsigned inventory_runs;    /* inventories computed at once; default 1 */
-    size_t max_inventory_bytes; /* POST /v1/inventories body; default 64 MiB */
-    unsigned inventory_queue;   /* accepted inventories waiting; default 8 */
-    unsigned inventory_retain;  /* finished inventories kept; default 32 */
+    char static_dir[512];        /* "" = none */
+    double claim_idle_s;         /* redis: visibility timeout (XAUTOCLAIM); 0 = derived */
+    unsigned max_deliveries;     /* redis: deliveries of a case before it is failed */
+    char queue[256];             /* job engine: "" or "memory", redis://HOST:PORT[/DB] */
+    double retain_min_s;         /* an unfetched result stays this long at least; default 60 */
+    size_t max_response_bytes;   /* estimated response size refused above; default 512 MiB */
+    unsigned max_waiters;        /* suspended waiting requests; default 1024 */
+    unsigned inventory_runs;     /* inventories computed at once; default 1 */
+    size_t max_inventory_bytes;  /* POST /v1/inventories body; default 64 MiB */
+    unsigned inventory_queue;    /* accepted inventories waiting; default 8 */
+    unsigned inventory_retain;   /* finished inventories kept; default 32 */
+    char inventory_tmp_dir[512]; /* record files and table pages; "" = $TMPDIR or /tmp */
     char callback_allow[RID_MAX_CALLBACK_ALLOW][512]; /* URL prefixes callbacks may go to */
     size_t n_callback_allow;
     char callback_secret[256]; /* --callback-secret-file / RAILIMPACTD_CALLBACK_SECRET */
@@ -56,5 +57,9 @@ typedef struct rid_config {
 /* Defaults, then the environment, then argv. Returns 0 to run, 1 when --help was printed,
  * -1 on a bad flag (message on stderr). */
 int rid_config_load(rid_config *c, int argc, char **argv);
+
+/* The directories the configuration names exist and take files (--inventory-tmp-dir: a
+ * file is created and removed there). 0, or -1 with the reason on stderr. */
+int rid_config_check_dirs(const rid_config *c);
 
 #endif

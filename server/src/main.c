@@ -152,7 +152,8 @@ int main(int argc, char **argv)
         return rc > 0 ? 0 : 2;
     }
     sigset_t set;
-    if (fit_fd_limit(&cfg) != 0 || block_signals(&set) != 0) {
+    if (rid_config_check_dirs(&cfg) != 0 || fit_fd_limit(&cfg) != 0 ||
+        block_signals(&set) != 0) {
         return 1;
     }
     json_object_seed(0);
@@ -183,13 +184,15 @@ int main(int argc, char **argv)
     }
     /* Inventories: jobs of the engine when it computes them (Redis), else computed by the
      * inventory store's own runners (the embedded engine). */
-    const rid_inventories_config ic = {.runs = cfg.inventory_runs,
-                                       .threads = cfg.workers,
-                                       .queue_capacity = cfg.inventory_queue,
-                                       .retain_count = cfg.inventory_retain,
-                                       .retain_seconds = cfg.retain_seconds,
-                                       .callbacks = cbs,
-                                       .engine = jobs->type->inv_submit ? jobs : NULL};
+    const rid_inventories_config ic = {
+        .runs = cfg.inventory_runs,
+        .threads = cfg.workers,
+        .queue_capacity = cfg.inventory_queue,
+        .retain_count = cfg.inventory_retain,
+        .retain_seconds = cfg.retain_seconds,
+        .tmp_dir = cfg.inventory_tmp_dir[0] ? cfg.inventory_tmp_dir : NULL,
+        .callbacks = cbs,
+        .engine = jobs->type->inv_submit ? jobs : NULL};
     rid_inventories *inv = rid_inventories_new(&ic, err, sizeof err);
     if (!inv) {
         fprintf(stderr, "railimpactd: %s\n", err);
