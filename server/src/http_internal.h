@@ -123,6 +123,9 @@ enum MHD_Result rid_respond_spliced(rid_req *r, unsigned status, const char *cty
  * failure); header pairs follow (NULL-terminated). */
 enum MHD_Result rid_respond_fd(rid_req *r, unsigned status, const char *ctype, int fd,
                                size_t size, ...);
+/* The answer to a HEAD whose body is not rendered: the headers only, with no Content-Length
+ * (its length is not known without rendering it); header pairs follow (NULL-terminated). */
+enum MHD_Result rid_respond_head(rid_req *r, unsigned status, const char *ctype, ...);
 /* Sends the bytes of b without copying; consumes the caller's reference. */
 enum MHD_Result rid_respond_blob(rid_req *r, unsigned status, const char *ctype, rid_blob *b);
 enum MHD_Result rid_respond_json(rid_req *r, unsigned status, json_t *v /* stolen */, ...);

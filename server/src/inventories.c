@@ -658,14 +658,25 @@ int rid_inventories_joint(rid_inventories *s, rid_job *job, const char *joint_id
     return rc;
 }
 
-static int table_into(rid_inventories *s, const ri_inventory_result *r, const ri_inventory *inv,
-                      ri_inventory_table t, ri_inventory_format fmt, size_t offset,
-                      size_t limit, int *fd, size_t *size, size_t *total, ri_api_problem *pb)
+/* GET's refusal of any page of t in fmt (lw_railway as GeoJSON needs a geometry): -1 with
+ * the 404 in *pb, else 0. */
+static int table_refused(const ri_inventory *inv, ri_inventory_table t, ri_inventory_format fmt,
+                         ri_api_problem *pb)
 {
     if (t == RI_INV_LW_RAILWAY && fmt == RI_INV_GEOJSON && !ri_inventory_has_geometry(inv)) {
         rid_problem_set(pb, 404, "Not Found",
                         "no section of this inventory has a geometry: lw_railway exists as "
                         "CSV and JSON only");
+        return -1;
+    }
+    return 0;
+}
+
+static int table_into(rid_inventories *s, const ri_inventory_result *r, const ri_inventory *inv,
+                      ri_inventory_table t, ri_inventory_format fmt, size_t offset,
+                      size_t limit, int *fd, size_t *size, size_t *total, ri_api_problem *pb)
+{
+    if (table_refused(inv, t, fmt, pb) != 0) {
         return -1;
     }
     *total = ri_inventory_row_count(r, t);
@@ -692,6 +703,18 @@ int rid_inventories_table(rid_inventories *s, rid_job *job, ri_inventory_table t
     const int rc = r ? table_into(s, r, hold ? hold->inv : ((inv_job *)job)->inv, t, fmt,
                                   offset, limit, fd, size, total, pb)
                      : -1;
+    rid_inv_done_unref(&hold);
+    return rc;
+}
+
+int rid_inventories_table_rows(rid_inventories *s, rid_job *job, ri_inventory_table t,
+                               ri_inventory_format fmt, size_t *total, ri_api_problem *pb)
+{
+    rid_inv_done *hold = NULL;
+    const ri_inventory_result *r = done_result(s, job, &hold, pb);
+    const int rc =
+        r && table_refused(hold ? hold->inv : ((inv_job *)job)->inv, t, fmt, pb) == 0 ? 0 : -1;
+    *total = rc == 0 ? ri_inventory_row_count(r, t) : 0;
     rid_inv_done_unref(&hold);
     return rc;
 }

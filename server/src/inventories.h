@@ -72,6 +72,10 @@ int rid_inventories_unwait(rid_inventories *s, rid_waiter *w);
 int rid_inventories_table(rid_inventories *s, rid_job *j, ri_inventory_table t,
                           ri_inventory_format fmt, size_t offset, size_t limit, int *fd,
                           size_t *size, size_t *total, ri_api_problem *pb);
+/* HEAD of a table: what rid_inventories_table would refuse, or *total, without rendering
+ * anything (cheap: any thread). */
+int rid_inventories_table_rows(rid_inventories *s, rid_job *j, ri_inventory_table t,
+                               ri_inventory_format fmt, size_t *total, ri_api_problem *pb);
 
 /* One joint of a done inventory (GET .../joints/{joint_id}): its row of the JSON joints
  * table plus the exact predict request of each of its cases (ri_inventory_joint_cases).

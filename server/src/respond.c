@@ -166,6 +166,30 @@ enum MHD_Result rid_respond_fd(rid_req *r, unsigned status, const char *ctype, i
     return ret;
 }
 
+/* Never called: MHD reads no body for HEAD. */
+static ssize_t no_body(void *cls, uint64_t pos, char *buf, size_t max)
+{
+    (void)cls;
+    (void)pos;
+    (void)buf;
+    (void)max;
+    return MHD_CONTENT_READER_END_OF_STREAM;
+}
+
+enum MHD_Result rid_respond_head(rid_req *r, unsigned status, const char *ctype, ...)
+{
+    struct MHD_Response *resp =
+        MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 1024, no_body, NULL, NULL);
+    if (!resp) {
+        return MHD_NO;
+    }
+    va_list ap;
+    va_start(ap, ctype);
+    enum MHD_Result ret = queue_v(r, status, ctype, resp, ap);
+    va_end(ap);
+    return ret;
+}
+
 enum MHD_Result rid_respond_blob(rid_req *r, unsigned status, const char *ctype, rid_blob *b)
 {
     return rid_respond_spliced(r, status, ctype, NULL, 0, b, NULL, NULL);

@@ -380,6 +380,8 @@ static enum MHD_Result send_status_h(rid_req *r, rid_job *j, unsigned status, in
     enum MHD_Result ret;
     if (v.unavailable) {
         ret = respond_unavailable(r);
+    } else if (r->csv && v.result && r->method == RID_M_HEAD) {
+        ret = rid_respond_head(r, 200, "text/csv; charset=utf-8", NULL); /* nothing rendered */
     } else if (r->csv && v.result) {
         ret = start_csv(r, v.result);
         v.result = NULL; /* consumed */
@@ -676,11 +678,10 @@ static void inv_table_task(rid_task *t)
     MHD_resume_connection(r->c);
 }
 
-static enum MHD_Result send_inv_table(rid_req *r)
+/* The page's headers (GET and HEAD): X-Total-Count, and Link rel=next while rows follow;
+ * then the file of a GET (fd >= 0, owned) or nothing (HEAD). */
+static enum MHD_Result respond_page(rid_req *r, int fd)
 {
-    if (!r->has_out_fd) {
-        return rid_problem_pb(r, &r->pb);
-    }
     char total[32], link[256];
     snprintf(total, sizeof total, "%zu", r->out_total);
     int more = r->limit && r->offset + r->limit < r->out_total;
@@ -688,9 +689,30 @@ static enum MHD_Result send_inv_table(rid_req *r)
              "<" RID_INVENTORIES_PATH "/%s/%s?offset=%zu&limit=%zu&format=%s>; rel=\"next\"",
              rid_job_id(r->job), inv_tables[r->table], r->offset + r->limit, r->limit,
              inv_formats[r->fmt].name);
+    const char *ctype = inv_formats[r->fmt].ctype, *lk = more ? link : NULL;
+    return fd < 0 ? rid_respond_head(r, 200, ctype, "X-Total-Count", total, "Link", lk, NULL)
+                  : rid_respond_fd(r, 200, ctype, fd, r->out_size, "X-Total-Count", total,
+                                   "Link", lk, NULL);
+}
+
+static enum MHD_Result send_inv_table(rid_req *r)
+{
+    if (!r->has_out_fd) {
+        return rid_problem_pb(r, &r->pb);
+    }
     r->has_out_fd = 0; /* the response owns it */
-    return rid_respond_fd(r, 200, inv_formats[r->fmt].ctype, r->out_fd, r->out_size,
-                          "X-Total-Count", total, "Link", more ? link : NULL, NULL);
+    return respond_page(r, r->out_fd);
+}
+
+/* HEAD of a table: the headers GET would send, without rendering the page (no
+ * Content-Length: the page's size is known only once rendered). */
+static enum MHD_Result head_inv_table(rid_req *r)
+{
+    if (rid_inventories_table_rows(r->h->inventories, r->job, (ri_inventory_table)r->table,
+                                   (ri_inventory_format)r->fmt, &r->out_total, &r->pb) != 0) {
+        return rid_problem_pb(r, &r->pb);
+    }
+    return respond_page(r, -1);
 }
 
 /* The inventory of a sub-resource request, or NULL once a 404 or 409 is queued in *ret. */
@@ -732,7 +754,10 @@ static enum MHD_Result h_inv_table(rid_req *r)
                            "offset must be a whole number >= 0 and limit one >= 1");
     }
     enum MHD_Result ret = MHD_YES;
-    return find_done_inventory(r, &ret) ? run_on_pool(r, inv_table_task) : ret;
+    if (!find_done_inventory(r, &ret)) {
+        return ret;
+    }
+    return r->method == RID_M_HEAD ? head_inv_table(r) : run_on_pool(r, inv_table_task);
 }
 
 /* On a pool thread: one joint's document, then resumes. */

@@ -236,6 +236,26 @@ static void t_async_flow(void **state)
     assert_int_equal(ht_header(&r, "X-Tables", tables, sizeof tables), 0);
     assert_non_null(strstr(tables, "history"));
     ht_resp_free(&r);
+    /* HEAD of the CSV renders nothing: its type, no X-Tables (known only from the
+     * rendering), no Content-Length, no body; HEAD of the JSON document has its length */
+    char cl[32];
+    assert_int_equal(ht_request(&D, "HEAD", path, acc, NULL, 0, 0, &r), 0);
+    assert_int_equal(r.status, 200);
+    assert_int_equal(ht_header(&r, "Content-Type", ct, sizeof ct), 0);
+    assert_int_equal(strncmp(ct, "text/csv", 8), 0);
+    assert_int_equal(ht_header(&r, "X-Tables", tables, sizeof tables), -1);
+    assert_int_equal(ht_header(&r, "Content-Length", cl, sizeof cl), -1);
+    assert_int_equal(r.len, 0);
+    ht_resp_free(&r);
+    assert_int_equal(ht_request(&D, "GET", path, NULL, NULL, 0, 0, &r), 0);
+    const size_t json_len = r.len;
+    ht_resp_free(&r);
+    assert_int_equal(ht_request(&D, "HEAD", path, NULL, NULL, 0, 0, &r), 0);
+    assert_int_equal(r.status, 200);
+    assert_int_equal(ht_header(&r, "Content-Length", cl, sizeof cl), 0);
+    assert_int_equal(strtoul(cl, NULL, 10), json_len);
+    assert_int_equal(r.len, 0);
+    ht_resp_free(&r);
     snprintf(path, sizeof path, "/v1/predictions/%s?table=history", id);
     assert_int_equal(ht_request(&D, "GET", path, acc, NULL, 0, 0, &r), 0);
     assert_int_equal(r.status, 200);
