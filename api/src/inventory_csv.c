@@ -769,13 +769,14 @@ static int flatten_traffic_orgs(cctx *c)
 
 static int convert(cctx *c, const ri_inventory_file *files[F_COUNT], json_t *options)
 {
-    static const char *const opt_keys[] = {"trains", "periods", "ranking", "analysis"};
+    static const char *const opt_keys[] = {"trains", "periods", "ranking", "analysis",
+                                           "solver"};
     c->root = json_pack("{s:{}, s:[], s:[]}", "trains", "sections", "joints");
     if (!c->root) {
         return oom(c);
     }
     c->sections = json_object_get(c->root, "sections");
-    for (size_t k = 0; options && k < 4; k++) {
+    for (size_t k = 0; options && k < sizeof opt_keys / sizeof opt_keys[0]; k++) {
         json_t *v = json_object_get(options, opt_keys[k]);
         if (v && json_object_set_new(c->root, opt_keys[k], json_deep_copy(v))) {
             return oom(c);

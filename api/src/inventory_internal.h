@@ -107,6 +107,7 @@ struct ri_inventory {
     double period_h[RI_INV_PERIODS]; /* hours of day, evening, night */
     double period_start_h[RI_INV_PERIODS];
     json_t *analysis; /* borrowed from root, or NULL */
+    json_t *solver;   /* borrowed from root, or NULL: predict's "solver" of every case */
     ri_inventory_ranking ranking;
     const char *name; /* main file name (borrowed from names) */
 };
@@ -185,6 +186,10 @@ struct ri_inventory_result {
     size_t hits, computed;
     unsigned threads;
     double elapsed_s;
+    /* while ri_inventory_run builds it: its stop callback, also polled in the pass after
+     * the cases (every STOP_EVERY joints, every section); NULL: never stopped */
+    ri_api_stop_fn stop;
+    void *stop_ctx;
 };
 
 /* The impact roughness of one case spread along its section (L_req + 10 lg(T V / length)),

@@ -5,7 +5,7 @@
  * traffic, the joints (each "joint" object exactly as predict validates it, through
  * ri_api_check_joint), and last every distinct (vehicle, speed, track) class, which is the
  * predict request of the case without its joint: it is parsed once with a null joint, so
- * the vehicle, track, radiation and analysis members get predict's own checks and the
+ * the vehicle, track, radiation, analysis and solver members get predict's own checks and the
  * class keeps the radiation model its section emission needs. Every message starts with
  * where the value came from (ri_inv_fail): file and JSON pointer, or file, row and column
  * of a CSV, or file, feature and property of a GeoJSON input. */
@@ -906,6 +906,9 @@ static json_t *class_template(const bctx *c, const ri_inv_section *s, const ri_i
     if (!c->inv->analysis) {
         json_decref(json_object_get(o, "analysis")); /* the {} made above */
     }
+    if (c->inv->solver) {
+        json_object_set(o, "solver", c->inv->solver);
+    }
     if (tr->wheel_rough) {
         json_object_set_new(rad, "wheel_roughness", json_string(tr->wheel_rough));
     }
@@ -1012,8 +1015,8 @@ static int build_classes(bctx *c)
 
 static int build_all(bctx *c)
 {
-    static const char *const keys[] = {"trains",  "sections", "joints",
-                                       "periods", "ranking",  "analysis"};
+    static const char *const keys[] = {"trains",  "sections", "joints", "periods",
+                                       "ranking", "analysis", "solver"};
     json_t *root = c->inv->root;
     if (!json_is_object(root)) {
         return ri_inv_fail(c->pb, &c->json_org, "", "",
@@ -1022,7 +1025,8 @@ static int build_all(bctx *c)
                            ri_api_json_kind(root));
     }
     c->inv->analysis = json_object_get(root, "analysis");
-    return check_keys(c, &c->json_org, "", root, keys, 6) ||
+    c->inv->solver = json_object_get(root, "solver");
+    return check_keys(c, &c->json_org, "", root, keys, 7) ||
                    parse_periods(c, json_object_get(root, "periods")) ||
                    parse_ranking(c, json_object_get(root, "ranking")) ||
                    parse_trains(c, json_object_get(root, "trains")) ||

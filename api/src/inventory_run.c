@@ -31,6 +31,7 @@
 
 #define PROGRESS_PERIOD_S 0.2
 #define KEY_EXTRA 32
+#define STOP_EVERY 256 /* joints of the pass over the records between stop polls */
 
 static double now_s(void)
 {
@@ -383,6 +384,18 @@ static int class_transfer(const ri_inventory *inv, size_t ui, ri_inv_class_em *e
 
 /* ---------------------------------------------------------------- the pass over records */
 
+/* 1 (with the 503 in *pb) when the run is to stop; the pass after the cases can take
+ * seconds for a large network, and a drain must not wait for it. */
+static int stopped(const ri_inventory_result *r, ri_api_problem *pb)
+{
+    if (!r->stop || !r->stop(r->stop_ctx)) {
+        return 0;
+    }
+    ri_api_fail(pb, 503, "",
+                "the inventory run was cancelled after its cases, in the emission");
+    return 1;
+}
+
 static void energy_add(double *sum_w, double L_db)
 {
     if (isfinite(L_db)) {
@@ -433,6 +446,10 @@ static int records_pass(ri_inventory_result *r, double *imp, ri_api_problem *pb)
     for (size_t k = 0; k < inv->n_joints; k++) {
         const ri_inv_joint *j = &inv->joints[k];
         const size_t n = inv->sections[j->section].n_traffic;
+        if (k % STOP_EVERY == 0 && stopped(r, pb)) {
+            free(recs);
+            return -1;
+        }
         for (size_t t = 0; t < n; t++) {
             if (ri_inv_read_record(r, j->case0 + t, &recs[t]) < 0) {
                 free(recs);
@@ -588,7 +605,7 @@ static int emission(ri_inventory_result *r, ri_api_problem *pb)
     }
     int rc = records_pass(r, imp, pb);
     for (size_t s = 0; rc == 0 && s < inv->n_sections; s++) {
-        rc = section_spectra(r, s, imp, pb);
+        rc = stopped(r, pb) ? -1 : section_spectra(r, s, imp, pb);
     }
     free(imp);
     return rc;
@@ -634,6 +651,8 @@ int ri_inventory_run(const ri_inventory *inv, const ri_inventory_run_opts *o,
     }
     r->inv = inv;
     r->fd = -1;
+    r->stop = o->stop;
+    r->stop_ctx = o->stop_ctx;
     run_ctx ctx = {.inv = inv, .o = o, .fd = -1};
     ctx.cache = ri_inv_cache_new(o->cache_capacity ? o->cache_capacity : 65536);
     if (!ctx.cache || alloc_result(inv, r) != 0) {
@@ -650,6 +669,8 @@ int ri_inventory_run(const ri_inventory *inv, const ri_inventory_run_opts *o,
         return -1;
     }
     r->elapsed_s = now_s() - t0;
+    r->stop = NULL; /* built: its stop_ctx may go */
+    r->stop_ctx = NULL;
     *out = r;
     return 0;
 }

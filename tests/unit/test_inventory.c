@@ -573,6 +573,86 @@ static void test_cache_bounded(void **state)
     ri_inventory_free(&inv);
 }
 
+/* ---------------------------------------------------------------- stop, solver */
+
+/* A stop that comes once every case is done (the progress callback's last report, just
+ * before the pass over the records): the run still stops, in the emission, with a 503 — a
+ * drain must not wait for the pass after the cases, which takes seconds for a large
+ * network. Without the stop the same run is done. */
+typedef struct stop_after {
+    size_t total, done, polls_after;
+} stop_after;
+
+static void note_progress(void *ctx, const ri_inventory_progress *p)
+{
+    stop_after *s = ctx;
+    s->total = p->cases_total;
+    s->done = p->cases_done;
+}
+
+static int stop_when_all_done(void *ctx)
+{
+    stop_after *s = ctx;
+    const int all = s->total > 0 && s->done == s->total;
+    s->polls_after += all ? 1u : 0u;
+    return all;
+}
+
+static void test_stop_after_cases(void **state)
+{
+    (void)state;
+    ri_inventory *inv = parse_ok(NETWORK);
+    ri_inventory_run_opts o;
+    ri_inventory_run_opts_default(&o);
+    stop_after sa = {0, 0, 0};
+    o.threads = 1;
+    o.progress = note_progress;
+    o.progress_ctx = &sa;
+    o.stop = stop_when_all_done;
+    o.stop_ctx = &sa;
+    ri_inventory_result *r = NULL;
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    assert_int_equal(ri_inventory_run(inv, &o, &r, &pb), -1);
+    assert_null(r);
+    assert_int_equal(pb.status, 503);
+    assert_non_null(strstr(pb.detail, "emission"));
+    assert_int_equal(sa.done, 7); /* every case was computed */
+    assert_true(sa.polls_after >= 1);
+    o.stop = NULL;
+    assert_int_equal(ri_inventory_run(inv, &o, &r, &pb), 0);
+    ri_inventory_result_free(&r);
+    ri_inventory_free(&inv);
+}
+
+/* "solver" is predict's member for every case: each case's request carries it, a bad one
+ * is refused at its pointer. */
+static void test_solver_member(void **state)
+{
+    (void)state;
+    char body[4096];
+    snprintf(body, sizeof body, "{\"solver\": {\"rtol\": 1e-7}, %s", RI_INVENTORY_SMALLEST + 1);
+    ri_inventory *inv = parse_ok(body);
+    ri_inventory_result *r = run_ok(inv, 1);
+    json_t *j1 = NULL;
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    assert_int_equal(ri_inventory_joint_cases(r, "J1", &j1, &pb), 0);
+    const json_t *req =
+        json_object_get(json_array_get(json_object_get(j1, "cases"), 0), "request");
+    assert_float_equal(
+        json_number_value(json_object_get(json_object_get(req, "solver"), "rtol")), 1e-7, 0);
+    json_decref(j1);
+    ri_inventory_result_free(&r);
+    ri_inventory_free(&inv);
+    snprintf(body, sizeof body, "{\"solver\": {\"rtol\": 1}, %s", RI_INVENTORY_SMALLEST + 1);
+    inv = NULL;
+    assert_int_equal(ri_inventory_parse(body, strlen(body), "net.json", &inv, &pb), -1);
+    assert_int_equal(pb.status, 422);
+    assert_string_equal(pb.pointer, "/solver/rtol");
+    assert_null(inv);
+}
+
 /* ---------------------------------------------------------------- inputs agree */
 
 static ri_inventory *parse_files_ok(const char *j, const char *s, const char *t,
@@ -984,6 +1064,8 @@ int main(void)
         cmocka_unit_test(test_ranking_and_cache),
         cmocka_unit_test(test_joint_cases),
         cmocka_unit_test(test_cache_bounded),
+        cmocka_unit_test(test_stop_after_cases),
+        cmocka_unit_test(test_solver_member),
         cmocka_unit_test(test_inputs_agree),
         cmocka_unit_test(test_profile_joint_csv),
         cmocka_unit_test(test_lw_railway_columns),

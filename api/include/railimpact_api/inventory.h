@@ -97,7 +97,7 @@ typedef struct ri_inventory_run_opts {
     unsigned threads;      /* workers (0: the number of online processors) */
     size_t cache_capacity; /* distinct cases kept (0: 65536) */
     const char *tmp_dir;   /* for the record file (NULL: $TMPDIR or /tmp) */
-    ri_api_stop_fn stop;   /* polled between and during cases; may be NULL */
+    ri_api_stop_fn stop;   /* polled between, during and after the cases; may be NULL */
     void *stop_ctx;
     ri_inventory_progress_fn progress; /* about 5 times a second and at the end; may be NULL */
     void *progress_ctx;
