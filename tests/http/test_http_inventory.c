@@ -13,14 +13,17 @@
 
 #include <cmocka.h>
 #include <curl/curl.h>
+#include <dirent.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "../common/ri_inventory_smallest.h"
 #include "http_harness.h"
+#include "http_receiver.h"
 
 #define INV "/v1/inventories"
 #define EXAMPLE RI_EXAMPLES_DIR "/inventory"
@@ -581,17 +584,23 @@ static void t_bad_input(void **state)
  */
 
 /* n joints in one 10 km section; identical joints when same, else distinct dip depths. */
-static char *network(int n, int same)
+/* n joints on one section (identical when same, else each with its own dip depth); head
+ * (may be NULL) is inserted as the first members, e.g. a callback. slow: every case made
+ * slow by the request (walking pace, rtol 1e-10), so that a test can stop it mid-run on
+ * any machine. */
+static char *network_ex(int n, int same, int slow, const char *head)
 {
-    size_t cap = 1024 + (size_t)n * 200;
+    size_t cap = 2048 + (size_t)n * 200 + (head ? strlen(head) : 0);
     char *b = malloc(cap);
     size_t at = (size_t)snprintf(
         b, cap,
-        "{\"trains\": {\"ic\": {\"vehicles\": 8, \"axles_per_vehicle\": 4, \"vehicle\": "
+        "{%s%s\"trains\": {\"ic\": {\"vehicles\": 8, \"axles_per_vehicle\": 4, \"vehicle\": "
         "{\"static_load_kn\": 75, \"unsprung_mass_kg\": 600, \"wheel_radius_m\": 0.46}}},"
-        "\"sections\": [{\"id\": \"S1\", \"length_m\": 10000, \"speed_kmh\": 100, "
+        "\"sections\": [{\"id\": \"S1\", \"length_m\": %d, \"speed_kmh\": %d, "
         "\"traffic\": [{\"train\": \"ic\", \"day\": 4, \"evening\": 2, \"night\": 1}]}],"
-        "\"joints\": [");
+        "\"joints\": [",
+        head ? head : "", slow ? "\"solver\": {\"rtol\": 1e-10}, " : "", 10000 + 20 * n,
+        slow ? 5 : 100);
     for (int k = 0; k < n; k++) {
         at += (size_t)snprintf(b + at, cap - at,
                                "%s{\"id\": \"J%d\", \"section\": \"S1\", \"chainage_m\": %d, "
@@ -602,6 +611,11 @@ static char *network(int n, int same)
     }
     snprintf(b + at, cap - at, "]}");
     return b;
+}
+
+static char *network(int n, int same)
+{
+    return network_ex(n, same, 0, NULL);
 }
 
 /* Polls GET path (10 per second, at most 60 s) until cases_done >= n; that document. */
@@ -899,6 +913,254 @@ static void t_drain(void **state)
     free(queued);
 }
 
+/* SIGTERM with a short drain while an inventory made slow by its request runs: the run is
+ * stopped within its case, the daemon exits 0 well before the inventory could have ended,
+ * and the inventory ends cancelled (503, the shutdown) — what its completion callback
+ * reports, with fewer cases done than it has. */
+static void t_drain_slow_cancelled(void **state)
+{
+    (void)state;
+    ht_receiver *rx = ht_receiver_start(NULL, 0);
+    assert_non_null(rx);
+    char allow[96], head[160];
+    snprintf(allow, sizeof allow, "http://127.0.0.1:%u/hooks", ht_receiver_port(rx));
+    snprintf(head, sizeof head, "\"callback\": {\"url\": \"%s/inv\"}, ", allow);
+    setenv("RAILIMPACTD_CALLBACK_SECRET", "drain-test-secret", 1);
+    const char *args[] = {"--workers",
+                          "1",
+                          "--drain-timeout-s",
+                          "1",
+                          "--callback-allow",
+                          allow,
+                          "--callback-drain-s",
+                          "5",
+                          NULL};
+    ht_daemon d;
+    const int started = ht_start(&d, args);
+    unsetenv("RAILIMPACTD_CALLBACK_SECRET");
+    assert_int_equal(started, 0);
+    char *body = network_ex(2000, 0, 1, head);
+    char *id = post_json_id(&d, body);
+    free(body);
+    char path[160];
+    snprintf(path, sizeof path, INV "/%s", id);
+    json_decref(wait_cases_done(&d, path, 1)); /* running, in its cases */
+    const double t0 = ht_now();
+    assert_int_equal(ht_stop(&d, SIGTERM, 120), 0);
+    const double took = ht_now() - t0;
+    if (took > 30.0) { /* drain 1 s + HTTP stop 2 s + callbacks: seconds, not minutes */
+        fail_msg("the daemon took %.1f s to exit after SIGTERM", took);
+    }
+    assert_int_equal(ht_receiver_wait(rx, 1, 10), 1);
+    ht_hook h;
+    assert_int_equal(ht_receiver_get(rx, 0, &h), 0);
+    json_t *doc = json_loads(h.body, 0, NULL);
+    assert_non_null(doc);
+    assert_string_equal(status_of(doc), "cancelled");
+    assert_int_equal(
+        json_integer_value(json_object_get(json_object_get(doc, "error"), "status")), 503);
+    assert_true(num_of(doc, "cases_done") < num_of(doc, "cases_total"));
+    assert_int_equal(num_of(doc, "cases_total"), 2000);
+    json_decref(doc);
+    ht_hook_free(&h);
+    ht_receiver_stop(&rx);
+    free(id);
+}
+
+/* ---- --inventory-tmp-dir and HEAD ------------------------------------------------------ */
+
+/* The descriptors the daemon holds on files under dir (an unlinked file reads
+ * "dir/name (deleted)"): their count, and the first one's link text into first. */
+static int open_under(const ht_daemon *d, const char *dir, char *first, size_t n)
+{
+    char fds[64], link[600], target[600];
+    snprintf(fds, sizeof fds, "/proc/%d/fd", (int)d->pid);
+    DIR *dp = opendir(fds);
+    assert_non_null(dp);
+    int count = 0;
+    const struct dirent *e;
+    first[0] = '\0';
+    while ((e = readdir(dp)) != NULL) {
+        snprintf(link, sizeof link, "%s/%s", fds, e->d_name);
+        const ssize_t k = readlink(link, target, sizeof target - 1);
+        if (k <= 0) {
+            continue;
+        }
+        target[k] = '\0';
+        if (strncmp(target, dir, strlen(dir)) == 0 && target[strlen(dir)] == '/') {
+            if (count++ == 0) {
+                snprintf(first, n, "%s", target);
+            }
+        }
+    }
+    closedir(dp);
+    return count;
+}
+
+/* Waits (at most 20 s) until the daemon holds want files under dir, other than not (may be
+ * NULL); the first one's link text into first. */
+static void wait_open_under(const ht_daemon *d, const char *dir, int want, const char * not,
+                            char *first, size_t n)
+{
+    int got = -1;
+    for (int i = 0; i < 200; i++) {
+        got = open_under(d, dir, first, n);
+        if (got == want && !(want > 0 && not &&strcmp(first, not ) == 0)) {
+            return;
+        }
+        struct timespec ts = {0, 100L * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+    fail_msg("the daemon holds %d files under %s (first %s), not %d", got, dir, first, want);
+}
+
+/* Nothing but . and .. in dir: every file there is unlinked as it is created. */
+static void assert_dir_empty(const char *dir)
+{
+    DIR *dp = opendir(dir);
+    assert_non_null(dp);
+    const struct dirent *e;
+    while ((e = readdir(dp)) != NULL) {
+        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0) {
+            fail_msg("%s holds %s", dir, e->d_name);
+        }
+    }
+    closedir(dp);
+}
+
+/* Checked at start: a path that does not exist, a file, a directory that takes no file
+ * (/proc, even for root) are each refused with exit 1 naming the flag. */
+static void t_tmp_dir_checked(void **state)
+{
+    (void)state;
+    char file[] = "/tmp/ri-invtmp-file-XXXXXX", out[2048];
+    const int fd = mkstemp(file);
+    assert_true(fd >= 0);
+    close(fd);
+    const char *const bad[] = {"/nonexistent/railimpact-tmp", file, "/proc"};
+    for (size_t k = 0; k < 3; k++) {
+        const char *args[] = {"--inventory-tmp-dir", bad[k], NULL};
+        assert_int_equal(ht_run_exit(args, 20, out, sizeof out), 1);
+        char want[160];
+        snprintf(want, sizeof want, "--inventory-tmp-dir %s", bad[k]);
+        if (!strstr(out, want)) {
+            fail_msg("no '%s' in: %s", want, out);
+        }
+    }
+    unlink(file);
+}
+
+/* The record file of a run and each table page are made in --inventory-tmp-dir, unlinked at
+ * once (the directory stays empty), and closed when the inventory goes: cancelled by
+ * DELETE, or evicted (--inventory-retain-count 1) by the next one. */
+static void t_tmp_dir_files(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/ri-invtmp-XXXXXX", rec[600], now[600];
+    assert_non_null(mkdtemp(dir));
+    const char *args[] = {
+        "--workers", "1", "--inventory-retain-count", "1", "--inventory-tmp-dir", dir, NULL};
+    ht_daemon d;
+    assert_int_equal(ht_start(&d, args), 0);
+    char *body = network_ex(40, 0, 1, NULL);
+    char *a = post_json_id(&d, body), path[160];
+    free(body);
+    wait_open_under(&d, dir, 1, NULL, rec, sizeof rec); /* the running one's records */
+    assert_non_null(strstr(rec, "/railimpact-inventory-"));
+    assert_non_null(strstr(rec, "(deleted)"));
+    assert_dir_empty(dir);
+    snprintf(path, sizeof path, INV "/%s", a);
+    ht_resp r;
+    assert_int_equal(ht_request(&d, "DELETE", path, NULL, NULL, 0, 0, &r), 0);
+    ht_resp_free(&r);
+    json_t *j = wait_final(&d, a);
+    assert_string_equal(status_of(j), "cancelled");
+    json_decref(j);
+    wait_open_under(&d, dir, 0, NULL, now, sizeof now); /* gone with the cancelled run */
+
+    char *b = post_json_id(&d, smallest);
+    wait_done(&d, b);
+    wait_open_under(&d, dir, 1, NULL, rec, sizeof rec); /* b's, kept while b is retained */
+    r = table(&d, b, "joints", "format=csv", NULL);
+    assert_int_equal(r.status, 200);
+    ht_resp_free(&r);
+    wait_open_under(&d, dir, 1, NULL, now, sizeof now); /* the page file is closed */
+    assert_string_equal(now, rec);
+    char *c = post_json_id(&d, smallest);
+    wait_done(&d, c);
+    wait_open_under(&d, dir, 1, rec, now, sizeof now); /* c's only: b was evicted */
+    assert_dir_empty(dir);
+    free(a);
+    free(b);
+    free(c);
+    assert_int_equal(ht_stop(&d, SIGTERM, 20), 0);
+    assert_int_equal(rmdir(dir), 0);
+}
+
+static ht_resp head(const ht_daemon *d, const char *path)
+{
+    ht_resp r;
+    assert_int_equal(ht_request(d, "HEAD", path, NULL, NULL, 0, 0, &r), 0);
+    return r;
+}
+
+/* HEAD of a table answers GET's headers (type, X-Total-Count, Link), with no Content-Length
+ * and no body, and renders nothing: it still answers once --inventory-tmp-dir is gone,
+ * when GET cannot render a page any more. Refusals are GET's (404 lw_railway GeoJSON
+ * without geometries, 404 unknown). */
+static void t_head_tables(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/ri-invhead-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    const char *args[] = {"--workers", "2", "--inventory-tmp-dir", dir, NULL};
+    ht_daemon d;
+    assert_int_equal(ht_start(&d, args), 0);
+    char *body = network(24, 1);
+    char *id = post_json_id(&d, body);
+    free(body);
+    wait_done(&d, id);
+    char path[256], want[64], got[64], cl[32];
+    for (size_t f = 0; f < 3; f++) {
+        snprintf(path, sizeof path, INV "/%s/joints?limit=10&format=%s", id, formats[f]);
+        ht_resp g = get(&d, path, NULL), h = head(&d, path);
+        assert_int_equal(g.status, 200);
+        assert_int_equal(h.status, 200);
+        assert_int_equal(h.len, 0);
+        assert_int_equal(ht_header(&g, "Content-Length", cl, sizeof cl), 0);
+        assert_int_equal(ht_header(&h, "Content-Length", cl, sizeof cl), -1);
+        static const char *const same[] = {"Content-Type", "X-Total-Count", "Link"};
+        for (size_t k = 0; k < 3; k++) {
+            assert_int_equal(ht_header(&g, same[k], want, sizeof want), 0);
+            assert_int_equal(ht_header(&h, same[k], got, sizeof got), 0);
+            assert_string_equal(got, want);
+        }
+        assert_int_equal(ht_header(&h, "X-Total-Count", got, sizeof got), 0);
+        assert_string_equal(got, "24");
+        ht_resp_free(&g);
+        ht_resp_free(&h);
+    }
+    snprintf(path, sizeof path, INV "/%s/lw_railway?format=geojson", id);
+    ht_resp r = head(&d, path);
+    assert_int_equal(r.status, 404);
+    ht_resp_free(&r);
+    r = head(&d, INV "/0123456789abcdef0123456789abcdef/joints");
+    assert_int_equal(r.status, 404);
+    ht_resp_free(&r);
+    assert_int_equal(rmdir(dir), 0); /* empty: the record file is unlinked */
+    snprintf(path, sizeof path, INV "/%s/sections?format=csv", id);
+    r = get(&d, path, NULL);
+    assert_problem(&r, 500, "temporary file");
+    ht_resp_free(&r);
+    r = head(&d, path);
+    assert_int_equal(r.status, 200);
+    assert_int_equal(ht_header(&r, "X-Total-Count", got, sizeof got), 0);
+    assert_string_equal(got, "1");
+    ht_resp_free(&r);
+    free(id);
+    assert_int_equal(ht_stop(&d, SIGTERM, 20), 0);
+}
+
 /* With the Redis engine inventories are jobs in Redis (docs/cluster.md; computed on a real
  * cluster in tests/cluster/test_cluster_inventory.c): while Redis cannot be reached, a
  * submission and the sub-resources answer 503 problem+json with Retry-After, not 404. The
@@ -942,6 +1204,10 @@ int main(void)
         cmocka_unit_test(t_limits),
         cmocka_unit_test(t_geojson_upload),
         cmocka_unit_test(t_drain),
+        cmocka_unit_test(t_drain_slow_cancelled),
+        cmocka_unit_test(t_tmp_dir_checked),
+        cmocka_unit_test(t_tmp_dir_files),
+        cmocka_unit_test(t_head_tables),
         cmocka_unit_test(t_redis_engine_unreachable),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
