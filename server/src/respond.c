@@ -166,8 +166,10 @@ enum MHD_Result rid_respond_fd(rid_req *r, unsigned status, const char *ctype, i
     return ret;
 }
 
-/* Never called: MHD reads no body for HEAD. */
-static ssize_t no_body(void *cls, uint64_t pos, char *buf, size_t max)
+/* Never called: MHD reads no body for HEAD. (MHD's reader type: buf is not const.) */
+static ssize_t no_body(void *cls, uint64_t pos,
+                       char *buf, /* NOLINT(readability-non-const-parameter) */
+                       size_t max)
 {
     (void)cls;
     (void)pos;

@@ -925,6 +925,8 @@ static void t_drain_slow_cancelled(void **state)
     char allow[96], head[160];
     snprintf(allow, sizeof allow, "http://127.0.0.1:%u/hooks", ht_receiver_port(rx));
     snprintf(head, sizeof head, "\"callback\": {\"url\": \"%s/inv\"}, ", allow);
+    /* the tests run one at a time: nothing else reads the environment meanwhile */
+    /* NOLINTNEXTLINE(concurrency-mt-unsafe) */
     setenv("RAILIMPACTD_CALLBACK_SECRET", "drain-test-secret", 1);
     const char *args[] = {"--workers",
                           "1",
@@ -937,7 +939,7 @@ static void t_drain_slow_cancelled(void **state)
                           NULL};
     ht_daemon d;
     const int started = ht_start(&d, args);
-    unsetenv("RAILIMPACTD_CALLBACK_SECRET");
+    unsetenv("RAILIMPACTD_CALLBACK_SECRET"); /* NOLINT(concurrency-mt-unsafe) */
     assert_int_equal(started, 0);
     char *body = network_ex(2000, 0, 1, head);
     char *id = post_json_id(&d, body);
@@ -980,7 +982,7 @@ static int open_under(const ht_daemon *d, const char *dir, char *first, size_t n
     int count = 0;
     const struct dirent *e;
     first[0] = '\0';
-    while ((e = readdir(dp)) != NULL) {
+    while ((e = readdir(dp)) != NULL) { /* NOLINT(concurrency-mt-unsafe): dp is ours */
         snprintf(link, sizeof link, "%s/%s", fds, e->d_name);
         const ssize_t k = readlink(link, target, sizeof target - 1);
         if (k <= 0) {
@@ -1020,7 +1022,7 @@ static void assert_dir_empty(const char *dir)
     DIR *dp = opendir(dir);
     assert_non_null(dp);
     const struct dirent *e;
-    while ((e = readdir(dp)) != NULL) {
+    while ((e = readdir(dp)) != NULL) { /* NOLINT(concurrency-mt-unsafe): dp is ours */
         if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0) {
             fail_msg("%s holds %s", dir, e->d_name);
         }
