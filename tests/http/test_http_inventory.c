@@ -1064,7 +1064,7 @@ static void t_tmp_dir_files(void **state)
         "--workers", "1", "--inventory-retain-count", "1", "--inventory-tmp-dir", dir, NULL};
     ht_daemon d;
     assert_int_equal(ht_start(&d, args), 0);
-    char *body = network_ex(40, 0, 1, NULL);
+    char *body = network_ex(2000, 0, 1, NULL);
     char *a = post_json_id(&d, body), path[160];
     free(body);
     wait_open_under(&d, dir, 1, NULL, rec, sizeof rec); /* the running one's records */
