@@ -8,16 +8,18 @@
  *
  * Reals (ri_api_format_real): the 10 significant digits of printf's %.10g (correctly
  * rounded, ties to even) are computed as round(|x| / 10^(e-9)) with one correctly rounded
- * operation by an exact power of ten (|e - 9| <= 22): the quotient (< 1e10) is within
- * 1.1e-6 of the exact one, so the integer part and the rounding decision are exact
- * whenever the fraction is further than 1e-5 from one half. Otherwise (near a tie), for
- * exponents outside the table and subnormals, the number goes through snprintf (zero has
- * its own fast path). jansson's rewriting is then applied: ".0" appended to an
+ * operation by an exact power of ten (|e - 9| <= 22), or two below 1e-13 (down to
+ * e - 9 = -44): the quotient (< 1e10) is within 2.2e-6 of the exact one, so the rounding
+ * decision is exact whenever the fraction is further than 1e-5 from one half. Otherwise
+ * (near a tie), for exponents outside that range and subnormals, the number goes through
+ * snprintf (zero has its own fast path). The exponent comes from the bits of x, the digits
+ * two at a time from a table. jansson's rewriting is then applied: ".0" appended to an
  * integer-looking mantissa, "+" and leading zeros removed from the exponent.
  * tests/unit/test_encode.c compares both paths on random and edge doubles and the whole
  * serialiser with json_dumps on the reference responses. */
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -75,10 +77,14 @@ static int ten_digits(double ax, int *e, unsigned long long *q)
 {
     for (int attempt = 0; attempt < 4; attempt++) {
         const int k = *e - 9;
-        if (k < -22 || k > 22) {
+        if (k < -44 || k > 22) {
             return -1;
         }
-        const double v = k >= 0 ? ax / pow10_exact[k] : ax * pow10_exact[-k];
+        /* below 1e-13 (k < -22) two correctly rounded multiplications: within 2 ulp, 2.2e-6,
+         * still far inside TIE_GUARD */
+        const double v = k >= 0     ? ax / pow10_exact[k]
+                         : k >= -22 ? ax * pow10_exact[-k]
+                                    : ax * 1e22 * pow10_exact[-k - 22];
         if (v < 1e9) {
             (*e)--;
             continue;
@@ -100,6 +106,26 @@ static int ten_digits(double ax, int *e, unsigned long long *q)
         return 0;
     }
     return -1;
+}
+
+/* "00" ... "99" */
+static const char digit_pairs[201] = "00010203040506070809101112131415161718192021222324"
+                                     "25262728293031323334353637383940414243444546474849"
+                                     "50515253545556575859606162636465666768697071727374"
+                                     "75767778798081828384858687888990919293949596979899";
+
+/* The 10 digits of q (1e9 <= q < 1e10) into d, two at a time (32-bit arithmetic). */
+static void put_digits(char d[10], unsigned long long q)
+{
+    unsigned hi = (unsigned)(q / 100000ULL), lo = (unsigned)(q % 100000ULL);
+    d[0] = (char)('0' + hi / 10000u);
+    d[5] = (char)('0' + lo / 10000u);
+    hi %= 10000u;
+    lo %= 10000u;
+    memcpy(d + 1, digit_pairs + 2 * (hi / 100u), 2);
+    memcpy(d + 3, digit_pairs + 2 * (hi % 100u), 2);
+    memcpy(d + 6, digit_pairs + 2 * (lo / 100u), 2);
+    memcpy(d + 8, digit_pairs + 2 * (lo % 100u), 2);
 }
 
 /* Appends the exponent of %g as jansson leaves it: e-5, e20. */
@@ -133,21 +159,18 @@ size_t ri_api_format_real(double x, char out[32])
     if (!(ax >= DBL_MIN) || !isfinite(x)) {
         return format_slow(x, out);
     }
-    int be = 0;
-    (void)frexp(ax, &be); /* ax = m 2^be, 1/2 <= m < 1 */
-    int e = (int)floor((double)(be - 1) * 0.30102999566398119521); /* lg 2: within 1 */
+    uint64_t bits;
+    memcpy(&bits, &ax, sizeof bits);
+    /* ax = m 2^be, 1/2 <= m < 1 (normal: ax >= DBL_MIN); e = floor((be - 1) lg 2) within
+     * 1 (78913 / 2^18 = lg 2 - 8e-7), ten_digits corrects it */
+    const int be = (int)((bits >> 52) & 0x7FF) - 1022, t = (be - 1) * 78913;
+    int e = t >= 0 ? t / 262144 : -((-t + 262143) / 262144);
     unsigned long long q = 0;
     if (ten_digits(ax, &e, &q) < 0) {
         return format_slow(x, out);
     }
     char d[10];
-    unsigned long hi = (unsigned long)(q / 100000ULL), lo = (unsigned long)(q % 100000ULL);
-    for (int i = 4; i >= 0; i--) { /* two 5-digit halves: 32-bit arithmetic */
-        d[i + 5] = (char)('0' + lo % 10);
-        d[i] = (char)('0' + hi % 10);
-        lo /= 10;
-        hi /= 10;
-    }
+    put_digits(d, q);
     int nd = 10;
     while (nd > 1 && d[nd - 1] == '0') {
         nd--; /* %g drops trailing zeros */
@@ -225,9 +248,17 @@ static int grow(wbuf *b, size_t more)
 
 static void put(wbuf *b, const char *s, size_t n)
 {
-    if (grow(b, n) == 0) {
+    if (b->n + n < b->cap || grow(b, n) == 0) { /* the first test: no call, nearly always */
         memcpy(b->p + b->n, s, n);
         b->n += n;
+    }
+}
+
+/* A real written straight into the buffer (no copy). */
+static void put_real(wbuf *b, double x)
+{
+    if (b->n + 32 < b->cap || grow(b, 32) == 0) {
+        b->n += ri_api_format_real(x, b->p + b->n);
     }
 }
 
@@ -324,7 +355,7 @@ static void put_value(wbuf *b, const json_t *v, int depth) /* NOLINT(misc-no-rec
         break;
     case JSON_ARRAY:
         put(b, "[", 1);
-        for (size_t i = 0; i < json_array_size(v); i++) {
+        for (size_t i = 0, n = json_array_size(v); i < n; i++) {
             if (i) {
                 put(b, ",", 1);
             }
@@ -340,7 +371,7 @@ static void put_value(wbuf *b, const json_t *v, int depth) /* NOLINT(misc-no-rec
             (size_t)snprintf(num, sizeof num, "%" JSON_INTEGER_FORMAT, json_integer_value(v)));
         break;
     case JSON_REAL:
-        put(b, num, ri_api_format_real(json_real_value(v), num));
+        put_real(b, json_real_value(v));
         break;
     case JSON_TRUE:
         put(b, "true", 4);
