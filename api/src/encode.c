@@ -122,10 +122,10 @@ static void put_digits(char d[10], unsigned long long q)
     d[5] = (char)('0' + lo / 10000u);
     hi %= 10000u;
     lo %= 10000u;
-    memcpy(d + 1, digit_pairs + 2 * (hi / 100u), 2);
-    memcpy(d + 3, digit_pairs + 2 * (hi % 100u), 2);
-    memcpy(d + 6, digit_pairs + 2 * (lo / 100u), 2);
-    memcpy(d + 8, digit_pairs + 2 * (lo % 100u), 2);
+    memcpy(d + 1, digit_pairs + 2 * (size_t)(hi / 100u), 2);
+    memcpy(d + 3, digit_pairs + 2 * (size_t)(hi % 100u), 2);
+    memcpy(d + 6, digit_pairs + 2 * (size_t)(lo / 100u), 2);
+    memcpy(d + 8, digit_pairs + 2 * (size_t)(lo % 100u), 2);
 }
 
 /* Appends the exponent of %g as jansson leaves it: e-5, e20. */

@@ -738,6 +738,12 @@ static const preset_fit *preset_of(int k)
     return &preset_fits[k];
 }
 
+void ri_api_warm(void)
+{
+    (void)preset_of(0);
+    (void)preset_of(1);
+}
+
 int ri_api_preset_fit(int k, ri_rational *fit)
 {
     const preset_fit *pf = preset_of(k == 0 ? 0 : 1);

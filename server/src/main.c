@@ -22,6 +22,7 @@
 #include "engine.h"
 #include "http.h"
 #include "inventories.h"
+#include "railimpact_api/api.h"
 
 static int block_signals(sigset_t *set)
 {
@@ -157,6 +158,7 @@ int main(int argc, char **argv)
         return 1;
     }
     json_object_seed(0);
+    ri_api_warm(); /* the track presets' fits: not on the first request */
     rid_callbacks *cbs = start_callbacks(&cfg);
     if (!cbs) {
         return 2;

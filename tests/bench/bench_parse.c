@@ -5,7 +5,12 @@
  * The caches have no off switch, so the old figures are the issue's (main before issue 10:
  * 0.21 ms per default parse, 2.5 ms for the first parse of a process, a refit on every
  * custom-track request). Targets: <= 0.05 ms, first parse <= 1 ms extra, no refit.
- * Prints, never asserts. Usage: bench_parse */
+ * The first parse pays two things once: the track preset's fit and its comparison with
+ * the full model (once per process), and the default joint's trajectory (once per joint:
+ * "a new joint" shows that part alone). With --warm the process first calls ri_api_warm(),
+ * as railimpactd does at start, and its first parse pays only the trajectory: run
+ * `bench_parse; bench_parse --warm` for the pair.
+ * Prints, never asserts. Usage: bench_parse [--warm] */
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -57,16 +62,27 @@ static void print_caches(void)
     }
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
     const char *dflt = "{" RI_BENCH_FIG7_80 "}";
+    const char *other = "{\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, "
+                        "\"height_difference_mm\": 1, \"dip_depth_mm\": 9, "
+                        "\"dip_length_m\": 0.5}, \"vehicle\": {\"speed_kmh\": 80}}";
+    const int warm = argc > 1 && strcmp(argv[1], "--warm") == 0;
     const char *custom =
         "{" RI_BENCH_FIG7_80 ", \"track\": {\"pad\": {\"stiffness_n_per_m2\": 4.1e8}}}";
     const char *rad = "{" RI_BENCH_FIG7_80 ", \"radiation\": {}}";
     printf("bench_parse: ri_api_parse + ri_request_free, CPU ms (issue 10 figures before: "
            "0.21 ms default, 2.5 ms first)\n");
+    if (warm) {
+        const double t0 = ri_bench_cpu_s();
+        ri_api_warm();
+        printf("%-44s %9.3f\n", "ri_api_warm() first (as railimpactd at start)",
+               (ri_bench_cpu_s() - t0) * 1e3);
+    }
     printf("%-44s %9.3f\n", "first parse of the process (default request)", parse_once(dflt));
     printf("%-44s %9.4f\n", "default request, repeated", parse_mean(dflt, 2000));
+    printf("%-44s %9.3f\n", "a new joint (its trajectory built)", parse_once(other));
     printf("%-44s %9.3f\n", "custom track, first (fit)", parse_once(custom));
     printf("%-44s %9.4f\n", "custom track, repeated (no refit)", parse_mean(custom, 500));
     printf("%-44s %9.3f\n", "radiation, first (model built)", parse_once(rad));

@@ -530,6 +530,48 @@ static void t_metrics(void **state)
     ht_resp_free(&r);
 }
 
+/* The value of the /metrics sample that starts with name (labels included); -1 if absent. */
+static long metric(const char *name)
+{
+    ht_resp r;
+    long v = -1;
+    assert_int_equal(ht_request(&D, "GET", "/metrics", NULL, NULL, 0, 0, &r), 0);
+    char line[200];
+    snprintf(line, sizeof line, "\n%s ", name);
+    const char *p = r.body ? strstr(r.body, line) : NULL;
+    if (p) {
+        v = strtol(p + strlen(line), NULL, 10);
+    }
+    ht_resp_free(&r);
+    return v;
+}
+
+/* A request bringing its own track parameters, repeated: fitted once (issue 10), as the
+ * track_fit cache's counters in /metrics show: one miss for the first, a hit for the
+ * second, and the same answer. */
+static void t_custom_track_fitted_once(void **state)
+{
+    (void)state;
+    static const char body[] =
+        "{" HT_JOINT ",\"vehicle\":{\"speed_kmh\":80},\"track\":{\"pad\":"
+        "{\"stiffness_n_per_m2\":4.321e8}},\"output\":{\"history\":false}}";
+    static const char miss[] = "railimpactd_cache_misses_total{cache=\"track_fit\"}";
+    static const char hit[] = "railimpactd_cache_hits_total{cache=\"track_fit\"}";
+    const long m0 = metric(miss), h0 = metric(hit);
+    assert_true(m0 >= 0 && h0 >= 0);
+    ht_resp a, b;
+    assert_int_equal(ht_post_json(&D, "/v1/predict", body, &a), 0);
+    assert_int_equal(a.status, 200);
+    assert_int_equal(metric(miss), m0 + 1);
+    assert_int_equal(ht_post_json(&D, "/v1/predict", body, &b), 0);
+    assert_int_equal(b.status, 200);
+    assert_int_equal(metric(miss), m0 + 1); /* no refit */
+    assert_int_equal(metric(hit), h0 + 1);
+    assert_string_equal(a.body, b.body);
+    ht_resp_free(&a);
+    ht_resp_free(&b);
+}
+
 static void t_index_and_options(void **state)
 {
     (void)state;
@@ -556,6 +598,7 @@ int main(void)
         cmocka_unit_test(t_errors),
         cmocka_unit_test(t_too_large),
         cmocka_unit_test(t_metrics),
+        cmocka_unit_test(t_custom_track_fitted_once),
         cmocka_unit_test(t_index_and_options),
     };
     int rc = cmocka_run_group_tests(tests, setup, teardown);

@@ -86,6 +86,12 @@ typedef struct ri_api_cache_stat {
 } ri_api_cache_stat;
 size_t ri_api_cache_stats(ri_api_cache_stat *out, size_t cap);
 
+/* Computes now what the first request of a process computes once: the receptance fits of
+ * the two track presets and their comparison with the full model (together ~2-3 ms).
+ * Optional (every request computes what it needs on first use); a server calls it at
+ * start so that its first request costs what the others do. Thread-safe, idempotent. */
+void ri_api_warm(void);
+
 /* Serialisation used by both CLI and server: compact, keys in insertion order,
  * reals with up to 10 significant digits. Caller frees with free(). */
 char *ri_api_dumps(const json_t *v);
