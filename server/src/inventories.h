@@ -73,7 +73,7 @@ int rid_inventories_table(rid_inventories *s, rid_job *j, ri_inventory_table t,
                           ri_inventory_format fmt, size_t offset, size_t limit, int *fd,
                           size_t *size, size_t *total, ri_api_problem *pb);
 /* HEAD of a table: what rid_inventories_table would refuse, or *total, without rendering
- * anything (cheap: any thread). */
+ * anything (with the Redis engine it may fetch the result: a pool thread). */
 int rid_inventories_table_rows(rid_inventories *s, rid_job *j, ri_inventory_table t,
                                ri_inventory_format fmt, size_t *total, ri_api_problem *pb);
 

@@ -663,15 +663,21 @@ static int query_count(const rid_req *r, const char *name, size_t lo, size_t *v)
     return 0;
 }
 
-/* On a pool thread: renders the requested page into a temporary file, then resumes. */
+/* On a pool thread: renders the requested page into a temporary file, then resumes. HEAD
+ * renders nothing: only GET's checks and the row count (out_fd -1). (With the Redis engine
+ * either may first fetch the result: not on an HTTP thread.) */
 static void inv_table_task(rid_task *t)
 {
     rid_req *r = (rid_req *)((char *)t - offsetof(rid_req, task));
     int fd = -1;
+    const ri_inventory_table tb = (ri_inventory_table)r->table;
+    const ri_inventory_format fmt = (ri_inventory_format)r->fmt;
     r->pending = PEND_INV_TABLE;
-    if (rid_inventories_table(r->h->inventories, r->job, (ri_inventory_table)r->table,
-                              (ri_inventory_format)r->fmt, r->offset, r->limit, &fd,
-                              &r->out_size, &r->out_total, &r->pb) == 0) {
+    if (r->method == RID_M_HEAD
+            ? rid_inventories_table_rows(r->h->inventories, r->job, tb, fmt, &r->out_total,
+                                         &r->pb) == 0
+            : rid_inventories_table(r->h->inventories, r->job, tb, fmt, r->offset, r->limit,
+                                    &fd, &r->out_size, &r->out_total, &r->pb) == 0) {
         r->out_fd = fd;
         r->has_out_fd = 1;
     }
@@ -702,17 +708,6 @@ static enum MHD_Result send_inv_table(rid_req *r)
     }
     r->has_out_fd = 0; /* the response owns it */
     return respond_page(r, r->out_fd);
-}
-
-/* HEAD of a table: the headers GET would send, without rendering the page (no
- * Content-Length: the page's size is known only once rendered). */
-static enum MHD_Result head_inv_table(rid_req *r)
-{
-    if (rid_inventories_table_rows(r->h->inventories, r->job, (ri_inventory_table)r->table,
-                                   (ri_inventory_format)r->fmt, &r->out_total, &r->pb) != 0) {
-        return rid_problem_pb(r, &r->pb);
-    }
-    return respond_page(r, -1);
 }
 
 /* The inventory of a sub-resource request, or NULL once a 404 or 409 is queued in *ret. */
@@ -754,10 +749,7 @@ static enum MHD_Result h_inv_table(rid_req *r)
                            "offset must be a whole number >= 0 and limit one >= 1");
     }
     enum MHD_Result ret = MHD_YES;
-    if (!find_done_inventory(r, &ret)) {
-        return ret;
-    }
-    return r->method == RID_M_HEAD ? head_inv_table(r) : run_on_pool(r, inv_table_task);
+    return find_done_inventory(r, &ret) ? run_on_pool(r, inv_table_task) : ret;
 }
 
 /* On a pool thread: one joint's document, then resumes. */
@@ -1116,10 +1108,10 @@ void rid_route_done(rid_req *r)
     rid_inv_upload_free(&r->upload);
     json_decref(r->inv_doc);
     r->inv_doc = NULL;
-    if (r->has_out_fd) {
+    if (r->has_out_fd && r->out_fd >= 0) {
         close(r->out_fd);
-        r->has_out_fd = 0;
     }
+    r->has_out_fd = 0;
     rid_blob_unref(&r->csv_src);
     free(r->csv_out);
     r->csv_out = NULL;
