@@ -412,3 +412,10 @@ int cl_wait_stream_empty(const cl_cluster *c, double timeout_s)
     }
     return 0;
 }
+
+double cl_claims_before_kill(const cl_cluster *c, unsigned k)
+{
+    return cl_wait_stream_empty(c, 60) == 0
+               ? cl_metric_sum_except(c, k, "railimpactd_redis_claims_total")
+               : -1;
+}

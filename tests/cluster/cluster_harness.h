@@ -56,6 +56,10 @@ long long cl_pending_of(const cl_cluster *c, unsigned k);
 /* Waits (bounded) until ri:cases is empty: no entry of an earlier job is left that a
  * replica could be holding. 0 when it is. */
 int cl_wait_stream_empty(const cl_cluster *c, double timeout_s);
+/* Before a kill of replica k: waits (bounded) until ri:cases is empty (the entry the
+ * victim will hold is of the next job, not one left by an earlier test) and returns the
+ * claims of the other replicas (railimpactd_redis_claims_total), -1 if it never emptied. */
+double cl_claims_before_kill(const cl_cluster *c, unsigned k);
 /* Freezes replica k (SIGSTOP) at a moment it holds a pending entry (retried, bounded),
  * then kills it (SIGKILL) and waits for its exit: 0 when it died holding one. */
 int cl_kill9_holding(const cl_cluster *c, unsigned k);

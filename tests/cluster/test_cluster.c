@@ -498,10 +498,8 @@ static void t_kill9_mid_sweep(void **state)
 {
     (void)state;
     char id[33];
-    /* the entry the victim holds must be of this job, not one left by an earlier test */
-    assert_int_equal(cl_wait_stream_empty(&C, 60), 0);
-    /* the survivors' claims (replica 1's own go with it) */
-    double claims0 = cl_metric_sum_except(&C, 1, "railimpactd_redis_claims_total");
+    double claims0 = cl_claims_before_kill(&C, 1);
+    assert_true(claims0 >= 0);
     assert_int_equal(submit(&C.proxy, SWEEP, id), 202);
     assert_int_equal(wait_progress(&C.proxy, id, 10), 0);
     /* freeze replica 1 while it holds an entry, then kill it: that entry must be claimed */

@@ -24,6 +24,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "../common/ri_inventory_line.h"
 #include "cluster_harness.h"
 
 #define INV "/v1/inventories"
@@ -44,26 +45,8 @@ static void nap(double s)
  * analysis window: each case is long whatever the machine (no cache hits either). */
 static char *slow_inventory(int n)
 {
-    size_t cap = 1024 + (size_t)n * 200;
-    char *b = malloc(cap);
-    size_t at = (size_t)snprintf(
-        b, cap,
-        "{\"trains\": {\"ic\": {\"vehicles\": 8, \"axles_per_vehicle\": 4, \"vehicle\": "
-        "{\"static_load_kn\": 75, \"unsprung_mass_kg\": 600, \"wheel_radius_m\": 0.46}}},"
-        "\"sections\": [{\"id\": \"S1\", \"length_m\": 10000, \"speed_kmh\": 5, "
-        "\"traffic\": [{\"train\": \"ic\", \"day\": 4, \"evening\": 2, \"night\": 1}]}],"
-        "\"analysis\": {\"window_s\": 2, \"sample_rate_hz\": 200000},"
-        "\"joints\": [");
-    for (int k = 0; k < n; k++) {
-        at += (size_t)snprintf(b + at, cap - at,
-                               "%s{\"id\": \"J%d\", \"section\": \"S1\", \"chainage_m\": %d, "
-                               "\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, "
-                               "\"height_difference_mm\": 1, \"dip_depth_mm\": %.2f, "
-                               "\"dip_length_m\": 0.5}}",
-                               k ? "," : "", k, 10 + 20 * k, 2.0 + 0.01 * k);
-    }
-    snprintf(b + at, cap - at, "]}");
-    return b;
+    return ri_inventory_line(n, 0, 5,
+                             "\"analysis\": {\"window_s\": 2, \"sample_rate_hz\": 200000},");
 }
 
 /* POST /v1/inventories (JSON); the id into id. The HTTP status, or 0. */
@@ -286,10 +269,8 @@ static void t_kill9_mid_inventory(void **state)
 {
     (void)state;
     char id[33];
-    /* the entry the victim holds must be of this job, not one left by an earlier test */
-    assert_int_equal(cl_wait_stream_empty(&C, 60), 0);
-    /* the survivors' claims (replica 1's own go with it) */
-    double claims0 = cl_metric_sum_except(&C, 1, "railimpactd_redis_claims_total");
+    double claims0 = cl_claims_before_kill(&C, 1);
+    assert_true(claims0 >= 0);
     assert_int_equal(submit(&C.proxy, SLOW, id), 202);
     assert_int_equal(wait_cases(&C.proxy, id, 1), 0);
     /* replica 1 is killed while it computes a chunk: that chunk must be claimed and done
