@@ -148,8 +148,10 @@ stop_mem
 fi
 
 # ---- 2. single-case throughput -----------------------------------------------------------
-case $parts in *2*) ;; *) load=/nonexistent ;; esac
-if [ -x "$load" ]; then
+case $parts in *2*) part2=1 ;; *) part2=0 ;; esac
+if [ "$part2" = 0 ]; then
+    :
+elif [ -x "$load" ]; then
     start_mem 2
     start_cluster 2
     echo "2. POST /v1/predict (fig7), closed loop, 8 clients, 10 s:"

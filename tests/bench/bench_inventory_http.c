@@ -239,10 +239,11 @@ static int run(const char *daemon, const char *dir, const char *workers)
     const long hwm = pid > 0 ? vm_hwm_kb(pid) : 0;
     const double cpu = pid > 0 ? cpu_s(pid) : 0;
     const json_t *sum = json_object_get(fin, "summary");
-    printf("daemon inventory: %lld joints, %lld cases, %s workers, status %s\n",
+    printf("%s inventory: %lld joints, %lld cases, %s workers, status %s\n",
+           remote ? "server" : "daemon",
            (long long)json_integer_value(json_object_get(fin, "joints")),
-           (long long)json_integer_value(json_object_get(fin, "cases_total")), workers,
-           json_string_value(json_object_get(fin, "status")));
+           (long long)json_integer_value(json_object_get(fin, "cases_total")),
+           remote ? "its" : workers, json_string_value(json_object_get(fin, "status")));
     printf("  upload+parse+validate (POST -> 202) %.2f s, compute (202 -> done) %.2f s, "
            "download joints.csv %.1f MB + lw_railway.csv %.2f MB %.2f s, end to end %.2f s\n",
            t1 - t0, t2 - t1, (double)joints_bytes / 1e6, (double)lw_bytes / 1e6, t3 - t2,
