@@ -1,8 +1,7 @@
 /* ri_inventory_line.h — an inventory of n joints along one 10 km section run by one train
- * type, for the HTTP and cluster tests (tests/http/test_http_inventory.c,
- * tests/cluster/test_cluster_inventory.c): identical joints when same, else distinct dip
- * depths (no two cases alike); speed_kmh is the section's speed; extra ("" or members with a
- * trailing comma, e.g. an "analysis") goes before "joints". malloc'd. */
+ * type, for the cluster tests (tests/cluster/test_cluster_inventory.c): identical joints when
+ * same, else distinct dip depths (no two cases alike); speed_kmh is the section's speed; extra
+ * ("" or members with a trailing comma, e.g. an "analysis") goes before "joints". malloc'd. */
 #ifndef RI_INVENTORY_LINE_H
 #define RI_INVENTORY_LINE_H
 
