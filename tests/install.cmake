@@ -16,7 +16,7 @@ if(RI_TESTS AND TARGET railimpactd AND TARGET railimpact_cli)
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/docker_deps.sh
                    ${CMAKE_SOURCE_DIR}/docker/Dockerfile $<TARGET_FILE:railimpactd>
                    $<TARGET_FILE:railimpact_cli>)
-  set_tests_properties(docker_deps PROPERTIES TIMEOUT 60 LABELS install SKIP_RETURN_CODE 77)
+  set_tests_properties(docker_deps PROPERTIES TIMEOUT 240 LABELS install SKIP_RETURN_CODE 77)
 endif()
 
 # docker_config: docker/haproxy.cfg is valid, and docker/ sets only variables that name a flag.

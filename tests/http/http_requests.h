@@ -19,14 +19,17 @@
     "160,170,180,190,200,210,220]},\"sweep\":{\"static_load_kn\":[50,60,70,80,90,100,110,"     \
     "120,130,140]},\"output\":{\"history\":false}}"
 
-/* 100 cases with loss of contact (120-210 km/h x 10 loads) at a 1e-10 tolerance: ~30 ms each
- * in a Release build, ~3 s of work per worker however idle the machine (walking pace is no
- * help: without loss of contact 1e-10 costs little). For tests that need a job still running
- * when they act on it (cancel, drain); the computation is cancellable inside a case, so
- * stopping it stays prompt. */
+/* 1000 cases (the most a job may hold) with loss of contact (120-215 km/h x 50 loads) at a
+ * 1e-10 tolerance: ~15 ms each under ASan with the fourth-order step, ~15 s of work for one
+ * worker however idle the machine (walking pace is no help: without loss of contact 1e-10 costs
+ * little). For tests that need a job still running when they act on it (cancel, drain,
+ * waiters); the computation is cancellable inside a case, so stopping it stays prompt. */
 #define HT_SLOW                                                                                \
-    "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[120,130,140,150,160,170,180,190,200,210]},"    \
-    "\"sweep\":{\"static_load_kn\":[50,60,70,80,90,100,110,120,130,140]},"                     \
-    "\"solver\":{\"rtol\":1e-10},\"output\":{\"history\":false}}"
+    "{" HT_JOINT                                                                               \
+    ",\"vehicle\":{\"speeds_kmh\":[120,125,130,135,140,145,150,155,160,165,170,175,180,185,"   \
+    "190,195,200,205,210,215]},\"sweep\":{\"static_load_kn\":[50,52,54,56,58,60,62,64,66,68,"  \
+    "70,72,74,76,78,80,82,84,86,88,90,92,94,96,98,100,102,104,106,108,110,112,114,116,118,"    \
+    "120,122,124,126,128,130,132,134,136,138,140,142,144,146,148]},\"solver\":{\"rtol\":1e-"   \
+    "10},\"output\":{\"history\":false}}"
 
 #endif

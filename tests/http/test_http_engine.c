@@ -369,14 +369,6 @@ static void t_large_result_kept_until_fetched(void **state)
     assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
 }
 
-/* 19 speeds x 50 loads (950 cases) with the analysis: tens of seconds for one worker. */
-#define LONG_JOB                                                                               \
-    "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[40,50,60,70,80,90,100,110,120,130,140,150,"    \
-    "160,170,180,190,200,210,220]},\"sweep\":{\"static_load_kn\":[50,52,54,56,58,60,62,64,"    \
-    "66,68,70,72,74,76,78,80,82,84,86,88,90,92,94,96,98,100,102,104,106,108,110,112,114,"      \
-    "116,118,120,122,124,126,128,130,132,134,136,138,140,142,144,146,148]},\"analysis\":{},"   \
-    "\"output\":{\"history\":false}}"
-
 /* The value of one metric line ("name{labels}"), or -1. */
 static double metric(const ht_daemon *d, const char *name)
 {
@@ -438,7 +430,7 @@ static void t_waiters_bounded(void **state)
     ht_daemon d;
     const char *args[] = {"--workers", "1", "--max-waiters", "2", NULL};
     assert_int_equal(ht_start(&d, args), 0);
-    char *id = submit(&d, LONG_JOB);
+    char *id = submit(&d, HT_SLOW);
     char path[128];
     snprintf(path, sizeof path, "/v1/predictions/%s?wait_s=20", id);
     int fds[2];
@@ -502,7 +494,7 @@ static void t_wait_longer_than_idle_timeout(void **state)
     ht_daemon d;
     const char *args[] = {"--workers", "1", "--connection-timeout-s", "2", NULL};
     assert_int_equal(ht_start(&d, args), 0);
-    char *id = submit(&d, LONG_JOB);
+    char *id = submit(&d, HT_SLOW);
     char path[128];
     snprintf(path, sizeof path, "/v1/predictions/%s?wait_s=3", id);
     int answered = 0;

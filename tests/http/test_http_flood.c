@@ -29,14 +29,6 @@
 #include "http_harness.h"
 #include "http_requests.h"
 
-/* 200 slow cases (walking pace, tight tolerance: ~0.1 s each under ASan) on one worker:
- * still running while the flood is measured; deleted at the end */
-#define LONG_JOB                                                                               \
-    "{" HT_JOINT                                                                               \
-    ",\"vehicle\":{\"speeds_kmh\":[5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21,"             \
-    "22,23,24]},\"sweep\":{\"static_load_kn\":[50,60,70,80,90,100,110,120,130,140]},"          \
-    "\"solver\":{\"rtol\":1e-10},\"output\":{\"history\":false}}"
-
 #define N_SLOW 2000
 #define N_WAIT 1000
 #define N_ONE_IP 300
@@ -206,7 +198,7 @@ static void t_flood(void **state)
     const char *args[] = {"--workers", "1", "--header-timeout-s", "120", NULL};
     assert_int_equal(ht_start(&D, args), 0);
     ht_resp r;
-    char *id = ht_submit(&D, LONG_JOB);
+    char *id = ht_submit(&D, HT_SLOW);
     assert_non_null(id);
     char wait[160], del[96];
     snprintf(wait, sizeof wait, "GET /v1/predictions/%s?wait_s=30 HTTP/1.1\r\nHost: t\r\n\r\n",
