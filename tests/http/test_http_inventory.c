@@ -21,6 +21,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "../common/ri_inventory_line.h"
 #include "../common/ri_inventory_smallest.h"
 #include "http_harness.h"
 #include "http_receiver.h"
@@ -583,34 +584,16 @@ static void t_bad_input(void **state)
 /* ---- progress, cache hits, DELETE -----------------------------------------------------------
  */
 
-/* n joints in one 10 km section; identical joints when same, else distinct dip depths. */
-/* n joints on one section (identical when same, else each with its own dip depth); head
- * (may be NULL) is inserted as the first members, e.g. a callback. slow: every case made
- * slow by the request (walking pace, rtol 1e-10), so that a test can stop it mid-run on
- * any machine. */
+/* n joints on one section (ri_inventory_line.h: identical when same, else each with its own
+ * dip depth); head (may be NULL) is added as members, e.g. a callback. slow: every case made
+ * slow by the request (walking pace, rtol 1e-10), so that a test can stop it mid-run on any
+ * machine. */
 static char *network_ex(int n, int same, int slow, const char *head)
 {
-    size_t cap = 2048 + (size_t)n * 200 + (head ? strlen(head) : 0);
-    char *b = malloc(cap);
-    size_t at = (size_t)snprintf(
-        b, cap,
-        "{%s%s\"trains\": {\"ic\": {\"vehicles\": 8, \"axles_per_vehicle\": 4, \"vehicle\": "
-        "{\"static_load_kn\": 75, \"unsprung_mass_kg\": 600, \"wheel_radius_m\": 0.46}}},"
-        "\"sections\": [{\"id\": \"S1\", \"length_m\": %d, \"speed_kmh\": %d, "
-        "\"traffic\": [{\"train\": \"ic\", \"day\": 4, \"evening\": 2, \"night\": 1}]}],"
-        "\"joints\": [",
-        head ? head : "", slow ? "\"solver\": {\"rtol\": 1e-10}, " : "", 10000 + 20 * n,
-        slow ? 5 : 100);
-    for (int k = 0; k < n; k++) {
-        at += (size_t)snprintf(b + at, cap - at,
-                               "%s{\"id\": \"J%d\", \"section\": \"S1\", \"chainage_m\": %d, "
-                               "\"joint\": {\"type\": \"dipped\", \"gap_mm\": 7, "
-                               "\"height_difference_mm\": 1, \"dip_depth_mm\": %.2f, "
-                               "\"dip_length_m\": 0.5}}",
-                               k ? "," : "", k, 10 + 20 * k, same ? 5.0 : 2.0 + 0.01 * k);
-    }
-    snprintf(b + at, cap - at, "]}");
-    return b;
+    char extra[512];
+    snprintf(extra, sizeof extra, "%s%s", head ? head : "",
+             slow ? "\"solver\": {\"rtol\": 1e-10}, " : "");
+    return ri_inventory_line(n, same, slow ? 5 : 100, extra);
 }
 
 static char *network(int n, int same)
