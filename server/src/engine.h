@@ -96,6 +96,8 @@ typedef struct rid_engine_config {
     double claim_idle_s;       /* redis: visibility timeout before XAUTOCLAIM; 0 = derived */
     unsigned max_deliveries;   /* redis: a case picked up more often is failed; 0 = 3 */
     unsigned inventory_retain; /* redis: finished inventories kept (count; age as jobs) */
+    const char *inventory_tmp_dir; /* redis: the built inventories' record files (NULL: $TMPDIR
+                                    * or /tmp); borrowed, must outlive the engine */
     /* Called once per job that named a callback, by the process and thread that made it
      * final (worker, or the caller of cancel/drain), with no engine lock held: j is
      * borrowed, v has state, progress, problem and callback (no result). The Redis engine

@@ -360,8 +360,9 @@ typedef struct rid_redis_config {
     unsigned workers, retain_count, retain_seconds, max_deliveries, inventory_retain;
     size_t retain_bytes, max_stream_len;
     double job_deadline_s, claim_idle_s, claim_every_s, command_timeout_s, retain_min_s;
-    double reap_idle_s; /* a consumer silent this long with nothing pending is removed */
-    double cb_lease_s;  /* a callback delivery not renewed this long is taken over */
+    double reap_idle_s;      /* a consumer silent this long with nothing pending is removed */
+    double cb_lease_s;       /* a callback delivery not renewed this long is taken over */
+    const char *inv_tmp_dir; /* --inventory-tmp-dir (borrowed; NULL: $TMPDIR or /tmp) */
     void (*on_final)(void *ctx, rid_job *j, const rid_job_view *v);
     void *on_final_ctx;
 } rid_redis_config;
@@ -1044,7 +1045,7 @@ static rid_inv_done *build_done(rid_redis *e, rconn *rc, const char *id, ri_inve
         rec_reader rr = {.e = e, .rc = rc, .n = count_of(f->element[0])};
         key_of(rr.rk, sizeof rr.rk, "res", id);
         ri_inventory_result *res = NULL;
-        if (ri_inventory_result_from_records(inv, NULL, next_records, &rr,
+        if (ri_inventory_result_from_records(inv, e->cfg.inv_tmp_dir, next_records, &rr,
                                              count_of(f->element[1]), count_of(f->element[2]),
                                              elapsed_s, &res, pb) == 0) {
             d = rid_inv_done_new(id, inv, res);
@@ -2450,6 +2451,7 @@ static void settings(const rid_engine_config *cfg, rid_redis_config *rc)
     rc->cb_lease_s = 2 * rc->claim_idle_s;
     rc->max_deliveries = cfg->max_deliveries ? cfg->max_deliveries : 3;
     rc->inventory_retain = cfg->inventory_retain;
+    rc->inv_tmp_dir = cfg->inventory_tmp_dir;
     rc->max_stream_len = (size_t)cfg->queue_capacity * 1000;
     rc->command_timeout_s = 2.0;
     rc->on_final = cfg->on_final;

@@ -175,6 +175,8 @@ int main(int argc, char **argv)
                             .claim_idle_s = cfg.claim_idle_s,
                             .max_deliveries = cfg.max_deliveries,
                             .inventory_retain = cfg.inventory_retain,
+                            .inventory_tmp_dir =
+                                cfg.inventory_tmp_dir[0] ? cfg.inventory_tmp_dir : NULL,
                             .on_final = rid_callbacks_job_final,
                             .on_final_ctx = cbs};
     char err[512];

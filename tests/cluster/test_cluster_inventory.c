@@ -10,7 +10,9 @@
  *    once in the ranked table, which is the embedded engine's, and the chunk was claimed;
  *  - submitted on replica 1, cancelled on replica 2, read on replica 3: cancelled with the
  *    embedded engine's problem; tables 409 while running and after; ids of the other kind
- *    are 404 on each route.
+ *    are 404 on each route;
+ *  - --inventory-tmp-dir: a replica that built a done inventory's result from Redis holds its
+ *    record file there, unlinked, and nothing is left in the directory.
  * Skipped (exit 77) where redis-server or haproxy is not installed. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -23,6 +25,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "../common/ri_inventory_line.h"
 #include "cluster_harness.h"
@@ -34,6 +37,7 @@ static cl_cluster C;
 static ht_daemon MEM;
 static char *SLOW;        /* the slow inventory */
 static char SLOW_MEM[33]; /* its id on the embedded engine (submitted in setup) */
+static char TMPD[] = "/tmp/ri-clinv-tmp-XXXXXX"; /* the replicas' --inventory-tmp-dir */
 
 static void nap(double s)
 {
@@ -204,6 +208,18 @@ static void t_inventory_identical(void **state)
     free(want);
     json_decref(fm);
     same_results(id_c, id_m, "J4");
+    for (unsigned k = 0; k < C.n; k++) { /* each built the result: its records in TMPD */
+        char first[600] = "";
+        int held = 0;
+        for (int i = 0; i < 200 && held < 1; i++, nap(0.1)) {
+            held = ht_open_under(&C.replica[k], TMPD, first, sizeof first);
+        }
+        assert_true(held >= 1);
+        assert_non_null(strstr(first, "/railimpact-inventory-"));
+        assert_non_null(strstr(first, "(deleted)"));
+    }
+    char left[256];
+    assert_int_equal(ht_dir_entries(TMPD, left, sizeof left), 0); /* each unlinked at once */
     /* an inventory id is no prediction job, a prediction job no inventory */
     char path[128];
     snprintf(path, sizeof path, "/v1/predictions/%s", id_c);
@@ -334,8 +350,12 @@ static void t_cancel_inventory_any_replica(void **state)
 static int setup(void **state)
 {
     (void)state;
-    static const char *const args[] = {"--workers", "1", "--claim-idle-s", CLAIM_IDLE_S, NULL};
+    static const char *args[] = {
+        "--workers", "1", "--claim-idle-s", CLAIM_IDLE_S, "--inventory-tmp-dir", TMPD, NULL};
     static const char *const mem_args[] = {"--workers", "2", NULL};
+    if (!mkdtemp(TMPD)) {
+        return -1;
+    }
     SLOW = slow_inventory(SLOW_JOINTS);
     if (cl_start(&C, 3, args, NULL) != 0 || ht_start(&MEM, mem_args) != 0) {
         fprintf(stderr, "cluster: cannot start (RI_KEEP_CLUSTER=1 keeps %s)\n", C.dir);
@@ -351,6 +371,7 @@ static int teardown(void **state)
     cl_stop(&C);
     ht_stop(&MEM, SIGTERM, 10);
     free(SLOW);
+    rmdir(TMPD);
     return 0;
 }
 

@@ -4,6 +4,7 @@
 
 #include <arpa/inet.h>
 #include <curl/curl.h>
+#include <dirent.h>
 #include <errno.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -434,4 +435,50 @@ int ht_raw(const ht_daemon *d, const char *req, size_t n, double timeout_s, ht_r
 double ht_now(void)
 {
     return now_s();
+}
+
+int ht_open_under(const ht_daemon *d, const char *dir, char *first, size_t n)
+{
+    char fds[64], link[600], target[600];
+    snprintf(fds, sizeof fds, "/proc/%d/fd", (int)d->pid);
+    DIR *dp = opendir(fds);
+    first[0] = '\0';
+    if (!dp) {
+        return -1;
+    }
+    int count = 0;
+    const struct dirent *e;
+    while ((e = readdir(dp)) != NULL) { /* NOLINT(concurrency-mt-unsafe): dp is ours */
+        snprintf(link, sizeof link, "%s/%s", fds, e->d_name);
+        const ssize_t k = readlink(link, target, sizeof target - 1);
+        if (k <= 0) {
+            continue;
+        }
+        target[k] = '\0';
+        if (strncmp(target, dir, strlen(dir)) == 0 && target[strlen(dir)] == '/') {
+            if (count++ == 0) {
+                snprintf(first, n, "%s", target);
+            }
+        }
+    }
+    closedir(dp);
+    return count;
+}
+
+int ht_dir_entries(const char *dir, char *first, size_t n)
+{
+    DIR *dp = opendir(dir);
+    first[0] = '\0';
+    if (!dp) {
+        return -1;
+    }
+    int count = 0;
+    const struct dirent *e;
+    while ((e = readdir(dp)) != NULL) { /* NOLINT(concurrency-mt-unsafe): dp is ours */
+        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0 && count++ == 0) {
+            snprintf(first, n, "%s", e->d_name);
+        }
+    }
+    closedir(dp);
+    return count;
 }

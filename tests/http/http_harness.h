@@ -64,6 +64,14 @@ char *ht_submit(const ht_daemon *d, const char *body);
 /* Monotonic clock, s. */
 double ht_now(void);
 
+/* The descriptors d holds on files under dir (an unlinked file reads "dir/name (deleted)"):
+ * their count, and the first one's link text into first; -1 if /proc/PID/fd is unreadable. */
+int ht_open_under(const ht_daemon *d, const char *dir, char *first, size_t n);
+
+/* The entries of dir other than . and .., and the first one's name into first; -1 if dir
+ * cannot be read. */
+int ht_dir_entries(const char *dir, char *first, size_t n);
+
 /* Reads a whole file (tests/ data); NULL on failure. */
 char *ht_read_file(const char *path, size_t *len);
 

@@ -13,7 +13,6 @@
 
 #include <cmocka.h>
 #include <curl/curl.h>
-#include <dirent.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -954,34 +953,6 @@ static void t_drain_slow_cancelled(void **state)
 
 /* ---- --inventory-tmp-dir and HEAD ------------------------------------------------------ */
 
-/* The descriptors the daemon holds on files under dir (an unlinked file reads
- * "dir/name (deleted)"): their count, and the first one's link text into first. */
-static int open_under(const ht_daemon *d, const char *dir, char *first, size_t n)
-{
-    char fds[64], link[600], target[600];
-    snprintf(fds, sizeof fds, "/proc/%d/fd", (int)d->pid);
-    DIR *dp = opendir(fds);
-    assert_non_null(dp);
-    int count = 0;
-    const struct dirent *e;
-    first[0] = '\0';
-    while ((e = readdir(dp)) != NULL) { /* NOLINT(concurrency-mt-unsafe): dp is ours */
-        snprintf(link, sizeof link, "%s/%s", fds, e->d_name);
-        const ssize_t k = readlink(link, target, sizeof target - 1);
-        if (k <= 0) {
-            continue;
-        }
-        target[k] = '\0';
-        if (strncmp(target, dir, strlen(dir)) == 0 && target[strlen(dir)] == '/') {
-            if (count++ == 0) {
-                snprintf(first, n, "%s", target);
-            }
-        }
-    }
-    closedir(dp);
-    return count;
-}
-
 /* Waits (at most 20 s) until the daemon holds want files under dir, other than not (may be
  * NULL); the first one's link text into first. */
 static void wait_open_under(const ht_daemon *d, const char *dir, int want, const char * not,
@@ -989,7 +960,7 @@ static void wait_open_under(const ht_daemon *d, const char *dir, int want, const
 {
     int got = -1;
     for (int i = 0; i < 200; i++) {
-        got = open_under(d, dir, first, n);
+        got = ht_open_under(d, dir, first, n);
         if (got == want && !(want > 0 && not &&strcmp(first, not ) == 0)) {
             return;
         }
@@ -1002,15 +973,11 @@ static void wait_open_under(const ht_daemon *d, const char *dir, int want, const
 /* Nothing but . and .. in dir: every file there is unlinked as it is created. */
 static void assert_dir_empty(const char *dir)
 {
-    DIR *dp = opendir(dir);
-    assert_non_null(dp);
-    const struct dirent *e;
-    while ((e = readdir(dp)) != NULL) { /* NOLINT(concurrency-mt-unsafe): dp is ours */
-        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0) {
-            fail_msg("%s holds %s", dir, e->d_name);
-        }
+    char first[256];
+    const int n = ht_dir_entries(dir, first, sizeof first);
+    if (n != 0) {
+        fail_msg("%s holds %d entries (%s)", dir, n, first);
     }
-    closedir(dp);
 }
 
 /* Checked at start: a path that does not exist, a file, a directory that takes no file
