@@ -437,35 +437,12 @@ double ht_now(void)
     return now_s();
 }
 
-int ht_open_under(const ht_daemon *d, const char *dir, char *first, size_t n)
-{
-    char fds[64], link[600], target[600];
-    snprintf(fds, sizeof fds, "/proc/%d/fd", (int)d->pid);
-    DIR *dp = opendir(fds);
-    first[0] = '\0';
-    if (!dp) {
-        return -1;
-    }
-    int count = 0;
-    const struct dirent *e;
-    while ((e = readdir(dp)) != NULL) { /* NOLINT(concurrency-mt-unsafe): dp is ours */
-        snprintf(link, sizeof link, "%s/%s", fds, e->d_name);
-        const ssize_t k = readlink(link, target, sizeof target - 1);
-        if (k <= 0) {
-            continue;
-        }
-        target[k] = '\0';
-        if (strncmp(target, dir, strlen(dir)) == 0 && target[strlen(dir)] == '/') {
-            if (count++ == 0) {
-                snprintf(first, n, "%s", target);
-            }
-        }
-    }
-    closedir(dp);
-    return count;
-}
+/* The entries of dir for which keep(dir, name, ctx) writes a text (returns 1): their count, and
+ * the first one's text into first; -1 if dir cannot be read. */
+typedef int (*entry_keep)(const char *dir, const char *name, const char *ctx, char *text,
+                          size_t n);
 
-int ht_dir_entries(const char *dir, char *first, size_t n)
+static int scan_dir(const char *dir, entry_keep keep, const char *ctx, char *first, size_t n)
 {
     DIR *dp = opendir(dir);
     first[0] = '\0';
@@ -473,12 +450,46 @@ int ht_dir_entries(const char *dir, char *first, size_t n)
         return -1;
     }
     int count = 0;
+    char text[600];
     const struct dirent *e;
     while ((e = readdir(dp)) != NULL) { /* NOLINT(concurrency-mt-unsafe): dp is ours */
-        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0 && count++ == 0) {
-            snprintf(first, n, "%s", e->d_name);
+        if (keep(dir, e->d_name, ctx, text, sizeof text) && count++ == 0) {
+            snprintf(first, n, "%s", text);
         }
     }
     closedir(dp);
     return count;
+}
+
+/* A descriptor of /proc/PID/fd whose target is under the directory under. */
+static int fd_under(const char *fds, const char *name, const char *under, char *text, size_t n)
+{
+    char link[600];
+    snprintf(link, sizeof link, "%s/%s", fds, name);
+    const ssize_t k = readlink(link, text, n - 1);
+    if (k <= 0) {
+        return 0;
+    }
+    text[k] = '\0';
+    return strncmp(text, under, strlen(under)) == 0 && text[strlen(under)] == '/';
+}
+
+static int not_dot(const char *dir, const char *name, const char *ctx, char *text, size_t n)
+{
+    (void)dir;
+    (void)ctx;
+    snprintf(text, n, "%s", name);
+    return strcmp(name, ".") != 0 && strcmp(name, "..") != 0;
+}
+
+int ht_open_under(const ht_daemon *d, const char *dir, char *first, size_t n)
+{
+    char fds[64];
+    snprintf(fds, sizeof fds, "/proc/%d/fd", (int)d->pid);
+    return scan_dir(fds, fd_under, dir, first, n);
+}
+
+int ht_dir_entries(const char *dir, char *first, size_t n)
+{
+    return scan_dir(dir, not_dot, NULL, first, n);
 }
