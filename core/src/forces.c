@@ -111,8 +111,22 @@ static void cascade_run(const struct biquad *s1, const struct biquad *s2, double
     }
 }
 
-/* Index of the maximum of x over [0, n) and its parabolic refinement (offset in samples,
- * value). */
+/* The vertex of the parabola through x[0], x[1], x[2] when x[1] is their maximum: offset
+ * from x[1] in samples and value (unchanged if the three are not concave). */
+static void parabola(const double *x, double *offset, double *value)
+{
+    const double a = x[0], b = x[1], c = x[2];
+    const double den = a - 2.0 * b + c;
+    *offset = 0.0;
+    *value = b;
+    if (den < 0.0) {
+        *offset = 0.5 * (a - c) / den;
+        *value = b - 0.25 * (a - c) * *offset;
+    }
+}
+
+/* Index of the maximum of x over [0, n) (the first of equal ones) and its parabolic
+ * refinement (offset in samples, value). */
 static size_t max_refined(const double *x, size_t n, double *offset, double *value)
 {
     size_t m = 0;
@@ -124,61 +138,367 @@ static size_t max_refined(const double *x, size_t n, double *offset, double *val
     *offset = 0.0;
     *value = x[m];
     if (m > 0 && m + 1 < n) {
-        const double a = x[m - 1], b = x[m], c = x[m + 1];
-        const double den = a - 2.0 * b + c;
-        if (den < 0.0) {
-            *offset = 0.5 * (a - c) / den;
-            *value = b - 0.25 * (a - c) * *offset;
-        }
+        parabola(x + m - 1, offset, value);
     }
     return m;
 }
 
-/* The decimation factor: the largest D with a decimated rate 1 / (D dt) of at least
- * RI_P1P2_RATE_PER_CUTOFF f_c (1: the full rate). */
-static size_t decimation_of(double dt, double f_c)
+/* ------------------------------------------------------------ the block-exact filter
+ *
+ * The cascade as one state-space system s_(k+1) = A s_k + B u_k, y_k = C s_k + d u_k (both
+ * sections in transposed direct form II), run backwards over y as r_(k-1) = A r_k + B y_k,
+ * w_k = C r_k + d y_k. Over a block of D samples from k = bD both are linear in the block's
+ * inputs: with S_b = s_(bD) and R_b = r_(bD-1),
+ *   s_(bD+D-1) = A^(D-1) S_b + sum_(j<D-1) A^(D-2-j) B u_(bD+j)          (forward, P_j)
+ *   R_b = A^D R_(b+1) + G S_b + sum_(j<D) Q_j u_(bD+j),                   (backward)
+ *   G = sum_(m<D) A^m B C A^m,  Q_j = A^j sum_(k<=D-1-j) h_k A^k B,  h_0 = d, h_k = C A^(k-1)
+ * B, and after the record (zeros for ever) R = G_inf s_end, G_inf = sum_(m>=0) A^m B C A^m: the
+ * backward pass over the forward filter's zero-input tail in closed form. So the whole
+ * zero-phase output is known exactly at one sample per block (w at bD + D - 1) for 8
+ * multiply-adds per input sample, and at any sample by stepping one or two blocks from the
+ * stored S and R. */
+
+#define BLOCK_MAX 64
+#define BLOCK_PER_PERIOD 8.0 /* blocks per period of f_c: D = 1 / (8 f_c dt), at most 64 */
+
+typedef struct lowpass {
+    double A[4][4], B[4], C[4], d;
+} lowpass;
+
+/* The cascade s1 then s2 in state space. A section y = b0 x + z1, z1' = b1 x - a1 y + z2,
+ * z2' = b2 x - a2 y has A = [-a1 1; -a2 0], B = (b1 - a1 b0, b2 - a2 b0), C = (1 0), d = b0. */
+static lowpass lowpass_of(const struct biquad *p, const struct biquad *q)
 {
-    const double d = floor(1.0 / (RI_P1P2_RATE_PER_CUTOFF * f_c * dt));
-    return d >= 2.0 ? (size_t)fmin(d, 1e6) : 1;
+    lowpass s = {{{0.0}}, {0.0}, {0.0}, 0.0};
+    s.A[0][0] = -p->a1;
+    s.A[0][1] = 1.0;
+    s.A[1][0] = -p->a2;
+    s.A[2][2] = -q->a1;
+    s.A[2][3] = 1.0;
+    s.A[3][2] = -q->a2;
+    s.A[2][0] = q->b1 - q->a1 * q->b0; /* the second section's input is z1 + b0 u */
+    s.A[3][0] = q->b2 - q->a2 * q->b0;
+    s.B[0] = p->b1 - p->a1 * p->b0;
+    s.B[1] = p->b2 - p->a2 * p->b0;
+    s.B[2] = s.A[2][0] * p->b0;
+    s.B[3] = s.A[3][0] * p->b0;
+    s.C[0] = q->b0;
+    s.C[2] = 1.0;
+    s.d = p->b0 * q->b0;
+    return s;
 }
 
-/* y_j = sum_k (D - |k|) x_(jD+k) / D^2, |k| < D, for j = 0 ... n_y - 1 with x_i = f_i - W
- * (x = 0 outside the record), then y_j += a (2 y_j - y_(j-1) - y_(j+1)) with
- * a = (D^2 - 1) / (12 D^2) (y = 0 outside 0 ... n_y - 1). The triangle (two boxes of D,
- * zero phase) has gain 1 - (pi f dt)^2 (D^2 - 1) / 3 + O(f^4): the 3-tap correction
- * cancels the f^2 term. Computed from block sums S0_m = sum_r x_(mD+r),
- * S1_m = sum_r r x_(mD+r) (0 <= r < D): y_j = (S1_(j-1) + D S0_j - S1_j) / D^2; S1 as the
- * sum of the suffix sums sum_(q >= r) x_(mD+q), r = 1 ... D - 1. */
-static void decimate(const double *f, size_t n, double W, size_t D, double *y, size_t n_y)
+static void mat_mul(const double x[4][4], const double y[4][4], double z[4][4])
 {
-    const double inv = 1.0 / ((double)D * (double)D);
-    double s1_prev = 0.0;
-    for (size_t j = 0; j < n_y; j++) {
-        const size_t i0 = j * D;
-        const size_t len = i0 >= n ? 0 : (n - i0 < D ? n - i0 : D);
-        double acc = 0.0, s1 = 0.0;
-        for (size_t r = len; r-- > 1;) {
-            acc += f[i0 + r] - W;
-            s1 += acc;
+    double t[4][4];
+    for (int i = 0; i < 4; i++) {
+        for (int j = 0; j < 4; j++) {
+            t[i][j] =
+                x[i][0] * y[0][j] + x[i][1] * y[1][j] + x[i][2] * y[2][j] + x[i][3] * y[3][j];
         }
-        const double s0 = len ? acc + (f[i0] - W) : 0.0;
-        y[j] = (s1_prev + (double)D * s0 - s1) * inv;
-        s1_prev = s1;
     }
-    if (D < 2) {
-        return;
+    memcpy(z, t, sizeof t);
+}
+
+static void mat_vec(const double x[4][4], const double *v, double *z)
+{
+    double t[4];
+    for (int i = 0; i < 4; i++) {
+        t[i] = x[i][0] * v[0] + x[i][1] * v[1] + x[i][2] * v[2] + x[i][3] * v[3];
     }
-    const double a = ((double)D * (double)D - 1.0) * inv / 12.0;
-    double prev = 0.0;
-    for (size_t j = 0; j < n_y; j++) {
-        const double next = j + 1 < n_y ? y[j + 1] : 0.0, cur = y[j];
-        y[j] = (1.0 + 2.0 * a) * cur - a * (prev + next);
-        prev = cur;
+    memcpy(z, t, sizeof t);
+}
+
+static double dot4(const double *x, const double *y)
+{
+    return x[0] * y[0] + x[1] * y[1] + x[2] * y[2] + x[3] * y[3];
+}
+
+typedef double pair __attribute__((vector_size(16))); /* two lanes (GNU C vectors) */
+
+/* The block operators of a block length D (<= BLOCK_MAX). */
+typedef struct zp_plan {
+    lowpass s;
+    size_t D;
+    double AD[4][4], AD1[4][4], G[4][4], Ginf[4][4];
+    pair coef[BLOCK_MAX][4]; /* lanes: P_j (row D - 1: zero), then Q_j */
+} zp_plan;
+
+/* G_inf = sum_(m >= 0) A^m G0 A^m from G0 = G (the first D terms) by doubling:
+ * X <- X + P X P, P <- P^2 with P = A^D, A^2D, ... until P is below 1e-20. */
+static void tail_operator(zp_plan *z)
+{
+    double P[4][4], X[4][4], T[4][4];
+    memcpy(P, z->AD, sizeof P);
+    memcpy(X, z->G, sizeof X);
+    for (int it = 0; it < 80; it++) {
+        double big = 0.0;
+        for (int i = 0; i < 16; i++) {
+            big = fmax(big, fabs(P[i / 4][i % 4]));
+        }
+        if (big < 1e-20) {
+            break;
+        }
+        mat_mul(P, X, T);
+        mat_mul(T, P, T);
+        for (int i = 0; i < 16; i++) {
+            X[i / 4][i % 4] += T[i / 4][i % 4];
+        }
+        mat_mul(P, P, P);
     }
+    memcpy(z->Ginf, X, sizeof X);
+}
+
+static void plan_blocks(zp_plan *z, const lowpass *s, size_t D)
+{
+    z->s = *s;
+    z->D = D;
+    double pw[BLOCK_MAX + 1][4], T[BLOCK_MAX][4], cA[4];
+    memcpy(pw[0], s->B, sizeof pw[0]);
+    for (size_t m = 1; m <= D; m++) {
+        mat_vec(s->A, pw[m - 1], pw[m]); /* A^m B */
+    }
+    memcpy(cA, s->C, sizeof cA);
+    memset(z->G, 0, sizeof z->G);
+    for (size_t m = 0; m < D; m++) { /* G: pw[m] (C A^m); T_L: sum_(k<=L) h_k A^k B */
+        const double h = m == 0 ? s->d : dot4(s->C, pw[m - 1]);
+        double next[4];
+        for (int i = 0; i < 4; i++) {
+            T[m][i] = (m > 0 ? T[m - 1][i] : 0.0) + h * pw[m][i];
+            for (int j = 0; j < 4; j++) {
+                z->G[i][j] += pw[m][i] * cA[j];
+            }
+        }
+        for (int j = 0; j < 4; j++) {
+            next[j] = cA[0] * s->A[0][j] + cA[1] * s->A[1][j] + cA[2] * s->A[2][j] +
+                      cA[3] * s->A[3][j];
+        }
+        memcpy(cA, next, sizeof cA);
+    }
+    double Aj[4][4] = {
+        {1.0, 0.0, 0.0, 0.0}, {0.0, 1.0, 0.0, 0.0}, {0.0, 0.0, 1.0, 0.0}, {0.0, 0.0, 0.0, 1.0}};
+    for (size_t j = 0; j < D; j++) {
+        double q[4];
+        mat_vec(Aj, T[D - 1 - j], q);
+        for (int i = 0; i < 4; i++) {
+            z->coef[j][i / 2][i % 2] = j + 1 < D ? pw[D - 2 - j][i] : 0.0;
+            z->coef[j][2 + i / 2][i % 2] = q[i];
+        }
+        if (j + 1 == D) {
+            memcpy(z->AD1, Aj, sizeof Aj);
+        }
+        mat_mul(s->A, Aj, Aj);
+    }
+    memcpy(z->AD, Aj, sizeof Aj);
+    tail_operator(z);
+}
+
+/* Per block b: S_b (4), R_b (4; b = 0 ... n_b), U_b = sum_j Q_j u (4), y and w at the
+ * block's last sample. */
+typedef struct zp_run {
+    const double *f;
+    size_t n, n_b;
+    double W;
+    double (*S)[4], (*R)[4], (*U)[4];
+    double *y_g, *w_g;
+} zp_run;
+
+static double input_at(const zp_run *r, size_t i)
+{
+    return i < r->n ? r->f[i] - r->W : 0.0;
+}
+
+/* acc[k] += sum_j coef[j][k] x_j over j < n, x_j = u[j] - W: the eight accumulators as four
+ * pairs, updated together per sample (one broadcast, four packed multiply-adds; left to
+ * itself the compiler vectorises across samples and adds the lanes one by one). */
+static void dot8(const pair (*coef)[4], const double *u, double W, size_t n, double acc[8])
+{
+    pair a[4];
+    memcpy(a, acc, sizeof a);
+    for (size_t j = 0; j < n; j++) {
+        const double v = u[j] - W;
+        const pair x = {v, v}, *c = coef[j];
+        a[0] += c[0] * x;
+        a[1] += c[1] * x;
+        a[2] += c[2] * x;
+        a[3] += c[3] * x;
+    }
+    memcpy(acc, a, sizeof a);
+}
+
+/* The block sums of block b: acc[0..3] = sum_j P_j u, acc[4..7] = sum_j Q_j u (u = 0 after
+ * the record). */
+static void block_sums(const zp_plan *z, const zp_run *r, size_t b, double acc[8])
+{
+    const size_t i0 = b * z->D;
+    const size_t len = i0 >= r->n ? 0 : (r->n - i0 < z->D ? r->n - i0 : z->D);
+    for (int k = 0; k < 8; k++) {
+        acc[k] = 0.0;
+    }
+    dot8(z->coef, r->f + i0, r->W, len, acc);
+}
+
+/* The forward pass over the blocks, then the backward one from the closed-form tail. */
+static void run_blocks(const zp_plan *z, zp_run *r)
+{
+    const lowpass *s = &z->s;
+    double S[4] = {0.0, 0.0, 0.0, 0.0}; /* the record starts at rest */
+    for (size_t b = 0; b < r->n_b; b++) {
+        double acc[8], sg[4];
+        memcpy(r->S[b], S, sizeof S);
+        block_sums(z, r, b, acc);
+        mat_vec(z->AD1, S, sg);
+        const double ug = input_at(r, b * z->D + z->D - 1);
+        for (int i = 0; i < 4; i++) {
+            sg[i] += acc[i];
+        }
+        r->y_g[b] = dot4(s->C, sg) + s->d * ug;
+        mat_vec(s->A, sg, S);
+        for (int i = 0; i < 4; i++) {
+            S[i] += s->B[i] * ug;
+            r->U[b][i] = acc[4 + i];
+        }
+    }
+    memcpy(r->S[r->n_b], S, sizeof S);
+    double R[4], t[4];
+    mat_vec(z->Ginf, S, R);
+    for (size_t b = r->n_b; b-- > 0;) {
+        memcpy(r->R[b + 1], R, sizeof R);
+        r->w_g[b] = dot4(s->C, R) + s->d * r->y_g[b];
+        mat_vec(z->AD, R, R);
+        mat_vec(z->G, r->S[b], t);
+        for (int i = 0; i < 4; i++) {
+            R[i] += t[i] + r->U[b][i];
+        }
+    }
+    memcpy(r->R[0], R, sizeof R);
+}
+
+/* The zero-phase output w at every sample of blocks k0 ... k1 (k1 < n_b) into w (room for
+ * 2 D), stepping from S_k0 and R_(k1+1); y is scratch of the same size. */
+static void exact_outputs(const zp_plan *z, const zp_run *r, size_t k0, size_t k1, double *y,
+                          double *w)
+{
+    const lowpass *s = &z->s;
+    const size_t a = k0 * z->D, m = (k1 + 1 - k0) * z->D;
+    double st[4];
+    memcpy(st, r->S[k0], sizeof st);
+    for (size_t i = 0; i < m; i++) {
+        const double u = input_at(r, a + i);
+        y[i] = dot4(s->C, st) + s->d * u;
+        mat_vec(s->A, st, st);
+        for (int c = 0; c < 4; c++) {
+            st[c] += s->B[c] * u;
+        }
+    }
+    memcpy(st, r->R[k1 + 1], sizeof st);
+    for (size_t i = m; i-- > 0;) {
+        w[i] = dot4(s->C, st) + s->d * y[i];
+        mat_vec(s->A, st, st);
+        for (int c = 0; c < 4; c++) {
+            st[c] += s->B[c] * y[i];
+        }
+    }
+}
+
+/* Whether grid point b (sample bD + D - 1, n_v of them in the record) can lie in the lobe
+ * that holds the maximum: a local maximum of the grid whose value plus a generous bound
+ * on what a smooth signal can rise between grid points (the second difference plus the
+ * first) reaches the largest grid value. */
+static int candidate(const double *w, size_t n_v, size_t b, double w_max)
+{
+    const double v = w[b], l = b > 0 ? w[b - 1] : v, r = b + 1 < n_v ? w[b + 1] : v;
+    return v >= l && v >= r && v + fabs(2.0 * v - l - r) + fabs(r - l) >= w_max;
+}
+
+/* The full-rate maximum of the zero-phase output over [0, n) (first index of the largest
+ * value) from the grid and the candidate lobes, refined by the same parabola as
+ * max_refined. */
+static size_t block_maximum(const zp_plan *z, const zp_run *r, double *scratch, double *offset,
+                            double *value)
+{
+    const size_t D = z->D, n_v = r->n >= D ? (r->n - D) / D + 1 : 0;
+    double *y = scratch, *w = scratch + 2 * D;
+    double w_max = -INFINITY;
+    for (size_t b = 0; b < n_v; b++) {
+        w_max = fmax(w_max, r->w_g[b]);
+    }
+    size_t m = 0;
+    double best = -INFINITY;
+    for (size_t b = 0; b < r->n_b; b++) {
+        if (n_v >= 1 && (b >= n_v || !candidate(r->w_g, n_v, b, w_max))) {
+            continue;
+        }
+        const size_t k1 = b + 1 < r->n_b ? b + 1 : b;
+        exact_outputs(z, r, b, k1, y, w);
+        for (size_t i = b * D; i < (k1 + 1) * D && i < r->n; i++) {
+            if (w[i - b * D] > best || (w[i - b * D] == best && i < m)) {
+                best = w[i - b * D];
+                m = i;
+            }
+        }
+    }
+    *offset = 0.0;
+    *value = best;
+    if (m > 0 && m + 1 < r->n) {
+        const size_t k0 = (m - 1) / D;
+        exact_outputs(z, r, k0, (m + 1) / D, y, w);
+        parabola(w + (m - 1 - k0 * D), offset, value);
+    }
+    return m;
+}
+
+/* P2 by the block-exact filter with block length D; P2 - W in *value at full-rate sample
+ * index (returned) + *offset. -1: no memory. */
+static long p2_blocks(const double *f, size_t n, double W, const lowpass *s, size_t D,
+                      double *offset, double *value)
+{
+    zp_plan *z = malloc(sizeof *z);
+    zp_run r = {f, n, (n + D - 1) / D, W, NULL, NULL, NULL, NULL, NULL};
+    const size_t per = 4 * 3 + 2, n_scr = 4 * D;
+    double *mem = malloc((r.n_b * per + 8 + n_scr) * sizeof *mem);
+    if (!z || !mem) {
+        free(z);
+        free(mem);
+        return -1;
+    }
+    r.S = (double(*)[4])mem;
+    r.R = r.S + (r.n_b + 1);
+    r.U = r.R + (r.n_b + 1);
+    r.y_g = (double *)(r.U + r.n_b);
+    r.w_g = r.y_g + r.n_b;
+    plan_blocks(z, s, D);
+    run_blocks(z, &r);
+    const size_t m = block_maximum(z, &r, r.w_g + r.n_b, offset, value);
+    free(mem);
+    free(z);
+    return (long)m;
+}
+
+/* P2 at the full rate, step by step over the record padded with PAD_PERIODS periods of
+ * zeros (the method before issue 10; the reference of block = 1). -1: no memory. */
+static long p2_full_rate(const double *f, size_t n, double W, double f_c, double dt,
+                         const struct biquad *s1, const struct biquad *s2, double *offset,
+                         double *value)
+{
+    const size_t pad = (size_t)ceil(PAD_PERIODS / (f_c * dt));
+    double *x = malloc((n + pad) * sizeof *x);
+    if (!x) {
+        return -1;
+    }
+    for (size_t i = 0; i < n; i++) {
+        x[i] = f[i] - W;
+    }
+    memset(x + n, 0, pad * sizeof *x);
+    cascade_run(s1, s2, x, n + pad, 1);
+    cascade_run(s1, s2, x, n + pad, -1);
+    const size_t m = max_refined(x, n, offset, value);
+    free(x);
+    return (long)m;
 }
 
 int ri_p1p2_extract_at(const double *f, size_t n, double t0, double dt, double W, double f_c,
-                       size_t decim, ri_p1p2 *out, ri_error *err)
+                       size_t block, ri_p1p2 *out, ri_error *err)
 {
     if (!f || !out) {
         return ri_error_set(err, RI_ERR_NULL, "force record or result is NULL");
@@ -190,39 +510,33 @@ int ri_p1p2_extract_at(const double *f, size_t n, double t0, double dt, double W
                             "dt = %g s, f_c = %g Hz)",
                             n, dt, f_c);
     }
-    const size_t D = decim == 0 ? decimation_of(dt, f_c) : decim;
-    if (D > 1 && !(f_c * dt * (double)D < 0.25)) {
-        return ri_error_set(err, RI_ERR_INPUT,
-                            "P1/P2: decimation by %zu puts f_c = %g Hz above a quarter of the "
-                            "rate",
-                            D, f_c);
+    if (block > BLOCK_MAX) {
+        return ri_error_set(err, RI_ERR_INPUT, "P1/P2: block length %zu above %d", block,
+                            BLOCK_MAX);
     }
-    const double dt_d = dt * (double)D;
-    /* outputs centred in the record (j D <= n - 1), and one more whose triangle still
-     * reaches it */
-    const size_t n_in = (n - 1) / D + 1, n_y = D > 1 ? n_in + 1 : n_in;
-    const size_t pad = (size_t)ceil(PAD_PERIODS / (f_c * dt_d));
-    double *x = malloc((n_y + pad) * sizeof *x);
-    if (!x) {
-        return ri_error_set(err, RI_ERR_NOMEM, "no memory for the P2 filter");
-    }
-    decimate(f, n, W, D, x, n_y);
-    memset(x + n_y, 0, pad * sizeof *x);
     /* 4th-order Butterworth: poles at angles pi/8 and 3 pi/8, Q = 1 / (2 cos angle) */
-    const double K = tan(FORCES_PI * f_c * dt_d);
+    const double K = tan(FORCES_PI * f_c * dt);
     const struct biquad s1 = butter_section(K, 1.0 / (2.0 * cos(FORCES_PI / 8.0)));
     const struct biquad s2 = butter_section(K, 1.0 / (2.0 * cos(3.0 * FORCES_PI / 8.0)));
-    cascade_run(&s1, &s2, x, n_y + pad, 1);
-    cascade_run(&s1, &s2, x, n_y + pad, -1);
+    const size_t D =
+        block != 0
+            ? block
+            : (size_t)fmin(fmax(floor(1.0 / (BLOCK_PER_PERIOD * f_c * dt)), 2.0), BLOCK_MAX);
     double off, val;
-    const size_t m2 = max_refined(x, n_in, &off, &val);
-    free(x);
+    long m2;
+    if (D == 1) {
+        m2 = p2_full_rate(f, n, W, f_c, dt, &s1, &s2, &off, &val);
+    } else {
+        const lowpass s = lowpass_of(&s1, &s2);
+        m2 = p2_blocks(f, n, W, &s, D, &off, &val);
+    }
+    if (m2 < 0) {
+        return ri_error_set(err, RI_ERR_NOMEM, "no memory for the P2 filter");
+    }
     out->P2 = W + val;
-    out->t2 = t0 + ((double)m2 + off) * dt_d;
-    /* P1: the record up to the sample nearest t2 (m2 itself at the full rate) */
-    const double i2 = D > 1 ? floor(((double)m2 + off) * (double)D + 0.5) : (double)m2;
-    const size_t n1 = i2 < 0.0 ? 1 : (i2 >= (double)(n - 1) ? n : (size_t)i2 + 1);
-    const size_t m1 = max_refined(f, n1, &off, &val);
+    out->t2 = t0 + ((double)m2 + off) * dt;
+    /* P1: the record up to the sample of P2 */
+    const size_t m1 = max_refined(f, (size_t)m2 + 1, &off, &val);
     out->P1 = val;
     out->t1 = t0 + ((double)m1 + off) * dt;
     return RI_OK;

@@ -4,11 +4,11 @@
  * 160 km/h and over the 19-speed sweep 20-200 km/h; the cut-off is the API's,
  * 2 f_2 = 88.5 Hz of the published track with M_u = 600 kg.
  *
- * Side by side in one run: "old" (ri_p1p2_extract_at with decim = 1: the Butterworth pair
- * over the whole record padded with zeros, the method before issue 10 with today's filter
- * code) and "new"
- * (ri_p1p2_extract: decimated first, docs/forces.md). Also printed: the largest change of
- * P2 (N, and relative to P2 - W) and of t2, P1 and t1 between the two. Each variant is
+ * Side by side in one run: "old" (ri_p1p2_extract_at with block = 1: the Butterworth pair
+ * step by step over the whole record padded with zeros, the method before issue 10 with
+ * today's filter code) and "new" (ri_p1p2_extract: the same filter evaluated block-exactly,
+ * docs/forces.md). Also printed: the largest change of P2 (N, and relative to P2 - W) and
+ * of t2, P1 and t1 between the two. Each variant is
  * repeated until it has used >= 0.2 s of CPU; best of three batches.
  *
  * Usage: bench_forces [min_seconds_per_batch]   (default 0.2) */
@@ -27,8 +27,8 @@ typedef struct record {
     double W;
 } record;
 
-/* Seconds of CPU per extraction over records [0, n) with decimation decim; best of 3. */
-static double time_extract(const record *rec, int n, double f_c, size_t decim, double min_s)
+/* Seconds of CPU per extraction over records [0, n) with block length `block`; best of 3. */
+static double time_extract(const record *rec, int n, double f_c, size_t block, double min_s)
 {
     double best = 1e30;
     for (int batch = 0; batch < 3; batch++) {
@@ -39,7 +39,7 @@ static double time_extract(const record *rec, int n, double f_c, size_t decim, d
             for (int i = 0; i < n; i++) {
                 ri_p1p2 p;
                 const ri_sim_result *r = &rec[i].r;
-                if (ri_p1p2_extract_at(r->f, r->n, r->t0, r->dt, rec[i].W, f_c, decim, &p,
+                if (ri_p1p2_extract_at(r->f, r->n, r->t0, r->dt, rec[i].W, f_c, block, &p,
                                        NULL) != RI_OK) {
                     return -1.0;
                 }
@@ -116,10 +116,9 @@ int main(int argc, char **argv)
     row("Fig. 7    80 km/h", &rec[6], 1, f_c, min_s);
     row("Fig. 7   160 km/h", &rec[14], 1, f_c, min_s);
     row("sweep 20-200 km/h (19)", rec, N_SPEEDS, f_c, min_s);
-    printf(
-        "(ms: mean CPU per extraction, best of 3 batches; old: decim = 1, the whole record;\n"
-        " new: ri_p1p2_extract; d: largest |new - old|, dyn = P2 - W; samples: the first "
-        "record's)\n");
+    printf("(ms: mean CPU per extraction, best of 3 batches; old: block = 1, step by step;\n"
+           " new: ri_p1p2_extract; d: largest |new - old|, dyn = P2 - W; samples: the first "
+           "record's)\n");
     for (int i = 0; i < N_SPEEDS; i++) {
         ri_sim_result_free(&rec[i].r);
     }

@@ -57,18 +57,17 @@ static void p1p2_synthetic(void **state)
 /* The zero-phase filter is a 4th-order Butterworth run twice: a long sine of frequency f in
  * the middle of the record comes out with amplitude gain 1 / (1 + (f/f_c)^8) and no shift
  * (at f = f_c / 2: 0.99611; f = f_c: 0.5; f = 2 f_c: 0.00389), within 2e-4 (edges and
- * sampling), on a crest within 10 us. At 10 kHz (f_c = 80 Hz) the filter runs at the full
- * rate; at 100 kHz on the record decimated by 4 (the automatic factor) and by
- * 32, whose triangle alone would lose 5.4e-4 at f_c / 2 without the droop correction and
- * whose off-centre triangle would move the crest by 155 us. */
+ * sampling), on a crest within 10 us. At 10 kHz (f_c = 80 Hz) and 100 kHz with the automatic
+ * block length (15 and 64 samples), at 100 kHz also with 32-sample blocks and step by step
+ * (block = 1). */
 static void lowpass_gain_law(void **state)
 {
     (void)state;
     const double f_c = 80.0, W = 1e5;
     const struct {
         double dt;
-        size_t decim;
-    } run[] = {{1e-4, 0}, {1e-5, 0}, {1e-5, 32}};
+        size_t block;
+    } run[] = {{1e-4, 0}, {1e-5, 0}, {1e-5, 32}, {1e-5, 1}};
     for (size_t c = 0; c < sizeof run / sizeof run[0]; c++) {
         const double dt = run[c].dt;
         const size_t n = (size_t)(4.0 / dt); /* 4 s */
@@ -83,12 +82,12 @@ static void lowpass_gain_law(void **state)
                 x[i] = W + 1e4 * w * w * cos(2.0 * PI * f * (t - 2.0));
             }
             ri_p1p2 p;
-            assert_int_equal(ri_p1p2_extract_at(x, n, 0.0, dt, W, f_c, run[c].decim, &p, NULL),
+            assert_int_equal(ri_p1p2_extract_at(x, n, 0.0, dt, W, f_c, run[c].block, &p, NULL),
                              RI_OK);
             const double gain = (p.P2 - W) / 1e4, law = 1.0 / (1.0 + pow(ratio[r], 8.0));
-            print_message("dt %g s, decim %zu, f/f_c = %.1f: gain %.6f, law %.6f, P2 at "
+            print_message("dt %g s, block %zu, f/f_c = %.1f: gain %.6f, law %.6f, P2 at "
                           "%.7f s\n",
-                          dt, run[c].decim, ratio[r], gain, law, p.t2);
+                          dt, run[c].block, ratio[r], gain, law, p.t2);
             assert_true(fabs(gain - law) < 2e-4);
             /* a crest of the cosine (the envelope is flat: which one is not determined) */
             assert_true(fabs(remainder(p.t2 - 2.0, 1.0 / f)) < 1e-5 && fabs(p.t2 - 2.0) < 0.1);
@@ -124,11 +123,31 @@ static ri_sim_config simulate(ri_sim *ws, const ri_trajectory *t, double kmh, do
     return c;
 }
 
-/* The decimated extraction (ri_p1p2_extract) against the full-rate one (decim = 1, the
- * method before issue 10) on simulated 100 kHz records of the Fig. 7 joint, 80 and 160 km/h
- * (both with loss of contact): P2 within 1e-5 of its dynamic part, its time within 1 us, P1
- * and its time the same (docs/forces.md). */
-static void p2_decimated_vs_full_rate(void **state)
+/* One extraction against the step-by-step one (block = 1): P2 within P1P2_RTOL of its
+ * dynamic part, t2 within 1e-9 s (the same sample: only the parabola's rounding differs),
+ * P1 and t1 identical (docs/forces.md). */
+#define P1P2_RTOL 1e-9
+
+static void expect_as_full_rate(const double *f, size_t n, double t0, double dt, double W,
+                                double f_c, size_t block)
+{
+    ri_p1p2 full, blk;
+    assert_int_equal(ri_p1p2_extract_at(f, n, t0, dt, W, f_c, 1, &full, NULL), RI_OK);
+    assert_int_equal(ri_p1p2_extract_at(f, n, t0, dt, W, f_c, block, &blk, NULL), RI_OK);
+    if (!(fabs(blk.P2 - full.P2) <= P1P2_RTOL * (full.P2 - W) &&
+          fabs(blk.t2 - full.t2) <= 1e-9 && blk.P1 == full.P1 && blk.t1 == full.t1)) {
+        print_message("block %zu: P2 %.9f / %.9f kN at %.9f / %.9f ms, P1 %.6f / %.6f kN\n",
+                      block, full.P2 * 1e-3, blk.P2 * 1e-3, full.t2 * 1e3, blk.t2 * 1e3,
+                      full.P1 * 1e-3, blk.P1 * 1e-3);
+        fail();
+    }
+}
+
+/* The block-exact extraction against the step-by-step one on simulated records of the
+ * Fig. 7 joint (loss of contact above ~60 km/h): the 19-speed sweep 20-200 km/h at 100 kHz
+ * (the analysis rate) and 80 km/h at the simulator's default 20 kHz, with the automatic
+ * block length and blocks of 2, 7 and 64 samples. Measured: 7e-12 of P2 - W at most. */
+static void p2_blocks_vs_full_rate(void **state)
 {
     (void)state;
     ri_sim *ws = NULL;
@@ -136,24 +155,48 @@ static void p2_decimated_vs_full_rate(void **state)
     const double f_c = RI_P2_CUTOFF_FACTOR * table1_track().f_2;
     const ri_joint j = ri_test_joint(RI_JOINT_DIPPED, 7e-3, 1e-3, 10e-3, 0.5);
     ri_trajectory *t = ri_test_trajectory(&j, 0.46);
-    for (int k = 0; k < 2; k++) {
+    const size_t blocks[] = {0, 2, 7, 64};
+    for (int k = 0; k <= 19; k++) {
         ri_sim_result r;
-        const ri_sim_config c = simulate(ws, t, 80.0 + 80.0 * k, 1e5, &r);
-        assert_true(r.n_loss > 0);
-        ri_p1p2 full, dec;
-        assert_int_equal(ri_p1p2_extract_at(r.f, r.n, r.t0, r.dt, c.W, f_c, 1, &full, NULL),
-                         RI_OK);
-        assert_int_equal(ri_p1p2_extract(r.f, r.n, r.t0, r.dt, c.W, f_c, &dec, NULL), RI_OK);
-        print_message(
-            "%.0f km/h: P2 %.4f / %.4f kN at %.4f / %.4f ms (full rate / decimated)\n",
-            c.V * 3.6, full.P2 * 1e-3, dec.P2 * 1e-3, full.t2 * 1e3, dec.t2 * 1e3);
-        assert_true(fabs(dec.P2 - full.P2) <= 1e-5 * (full.P2 - c.W));
-        assert_true(fabs(dec.t2 - full.t2) <= 1e-6);
-        assert_true(dec.P1 == full.P1 && dec.t1 == full.t1);
+        const ri_sim_config c =
+            simulate(ws, t, k < 19 ? 20.0 + 10.0 * k : 80.0, k < 19 ? 1e5 : 0.0, &r);
+        for (size_t b = 0; b < sizeof blocks / sizeof blocks[0]; b++) {
+            expect_as_full_rate(r.f, r.n, r.t0, r.dt, c.W, f_c, blocks[b]);
+        }
         ri_sim_result_free(&r);
     }
     ri_trajectory_free(&t);
     ri_sim_free(&ws);
+}
+
+/* Two P2 bumps (Gaussians of 8 ms) 30 ms apart whose heights differ by 1 N: on a grid of
+ * one output per 64 samples the lower one's grid samples can be the larger (the grid misses
+ * the crest by up to ~100 N), so both lobes must be refined. The higher bump is moved
+ * across one grid spacing in 16 steps; every position must give the step-by-step result,
+ * and the same for a record that ends (and one that starts) on a rising filtered force. */
+static void p2_blocks_two_lobes(void **state)
+{
+    (void)state;
+    const double W = 1e5, dt = 1e-5, f_c = 88.5;
+    const size_t n = 12000;
+    double *f = malloc(n * sizeof *f);
+    assert_non_null(f);
+    for (int s = 0; s < 16; s++) {
+        const double t_hi = 60e-3 + 0.64e-3 * s / 16.0;
+        for (size_t i = 0; i < n; i++) {
+            const double t = (double)i * dt, u1 = (t - 30e-3) / 8e-3, u2 = (t - t_hi) / 8e-3;
+            f[i] = W + 80e3 * exp(-u1 * u1) + (80e3 + 1.0) * exp(-u2 * u2);
+        }
+        expect_as_full_rate(f, n, 0.0, dt, W, f_c, 64);
+        expect_as_full_rate(f, n, 0.0, dt, W, f_c, 0);
+        expect_as_full_rate(f, 7000 + 3 * (size_t)s, 0.0, dt, W, f_c, 64); /* ends rising */
+    }
+    for (size_t i = 0; i < n; i++) { /* starts on a bump: the largest output is at i = 0 */
+        const double u = (double)i * dt / 8e-3;
+        f[i] = W + 80e3 * exp(-u * u);
+    }
+    expect_as_full_rate(f, n, 0.0, dt, W, f_c, 64);
+    free(f);
 }
 
 /* Jenkins' formula on a hand-computed case (the classic British values Mt = 245 kg,
@@ -284,13 +327,10 @@ static void p2_vs_jenkins_small_dips(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(p1p2_synthetic),
-        cmocka_unit_test(lowpass_gain_law),
-        cmocka_unit_test(jenkins_hand_case),
-        cmocka_unit_test(jenkins_track_of_sdof),
-        cmocka_unit_test(dip_angle_of_joint),
-        cmocka_unit_test(p2_vs_jenkins_small_dips),
-        cmocka_unit_test(p2_decimated_vs_full_rate),
+        cmocka_unit_test(p1p2_synthetic),         cmocka_unit_test(lowpass_gain_law),
+        cmocka_unit_test(jenkins_hand_case),      cmocka_unit_test(jenkins_track_of_sdof),
+        cmocka_unit_test(dip_angle_of_joint),     cmocka_unit_test(p2_vs_jenkins_small_dips),
+        cmocka_unit_test(p2_blocks_vs_full_rate), cmocka_unit_test(p2_blocks_two_lobes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

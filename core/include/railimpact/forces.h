@@ -62,29 +62,28 @@ typedef struct ri_p1p2 {
 
 /* P1 and P2 from a uniformly sampled contact force f[i] at t0 + i dt (N, s), static load W:
  * the dynamic force f - W is low-pass filtered without phase shift (a 4th-order Butterworth
- * of cut-off f_c run forwards and backwards: amplitude gain |H|^2 = 1 / (1 + (f/f_c)^8);
- * f_c in Hz, 0 < f_c < 0.25 / dt); P2 is the
- * maximum of W + the filtered force, P1 the maximum of the unfiltered force at or before
- * the time of P2 (both refined between samples by a parabola). The record must start at
- * rest (f = W before t0: the forward pass starts from zero state); it is padded with zeros
- * after its end. The filter runs on the record decimated to a rate of at least
- * RI_P1P2_RATE_PER_CUTOFF f_c (ri_p1p2_extract_at with decim = 0). RI_ERR_INPUT for bad
- * arguments, RI_ERR_NOMEM. */
+ * of cut-off f_c, bilinear transform at the record's rate with the cut-off pre-warped, run
+ * forwards and backwards: amplitude gain |H|^2 = 1 / (1 + (f/f_c)^8); f_c in Hz,
+ * 0 < f_c < 0.25 / dt); P2 is the maximum of W + the filtered force over the record's
+ * samples, P1 the maximum of the unfiltered force at or before the sample of P2 (both
+ * refined between samples by a parabola). The record must start at rest (f = W before t0:
+ * the forward pass starts from zero state); after its end it is taken as f = W for ever
+ * (the backward pass starts from the closed form of the forward filter's zero-input tail).
+ * The filter is evaluated block-exactly (ri_p1p2_extract_at with block = 0). RI_ERR_INPUT
+ * for bad arguments, RI_ERR_NOMEM. */
 int ri_p1p2_extract(const double *f, size_t n, double t0, double dt, double W, double f_c,
                     ri_p1p2 *out, ri_error *err);
 
-/* The decimated rate of ri_p1p2_extract, in multiples of f_c: the largest factor D with
- * 1 / (D dt) >= RI_P1P2_RATE_PER_CUTOFF f_c. */
-#define RI_P1P2_RATE_PER_CUTOFF 256.0
-
-/* ri_p1p2_extract with the decimation chosen: the dynamic force is first averaged by a
- * zero-phase triangle of 2 D - 1 samples at every D-th sample, its f^2 droop cancelled by a
- * 3-tap correction (passband gain 1 - O((f D dt)^4)), and the Butterworth pair runs at the
- * rate 1 / (D dt) (docs/forces.md: the cost and the numerical effect). decim = 0: the D of
- * RI_P1P2_RATE_PER_CUTOFF; decim = 1: the full record (the method before issue 10, to
- * rounding). RI_ERR_INPUT also if f_c >= 0.25 / (D dt). */
+/* ri_p1p2_extract with the evaluation chosen. block >= 2: the same filter evaluated block by
+ * block, exactly (to rounding) the step-by-step result: its state-space form propagated
+ * over blocks of `block` samples by precomputed block operators (8 multiply-adds per input
+ * sample), the output known at one sample per block, and stepped sample by sample only
+ * through the blocks around the maximum (docs/forces.md). block = 0: a block length of
+ * 1 / (8 f_c dt) samples, 2 ... 64. block = 1: the step-by-step filter over the record
+ * padded with 8 periods of 1/f_c of zeros (the method before issue 10: the reference).
+ * RI_ERR_INPUT also for block > 64. */
 int ri_p1p2_extract_at(const double *f, size_t n, double t0, double dt, double W, double f_c,
-                       size_t decim, ri_p1p2 *out, ri_error *err);
+                       size_t block, ri_p1p2 *out, ri_error *err);
 
 /* The cut-off used for P2 by the API: 2 f_2, which passes the P2 oscillation (gain
  * 1/(1 + 2^-8) = 0.996) and rejects the P1 band (>= 20 f_2 for the tracks of the paper: gain
