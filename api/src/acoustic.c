@@ -259,7 +259,8 @@ int ri_api_acoustic_compute(const ri_request *rq, ri_api_worker *wk, size_t i,
     o.T = rq->window_s;
     o.t_start = (zb - cfg->lead_in) / cfg->V; /* where the run starts: 0.1 m before the event */
     o.f_max = ri_band_upper(rq->bands.hi);
-    o.decimate = 1; /* only the lines up to f_max are used */
+    o.decimate = 1;   /* only the lines up to f_max are used */
+    o.keep_lines = 0; /* and only the band levels */
     const ri_eq9_model m9 = {&cfg->wheel, &cfg->track, cfg->W};
     int rc = ri_spectrum_compute(wk->spec, &rec, &o, &m9, &ac->sp, &err);
     if (rc < 0) {

@@ -29,6 +29,8 @@
 
 static const double two_pi = 6.28318530717958647692;
 
+typedef double pair __attribute__((vector_size(16))); /* two lanes (GNU C vectors) */
+
 #define MAX_STAGES 8        /* half-band stages: rate / 256 at most */
 #define STAGE_PAD 256       /* zeros around a stage's input: >= 2M + 1 for M = 2L - 1 <= 127 */
 #define MIN_TRANSITION 0.04 /* narrowest transition band of a stage, fraction of its rate */
@@ -43,6 +45,7 @@ typedef struct halfband {
 /* The total receptance of eq. (9) on the lines 0 ... n - 1 of one model and line grid. */
 typedef struct alpha_slot {
     double complex *alpha; /* malloc, cap lines */
+    double *alpha2;        /* |alpha|^2, malloc, cap lines */
     size_t cap;
     size_t n; /* valid lines (0: empty) */
     ri_wheel wheel;
@@ -61,6 +64,7 @@ struct ri_spectrum {
     size_t x_head, x_tail;
     fftw_complex *X;   /* fftw_malloc; holds F after scaling */
     double complex *R; /* malloc, cap_fft / 2 + 1 */
+    double *P, *P_R;   /* |F|^2 and |R|^2 per line, malloc, cap_fft / 2 + 1 */
     /* alpha depends only on the models and the line grid: kept for the next cases with
      * the same wheel, track, W, df and at least as many lines (speed sweeps; inventories,
      * whose train types alternate between a few wheels and loads). */
@@ -91,8 +95,11 @@ void ri_spectrum_free(ri_spectrum **p)
         free((*p)->stage[i]);
     }
     free((*p)->R);
+    free((*p)->P);
+    free((*p)->P_R);
     for (size_t i = 0; i < RI_SPECTRUM_ALPHA_SLOTS; i++) {
         free((*p)->slot[i].alpha);
+        free((*p)->slot[i].alpha2);
     }
     free(*p);
     *p = NULL;
@@ -106,6 +113,7 @@ void ri_spectrum_opts_default(ri_spectrum_opts *o)
     o->f_max = 0.0;
     o->tail_tol = RI_SPECTRUM_TAIL_TOL_DEFAULT;
     o->decimate = 0;
+    o->keep_lines = 1;
 }
 
 /* ------------------------------------------------------------ line integration */
@@ -116,29 +124,30 @@ static double line_power(const double complex *X, size_t k)
     return re * re + im * im;
 }
 
-/* sum of |X_k|^2 over a <= k < b: four partial sums (independent add chains, about four
- * times the speed of one running sum), added in a fixed order. */
-static double power_sum(const double complex *X, size_t a, size_t b)
+/* sum of p_k over a <= k < b: four partial sums s_r of the k - a = r (mod 4) (about four
+ * times the speed of one running sum), held as two pairs, added in a fixed order. */
+static double power_sum(const double *p, size_t a, size_t b)
 {
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    pair u = {0.0, 0.0}, v = {0.0, 0.0};
     size_t k = a;
     for (; k + 4 <= b; k += 4) {
-        s0 += line_power(X, k);
-        s1 += line_power(X, k + 1);
-        s2 += line_power(X, k + 2);
-        s3 += line_power(X, k + 3);
+        pair x, y;
+        memcpy(&x, p + k, sizeof x);
+        memcpy(&y, p + k + 2, sizeof y);
+        u += x;
+        v += y;
     }
     for (; k < b; k++) {
-        s0 += line_power(X, k);
+        u[0] += p[k];
     }
-    return (s0 + s1) + (s2 + s3);
+    return (u[0] + u[1]) + (v[0] + v[1]);
 }
 
-/* |X|^2 interpolated linearly at f inside line interval k (k df <= f <= (k+1) df). */
-static double power_at(const double complex *X, size_t k, double df, double f)
+/* p interpolated linearly at f inside line interval k (k df <= f <= (k+1) df). */
+static double power_at(const double *p, size_t k, double df, double f)
 {
     double u = f / df - (double)k;
-    return (1.0 - u) * line_power(X, k) + u * line_power(X, k + 1);
+    return (1.0 - u) * p[k] + u * p[k + 1];
 }
 
 static size_t interval_of(double f, double df, size_t n)
@@ -150,12 +159,10 @@ static size_t interval_of(double f, double df, size_t n)
     return k >= (double)(n - 2) ? n - 2 : (size_t)k;
 }
 
-double ri_lines_mean_square(const double complex *X, size_t n, double df, double T, double f_a,
-                            double f_b)
+/* ri_lines_mean_square on the line powers p_k = |X_k|^2. */
+static double power_mean_square(const double *p, size_t n, double df, double T, double f_a,
+                                double f_b)
 {
-    if (X == NULL || n < 2 || !(df > 0.0) || !(T > 0.0)) {
-        return NAN;
-    }
     const double f_top = (double)(n - 1) * df;
     f_a = f_a < 0.0 ? 0.0 : (f_a > f_top ? f_top : f_a);
     f_b = f_b < 0.0 ? 0.0 : (f_b > f_top ? f_top : f_b);
@@ -163,25 +170,25 @@ double ri_lines_mean_square(const double complex *X, size_t n, double df, double
         return 0.0;
     }
     size_t ka = interval_of(f_a, df, n), kb = interval_of(f_b, df, n);
-    double p_a = power_at(X, ka, df, f_a), p_b = power_at(X, kb, df, f_b);
+    double p_a = power_at(p, ka, df, f_a), p_b = power_at(p, kb, df, f_b);
     double s;
     if (ka == kb) {
         s = 0.5 * (p_a + p_b) * (f_b - f_a);
     } else {
-        s = 0.5 * (p_a + line_power(X, ka + 1)) * ((double)(ka + 1) * df - f_a);
-        /* the whole intervals ka + 1 ... kb - 1: sum of |X_k|^2 + |X_k+1|^2 */
+        s = 0.5 * (p_a + p[ka + 1]) * ((double)(ka + 1) * df - f_a);
+        /* the whole intervals ka + 1 ... kb - 1: sum of p_k + p_k+1 */
         if (kb > ka + 1) {
-            const double inner =
-                line_power(X, ka + 1) + line_power(X, kb) + 2.0 * power_sum(X, ka + 2, kb);
+            const double inner = p[ka + 1] + p[kb] + 2.0 * power_sum(p, ka + 2, kb);
             s += 0.5 * df * inner;
         }
-        s += 0.5 * (line_power(X, kb) + p_b) * (f_b - (double)kb * df);
+        s += 0.5 * (p[kb] + p_b) * (f_b - (double)kb * df);
     }
     return 2.0 / T * s;
 }
 
-void ri_lines_to_bands(const double complex *X, size_t n, double df, double T, double x_ref,
-                       double L[RI_BANDS_N])
+/* L_i = 10 lg(gain ms_i), ms_i = ri_lines_mean_square on the line powers p_k of band i. */
+static void power_to_bands(const double *p, size_t n, double df, double T, double gain,
+                           double L[RI_BANDS_N])
 {
     const double f_top = n >= 2 ? (double)(n - 1) * df : 0.0;
     for (size_t i = 0; i < RI_BANDS_N; i++) {
@@ -190,9 +197,45 @@ void ri_lines_to_bands(const double complex *X, size_t n, double df, double T, d
             L[i] = NAN; /* the lines do not cover the band */
             continue;
         }
-        double ms = ri_lines_mean_square(X, n, df, T, f_lo, f_hi);
-        L[i] = 10.0 * log10(ms / (x_ref * x_ref));
+        double ms = power_mean_square(p, n, df, T, f_lo, f_hi);
+        L[i] = 10.0 * log10(ms * gain);
     }
+}
+
+/* |X_k|^2 for k < n into a new array (NULL: no memory). */
+static double *powers_of(const double complex *X, size_t n)
+{
+    double *p = malloc((n ? n : 1) * sizeof *p);
+    for (size_t k = 0; p && k < n; k++) {
+        p[k] = line_power(X, k);
+    }
+    return p;
+}
+
+double ri_lines_mean_square(const double complex *X, size_t n, double df, double T, double f_a,
+                            double f_b)
+{
+    if (X == NULL || n < 2 || !(df > 0.0) || !(T > 0.0)) {
+        return NAN;
+    }
+    double *p = powers_of(X, n);
+    const double ms = p ? power_mean_square(p, n, df, T, f_a, f_b) : NAN;
+    free(p);
+    return ms;
+}
+
+void ri_lines_to_bands(const double complex *X, size_t n, double df, double T, double x_ref,
+                       double L[RI_BANDS_N])
+{
+    double *p = X ? powers_of(X, n) : NULL;
+    if (p == NULL) {
+        for (size_t i = 0; i < RI_BANDS_N; i++) {
+            L[i] = NAN;
+        }
+        return;
+    }
+    power_to_bands(p, n, df, T, 1.0 / (x_ref * x_ref), L);
+    free(p);
 }
 
 /* ------------------------------------------------------------ window and transform */
@@ -205,6 +248,7 @@ typedef struct window {
     halfband hb[MAX_STAGES];
     double f_max;
     double e_dropped; /* sum of (f - W)^2 over the record samples after the window */
+    double e_in;      /* the same over the record samples in the requested window */
     int status;       /* RI_OK or RI_WINDOW_EXTENDED */
 } window;
 
@@ -229,21 +273,26 @@ static int check_inputs(const ri_force_record *rec, const ri_spectrum_opts *o, r
     return RI_OK;
 }
 
-/* sum of (x_j - c)^2 over 0 <= j < n: four partial sums, added in a fixed order. */
+/* sum of (x_j - c)^2 over 0 <= j < n: four partial sums s_r of the j = r (mod 4), held as
+ * two pairs (s0 s1) (s2 s3), added in a fixed order. */
 static double sum_sq(const double *x, size_t n, double c)
 {
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    pair a = {0.0, 0.0}, b = {0.0, 0.0};
+    const pair cc = {c, c};
     size_t j = 0;
     for (; j + 4 <= n; j += 4) {
-        s0 += (x[j] - c) * (x[j] - c);
-        s1 += (x[j + 1] - c) * (x[j + 1] - c);
-        s2 += (x[j + 2] - c) * (x[j + 2] - c);
-        s3 += (x[j + 3] - c) * (x[j + 3] - c);
+        pair u, v;
+        memcpy(&u, x + j, sizeof u);
+        memcpy(&v, x + j + 2, sizeof v);
+        u -= cc;
+        v -= cc;
+        a += u * u;
+        b += v * v;
     }
     for (; j < n; j++) {
-        s0 += (x[j] - c) * (x[j] - c);
+        a[0] += (x[j] - c) * (x[j] - c);
     }
-    return (s0 + s1) + (s2 + s3);
+    return (a[0] + a[1]) + (b[0] + b[1]);
 }
 
 /* The window rule: at least n_req samples from j0; longer (RI_WINDOW_EXTENDED) only as far
@@ -253,12 +302,23 @@ static double sum_sq(const double *x, size_t n, double c)
 static int window_length(const ri_force_record *rec, window *w, size_t n_req, double tail_tol)
 {
     const long n = (long)rec->n, first = w->j0 > 0 ? w->j0 : 0;
-    const double e_total =
-        first < n ? sum_sq(rec->f + first, (size_t)(n - first), rec->W) : 0.0;
+    const long j_end_req = w->j0 + (long)n_req; /* first sample after the requested window */
+    /* the record from first on: [first, t_lo) in the window, [t_lo, n) after it */
+    const long t_lo = j_end_req < first ? first : (j_end_req > n ? n : j_end_req);
+    const double e_in =
+        t_lo > first ? sum_sq(rec->f + first, (size_t)(t_lo - first), rec->W) : 0.0;
+    const double e_after = t_lo < n ? sum_sq(rec->f + t_lo, (size_t)(n - t_lo), rec->W) : 0.0;
+    const double e_total = e_in + e_after;
     if (!isfinite(e_total)) {
         return -1;
     }
-    const long j_end_req = w->j0 + (long)n_req; /* first sample after the requested window */
+    w->n_win = n_req;
+    w->status = RI_OK;
+    w->e_dropped = e_after;
+    w->e_in = e_in;
+    if (e_after <= tail_tol * e_total) {
+        return 0; /* the whole tail may be left out */
+    }
     double tail = 0.0;
     long j = n - 1;
     for (; j >= j_end_req && j >= first; j--) {
@@ -269,8 +329,6 @@ static int window_length(const ri_force_record *rec, window *w, size_t n_req, do
         tail += v * v;
     }
     w->e_dropped = tail;
-    w->n_win = n_req;
-    w->status = RI_OK;
     if (j >= j_end_req) {
         w->n_win = (size_t)(j + 1 - w->j0);
         w->status = RI_WINDOW_EXTENDED;
@@ -458,8 +516,13 @@ static int reserve(ri_spectrum *ws, size_t n_fft, ri_error *err)
     ws->x = ri_fft_malloc(sizeof(double) * n_fft);
     ws->X = ri_fft_malloc(sizeof(fftw_complex) * (n_fft / 2 + 1));
     free(ws->R);
+    free(ws->P);
+    free(ws->P_R);
     ws->R = malloc(sizeof(double complex) * (n_fft / 2 + 1));
-    if (ws->x == NULL || ws->X == NULL || ws->R == NULL) {
+    ws->P =
+        calloc(n_fft / 2 + 1, sizeof(double)); /* calloc: the analyser cannot follow the fill */
+    ws->P_R = calloc(n_fft / 2 + 1, sizeof(double));
+    if (ws->x == NULL || ws->X == NULL || ws->R == NULL || ws->P == NULL || ws->P_R == NULL) {
         ws->cap_fft = 0;
         return ri_error_set(err, RI_ERR_NOMEM, "spectrum: buffers for %zu points", n_fft);
     }
@@ -469,14 +532,21 @@ static int reserve(ri_spectrum *ws, size_t n_fft, ri_error *err)
 }
 
 /* x[m] = f - W on the window (n_win samples), 0 outside the record; returns the mean
- * square over the window, or NaN if a sample is not finite. */
+ * square over the window (from the window rule's sum unless the window was lengthened), or
+ * NaN if a sample is not finite. */
 static double fill_window(double *x, const ri_force_record *rec, const window *w)
 {
-    for (size_t m = 0; m < w->n_win; m++) {
-        long j = w->j0 + (long)m;
-        x[m] = (j >= 0 && j < (long)rec->n) ? rec->f[j] - rec->W : 0.0;
+    /* window samples m_lo <= m < m_hi are in the record */
+    const long n_win = (long)w->n_win, n = (long)rec->n;
+    const long m_lo = w->j0 < 0 ? (-w->j0 < n_win ? -w->j0 : n_win) : 0;
+    const long m_hi = n - w->j0 < n_win ? (n - w->j0 > m_lo ? n - w->j0 : m_lo) : n_win;
+    memset(x, 0, (size_t)m_lo * sizeof *x);
+    const double *f = rec->f, W = rec->W;
+    for (long m = m_lo; m < m_hi; m++) {
+        x[m] = f[w->j0 + m] - W;
     }
-    const double sum2 = sum_sq(x, w->n_win, 0.0);
+    memset(x + m_hi, 0, (size_t)(n_win - m_hi) * sizeof *x);
+    const double sum2 = w->status == RI_OK ? w->e_in : sum_sq(x, w->n_win, 0.0);
     return isfinite(sum2) ? sum2 / (double)w->n_win : NAN;
 }
 
@@ -638,18 +708,22 @@ static const alpha_slot *total_receptance(ri_spectrum *ws, const ri_eq9_model *m
     *reused = 0;
     if (n_R > sl->cap) {
         free(sl->alpha);
+        free(sl->alpha2);
         sl->alpha = malloc(sizeof(double complex) * n_R);
-        sl->cap = sl->alpha != NULL ? n_R : 0;
+        sl->alpha2 = malloc(sizeof(double) * n_R);
+        sl->cap = sl->alpha != NULL && sl->alpha2 != NULL ? n_R : 0;
         sl->n = 0;
-        if (sl->alpha == NULL) {
+        if (sl->cap == 0) {
             return NULL;
         }
     }
     const double alpha_C = 1.0 / ri_hertz_stiffness(m->wheel, m->W);
     sl->alpha[0] = INFINITY;
+    sl->alpha2[0] = INFINITY;
     for (size_t k = 1; k < n_R; k++) {
         total_receptance_at(m->wheel, m->track, alpha_C, two_pi * (double)k * df,
                             &sl->alpha[k]);
+        sl->alpha2[k] = line_power(sl->alpha, k);
     }
     sl->wheel = *m->wheel;
     sl->track = *m->track;
@@ -660,26 +734,62 @@ static const alpha_slot *total_receptance(ri_spectrum *ws, const ri_eq9_model *m
     return sl;
 }
 
-/* eq. (9) on lines 1 ... n_R - 1; line 0 gets R = 0. Returns alpha (NULL: no memory). */
-static const double complex *equivalent_roughness(ri_spectrum *ws, const ri_eq9_model *m,
-                                                  size_t n_R, double df, int *reused)
+/* eq. (9), R = -F alpha, on lines 1 ... n_R - 1 (line 0: R = 0) in real arithmetic (the C99
+ * complex product adds a NaN/inf recovery test per line that finite lines never need). */
+static void roughness_lines(ri_spectrum *ws, const double complex *alpha, size_t n_R)
 {
-    const alpha_slot *sl = total_receptance(ws, m, n_R, df, reused);
-    if (sl == NULL) {
-        return NULL;
-    }
-    const double complex *alpha = sl->alpha;
     ws->R[0] = 0.0;
     for (size_t k = 1; k < n_R; k++) {
-        /* eq. (9), R = -X alpha, in real arithmetic (the C99 complex product adds a
-         * NaN/inf recovery test per line that finite lines never need) */
         const double xr = creal(ws->X[k]), xi = cimag(ws->X[k]);
         const double ar = creal(alpha[k]), ai = cimag(alpha[k]);
         double *R = (double *)&ws->R[k]; /* C11 6.2.5: a complex is double[2] (re, im) */
         R[0] = -(xr * ar - xi * ai);
         R[1] = -(xr * ai + xi * ar);
     }
-    return alpha;
+}
+
+/* P_k = |X_k|^2 for k < n, two lines per step. */
+static void line_powers(const double complex *X, size_t n, double *P)
+{
+    const double *x = (const double *)X; /* C11 6.2.5: re, im */
+    size_t k = 0;
+    for (; k + 2 <= n; k += 2) {
+        pair a, b;
+        memcpy(&a, x + 2 * k, sizeof a);
+        memcpy(&b, x + 2 * k + 2, sizeof b);
+        a *= a;
+        b *= b;
+        const pair lo = {a[0], b[0]}, hi = {a[1], b[1]};
+        const pair p = lo + hi;
+        memcpy(P + k, &p, sizeof p);
+    }
+    for (; k < n; k++) {
+        P[k] = line_power(X, k);
+    }
+}
+
+/* The roughness part of the result: alpha (cached), |R|^2 = |X|^2 |alpha|^2 per line (line
+ * 0: 0) and its band levels (gain: F^2 / X^2), R itself if keep_lines (X holds F then).
+ * RI_ERR_NOMEM if alpha has no room. */
+static int roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df, double gain,
+                     int keep_lines, ri_spectrum_result *res, ri_error *err)
+{
+    const alpha_slot *sl = total_receptance(ws, m, n_R, df, &res->alpha_reused);
+    if (sl == NULL) {
+        return ri_error_set(err, RI_ERR_NOMEM, "spectrum: receptance of %zu lines", n_R);
+    }
+    ws->P_R[0] = 0.0;
+    for (size_t k = 1; k < n_R; k++) {
+        ws->P_R[k] = ws->P[k] * sl->alpha2[k];
+    }
+    res->alpha = sl->alpha;
+    res->n_R = n_R;
+    if (keep_lines) {
+        roughness_lines(ws, sl->alpha, n_R);
+        res->R = ws->R;
+    }
+    power_to_bands(ws->P_R, n_R, df, res->T, gain * 1e12, res->L_R); /* dB re 1 um */
+    return RI_OK;
 }
 
 static void clear_result(ri_spectrum_result *res)
@@ -728,9 +838,20 @@ int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_sp
     const size_t n_lines = w.n_fft / 2 + 1;
     const double dt = rec->dt, dt_x = ldexp(dt, w.n_stages); /* rate transformed */
     const double df = 1.0 / ((double)w.n_fft * dt_x);
-    for (size_t k = 0; k < n_lines; k++) {
-        ws->X[k] *= dt_x; /* F(f_k) = dt X_k, N s */
+    /* lines the bands read: up to f_max (and one more) when decimated, else all */
+    const double k_top = ceil(w.f_max / df) + 1.0;
+    const size_t n_R = k_top + 1.0 < (double)n_lines ? (size_t)k_top + 1 : n_lines;
+    const size_t n_used = w.n_stages > 0 ? n_R : n_lines;
+    double gain = dt_x * dt_x; /* |F|^2 = dt_x^2 |X|^2 */
+    if (o->keep_lines) {
+        double *x = (double *)ws->X; /* C11 6.2.5: re, im */
+        for (size_t i = 0; i < 2 * n_lines; i++) {
+            x[i] *= dt_x; /* F(f_k) = dt X_k, N s */
+        }
+        res->F = ws->X;
+        gain = 1.0;
     }
+    line_powers(ws->X, n_used, ws->P);
     res->T = (double)w.n_win * dt;
     res->t_w = rec->t0 + (double)w.j0 * dt;
     res->dt = dt;
@@ -741,23 +862,17 @@ int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_sp
     res->df = df;
     res->ms_F = ms;
     res->ms_dropped = w.e_dropped / (double)w.n_win;
-    res->F = ws->X;
-    ri_lines_to_bands(ws->X, n_lines, df, res->T, 1.0, res->L_F);
+    power_to_bands(ws->P, n_used, df, res->T, gain, res->L_F);
     for (size_t i = 0; i < RI_BANDS_N && w.n_stages > 0; i++) {
         if (ri_band_upper(i) > w.f_max * (1.0 + 1e-12)) {
             res->L_F[i] = NAN; /* above the decimation's passband */
         }
     }
     if (model != NULL) {
-        double k_top = ceil(w.f_max / df) + 1.0;
-        size_t n_R = k_top + 1.0 < (double)n_lines ? (size_t)k_top + 1 : n_lines;
-        res->alpha = equivalent_roughness(ws, model, n_R, df, &res->alpha_reused);
-        if (res->alpha == NULL) {
-            return ri_error_set(err, RI_ERR_NOMEM, "spectrum: receptance of %zu lines", n_R);
+        rc = roughness(ws, model, n_R, df, gain, o->keep_lines, res, err);
+        if (rc < 0) {
+            return rc;
         }
-        res->n_R = n_R;
-        res->R = ws->R;
-        ri_lines_to_bands(ws->R, n_R, df, res->T, 1e-6, res->L_R);
     }
     return w.status;
 }

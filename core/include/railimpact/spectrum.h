@@ -140,6 +140,8 @@ typedef struct ri_spectrum_opts {
                        * levels above f_max are then NaN-free but not meaningful: L_F above
                        * f_max is NaN). 0: the window is transformed at the record's rate
                        * (lines up to its Nyquist frequency, exact Parseval). */
+    int keep_lines;   /* 1: res.F and res.R hold the per-line spectra; 0: only the band
+                       * levels (res.F, res.R NULL; the API) */
 } ri_spectrum_opts;
 
 /* Passband flatness of the decimation (opts.decimate): every stage deviates from unit
@@ -149,7 +151,7 @@ typedef struct ri_spectrum_opts {
 #define RI_SPECTRUM_DECIM_STOP_DB 100.0
 
 /* T = 0.125 s, t_start = 0, min_lines = RI_SPECTRUM_MIN_LINES_DEFAULT, f_max = 0,
- * tail_tol = RI_SPECTRUM_TAIL_TOL_DEFAULT, decimate = 0. */
+ * tail_tol = RI_SPECTRUM_TAIL_TOL_DEFAULT, decimate = 0, keep_lines = 1. */
 void ri_spectrum_opts_default(ri_spectrum_opts *o);
 
 /* The linear models of eq. (9), the same as the time-domain ones. Borrowed. */
@@ -174,9 +176,10 @@ typedef struct ri_spectrum_result {
     double ms_dropped; /* sum of (f - W)^2 dt after the window / T, N^2 (<= tail_tol of all) */
     double L_F[RI_BANDS_N]; /* force band levels, dB re 1 N */
     double L_R[RI_BANDS_N]; /* equivalent roughness band levels, dB re 1 um (NaN if no model) */
-    const double complex *F; /* F(f_k), N s, n_lines (borrowed from the workspace) */
-    size_t n_R;              /* lines of R and alpha: k = 0 ... n_R - 1 (just above f_max) */
-    /* R_eq(f_k), m s, R[0] = 0 (NULL if no model) */
+    /* F(f_k), N s, n_lines (borrowed from the workspace; NULL if opts.keep_lines = 0) */
+    const double complex *F;
+    size_t n_R; /* lines of R and alpha: k = 0 ... n_R - 1 (just above f_max) */
+    /* R_eq(f_k), m s, R[0] = 0 (NULL if no model or opts.keep_lines = 0) */
     const double complex *R;
     /* alpha^W + alpha^C + alpha^R at f_k, m/N, alpha[0] = inf (NULL if no model) */
     const double complex *alpha;
