@@ -310,18 +310,39 @@ static double input_at(const zp_run *r, size_t i)
 
 /* acc[k] += sum_j coef[j][k] x_j over j < n, x_j = u[j] - W: the eight accumulators as four
  * pairs, updated together per sample (one broadcast, four packed multiply-adds; left to
- * itself the compiler vectorises across samples and adds the lanes one by one). */
+ * itself the compiler vectorises across samples and adds the lanes one by one), the even
+ * and the odd samples in separate accumulators (twice the independent chains). */
 static void dot8(const pair (*coef)[4], const double *u, double W, size_t n, double acc[8])
 {
-    pair a[4];
+    pair a[4], b[4] = {{0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}};
     memcpy(a, acc, sizeof a);
-    for (size_t j = 0; j < n; j++) {
+    const pair w = {W, W};
+    size_t j = 0;
+    for (; j + 2 <= n; j += 2) { /* two samples per step: a the even ones, b the odd */
+        pair v;
+        memcpy(&v, u + j, sizeof v);
+        v -= w;
+        const pair x = {v[0], v[0]}, y = {v[1], v[1]};
+        const pair *c = coef[j], *d = coef[j + 1];
+        a[0] += c[0] * x;
+        a[1] += c[1] * x;
+        a[2] += c[2] * x;
+        a[3] += c[3] * x;
+        b[0] += d[0] * y;
+        b[1] += d[1] * y;
+        b[2] += d[2] * y;
+        b[3] += d[3] * y;
+    }
+    for (; j < n; j++) {
         const double v = u[j] - W;
         const pair x = {v, v}, *c = coef[j];
         a[0] += c[0] * x;
         a[1] += c[1] * x;
         a[2] += c[2] * x;
         a[3] += c[3] * x;
+    }
+    for (int k = 0; k < 4; k++) {
+        a[k] += b[k];
     }
     memcpy(acc, a, sizeof a);
 }
