@@ -28,8 +28,10 @@ static double impact_like(double t)
 }
 
 /* with_model: 0 force only, 1 eq. (9) with the receptances recomputed every case (a new
- * W each time), 2 eq. (9) with the workspace's cached receptances (same models). */
-static void bench(double fs, size_t min_lines, int with_model, int decimate)
+ * W each time), 2 eq. (9) with the workspace's cached receptances (same models).
+ * keep_lines: 1 the per-line spectra F, R in the result (the library default), 0 the band
+ * levels only (what the API asks for). */
+static void bench(double fs, size_t min_lines, int with_model, int decimate, int keep_lines)
 {
     const double W = 1e5;
     const size_t n = (size_t)(0.125 * fs);
@@ -47,6 +49,7 @@ static void bench(double fs, size_t min_lines, int with_model, int decimate)
     ri_spectrum_opts_default(&o);
     o.min_lines = min_lines;
     o.decimate = decimate;
+    o.keep_lines = keep_lines;
     ri_spectrum *ws = NULL;
     ri_spectrum_result r;
     if (ri_spectrum_new(&ws, NULL) < 0 ||
@@ -63,9 +66,10 @@ static void bench(double fs, size_t min_lines, int with_model, int decimate)
         ri_spectrum_compute(ws, &rec, &o, with_model ? &m : NULL, &r, NULL);
     }
     double per = (cpu_seconds() - t0) / reps;
-    printf("fs %6.0f Hz  lines/50Hz-band %3zu  %-4s n_fft %7zu  df %.3f Hz  %-17s %8.3f "
+    printf("fs %6.0f Hz  lines/50Hz-band %3zu  %-4s %-5s n_fft %7zu  df %.3f Hz  %-17s %8.3f "
            "ms/case\n",
-           fs, min_lines, decimate ? "dec" : "full", r.n_fft, r.df,
+           fs, min_lines, decimate ? "dec" : "full", keep_lines ? "lines" : "bands", r.n_fft,
+           r.df,
            with_model == 0   ? "force only"
            : with_model == 1 ? "force+R_eq cold"
                              : "force+R_eq cached",
@@ -80,11 +84,12 @@ int main(void)
     for (size_t i = 0; i < 3; i++) {
         for (int m = 0; m < 3; m++) {
             for (int d = 0; d < 2; d++) {
-                bench(rates[i], RI_SPECTRUM_MIN_LINES_DEFAULT, m, d);
+                bench(rates[i], RI_SPECTRUM_MIN_LINES_DEFAULT, m, d, 1);
             }
+            bench(rates[i], RI_SPECTRUM_MIN_LINES_DEFAULT, m, 1, 0); /* the API's */
         }
     }
-    bench(50000.0, 8, 1, 0);
-    bench(50000.0, 32, 1, 0);
+    bench(50000.0, 8, 1, 0, 1);
+    bench(50000.0, 32, 1, 0, 1);
     return 0;
 }
