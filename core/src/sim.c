@@ -104,6 +104,7 @@ typedef struct run {
     ri_sim_state y;
     double g;
     int contact, k, k_free;
+    int exp4;           /* the contact scheme is EXP4 */
     int exact_free;     /* EXP4: free flight by margin, exact samples (docs/time-domain.md) */
     double free_margin; /* m: how far the cubic Hermite of delta may be off over this free
                          * step (0: the step's own bound keeps it below rtol delta0) */
@@ -672,11 +673,49 @@ static void output_free(run *r, const pt *a, const pt *b)
     }
 }
 
-static int output_step(run *r, const pt *a, const pt *b, int contact)
+/* The force perturbation of an EXP4 contact step a -> b (g0 -> g1), by construction the
+ * cubic Hermite of g and dg/dt = 1.5 C_H |delta|^(1/2) d(delta)/dt (eq. 7) at its ends,
+ * on u in [0, 1]. */
+static cubic force_cubic(const run *r, const pt *a, const pt *b, double g0, double g1)
+{
+    const double h = b->t - a->t, da = pt_delta(r, a), db = pt_delta(r, b);
+    const double k = 1.5 * r->m.C_H * h;
+    return hermite_cubic(g0, k * sqrt(fabs(da)) * pt_ddelta(a), g1,
+                         k * sqrt(fabs(db)) * pt_ddelta(b));
+}
+
+/* The force alone on the samples of an EXP4 contact step: W + its cubic (no x_w, x_r,
+ * x_o: one cubic per sample), clamped at 0 (f >= 0 at a located loss of contact). */
+static void output_force_cubic(run *r, const pt *a, const pt *b, const cubic *cg)
+{
+    double *f = r->ws->buf[1];
+    const double W = r->m.W, t_a = a->t, t_b = b->t, dt_out = r->dt_out;
+    const double inv_h = t_b > t_a ? 1.0 / (t_b - t_a) : 0.0;
+    size_t n = r->n;
+    for (;;) {
+        const double ti = (double)(r->i0 + (long)n) * dt_out;
+        if (ti > t_b) {
+            break;
+        }
+        const double fi = W + cubic_at(cg, inv_h > 0.0 ? (ti - t_a) * inv_h : 1.0);
+        f[n++] = fi > 0.0 ? fi : 0.0;
+    }
+    r->n = n;
+}
+
+/* Samples of the step a -> b. g0, g1: the force perturbation at a and b. Where x_o is
+ * constant over an EXP4 contact step (not step-doubled: not after a kink or an event) the
+ * force is the step's own cubic (force_cubic); elsewhere f = C_H delta^(3/2) of the
+ * Hermites of x_w, x_r and the exact x_o (x_o's nodes inside a step move the force, which
+ * the step's cubic does not show: up to 8e-6 W at the dip's end in Fig. 7). */
+static int output_step(run *r, const pt *a, const pt *b, int contact, double g0, double g1)
 {
     ri_sim *ws = r->ws;
     const double fs = r->cfg->sample_rate, h = b->t - a->t;
     const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
+    double xo_c;
+    const int flat = xo_constant(r, a, b, &xo_c);
+    const int f_cubic = contact && r->exp4 && !r->restart && flat;
     if (r->cfg->output == RI_SIM_OUTPUT_NONE ||
         ws_reserve(ws, r->n + (size_t)(h * fs) + 2) < 0) { /* >= the grid points in (a, b] */
         return r->cfg->output == RI_SIM_OUTPUT_NONE ? RI_OK : RI_ERR_NOMEM;
@@ -694,10 +733,13 @@ static int output_step(run *r, const pt *a, const pt *b, int contact)
         output_free(r, a, b);
         return RI_OK;
     }
+    const cubic cg = f_cubic ? force_cubic(r, a, b, g0, g1) : (cubic){0.0, 0.0, 0.0, 0.0};
+    if (f_cubic && !all) {
+        output_force_cubic(r, a, b, &cg);
+        return RI_OK;
+    }
     const cubic cw = hermite_cubic(a->xw, a->dxw * h, b->xw, b->dxw * h);
     const cubic cr = hermite_cubic(a->xr, a->dxr * h, b->xr, b->dxr * h);
-    double xo_c;
-    const int flat = xo_constant(r, a, b, &xo_c);
     const double inv_h = h > 0.0 ? 1.0 / h : 0.0;
     for (;;) {
         const double ti = (double)(r->i0 + (long)r->n) * dt_out;
@@ -708,8 +750,13 @@ static int output_step(run *r, const pt *a, const pt *b, int contact)
         const double xw = cubic_at(&cw, u), xr = cubic_at(&cr, u);
         const double xo =
             flat ? xo_c : ri_trajectory_eval(r->traj, r->V * ti, NULL, &r->cur_out);
-        const double d = r->m.delta0 + xw - xr - xo;
-        ws->buf[1][r->n] = (contact && d > 0.0) ? r->m.C_H * d * sqrt(d) : 0.0; /* eq. (7) */
+        if (f_cubic) {
+            const double fi = r->m.W + cubic_at(&cg, u);
+            ws->buf[1][r->n] = fi > 0.0 ? fi : 0.0;
+        } else {
+            const double d = r->m.delta0 + xw - xr - xo;
+            ws->buf[1][r->n] = (contact && d > 0.0) ? r->m.C_H * d * sqrt(d) : 0.0; /* eq. 7 */
+        }
         if (all) {
             ws->buf[0][r->n] = ti;
             ws->buf[2][r->n] = xw;
@@ -785,7 +832,7 @@ static int accept(run *r, const trial *T, const pt *b, int at_kink, const extrem
     if (x) {
         track_extrema(r, &r->a, b, x);
     }
-    const int rc = output_step(r, &r->a, b, x != NULL);
+    const int rc = output_step(r, &r->a, b, x != NULL, r->g, T->g);
     if (rc < 0) {
         return rc;
     }
@@ -1151,7 +1198,8 @@ static int model_prepare(ri_sim *ws, const ri_sim_config *cfg, ri_sim_model *m, 
 static void free_init(run *r)
 {
     const ri_sim_model *m = &r->m;
-    r->exact_free = r->cfg->scheme == RI_SIM_SCHEME_EXP4;
+    r->exp4 = r->cfg->scheme == RI_SIM_SCHEME_EXP4;
+    r->exact_free = r->exp4;
     r->einf = m->W / m->K;
     const double dt = 1.0 / r->cfg->sample_rate;
     r->Edt_e = exp(m->lambda_e * dt);

@@ -661,6 +661,44 @@ static void matches_independent_rk4(void **state)
     }
 }
 
+/* The recorded force of Fig. 7 (80, 160 km/h, the force alone, the whole record) against
+ * the same run converged (rtol 1e-9): within 2e-5 W at every sample (measured 5.9e-6 /
+ * X
+ * trajectory table, where EXP4's samples are its own force cubic (measured 1.2e-6 /
+ * 2.3e-6 W). With the end rate of that cubic of the wrong sign the samples are off by
+ * 1.1e-2 W. */
+static void force_samples_converge(void **state)
+{
+    const fixture *fx = *state;
+    double z_lo, z_hi;
+    ri_trajectory_table_range(fx->t, &z_lo, &z_hi);
+    const double kmh[] = {80.0, 160.0};
+    for (int k = 0; k < 2; k++) {
+        ri_sim_config c;
+        config(&c, kmh[k]);
+        c.output = RI_SIM_OUTPUT_FORCE;
+        ri_sim_result res, ref;
+        assert_int_equal(run(fx->ws, &c, fx->t, &res), RI_OK);
+        c.rtol = 1e-9;
+        assert_int_equal(run(fx->ws, &c, fx->t, &ref), RI_OK);
+        assert_true(res.t0 == ref.t0 && res.n > 4000 && ref.n > 4000);
+        const size_t n = res.n < ref.n ? res.n : ref.n;
+        double e_all = 0.0, e_past = 0.0;
+        for (size_t i = 0; i < n; i++) {
+            const double e = fabs(res.f[i] - ref.f[i]), ti = res.t0 + (double)i * res.dt;
+            e_all = fmax(e_all, e);
+            e_past = ti * c.V >= z_hi ? fmax(e_past, e) : e_past;
+        }
+        print_message("%g km/h force samples vs rtol 1e-9: max |df| = %.2e W, past the "
+                      "joint %.2e W\n",
+                      kmh[k], e_all / c.W, e_past / c.W);
+        assert_true(e_all <= 2e-5 * c.W);
+        assert_true(e_past <= 1e-5 * c.W);
+        ri_sim_result_free(&res);
+        ri_sim_result_free(&ref);
+    }
+}
+
 /* ---------------------------------------------------------------- events */
 
 static double sample_delta(const ri_sim_result *res, double delta0, size_t i)
@@ -975,6 +1013,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(convergence_order, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(schemes_agree, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(matches_independent_rk4, fig7_setup, fig7_teardown),
+        cmocka_unit_test_setup_teardown(force_samples_converge, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(events_on_delta_zero, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(workspace_reuse_is_deterministic, fig7_setup,
                                         fig7_teardown),
