@@ -20,8 +20,12 @@
  * output). Loss of contact and re-contact are located by Illinois iteration on the step
  * length and stepped onto exactly. Output samples, peaks and minima come from the cubic
  * Hermite interpolants of x_w, x_r (and delta) on accepted steps, with exact end
- * derivatives (EXP4's free-flight samples from the exact free motion). See
- * docs/time-domain.md. */
+ * derivatives (EXP4's free-flight samples from the exact free motion; the default's force
+ * samples from the step's own force cubic where x_o is constant). The default ends the run
+ * on the exact solution of the system linearised about the static state (sim_lin.c) once
+ * the force has settled so close to W past the joint that the tangent's error is below
+ * 0.1 rtol W: one step, with the settling criterion checked on that solution and the
+ * window's start located in time. See docs/time-domain.md. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -48,6 +52,11 @@
 #define EMBEDDED_AS_DOUBLED 0.75 /* EXP3 estimate in the measure of step doubling */
 #define EMBEDDED4_SCALE 1.0      /* EXP4: the embedded third-order step's local error */
 #define REJECT_UNSOLVED 1e3      /* error of an EXP4 attempt whose end force was not found */
+#define TAIL_LIN_TOL 0.1         /* linear tail: tangent's force error <= TAIL_LIN_TOL rtol W */
+#define TAIL_R2 0.4              /* |(1+x)^1.5 - 1 - 1.5x| <= TAIL_R2 x^2 for |x| <= 0.1 */
+#define TAIL_PRUNE 1e-2      /* modes below this fraction of every output's scale are dropped */
+#define TAIL_GRID 0.5        /* settling checked every TAIL_GRID h_max in the tail */
+#define TAIL_SETTLE_TOL 1e-7 /* s: the start of the settled window, located in the tail */
 
 /* What the ladder coefficients depend on. */
 typedef struct ladder_key {
@@ -65,6 +74,8 @@ struct ri_sim {
     ri_rational model_track;
     double model_W;
     int model_valid;
+    ri_sim_lin lin; /* the model's linearisation (sim_lin.c), made on the first tail */
+    int lin_state;  /* 0: not made yet for this model, 1: usable, -1: not usable */
     ri_sim_coef ladder[LADDER_N];
     unsigned char ladder_ok[LADDER_N];
     /* output buffers, grown geometrically and kept between runs */
@@ -104,13 +115,20 @@ typedef struct run {
     ri_sim_state y;
     double g;
     int contact, k, k_free;
-    int exp4;           /* the contact scheme is EXP4 */
+    int exp4;           /* the contact scheme is EXP4 (or EXP4_NONLINEAR) */
+    int lean;           /* RI_SIM_SCHEME_EXP4: the linear tail, force samples from the
+                         * step's own cubic where x_o is constant */
     int exact_free;     /* EXP4: free flight by margin, exact samples (docs/time-domain.md) */
     double free_margin; /* m: how far the cubic Hermite of delta may be off over this free
                          * step (0: the step's own bound keeps it below rtol delta0) */
     double einf, qinf_re[RI_SIM_MAX_MODES], qinf_im[RI_SIM_MAX_MODES]; /* free-flight limits */
     double Edt_e, Edt_re[RI_SIM_MAX_MODES], Edt_im[RI_SIM_MAX_MODES];  /* e^{lambda dt_out} */
-    int restart; /* the next contact step starts at a kink or an event (doubled) */
+    int restart;      /* the next contact step starts at a kink or an event (doubled) */
+    int tail;         /* the linear tail may still start (EXP4, a usable linearisation) */
+    double tail_dmax; /* m: largest |delta - delta0| bound it starts with */
+    double tail_scale[RI_SIM_LIN_OUT]; /* what counts as negligible per output (x TAIL_PRUNE) */
+    double tail_thr[3];                /* settling thresholds of |g|, |v|, |x_r| */
+    double tail_next;                  /* s: the next time the tail start is tried */
     pt a;
     /* output */
     long i0;  /* grid index of the first sample: t_i = (i0 + i) / fs */
@@ -276,9 +294,9 @@ static int check_config(const ri_sim_config *c, ri_error *err)
                             (int)c->output);
     }
     if (c->scheme != RI_SIM_SCHEME_EXP4 && c->scheme != RI_SIM_SCHEME_DOUBLING &&
-        c->scheme != RI_SIM_SCHEME_EXP3) {
-        return ri_error_set(err, RI_ERR_INPUT, "sim config: scheme must be 0, 1 or 2 (got %d)",
-                            (int)c->scheme);
+        c->scheme != RI_SIM_SCHEME_EXP3 && c->scheme != RI_SIM_SCHEME_EXP4_NONLINEAR) {
+        return ri_error_set(err, RI_ERR_INPUT,
+                            "sim config: scheme must be 0, 1, 2 or 3 (got %d)", (int)c->scheme);
     }
     if (c->max_duration * c->sample_rate > 2e7) {
         return ri_error_set(err, RI_ERR_INPUT,
@@ -567,7 +585,7 @@ static void trial_any(run *r, double tau, trial *T)
 {
     ri_sim_coef cf, ch;
     ri_sim_coef_make(&r->m, tau, &cf);
-    if (r->contact && r->cfg->scheme == RI_SIM_SCHEME_EXP4 && !r->restart) {
+    if (r->contact && r->exp4 && !r->restart) {
         trial_contact4(r, &cf, 0, T);
     } else if (r->contact && r->cfg->scheme == RI_SIM_SCHEME_EXP3 && !r->restart) {
         trial_contact3(r, &cf, T);
@@ -704,7 +722,8 @@ static void output_force_cubic(run *r, const pt *a, const pt *b, const cubic *cg
 }
 
 /* Samples of the step a -> b. g0, g1: the force perturbation at a and b. Where x_o is
- * constant over an EXP4 contact step (not step-doubled: not after a kink or an event) the
+ * constant over a contact step of the default EXP4 (not step-doubled: not after a kink or
+ * an event) the
  * force is the step's own cubic (force_cubic); elsewhere f = C_H delta^(3/2) of the
  * Hermites of x_w, x_r and the exact x_o (x_o's nodes inside a step move the force, which
  * the step's cubic does not show: up to 8e-6 W at the dip's end in Fig. 7). */
@@ -715,7 +734,7 @@ static int output_step(run *r, const pt *a, const pt *b, int contact, double g0,
     const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
     double xo_c;
     const int flat = xo_constant(r, a, b, &xo_c);
-    const int f_cubic = contact && r->exp4 && !r->restart && flat;
+    const int f_cubic = contact && r->lean && !r->restart && flat;
     if (r->cfg->output == RI_SIM_OUTPUT_NONE ||
         ws_reserve(ws, r->n + (size_t)(h * fs) + 2) < 0) { /* >= the grid points in (a, b] */
         return r->cfg->output == RI_SIM_OUTPUT_NONE ? RI_OK : RI_ERR_NOMEM;
@@ -883,7 +902,7 @@ static void controller_init(run *r)
 {
     /* the estimate's local error goes as h^q: q = 4 for EXP4 (the embedded third-order
      * step), 3 for the others (second-order base steps); factor 0.9 err^(-1/q) */
-    const double q = r->cfg->scheme == RI_SIM_SCHEME_EXP4 ? 4.0 : 3.0;
+    const double q = r->exp4 ? 4.0 : 3.0;
     for (int j = J_MIN; j <= J_MAX; j++) {
         r->thr[j - J_MIN] = pow(0.9, q) * exp2(-q * j / LADDER_PER_OCTAVE);
     }
@@ -1020,7 +1039,7 @@ static int attempt_contact(run *r, int *advanced)
     trial T;
     if (doubled) {
         trial_contact(r, p.cf, p.ch, &T);
-    } else if (r->cfg->scheme == RI_SIM_SCHEME_EXP4) {
+    } else if (r->exp4) {
         trial_contact4(r, p.cf, p.cut && p.is_kink, &T);
     } else {
         trial_contact3(r, p.cf, &T);
@@ -1137,6 +1156,212 @@ static int settled(run *r)
            r->a.t >= r->t_start + r->cfg->min_duration;
 }
 
+/* ---------------------------------------------------------------- linear tail */
+
+/* The workspace's linearisation of the model (made once per model), or NULL. */
+static const ri_sim_lin *lin_model(run *r)
+{
+    ri_sim *ws = r->ws;
+    if (ws->lin_state == 0) {
+        ws->lin_state = ri_sim_lin_make(&r->m, &ws->lin) == RI_OK ? 1 : -1;
+    }
+    return ws->lin_state > 0 ? &ws->lin : NULL;
+}
+
+/* The linear tail may start at the current step end (docs/time-domain.md): EXP4, in
+ * contact, past the joint (x_o constant, no kink ahead, t >= z_end / V), and the linear
+ * solution from here, |delta - delta0| <= B for all later times, keeps the tangent's
+ * force error TAIL_R2 W (B / delta0)^2 below TAIL_LIN_TOL rtol W and cannot make a new
+ * peak or minimum of delta. Fills the amplitudes *amp. */
+static int tail_ready(run *r, ri_sim_lin_amp *amp)
+{
+    /* |g| <= 1.1 k_H0 |delta - delta0| here (|delta - delta0| <= 0.05 delta0), and that
+     * is <= B: a cheap test first */
+    const double z = r->V * r->a.t;
+    if (!r->contact || r->a.t < r->tail_next || z < r->z_hi || r->a.t < r->t_past ||
+        (r->n_kinks > 0 && r->kink_z[r->n_kinks - 1] > z) ||
+        fabs(r->g) > 1.65 * r->m.W / r->m.delta0 * r->tail_dmax) {
+        return 0;
+    }
+    const ri_sim_lin *L = lin_model(r);
+    if (!L) {
+        r->tail = 0;
+        return 0;
+    }
+    ri_sim_lin_amps(&r->m, L, &r->y, r->xo_end, r->tail_scale, TAIL_PRUNE, amp);
+    const double B = amp->bound[RI_SIM_LIN_D];
+    if (B > r->tail_dmax) {
+        /* every mode decays at least as fast as the slowest kept one, sigma: the bound is
+         * below tail_dmax after ln(B / tail_dmax) / sigma at the latest; try again then */
+        double sigma = INFINITY;
+        for (int j = 0; j < amp->n; j++) {
+            sigma = fmin(sigma, -amp->lam_re[j]);
+        }
+        r->tail_next = r->a.t + (amp->n > 0 ? log(B / r->tail_dmax) / sigma : 0.0);
+        return 0;
+    }
+    return r->m.delta0 + B <= r->peak_d && r->m.delta0 - B >= r->min_d;
+}
+
+/* The settling criterion (settled()) on the linear solution with factors E (of a time
+ * after the tail's start). */
+static int tail_ok_E(const run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A,
+                     const double *E_re, const double *E_im)
+{
+    return fabs(L->kH0 * ri_sim_lin_out(A, RI_SIM_LIN_D, E_re, E_im)) <= r->tail_thr[0] &&
+           fabs(ri_sim_lin_out(A, RI_SIM_LIN_VEL, E_re, E_im)) <= r->tail_thr[1] &&
+           fabs(ri_sim_lin_out(A, RI_SIM_LIN_XR, E_re, E_im)) <= r->tail_thr[2];
+}
+
+/* The same tau after the tail's start. */
+static int tail_ok(const run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A, double tau)
+{
+    double E_re[RI_SIM_LIN_N], E_im[RI_SIM_LIN_N];
+    ri_sim_lin_factors(A, tau, E_re, E_im);
+    return tail_ok_E(r, L, A, E_re, E_im);
+}
+
+/* E *= S (complex, per mode). */
+static void lin_advance(const ri_sim_lin_amp *A, double *E_re, double *E_im, const double *S_re,
+                        const double *S_im)
+{
+    for (int j = 0; j < A->n; j++) {
+        const double re = E_re[j] * S_re[j] - E_im[j] * S_im[j];
+        E_im[j] = E_re[j] * S_im[j] + E_im[j] * S_re[j];
+        E_re[j] = re;
+    }
+}
+
+/* The start of the settled window in (lo, hi] (not settled at lo, settled at hi), to
+ * TAIL_SETTLE_TOL by bisection. */
+static double tail_refine(const run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A, double lo,
+                          double hi)
+{
+    const double t0 = r->a.t;
+    while (hi - lo > TAIL_SETTLE_TOL) {
+        const double mid = 0.5 * (lo + hi);
+        if (tail_ok(r, L, A, mid - t0)) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    return hi;
+}
+
+/* The settling criterion checked on the linear solution every TAIL_GRID h_max from the
+ * tail's start (where settled() has just been evaluated), the start of the final window
+ * located in time: the run ends exactly SETTLE_HOLD after it (or at t_start +
+ * min_duration, or at t_limit: RI_NOT_SETTLED). Sets r->settle_start and *t_end. */
+static int tail_settle(run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A, double *t_end)
+{
+    const double t0 = r->a.t, ds = TAIL_GRID * r->h_max;
+    const double t_min_end = r->t_start + r->cfg->min_duration;
+    /* the window's start lies in (lo, hi]; exact (lo == hi) once located */
+    double lo = r->settle_start, hi = r->settle_start, t_prev = t0;
+    /* the factors on the grid t0 + k ds, stepped by e^{lambda ds} */
+    double E_re[RI_SIM_LIN_N], E_im[RI_SIM_LIN_N], S_re[RI_SIM_LIN_N], S_im[RI_SIM_LIN_N];
+    ri_sim_lin_factors(A, ds, S_re, S_im);
+    memcpy(E_re, S_re, sizeof E_re);
+    memcpy(E_im, S_im, sizeof E_im);
+    for (long k = 1;; k++) {
+        const double t_grid = t0 + (double)k * ds;
+        double t = fmin(t_grid, r->t_limit);
+        int done = 0;
+        if (hi >= 0.0 && lo < hi && t >= lo + SETTLE_HOLD) {
+            lo = hi = tail_refine(r, L, A, lo, hi);
+        }
+        if (hi >= 0.0 && lo == hi) {
+            const double te = fmax(hi + SETTLE_HOLD, t_min_end);
+            if (te <= t) {
+                t = te;
+                done = 1;
+            }
+        }
+        const int ok = t == t_grid ? tail_ok_E(r, L, A, E_re, E_im) : tail_ok(r, L, A, t - t0);
+        if (!ok) {
+            lo = hi = -1.0;
+        } else if (hi < 0.0) {
+            lo = t_prev;
+            hi = t;
+        }
+        if ((ok && done) || t >= r->t_limit) {
+            if (hi >= 0.0 && lo < hi) {
+                hi = tail_refine(r, L, A, lo, hi);
+            }
+            r->settle_start = hi;
+            *t_end = t;
+            return ok && done ? RI_OK : RI_NOT_SETTLED;
+        }
+        t_prev = t;
+        lin_advance(A, E_re, E_im, S_re, S_im);
+    }
+}
+
+/* The samples in (r->a.t, t_end] from the linear solution: the exponentials stepped from
+ * sample to sample by e^{lambda dt_out}; f = W + k_H0 (delta - delta0) (the tail's own
+ * force law), x_w = x_o_end + (x_w - x_o), x_r, x_o = x_o_end. */
+static int output_tail(run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A, double t_end)
+{
+    ri_sim *ws = r->ws;
+    const double t0 = r->a.t, dt = r->dt_out;
+    if (r->cfg->output == RI_SIM_OUTPUT_NONE) {
+        return RI_OK;
+    }
+    if (ws_reserve(ws, r->n + (size_t)((t_end - t0) * r->cfg->sample_rate) + 2) < 0) {
+        return RI_ERR_NOMEM;
+    }
+    const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
+    double E_re[RI_SIM_LIN_N], E_im[RI_SIM_LIN_N], S_re[RI_SIM_LIN_N], S_im[RI_SIM_LIN_N];
+    ri_sim_lin_factors(A, (double)(r->i0 + (long)r->n) * dt - t0, E_re, E_im);
+    ri_sim_lin_factors(A, dt, S_re, S_im);
+    for (;;) {
+        const double ti = (double)(r->i0 + (long)r->n) * dt;
+        if (ti > t_end) {
+            return RI_OK;
+        }
+        ws->buf[1][r->n] = r->m.W + L->kH0 * ri_sim_lin_out(A, RI_SIM_LIN_D, E_re, E_im);
+        if (all) {
+            ws->buf[0][r->n] = ti;
+            ws->buf[2][r->n] = r->xo_end + ri_sim_lin_out(A, RI_SIM_LIN_XW, E_re, E_im);
+            ws->buf[3][r->n] = ri_sim_lin_out(A, RI_SIM_LIN_XR, E_re, E_im);
+            ws->buf[4][r->n] = r->xo_end;
+        }
+        r->n++;
+        lin_advance(A, E_re, E_im, S_re, S_im);
+    }
+}
+
+/* The rest of the run on the linear solution from the current step end (one step). */
+static int linear_tail(run *r, const ri_sim_lin_amp *A)
+{
+    const ri_sim_lin *L = &r->ws->lin;
+    double t_end = r->a.t;
+    const int rc = tail_settle(r, L, A, &t_end);
+    if (output_tail(r, L, A, t_end) < 0) {
+        return RI_ERR_NOMEM;
+    }
+    r->a.t = t_end;
+    r->n_steps++;
+    return rc;
+}
+
+static void tail_init(run *r)
+{
+    const ri_sim_config *c = r->cfg;
+    r->tail = r->lean && r->ws->lin_state >= 0;
+    r->tail_dmax = r->m.delta0 * sqrt(TAIL_LIN_TOL * c->rtol / TAIL_R2);
+    const double tol = c->settle_tol * r->m.W, d = c->rtol * r->m.delta0;
+    r->tail_scale[RI_SIM_LIN_D] = d;
+    r->tail_scale[RI_SIM_LIN_VEL] = tol * sqrt(r->m.H0 / r->m.M);
+    r->tail_scale[RI_SIM_LIN_XR] = fmin(d, tol * r->m.H0);
+    r->tail_scale[RI_SIM_LIN_XW] = d;
+    r->tail_thr[0] = tol;
+    r->tail_thr[1] = tol * sqrt(r->m.H0 / r->m.M);
+    r->tail_thr[2] = tol * r->m.H0;
+    r->tail_next = -INFINITY;
+}
+
 static int integrate(run *r)
 {
     for (;;) {
@@ -1161,6 +1386,10 @@ static int integrate(run *r)
         }
         if (r->a.t >= r->t_limit - KINK_MIN_GAP) {
             return RI_NOT_SETTLED;
+        }
+        ri_sim_lin_amp amp;
+        if (r->tail && tail_ready(r, &amp)) {
+            return linear_tail(r, &amp);
         }
     }
 }
@@ -1187,6 +1416,7 @@ static int model_prepare(ri_sim *ws, const ri_sim_config *cfg, ri_sim_model *m, 
         return rc;
     }
     ws->model = *m;
+    ws->lin_state = 0;
     ws->model_wheel = cfg->wheel;
     ws->model_track = cfg->track;
     ws->model_W = cfg->W;
@@ -1198,7 +1428,6 @@ static int model_prepare(ri_sim *ws, const ri_sim_config *cfg, ri_sim_model *m, 
 static void free_init(run *r)
 {
     const ri_sim_model *m = &r->m;
-    r->exp4 = r->cfg->scheme == RI_SIM_SCHEME_EXP4;
     r->exact_free = r->exp4;
     r->einf = m->W / m->K;
     const double dt = 1.0 / r->cfg->sample_rate;
@@ -1221,6 +1450,8 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     r->cfg = cfg;
     r->traj = traj;
     r->V = cfg->V;
+    r->lean = cfg->scheme == RI_SIM_SCHEME_EXP4;
+    r->exp4 = r->lean || cfg->scheme == RI_SIM_SCHEME_EXP4_NONLINEAR;
     const int rc = model_prepare(ws, cfg, &r->m, err);
     if (rc < 0) {
         return rc;
@@ -1229,8 +1460,7 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
      * contact T / CONTACT_DIV (the error control decides below that), in free flight
      * T / FREE_DIV so that a brief re-contact cannot hide inside a step. */
     const double T_min = r->m.omega_max > 0.0 ? TWO_PI / r->m.omega_max : 4e-3;
-    r->h_max =
-        fmin(T_min, 4e-3) / (cfg->scheme == RI_SIM_SCHEME_EXP4 ? CONTACT_DIV4 : CONTACT_DIV);
+    r->h_max = fmin(T_min, 4e-3) / (r->exp4 ? CONTACT_DIV4 : CONTACT_DIV);
     r->h_free = fmin(T_min, 4e-3) / FREE_DIV;
     r->k_free = rung_for(r, r->h_free);
     ladder_prepare(r);
@@ -1251,6 +1481,7 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     r->restart = 1;
     r->k = 2 * LADDER_PER_OCTAVE;
     controller_init(r);
+    tail_init(r);
     r->settle_start = -1.0;
     double dxo;
     const double xo = xo_at(r, r->t_start, &dxo, &r->cur);

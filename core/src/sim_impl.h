@@ -11,6 +11,8 @@
 #ifndef RAILIMPACT_SIM_IMPL_H
 #define RAILIMPACT_SIM_IMPL_H
 
+#include <complex.h>
+
 #include "railimpact/sim.h"
 
 #define RI_SIM_MAX_MODES 4
@@ -134,5 +136,51 @@ double ri_sim_step4(const ri_sim_model *m, const ri_sim_coef *c, const ri_sim_st
                     double g0, double gdot0, double xo1, double dxo1, double eps_o,
                     double guess, ri_sim_state *y1, double *g1, ri_sim_est *est,
                     ri_sim_rail *rail);
+
+/* The system linearised about the static equilibrium past the joint (sim_lin.c): the Hertz
+ * law of eq. (7) replaced by its tangent k_H0 = 1.5 W / delta0, x_o constant. Outputs, in
+ * this order: delta - delta0, the wheel-mass velocity v, x_r and x_w - x_o. */
+#define RI_SIM_LIN_N (3 + 2 * RI_SIM_MAX_MODES)
+enum {
+    RI_SIM_LIN_D = 0,
+    RI_SIM_LIN_VEL = 1,
+    RI_SIM_LIN_XR = 2,
+    RI_SIM_LIN_XW = 3,
+    RI_SIM_LIN_OUT = 4
+};
+
+typedef struct ri_sim_lin {
+    int n;       /* real states: u = x_M - x_o, v, e, Re q_k, Im q_k */
+    int n_modes; /* kept eigenvalues (one per conjugate pair, Im >= 0) */
+    double kH0;  /* N/m */
+    double lam_re[RI_SIM_LIN_N], lam_im[RI_SIM_LIN_N];
+    double complex vinv[RI_SIM_LIN_N][RI_SIM_LIN_N];    /* rows of V^-1 */
+    double complex row_v[RI_SIM_LIN_OUT][RI_SIM_LIN_N]; /* output row . V_j (x2 pairs) */
+} ri_sim_lin;
+
+/* Each output o is Re sum_j (c_re + i c_im)[o][j] e^{lambda_j tau}, tau from the state the
+ * amplitudes were taken at; bound[o] = sum_j |c[o][j]| >= |output o| for all tau >= 0
+ * (every Re lambda < 0), the modes left out included. */
+typedef struct ri_sim_lin_amp {
+    int n;
+    double lam_re[RI_SIM_LIN_N], lam_im[RI_SIM_LIN_N];
+    double c_re[RI_SIM_LIN_OUT][RI_SIM_LIN_N], c_im[RI_SIM_LIN_OUT][RI_SIM_LIN_N];
+    double bound[RI_SIM_LIN_OUT];
+} ri_sim_lin_amp;
+
+/* The decomposition of model m; RI_OK, or < 0 if it is not usable (then no linear tail). */
+int ri_sim_lin_make(const ri_sim_model *m, ri_sim_lin *L);
+
+/* The amplitudes of state y with x_o = xo; modes whose amplitude is below eps scale[o] for
+ * every output o are left out (they stay below it: |e^{lambda tau}| <= 1). */
+void ri_sim_lin_amps(const ri_sim_model *m, const ri_sim_lin *L, const ri_sim_state *y,
+                     double xo, const double scale[RI_SIM_LIN_OUT], double eps,
+                     ri_sim_lin_amp *a);
+
+/* E_j = e^{lambda_j tau} of the kept modes. */
+void ri_sim_lin_factors(const ri_sim_lin_amp *a, double tau, double *E_re, double *E_im);
+
+/* Output o for the factors E. */
+double ri_sim_lin_out(const ri_sim_lin_amp *a, int o, const double *E_re, const double *E_im);
 
 #endif

@@ -5,12 +5,15 @@
  * (one trajectory shared by all speeds, one workspace), at the default rtol. Each
  * case is repeated until it has used >= 0.3 s of CPU (CLOCK_PROCESS_CPUTIME_ID) and
  * the mean per run is printed, with the best of three such batches. Also printed:
- * the self-convergence of the peak force (default rtol against rtol/10). The contact
- * schemes run side by side in one process: "old" (RI_SIM_SCHEME_DOUBLING with every array
- * sampled, the path before issue 10), "exp3 none" (RI_SIM_SCHEME_EXP3, the default of issue
- * 10's second session, nothing sampled) and RI_SIM_SCHEME_EXP4 (the default) with every
- * array sampled ("exp4 all", a request with history) and with none ("exp4 none"). Target
- * (issue 10): <= 0.1 ms per case.
+ * the self-convergence of the peak force (default rtol against rtol/10). The variants
+ * run side by side in one process, each a scheme and what it samples: "old"
+ * (RI_SIM_SCHEME_DOUBLING with every array at 20 kHz, the path before issue 10), "s3 ..."
+ * (RI_SIM_SCHEME_EXP4_NONLINEAR: issue 10 session 3's default, EXP4 to the end with the
+ * force sampled from delta) and "exp4 ..." (RI_SIM_SCHEME_EXP4, the default: with the
+ * linear settling tail and force-cubic samples), each with nothing sampled ("none", the
+ * time domain alone: issue 10's target <= 0.1 ms per case), the force alone at 20 kHz
+ * ("f20k", a request without history) and at 100 kHz ("f100k", the analysis' rate), and
+ * every array at 20 kHz ("all", a request with history).
  *
  * Usage: bench_core [min_seconds_per_batch]   (default 0.3) */
 #include <stdio.h>
@@ -19,15 +22,17 @@
 #include "bench_fig7.h"
 #include "railimpact/sim.h"
 
-/* The variant timed now: contact scheme and sampled output. */
+/* The variant timed now: contact scheme, sampled output and its rate. */
 static ri_sim_scheme scheme;
 static ri_sim_output output;
+static double rate;
 
 static void config(ri_sim_config *c, double kmh, double rtol)
 {
     ri_sim_config_default(c);
     c->scheme = scheme;
     c->output = output;
+    c->sample_rate = rate;
     c->V = kmh / 3.6;
     c->W = 1e5;
     if (rtol > 0.0) {
@@ -91,22 +96,33 @@ int main(int argc, char **argv)
     ri_sim_config_default(&c);
     printf("bench_core: Fig. 7 joint, W = 100 kN, default rtol = %g, output %g Hz\n", c.rtol,
            c.sample_rate);
-    printf("%-22s %-9s %9s %8s %12s %16s\n", "case", "variant", "ms/case", "steps", "peak/W",
+    printf("%-22s %-10s %9s %8s %12s %16s\n", "case", "variant", "ms/case", "steps", "peak/W",
            "|dpeak| rtol/10");
-    /* old: the path before issue 10 (step doubling, every array sampled); exp3: session 2's
-     * default; new: EXP4 with every array (a request with history) and with nothing sampled
-     * (without history) */
-    enum { N_VARIANTS = 4 };
-    const ri_sim_scheme schemes[N_VARIANTS] = {RI_SIM_SCHEME_DOUBLING, RI_SIM_SCHEME_EXP3,
-                                               RI_SIM_SCHEME_EXP4, RI_SIM_SCHEME_EXP4};
-    const ri_sim_output outputs[N_VARIANTS] = {RI_SIM_OUTPUT_ALL, RI_SIM_OUTPUT_NONE,
-                                               RI_SIM_OUTPUT_ALL, RI_SIM_OUTPUT_NONE};
-    const char *names[N_VARIANTS] = {"old", "exp3 none", "exp4 all", "exp4 none"};
+    /* old: the path before issue 10 (step doubling, every array sampled); s3: session 3's
+     * default (EXP4 to the end); exp4: the default (linear tail, force-cubic samples) */
+    enum { N_VARIANTS = 9 };
+    static const struct {
+        const char *name;
+        ri_sim_scheme scheme;
+        ri_sim_output output;
+        double rate;
+    } var[N_VARIANTS] = {
+        {"old all", RI_SIM_SCHEME_DOUBLING, RI_SIM_OUTPUT_ALL, 2e4},
+        {"s3 none", RI_SIM_SCHEME_EXP4_NONLINEAR, RI_SIM_OUTPUT_NONE, 2e4},
+        {"exp4 none", RI_SIM_SCHEME_EXP4, RI_SIM_OUTPUT_NONE, 2e4},
+        {"s3 f20k", RI_SIM_SCHEME_EXP4_NONLINEAR, RI_SIM_OUTPUT_FORCE, 2e4},
+        {"exp4 f20k", RI_SIM_SCHEME_EXP4, RI_SIM_OUTPUT_FORCE, 2e4},
+        {"s3 f100k", RI_SIM_SCHEME_EXP4_NONLINEAR, RI_SIM_OUTPUT_FORCE, 1e5},
+        {"exp4 f100k", RI_SIM_SCHEME_EXP4, RI_SIM_OUTPUT_FORCE, 1e5},
+        {"s3 all", RI_SIM_SCHEME_EXP4_NONLINEAR, RI_SIM_OUTPUT_ALL, 2e4},
+        {"exp4 all", RI_SIM_SCHEME_EXP4, RI_SIM_OUTPUT_ALL, 2e4},
+    };
     const double fig7[2] = {80.0, 160.0};
     for (int i = 0; i < 2; i++) {
         for (int m = 0; m < N_VARIANTS; m++) {
-            scheme = schemes[m];
-            output = outputs[m];
+            scheme = var[m].scheme;
+            output = var[m].output;
+            rate = var[m].rate;
             long steps = 0;
             const double p = run_once(ws, t, fig7[i], 0.0, &steps);
             const double p10 = run_once(ws, t, fig7[i], 0.1 * c.rtol, NULL);
@@ -114,8 +130,8 @@ int main(int argc, char **argv)
             if (p < 0.0 || p10 < 0.0 || s < 0.0) {
                 return 1;
             }
-            printf("Fig. 7 %5.0f km/h       %-9s %9.3f %8ld %12.7f %16.2e\n", fig7[i], names[m],
-                   1e3 * s, steps, p / 1e5, (p - p10) / p10);
+            printf("Fig. 7 %5.0f km/h       %-10s %9.3f %8ld %12.7f %16.2e\n", fig7[i],
+                   var[m].name, 1e3 * s, steps, p / 1e5, (p - p10) / p10);
         }
     }
     double sweep[19];
@@ -123,8 +139,9 @@ int main(int argc, char **argv)
         sweep[i] = 20.0 + 10.0 * i;
     }
     for (int m = 0; m < N_VARIANTS; m++) {
-        scheme = schemes[m];
-        output = outputs[m];
+        scheme = var[m].scheme;
+        output = var[m].output;
+        rate = var[m].rate;
         double worst = 0.0;
         long steps_total = 0;
         for (int i = 0; i < 19; i++) {
@@ -142,7 +159,7 @@ int main(int argc, char **argv)
         if (s < 0.0) {
             return 1;
         }
-        printf("sweep 20-200 km/h (19)  %-9s %9.3f %8ld %12s %16.2e\n", names[m],
+        printf("sweep 20-200 km/h (19)  %-10s %9.3f %8ld %12s %16.2e\n", var[m].name,
                1e3 * s / 19.0, steps_total / 19, "-", worst);
     }
     printf("(ms/case: mean CPU per run, best of 3 batches; steps: accepted + rejected;\n"

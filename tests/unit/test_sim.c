@@ -699,6 +699,139 @@ static void force_samples_converge(void **state)
     }
 }
 
+/* ---------------------------------------------------------------- linear tail */
+
+/* The linearised system (sim_lin.c) against the contact steps: a small contact oscillation
+ * on the flat rail (the wheel moving down at 5e-7 m/s, |delta - delta0| ~ 1e-6 delta0, so
+ * the tangent's relative error is ~1e-7), started on its slow manifold, propagated over
+ * 20 ms by 8192 fixed EXP4 steps and by the modal solution: delta, v and x_r agree to
+ * 1e-5 of their amplitude (measured < 1e-9). A wrong eigenvector pairing, a missing factor
+ * 2 of a pair or a sign in the tangent force would be off by O(1). */
+static void linear_model_matches_steps(void **state)
+{
+    (void)state;
+    ri_sim_config c;
+    config(&c, 100.0);
+    ri_sim_model m;
+    assert_int_equal(ri_sim_model_init(&m, &c.wheel, &c.track, c.W, NULL), RI_OK);
+    m.newton_tol = 0.0;
+    ri_sim_lin L;
+    assert_int_equal(ri_sim_lin_make(&m, &L), RI_OK);
+    assert_true(L.n == 7 && L.n_modes == 4);
+    ri_sim_state y0, y, y1;
+    memset(&y0, 0, sizeof y0);
+    y0.v = 5e-7;
+    (void)fixed_steps(&m, 4, y0, 1e-3, 4096, &y);
+    const double T = 0.02;
+    const double d1 = fixed_steps(&m, 4, y, T, 8192, &y1) - m.delta0;
+    const double scale[RI_SIM_LIN_OUT] = {1.0, 1.0, 1.0, 1.0};
+    ri_sim_lin_amp a;
+    ri_sim_lin_amps(&m, &L, &y, 0.0, scale, 0.0, &a); /* every mode kept */
+    assert_int_equal(a.n, 4);
+    double E_re[RI_SIM_LIN_N], E_im[RI_SIM_LIN_N];
+    ri_sim_lin_factors(&a, T, E_re, E_im);
+    const double got[3] = {ri_sim_lin_out(&a, RI_SIM_LIN_D, E_re, E_im),
+                           ri_sim_lin_out(&a, RI_SIM_LIN_VEL, E_re, E_im),
+                           ri_sim_lin_out(&a, RI_SIM_LIN_XR, E_re, E_im)};
+    const double want[3] = {d1, y1.v, ri_sim_xr(&m, &y1)};
+    const int out[3] = {RI_SIM_LIN_D, RI_SIM_LIN_VEL, RI_SIM_LIN_XR};
+    for (int k = 0; k < 3; k++) {
+        const double e = fabs(got[k] - want[k]) / a.bound[out[k]];
+        print_message("linear model, output %d at 20 ms: %.6e vs steps %.6e (error %.1e of "
+                      "its amplitude %.3e)\n",
+                      out[k], got[k], want[k], e, a.bound[out[k]]);
+        assert_true(e <= 1e-5);
+        assert_true(fabs(want[k]) > 1e-3 * a.bound[out[k]]); /* not a trivial zero */
+    }
+}
+
+/* The default's linear settling tail against EXP4 to the end (RI_SIM_SCHEME_EXP4_NONLINEAR),
+ * Fig. 7 at 80 and 160 km/h with every array: the force samples agree to 3e-6 W (the
+ * tail's tangent error is held below 0.1 rtol W, measured 1.5e-8 / 1.7e-7 W; the
+ * default's force-cubic samples against delta's add 1.2e-7 / 1.1e-6 W) and the
+ * displacements to 1e-4 delta0; the settled window starts within 1 ms (the
+ * no-tail run sees it at its step ends, up to a step of 0.73 ms late; the tail locates it
+ * to 1e-7 s) and the run ends exactly 20 ms after it; peaks, minima, losses are the
+ * same; the tail saves at least 80 steps. */
+static void linear_tail_matches_nonlinear(void **state)
+{
+    const fixture *fx = *state;
+    const double kmh[] = {80.0, 160.0};
+    for (int k = 0; k < 2; k++) {
+        ri_sim_config c;
+        config(&c, kmh[k]);
+        ri_sim_result lin, full;
+        assert_int_equal(run(fx->ws, &c, fx->t, &lin), RI_OK);
+        c.scheme = RI_SIM_SCHEME_EXP4_NONLINEAR;
+        assert_int_equal(run(fx->ws, &c, fx->t, &full), RI_OK);
+        const double delta0 = ri_hertz_deflection(&c.wheel, c.W);
+        const size_t n = lin.n < full.n ? lin.n : full.n;
+        double e_f = 0.0, e_x = 0.0;
+        for (size_t i = 0; i < n; i++) {
+            e_f = fmax(e_f, fabs(lin.f[i] - full.f[i]));
+            e_x =
+                fmax(e_x, fmax(fabs(lin.x_w[i] - full.x_w[i]), fabs(lin.x_r[i] - full.x_r[i])));
+        }
+        print_message("%g km/h tail vs EXP4 to the end: max |df| = %.2e W, |dx| = %.2e "
+                      "delta0, settled %.6f vs %.6f s, end %.6f vs %.6f s, steps %ld vs %ld\n",
+                      kmh[k], e_f / c.W, e_x / delta0, lin.settled_t, full.settled_t, lin.t_end,
+                      full.t_end, lin.n_steps, full.n_steps);
+        assert_true(e_f <= 3e-6 * c.W && e_x <= 1e-4 * delta0);
+        assert_true(fabs(lin.settled_t - full.settled_t) <= 1e-3);
+        assert_true(fabs(lin.t_end - (lin.settled_t + 0.020)) <= 1e-12);
+        assert_true(lin.t_end >= lin.t[lin.n - 1] && lin.t_end - lin.t[lin.n - 1] < lin.dt);
+        assert_true(lin.peak_f == full.peak_f && lin.min_f == full.min_f);
+        assert_true(lin.n_loss == full.n_loss && lin.n_events == full.n_events);
+        assert_true(lin.n_steps + 80 <= full.n_steps);
+        ri_sim_result_free(&lin);
+        ri_sim_result_free(&full);
+    }
+}
+
+/* The tail keeps the run's end rules: with min_duration 0.5 s (Fig. 7, 80 km/h) the run
+ * ends exactly at t_start + 0.5 s, settled from within 1 ms of the no-tail run's start;
+ * with max_duration 0.16 s (the tail starts at ~0.128 s, the force has not settled) both
+ * return RI_NOT_SETTLED at the same end time, t_start + 0.16 s; with settle_tol 3e-3 (the
+ * window opens before the tail starts) the settled time is that of the no-tail run. */
+static void linear_tail_end_rules(void **state)
+{
+    const fixture *fx = *state;
+    ri_sim_config c;
+    config(&c, 80.0);
+    double zb, ze, xe;
+    ri_trajectory_extent(fx->t, &zb, &ze, &xe);
+    const double t_start = (zb - c.lead_in) / c.V;
+    for (int rule = 0; rule < 3; rule++) {
+        ri_sim_result lin, full;
+        config(&c, 80.0);
+        c.min_duration = rule == 0 ? 0.5 : 0.0;
+        c.max_duration = rule == 1 ? 0.16 : 5.0;
+        c.settle_tol = rule == 2 ? 3e-3 : 1e-4;
+        c.output = RI_SIM_OUTPUT_FORCE;
+        const int rc = run(fx->ws, &c, fx->t, &lin);
+        c.scheme = RI_SIM_SCHEME_EXP4_NONLINEAR;
+        const int rc_full = run(fx->ws, &c, fx->t, &full);
+        print_message("end rule %d: rc %d / %d, settled %.6f / %.6f s, end %.6f / %.6f s, "
+                      "steps %ld / %ld\n",
+                      rule, rc, rc_full, lin.settled_t, full.settled_t, lin.t_end, full.t_end,
+                      lin.n_steps, full.n_steps);
+        assert_int_equal(rc, rule == 1 ? RI_NOT_SETTLED : RI_OK);
+        assert_int_equal(rc_full, rc);
+        assert_true(lin.n_steps < full.n_steps); /* the tail did run */
+        if (rule == 0) {
+            assert_true(fabs(lin.t_end - (t_start + 0.5)) <= 1e-12);
+            assert_true(fabs(full.t_end - (t_start + 0.5)) <= 1e-3);
+        }
+        if (rule == 1) {
+            assert_true(lin.t_end == full.t_end && fabs(lin.t_end - (t_start + 0.16)) <= 1e-12);
+        }
+        assert_true(fabs(lin.settled_t - full.settled_t) <= 1e-3);
+        assert_true(lin.n == full.n || rule != 1);
+        ri_sim_result_free(&lin);
+        ri_sim_result_free(&full);
+    }
+}
+
 /* ---------------------------------------------------------------- events */
 
 static double sample_delta(const ri_sim_result *res, double delta0, size_t i)
@@ -1014,6 +1147,10 @@ int main(void)
         cmocka_unit_test_setup_teardown(schemes_agree, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(matches_independent_rk4, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(force_samples_converge, fig7_setup, fig7_teardown),
+        cmocka_unit_test(linear_model_matches_steps),
+        cmocka_unit_test_setup_teardown(linear_tail_matches_nonlinear, fig7_setup,
+                                        fig7_teardown),
+        cmocka_unit_test_setup_teardown(linear_tail_end_rules, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(events_on_delta_zero, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(workspace_reuse_is_deterministic, fig7_setup,
                                         fig7_teardown),

@@ -28,13 +28,20 @@ extern "C" {
 
 /* The contact-step scheme (docs/time-domain.md). */
 typedef enum ri_sim_scheme {
-    RI_SIM_SCHEME_EXP4 = 0,     /* default: one implicit step with a cubic Hermite force
-                                 * (fourth order) and an embedded third-order estimate */
-    RI_SIM_SCHEME_DOUBLING = 1, /* step doubling with local extrapolation (three steps per
-                                 * attempt; the scheme before issue 10, kept to compare) */
-    RI_SIM_SCHEME_EXP3 = 2      /* one implicit step with a quadratic force (third order)
-                                 * and an embedded second-order estimate (issue 10, session
-                                 * 2; kept to compare) */
+    /* default: one implicit step with a cubic Hermite force (fourth order) and an embedded
+     * third-order estimate; once the force has settled near W past the joint, the exact
+     * solution of the linearised system (the settling tail) */
+    RI_SIM_SCHEME_EXP4 = 0,
+    /* step doubling with local extrapolation (three steps per attempt; the scheme before
+     * issue 10, kept to compare) */
+    RI_SIM_SCHEME_DOUBLING = 1,
+    /* one implicit step with a quadratic force (third order) and an embedded second-order
+     * estimate (issue 10, session 2; kept to compare) */
+    RI_SIM_SCHEME_EXP3 = 2,
+    /* EXP4 with the Hertz law to the end of the run and every force sample from delta:
+     * the default without its linear tail and its force-cubic samples (issue 10, session
+     * 3's default; kept to compare) */
+    RI_SIM_SCHEME_EXP4_NONLINEAR = 3
 } ri_sim_scheme;
 
 /* What the run samples on its uniform output grid (docs/time-domain.md). */
