@@ -195,7 +195,8 @@ json_t *ri_api_response(const ri_request *rq, json_t *cases)
     }
     ri_jb b = {0};
     json_t *o = ri_jb_object(&b);
-    ri_jb_set(&b, o, "model", json_deep_copy(rq->model));
+    /* shared, not copied: rq is immutable, and a deep copy was ~70 k instructions per job */
+    ri_jb_set(&b, o, "model", json_incref(rq->model));
     ri_jb_set(&b, o, "cases", json_incref(cases));
     return ri_jb_finish(&b, o);
 }

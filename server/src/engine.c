@@ -187,22 +187,45 @@ void rid_blob_unref(rid_blob **b)
 
 /* ---- job handles ------------------------------------------------------------------------ */
 
+/* Random bytes for job ids, drawn from getrandom() RANDOM_BATCH ids at a time per thread:
+ * the same kernel CSPRNG, one system call per RANDOM_BATCH jobs instead of one per job. */
+#define RANDOM_BATCH 64
+
+static int random_id_bytes(unsigned char out[16])
+{
+    static _Thread_local unsigned char pool[16 * RANDOM_BATCH];
+    static _Thread_local size_t used = sizeof pool;
+    if (used == sizeof pool) {
+        size_t got = 0;
+        while (got < sizeof pool) {
+            ssize_t n = getrandom(pool + got, sizeof pool - got, 0);
+            if (n < 0 && errno != EINTR) {
+                return -1;
+            }
+            if (n > 0) {
+                got += (size_t)n;
+            }
+        }
+        used = 0;
+    }
+    memcpy(out, pool + used, 16);
+    memset(pool + used, 0, 16); /* an id's bytes are not kept once handed out */
+    used += 16;
+    return 0;
+}
+
 static int make_id(char id[33])
 {
+    static const char hex[] = "0123456789abcdef";
     unsigned char r[16];
-    size_t got = 0;
-    while (got < sizeof r) {
-        ssize_t n = getrandom(r + got, sizeof r - got, 0);
-        if (n < 0 && errno != EINTR) {
-            return -1;
-        }
-        if (n > 0) {
-            got += (size_t)n;
-        }
+    if (random_id_bytes(r) != 0) {
+        return -1;
     }
     for (size_t i = 0; i < sizeof r; i++) {
-        snprintf(id + 2 * i, 3, "%02x", r[i]);
+        id[2 * i] = hex[r[i] >> 4];
+        id[2 * i + 1] = hex[r[i] & 15];
     }
+    id[32] = '\0';
     return 0;
 }
 

@@ -27,7 +27,9 @@
  *  - Memory: freeing a large result leaves glibc's heaps holding the pages; when more than
  *    TRIM_BYTES were freed the timer thread calls malloc_trim(0) to give them back.
  *  - Timer thread: once a second (or at the next waiter deadline) wakes the waiters whose
- *    deadline passed, applies the retention limits and trims.
+ *    deadline passed, applies the retention limits and trims. A new waiter wakes it only
+ *    when due before its next round (a synchronous request's safety net never is), so a
+ *    request costs the timer no context switch.
  * References: the table, the queue, every running case and every HTTP request hold one. */
 #include "engine.h"
 
@@ -76,7 +78,8 @@ typedef struct mem_engine {
     pthread_mutex_t mu;
     pthread_cond_t work_cv;  /* queue not empty / stopping */
     pthread_cond_t idle_cv;  /* active reached 0 */
-    pthread_cond_t timer_cv; /* waiter added / stopping */
+    pthread_cond_t timer_cv; /* a waiter due before timer_next / stopping */
+    double timer_next;       /* when the timer thread wakes next (it wakes at least 1/s) */
     mem_job *qhead, *qtail;
     size_t qlen, queued_cases, active, busy;
     size_t qlisted; /* listed (asynchronous) jobs among qlen: what --queue-capacity bounds */
@@ -285,7 +288,9 @@ static int mem_wait(rid_engine *base, rid_waiter *w, rid_job *job, double timeou
         return 1;
     }
     rid_waitlist_add(&e->waiters, w, job, timeout_s, fn, ctx);
-    pthread_cond_signal(&e->timer_cv);
+    if (w->deadline < e->timer_next) { /* else the timer sees it in time: no wake-up */
+        pthread_cond_signal(&e->timer_cv);
+    }
     pthread_mutex_unlock(&e->mu);
     return 0;
 }
@@ -631,6 +636,7 @@ static void *timer_main(void *arg)
         trim_if_due();
         pthread_mutex_lock(&e->mu);
         double next = rid_waitlist_next_deadline(&e->waiters, rid_now() + 1.0);
+        e->timer_next = next;
         if (!e->stop_threads) {
             struct timespec ts = rid_abs_time(next);
             pthread_cond_timedwait(&e->timer_cv, &e->mu, &ts);

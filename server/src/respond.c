@@ -84,7 +84,9 @@ static enum MHD_Result respond_v(rid_req *r, unsigned status, const char *ctype,
 
 /* A body made of head (owned), the parts of a shared blob and tail (static), pulled by
  * MHD block by block: the blob's bytes are never copied whole, so a response in flight
- * costs one block however large the result. */
+ * costs one block however large the result. A body of at most one block is copied into
+ * one buffer instead: MHD then sends it with the header in one system call, and no block
+ * is allocated (a single case's result is ~2 kB). */
 typedef struct spliced {
     char *head;
     size_t head_len;
@@ -138,13 +140,28 @@ enum MHD_Result rid_respond_spliced(rid_req *r, unsigned status, const char *cty
         return MHD_NO;
     }
     *s = (spliced){head, head ? head_len : 0, b, tail ? tail : "", tail ? strlen(tail) : 0};
-    struct MHD_Response *resp = MHD_create_response_from_callback(
-        s->head_len + b->len + s->tail_len, SPLICE_BLOCK, spliced_read, s, spliced_free);
+    const size_t total = s->head_len + b->len + s->tail_len;
+    va_list ap;
+    if (total <= SPLICE_BLOCK) { /* small: one buffer, sent with the header in one call */
+        char *body = malloc(total ? total : 1);
+        size_t got = body && total ? (size_t)spliced_read(s, 0, body, total) : 0;
+        spliced_free(s);
+        if (!body || got != total) {
+            free(body);
+            return MHD_NO;
+        }
+        va_start(ap, tail);
+        enum MHD_Result ret =
+            respond_v(r, status, ctype, body, total, MHD_RESPMEM_MUST_FREE, ap);
+        va_end(ap);
+        return ret;
+    }
+    struct MHD_Response *resp =
+        MHD_create_response_from_callback(total, SPLICE_BLOCK, spliced_read, s, spliced_free);
     if (!resp) {
         spliced_free(s);
         return MHD_NO;
     }
-    va_list ap;
     va_start(ap, tail);
     enum MHD_Result ret = queue_v(r, status, ctype, resp, ap);
     va_end(ap);

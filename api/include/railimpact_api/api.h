@@ -58,7 +58,8 @@ typedef int (*ri_api_stop_fn)(void *ctx);
 int ri_api_run_case(const ri_request *rq, size_t i, ri_api_worker *wk, ri_api_stop_fn stop,
                     void *stop_ctx, json_t **case_out, ri_api_problem *pb);
 
-/* {"model": ..., "cases": cases}. cases is borrowed (an array of case objects). */
+/* {"model": ..., "cases": cases}. cases is borrowed (an array of case objects); "model" is
+ * rq's own object, shared (reference-counted): read it, never modify it. */
 json_t *ri_api_response(const ri_request *rq, json_t *cases);
 
 /* Whole request → response in one call (the CLI uses this). NULL on failure (*pb). */
