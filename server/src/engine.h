@@ -246,6 +246,14 @@ struct rid_engine_type {
      * is called. On RID_SUBMIT_OK *out is a new reference. */
     rid_submit (*submit)(rid_engine *e, ri_request *rq, const char *body, size_t len,
                          int listed, const char *callback, rid_job **out);
+    /* Optional (NULL: the engine's cases always run on its workers). A synchronous job of
+     * rq (stolen, even on refusal), accepted but not started: the caller registers what it
+     * must (its waiter, the client watch) and then calls start_held once, which computes a
+     * single-case job on the calling thread when a worker slot is idle and no job is
+     * queued (returns 1: the job is final), else queues it for the workers (returns 0:
+     * wait for it as for any job). At most `workers` cases compute at once either way. */
+    rid_submit (*submit_held)(rid_engine *e, ri_request *rq, rid_job **out);
+    int (*start_held)(rid_engine *e, rid_job *j);
     /* A listed job by id: a new reference, or NULL (unknown, evicted, or id malformed). */
     rid_job *(*find)(rid_engine *e, const char *id);
     /* Called by rid_job_unref on the last reference. */
@@ -310,6 +318,19 @@ static inline rid_submit rid_engine_submit(rid_engine *e, ri_request *rq, const 
                                            rid_job **out)
 {
     return e->type->submit(e, rq, body, len, listed, callback, out);
+}
+/* A synchronous request's job: held where the engine can run it on the caller's thread
+ * (*held = 1: call rid_engine_start_held next), else submitted as usual. */
+static inline rid_submit rid_engine_submit_sync(rid_engine *e, ri_request *rq, const char *body,
+                                                size_t len, rid_job **out, int *held)
+{
+    *held = e->type->submit_held != NULL && ri_request_case_count(rq) == 1;
+    return *held ? e->type->submit_held(e, rq, out)
+                 : e->type->submit(e, rq, body, len, 0, NULL, out);
+}
+static inline int rid_engine_start_held(rid_engine *e, rid_job *j)
+{
+    return e->type->start_held(e, j);
 }
 static inline rid_job *rid_engine_find(rid_engine *e, const char *id)
 {

@@ -65,6 +65,7 @@ struct mem_job {
     double t_accept, t_start, deadline, t_final;
     rid_blob *result; /* when DONE */
     int listed, in_queue;
+    int held;               /* submitted by mem_submit_held, not yet started */
     int fetched;            /* a request has been given the result */
     char *callback;         /* the "callback" member's JSON (callback.c), or NULL */
     mem_job *qnext;         /* queue */
@@ -92,6 +93,8 @@ typedef struct mem_engine {
     int stop_threads, no_waits;
     pthread_t *threads;
     size_t n_threads;
+    ri_api_worker **wk_free; /* idle case workspaces (n_threads; NULL: allocation failed) */
+    size_t n_wk_free;
     pthread_t timer;
     int timer_started;
 } mem_engine;
@@ -530,8 +533,40 @@ static void record_failure(mem_engine *e, mem_job *j, int stopped, const ri_api_
     }
 }
 
-/* Computes case i of j; records the outcome under mu; returns 1 if the job is complete
- * (the caller then finalises it). */
+/* ---- compute slots (mu held) ----------------------------------------------------------- *
+ * A case runs in one of n_threads slots, each with its workspace: on a worker, or on the
+ * thread of a synchronous request (mem_start_held) when a slot is idle and nothing waits in
+ * the queue. busy counts the slots taken, so at most n_threads cases compute at once. */
+
+static ri_api_worker *take_slot(mem_engine *e)
+{
+    e->busy++;
+    return e->n_wk_free ? e->wk_free[--e->n_wk_free] : NULL;
+}
+
+/* A slot is free again: a worker held back by busy may take the queue's head. */
+static void release_slot(mem_engine *e, ri_api_worker *wk)
+{
+    e->busy--;
+    e->wk_free[e->n_wk_free++] = wk;
+    if (e->qhead) {
+        pthread_cond_signal(&e->work_cv);
+    }
+}
+
+/* The job's first case starts (mu held): it is running from now, and its deadline runs. */
+static void start_job(mem_engine *e, mem_job *j)
+{
+    if (j->state == RID_JOB_QUEUED) {
+        j->state = RID_JOB_RUNNING;
+        j->t_start = rid_now();
+        j->deadline = j->t_start + e->cfg.job_deadline_s;
+    }
+}
+
+/* Computes case i of j in the slot taken with workspace wk (NULL: none could be allocated,
+ * the case fails), records the outcome and frees the slot under mu; returns 1 if the job
+ * is complete (the caller then finalises it). */
 static int run_one(mem_engine *e, mem_job *j, size_t i, ri_api_worker *wk)
 {
     stop_ctx sc = {e, j};
@@ -539,8 +574,14 @@ static int run_one(mem_engine *e, mem_job *j, size_t i, ri_api_worker *wk)
     ri_api_problem pb;
     memset(&pb, 0, sizeof pb);
     int stopped = job_should_stop(&sc);
-    int rc = stopped ? -1 : ri_api_run_case(j->rq, i, wk, job_should_stop, &sc, &out, &pb);
-    if (rc != 0) {
+    int rc = -1;
+    if (!wk) {
+        rid_problem_set(&pb, 500, "Internal error", "out of memory (worker)");
+        stopped = 0;
+    } else if (!stopped) {
+        rc = ri_api_run_case(j->rq, i, wk, job_should_stop, &sc, &out, &pb);
+    }
+    if (rc != 0 && wk) {
         stopped = job_should_stop(&sc);
     }
     char *enc = rc == 0 && out ? ri_api_dumps(out) : NULL; /* the tree goes at once */
@@ -561,8 +602,8 @@ static int run_one(mem_engine *e, mem_job *j, size_t i, ri_api_worker *wk)
             record_failure(e, j, stopped, &pb);
         }
     }
-    e->busy--;
     int complete = ++j->finished == j->total;
+    release_slot(e, wk);
     pthread_mutex_unlock(&e->mu);
     if (rc == 0) {
         rid_metrics_cases(1);
@@ -573,10 +614,10 @@ static int run_one(mem_engine *e, mem_job *j, size_t i, ri_api_worker *wk)
 static void *worker_main(void *arg)
 {
     mem_engine *e = arg;
-    ri_api_worker *wk = ri_api_worker_new();
     pthread_mutex_lock(&e->mu);
     for (;;) {
-        while (!e->qhead && !e->stop_threads) {
+        /* busy: a synchronous request may hold a slot on its own thread */
+        while ((!e->qhead || e->busy >= e->n_threads) && !e->stop_threads) {
             pthread_cond_wait(&e->work_cv, &e->mu);
         }
         if (!e->qhead) {
@@ -590,25 +631,10 @@ static void *worker_main(void *arg)
         } else {
             job_ref(j); /* the queue keeps its own */
         }
-        if (j->state == RID_JOB_QUEUED) {
-            j->state = RID_JOB_RUNNING;
-            j->t_start = rid_now();
-            j->deadline = j->t_start + e->cfg.job_deadline_s;
-        }
-        e->busy++;
+        start_job(e, j);
+        ri_api_worker *wk = take_slot(e);
         pthread_mutex_unlock(&e->mu);
-        int complete = wk ? run_one(e, j, i, wk) : 0;
-        if (!wk) { /* no workspace: fail the case without computing it */
-            pthread_mutex_lock(&e->mu);
-            if (!atomic_load(&j->halt)) {
-                atomic_store(&j->halt, 1);
-                rid_problem_set(&j->problem, 500, "Internal error", "out of memory (worker)");
-            }
-            e->busy--;
-            complete = ++j->finished == j->total;
-            pthread_mutex_unlock(&e->mu);
-        }
-        if (complete) {
+        if (run_one(e, j, i, wk)) {
             finalize(e, j); /* consumes our reference */
         } else {
             job_unref(&j);
@@ -616,7 +642,6 @@ static void *worker_main(void *arg)
         pthread_mutex_lock(&e->mu);
     }
     pthread_mutex_unlock(&e->mu);
-    ri_api_worker_free(&wk);
     return NULL;
 }
 
@@ -687,6 +712,10 @@ static void mem_free(rid_engine *base)
             j = nx;
         }
     }
+    for (size_t i = 0; i < e->n_wk_free; i++) {
+        ri_api_worker_free(&e->wk_free[i]);
+    }
+    free(e->wk_free);
     free(e->threads);
     pthread_mutex_destroy(&e->mu);
     pthread_cond_destroy(&e->work_cv);
@@ -719,12 +748,10 @@ static mem_job *job_new(mem_engine *e, ri_request *rq, int listed)
     return j;
 }
 
-static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body, size_t len,
-                             int listed, const char *callback, rid_job **out)
+/* A new job for rq (stolen), or a refusal (draining, out of memory). */
+static rid_submit new_job(mem_engine *e, ri_request *rq, int listed, const char *callback,
+                          mem_job **out)
 {
-    mem_engine *e = (mem_engine *)base;
-    (void)body; /* rq is all this engine needs */
-    (void)len;
     *out = NULL;
     if (atomic_load(&e->draining)) {
         ri_request_free(&rq);
@@ -740,6 +767,44 @@ static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body,
         job_unref(&j);
         return RID_SUBMIT_NOMEM;
     }
+    *out = j;
+    return RID_SUBMIT_OK;
+}
+
+/* j joins the queue's tail (mu held); the queue takes a reference. A job of one case wakes
+ * one worker, a sweep all of them (its cases spread). */
+static void enqueue(mem_engine *e, mem_job *j)
+{
+    job_ref(j); /* the queue's */
+    j->in_queue = 1;
+    if (e->qtail) {
+        e->qtail->qnext = j;
+    } else {
+        e->qhead = j;
+    }
+    e->qtail = j;
+    e->qlen++;
+    e->qlisted += j->listed != 0;
+    e->queued_cases += j->total;
+    if (j->total == 1) {
+        pthread_cond_signal(&e->work_cv);
+    } else {
+        pthread_cond_broadcast(&e->work_cv);
+    }
+}
+
+static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body, size_t len,
+                             int listed, const char *callback, rid_job **out)
+{
+    mem_engine *e = (mem_engine *)base;
+    (void)body; /* rq is all this engine needs */
+    (void)len;
+    *out = NULL;
+    mem_job *j = NULL;
+    rid_submit rc = new_job(e, rq, listed, callback, &j);
+    if (rc != RID_SUBMIT_OK) {
+        return rc;
+    }
     pthread_mutex_lock(&e->mu);
     /* synchronous requests are not counted: each one holds a --max-waiters slot already */
     if ((listed && e->qlisted >= e->cfg.queue_capacity) || atomic_load(&e->draining)) {
@@ -752,22 +817,63 @@ static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body,
     if (listed) {
         table_insert(e, j);
     }
-    job_ref(j); /* the queue's */
-    j->in_queue = 1;
-    if (e->qtail) {
-        e->qtail->qnext = j;
-    } else {
-        e->qhead = j;
-    }
-    e->qtail = j;
-    e->qlen++;
-    e->qlisted += listed != 0;
-    e->queued_cases += j->total;
+    enqueue(e, j);
     e->active++;
-    pthread_cond_broadcast(&e->work_cv);
     pthread_mutex_unlock(&e->mu);
     *out = &j->base;
     return RID_SUBMIT_OK;
+}
+
+/* A synchronous job accepted but not queued: active (a drain waits for it), started by
+ * mem_start_held. */
+static rid_submit mem_submit_held(rid_engine *base, ri_request *rq, rid_job **out)
+{
+    mem_engine *e = (mem_engine *)base;
+    *out = NULL;
+    mem_job *j = NULL;
+    rid_submit rc = new_job(e, rq, 0, NULL, &j);
+    if (rc != RID_SUBMIT_OK) {
+        return rc;
+    }
+    pthread_mutex_lock(&e->mu);
+    if (atomic_load(&e->draining)) {
+        pthread_mutex_unlock(&e->mu);
+        job_unref(&j);
+        rid_metrics_reject(RID_REJ_DRAINING);
+        return RID_SUBMIT_DRAINING;
+    }
+    j->held = 1;
+    e->active++;
+    pthread_mutex_unlock(&e->mu);
+    *out = &j->base;
+    return RID_SUBMIT_OK;
+}
+
+/* Runs a held job of one case here, in an idle slot while nothing waits in the queue (the
+ * queue's order is kept): no hand-off to a worker and back. Else it joins the queue. */
+static int mem_start_held(rid_engine *base, rid_job *job)
+{
+    mem_engine *e = (mem_engine *)base;
+    mem_job *j = (mem_job *)job;
+    pthread_mutex_lock(&e->mu);
+    if (!j->held) {
+        pthread_mutex_unlock(&e->mu);
+        return 0;
+    }
+    j->held = 0;
+    if (j->total != 1 || e->qhead || e->busy >= e->n_threads) {
+        enqueue(e, j);
+        pthread_mutex_unlock(&e->mu);
+        return 0;
+    }
+    j->next_case = 1;
+    start_job(e, j);
+    ri_api_worker *wk = take_slot(e);
+    pthread_mutex_unlock(&e->mu);
+    if (run_one(e, j, 0, wk)) {
+        finalize(e, job_ref(j)); /* consumes the reference taken for it */
+    }
+    return 1;
 }
 
 static rid_job *mem_find(rid_engine *base, const char *id)
@@ -960,6 +1066,8 @@ static int mem_ready(rid_engine *base, char *why, size_t why_cap)
 static const rid_engine_type memory_type = {
     .name = "memory",
     .submit = mem_submit,
+    .submit_held = mem_submit_held,
+    .start_held = mem_start_held,
     .find = mem_find,
     .job_free = job_free,
     .view = mem_view,
@@ -990,7 +1098,11 @@ rid_engine *rid_engine_memory_new(const rid_engine_config *cfg, char *err, size_
     e->cfg = *cfg;
     e->cfg.queue = NULL; /* not needed, and not owned */
     e->threads = calloc(cfg->workers, sizeof *e->threads);
-    int ok = e->threads != NULL;
+    e->wk_free = calloc(cfg->workers, sizeof *e->wk_free);
+    int ok = e->threads != NULL && e->wk_free != NULL;
+    while (ok && e->n_wk_free < cfg->workers) { /* NULL when out of memory: cases fail */
+        e->wk_free[e->n_wk_free++] = ri_api_worker_new();
+    }
     while (ok && e->n_threads < cfg->workers) {
         ok = pthread_create(&e->threads[e->n_threads], NULL, worker_main, e) == 0;
         e->n_threads += ok ? 1 : 0;

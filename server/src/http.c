@@ -1,12 +1,14 @@
 /* http.c — libmicrohttpd daemon and the access handler's state machine.
  *
  * Threading: MHD runs an internal epoll thread pool (MHD_USE_AUTO_INTERNAL_THREAD with
- * MHD_OPTION_THREAD_POOL_SIZE); handlers never block. Cases run on the job engine's own
- * workers. A request that must wait for a job (POST /v1/predict, GET ...?wait_s=N)
- * suspends its connection first and then registers a waiter; the engine resumes it
- * (MHD_resume_connection is callable from any thread) when the job ends or the wait
- * times out, and MHD calls the handler again to send the answer. Suspending before
- * registering means a resume can never precede its suspend.
+ * MHD_OPTION_THREAD_POOL_SIZE); handlers never block. Bodies are parsed on the parse pool.
+ * Cases run on the job engine's own workers, except that the embedded engine computes a
+ * synchronous single case on its parse thread when a worker slot is idle (no hand-off to
+ * a worker and back; the pool has --workers threads more for it). A request that must wait for
+ * a job (POST /v1/predict, GET ...?wait_s=N) suspends its connection first and then registers a
+ * waiter; the engine resumes it (MHD_resume_connection is callable from any thread) when the
+ * job ends or the wait times out, and MHD calls the handler again to send the answer.
+ * Suspending before registering means a resume can never precede its suspend.
  *
  * Per request (MHD calls the handler several times):
  *   1st call  classify the URL; for requests with a body, refuse early what can be
@@ -368,7 +370,11 @@ rid_http *rid_http_start(const rid_config *cfg, rid_engine *engine,
         http_free(h, MHD_INVALID_SOCKET);
         return NULL;
     }
-    h->parser = rid_pool_new(cfg->parse_threads, cfg->conn_limit);
+    /* An engine that runs a synchronous single case on the request's own pool thread
+     * (engine.h, start_held) uses at most --workers of them at once: as many more threads
+     * keep --parse-threads free for parsing. */
+    unsigned extra = engine->type->start_held ? cfg->workers : 0;
+    h->parser = rid_pool_new(cfg->parse_threads + extra, cfg->conn_limit);
     h->conns = rid_conns_new(cfg->header_timeout_s, cfg->body_timeout_s, cfg->conn_timeout_s);
     h->watch = rid_watch_new();
     if (!h->parser || !h->conns || !h->watch) {

@@ -902,6 +902,7 @@ static void parse_task(rid_task *t)
     ri_request *rq = NULL;
     char *cb = NULL, *own = NULL;
     size_t len = 0;
+    int held = 0;
     memset(&r->pb, 0, sizeof r->pb);
     r->pending = PEND_PROBLEM;
     if (parse_body(r, &rq, &cb, &own, &len) == 0) {
@@ -921,8 +922,10 @@ static void parse_task(rid_task *t)
         } else if (response_too_large(r, rq)) {
             ri_request_free(&rq);
         } else {
-            r->submit_rc = rid_engine_submit(r->h->engine, rq, own ? own : r->body, len,
-                                             !r->sync, cb, &r->job);
+            r->submit_rc =
+                r->sync ? rid_engine_submit_sync(r->h->engine, rq, r->body, len, &r->job, &held)
+                        : rid_engine_submit(r->h->engine, rq, own ? own : r->body, len, 1, cb,
+                                            &r->job);
             r->pending = r->submit_rc != RID_SUBMIT_OK ? PEND_REFUSED
                                                        : (r->sync ? PEND_SYNC : PEND_ASYNC);
         }
@@ -931,8 +934,10 @@ static void parse_task(rid_task *t)
     free(own);
     if (r->pending == PEND_SYNC) {
         watch_client(r); /* first: once the waiter is registered, r may be gone */
-        if (rid_engine_wait(r->h->engine, &r->waiter, r->job, sync_wait_s(r), wake, r->c) ==
-            0) {
+        /* a single case is computed here when a worker slot is idle: no hand-off */
+        if (!(held && rid_engine_start_held(r->h->engine, r->job)) &&
+            rid_engine_wait(r->h->engine, &r->waiter, r->job, sync_wait_s(r), wake, r->c) ==
+                0) {
             return; /* resumed when the job ends */
         }
     }

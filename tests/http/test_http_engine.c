@@ -4,7 +4,8 @@
  * job share its result (RSS stays bounded under many unread GETs); CSV is rendered off the
  * HTTP threads (/healthz answers meanwhile); the largest response is bounded before
  * computing (--max-response-bytes); a result larger than --retain-bytes is kept until it
- * has been fetched. Each test runs its own daemon on a loopback port. */
+ * has been fetched; a synchronous single case waits for a busy worker slot. Each test runs
+ * its own daemon on a loopback port. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -400,14 +401,12 @@ static void t_sync_cancelled_when_client_leaves(void **state)
 {
     (void)state;
     ht_daemon d;
-    const char *args[] = {"--workers", "1", NULL};
+    /* HT_SLOW's 1000 slow cases (loss of contact at rtol 1e-10): the job cannot end within
+     * the client's 0.3 s however fast the machine (8 walking-pace cases at rtol 1e-10 ended
+     * first in a Release build; 40-180 km/h at the default rtol on an idle machine) */
+    const char *args[] = {"--workers", "1", "--sync-max-cases", "1000", NULL};
     assert_int_equal(ht_start(&d, args), 0);
-    /* slow cases (walking pace, rtol 1e-10): the job cannot end within the client's 0.3 s
-     * however idle the machine (40-180 km/h at the default rtol ended first on an idle one) */
-    const char *eight =
-        "{" HT_JOINT ",\"vehicle\":{\"speeds_kmh\":[5,6,7,8,9,10,11,12]},"
-        "\"solver\":{\"rtol\":1e-10},\"analysis\":{},\"output\":{\"history\":true}}";
-    int fd = raw_request(&d, "POST", "/v1/predict", eight);
+    int fd = raw_request(&d, "POST", "/v1/predict", HT_SLOW);
     const struct timespec t = {0, 300L * 1000 * 1000};
     nanosleep(&t, NULL);
     close(fd);
@@ -415,9 +414,57 @@ static void t_sync_cancelled_when_client_leaves(void **state)
         metric_reaches(&d, "railimpactd_clients_gone_total{while=\"predict\"}", 1, 10) == 1);
     assert_true(metric_reaches(&d, "railimpactd_jobs_total{status=\"cancelled\"}", 1, 20) == 1);
     double cases = metric(&d, "railimpactd_cases_computed_total");
-    print_message("  cases computed for the departed client: %.0f of 8\n", cases);
-    assert_true(cases < 8);
+    print_message("  cases computed for the departed client: %.0f of 1000\n", cases);
+    assert_true(cases < 1000);
     assert_int_equal(metric(&d, "railimpactd_waiting_requests"), 0);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
+typedef struct sync_client {
+    const ht_daemon *d;
+    int status;
+    int has_cases;
+} sync_client;
+
+static void *sync_main(void *p)
+{
+    sync_client *c = p;
+    ht_resp r;
+    if (ht_post_json(c->d, "/v1/predict", HT_FIG7, &r) == 0) {
+        c->status = r.status;
+        c->has_cases = r.body && strstr(r.body, "\"cases\":[{") != NULL;
+    }
+    ht_resp_free(&r);
+    return NULL;
+}
+
+/* A synchronous single case is computed on its parse thread only in an idle worker slot
+ * (engine.h, start_held): with the one worker busy on a slow job it waits in the queue
+ * like any job (a waiter, a queued job), and is answered once that job is cancelled. */
+static void t_sync_single_case_waits_for_a_slot(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "1", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    char *id = ht_submit(&d, HT_SLOW);
+    assert_non_null(id);
+    assert_true(metric_reaches(&d, "railimpactd_workers_busy", 1, 30) == 1);
+    sync_client c = {&d, 0, 0};
+    pthread_t t;
+    assert_int_equal(pthread_create(&t, NULL, sync_main, &c), 0);
+    assert_true(metric_reaches(&d, "railimpactd_waiting_requests", 1, 30) == 1);
+    assert_int_equal(metric(&d, "railimpactd_queue_depth"), 2); /* the slow job and it */
+    char path[96];
+    snprintf(path, sizeof path, "/v1/predictions/%s", id);
+    ht_resp r;
+    assert_int_equal(ht_request(&d, "DELETE", path, NULL, NULL, 0, 0, &r), 0);
+    ht_resp_free(&r);
+    pthread_join(t, NULL);
+    assert_int_equal(c.status, 200);
+    assert_true(c.has_cases);
+    assert_int_equal(metric(&d, "railimpactd_waiting_requests"), 0);
+    free(id);
     assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
 }
 
@@ -533,6 +580,7 @@ int main(void)
         cmocka_unit_test(t_response_limit),
         cmocka_unit_test(t_large_result_kept_until_fetched),
         cmocka_unit_test(t_sync_cancelled_when_client_leaves),
+        cmocka_unit_test(t_sync_single_case_waits_for_a_slot),
         cmocka_unit_test(t_waiters_bounded),
         cmocka_unit_test(t_wait_longer_than_idle_timeout),
     };
