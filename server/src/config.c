@@ -45,7 +45,8 @@ static const opt_def opts[] = {
     {"workers", OPT_UINT, OFF(workers), 0, 1, 256, "case-computing threads (default: cores)"},
     {"http-threads", OPT_UINT, OFF(http_threads), 0, 1, 64, "HTTP polling threads (default 2)"},
     {"parse-threads", OPT_UINT, OFF(parse_threads), 0, 1, 64,
-     "request-parsing threads, off the HTTP threads (default 2)"},
+     "request-parsing threads, off the HTTP threads (default 2; the embedded engine adds "
+     "--workers more, which compute synchronous single cases in idle worker slots)"},
     {"queue-capacity", OPT_UINT, OFF(queue_capacity), 0, 1, 1e6,
      "asynchronous jobs waiting for a worker before 503 (default 256; synchronous requests "
      "are bounded by --max-waiters)"},
