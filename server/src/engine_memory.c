@@ -10,6 +10,10 @@
  *  - Queue: FIFO of jobs with undispatched cases. A worker takes case next_case++ of the
  *    head job and pops the job when its last case is dispatched, so the cases of a sweep
  *    run on all workers at once. Capacity counts jobs in the queue; submit never waits.
+ *  - Slots: --workers of them, each with its ri_api_worker; a case computes in a slot it
+ *    takes under mu. Workers take them, and so does the thread of a synchronous single case
+ *    when one is idle and the queue is empty (submit_held/start_held: it is computed where it
+ *    was parsed, no hand-off), so at most --workers cases compute at once either way.
  *  - Each case is encoded to its JSON bytes by the worker that computed it (the json_t
  *    tree is freed at once), so a job never holds the trees of all its cases. A job ends
  *    when `finished` (computed, failed or skipped cases) reaches `total`; the thread that
@@ -93,7 +97,7 @@ typedef struct mem_engine {
     int stop_threads, no_waits;
     pthread_t *threads;
     size_t n_threads;
-    ri_api_worker **wk_free; /* idle case workspaces (n_threads; NULL: allocation failed) */
+    ri_api_worker **wk_free; /* idle case workspaces (cfg.workers; NULL: allocation failed) */
     size_t n_wk_free;
     pthread_t timer;
     int timer_started;
@@ -534,9 +538,9 @@ static void record_failure(mem_engine *e, mem_job *j, int stopped, const ri_api_
 }
 
 /* ---- compute slots (mu held) ----------------------------------------------------------- *
- * A case runs in one of n_threads slots, each with its workspace: on a worker, or on the
+ * A case runs in one of cfg.workers slots, each with its workspace: on a worker, or on the
  * thread of a synchronous request (mem_start_held) when a slot is idle and nothing waits in
- * the queue. busy counts the slots taken, so at most n_threads cases compute at once. */
+ * the queue. busy counts the slots taken, so at most cfg.workers cases compute at once. */
 
 static ri_api_worker *take_slot(mem_engine *e)
 {
@@ -617,7 +621,7 @@ static void *worker_main(void *arg)
     pthread_mutex_lock(&e->mu);
     for (;;) {
         /* busy: a synchronous request may hold a slot on its own thread */
-        while ((!e->qhead || e->busy >= e->n_threads) && !e->stop_threads) {
+        while ((!e->qhead || e->busy >= e->cfg.workers) && !e->stop_threads) {
             pthread_cond_wait(&e->work_cv, &e->mu);
         }
         if (!e->qhead) {
@@ -861,7 +865,7 @@ static int mem_start_held(rid_engine *base, rid_job *job)
         return 0;
     }
     j->held = 0;
-    if (j->total != 1 || e->qhead || e->busy >= e->n_threads) {
+    if (j->total != 1 || e->qhead || e->busy >= e->cfg.workers) {
         enqueue(e, j);
         pthread_mutex_unlock(&e->mu);
         return 0;
