@@ -1102,7 +1102,7 @@ rid_engine *rid_engine_memory_new(const rid_engine_config *cfg, char *err, size_
     e->cfg = *cfg;
     e->cfg.queue = NULL; /* not needed, and not owned */
     e->threads = calloc(cfg->workers, sizeof *e->threads);
-    e->wk_free = calloc(cfg->workers, sizeof *e->wk_free);
+    e->wk_free = calloc(cfg->workers, sizeof(ri_api_worker *));
     int ok = e->threads != NULL && e->wk_free != NULL;
     while (ok && e->n_wk_free < cfg->workers) { /* NULL when out of memory: cases fail */
         e->wk_free[e->n_wk_free++] = ri_api_worker_new();

@@ -422,7 +422,7 @@ static void t_sync_cancelled_when_client_leaves(void **state)
 
 typedef struct sync_client {
     const ht_daemon *d;
-    int status;
+    long status;
     int has_cases;
 } sync_client;
 
