@@ -576,6 +576,48 @@ static double *doublet_record(ri_wheel *w, ri_rational *h)
     return make_record(gauss_doublet, p, DOUBLET_N, DOUBLET_FS, 0.0);
 }
 
+/* opts.keep_lines = 0 (band levels only, the API's choice) against the default on the
+ * doublet record, decimated and at the record's rate: no per-line arrays, the same band
+ * levels of F and R_eq to rounding (1e-12 dB; dt^2 goes into the level instead of the lines).
+ */
+static void bands_only_as_lines(void **state)
+{
+    (void)state;
+    ri_wheel w;
+    ri_rational h;
+    double *f = doublet_record(&w, &h);
+    const ri_eq9_model m = {&w, &h, W0};
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    for (int dec = 0; dec < 2; dec++) {
+        ri_force_record rec = {f, DOUBLET_N, 1.0 / DOUBLET_FS, 0.0, W0};
+        ri_spectrum_opts o;
+        ri_spectrum_opts_default(&o);
+        o.decimate = dec;
+        o.f_max = ri_band_upper(20); /* 5 kHz band: decimated at least once */
+        ri_spectrum_result a, b;
+        assert_true(ri_spectrum_compute(ws, &rec, &o, &m, &a, NULL) >= 0);
+        double LF[RI_BANDS_N], LR[RI_BANDS_N];
+        memcpy(LF, a.L_F, sizeof LF);
+        memcpy(LR, a.L_R, sizeof LR);
+        assert_non_null(a.F);
+        assert_non_null(a.R);
+        o.keep_lines = 0;
+        assert_true(ri_spectrum_compute(ws, &rec, &o, &m, &b, NULL) >= 0);
+        assert_null(b.F);
+        assert_null(b.R);
+        assert_int_equal(b.n_stages, a.n_stages);
+        assert_true(dec == 0 || b.n_stages > 0);
+        for (size_t i = 0; i < RI_BANDS_N; i++) {
+            assert_true(isnan(LF[i]) == isnan(b.L_F[i]) && isnan(LR[i]) == isnan(b.L_R[i]));
+            assert_true(isnan(LF[i]) || fabs(b.L_F[i] - LF[i]) < 1e-12);
+            assert_true(isnan(LR[i]) || fabs(b.L_R[i] - LR[i]) < 1e-12);
+        }
+    }
+    ri_spectrum_free(&ws);
+    free(f);
+}
+
 /* eq. (9) round trip: feed R_eq to the linear contact, F = -R / (alpha^W + alpha^C +
  * alpha^R) per line, back to the time domain through c2r: the force record returns (to
  * 1e-9 of its peak) and so do its band levels. The pulse is zero-mean and band-limited
@@ -998,6 +1040,7 @@ int main(void)
         cmocka_unit_test(window_rule),
         cmocka_unit_test(bad_input),
         cmocka_unit_test(roughness_round_trip),
+        cmocka_unit_test(bands_only_as_lines),
         cmocka_unit_test(receptance_real_equals_complex),
         cmocka_unit_test(receptance_cache_keys),
         cmocka_unit_test(threads_share_plans),
