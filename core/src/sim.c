@@ -22,10 +22,11 @@
  * Hermite interpolants of x_w, x_r (and delta) on accepted steps, with exact end
  * derivatives (EXP4's free-flight samples from the exact free motion; the default's force
  * samples from the step's own force cubic where x_o is constant). The default ends the run
- * on the exact solution of the system linearised about the static state (sim_lin.c) once
- * the force has settled so close to W past the joint that the tangent's error is below
- * 0.1 rtol W: one step, with the settling criterion checked on that solution and the
- * window's start located in time. See docs/time-domain.md. */
+ * on the solution of the system linearised about the static state with the square of the
+ * Hertz law as its forcing (sim_lin.c), once the force has settled so close to W past the
+ * joint that what this model leaves out is below 0.1 rtol W: one step, with the settling
+ * criterion checked on that solution and the window's start located in time. See
+ * docs/time-domain.md. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -52,10 +53,12 @@
 #define EMBEDDED_AS_DOUBLED 0.75 /* EXP3 estimate in the measure of step doubling */
 #define EMBEDDED4_SCALE 1.0      /* EXP4: the embedded third-order step's local error */
 #define REJECT_UNSOLVED 1e3      /* error of an EXP4 attempt whose end force was not found */
-#define TAIL_LIN_TOL 0.1         /* linear tail: tangent's force error <= TAIL_LIN_TOL rtol W */
-#define TAIL_R2 0.4              /* |(1+x)^1.5 - 1 - 1.5x| <= TAIL_R2 x^2 for |x| <= 0.1 */
-#define TAIL_PRUNE 1e-2      /* modes below this fraction of every output's scale are dropped */
-#define TAIL_GRID 0.5        /* settling checked every TAIL_GRID h_max in the tail */
+#define TAIL_LIN_TOL                                                                           \
+    0.1                 /* linear tail: the force its model leaves out <= TAIL_LIN_TOL rtol W */
+#define TAIL_QUAD 1     /* the tail's model includes the second-order term of eq. (7) */
+#define TAIL_POW 3      /* its left-out force goes as the amplitude^3 (without the term: 2) */
+#define TAIL_PRUNE 1e-2 /* modes below this fraction of every output's scale are dropped */
+#define TAIL_GRID 0.5   /* settling checked every TAIL_GRID h_max in the tail */
 #define TAIL_SETTLE_TOL 1e-7 /* s: the start of the settled window, located in the tail */
 
 /* What the ladder coefficients depend on. */
@@ -125,7 +128,7 @@ typedef struct run {
     double Edt_e, Edt_re[RI_SIM_MAX_MODES], Edt_im[RI_SIM_MAX_MODES];  /* e^{lambda dt_out} */
     int restart;      /* the next contact step starts at a kink or an event (doubled) */
     int tail;         /* the linear tail may still start (EXP4, a usable linearisation) */
-    double tail_dmax; /* m: largest |delta - delta0| bound it starts with */
+    double tail_dpre; /* m: |delta - delta0| above which the tail cannot start */
     double tail_scale[RI_SIM_LIN_OUT]; /* what counts as negligible per output (x TAIL_PRUNE) */
     double tail_thr[3];                /* settling thresholds of |g|, |v|, |x_r| */
     double tail_next;                  /* s: the next time the tail start is tried */
@@ -1169,18 +1172,18 @@ static const ri_sim_lin *lin_model(run *r)
 }
 
 /* The linear tail may start at the current step end (docs/time-domain.md): EXP4, in
- * contact, past the joint (x_o constant, no kink ahead, t >= z_end / V), and the linear
- * solution from here, |delta - delta0| <= B for all later times, keeps the tangent's
- * force error TAIL_R2 W (B / delta0)^2 below TAIL_LIN_TOL rtol W and cannot make a new
- * peak or minimum of delta. Fills the amplitudes *amp. */
+ * contact, past the joint (x_o constant, no kink ahead, t >= z_end / V), and the tail's
+ * model from here (the linearised system with the second-order term of eq. 7 as its
+ * forcing) leaves out less than TAIL_LIN_TOL rtol W of the force for all later times and
+ * cannot make a new peak or minimum of delta (|delta - delta0| <= B). Fills *amp. */
 static int tail_ready(run *r, ri_sim_lin_amp *amp)
 {
-    /* |g| <= 1.1 k_H0 |delta - delta0| here (|delta - delta0| <= 0.05 delta0), and that
-     * is <= B: a cheap test first */
+    /* |g| <= 1.1 k_H0 |delta - delta0| (|delta - delta0| <= 0.1 delta0) and |delta -
+     * delta0| <= B <= tail_dpre if the model is good enough: a cheap test first */
     const double z = r->V * r->a.t;
     if (!r->contact || r->a.t < r->tail_next || z < r->z_hi || r->a.t < r->t_past ||
         (r->n_kinks > 0 && r->kink_z[r->n_kinks - 1] > z) ||
-        fabs(r->g) > 1.65 * r->m.W / r->m.delta0 * r->tail_dmax) {
+        fabs(r->g) > 1.65 * r->m.W / r->m.delta0 * r->tail_dpre) {
         return 0;
     }
     const ri_sim_lin *L = lin_model(r);
@@ -1188,59 +1191,135 @@ static int tail_ready(run *r, ri_sim_lin_amp *amp)
         r->tail = 0;
         return 0;
     }
-    ri_sim_lin_amps(&r->m, L, &r->y, r->xo_end, r->tail_scale, TAIL_PRUNE, amp);
-    const double B = amp->bound[RI_SIM_LIN_D];
-    if (B > r->tail_dmax) {
-        /* every mode decays at least as fast as the slowest kept one, sigma: the bound is
-         * below tail_dmax after ln(B / tail_dmax) / sigma at the latest; try again then */
-        double sigma = INFINITY;
-        for (int j = 0; j < amp->n; j++) {
-            sigma = fmin(sigma, -amp->lam_re[j]);
-        }
-        r->tail_next = r->a.t + (amp->n > 0 ? log(B / r->tail_dmax) / sigma : 0.0);
+    const double tol = TAIL_LIN_TOL * r->cfg->rtol * r->m.W;
+    if (!ri_sim_lin_amps(&r->m, L, &r->y, r->xo_end, r->tail_scale, TAIL_PRUNE, TAIL_QUAD, tol,
+                         amp)) {
         return 0;
     }
+    if (!(amp->resid <= tol)) {
+        /* every term decays at least as fast as the slowest, sigma, the left-out force as
+         * its TAIL_POW-th power: below tol after ln(resid / tol) / (TAIL_POW sigma) at the
+         * latest if the amplitudes scaled alike (|x| <= 0.1 after ln(10 x) / sigma); try
+         * again then */
+        const double x = amp->bound[RI_SIM_LIN_D] / r->m.delta0;
+        const double wait =
+            isfinite(amp->resid) ? log(amp->resid / tol) / TAIL_POW : log(10.0 * x);
+        r->tail_next = r->a.t + (isfinite(amp->sigma) ? wait / amp->sigma : 0.0);
+        return 0;
+    }
+    const double B = amp->bound[RI_SIM_LIN_D];
     return r->m.delta0 + B <= r->peak_d && r->m.delta0 - B >= r->min_d;
 }
 
 /* The settling criterion (settled()) on the linear solution with factors E (of a time
  * after the tail's start). */
-static int tail_ok_E(const run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A,
-                     const double *E_re, const double *E_im)
+static int tail_ok_E(const run *r, const ri_sim_lin_amp *A, const double *E_re,
+                     const double *E_im)
 {
-    return fabs(L->kH0 * ri_sim_lin_out(A, RI_SIM_LIN_D, E_re, E_im)) <= r->tail_thr[0] &&
+    const double d = ri_sim_lin_out(A, RI_SIM_LIN_D, E_re, E_im);
+    return fabs(d * (A->kH0 + A->kappa * d)) <= r->tail_thr[0] &&
            fabs(ri_sim_lin_out(A, RI_SIM_LIN_VEL, E_re, E_im)) <= r->tail_thr[1] &&
            fabs(ri_sim_lin_out(A, RI_SIM_LIN_XR, E_re, E_im)) <= r->tail_thr[2];
 }
 
 /* The same tau after the tail's start. */
-static int tail_ok(const run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A, double tau)
+static int tail_ok(const run *r, const ri_sim_lin_amp *A, double tau)
 {
-    double E_re[RI_SIM_LIN_N], E_im[RI_SIM_LIN_N];
+    double E_re[RI_SIM_LIN_TERMS], E_im[RI_SIM_LIN_TERMS];
     ri_sim_lin_factors(A, tau, E_re, E_im);
-    return tail_ok_E(r, L, A, E_re, E_im);
+    return tail_ok_E(r, A, E_re, E_im);
 }
 
-/* E *= S (complex, per mode). */
-static void lin_advance(const ri_sim_lin_amp *A, double *E_re, double *E_im, const double *S_re,
-                        const double *S_im)
+/* The linear solution walked on a uniform grid tau0 + k dt: the factors E = e^{mu tau}
+ * stepped by S = e^{mu dt}; each term is dropped from the time cut[j] on, when it has
+ * decayed below TAIL_PRUNE of every output's scale (cut[] depends on the terms alone, not
+ * on the grid: the walks of the settling check and of the samples at any rate see the same
+ * terms at the same time). Owns a copy of the amplitudes, sorted by cut, longest first. */
+typedef struct lin_walk {
+    ri_sim_lin_amp A;
+    double E_re[RI_SIM_LIN_TERMS], E_im[RI_SIM_LIN_TERMS];
+    double S_re[RI_SIM_LIN_TERMS], S_im[RI_SIM_LIN_TERMS];
+    double cut[RI_SIM_LIN_TERMS];
+    double tau0, dt;
+    long k;
+} lin_walk;
+
+/* Swaps terms i and j of w. */
+static void walk_swap(lin_walk *w, int i, int j)
 {
-    for (int j = 0; j < A->n; j++) {
-        const double re = E_re[j] * S_re[j] - E_im[j] * S_im[j];
-        E_im[j] = E_re[j] * S_im[j] + E_im[j] * S_re[j];
-        E_re[j] = re;
+    ri_sim_lin_amp *A = &w->A;
+    double *v[4] = {A->lam_re, A->lam_im, w->cut, NULL};
+    for (int q = 0; v[q]; q++) {
+        const double x = v[q][i];
+        v[q][i] = v[q][j];
+        v[q][j] = x;
     }
+    for (int o = 0; o < RI_SIM_LIN_OUT; o++) {
+        const double cr = A->c_re[o][i], ci = A->c_im[o][i];
+        A->c_re[o][i] = A->c_re[o][j];
+        A->c_im[o][i] = A->c_im[o][j];
+        A->c_re[o][j] = cr;
+        A->c_im[o][j] = ci;
+    }
+}
+
+/* Drops the terms whose cut is before tau (the last ones). */
+static void walk_trim(lin_walk *w, double tau)
+{
+    while (w->A.n > 0 && w->cut[w->A.n - 1] < tau) {
+        w->A.n--;
+    }
+}
+
+static void walk_init(const run *r, const ri_sim_lin_amp *A, double tau0, double dt,
+                      lin_walk *w)
+{
+    w->A = *A;
+    for (int j = 0; j < A->n; j++) { /* |c| e^{Re mu tau} <= floor from cut on */
+        double ratio = 0.0;
+        for (int o = 0; o < RI_SIM_LIN_OUT; o++) {
+            const double c = hypot(A->c_re[o][j], A->c_im[o][j]);
+            ratio = fmax(ratio, c / (TAIL_PRUNE * r->tail_scale[o]));
+        }
+        w->cut[j] = ratio > 1.0 ? log(ratio) / -A->lam_re[j] : 0.0;
+    }
+    for (int i = 1; i < w->A.n; i++) { /* insertion sort, longest cut first */
+        for (int j = i; j > 0 && w->cut[j] > w->cut[j - 1]; j--) {
+            walk_swap(w, j, j - 1);
+        }
+    }
+    w->tau0 = tau0;
+    w->dt = dt;
+    w->k = 0;
+    walk_trim(w, tau0);
+    ri_sim_lin_factors(&w->A, tau0, w->E_re, w->E_im);
+    ri_sim_lin_factors(&w->A, dt, w->S_re, w->S_im);
+}
+
+static void walk_next(lin_walk *w)
+{
+    walk_trim(w, w->tau0 + (double)++w->k * w->dt);
+    const ri_sim_lin_amp *A = &w->A;
+    for (int j = 0; j < A->n; j++) {
+        const double re = w->E_re[j] * w->S_re[j] - w->E_im[j] * w->S_im[j];
+        w->E_im[j] = w->E_re[j] * w->S_im[j] + w->E_im[j] * w->S_re[j];
+        w->E_re[j] = re;
+    }
+}
+
+static double walk_out(const lin_walk *w, int o)
+{
+    return ri_sim_lin_out(&w->A, o, w->E_re, w->E_im);
 }
 
 /* The start of the settled window in (lo, hi] (not settled at lo, settled at hi), to
  * TAIL_SETTLE_TOL by bisection. */
-static double tail_refine(const run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A, double lo,
-                          double hi)
+static double tail_refine(const run *r, const ri_sim_lin_amp *A, double lo, double hi)
 {
     const double t0 = r->a.t;
     while (hi - lo > TAIL_SETTLE_TOL) {
         const double mid = 0.5 * (lo + hi);
-        if (tail_ok(r, L, A, mid - t0)) {
+        if (tail_ok(r, A, mid - t0)) {
             hi = mid;
         } else {
             lo = mid;
@@ -1253,23 +1332,20 @@ static double tail_refine(const run *r, const ri_sim_lin *L, const ri_sim_lin_am
  * tail's start (where settled() has just been evaluated), the start of the final window
  * located in time: the run ends exactly SETTLE_HOLD after it (or at t_start +
  * min_duration, or at t_limit: RI_NOT_SETTLED). Sets r->settle_start and *t_end. */
-static int tail_settle(run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A, double *t_end)
+static int tail_settle(run *r, const ri_sim_lin_amp *A, double *t_end)
 {
     const double t0 = r->a.t, ds = TAIL_GRID * r->h_max;
     const double t_min_end = r->t_start + r->cfg->min_duration;
     /* the window's start lies in (lo, hi]; exact (lo == hi) once located */
     double lo = r->settle_start, hi = r->settle_start, t_prev = t0;
-    /* the factors on the grid t0 + k ds, stepped by e^{lambda ds} */
-    double E_re[RI_SIM_LIN_N], E_im[RI_SIM_LIN_N], S_re[RI_SIM_LIN_N], S_im[RI_SIM_LIN_N];
-    ri_sim_lin_factors(A, ds, S_re, S_im);
-    memcpy(E_re, S_re, sizeof E_re);
-    memcpy(E_im, S_im, sizeof E_im);
+    lin_walk w; /* the grid t0 + k ds */
+    walk_init(r, A, ds, ds, &w);
     for (long k = 1;; k++) {
         const double t_grid = t0 + (double)k * ds;
         double t = fmin(t_grid, r->t_limit);
         int done = 0;
         if (hi >= 0.0 && lo < hi && t >= lo + SETTLE_HOLD) {
-            lo = hi = tail_refine(r, L, A, lo, hi);
+            lo = hi = tail_refine(r, &w.A, lo, hi);
         }
         if (hi >= 0.0 && lo == hi) {
             const double te = fmax(hi + SETTLE_HOLD, t_min_end);
@@ -1278,7 +1354,7 @@ static int tail_settle(run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A, dou
                 done = 1;
             }
         }
-        const int ok = t == t_grid ? tail_ok_E(r, L, A, E_re, E_im) : tail_ok(r, L, A, t - t0);
+        const int ok = t == t_grid ? tail_ok_E(r, &w.A, w.E_re, w.E_im) : tail_ok(r, A, t - t0);
         if (!ok) {
             lo = hi = -1.0;
         } else if (hi < 0.0) {
@@ -1287,21 +1363,21 @@ static int tail_settle(run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A, dou
         }
         if ((ok && done) || t >= r->t_limit) {
             if (hi >= 0.0 && lo < hi) {
-                hi = tail_refine(r, L, A, lo, hi);
+                hi = tail_refine(r, &w.A, lo, hi);
             }
             r->settle_start = hi;
             *t_end = t;
             return ok && done ? RI_OK : RI_NOT_SETTLED;
         }
         t_prev = t;
-        lin_advance(A, E_re, E_im, S_re, S_im);
+        walk_next(&w);
     }
 }
 
 /* The samples in (r->a.t, t_end] from the linear solution: the exponentials stepped from
  * sample to sample by e^{lambda dt_out}; f = W + k_H0 (delta - delta0) (the tail's own
  * force law), x_w = x_o_end + (x_w - x_o), x_r, x_o = x_o_end. */
-static int output_tail(run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A, double t_end)
+static int output_tail(run *r, const ri_sim_lin_amp *A, double t_end)
 {
     ri_sim *ws = r->ws;
     const double t0 = r->a.t, dt = r->dt_out;
@@ -1312,33 +1388,32 @@ static int output_tail(run *r, const ri_sim_lin *L, const ri_sim_lin_amp *A, dou
         return RI_ERR_NOMEM;
     }
     const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
-    double E_re[RI_SIM_LIN_N], E_im[RI_SIM_LIN_N], S_re[RI_SIM_LIN_N], S_im[RI_SIM_LIN_N];
-    ri_sim_lin_factors(A, (double)(r->i0 + (long)r->n) * dt - t0, E_re, E_im);
-    ri_sim_lin_factors(A, dt, S_re, S_im);
+    lin_walk w;
+    walk_init(r, A, (double)(r->i0 + (long)r->n) * dt - t0, dt, &w);
     for (;;) {
         const double ti = (double)(r->i0 + (long)r->n) * dt;
         if (ti > t_end) {
             return RI_OK;
         }
-        ws->buf[1][r->n] = r->m.W + L->kH0 * ri_sim_lin_out(A, RI_SIM_LIN_D, E_re, E_im);
+        const double d = walk_out(&w, RI_SIM_LIN_D);
+        ws->buf[1][r->n] = r->m.W + d * (A->kH0 + A->kappa * d);
         if (all) {
             ws->buf[0][r->n] = ti;
-            ws->buf[2][r->n] = r->xo_end + ri_sim_lin_out(A, RI_SIM_LIN_XW, E_re, E_im);
-            ws->buf[3][r->n] = ri_sim_lin_out(A, RI_SIM_LIN_XR, E_re, E_im);
+            ws->buf[2][r->n] = r->xo_end + walk_out(&w, RI_SIM_LIN_XW);
+            ws->buf[3][r->n] = walk_out(&w, RI_SIM_LIN_XR);
             ws->buf[4][r->n] = r->xo_end;
         }
         r->n++;
-        lin_advance(A, E_re, E_im, S_re, S_im);
+        walk_next(&w);
     }
 }
 
 /* The rest of the run on the linear solution from the current step end (one step). */
 static int linear_tail(run *r, const ri_sim_lin_amp *A)
 {
-    const ri_sim_lin *L = &r->ws->lin;
     double t_end = r->a.t;
-    const int rc = tail_settle(r, L, A, &t_end);
-    if (output_tail(r, L, A, t_end) < 0) {
+    const int rc = tail_settle(r, A, &t_end);
+    if (output_tail(r, A, t_end) < 0) {
         return RI_ERR_NOMEM;
     }
     r->a.t = t_end;
@@ -1350,7 +1425,8 @@ static void tail_init(run *r)
 {
     const ri_sim_config *c = r->cfg;
     r->tail = r->lean && r->ws->lin_state >= 0;
-    r->tail_dmax = r->m.delta0 * sqrt(TAIL_LIN_TOL * c->rtol / TAIL_R2);
+    r->tail_dpre = r->m.delta0 * (TAIL_QUAD ? cbrt(TAIL_LIN_TOL * c->rtol / (0.0625 * 1.1))
+                                            : sqrt(TAIL_LIN_TOL * c->rtol / 0.4));
     const double tol = c->settle_tol * r->m.W, d = c->rtol * r->m.delta0;
     r->tail_scale[RI_SIM_LIN_D] = d;
     r->tail_scale[RI_SIM_LIN_VEL] = tol * sqrt(r->m.H0 / r->m.M);

@@ -150,32 +150,45 @@ enum {
 };
 
 typedef struct ri_sim_lin {
-    int n;       /* real states: u = x_M - x_o, v, e, Re q_k, Im q_k */
-    int n_modes; /* kept eigenvalues (one per conjugate pair, Im >= 0) */
-    double kH0;  /* N/m */
-    double lam_re[RI_SIM_LIN_N], lam_im[RI_SIM_LIN_N];
-    double complex vinv[RI_SIM_LIN_N][RI_SIM_LIN_N];    /* rows of V^-1 */
-    double complex row_v[RI_SIM_LIN_OUT][RI_SIM_LIN_N]; /* output row . V_j (x2 pairs) */
+    int n;        /* real states: u = x_M - x_o, v, e, Re q_k, Im q_k */
+    int n_modes;  /* kept eigenvalues (one per conjugate pair, Im >= 0) */
+    double kH0;   /* N/m: the tangent of eq. (7) at f = W */
+    double kappa; /* N/m^2: its second-order term, 0.375 W / delta0^2 */
+    double complex lam[RI_SIM_LIN_N];
+    int pair[RI_SIM_LIN_N];                          /* lam[i] stands for a conjugate pair */
+    double complex vinv[RI_SIM_LIN_N][RI_SIM_LIN_N]; /* rows of V^-1 */
+    double complex rv[RI_SIM_LIN_OUT][RI_SIM_LIN_N]; /* output row . V_i */
+    double complex w[RI_SIM_LIN_N];                  /* (V^-1 b)_i, b: the force input */
+    double rw_re[RI_SIM_LIN_OUT][RI_SIM_LIN_N], rw_im[RI_SIM_LIN_OUT][RI_SIM_LIN_N]; /* rv w */
 } ri_sim_lin;
 
 /* Each output o is Re sum_j (c_re + i c_im)[o][j] e^{lambda_j tau}, tau from the state the
  * amplitudes were taken at; bound[o] = sum_j |c[o][j]| >= |output o| for all tau >= 0
- * (every Re lambda < 0), the modes left out included. */
+ * (every Re lambda < 0), the terms left out included. The force perturbation is g =
+ * d (kH0 + kappa d), d the first output (kappa = 0: the tangent alone); resid bounds the
+ * force the model leaves out, for all tau >= 0 (INFINITY if |d| may exceed 0.1 delta0). */
+#define RI_SIM_LIN_TERMS 32
 typedef struct ri_sim_lin_amp {
     int n;
-    double lam_re[RI_SIM_LIN_N], lam_im[RI_SIM_LIN_N];
-    double c_re[RI_SIM_LIN_OUT][RI_SIM_LIN_N], c_im[RI_SIM_LIN_OUT][RI_SIM_LIN_N];
+    double lam_re[RI_SIM_LIN_TERMS], lam_im[RI_SIM_LIN_TERMS];
+    double c_re[RI_SIM_LIN_OUT][RI_SIM_LIN_TERMS], c_im[RI_SIM_LIN_OUT][RI_SIM_LIN_TERMS];
     double bound[RI_SIM_LIN_OUT];
+    double kH0, kappa, resid;
+    double sigma; /* 1/s: the slowest decay rate of delta's homogeneous terms */
 } ri_sim_lin_amp;
 
 /* The decomposition of model m; RI_OK, or < 0 if it is not usable (then no linear tail). */
 int ri_sim_lin_make(const ri_sim_model *m, ri_sim_lin *L);
 
-/* The amplitudes of state y with x_o = xo; modes whose amplitude is below eps scale[o] for
- * every output o are left out (they stay below it: |e^{lambda tau}| <= 1). */
-void ri_sim_lin_amps(const ri_sim_model *m, const ri_sim_lin *L, const ri_sim_state *y,
-                     double xo, const double scale[RI_SIM_LIN_OUT], double eps,
-                     ri_sim_lin_amp *a);
+/* The amplitudes of state y with x_o = xo; terms below eps scale[o] for every output o
+ * are left out (they stay below it: |e^{lambda tau}| <= 1). quad: with the second-order
+ * term of the Hertz law as a forcing of the linear system (its particular solution and
+ * the modal coordinates it shifts). If a cheap lower bound of resid already exceeds
+ * resid_max (or |d| may exceed 0.1 delta0), only resid (that bound, or INFINITY),
+ * bound[0] and sigma are set (n = 0). 0 if there are more terms than a holds. */
+int ri_sim_lin_amps(const ri_sim_model *m, const ri_sim_lin *L, const ri_sim_state *y,
+                    double xo, const double scale[RI_SIM_LIN_OUT], double eps, int quad,
+                    double resid_max, ri_sim_lin_amp *a);
 
 /* E_j = e^{lambda_j tau} of the kept modes. */
 void ri_sim_lin_factors(const ri_sim_lin_amp *a, double tau, double *E_re, double *E_im);

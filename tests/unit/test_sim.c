@@ -726,7 +726,8 @@ static void linear_model_matches_steps(void **state)
     const double d1 = fixed_steps(&m, 4, y, T, 8192, &y1) - m.delta0;
     const double scale[RI_SIM_LIN_OUT] = {1.0, 1.0, 1.0, 1.0};
     ri_sim_lin_amp a;
-    ri_sim_lin_amps(&m, &L, &y, 0.0, scale, 0.0, &a); /* every mode kept */
+    assert_true(
+        ri_sim_lin_amps(&m, &L, &y, 0.0, scale, 0.0, 0, INFINITY, &a)); /* every mode kept */
     assert_int_equal(a.n, 4);
     double E_re[RI_SIM_LIN_N], E_im[RI_SIM_LIN_N];
     ri_sim_lin_factors(&a, T, E_re, E_im);
@@ -745,14 +746,61 @@ static void linear_model_matches_steps(void **state)
     }
 }
 
+/* The tail's second-order model against the contact steps: the same start as above but
+ * 2e4 times larger (|delta - delta0| up to ~2 % of delta0, the size at which the default's
+ * tail starts), over 20 ms: the linear model is off by ~0.4 W x^2 in force (the left-out
+ * square of eq. 7), the model with the square (quad) by ~W x^3: its force error at the end
+ * (k_H0 |d delta|) is below a tenth of the linear one's and below its own bound resid
+ * (measured: see the message). A wrong sign or factor of the particular solution, or of
+ * the shift of the modal coordinates, makes it as bad as the linear one or worse. */
+static void quadratic_model_matches_steps(void **state)
+{
+    (void)state;
+    ri_sim_config c;
+    config(&c, 100.0);
+    ri_sim_model m;
+    assert_int_equal(ri_sim_model_init(&m, &c.wheel, &c.track, c.W, NULL), RI_OK);
+    m.newton_tol = 0.0;
+    ri_sim_lin L;
+    assert_int_equal(ri_sim_lin_make(&m, &L), RI_OK);
+    ri_sim_state y0, y, y1;
+    memset(&y0, 0, sizeof y0);
+    y0.v = 1e-2;
+    (void)fixed_steps(&m, 4, y0, 1e-3, 4096, &y);
+    const double scale[RI_SIM_LIN_OUT] = {1e-9 * m.delta0, 1e-9, 1e-9 * m.delta0,
+                                          1e-9 * m.delta0};
+    ri_sim_lin_amp a[2];
+    for (int quad = 0; quad < 2; quad++) {
+        assert_true(ri_sim_lin_amps(&m, &L, &y, 0.0, scale, 1e-2, quad, INFINITY, &a[quad]));
+    }
+    /* every 0.25 ms over 20 ms (128 steps each) */
+    double err[2] = {0.0, 0.0};
+    for (int i = 1; i <= 80; i++) {
+        const double d1 = fixed_steps(&m, 4, y, 2.5e-4, 128, &y1) - m.delta0;
+        y = y1;
+        for (int quad = 0; quad < 2; quad++) {
+            double E_re[RI_SIM_LIN_TERMS], E_im[RI_SIM_LIN_TERMS];
+            ri_sim_lin_factors(&a[quad], 2.5e-4 * i, E_re, E_im);
+            const double d = ri_sim_lin_out(&a[quad], RI_SIM_LIN_D, E_re, E_im);
+            err[quad] = fmax(err[quad], L.kH0 * fabs(d - d1));
+        }
+    }
+    const double resid = a[1].resid, x = a[1].bound[RI_SIM_LIN_D] / m.delta0;
+    print_message("x = %.3g: force error over 20 ms, linear %.2e W, with the square %.2e W "
+                  "(its bound %.2e W)\n",
+                  x, err[0] / c.W, err[1] / c.W, resid / c.W);
+    assert_true(x > 0.01 && x < 0.05);
+    assert_true(err[1] <= 0.1 * err[0] && err[1] <= resid);
+}
+
 /* The default's linear settling tail against EXP4 to the end (RI_SIM_SCHEME_EXP4_NONLINEAR),
  * Fig. 7 at 80 and 160 km/h with every array: the force samples agree to 3e-6 W (the
- * tail's tangent error is held below 0.1 rtol W, measured 1.5e-8 / 1.7e-7 W; the
- * default's force-cubic samples against delta's add 1.2e-7 / 1.1e-6 W) and the
+ * force the tail's model leaves out is held below 0.1 rtol W; with the default's
+ * force-cubic samples against delta's, measured 1.9e-7 / 1.1e-6 W) and the
  * displacements to 1e-4 delta0; the settled window starts within 1 ms (the
  * no-tail run sees it at its step ends, up to a step of 0.73 ms late; the tail locates it
  * to 1e-7 s) and the run ends exactly 20 ms after it; peaks, minima, losses are the
- * same; the tail saves at least 80 steps. */
+ * same; the tail saves at least 80 steps (157 / 159). */
 static void linear_tail_matches_nonlinear(void **state)
 {
     const fixture *fx = *state;
@@ -790,9 +838,10 @@ static void linear_tail_matches_nonlinear(void **state)
 
 /* The tail keeps the run's end rules: with min_duration 0.5 s (Fig. 7, 80 km/h) the run
  * ends exactly at t_start + 0.5 s, settled from within 1 ms of the no-tail run's start;
- * with max_duration 0.16 s (the tail starts at ~0.128 s, the force has not settled) both
- * return RI_NOT_SETTLED at the same end time, t_start + 0.16 s; with settle_tol 3e-3 (the
- * window opens before the tail starts) the settled time is that of the no-tail run. */
+ * with max_duration 0.16 s (the tail starts at ~0.089 s, the force has not settled) both
+ * return RI_NOT_SETTLED at the same end time, t_start + 0.16 s; with settle_tol 2.5e-2 (the
+ * window opens at 85 ms, before the tail starts at 89 ms) the settled time is that of the
+ * no-tail run and the run ends exactly 20 ms after it. */
 static void linear_tail_end_rules(void **state)
 {
     const fixture *fx = *state;
@@ -806,7 +855,7 @@ static void linear_tail_end_rules(void **state)
         config(&c, 80.0);
         c.min_duration = rule == 0 ? 0.5 : 0.0;
         c.max_duration = rule == 1 ? 0.16 : 5.0;
-        c.settle_tol = rule == 2 ? 3e-3 : 1e-4;
+        c.settle_tol = rule == 2 ? 2.5e-2 : 1e-4;
         c.output = RI_SIM_OUTPUT_FORCE;
         const int rc = run(fx->ws, &c, fx->t, &lin);
         c.scheme = RI_SIM_SCHEME_EXP4_NONLINEAR;
@@ -824,6 +873,10 @@ static void linear_tail_end_rules(void **state)
         }
         if (rule == 1) {
             assert_true(lin.t_end == full.t_end && fabs(lin.t_end - (t_start + 0.16)) <= 1e-12);
+        }
+        if (rule == 2) {
+            assert_true(lin.settled_t == full.settled_t);
+            assert_true(fabs(lin.t_end - (lin.settled_t + 0.020)) <= 1e-12);
         }
         assert_true(fabs(lin.settled_t - full.settled_t) <= 1e-3);
         assert_true(lin.n == full.n || rule != 1);
@@ -1148,6 +1201,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(matches_independent_rk4, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(force_samples_converge, fig7_setup, fig7_teardown),
         cmocka_unit_test(linear_model_matches_steps),
+        cmocka_unit_test(quadratic_model_matches_steps),
         cmocka_unit_test_setup_teardown(linear_tail_matches_nonlinear, fig7_setup,
                                         fig7_teardown),
         cmocka_unit_test_setup_teardown(linear_tail_end_rules, fig7_setup, fig7_teardown),
