@@ -130,7 +130,7 @@ typedef struct run {
     int tail;         /* the linear tail may still start (EXP4, a usable linearisation) */
     double tail_dpre; /* m: |delta - delta0| above which the tail cannot start */
     double tail_scale[RI_SIM_LIN_OUT]; /* what counts as negligible per output (x TAIL_PRUNE) */
-    double tail_thr[3];                /* settling thresholds of |g|, |v|, |x_r| */
+    double tail_thr[3];                /* settling thresholds of |g|, |v|, |x_r| (settled()) */
     double tail_next;                  /* s: the next time the tail start is tried */
     pt a;
     /* output */
@@ -141,6 +141,7 @@ typedef struct run {
     double settle_start;
     long attempts, n_steps, n_rej, n_events;
     double thr[J_MAX_COUNT]; /* controller thresholds */
+    int j_last;              /* the controller's last rung change */
 } run;
 
 static const double ladder_base[LADDER_PER_OCTAVE] = {
@@ -411,6 +412,12 @@ static double pt_ddelta(const pt *p)
     return p->dxw - p->dxr - p->dxo;
 }
 
+/* max(a, b) without libm's fmax (a call: NaN semantics); the values here are finite. */
+static inline double max2(double a, double b)
+{
+    return a > b ? a : b;
+}
+
 /* Cubic Hermite on u in [0, 1]: H(u) = A u^3 + B u^2 + s0 u + y0 (s = slope * h). */
 typedef struct cubic {
     double A, B, s0, y0;
@@ -439,9 +446,9 @@ static void hermite_extrema(double y0, double s0, double y1, double s1, double *
                             double *ymax, double *umin, double *ymin)
 {
     *umax = y1 > y0 ? 1.0 : 0.0;
-    *ymax = fmax(y0, y1);
+    *ymax = max2(y0, y1);
     *umin = y1 < y0 ? 1.0 : 0.0;
-    *ymin = fmin(y0, y1);
+    *ymin = y0 < y1 ? y0 : y1;
     const double A = 2.0 * y0 + s0 - 2.0 * y1 + s1;
     const double B = -3.0 * y0 - 2.0 * s0 + 3.0 * y1 - s1;
     /* H'(u) = 3A u^2 + 2B u + s0 */
@@ -567,7 +574,7 @@ static void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T
         T->err = REJECT_UNSOLVED;
         return;
     }
-    T->err = EMBEDDED4_SCALE * fmax(1.5 * fabs(est.d), fmax(fabs(est.xw), fabs(est.xr))) /
+    T->err = EMBEDDED4_SCALE * max2(1.5 * fabs(est.d), max2(fabs(est.xw), fabs(est.xr))) /
              (r->cfg->rtol * r->m.delta0);
 }
 
@@ -735,13 +742,13 @@ static int output_step(run *r, const pt *a, const pt *b, int contact, double g0,
     ri_sim *ws = r->ws;
     const double fs = r->cfg->sample_rate, h = b->t - a->t;
     const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
-    double xo_c;
-    const int flat = xo_constant(r, a, b, &xo_c);
-    const int f_cubic = contact && r->lean && !r->restart && flat;
     if (r->cfg->output == RI_SIM_OUTPUT_NONE ||
         ws_reserve(ws, r->n + (size_t)(h * fs) + 2) < 0) { /* >= the grid points in (a, b] */
         return r->cfg->output == RI_SIM_OUTPUT_NONE ? RI_OK : RI_ERR_NOMEM;
     }
+    double xo_c;
+    const int flat = xo_constant(r, a, b, &xo_c);
+    const int f_cubic = contact && r->lean && !r->restart && flat;
     /* grid times t_i = (i0 + i) dt_out and u = (t_i - t_a) / h by products: a division per
      * sample would keep the divider busy longer than the rest of the sample */
     const double dt_out = r->dt_out;
@@ -823,7 +830,7 @@ static void track_extrema(run *r, const pt *a, const pt *b, const extrema *x)
         r->peak_d = x->dmax;
         r->peak_t = a->t + x->umax * h;
     }
-    const double dmin = fmax(x->dmin, 0.0);
+    const double dmin = max2(x->dmin, 0.0);
     if (dmin < r->min_d) { /* strict: the first time the minimum is reached */
         r->min_d = dmin;
         r->min_t = a->t + x->umin * h;
@@ -903,6 +910,7 @@ static int start_event(run *r, int to_contact)
 
 static void controller_init(run *r)
 {
+    r->j_last = J_MAX;
     /* the estimate's local error goes as h^q: q = 4 for EXP4 (the embedded third-order
      * step), 3 for the others (second-order base steps); factor 0.9 err^(-1/q) */
     const double q = r->exp4 ? 4.0 : 3.0;
@@ -911,14 +919,22 @@ static void controller_init(run *r)
     }
 }
 
-static int rung_change(const run *r, double err)
+static int rung_change(run *r, double err)
 {
-    for (int j = J_MAX; j > J_MIN; j--) {
-        if (err <= r->thr[j - J_MIN]) {
-            return j;
+    /* thr falls with j: the largest j > J_MIN with err <= thr, searched from the last
+     * answer (the step size changes slowly: one or two comparisons, not a scan from J_MAX) */
+    int j = r->j_last;
+    if (err <= r->thr[j - J_MIN]) {
+        while (j < J_MAX && err <= r->thr[j + 1 - J_MIN]) {
+            j++;
+        }
+    } else {
+        while (j > J_MIN && !(err <= r->thr[j - J_MIN])) {
+            j--;
         }
     }
-    return J_MIN;
+    r->j_last = j;
+    return j;
 }
 
 static int clamp_rung(int k)
@@ -1144,10 +1160,8 @@ static int attempt_free(run *r)
  * tol W in the wheel-on-track mode, continuously for SETTLE_HOLD. */
 static int settled(run *r)
 {
-    const double tol = r->cfg->settle_tol * r->m.W;
-    const int ok = r->contact && r->a.t >= r->t_past && fabs(r->g) <= tol &&
-                   fabs(r->y.v) <= tol * sqrt(r->m.H0 / r->m.M) &&
-                   fabs(r->a.xr) <= tol * r->m.H0;
+    const int ok = r->contact && r->a.t >= r->t_past && fabs(r->g) <= r->tail_thr[0] &&
+                   fabs(r->y.v) <= r->tail_thr[1] && fabs(r->a.xr) <= r->tail_thr[2];
     if (!ok) {
         r->settle_start = -1.0;
         return 0;
