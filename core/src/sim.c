@@ -1388,9 +1388,65 @@ static int tail_settle(run *r, const ri_sim_lin_amp *A, double *t_end)
     }
 }
 
-/* The samples in (r->a.t, t_end] from the linear solution: the exponentials stepped from
- * sample to sample by e^{lambda dt_out}; f = W + k_H0 (delta - delta0) (the tail's own
- * force law), x_w = x_o_end + (x_w - x_o), x_r, x_o = x_o_end. */
+/* d/dt of output o of the walk: Re sum c mu E. */
+static double walk_rate(const lin_walk *w, int o)
+{
+    const ri_sim_lin_amp *A = &w->A;
+    double s = 0.0;
+    for (int j = 0; j < A->n; j++) {
+        const double mr = A->lam_re[j] * w->E_re[j] - A->lam_im[j] * w->E_im[j];
+        const double mi = A->lam_re[j] * w->E_im[j] + A->lam_im[j] * w->E_re[j];
+        s += A->c_re[o][j] * mr - A->c_im[o][j] * mi;
+    }
+    return s;
+}
+
+/* The interval of the tail's sampling grid: the cubic Hermite of an output between exact
+ * values and rates is off by <= dt^4 / 384 sum |c| |mu|^4, held below TAIL_PRUNE of the
+ * output's scale (a hundredth of rtol delta0 for delta), and dt <= h_max. The grid depends
+ * on the terms alone, not on the sample rate. */
+static double tail_grid(const run *r, const ri_sim_lin_amp *A)
+{
+    double dt = r->h_max;
+    const int outs[3] = {RI_SIM_LIN_D, RI_SIM_LIN_XW, RI_SIM_LIN_XR};
+    for (int k = 0; k < 3; k++) {
+        const int o = outs[k];
+        double t4 = 0.0;
+        for (int j = 0; j < A->n; j++) {
+            const double m2 = A->lam_re[j] * A->lam_re[j] + A->lam_im[j] * A->lam_im[j];
+            t4 += hypot(A->c_re[o][j], A->c_im[o][j]) * m2 * m2;
+        }
+        const double lim = 384.0 * TAIL_PRUNE * r->tail_scale[o];
+        if (t4 * dt * dt * dt * dt > lim) {
+            dt = sqrt(sqrt(lim / t4));
+        }
+    }
+    return dt;
+}
+
+/* Hermite data of the force and the displacements at the walk's current point. */
+typedef struct tail_pt {
+    double f, df, xw, dxw, xr, dxr;
+} tail_pt;
+
+static tail_pt tail_point(const lin_walk *w, int all)
+{
+    const ri_sim_lin_amp *A = &w->A;
+    const double d = walk_out(w, RI_SIM_LIN_D), dd = walk_rate(w, RI_SIM_LIN_D);
+    tail_pt p = {d * (A->kH0 + A->kappa * d), (A->kH0 + 2.0 * A->kappa * d) * dd, 0, 0, 0, 0};
+    if (all) {
+        p.xw = walk_out(w, RI_SIM_LIN_XW);
+        p.dxw = walk_rate(w, RI_SIM_LIN_XW);
+        p.xr = walk_out(w, RI_SIM_LIN_XR);
+        p.dxr = walk_rate(w, RI_SIM_LIN_XR);
+    }
+    return p;
+}
+
+/* The samples in (r->a.t, t_end] from the tail's solution: exact values and rates on the
+ * grid of tail_grid (the exponentials stepped by e^{mu dt}), cubic Hermites in between
+ * (one cubic per sample for the force); f = W + d (k_H0 + kappa d), x_w = x_o_end + (x_w -
+ * x_o), x_r, x_o = x_o_end. */
 static int output_tail(run *r, const ri_sim_lin_amp *A, double t_end)
 {
     ri_sim *ws = r->ws;
@@ -1402,24 +1458,36 @@ static int output_tail(run *r, const ri_sim_lin_amp *A, double t_end)
         return RI_ERR_NOMEM;
     }
     const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
+    const double H = tail_grid(r, A);
     lin_walk w;
-    walk_init(r, A, (double)(r->i0 + (long)r->n) * dt - t0, dt, &w);
-    for (;;) {
-        const double ti = (double)(r->i0 + (long)r->n) * dt;
-        if (ti > t_end) {
-            return RI_OK;
-        }
-        const double d = walk_out(&w, RI_SIM_LIN_D);
-        ws->buf[1][r->n] = r->m.W + d * (A->kH0 + A->kappa * d);
-        if (all) {
-            ws->buf[0][r->n] = ti;
-            ws->buf[2][r->n] = r->xo_end + walk_out(&w, RI_SIM_LIN_XW);
-            ws->buf[3][r->n] = walk_out(&w, RI_SIM_LIN_XR);
-            ws->buf[4][r->n] = r->xo_end;
-        }
-        r->n++;
+    walk_init(r, A, 0.0, H, &w);
+    tail_pt p0 = tail_point(&w, all);
+    for (long k = 0; t0 + (double)k * H < t_end; k++) {
         walk_next(&w);
+        const tail_pt p1 = tail_point(&w, all);
+        const double ta = t0 + (double)k * H, tb = t0 + (double)(k + 1) * H;
+        const cubic cf = hermite_cubic(p0.f, p0.df * H, p1.f, p1.df * H);
+        const cubic cw = hermite_cubic(p0.xw, p0.dxw * H, p1.xw, p1.dxw * H);
+        const cubic cr = hermite_cubic(p0.xr, p0.dxr * H, p1.xr, p1.dxr * H);
+        const double inv_h = 1.0 / H, t_stop = tb < t_end ? tb : t_end;
+        for (;;) {
+            const double ti = (double)(r->i0 + (long)r->n) * dt;
+            if (ti > t_stop) {
+                break;
+            }
+            const double u = (ti - ta) * inv_h;
+            ws->buf[1][r->n] = r->m.W + cubic_at(&cf, u);
+            if (all) {
+                ws->buf[0][r->n] = ti;
+                ws->buf[2][r->n] = r->xo_end + cubic_at(&cw, u);
+                ws->buf[3][r->n] = cubic_at(&cr, u);
+                ws->buf[4][r->n] = r->xo_end;
+            }
+            r->n++;
+        }
+        p0 = p1;
     }
+    return RI_OK;
 }
 
 /* The rest of the run on the linear solution from the current step end (one step). */
