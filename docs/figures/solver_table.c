@@ -2,11 +2,12 @@
  * (issue 10), printed from the core library; built and run by scripts/solver-table.sh
  * (not part of the product):
  *
- *   solver_table sim       rtol ladder for the three contact schemes (RI_SIM_SCHEME_EXP4,
- *                          the default, RI_SIM_SCHEME_EXP3 and RI_SIM_SCHEME_DOUBLING, the
- *                          former ones) on the Fig. 7 cases: peak/W, its error against the
- *                          converged peak (EXP4 at rtol = 1e-10), accepted + rejected steps
- *                          and Hertz solves per attempt.
+ *   solver_table sim       rtol ladder for the contact schemes (RI_SIM_SCHEME_EXP4, the
+ *                          default, RI_SIM_SCHEME_EXP4_NONLINEAR, the same without its
+ *                          linear settling tail, RI_SIM_SCHEME_EXP3 and
+ *                          RI_SIM_SCHEME_DOUBLING, the former ones) on the Fig. 7 cases:
+ *                          peak/W, its error against the converged peak (EXP4 at rtol =
+ *                          1e-10), accepted + rejected steps and Hertz solves per attempt.
  *   solver_table spectrum  force band levels of the Fig. 7 case at 80 km/h sampled at
  *                          100 kHz, transformed at the record's rate and after the
  *                          half-band decimation (opts.decimate): transform lengths and the
@@ -54,11 +55,12 @@ static int sim_table(ri_sim *ws, const ri_trajectory *t)
 {
     const double kmh[2] = {80.0, 160.0};
     const double rtol[5] = {1e-3, 1e-4, 1e-5, 1e-6, 1e-7};
-    const ri_sim_scheme sch[3] = {RI_SIM_SCHEME_EXP4, RI_SIM_SCHEME_EXP3,
-                                  RI_SIM_SCHEME_DOUBLING};
-    printf("| case | rtol | EXP4 peak/W | error | steps | EXP3 peak/W | error | steps | "
-           "DOUBLING peak/W | error | steps |\n");
-    printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    enum { N_SCH = 4 };
+    const ri_sim_scheme sch[N_SCH] = {RI_SIM_SCHEME_EXP4, RI_SIM_SCHEME_EXP4_NONLINEAR,
+                                      RI_SIM_SCHEME_EXP3, RI_SIM_SCHEME_DOUBLING};
+    printf("| case | rtol | EXP4 peak/W | error | steps | EXP4_NONLINEAR steps | EXP3 peak/W | "
+           "error | steps | DOUBLING peak/W | error | steps |\n");
+    printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (int i = 0; i < 2; i++) {
         const outcome ref = run(ws, t, kmh[i], 1e-10, RI_SIM_SCHEME_EXP4);
         if (!ref.ok) {
@@ -67,17 +69,21 @@ static int sim_table(ri_sim *ws, const ri_trajectory *t)
         for (int k = 0; k < 5; k++) {
             printf("| Fig. 7, %.0f km/h | %.0e%s |", kmh[i], rtol[k],
                    rtol[k] == 1e-5 ? " (default)" : "");
-            for (int j = 0; j < 3; j++) {
+            for (int j = 0; j < N_SCH; j++) {
                 const outcome a = run(ws, t, kmh[i], rtol[k], sch[j]);
                 if (!a.ok) {
                     return 1;
+                }
+                if (j == 1) { /* the same peak as EXP4's (the tail starts after it) */
+                    printf(" %ld |", a.steps);
+                    continue;
                 }
                 printf(" %.7f | %.1e | %ld |", a.peak, fabs(a.peak - ref.peak) / ref.peak,
                        a.steps);
             }
             printf("\n");
         }
-        printf("| Fig. 7, %.0f km/h | converged (EXP4, 1e-10) | %.8f | | %ld | | | | | | |\n",
+        printf("| Fig. 7, %.0f km/h | converged (EXP4, 1e-10) | %.8f | | %ld | | | | | | | |\n",
                kmh[i], ref.peak, ref.steps);
     }
     printf("\nHertz solves per attempted contact step: EXP4 1 (a scalar Newton on the end "
