@@ -701,6 +701,22 @@ static void force_samples_converge(void **state)
 
 /* ---------------------------------------------------------------- linear tail */
 
+/* The Table 1 model at 100 kN (Newton to rounding), its linearisation, and a contact
+ * oscillation on the flat rail started by the wheel moving down at v0, on its slow
+ * manifold (the state after 1 ms, as in fixed_step_order) into *y. */
+static void lin_setup(double v0, ri_sim_model *m, ri_sim_lin *L, ri_sim_state *y)
+{
+    ri_sim_config c;
+    config(&c, 100.0);
+    assert_int_equal(ri_sim_model_init(m, &c.wheel, &c.track, c.W, NULL), RI_OK);
+    m->newton_tol = 0.0;
+    assert_int_equal(ri_sim_lin_make(m, L), RI_OK);
+    ri_sim_state y0;
+    memset(&y0, 0, sizeof y0);
+    y0.v = v0;
+    (void)fixed_steps(m, 4, y0, 1e-3, 4096, y);
+}
+
 /* The linearised system (sim_lin.c) against the contact steps: a small contact oscillation
  * on the flat rail (the wheel moving down at 5e-7 m/s, |delta - delta0| ~ 1e-6 delta0, so
  * the tangent's relative error is ~1e-7), started on its slow manifold, propagated over
@@ -710,18 +726,11 @@ static void force_samples_converge(void **state)
 static void linear_model_matches_steps(void **state)
 {
     (void)state;
-    ri_sim_config c;
-    config(&c, 100.0);
     ri_sim_model m;
-    assert_int_equal(ri_sim_model_init(&m, &c.wheel, &c.track, c.W, NULL), RI_OK);
-    m.newton_tol = 0.0;
     ri_sim_lin L;
-    assert_int_equal(ri_sim_lin_make(&m, &L), RI_OK);
+    ri_sim_state y, y1;
+    lin_setup(5e-7, &m, &L, &y);
     assert_true(L.n == 7 && L.n_modes == 4);
-    ri_sim_state y0, y, y1;
-    memset(&y0, 0, sizeof y0);
-    y0.v = 5e-7;
-    (void)fixed_steps(&m, 4, y0, 1e-3, 4096, &y);
     const double T = 0.02;
     const double d1 = fixed_steps(&m, 4, y, T, 8192, &y1) - m.delta0;
     const double scale[RI_SIM_LIN_OUT] = {1.0, 1.0, 1.0, 1.0};
@@ -749,24 +758,17 @@ static void linear_model_matches_steps(void **state)
 /* The tail's second-order model against the contact steps: the same start as above but
  * 2e4 times larger (|delta - delta0| up to ~2 % of delta0, the size at which the default's
  * tail starts), over 20 ms: the linear model is off by ~0.4 W x^2 in force (the left-out
- * square of eq. 7), the model with the square (quad) by ~W x^3: its force error at the end
- * (k_H0 |d delta|) is below a tenth of the linear one's and below its own bound resid
+ * square of eq. 7), the model with the square (quad) by ~W x^3: its largest force error
+ * (k_H0 |d delta|, every 0.25 ms) is below a tenth of the linear one's and below its bound
  * (measured: see the message). A wrong sign or factor of the particular solution, or of
  * the shift of the modal coordinates, makes it as bad as the linear one or worse. */
 static void quadratic_model_matches_steps(void **state)
 {
     (void)state;
-    ri_sim_config c;
-    config(&c, 100.0);
     ri_sim_model m;
-    assert_int_equal(ri_sim_model_init(&m, &c.wheel, &c.track, c.W, NULL), RI_OK);
-    m.newton_tol = 0.0;
     ri_sim_lin L;
-    assert_int_equal(ri_sim_lin_make(&m, &L), RI_OK);
-    ri_sim_state y0, y, y1;
-    memset(&y0, 0, sizeof y0);
-    y0.v = 1e-2;
-    (void)fixed_steps(&m, 4, y0, 1e-3, 4096, &y);
+    ri_sim_state y, y1;
+    lin_setup(1e-2, &m, &L, &y);
     const double scale[RI_SIM_LIN_OUT] = {1e-9 * m.delta0, 1e-9, 1e-9 * m.delta0,
                                           1e-9 * m.delta0};
     ri_sim_lin_amp a[2];
@@ -788,7 +790,7 @@ static void quadratic_model_matches_steps(void **state)
     const double resid = a[1].resid, x = a[1].bound[RI_SIM_LIN_D] / m.delta0;
     print_message("x = %.3g: force error over 20 ms, linear %.2e W, with the square %.2e W "
                   "(its bound %.2e W)\n",
-                  x, err[0] / c.W, err[1] / c.W, resid / c.W);
+                  x, err[0] / m.W, err[1] / m.W, resid / m.W);
     assert_true(x > 0.01 && x < 0.05);
     assert_true(err[1] <= 0.1 * err[0] && err[1] <= resid);
 }
