@@ -233,21 +233,25 @@ static void t_unread_gets_share_result(void **state)
     assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
 }
 
-typedef struct csv_client {
+/* A request made on a thread of its own: a CSV GET (body NULL) or a JSON POST. */
+typedef struct bg_client {
     const ht_daemon *d;
-    const char *path;
+    const char *path, *body;
     long status;
     size_t len;
-} csv_client;
+    int has_cases; /* the answer holds a computed case */
+} bg_client;
 
-static void *csv_main(void *p)
+static void *bg_main(void *p)
 {
-    csv_client *c = p;
-    const char *h[] = {"Accept: text/csv", NULL};
+    bg_client *c = p;
+    const char *csv[] = {"Accept: text/csv", NULL};
     ht_resp r;
-    if (ht_request(c->d, "GET", c->path, h, NULL, 0, 0, &r) == 0) {
+    if ((c->body ? ht_post_json(c->d, c->path, c->body, &r)
+                 : ht_request(c->d, "GET", c->path, csv, NULL, 0, 0, &r)) == 0) {
         c->status = r.status;
         c->len = r.len;
+        c->has_cases = r.body && strstr(r.body, "\"cases\":[{") != NULL;
     }
     ht_resp_free(&r);
     return NULL;
@@ -265,10 +269,10 @@ static void t_csv_off_http_threads(void **state)
     char *id = run_job(&d, BIG_HISTORY, &len);
     char path[160];
     snprintf(path, sizeof path, "/v1/predictions/%s?table=history", id);
-    csv_client c[2] = {{&d, path, 0, 0}, {&d, path, 0, 0}};
+    bg_client c[2] = {{&d, path, NULL, 0, 0, 0}, {&d, path, NULL, 0, 0, 0}};
     pthread_t t[2];
     for (int i = 0; i < 2; i++) {
-        assert_int_equal(pthread_create(&t[i], NULL, csv_main, &c[i]), 0);
+        assert_int_equal(pthread_create(&t[i], NULL, bg_main, &c[i]), 0);
     }
     const struct timespec gap = {0, 200L * 1000 * 1000};
     double worst = 0;
@@ -420,24 +424,6 @@ static void t_sync_cancelled_when_client_leaves(void **state)
     assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
 }
 
-typedef struct sync_client {
-    const ht_daemon *d;
-    long status;
-    int has_cases;
-} sync_client;
-
-static void *sync_main(void *p)
-{
-    sync_client *c = p;
-    ht_resp r;
-    if (ht_post_json(c->d, "/v1/predict", HT_FIG7, &r) == 0) {
-        c->status = r.status;
-        c->has_cases = r.body && strstr(r.body, "\"cases\":[{") != NULL;
-    }
-    ht_resp_free(&r);
-    return NULL;
-}
-
 /* A synchronous single case is computed on its parse thread only in an idle worker slot
  * (engine.h, start_held): with the one worker busy on a slow job it waits in the queue
  * like any job (a waiter, a queued job), and is answered once that job is cancelled. */
@@ -450,9 +436,9 @@ static void t_sync_single_case_waits_for_a_slot(void **state)
     char *id = ht_submit(&d, HT_SLOW);
     assert_non_null(id);
     assert_true(metric_reaches(&d, "railimpactd_workers_busy", 1, 30) == 1);
-    sync_client c = {&d, 0, 0};
+    bg_client c = {&d, "/v1/predict", HT_FIG7, 0, 0, 0};
     pthread_t t;
-    assert_int_equal(pthread_create(&t, NULL, sync_main, &c), 0);
+    assert_int_equal(pthread_create(&t, NULL, bg_main, &c), 0);
     assert_true(metric_reaches(&d, "railimpactd_waiting_requests", 1, 30) == 1);
     assert_int_equal(metric(&d, "railimpactd_queue_depth"), 2); /* the slow job and it */
     char path[96];
