@@ -188,6 +188,7 @@ function setStatus(text, status) {
 function showJob(show) {
   $('job').hidden = !show;
   $('cancel').disabled = !show;
+  app.cancelPending = false;
 }
 
 function onProgress(done, total) {
@@ -214,6 +215,8 @@ async function runSweep(req, token) {
     job.cancel();
     return null;
   }
+  // Cancel clicked while the job was being submitted: cancel it now that it has a URL
+  if (app.cancelPending) job.cancel();
   app.job = job;
   try {
     return await job.done;
@@ -852,9 +855,13 @@ function wire() {
   });
   $('cancel').addEventListener('click', () => {
     if (app.job) {
-      $('progress-text').textContent = 'cancelling…';
       app.job.cancel();
+    } else if ($('job').hidden) {
+      return;
+    } else {
+      app.cancelPending = true; // the job is being submitted: runSweep cancels it
     }
+    $('progress-text').textContent = 'cancelling…';
   });
   $('case-select').addEventListener('change', (ev) => {
     form.elements.speed_kmh.value = ev.target.value;

@@ -510,15 +510,17 @@ test('a speed sweep runs as a job and its progress bar reaches the end', { timeo
   await shot('dashboard-sweep');
 });
 
-test('cancel stops a running sweep job', { timeout: 300000 }, async () => {
+// Runs a 901-case sweep at 0.5-5 km/h with the default train's pass-by (the slowest cases
+// there are: a minute of work on two workers under ASan), clicks Cancel as soon as the job's
+// box shows, and checks that exactly one DELETE went out and that the job ends cancelled
+// within a bounded time.
+async function cancelledSweep() {
   const deletes = [];
   const onReq = (r) => {
     if (r.method() === 'DELETE' && /\/v1\/predictions\//.test(r.url())) deletes.push(r.url());
   };
   page.on('request', onReq);
-  // 901 cases at walking pace (the slowest cases per step): seconds of work however idle the
-  // machine, so the click lands while the job runs
-  await setForm({ sweep: true, sweep_from: 1, sweep_to: 10, sweep_step: 0.01 });
+  await setForm({ sweep: true, sweep_from: 0.5, sweep_to: 5, sweep_step: 0.005 });
   await page.click('#run');
   await page.locator('#job').waitFor({ state: 'visible', timeout: 60000 });
   await page.click('#cancel');
@@ -537,6 +539,28 @@ test('cancel stops a running sweep job', { timeout: 300000 }, async () => {
   }
   assert.ok(job.status === 404 || /cancel/.test(String(job.json.status)), `job 60 s after cancel: ${job.status} ${JSON.stringify(job.json).slice(0, 200)}`);
   await setForm({ sweep: false });
+}
+
+test('cancel stops a sweep job, clicked even before the page knows the job', { timeout: 300000 }, async () => {
+  // The job's POST is held for 1.5 s, so the click lands before the page knows the job's URL
+  // (the page cancels it as soon as it does) or, if the page is slow to take the click, just
+  // after: either way long before the minute of work can end. Without the hold the test
+  // depended on the job outlasting the page's redraw after Run, which takes the browser
+  // tens of seconds under load.
+  let held = 0;
+  const hold = async (route) => {
+    if (route.request().method() !== 'POST') return route.continue();
+    held++;
+    await new Promise((r) => setTimeout(r, 1500));
+    return route.continue();
+  };
+  await page.route('**/v1/predictions', hold);
+  try {
+    await cancelledSweep();
+  } finally {
+    await page.unroute('**/v1/predictions', hold);
+  }
+  assert.equal(held, 1, 'the job POST was not held');
 });
 
 test('a second sweep axis draws one curve per value (Fig. 8 style)', { timeout: 240000 }, async () => {
