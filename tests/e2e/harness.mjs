@@ -9,7 +9,7 @@
 // ./e2e-artifacts), RI_UPDATE_SCREENSHOTS=1 (also copy them to docs/screenshots/),
 // RI_E2E_TIMEOUT_S (the whole run, default 420 s).
 import { spawn } from 'node:child_process';
-import { copyFileSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { copyFileSync, existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -42,13 +42,18 @@ const killer = setTimeout(() => {
 }, TOTAL_S * 1000);
 killer.unref();
 
+const NICE = ['/usr/bin/nice', '/bin/nice'].find((f) => existsSync(f));
+
 // railimpactd on 127.0.0.1, port 0, serving DASHBOARD (--static-dir) unless
 // opts.embedded (the copy compiled into the binary). Resolves {proc, url} once it prints
-// "listening on".
+// "listening on". It runs at nice 10 (nice execs it: the PID is railimpactd's): its workers
+// busy on both cores of a 2-core machine would otherwise leave the browser that drives the
+// page a fraction of a core, and its clicks and polls seconds apart.
 export function startServer(extra = [], { embedded = false } = {}) {
   return new Promise((ok, fail) => {
     const statics = embedded ? [] : ['--static-dir', DASHBOARD];
-    const p = spawn(RAILIMPACTD, ['--listen', '127.0.0.1', '--port', '0', ...statics, ...extra], { stdio: ['ignore', 'pipe', 'pipe'] });
+    const argv = [RAILIMPACTD, '--listen', '127.0.0.1', '--port', '0', ...statics, ...extra];
+    const p = spawn(NICE ? NICE : argv[0], NICE ? ['-n', '10', ...argv] : argv.slice(1), { stdio: ['ignore', 'pipe', 'pipe'] });
     servers.add(p);
     let out = '';
     const timer = setTimeout(() => fail(new Error(`railimpactd printed no "listening on" within 20 s:\n${out}`)), 20000);
@@ -81,7 +86,10 @@ export async function launchBrowser() {
   const ctx = await chromium.launchPersistentContext(profileDir, {
     executablePath: CHROMIUM,
     headless: true,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+    // no throttling of a page Chromium thinks is in the background: its timers (the job
+    // polls) and frames would otherwise run seconds apart after a few minutes of the suite
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync',
+      '--disable-background-timer-throttling', '--disable-renderer-backgrounding', '--disable-backgrounding-occluded-windows', '--disable-features=IntensiveWakeUpThrottling'],
     viewport: { width: 1400, height: 1000 },
     timeout: 60000,
     acceptDownloads: true,
