@@ -263,14 +263,16 @@ test('1200 identical joints: one case simulated, the rest from the cache, read i
 });
 
 test('an inventory JSON file runs with rising progress, and Cancel stops it', { timeout: 180000 }, async () => {
-  // 2000 distinct dipped joints on one section at 1 km/h: the wheel is in the dip for 1.8 s,
-  // all of it steps in contact whatever the integrator (about 14 ms a case under ASan, half
-  // a minute of work on two workers), so the click lands while it runs. Flat joints at
-  // walking pace no longer do: past the step, the settling tail is one linear solution.
-  const nJoints = 2000;
+  // 3000 distinct dipped joints on one section at 1 km/h, both trains of the example: the
+  // wheel is in the dip for 1.8 s, all of it steps in contact whatever the integrator (about
+  // 25 ms a case under ASan, over a minute of work on two workers for the 6000 cases), so the
+  // click lands while it runs however slowly the page, busy redrawing, takes it. Flat joints
+  // at walking pace no longer do: past the step, the settling tail is one linear solution.
+  const nJoints = 3000;
+  const nCases = 2 * nJoints;
   const net = {
     trains: example.trains,
-    sections: [{ id: 'L1', length_m: 5000, speed_kmh: 1, traffic: [{ train: 'ic', day: 4, evening: 2, night: 1 }] }],
+    sections: [{ id: 'L1', length_m: 7000, speed_kmh: 1, traffic: [{ train: 'ic', day: 4, evening: 2, night: 1 }, { train: 'reg', day: 2, evening: 1, night: 1 }] }],
     joints: Array.from({ length: nJoints }, (_, k) => ({
       id: `K${k + 1}`, section: 'L1', chainage_m: 2 * k + 5,
       joint: { type: 'dipped', gap_mm: 5 + k / 1000, height_difference_mm: 1, dip_depth_mm: 10, dip_length_m: 0.5 },
@@ -291,7 +293,7 @@ test('an inventory JSON file runs with rising progress, and Cancel stops it', { 
   await waitStatus(page, ['cancelled', 'done', 'error'], 60000);
   assert.equal(await page.evaluate(() => document.body.dataset.status), 'cancelled', await page.locator('#banner').textContent());
   const seen = await page.evaluate(() => window.seenDone);
-  assert.ok(seen.every(([, max]) => max === 1 || max === nJoints), JSON.stringify(seen.slice(0, 5)));
+  assert.ok(seen.every(([, max]) => max === 1 || max === nCases), JSON.stringify(seen.slice(0, 5)));
   for (let k = 1; k < seen.length; k++) assert.ok(seen[k][0] >= seen[k - 1][0], 'the progress went back');
   // the server stops the run when its workers see the request (cancel_requested until then)
   const url = await page.evaluate(() => window.railimpactInventory.url);
@@ -302,7 +304,7 @@ test('an inventory JSON file runs with rising progress, and Cancel stops it', { 
     assert.equal(json.cancel_requested, true, `after DELETE: ${JSON.stringify(json).slice(0, 300)}`);
   }
   assert.equal(json.status, 'cancelled');
-  assert.ok(json.cases_done < nJoints, `cancelled after all ${json.cases_done} cases`);
+  assert.ok(json.cases_done < nCases, `cancelled after all ${json.cases_done} cases`);
 });
 
 test('the compiled-in copy serves the page and the example network', { timeout: 60000 }, async () => {
