@@ -51,7 +51,11 @@ static int on_path(const char *prog)
 
 int cl_available(void)
 {
-    return on_path("redis-server") && on_path("haproxy");
+    if (on_path("redis-server") && on_path("haproxy")) {
+        return 1;
+    }
+    printf("SKIP: redis-server or haproxy is not installed (scripts/setup-deps.sh test)\n");
+    return 0;
 }
 
 /* Runs sh cluster.sh argv... with extra environment; returns its exit status. */

@@ -20,7 +20,8 @@ typedef struct cl_cluster {
     ht_daemon replica[CL_MAX_REPLICAS]; /* replica k+1 (pid and port) */
 } cl_cluster;
 
-/* 1 when redis-server and haproxy are on PATH (else the tests skip, exit 77). */
+/* 1 when redis-server and haproxy are on PATH; else 0 after printing the SKIP line (the
+ * test then exits 77). */
 int cl_available(void);
 /* Starts n replicas with the NULL-terminated daemon arguments; env (may be NULL) is a
  * NULL-terminated list of NAME=value added to the replicas' environment. 0 on success. */

@@ -741,7 +741,6 @@ static int teardown(void **state)
 int main(int argc, char **argv)
 {
     if (!cl_available()) {
-        printf("SKIP: redis-server or haproxy is not installed (scripts/setup-deps.sh test)\n");
         return 77;
     }
     const struct CMUnitTest tests[] = {
