@@ -8,6 +8,29 @@ import uPlot from '../node_modules/uplot/dist/uPlot.esm.js';
 export const PALETTE = ['#1f5fa8', '#d1495b', '#2a9d55', '#e08e0b', '#7b4fa6', '#0f8b8d', '#8c564b', '#c2408f', '#5d6d7e', '#6b8e23'];
 
 const charts = new Map(); // element id → uPlot
+const drawnFrom = new Map(); // element id → signature() of the spec it was last drawn from
+
+// A hash of a number array's values (their IEEE bits; anything else as NaN).
+const f64 = new Float64Array(1);
+const u32 = new Uint32Array(f64.buffer);
+function hashNumbers(a) {
+  let h = 0x811c9dc5 ^ a.length;
+  for (const v of a) {
+    f64[0] = v ?? NaN;
+    h = Math.imul(h ^ u32[0], 16777619);
+    h = Math.imul(h ^ u32[1], 16777619);
+  }
+  return h >>> 0;
+}
+
+// What a chart shows, as a string: the spec with every number array replaced by its length
+// and hash. The page re-renders every plot after each step of a run (the detail case, then
+// the sweep); a plot whose spec did not change is left as it is (no new canvas, the zoom kept,
+// and no layout forced by reading its width: a window resize is resizeAll()'s).
+function signature(spec) {
+  const numbers = (v) => Array.isArray(v) && v.length > 8 && typeof v.find((x) => x != null) === 'number';
+  return JSON.stringify(spec, (k, v) => (numbers(v) ? `#${v.length}:${hashNumbers(v)}` : v));
+}
 
 function fmt(v, digits) {
   if (v == null || !Number.isFinite(v)) return '–';
@@ -129,8 +152,12 @@ function openOn(range, xs) {
 // color, dash, points}], marks: {peak: {x, y, text}, points: [{x, y, text}], intervals:
 // [{start, end}], hline, window: {start, end, text}},
 // sync, height, empty: the note shown without data ('' for none)}. Returns the uPlot, or
-// null without data.
+// null without data. A spec equal to the one the chart was last drawn from (signature())
+// leaves it as it is.
 export function chart(el, spec) {
+  const sig = signature(spec);
+  if (drawnFrom.get(el.id) === sig) return charts.get(el.id) || null;
+  drawnFrom.set(el.id, sig);
   const old = charts.get(el.id);
   if (old) old.destroy();
   charts.delete(el.id);
@@ -244,6 +271,7 @@ const HEADROOM = 1.3;
 // Peak force ratio on the left axis, level excess on the right one, one point per joint;
 // a click picks the joint nearest to the cursor.
 export function stripChart(el, spec) {
+  drawnFrom.delete(el.id);
   const old = charts.get(el.id);
   if (old) old.destroy();
   charts.delete(el.id);

@@ -272,6 +272,41 @@ test('the CSV summary download holds the case the page shows', { timeout: 60000 
   assert.equal(j.runs[0].detail.cases[0].peak_force_ratio, exact);
 });
 
+// A plot whose data did not change is left as it was (plots.js signature()): the same uPlot,
+// its zoom kept; the plots the new speed changes are drawn anew with the new case.
+test('a run at another speed redraws the time plots and leaves the speed-independent ones as they were', { timeout: 120000 }, async () => {
+  const keep = ['plot-geom', 'plot-rec-mag'];
+  await page.evaluate((ids) => {
+    window.__before = Object.fromEntries([...ids, 'plot-force'].map((id) => [id, document.getElementById(id).uplot]));
+    const u = document.getElementById('plot-geom').uplot;
+    u.setScale('x', { min: u.scales.x.min / 2, max: u.scales.x.max / 2 }); // a zoom, to be kept
+  }, keep);
+  await page.evaluate(() => {
+    const u = document.getElementById('plot-geom').uplot; // uPlot commits the new scale in a microtask
+    window.__zoom = [u.scales.x.min, u.scales.x.max];
+  });
+  await setForm({ speed_kmh: 100 });
+  await page.click('#run');
+  await waitStatus(['done', 'error']);
+  try {
+    const r = await page.evaluate((ids) => {
+      const now = (id) => document.getElementById(id).uplot;
+      const u = now('plot-geom');
+      return { kept: ids.map((id) => now(id) === window.__before[id]), force: now('plot-force') !== window.__before['plot-force'], zoom: [u.scales.x.min, u.scales.x.max], was: window.__zoom };
+    }, keep);
+    assert.deepEqual(r.kept, keep.map(() => true), `${keep} drawn anew though their data did not change`);
+    assert.ok(r.force, 'the force plot was not drawn anew for the new speed');
+    assert.deepEqual(r.zoom, r.was, 'the zoom of an unchanged plot was lost');
+    assert.match(await page.locator('#plot-force .u-legend .u-series').nth(1).locator('.u-label').textContent(), /100 km\/h/);
+  } finally {
+    // the tests after this one run the Fig. 7 case at 80 km/h
+    await setForm({ speed_kmh: 80 });
+    await page.click('#run');
+    await waitStatus(['done', 'error']);
+  }
+  assert.match(await page.locator('#plot-force .u-legend .u-series').nth(1).locator('.u-label').textContent(), /80 km\/h/);
+});
+
 test('a dip given by its angle 2α gives the run of the equivalent depth', { timeout: 120000 }, async () => {
   const depthRatio = await page.locator('[data-testid=peak-ratio]').getAttribute('data-value');
   await setForm({ dip_by: 'angle' });
