@@ -357,14 +357,48 @@ static res4 residual4(const ri_sim_model *m, const ri_sim_coef *c, double a0, do
     return o;
 }
 
+/* The root of the fourth-order step's residual (solve4) in a bracket: R(lo) < 0 < R(hi),
+ * by Illinois (false position, the residual at an end kept twice in a row halved:
+ * superlinear even where R bends sharply, as near d = 0), until the bracket is narrower
+ * than newton_tol (or rounding). NAN if that takes too long. */
+static double solve4_bracket(const ri_sim_model *m, const ri_sim_coef *c, double a0, double b0,
+                             double lo, double R_lo, double hi, double R_hi, double *rate)
+{
+    int side = 0;
+    for (int it = 0; it < 60; it++) {
+        double d = lo - R_lo * (hi - lo) / (R_hi - R_lo);
+        d = d > lo && d < hi ? d : 0.5 * (lo + hi);
+        const res4 r = residual4(m, c, a0, b0, d);
+        if (r.R == 0.0 || hi - lo <= fmax(m->newton_tol, 4.0 * DBL_EPSILON * fmax(-lo, hi))) {
+            *rate = r.q;
+            return d;
+        }
+        if (r.R < 0.0) {
+            lo = d;
+            R_lo = r.R;
+            R_hi *= side == -1 ? 0.5 : 1.0;
+            side = -1;
+        } else {
+            hi = d;
+            R_hi = r.R;
+            R_lo *= side == 1 ? 0.5 : 1.0;
+            side = 1;
+        }
+    }
+    return NAN;
+}
+
 /* The end deflection of the fourth-order step: root of
  *   R(d) = d + A1 g(d) + A2 k(d) q(d) - a0,  q(d) = (b0 - B1 g(d)) / (1 + B2 k(d)),
  * g = C_H psi(d) - W, k = dg/dd = 1.5 C_H |d|^(1/2) (q is the end rate of delta, g1' = k q).
  * Newton from guess; it stops as ri_sim_hertz_solve does (in the quadratic phase the error
  * after a step is ~ step^2 |R''| / (2 R') <= 0.25 step^2 / |d|), else a step that does not
- * reduce |R| is halved. *rate = q at the root (linearised over the last step). Returns NAN
- * if it does not converge (the step is then rejected and retried shorter, where the A2
- * term, ~h^2, is small and R is close to the monotone residual of the third-order step). */
+ * reduce |R| is halved. Near d = 0, where k has an infinite slope and those relative tests
+ * cannot hold, Newton's steps overshoot and stall: a step that crosses the root without
+ * reducing |R| hands over to solve4_bracket on the two points (R rises with d there). *rate
+ * = q at the root (linearised over the last step). Returns NAN if it does not converge (the
+ * step is then rejected and retried shorter, where the A2 term, ~h^2, is small and R is
+ * close to the monotone residual of the third-order step). */
 static double solve4(const ri_sim_model *m, const ri_sim_coef *c, double a0, double b0,
                      double guess, double *rate)
 {
@@ -379,6 +413,10 @@ static double solve4(const ri_sim_model *m, const ri_sim_coef *c, double a0, dou
         }
         double lam = 1.0;
         res4 rn = residual4(m, c, a0, b0, d + step);
+        if (!(fabs(rn.R) < fabs(r.R)) && (rn.R < 0.0) != (r.R < 0.0)) {
+            return r.R < 0.0 ? solve4_bracket(m, c, a0, b0, d, r.R, d + step, rn.R, rate)
+                             : solve4_bracket(m, c, a0, b0, d + step, rn.R, d, r.R, rate);
+        }
         while (!(fabs(rn.R) < fabs(r.R)) && lam > 1e-3) {
             lam *= 0.5;
             rn = residual4(m, c, a0, b0, d + lam * step);
