@@ -26,6 +26,7 @@
  *  5. Node values are exact minima; slopes are exact by the envelope theorem,
  *     dx_o/dz = (z - s*) / sqrt(r^2 - (s* - z)^2). Evaluation is piecewise cubic Hermite.
  * The object is immutable after ri_trajectory_new(); evaluation is re-entrant. */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -976,6 +977,18 @@ static size_t locate(const ri_trajectory *T, double z, const size_t *cursor)
     return lo - 1;
 }
 
+/* The cubic of node interval i in t = (z - nz[i]) / h: nx[i] + t (m0 + t (c2 + t c3)). */
+static void node_cubic(const ri_trajectory *T, size_t i, double *h, double *m0, double *c2,
+                       double *c3)
+{
+    *h = T->nz[i + 1] - T->nz[i];
+    const double x0 = T->nx[i], x1 = T->nx[i + 1], m1 = *h * T->nd[i + 1];
+    const double dx = x1 - x0;
+    *m0 = *h * T->nd[i];
+    *c2 = 3.0 * dx - 2.0 * *m0 - m1;
+    *c3 = *m0 + m1 - 2.0 * dx;
+}
+
 double ri_trajectory_eval(const ri_trajectory *T, double z, double *slope, size_t *cursor)
 {
     if (!(z >= T->nz[0])) {
@@ -994,14 +1007,40 @@ double ri_trajectory_eval(const ri_trajectory *T, double z, double *slope, size_
     if (cursor) {
         *cursor = i;
     }
-    const double h = T->nz[i + 1] - T->nz[i], t = (z - T->nz[i]) / h;
-    const double x0 = T->nx[i], x1 = T->nx[i + 1], m0 = h * T->nd[i], m1 = h * T->nd[i + 1];
-    const double dx = x1 - x0;
-    const double c2 = 3.0 * dx - 2.0 * m0 - m1, c3 = m0 + m1 - 2.0 * dx;
+    double h, m0, c2, c3;
+    node_cubic(T, i, &h, &m0, &c2, &c3);
+    const double t = (z - T->nz[i]) / h;
     if (slope) {
         *slope = (m0 + t * (2.0 * c2 + 3.0 * t * c3)) / h;
     }
-    return x0 + t * (m0 + t * (c2 + t * c3));
+    return T->nx[i] + t * (m0 + t * (c2 + t * c3));
+}
+
+void ri_trajectory_piece_at(const ri_trajectory *T, double z, size_t *cursor,
+                            ri_trajectory_piece *p)
+{
+    const size_t n = T->nn;
+    if (!(z >= T->nz[0]) || z >= T->nz[n - 1]) {
+        const int before = !(z >= T->nz[0]);
+        *p = (ri_trajectory_piece){before ? -DBL_MAX : T->nz[n - 1],
+                                   before ? T->nz[0] : DBL_MAX,
+                                   0.0,
+                                   before ? 0.0 : T->x_end,
+                                   0.0,
+                                   0.0,
+                                   0.0};
+        return;
+    }
+    const size_t i = locate(T, z, cursor);
+    if (cursor) {
+        *cursor = i;
+    }
+    double h;
+    p->z0 = T->nz[i];
+    p->z1 = T->nz[i + 1];
+    p->x0 = T->nx[i];
+    node_cubic(T, i, &h, &p->c1, &p->c2, &p->c3);
+    p->inv_h = 1.0 / h;
 }
 
 void ri_trajectory_table_range(const ri_trajectory *T, double *z_lo, double *z_hi)

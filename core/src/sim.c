@@ -102,6 +102,18 @@ typedef struct trial {
     ri_sim_rail rail;
 } trial;
 
+/* Cubic Hermite on u in [0, 1]: H(u) = A u^3 + B u^2 + s0 u + y0 (s = slope * h). */
+typedef struct cubic {
+    double A, B, s0, y0;
+} cubic;
+
+/* One user of x_o: its piece at hand and search cursor (the integration and the output
+ * sweep each have one). */
+typedef struct xo_cache {
+    ri_trajectory_piece p;
+    size_t cur;
+} xo_cache;
+
 typedef struct run {
     ri_sim *ws;
     ri_sim_model m;
@@ -110,7 +122,7 @@ typedef struct run {
     double V, h_max, h_free, t_start, t_limit, t_past;
     double z_lo, z_hi, xo_end; /* x_o is 0 below z_lo and xo_end from z_hi on */
     double dt_out;             /* 1 / sample_rate */
-    size_t cur, cur_out;
+    xo_cache xo_int, xo_out;   /* x_o for the integration and for the output samples */
     /* kinks as times */
     const double *kink_z;
     size_t n_kinks, ik;
@@ -373,10 +385,32 @@ static int rung_for(const run *r, double h)
 
 /* ---------------------------------------------------------------- points */
 
-static double xo_at(run *r, double t, double *dxo, size_t *cur)
+/* x_o(z) (and dx_o/dz if slope) from the cached piece, replaced when z leaves it:
+ * ri_trajectory_eval's values to rounding without its search and set-up per call. */
+static inline double xo_eval(const ri_trajectory *traj, xo_cache *c, double z, double *slope)
+{
+    ri_trajectory_piece *p = &c->p;
+    if (!(z < p->z1) || z < p->z0) {
+        ri_trajectory_piece_at(traj, z, &c->cur, p);
+    }
+    const double t = (z - p->z0) * p->inv_h;
+    if (slope) {
+        *slope = (p->c1 + t * (2.0 * p->c2 + 3.0 * t * p->c3)) * p->inv_h;
+    }
+    return p->x0 + t * (p->c1 + t * (p->c2 + t * p->c3));
+}
+
+/* x_o at a sample position z. */
+static inline double xo_sample(run *r, double z)
+{
+    return xo_eval(r->traj, &r->xo_out, z, NULL);
+}
+
+/* x_o and its rate at time t for the integration. */
+static double xo_at(run *r, double t, double *dxo)
 {
     double slope = 0.0;
-    const double xo = ri_trajectory_eval(r->traj, r->V * t, &slope, cur);
+    const double xo = xo_eval(r->traj, &r->xo_int, r->V * t, &slope);
     *dxo = r->V * slope;
     return xo;
 }
@@ -394,12 +428,12 @@ static void make_point(const run *r, double t, const ri_sim_state *y, double g, 
     p->dxo = dxo;
 }
 
-/* d x_o/dt just left of a kink at t (ri_trajectory_eval gives the right slope). */
+/* d x_o/dt just left of a kink at t (xo_eval gives the right slope). */
 static double left_rate(run *r, double t)
 {
     double slope = 0.0;
     const double z = r->V * t;
-    (void)ri_trajectory_eval(r->traj, z - 1e-9 * (1.0 + fabs(z)), &slope, &r->cur);
+    (void)xo_eval(r->traj, &r->xo_int, z - 1e-9 * (1.0 + fabs(z)), &slope);
     return r->V * slope;
 }
 
@@ -417,11 +451,6 @@ static inline double max2(double a, double b)
 {
     return a > b ? a : b;
 }
-
-/* Cubic Hermite on u in [0, 1]: H(u) = A u^3 + B u^2 + s0 u + y0 (s = slope * h). */
-typedef struct cubic {
-    double A, B, s0, y0;
-} cubic;
 
 static cubic hermite_cubic(double y0, double s0, double y1, double s1)
 {
@@ -493,8 +522,8 @@ static void trial_contact(run *r, const ri_sim_coef *cf, const ri_sim_coef *ch, 
     const double h = cf->h, t = r->a.t;
     const double d_a = pt_delta(r, &r->a), dd_a = pt_ddelta(&r->a);
     double dxo_m;
-    const double xo_m = xo_at(r, t + 0.5 * h, &dxo_m, &r->cur);
-    const double xo_1 = xo_at(r, t + h, &T->dxo, &r->cur);
+    const double xo_m = xo_at(r, t + 0.5 * h, &dxo_m);
+    const double xo_1 = xo_at(r, t + h, &T->dxo);
     T->xo = xo_1;
     T->has_rail = 0;
     ri_sim_state yf, ym, yh;
@@ -529,7 +558,7 @@ static void trial_contact3(run *r, const ri_sim_coef *cf, trial *T)
     const double d_a = pt_delta(r, &r->a), dd_a = pt_ddelta(&r->a);
     /* df/dt = 1.5 C_H |delta|^(1/2) d(delta)/dt (eq. 7), exact from the state */
     const double gdot = 1.5 * r->m.C_H * sqrt(fabs(d_a)) * dd_a;
-    T->xo = xo_at(r, r->a.t + h, &T->dxo, &r->cur);
+    T->xo = xo_at(r, r->a.t + h, &T->dxo);
     T->has_rail = 0;
     ri_sim_est est;
     T->d =
@@ -549,7 +578,7 @@ static double xo_off_cubic(run *r, double h, double xo1, double dxo1)
     if (!(r->V * t0 < r->z_hi && r->V * (t0 + h) > r->z_lo)) {
         return 0.0;
     }
-    const double xm = ri_trajectory_eval(r->traj, r->V * (t0 + 0.5 * h), NULL, &r->cur);
+    const double xm = xo_eval(r->traj, &r->xo_int, r->V * (t0 + 0.5 * h), NULL);
     return xm - (0.5 * (r->a.xo + xo1) + 0.125 * h * (r->a.dxo - dxo1));
 }
 
@@ -560,7 +589,7 @@ static void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T
     const double h = cf->h, t1 = r->a.t + h;
     const double d_a = pt_delta(r, &r->a), dd_a = pt_ddelta(&r->a);
     const double gdot = 1.5 * r->m.C_H * sqrt(fabs(d_a)) * dd_a; /* eq. (7) */
-    T->xo = xo_at(r, t1, &T->dxo, &r->cur);
+    T->xo = xo_at(r, t1, &T->dxo);
     const double dxo1 = end_kink ? left_rate(r, t1) : T->dxo;
     const double eps_o = xo_off_cubic(r, h, T->xo, dxo1);
     ri_sim_est est;
@@ -581,7 +610,7 @@ static void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T
 /* Free flight (f = 0): exact. */
 static void trial_free(run *r, const ri_sim_coef *cf, trial *T)
 {
-    const double xo_1 = xo_at(r, r->a.t + cf->h, &T->dxo, &r->cur);
+    const double xo_1 = xo_at(r, r->a.t + cf->h, &T->dxo);
     T->xo = xo_1;
     T->has_rail = 0;
     double g1;
@@ -695,8 +724,7 @@ static void output_free(run *r, const pt *a, const pt *b)
         ws->buf[1][r->n] = 0.0;
         ws->buf[2][r->n] = r->y.xM + r->y.v * tau + 0.5 * m->W / m->M * tau * tau + e;
         ws->buf[3][r->n] = xr;
-        ws->buf[4][r->n] =
-            flat ? xo_c : ri_trajectory_eval(r->traj, r->V * ti, NULL, &r->cur_out);
+        ws->buf[4][r->n] = flat ? xo_c : xo_sample(r, r->V * ti);
         r->n++;
     }
 }
@@ -731,12 +759,41 @@ static void output_force_cubic(run *r, const pt *a, const pt *b, const cubic *cg
     r->n = n;
 }
 
+/* The force alone on the samples of a contact step from the cubic Hermite of delta0 + x_w -
+ * x_r (delta_cubic) and the exact x_o (xo_c where it is constant), f = C_H delta^(3/2)
+ * (eq. 7); output_step's full output computes f the same way (the same samples). */
+static cubic delta_cubic(const run *r, const pt *a, const pt *b)
+{
+    const double h = b->t - a->t, d0 = r->m.delta0;
+    return hermite_cubic(d0 + a->xw - a->xr, (a->dxw - a->dxr) * h, d0 + b->xw - b->xr,
+                         (b->dxw - b->dxr) * h);
+}
+
+static void output_force_delta(run *r, const pt *a, const pt *b, int flat, double xo_c)
+{
+    const double h = b->t - a->t, inv_h = h > 0.0 ? 1.0 / h : 0.0;
+    const cubic cd = delta_cubic(r, a, b);
+    double *f = r->ws->buf[1];
+    const double C_H = r->m.C_H, V = r->V, t_a = a->t, t_b = b->t, dt_out = r->dt_out;
+    size_t n = r->n;
+    for (;;) {
+        const double ti = (double)(r->i0 + (long)n) * dt_out;
+        if (ti > t_b) {
+            break;
+        }
+        const double d = cubic_at(&cd, h > 0.0 ? (ti - t_a) * inv_h : 1.0) -
+                         (flat ? xo_c : xo_sample(r, V * ti));
+        f[n++] = d > 0.0 ? C_H * d * sqrt(d) : 0.0;
+    }
+    r->n = n;
+}
+
 /* Samples of the step a -> b. g0, g1: the force perturbation at a and b. Where x_o is
  * constant over a contact step of the default EXP4 (not step-doubled: not after a kink or
- * an event) the
- * force is the step's own cubic (force_cubic); elsewhere f = C_H delta^(3/2) of the
- * Hermites of x_w, x_r and the exact x_o (x_o's nodes inside a step move the force, which
- * the step's cubic does not show: up to 8e-6 W at the dip's end in Fig. 7). */
+ * an event) the force is the step's own cubic (force_cubic); elsewhere f = C_H
+ * delta^(3/2) of the Hermites of x_w, x_r and the exact x_o (x_o's nodes inside a step move
+ * the force, which the step's cubic does not show: up to 8e-6 W at the dip's end in Fig. 7),
+ * as one Hermite of delta0 + x_w - x_r and x_o from its piece. */
 static int output_step(run *r, const pt *a, const pt *b, int contact, double g0, double g1)
 {
     ri_sim *ws = r->ws;
@@ -763,12 +820,17 @@ static int output_step(run *r, const pt *a, const pt *b, int contact, double g0,
         return RI_OK;
     }
     const cubic cg = f_cubic ? force_cubic(r, a, b, g0, g1) : (cubic){0.0, 0.0, 0.0, 0.0};
-    if (f_cubic && !all) {
-        output_force_cubic(r, a, b, &cg);
+    if (!all) { /* in contact */
+        if (f_cubic) {
+            output_force_cubic(r, a, b, &cg);
+        } else {
+            output_force_delta(r, a, b, flat, xo_c);
+        }
         return RI_OK;
     }
     const cubic cw = hermite_cubic(a->xw, a->dxw * h, b->xw, b->dxw * h);
     const cubic cr = hermite_cubic(a->xr, a->dxr * h, b->xr, b->dxr * h);
+    const cubic cd = delta_cubic(r, a, b);
     const double inv_h = h > 0.0 ? 1.0 / h : 0.0;
     for (;;) {
         const double ti = (double)(r->i0 + (long)r->n) * dt_out;
@@ -777,13 +839,12 @@ static int output_step(run *r, const pt *a, const pt *b, int contact, double g0,
         }
         const double u = h > 0.0 ? (ti - a->t) * inv_h : 1.0;
         const double xw = cubic_at(&cw, u), xr = cubic_at(&cr, u);
-        const double xo =
-            flat ? xo_c : ri_trajectory_eval(r->traj, r->V * ti, NULL, &r->cur_out);
+        const double xo = flat ? xo_c : xo_sample(r, r->V * ti);
         if (f_cubic) {
             const double fi = r->m.W + cubic_at(&cg, u);
             ws->buf[1][r->n] = fi > 0.0 ? fi : 0.0;
         } else {
-            const double d = r->m.delta0 + xw - xr - xo;
+            const double d = cubic_at(&cd, u) - xo;
             ws->buf[1][r->n] = (contact && d > 0.0) ? r->m.C_H * d * sqrt(d) : 0.0; /* eq. 7 */
         }
         if (all) {
@@ -861,7 +922,9 @@ static int accept(run *r, const trial *T, const pt *b, int at_kink, const extrem
     if (x) {
         track_extrema(r, &r->a, b, x);
     }
-    const int rc = output_step(r, &r->a, b, x != NULL, r->g, T->g);
+    const int rc = r->cfg->output == RI_SIM_OUTPUT_NONE
+                       ? RI_OK
+                       : output_step(r, &r->a, b, x != NULL, r->g, T->g);
     if (rc < 0) {
         return rc;
     }
@@ -872,7 +935,7 @@ static int accept(run *r, const trial *T, const pt *b, int at_kink, const extrem
     r->restart = at_kink;
     if (at_kink) { /* the next step starts with the slope on the right */
         double dxo;
-        (void)xo_at(r, b->t, &dxo, &r->cur);
+        (void)xo_at(r, b->t, &dxo);
         r->a.dxo = dxo;
     }
     return RI_OK;
@@ -1642,7 +1705,7 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     tail_init(r);
     r->settle_start = -1.0;
     double dxo;
-    const double xo = xo_at(r, r->t_start, &dxo, &r->cur);
+    const double xo = xo_at(r, r->t_start, &dxo);
     make_point(r, r->t_start, &r->y, 0.0, xo, dxo, &r->a);
     r->peak_d = r->min_d = pt_delta(r, &r->a);
     r->peak_t = r->min_t = r->t_start;

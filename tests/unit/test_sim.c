@@ -10,6 +10,7 @@
 
 #include <cmocka.h>
 #include <complex.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -1019,6 +1020,52 @@ static void workspace_reuse_is_deterministic(void **state)
     ri_sim_free(&fx->ws); /* idempotent (and once more in the teardown) */
 }
 
+/* The pieces of x_o the integrator and the samples use (ri_trajectory_piece_at) give
+ * ri_trajectory_eval's values and slopes: Fig. 7's trajectory on a 1e-5 m sweep from 0.1 m
+ * before its node table to 0.1 m past it and 1e-12 m either side of every kink, within 1e-17 m
+ * + 4 ulp of x_o (t as a product instead of a quotient: measured 1.7e-18 m) and 1e-12 of the
+ * largest slope; each piece holds its z (z0 <= z < z1) and is constant (0, x_o_end) outside
+ * the table. A piece of the neighbouring interval would be off by up to its jump at a kink. */
+static void trajectory_pieces_match_eval(void **state)
+{
+    const fixture *fx = *state;
+    double z_lo, z_hi, xo_end;
+    ri_trajectory_table_range(fx->t, &z_lo, &z_hi);
+    ri_trajectory_extent(fx->t, NULL, NULL, &xo_end);
+    const double *kz;
+    const size_t nk = ri_trajectory_kinks(fx->t, &kz);
+    assert_true(nk >= 1);
+    double e_x = 0.0, e_s = 0.0, s_max = 0.0;
+    size_t cur = 0, n = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        const size_t m = pass == 0 ? (size_t)((z_hi - z_lo + 0.2) / 1e-5) + 1 : 2 * nk;
+        for (size_t i = 0; i < m; i++) {
+            const double z = pass == 0 ? z_lo - 0.1 + 1e-5 * (double)i
+                                       : kz[i / 2] + (i % 2 ? 1e-12 : -1e-12);
+            ri_trajectory_piece p;
+            ri_trajectory_piece_at(fx->t, z, &cur, &p);
+            assert_true(p.z0 <= z && z < p.z1);
+            double slope;
+            const double want = ri_trajectory_eval(fx->t, z, &slope, NULL);
+            const double t = (z - p.z0) * p.inv_h;
+            const double got = p.x0 + t * (p.c1 + t * (p.c2 + t * p.c3));
+            const double got_s = (p.c1 + t * (2.0 * p.c2 + 3.0 * t * p.c3)) * p.inv_h;
+            e_x = fmax(e_x, fabs(got - want) / (1e-17 + 4.0 * DBL_EPSILON * fabs(want)));
+            e_s = fmax(e_s, fabs(got_s - slope));
+            s_max = fmax(s_max, fabs(slope));
+            if (z < z_lo || z >= z_hi) {
+                assert_true(p.inv_h == 0.0 && got == (z < z_lo ? 0.0 : xo_end));
+            }
+            n++;
+        }
+    }
+    print_message("%zu points: x_o within %.2f of its bound, slope within %.1e of the largest "
+                  "%.3e\n",
+                  n, e_x, e_s / s_max, s_max);
+    assert_true(e_x <= 1.0);
+    assert_true(e_s <= 1e-12 * s_max && s_max > 0.01);
+}
+
 /* The output setting changes what is sampled, never the integration: with the force
  * alone the force samples are bit-identical to the full output's, with none the peaks,
  * minima, losses, settling and step counts are the same and nothing is sampled. */
@@ -1209,6 +1256,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(linear_tail_end_rules, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(events_on_delta_zero, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(workspace_reuse_is_deterministic, fig7_setup,
+                                        fig7_teardown),
+        cmocka_unit_test_setup_teardown(trajectory_pieces_match_eval, fig7_setup,
                                         fig7_teardown),
         cmocka_unit_test_setup_teardown(output_modes_sample_only, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(borrowed_result, fig7_setup, fig7_teardown),

@@ -97,6 +97,17 @@ void ri_trajectory_free(ri_trajectory **p);
  * monotone sweeps O(1); initialise it to 0. */
 double ri_trajectory_eval(const ri_trajectory *t, double z, double *slope, size_t *cursor);
 
+/* The cubic piece of x_o holding z, for sampling on a grid without a search per point:
+ * x_o = x0 + t (c1 + t (c2 + t c3)), t = (z - z0) inv_h, for z0 <= z < z1 (ri_trajectory_eval's
+ * values to rounding). Outside the node table a constant piece (0 or x_o_end, inv_h = 0,
+ * z0 = -DBL_MAX before it, z1 = DBL_MAX after it). cursor as for ri_trajectory_eval. */
+typedef struct ri_trajectory_piece {
+    double z0, z1, inv_h, x0, c1, c2, c3;
+} ri_trajectory_piece;
+
+void ri_trajectory_piece_at(const ri_trajectory *t, double z, size_t *cursor,
+                            ri_trajectory_piece *p);
+
 /* Where ri_trajectory_eval is constant: it returns exactly 0 (slope 0) for z < z_lo and
  * exactly x_o_end (slope 0) for z >= z_hi (the ends of its node table, just outside
  * [z_begin, z_end] of ri_trajectory_extent). */
