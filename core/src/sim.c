@@ -154,6 +154,9 @@ typedef struct run {
     long attempts, n_steps, n_rej, n_events;
     double thr[J_MAX_COUNT]; /* controller thresholds */
     int j_last;              /* the controller's last rung change */
+    int guess_ok;            /* guess_c holds the last contact step's Hermite of delta */
+    cubic guess_c;
+    double guess_inv_h;
 } run;
 
 static const double ladder_base[LADDER_PER_OCTAVE] = {
@@ -582,6 +585,14 @@ static double xo_off_cubic(run *r, double h, double xo1, double dxo1)
     return xm - (0.5 * (r->a.xo + xo1) + 0.125 * h * (r->a.dxo - dxo1));
 }
 
+/* The Newton guess of the end deflection of a contact step h from r->a: the last step's
+ * Hermite of delta extrapolated (its error is of the order of a step's local error: Newton
+ * then mostly stops after its first step), else the tangent. */
+static double end_guess(const run *r, double h, double d_a, double dd_a)
+{
+    return r->guess_ok ? cubic_at(&r->guess_c, 1.0 + h * r->guess_inv_h) : d_a + h * dd_a;
+}
+
 /* The fourth-order step with its embedded estimate from the current state, step h;
  * end_kink: the step ends on a kink of x_o (its own end rate is the left slope). */
 static void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T)
@@ -593,8 +604,8 @@ static void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T
     const double dxo1 = end_kink ? left_rate(r, t1) : T->dxo;
     const double eps_o = xo_off_cubic(r, h, T->xo, dxo1);
     ri_sim_est est;
-    T->d = ri_sim_step4(&r->m, cf, &r->y, r->g, gdot, T->xo, dxo1, eps_o, d_a + h * dd_a, &T->y,
-                        &T->g, &est, &T->rail);
+    T->d = ri_sim_step4(&r->m, cf, &r->y, r->g, gdot, T->xo, dxo1, eps_o,
+                        end_guess(r, h, d_a, dd_a), &T->y, &T->g, &est, &T->rail);
     T->has_rail = isfinite(T->d);
     if (!T->has_rail) { /* no end force found: reject, retry shorter */
         T->d = d_a;
@@ -915,6 +926,20 @@ static void end_point(run *r, const trial *T, double t_end, int at_kink, pt *b)
     b->dxo = dxo;
 }
 
+/* The cubic Hermite of delta over the step r->a -> b, kept to extrapolate the next step's
+ * end deflection (the Newton guess of the next contact steps) while ok (a contact step not
+ * ending on a kink or an event). */
+static void guess_keep(run *r, const pt *b, int ok)
+{
+    const double h = b->t - r->a.t;
+    r->guess_ok = ok && h > 0.0;
+    if (r->guess_ok) {
+        r->guess_c = hermite_cubic(pt_delta(r, &r->a), pt_ddelta(&r->a) * h, pt_delta(r, b),
+                                   pt_ddelta(b) * h);
+        r->guess_inv_h = 1.0 / h;
+    }
+}
+
 /* Makes trial T (ending at point b) the current state. x: the extrema of delta over
  * the step (contact steps) or NULL. */
 static int accept(run *r, const trial *T, const pt *b, int at_kink, const extrema *x)
@@ -928,6 +953,7 @@ static int accept(run *r, const trial *T, const pt *b, int at_kink, const extrem
     if (rc < 0) {
         return rc;
     }
+    guess_keep(r, b, x != NULL && !at_kink);
     r->y = T->y;
     r->g = T->g;
     r->a = *b;
