@@ -12,6 +12,11 @@
  * (50 Hz, 11.57 Hz wide) holds at least min_lines lines. Band levels integrate |F|^2
  * (trapezoid on the lines, linear interpolation at the exact band edges) so that the full
  * line range reproduces the time-domain mean square exactly (Parseval).
+ * Bands only (opts.keep_lines = 0, decimated: the API) the result is split: the bands up to
+ * the 1 kHz band on the same lines from the window decimated further (4096 points at
+ * 3.125 kHz for a 100 kHz record), the bands above on lines four times apart (16 384 points
+ * at 50 kHz after one cheap stage) by the fourth-order rule (the integral of the piecewise
+ * cubic interpolant of the line powers), docs/spectrum.md §2.
  * eq. (9): R_eq = -F (alpha^W + alpha^C + alpha^R) per line, evaluated up to the highest
  * frequency the caller needs (f_max), with the wheel of eq. (6), alpha^C = 1/k_H(W) and the
  * track H_r(i omega) of eq. (5), the models of the time-domain simulation.
@@ -34,6 +39,7 @@ typedef double pair __attribute__((vector_size(16))); /* two lanes (GNU C vector
 #define MAX_STAGES 8        /* half-band stages: rate / 256 at most */
 #define STAGE_PAD 256       /* zeros around a stage's input: >= 2M + 1 for M = 2L - 1 <= 127 */
 #define MIN_TRANSITION 0.04 /* narrowest transition band of a stage, fraction of its rate */
+#define SPLIT_MIN_TRANSITION 0.1                  /* the same for the top bands of a split */
 #define STOP_DB (RI_SPECTRUM_DECIM_STOP_DB + 5.0) /* Kaiser design target (margin) */
 
 /* One half-band stage: h[0] = 1/2, h[+-(2k+1)] = c[k] for k < L, other taps zero. */
@@ -54,14 +60,20 @@ typedef struct alpha_slot {
     unsigned long used; /* stamp of the last use (least recently used is replaced) */
 } alpha_slot;
 
+/* A transform input: x[0 .. n) is zero except x[0 .. head) and x[n - tail ..). */
+typedef struct tinput {
+    double *x;
+    size_t n, head, tail;
+} tinput;
+
 struct ri_spectrum {
     size_t cap_fft;   /* capacity of x (reals) and X (n/2 + 1 complexes) */
     double *stage[3]; /* decimation scratch (malloc), cap_stage doubles each: input,
                        * output, and the input split into its two phases */
     size_t cap_stage;
-    double *x;  /* fftw_malloc */
-    size_t x_n; /* x[0 .. x_n) is zero except x[0 .. x_head) and x[x_n - x_tail ..) */
-    size_t x_head, x_tail;
+    /* transform inputs (fftw_malloc, cap_fft each): in[0] that of the bands up to f_max,
+     * in[1] that of the low bands of a split (bands only) */
+    tinput in[2];
     fftw_complex *X;   /* fftw_malloc; holds F after scaling */
     double complex *R; /* malloc, cap_fft / 2 + 1 */
     double *P, *P_R;   /* |F|^2 and |R|^2 per line, malloc, cap_fft / 2 + 1 */
@@ -89,7 +101,8 @@ void ri_spectrum_free(ri_spectrum **p)
     if (p == NULL || *p == NULL) {
         return;
     }
-    ri_fft_free((*p)->x);
+    ri_fft_free((*p)->in[0].x);
+    ri_fft_free((*p)->in[1].x);
     ri_fft_free((*p)->X);
     for (size_t i = 0; i < 3; i++) {
         free((*p)->stage[i]);
@@ -186,18 +199,68 @@ static double power_mean_square(const double *p, size_t n, double df, double T, 
     return 2.0 / T * s;
 }
 
-/* L_i = 10 lg(gain ms_i), ms_i = ri_lines_mean_square on the line powers p_k of band i. */
+/* int_t0^t1 of the cubic through p[-1], p[0], p[1], p[2] (at t = -1, 0, 1, 2), 0 <= t0 <=
+ * t1 <= 1, in units of the line spacing (antiderivatives of the Lagrange basis). */
+static double cubic_integral(const double *p, double t0, double t1)
+{
+    double a[2][4];
+    const double t[2] = {t0, t1};
+    for (int i = 0; i < 2; i++) {
+        const double x = t[i], x2 = x * x, x3 = x2 * x, x4 = x3 * x;
+        a[i][0] = -(0.25 * x4 - x3 + x2) / 6.0;
+        a[i][1] = (0.25 * x4 - 2.0 * x3 / 3.0 - 0.5 * x2 + 2.0 * x) / 2.0;
+        a[i][2] = -(0.25 * x4 - x3 / 3.0 - x2) / 2.0;
+        a[i][3] = (0.25 * x4 - 0.5 * x2) / 6.0;
+    }
+    double s = 0.0;
+    for (int j = 0; j < 4; j++) {
+        s += (a[1][j] - a[0][j]) * p[j - 1];
+    }
+    return s;
+}
+
+/* (2/T) int_{f_a}^{f_b} of the piecewise cubic interpolant of the line powers (4-point
+ * Lagrange on each interval: fourth order in df), 0 < f_a < f_b with lines
+ * floor(f_a / df) - 1 ... floor(f_b / df) + 2 below n (else the trapezoid): the whole
+ * intervals as the trapezoid plus the telescoped correction (d_(i0-1) + d_i0 - d_(i1-1)
+ * - d_i1) / 24, d_k = p_(k+1) - p_k, the partial ones at the band edges in closed form. */
+static double power_mean_square_cubic(const double *p, size_t n, double df, double T,
+                                      double f_a, double f_b)
+{
+    const double ua = f_a / df, ub = f_b / df;
+    if (!(ua >= 1.0 && ub + 3.0 < (double)n && f_b > f_a)) {
+        return power_mean_square(p, n, df, T, f_a, f_b);
+    }
+    const size_t ka = (size_t)ua, kb = (size_t)ub;
+    const double ta = ua - (double)ka, tb = ub - (double)kb;
+    if (ka == kb) {
+        return 2.0 / T * df * cubic_integral(p + ka, ta, tb);
+    }
+    double s = cubic_integral(p + ka, ta, 1.0) + cubic_integral(p + kb, 0.0, tb);
+    const size_t i0 = ka + 1, i1 = kb; /* the whole intervals i0 ... i1 - 1 */
+    if (i1 > i0) {
+        s += 0.5 * (p[i0] + p[i1]) + power_sum(p, i0 + 1, i1);
+        s += ((p[i0] - p[i0 - 1]) + (p[i0 + 1] - p[i0]) - (p[i1] - p[i1 - 1]) -
+              (p[i1 + 1] - p[i1])) /
+             24.0;
+    }
+    return 2.0 / T * df * s;
+}
+
+/* L_i = 10 lg(gain ms_i), ms_i = ri_lines_mean_square on the line powers p_k of band i
+ * (cubic: power_mean_square_cubic), for the bands b.lo ... b.hi. */
 static void power_to_bands(const double *p, size_t n, double df, double T, double gain,
-                           double L[RI_BANDS_N])
+                           int cubic, ri_band_range b, double L[RI_BANDS_N])
 {
     const double f_top = n >= 2 ? (double)(n - 1) * df : 0.0;
-    for (size_t i = 0; i < RI_BANDS_N; i++) {
+    for (size_t i = b.lo; i <= b.hi; i++) {
         double f_lo = ri_band_lower(i), f_hi = ri_band_upper(i);
         if (f_hi > f_top * (1.0 + 1e-12)) {
             L[i] = NAN; /* the lines do not cover the band */
             continue;
         }
-        double ms = power_mean_square(p, n, df, T, f_lo, f_hi);
+        double ms = cubic ? power_mean_square_cubic(p, n, df, T, f_lo, f_hi)
+                          : power_mean_square(p, n, df, T, f_lo, f_hi);
         L[i] = 10.0 * log10(ms * gain);
     }
 }
@@ -234,7 +297,7 @@ void ri_lines_to_bands(const double complex *X, size_t n, double df, double T, d
         }
         return;
     }
-    power_to_bands(p, n, df, T, 1.0 / (x_ref * x_ref), L);
+    power_to_bands(p, n, df, T, 1.0 / (x_ref * x_ref), 0, ri_band_range_all(), L);
     free(p);
 }
 
@@ -247,6 +310,13 @@ typedef struct window {
     int n_stages;
     halfband hb[MAX_STAGES];
     double f_max;
+    /* split (bands only, decimated): the bands up to f_lo (i <= i_lo) from the window
+     * decimated by n_lo further stages lo[] on the same lines (n_fft_lo points); those
+     * above from n_fft_hi = n_fft / 2^h points of the decimated window (lines 2^h apart) */
+    int n_lo;
+    halfband lo[MAX_STAGES];
+    size_t n_fft_lo, n_fft_hi, i_lo;
+    double f_lo;
     double e_dropped; /* sum of (f - W)^2 over the record samples after the window */
     double e_in;      /* the same over the record samples in the requested window */
     int status;       /* RI_OK or RI_WINDOW_EXTENDED */
@@ -379,28 +449,86 @@ static int halfband_design(double fp, halfband *hb)
     return 0;
 }
 
-/* Stages while f_max stays below a quarter of the rate with a transition band of at
- * least MIN_TRANSITION, the transform length divides, and the decimated window with the
- * filters' spread still fits in it (no wrap-around). */
-static void plan_stages(window *w, double dt)
+/* A cascade of stages being planned: its input rate, the window's samples and the filters'
+ * spread so far at that rate, and the transform length there (the line grid df = fs / n_fft
+ * stays). */
+typedef struct cascade {
+    double fs, n_in, spread;
+    size_t n_fft;
+} cascade;
+
+/* Stages (into hb) while f_top stays below a quarter of the rate with a transition band of
+ * at least min_tr (fraction of the rate), the transform length divides, and the decimated
+ * window with the filters' spread still fits in half of it (no wrap-around). Advances c;
+ * returns the number of stages. */
+static int plan_cascade(cascade *c, double f_top, double min_tr, halfband *hb)
 {
-    double fs = 1.0 / dt, spread = 0.0;
-    w->n_stages = 0;
-    while (w->n_stages < MAX_STAGES && w->n_fft % 2 == 0) {
-        const double fp = w->f_max / fs;
-        halfband *hb = &w->hb[w->n_stages];
-        if (0.5 - 2.0 * fp < MIN_TRANSITION || halfband_design(fp, hb) < 0) {
+    int n = 0;
+    while (n < MAX_STAGES && c->n_fft % 2 == 0) {
+        const double fp = f_top / c->fs;
+        if (0.5 - 2.0 * fp < min_tr || halfband_design(fp, &hb[n]) < 0) {
             break;
         }
-        const double n_out = (double)w->n_win / exp2(w->n_stages + 1);
-        spread = 0.5 * spread + (double)(2 * hb->L) + 2.0; /* taps at the output rate */
-        if (n_out + spread > 0.5 * (double)w->n_fft) {
+        const double n_out = 0.5 * c->n_in;
+        const double spread = 0.5 * c->spread + (double)(2 * hb[n].L) + 2.0; /* output rate */
+        if (n_out + spread > 0.5 * (double)c->n_fft) {
             break;
         }
-        w->n_stages++;
-        w->n_fft /= 2;
-        fs *= 0.5;
+        n++;
+        c->n_in = n_out;
+        c->spread = spread;
+        c->n_fft /= 2;
+        c->fs *= 0.5;
     }
+    return n;
+}
+
+/* The split of a bands only result (docs/spectrum.md): the top bands (above f_lo, the upper
+ * edge of band RI_SPECTRUM_SPLIT_BAND) from the window decimated by the stages with a
+ * transition band of at least SPLIT_MIN_TRANSITION only (a narrower one costs more taps
+ * than the transform it halves), on the coarsest grid of at most 2^RI_SPECTRUM_SPLIT_COARSEN
+ * times the line spacing that holds it; the low bands on the same lines as without the
+ * split, from that window decimated further for f_lo. 0 if there is nothing to gain. */
+static int plan_split(window *w, double dt, size_t n_fft)
+{
+    cascade c = {1.0 / dt, (double)w->n_win, 0.0, n_fft};
+    w->f_lo = ri_band_upper(RI_SPECTRUM_SPLIT_BAND);
+    w->i_lo = RI_SPECTRUM_SPLIT_BAND;
+    if (!(w->f_max > w->f_lo * (1.0 + 1e-12))) {
+        return 0;
+    }
+    const int n_top = plan_cascade(&c, w->f_max, SPLIT_MIN_TRANSITION, w->hb);
+    cascade lo = c;
+    w->n_lo = plan_cascade(&lo, w->f_lo, MIN_TRANSITION, w->lo);
+    w->n_fft_lo = lo.n_fft;
+    const double support = c.n_in + 2.0 * c.spread;
+    size_t n_hi = c.n_fft;
+    for (int h = 0;
+         h < RI_SPECTRUM_SPLIT_COARSEN && n_hi % 2 == 0 && support <= 0.5 * (double)n_hi; h++) {
+        n_hi /= 2;
+    }
+    if (n_top == 0 || w->n_lo == 0 || n_hi == c.n_fft) {
+        w->n_lo = 0;
+        return 0;
+    }
+    w->n_stages = n_top;
+    w->n_fft = c.n_fft;
+    w->n_fft_hi = n_hi;
+    return 1;
+}
+
+/* The stages to f_max (w->n_fft at the record's rate on entry), or the split if asked for
+ * and it pays. */
+static void plan_stages(window *w, double dt, int split)
+{
+    const size_t n_fft = w->n_fft;
+    if (split && plan_split(w, dt, n_fft)) {
+        return;
+    }
+    cascade c = {1.0 / dt, (double)w->n_win, 0.0, n_fft};
+    w->n_stages = plan_cascade(&c, w->f_max, MIN_TRANSITION, w->hb);
+    w->n_fft = c.n_fft;
+    w->n_fft_hi = w->n_fft;
 }
 
 #define STAGE_BLOCK                                                                            \
@@ -500,8 +628,9 @@ static int plan_window(const ri_force_record *rec, const ri_spectrum_opts *o, wi
     if (w->n_fft == 0) {
         return ri_error_set(err, RI_ERR_INPUT, "spectrum: transform of %zu points", need);
     }
+    w->n_fft_hi = w->n_fft;
     if (o->decimate) {
-        plan_stages(w, rec->dt);
+        plan_stages(w, rec->dt, !o->keep_lines);
     }
     return RI_OK;
 }
@@ -511,9 +640,11 @@ static int reserve(ri_spectrum *ws, size_t n_fft, ri_error *err)
     if (n_fft <= ws->cap_fft) {
         return RI_OK;
     }
-    ri_fft_free(ws->x);
+    for (size_t i = 0; i < 2; i++) {
+        ri_fft_free(ws->in[i].x);
+        ws->in[i] = (tinput){ri_fft_malloc(sizeof(double) * n_fft), 0, 0, 0};
+    }
     ri_fft_free(ws->X);
-    ws->x = ri_fft_malloc(sizeof(double) * n_fft);
     ws->X = ri_fft_malloc(sizeof(fftw_complex) * (n_fft / 2 + 1));
     free(ws->R);
     free(ws->P);
@@ -522,12 +653,12 @@ static int reserve(ri_spectrum *ws, size_t n_fft, ri_error *err)
     ws->P =
         calloc(n_fft / 2 + 1, sizeof(double)); /* calloc: the analyser cannot follow the fill */
     ws->P_R = calloc(n_fft / 2 + 1, sizeof(double));
-    if (ws->x == NULL || ws->X == NULL || ws->R == NULL || ws->P == NULL || ws->P_R == NULL) {
+    if (ws->in[0].x == NULL || ws->in[1].x == NULL || ws->X == NULL || ws->R == NULL ||
+        ws->P == NULL || ws->P_R == NULL) {
         ws->cap_fft = 0;
         return ri_error_set(err, RI_ERR_NOMEM, "spectrum: buffers for %zu points", n_fft);
     }
     ws->cap_fft = n_fft;
-    ws->x_n = 0;
     return RI_OK;
 }
 
@@ -574,52 +705,80 @@ static int reserve_stages(ri_spectrum *ws, size_t n, ri_error *err)
     return RI_OK;
 }
 
-/* Zeros x[0 .. n_fft) where the previous input may have left values (all of it if its
- * length was different), and records head / tail as what this input writes. The transform
- * (out of place, FFTW_ESTIMATE) preserves its input. */
-static void clear_input(ri_spectrum *ws, size_t n_fft, size_t head, size_t tail)
+/* Prepares t for an input of n_fft points that writes x[0 .. head) and x[n_fft - tail ..):
+ * zeros the rest where the previous input left values (all of it if its length was
+ * different). The transform (out of place, FFTW_ESTIMATE) preserves its input. */
+static void clear_input(tinput *t, size_t n_fft, size_t head, size_t tail)
 {
-    if (ws->x_n != n_fft) {
-        memset(ws->x, 0, n_fft * sizeof *ws->x);
+    if (t->n != n_fft) {
+        memset(t->x, 0, n_fft * sizeof *t->x);
     } else {
-        memset(ws->x, 0, ws->x_head * sizeof *ws->x);
-        memset(ws->x + n_fft - ws->x_tail, 0, ws->x_tail * sizeof *ws->x);
+        const size_t end = n_fft - tail, old_end = n_fft - t->tail; /* [head, end) zero */
+        if (t->head > head) {
+            memset(t->x + head, 0, ((t->head < end ? t->head : end) - head) * sizeof *t->x);
+        }
+        if (old_end < end) {
+            const size_t from = old_end > head ? old_end : head;
+            memset(t->x + from, 0, (end - from) * sizeof *t->x);
+        }
     }
-    ws->x_n = n_fft;
-    ws->x_head = head;
-    ws->x_tail = tail;
+    t->n = n_fft;
+    t->head = head;
+    t->tail = tail;
 }
 
-/* The transform input: the window (decimated by the planned stages) in x[0 .. n_fft),
- * zero elsewhere; a decimated sample j < 0 (before the window start, the filters' spread)
- * goes to x[n_fft + j] (the transform's periodic time axis, the phase reference stays
- * the window start). Returns the mean square of the window at the record's rate. */
+/* The decimated sequence y[0 .. n) (y[i] is sample o + i) as the transform input t of n_fft
+ * points, zero elsewhere: a sample j < 0 (before the window start, the filters' spread) goes
+ * to x[n_fft + j] (the transform's periodic time axis, the phase reference stays the window
+ * start). The planned stages keep n below n_fft (no wrap-around onto the window). */
+static void place(tinput *t, size_t n_fft, const double *y, long o, size_t n)
+{
+    /* the stages start their output before the window (o < 0) and end it after */
+    const size_t tail = o < 0 ? (size_t)(-o) : 0, n_neg = tail < n ? tail : n;
+    const size_t head = (long)n + o > 0 ? (size_t)((long)n + o) : 0;
+    clear_input(t, n_fft, head, tail);
+    memcpy(t->x + n_fft - tail, y, n_neg * sizeof *y);
+    if (o > 0) {
+        memset(t->x, 0, (size_t)o * sizeof *y);
+    }
+    memcpy(t->x + (o > 0 ? o : 0), y + n_neg, (n - n_neg) * sizeof *y);
+}
+
+/* Runs the stages hb[0 .. n_st) on the n samples at ws->stage[*cur] + STAGE_PAD (the first
+ * is sample *o), alternating with the other buffer; *cur, *o and *n then give the output. */
+static void run_stages(ri_spectrum *ws, const halfband *hb, int n_st, int *cur, long *o,
+                       size_t *n)
+{
+    const size_t pad = STAGE_PAD;
+    for (int s = 0; s < n_st; s++) {
+        double *in = ws->stage[*cur] + pad, *out = ws->stage[1 - *cur] + pad;
+        memset(in - pad, 0, pad * sizeof *in);
+        memset(in + *n, 0, pad * sizeof *in);
+        long o_out = 0;
+        *n = halfband_stage(in, *o, *n, &hb[s], ws->stage[2], out, &o_out);
+        *o = o_out;
+        *cur = 1 - *cur;
+    }
+}
+
+/* The transform inputs: the window (decimated by the planned stages) in in[0], and for a
+ * split the window decimated further in in[1]. Returns the mean square of the window at
+ * the record's rate. */
 static double fill_input(ri_spectrum *ws, const ri_force_record *rec, const window *w)
 {
     if (w->n_stages == 0) {
-        clear_input(ws, w->n_fft, w->n_win, 0);
-        return fill_window(ws->x, rec, w);
+        clear_input(&ws->in[0], w->n_fft, w->n_win, 0);
+        return fill_window(ws->in[0].x, rec, w);
     }
-    const size_t pad = STAGE_PAD;
-    double *in = ws->stage[0] + pad, *out = ws->stage[1] + pad;
-    const double ms = fill_window(in, rec, w);
-    long o = 0, o_out = 0;
+    int cur = 0;
+    long o = 0;
     size_t n = w->n_win;
-    for (int s = 0; s < w->n_stages; s++) {
-        memset(in - pad, 0, pad * sizeof *in);
-        memset(in + n, 0, pad * sizeof *in);
-        n = halfband_stage(in, o, n, &w->hb[s], ws->stage[2], out, &o_out);
-        o = o_out;
-        double *tmp = in;
-        in = out;
-        out = tmp;
-    }
-    /* the outputs o ... o + n - 1: negative ones at the end, at most n_fft / 2 of each */
-    const long end = (long)n + o;
-    clear_input(ws, w->n_fft, end > 0 ? (size_t)end : 0, o < 0 ? (size_t)(-o) : 0);
-    for (size_t i = 0; i < n; i++) {
-        const long j = o + (long)i;
-        ws->x[j < 0 ? (long)w->n_fft + j : j] = in[i];
+    const double ms = fill_window(ws->stage[0] + STAGE_PAD, rec, w);
+    run_stages(ws, w->hb, w->n_stages, &cur, &o, &n);
+    place(&ws->in[0], w->n_fft_hi, ws->stage[cur] + STAGE_PAD, o, n);
+    if (w->n_lo > 0) {
+        run_stages(ws, w->lo, w->n_lo, &cur, &o, &n);
+        place(&ws->in[1], w->n_fft_lo, ws->stage[cur] + STAGE_PAD, o, n);
     }
     return ms;
 }
@@ -768,11 +927,12 @@ static void line_powers(const double complex *X, size_t n, double *P)
     }
 }
 
-/* The roughness part of the result: alpha (cached), |R|^2 = |X|^2 |alpha|^2 per line (line
- * 0: 0) and its band levels (gain: F^2 / X^2), R itself if keep_lines (X holds F then).
- * RI_ERR_NOMEM if alpha has no room. */
+/* The roughness part of the result on the bands b: alpha (cached), |R|^2 = |X|^2 |alpha|^2
+ * per line (line 0: 0) and its band levels (gain: F^2 / X^2), R itself if keep_lines (X
+ * holds F then). RI_ERR_NOMEM if alpha has no room. */
 static int roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double df, double gain,
-                     int keep_lines, ri_spectrum_result *res, ri_error *err)
+                     int keep_lines, int cubic, ri_band_range b, ri_spectrum_result *res,
+                     ri_error *err)
 {
     const alpha_slot *sl = total_receptance(ws, m, n_R, df, &res->alpha_reused);
     if (sl == NULL) {
@@ -788,7 +948,7 @@ static int roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double 
         roughness_lines(ws, sl->alpha, n_R);
         res->R = ws->R;
     }
-    power_to_bands(ws->P_R, n_R, df, res->T, gain * 1e12, res->L_R); /* dB re 1 um */
+    power_to_bands(ws->P_R, n_R, df, res->T, gain * 1e12, cubic, b, res->L_R); /* dB re 1 um */
     return RI_OK;
 }
 
@@ -798,6 +958,57 @@ static void clear_result(ri_spectrum_result *res)
     for (size_t i = 0; i < RI_BANDS_N; i++) {
         res->L_F[i] = res->L_R[i] = NAN;
     }
+}
+
+/* One line grid of the result: the transform of `in` (n_fft points at the rate 1 / dt_x),
+ * its lines up to f_top (all lines if not decimated) and the levels of F and R_eq on the
+ * bands b. */
+typedef struct grid {
+    tinput *in;
+    size_t n_fft;
+    double dt_x, f_top;
+    int decimated, cubic; /* cubic: the fourth-order band integral */
+    ri_band_range b;
+} grid;
+
+/* The grid's bands into res (and res->n_fft, n_lines, df, F, R, alpha, n_R of it). */
+static int grid_bands(ri_spectrum *ws, const grid *g, const ri_eq9_model *model, int keep_lines,
+                      ri_spectrum_result *res, ri_error *err)
+{
+    fftw_plan plan = ri_fft_plan(RI_FFT_R2C, g->n_fft);
+    if (plan == NULL) {
+        return ri_error_set(err, RI_ERR_NOMEM, "spectrum: no FFTW plan for %zu points",
+                            g->n_fft);
+    }
+    fftw_execute_dft_r2c(plan, g->in->x, ws->X);
+    const size_t n_lines = g->n_fft / 2 + 1;
+    const double df = 1.0 / ((double)g->n_fft * g->dt_x);
+    /* lines the bands read: up to f_top (and one more) when decimated, else all */
+    const double k_top = ceil(g->f_top / df) + 1.0 + g->cubic;
+    const size_t n_R = k_top + 1.0 < (double)n_lines ? (size_t)k_top + 1 : n_lines;
+    const size_t n_used = g->decimated ? n_R : n_lines;
+    double gain = g->dt_x * g->dt_x; /* |F|^2 = dt_x^2 |X|^2 */
+    if (keep_lines) {
+        double *x = (double *)ws->X; /* C11 6.2.5: re, im */
+        for (size_t i = 0; i < 2 * n_lines; i++) {
+            x[i] *= g->dt_x; /* F(f_k) = dt X_k, N s */
+        }
+        res->F = ws->X;
+        gain = 1.0;
+    }
+    line_powers(ws->X, n_used, ws->P);
+    res->n_fft = g->n_fft;
+    res->n_lines = n_lines;
+    res->df = df;
+    power_to_bands(ws->P, n_used, df, res->T, gain, g->cubic, g->b, res->L_F);
+    for (size_t i = g->b.lo; i <= g->b.hi && g->decimated; i++) {
+        if (ri_band_upper(i) > g->f_top * (1.0 + 1e-12)) {
+            res->L_F[i] = NAN; /* above the decimation's passband */
+        }
+    }
+    return model != NULL
+               ? roughness(ws, model, n_R, df, gain, keep_lines, g->cubic, g->b, res, err)
+               : RI_OK;
 }
 
 int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_spectrum_opts *o,
@@ -824,55 +1035,33 @@ int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_sp
     if (rc < 0) {
         return rc;
     }
-    fftw_plan plan = ri_fft_plan(RI_FFT_R2C, w.n_fft);
-    if (plan == NULL) {
-        return ri_error_set(err, RI_ERR_NOMEM, "spectrum: no FFTW plan for %zu points",
-                            w.n_fft);
-    }
     const double ms = fill_input(ws, rec, &w);
     if (!isfinite(ms)) {
         return ri_error_set(err, RI_ERR_NUMERIC, "spectrum: non-finite force sample");
     }
-    fftw_execute_dft_r2c(plan, ws->x, ws->X);
-
-    const size_t n_lines = w.n_fft / 2 + 1;
-    const double dt = rec->dt, dt_x = ldexp(dt, w.n_stages); /* rate transformed */
-    const double df = 1.0 / ((double)w.n_fft * dt_x);
-    /* lines the bands read: up to f_max (and one more) when decimated, else all */
-    const double k_top = ceil(w.f_max / df) + 1.0;
-    const size_t n_R = k_top + 1.0 < (double)n_lines ? (size_t)k_top + 1 : n_lines;
-    const size_t n_used = w.n_stages > 0 ? n_R : n_lines;
-    double gain = dt_x * dt_x; /* |F|^2 = dt_x^2 |X|^2 */
-    if (o->keep_lines) {
-        double *x = (double *)ws->X; /* C11 6.2.5: re, im */
-        for (size_t i = 0; i < 2 * n_lines; i++) {
-            x[i] *= dt_x; /* F(f_k) = dt X_k, N s */
-        }
-        res->F = ws->X;
-        gain = 1.0;
-    }
-    line_powers(ws->X, n_used, ws->P);
+    const double dt = rec->dt;
     res->T = (double)w.n_win * dt;
     res->t_w = rec->t0 + (double)w.j0 * dt;
     res->dt = dt;
     res->n_win = w.n_win;
-    res->n_fft = w.n_fft;
     res->n_stages = w.n_stages;
-    res->n_lines = n_lines;
-    res->df = df;
     res->ms_F = ms;
     res->ms_dropped = w.e_dropped / (double)w.n_win;
-    power_to_bands(ws->P, n_used, df, res->T, gain, res->L_F);
-    for (size_t i = 0; i < RI_BANDS_N && w.n_stages > 0; i++) {
-        if (ri_band_upper(i) > w.f_max * (1.0 + 1e-12)) {
-            res->L_F[i] = NAN; /* above the decimation's passband */
-        }
-    }
-    if (model != NULL) {
-        rc = roughness(ws, model, n_R, df, gain, o->keep_lines, res, err);
+    const ri_band_range all = ri_band_range_all();
+    grid top = {&ws->in[0], w.n_fft_hi, ldexp(dt, w.n_stages), w.f_max, w.n_stages > 0,
+                w.n_lo > 0, all};
+    if (w.n_lo > 0) {
+        const grid low = {&ws->in[1], w.n_fft_lo, ldexp(dt, w.n_stages + w.n_lo), w.f_lo, 1,
+                          0,          {0, w.i_lo}};
+        rc = grid_bands(ws, &low, model, 0, res, err);
         if (rc < 0) {
             return rc;
         }
+        res->n_fft_low = res->n_fft;
+        res->n_stages_low = w.n_lo;
+        res->df_low = res->df;
+        top.b.lo = w.i_lo + 1;
     }
-    return w.status;
+    rc = grid_bands(ws, &top, model, o->keep_lines, res, err);
+    return rc < 0 ? rc : w.status;
 }

@@ -66,10 +66,10 @@ static void bench(double fs, size_t min_lines, int with_model, int decimate, int
         ri_spectrum_compute(ws, &rec, &o, with_model ? &m : NULL, &r, NULL);
     }
     double per = (cpu_seconds() - t0) / reps;
-    printf("fs %6.0f Hz  lines/50Hz-band %3zu  %-4s %-5s n_fft %7zu  df %.3f Hz  %-17s %8.3f "
-           "ms/case\n",
+    printf("fs %6.0f Hz  lines/50Hz-band %3zu  %-4s %-5s n_fft %7zu (low %5zu)  df %.3f Hz  "
+           "%-17s %8.3f ms/case\n",
            fs, min_lines, decimate ? "dec" : "full", keep_lines ? "lines" : "bands", r.n_fft,
-           r.df,
+           r.n_fft_low, r.df,
            with_model == 0   ? "force only"
            : with_model == 1 ? "force+R_eq cold"
                              : "force+R_eq cached",

@@ -577,9 +577,9 @@ static double *doublet_record(ri_wheel *w, ri_rational *h)
 }
 
 /* opts.keep_lines = 0 (band levels only, the API's choice) against the default on the
- * doublet record, decimated and at the record's rate: no per-line arrays, the same band
- * levels of F and R_eq to rounding (1e-12 dB; dt^2 goes into the level instead of the lines).
- */
+ * doublet record at the record's rate: no per-line arrays, the same band levels of F and
+ * R_eq to rounding (1e-12 dB; dt^2 goes into the level instead of the lines). Decimated, the
+ * bands only result is split (split_bands_* below): no per-line arrays either. */
 static void bands_only_as_lines(void **state)
 {
     (void)state;
@@ -606,8 +606,12 @@ static void bands_only_as_lines(void **state)
         assert_true(ri_spectrum_compute(ws, &rec, &o, &m, &b, NULL) >= 0);
         assert_null(b.F);
         assert_null(b.R);
+        if (dec) {
+            assert_true(b.n_fft_low > 0 && b.n_stages > 0);
+            continue;
+        }
         assert_int_equal(b.n_stages, a.n_stages);
-        assert_true(dec == 0 || b.n_stages > 0);
+        assert_int_equal(b.n_fft_low, 0);
         for (size_t i = 0; i < RI_BANDS_N; i++) {
             assert_true(isnan(LF[i]) == isnan(b.L_F[i]) && isnan(LR[i]) == isnan(b.L_R[i]));
             assert_true(isnan(LF[i]) || fabs(b.L_F[i] - LF[i]) < 1e-12);
@@ -1027,6 +1031,71 @@ static void fig10_fig12_spectra(void **state)
     ri_sim_free(&sim);
 }
 
+/* The split of a bands only result (opts.keep_lines = 0, decimated; docs/spectrum.md §7) on
+ * simulated Fig. 10 / 12 records (100 kHz, 7 mm gap, 10 mm dip, 1 mm step up and down, 80
+ * and 200 km/h): the low bands (to RI_SPECTRUM_SPLIT_BAND) on the same lines as the lines
+ * result (df_low = its df), within the decimation's ripple (RI_SPECTRUM_DECIM_RIPPLE in
+ * amplitude per stage of either, plus 1e-5 dB of the -100 dB alias floor); the top bands on
+ * lines 2^RI_SPECTRUM_SPLIT_COARSEN times apart, by the fourth-order rule, within 1e-3 dB of
+ * the lines result and no farther than it (+ 1e-4 dB) from the converged level (the lines
+ * result with min_lines 4 x 15: its trapezoid error is 1/16 of the default's). */
+static void split_bands_on_simulated_records(void **state)
+{
+    (void)state;
+    ri_sim *sim = NULL;
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_sim_new(&sim, NULL), RI_OK);
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    const double steps[] = {1e-3, -1e-3}, speeds[] = {80, 200};
+    double worst_lo = 0.0, worst_hi = 0.0, gain = 0.0;
+    for (size_t q = 0; q < 4; q++) {
+        sim_case k;
+        sim_and_spectrum(sim, ws, 7e-3, steps[q % 2], 10e-3, speeds[q / 2], 0.0, &k);
+        const ri_eq9_model m = {&k.c.wheel, &k.c.track, W0};
+        ri_force_record rec = {k.r.f, k.r.n, k.r.dt, k.r.t0, W0};
+        ri_spectrum_opts o;
+        ri_spectrum_opts_default(&o);
+        o.t_start = k.r.t0;
+        o.decimate = 1;
+        ri_spectrum_result a, b, c;
+        double LF[3][RI_BANDS_N], LR[3][RI_BANDS_N];
+        ri_spectrum_result *res[3] = {&a, &b, &c};
+        for (int v = 0; v < 3; v++) {
+            o.keep_lines = v != 1;
+            o.min_lines = v == 2 ? 4 * RI_SPECTRUM_MIN_LINES_DEFAULT : 0;
+            assert_int_equal(ri_spectrum_compute(ws, &rec, &o, &m, res[v], NULL), RI_OK);
+            memcpy(LF[v], res[v]->L_F, sizeof LF[v]);
+            memcpy(LR[v], res[v]->L_R, sizeof LR[v]);
+        }
+        assert_true(a.n_fft_low == 0 && c.n_fft_low == 0 && b.n_fft_low > 0);
+        assert_true(b.df_low == a.df && b.df == ldexp(a.df, RI_SPECTRUM_SPLIT_COARSEN));
+        const int n_st = a.n_stages + b.n_stages + b.n_stages_low;
+        const double tol_lo = 2.0 * n_st * 20.0 * log10(1.0 + RI_SPECTRUM_DECIM_RIPPLE) + 1e-5;
+        for (size_t i = 0; i < RI_BANDS_N; i++) {
+            for (int x = 0; x < 2; x++) {
+                const double *L = x ? LR[0] : LF[0], *S = x ? LR[1] : LF[1];
+                const double *C = x ? LR[2] : LF[2];
+                const double d = fabs(S[i] - L[i]);
+                if (i <= RI_SPECTRUM_SPLIT_BAND) {
+                    worst_lo = fmax(worst_lo, d);
+                    assert_true(d <= tol_lo);
+                    continue;
+                }
+                worst_hi = fmax(worst_hi, d);
+                gain = fmax(gain, fabs(S[i] - C[i]) - fabs(L[i] - C[i]));
+                assert_true(d <= 1e-3);
+                assert_true(fabs(S[i] - C[i]) <= fabs(L[i] - C[i]) + 1e-4);
+            }
+        }
+        ri_sim_result_free(&k.r);
+    }
+    print_message("split: low bands within %.1e dB of the lines, top bands %.1e dB (farther "
+                  "from converged by at most %.1e dB)\n",
+                  worst_lo, worst_hi, gain);
+    ri_spectrum_free(&ws);
+    ri_sim_free(&sim);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1041,6 +1110,7 @@ int main(void)
         cmocka_unit_test(bad_input),
         cmocka_unit_test(roughness_round_trip),
         cmocka_unit_test(bands_only_as_lines),
+        cmocka_unit_test(split_bands_on_simulated_records),
         cmocka_unit_test(receptance_real_equals_complex),
         cmocka_unit_test(receptance_cache_keys),
         cmocka_unit_test(threads_share_plans),

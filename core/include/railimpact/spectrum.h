@@ -141,8 +141,18 @@ typedef struct ri_spectrum_opts {
                        * f_max is NaN). 0: the window is transformed at the record's rate
                        * (lines up to its Nyquist frequency, exact Parseval). */
     int keep_lines;   /* 1: res.F and res.R hold the per-line spectra; 0: only the band
-                       * levels (res.F, res.R NULL; the API) */
+                       * levels (res.F, res.R NULL; the API), split if decimated (see
+                       * RI_SPECTRUM_SPLIT_BAND) */
 } ri_spectrum_opts;
+
+/* Bands only (opts.keep_lines = 0, opts.decimate = 1; docs/spectrum.md §2): the bands up to
+ * the upper edge of band RI_SPECTRUM_SPLIT_BAND (1 kHz) are integrated on the lines of
+ * min_lines, from the window decimated further (to that band's edge); those above on lines
+ * up to 2^RI_SPECTRUM_SPLIT_COARSEN times farther apart (a shorter transform of the window
+ * after the stages with a wide transition band), by the fourth-order rule (the integral of
+ * the piecewise cubic interpolant of the line powers instead of the trapezoid). */
+#define RI_SPECTRUM_SPLIT_BAND 13
+#define RI_SPECTRUM_SPLIT_COARSEN 2
 
 /* Passband flatness of the decimation (opts.decimate): every stage deviates from unit
  * gain by at most this (relative amplitude) below f_max, and attenuates by at least
@@ -184,6 +194,13 @@ typedef struct ri_spectrum_result {
     /* alpha^W + alpha^C + alpha^R at f_k, m/N, alpha[0] = inf (NULL if no model) */
     const double complex *alpha;
     int alpha_reused; /* 1: alpha came from the workspace's receptance cache */
+    /* bands only split (opts.keep_lines = 0 and opts.decimate): the bands up to the upper
+     * edge of band RI_SPECTRUM_SPLIT_BAND from a transform of n_fft_low points after
+     * n_stages_low further stages, on lines df_low apart; n_fft, df, n_R and alpha above
+     * are then those of the bands above it. n_fft_low = 0: no split. */
+    size_t n_fft_low;
+    int n_stages_low;
+    double df_low;
 } ri_spectrum_result;
 
 /* Distinct (wheel, track, W, line spacing) receptances a workspace keeps (least recently
