@@ -35,14 +35,12 @@ void ri_api_forces_json(const ri_request *rq, size_t g, const ri_sim_config *cfg
     }
     const double f_c = RI_P2_CUTOFF_FACTOR * t.f_2;
     ri_p1p2 p;
-    const int rc = ri_p1p2_extract(res->f, res->n, res->t0, res->dt, cfg->W, f_c, &p, NULL);
+    /* P1: the located peak if it comes first (more exact than the samples) */
+    const int rc = ri_p1p2_extract_peak(res->f, res->n, res->t0, res->dt, cfg->W, f_c,
+                                        res->peak_t, res->peak_f, &p, NULL);
     if (rc != RI_OK) {
         ri_jb_fail(b, rc == RI_ERR_NOMEM ? 1 : 2, "p2_force_kn");
         return;
-    }
-    if (res->peak_t <= p.t2) { /* the located peak is more exact than the samples */
-        p.P1 = res->peak_f;
-        p.t1 = res->peak_t;
     }
     const ri_jenkins_input in = {
         .P0 = cfg->W, .two_alpha = two_alpha, .V = cfg->V, .M_u = cfg->wheel.M, .track = t};

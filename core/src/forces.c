@@ -518,8 +518,10 @@ static long p2_full_rate(const double *f, size_t n, double W, double f_c, double
     return (long)m;
 }
 
-int ri_p1p2_extract_at(const double *f, size_t n, double t0, double dt, double W, double f_c,
-                       size_t block, ri_p1p2 *out, ri_error *err)
+/* ri_p1p2_extract_at; with peak (t, f) not NULL, P1 is that peak when it lies at or before t2
+ * (no scan of the record). */
+static int extract(const double *f, size_t n, double t0, double dt, double W, double f_c,
+                   size_t block, const double *peak, ri_p1p2 *out, ri_error *err)
 {
     if (!f || !out) {
         return ri_error_set(err, RI_ERR_NULL, "force record or result is NULL");
@@ -556,6 +558,11 @@ int ri_p1p2_extract_at(const double *f, size_t n, double t0, double dt, double W
     }
     out->P2 = W + val;
     out->t2 = t0 + ((double)m2 + off) * dt;
+    if (peak != NULL && peak[0] <= out->t2) {
+        out->t1 = peak[0];
+        out->P1 = peak[1];
+        return RI_OK;
+    }
     /* P1: the record up to the sample of P2 */
     const size_t m1 = max_refined(f, (size_t)m2 + 1, &off, &val);
     out->P1 = val;
@@ -563,8 +570,21 @@ int ri_p1p2_extract_at(const double *f, size_t n, double t0, double dt, double W
     return RI_OK;
 }
 
+int ri_p1p2_extract_at(const double *f, size_t n, double t0, double dt, double W, double f_c,
+                       size_t block, ri_p1p2 *out, ri_error *err)
+{
+    return extract(f, n, t0, dt, W, f_c, block, NULL, out, err);
+}
+
 int ri_p1p2_extract(const double *f, size_t n, double t0, double dt, double W, double f_c,
                     ri_p1p2 *out, ri_error *err)
 {
-    return ri_p1p2_extract_at(f, n, t0, dt, W, f_c, 0, out, err);
+    return extract(f, n, t0, dt, W, f_c, 0, NULL, out, err);
+}
+
+int ri_p1p2_extract_peak(const double *f, size_t n, double t0, double dt, double W, double f_c,
+                         double peak_t, double peak_f, ri_p1p2 *out, ri_error *err)
+{
+    const double peak[2] = {peak_t, peak_f};
+    return extract(f, n, t0, dt, W, f_c, 0, peak, out, err);
 }

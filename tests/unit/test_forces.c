@@ -47,6 +47,16 @@ static void p1p2_synthetic(void **state)
     f[1500] = W + 400e3; /* t = 70 ms */
     assert_int_equal(ri_p1p2_extract(f, n, t0, dt, W, 100.0, &p, NULL), RI_OK);
     assert_true(fabs(p.P1 - W - 250e3) < 0.001 * 250e3);
+    /* a located peak: P1 when it comes at or before t2 (P2, t2 the same), else ignored */
+    ri_p1p2 q;
+    assert_int_equal(ri_p1p2_extract_peak(f, n, t0, dt, W, 100.0, 1.01e-3, W + 251e3, &q, NULL),
+                     RI_OK);
+    assert_true(q.P1 == W + 251e3 && q.t1 == 1.01e-3 && q.P2 == p.P2 && q.t2 == p.t2);
+    assert_int_equal(ri_p1p2_extract_peak(f, n, t0, dt, W, 100.0, p.t2 + dt, W + 1e6, &q, NULL),
+                     RI_OK);
+    assert_memory_equal(&q, &p, sizeof q);
+    assert_int_equal(ri_p1p2_extract_peak(NULL, n, t0, dt, W, 100.0, 0.0, W, &q, NULL),
+                     RI_ERR_NULL);
     free(f);
     assert_int_equal(ri_p1p2_extract(NULL, n, t0, dt, W, 100.0, &p, NULL), RI_ERR_NULL);
     const double g[3] = {W, W, W};

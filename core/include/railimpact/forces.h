@@ -74,6 +74,12 @@ typedef struct ri_p1p2 {
 int ri_p1p2_extract(const double *f, size_t n, double t0, double dt, double W, double f_c,
                     ri_p1p2 *out, ri_error *err);
 
+/* ri_p1p2_extract for a record whose maximum is known more exactly than its samples give it
+ * (the simulator's located peak peak_f at peak_t, ri_sim_result): if peak_t <= t2, P1 and t1
+ * are that peak and the record is not scanned for them; otherwise as ri_p1p2_extract. */
+int ri_p1p2_extract_peak(const double *f, size_t n, double t0, double dt, double W, double f_c,
+                         double peak_t, double peak_f, ri_p1p2 *out, ri_error *err);
+
 /* ri_p1p2_extract with the evaluation chosen. block >= 2: the same filter evaluated block by
  * block, exactly (to rounding) the step-by-step result: its state-space form propagated
  * over blocks of `block` samples by precomputed block operators (8 multiply-adds per input
