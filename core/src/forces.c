@@ -215,6 +215,19 @@ static double dot4(const double *x, const double *y)
 }
 
 typedef double pair __attribute__((vector_size(16))); /* two lanes (GNU C vectors) */
+typedef double quad __attribute__((vector_size(32))); /* four lanes (two pairs on SSE2) */
+/* the same at any double's alignment, and allowed to alias double arrays */
+typedef double quad_u __attribute__((vector_size(32), aligned(8), may_alias));
+
+/* dot8 is also compiled for AVX2 and chosen at load time (GNU ifunc); without FMA
+ * contraction (ISO C mode) every lane computes the same operations in the same order, so
+ * the results are bitwise those of the baseline x86-64 code. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang_analyzer__) &&                \
+    !defined(RI_NO_SIMD_CLONES)
+#define RI_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define RI_SIMD_CLONES
+#endif
 
 /* The block operators of a block length D (<= BLOCK_MAX). */
 typedef struct zp_plan {
@@ -312,39 +325,31 @@ static double input_at(const zp_run *r, size_t i)
  * pairs, updated together per sample (one broadcast, four packed multiply-adds; left to
  * itself the compiler vectorises across samples and adds the lanes one by one), the even
  * and the odd samples in separate accumulators (twice the independent chains). */
+RI_SIMD_CLONES
 static void dot8(const pair (*coef)[4], const double *u, double W, size_t n, double acc[8])
 {
-    pair a[4], b[4] = {{0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}};
-    memcpy(a, acc, sizeof a);
-    const pair w = {W, W};
+    const quad_u *in = (const quad_u *)acc;
+    quad a0 = in[0], a1 = in[1], b0 = {0.0, 0.0, 0.0, 0.0}, b1 = b0;
     size_t j = 0;
     for (; j + 2 <= n; j += 2) { /* two samples per step: a the even ones, b the odd */
-        pair v;
-        memcpy(&v, u + j, sizeof v);
-        v -= w;
-        const pair x = {v[0], v[0]}, y = {v[1], v[1]};
-        const pair *c = coef[j], *d = coef[j + 1];
-        a[0] += c[0] * x;
-        a[1] += c[1] * x;
-        a[2] += c[2] * x;
-        a[3] += c[3] * x;
-        b[0] += d[0] * y;
-        b[1] += d[1] * y;
-        b[2] += d[2] * y;
-        b[3] += d[3] * y;
+        const double v0 = u[j] - W, v1 = u[j + 1] - W;
+        const quad x = {v0, v0, v0, v0}, y = {v1, v1, v1, v1};
+        const quad_u *c = (const quad_u *)coef[j], *d = (const quad_u *)coef[j + 1];
+        a0 += c[0] * x;
+        a1 += c[1] * x;
+        b0 += d[0] * y;
+        b1 += d[1] * y;
     }
     for (; j < n; j++) {
         const double v = u[j] - W;
-        const pair x = {v, v}, *c = coef[j];
-        a[0] += c[0] * x;
-        a[1] += c[1] * x;
-        a[2] += c[2] * x;
-        a[3] += c[3] * x;
+        const quad x = {v, v, v, v};
+        const quad_u *c = (const quad_u *)coef[j];
+        a0 += c[0] * x;
+        a1 += c[1] * x;
     }
-    for (int k = 0; k < 4; k++) {
-        a[k] += b[k];
-    }
-    memcpy(acc, a, sizeof a);
+    quad_u *out = (quad_u *)acc;
+    out[0] = a0 + b0;
+    out[1] = a1 + b1;
 }
 
 /* The block sums of block b: acc[0..3] = sum_j P_j u, acc[4..7] = sum_j Q_j u (u = 0 after

@@ -36,6 +36,16 @@ static const double two_pi = 6.28318530717958647692;
 
 typedef double pair __attribute__((vector_size(16))); /* two lanes (GNU C vectors) */
 
+/* The hot loops are also compiled for AVX2 and chosen at load time (GNU ifunc); without
+ * FMA contraction (ISO C mode) every lane computes the same operations in the same order,
+ * so the results are bitwise those of the baseline x86-64 code. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang_analyzer__) &&                \
+    !defined(RI_NO_SIMD_CLONES)
+#define RI_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define RI_SIMD_CLONES
+#endif
+
 #define MAX_STAGES 8        /* half-band stages: rate / 256 at most */
 #define STAGE_PAD 256       /* zeros around a stage's input: >= 2M + 1 for M = 2L - 1 <= 127 */
 #define MIN_TRANSITION 0.04 /* narrowest transition band of a stage, fraction of its rate */
@@ -543,6 +553,7 @@ static void plan_stages(window *w, double dt, int split)
  * tap a contiguous multiply-add over a block of outputs, which the compiler vectorises.
  * Every output is summed in the same order (x_{2j}/2, then k = 0, 1, ...) as the direct
  * form, so the results do not depend on the blocking. */
+RI_SIMD_CLONES
 static size_t halfband_stage(const double *in, long o_in, size_t n_in, const halfband *hb,
                              double *poly, double *out, long *o_out)
 {
