@@ -219,14 +219,13 @@ typedef double quad __attribute__((vector_size(32))); /* four lanes (two pairs o
 /* the same at any double's alignment, and allowed to alias double arrays */
 typedef double quad_u __attribute__((vector_size(32), aligned(8), may_alias));
 
-/* dot8 is also compiled for AVX2 and chosen at load time (GNU ifunc); without FMA
- * contraction (ISO C mode) every lane computes the same operations in the same order, so
- * the results are bitwise those of the baseline x86-64 code. */
+/* The block sums have an AVX2 variant chosen at run time (x86-64, GCC or clang;
+ * RI_NO_SIMD_CLONES turns it off). */
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang_analyzer__) &&                \
     !defined(RI_NO_SIMD_CLONES)
-#define RI_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#define RI_AVX2_DOT8 1
 #else
-#define RI_SIMD_CLONES
+#define RI_AVX2_DOT8 0
 #endif
 
 /* The block operators of a block length D (<= BLOCK_MAX). */
@@ -325,13 +324,53 @@ static double input_at(const zp_run *r, size_t i)
  * pairs, updated together per sample (one broadcast, four packed multiply-adds; left to
  * itself the compiler vectorises across samples and adds the lanes one by one), the even
  * and the odd samples in separate accumulators (twice the independent chains). */
-RI_SIMD_CLONES
-static void dot8(const pair (*coef)[4], const double *u, double W, size_t n, double acc[8])
+static void dot8_pairs(const pair (*coef)[4], const double *u, double W, size_t n,
+                       double acc[8])
+{
+    pair a[4], b[4] = {{0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}};
+    memcpy(a, acc, sizeof a);
+    const pair w = {W, W};
+    size_t j = 0;
+    for (; j + 2 <= n; j += 2) { /* two samples per step: a the even ones, b the odd */
+        pair v;
+        memcpy(&v, u + j, sizeof v);
+        v -= w;
+        const pair x = {v[0], v[0]}, y = {v[1], v[1]};
+        const pair *c = coef[j], *d = coef[j + 1];
+        a[0] += c[0] * x;
+        a[1] += c[1] * x;
+        a[2] += c[2] * x;
+        a[3] += c[3] * x;
+        b[0] += d[0] * y;
+        b[1] += d[1] * y;
+        b[2] += d[2] * y;
+        b[3] += d[3] * y;
+    }
+    for (; j < n; j++) {
+        const double v = u[j] - W;
+        const pair x = {v, v}, *c = coef[j];
+        a[0] += c[0] * x;
+        a[1] += c[1] * x;
+        a[2] += c[2] * x;
+        a[3] += c[3] * x;
+    }
+    for (int k = 0; k < 4; k++) {
+        a[k] += b[k];
+    }
+    memcpy(acc, a, sizeof a);
+}
+
+#if RI_AVX2_DOT8
+/* dot8_pairs with the accumulators as two four-lane AVX2 vectors: every lane computes the
+ * same products and sums in the same order (no FMA contraction in ISO C mode), so the
+ * results are bitwise those of dot8_pairs. */
+__attribute__((target("avx2"))) static void dot8_quads(const pair (*coef)[4], const double *u,
+                                                       double W, size_t n, double acc[8])
 {
     const quad_u *in = (const quad_u *)acc;
     quad a0 = in[0], a1 = in[1], b0 = {0.0, 0.0, 0.0, 0.0}, b1 = b0;
     size_t j = 0;
-    for (; j + 2 <= n; j += 2) { /* two samples per step: a the even ones, b the odd */
+    for (; j + 2 <= n; j += 2) {
         const double v0 = u[j] - W, v1 = u[j + 1] - W;
         const quad x = {v0, v0, v0, v0}, y = {v1, v1, v1, v1};
         const quad_u *c = (const quad_u *)coef[j], *d = (const quad_u *)coef[j + 1];
@@ -350,6 +389,19 @@ static void dot8(const pair (*coef)[4], const double *u, double W, size_t n, dou
     quad_u *out = (quad_u *)acc;
     out[0] = a0 + b0;
     out[1] = a1 + b1;
+}
+#endif
+
+/* dot8_quads where the CPU has AVX2, else dot8_pairs. */
+static void dot8(const pair (*coef)[4], const double *u, double W, size_t n, double acc[8])
+{
+#if RI_AVX2_DOT8
+    if (__builtin_cpu_supports("avx2")) {
+        dot8_quads(coef, u, W, n, acc);
+        return;
+    }
+#endif
+    dot8_pairs(coef, u, W, n, acc);
 }
 
 /* The block sums of block b: acc[0..3] = sum_j P_j u, acc[4..7] = sum_j Q_j u (u = 0 after
