@@ -202,42 +202,37 @@ static int band_valid(double f_lo, double f_hi)
     return isfinite(f_lo) && isfinite(f_hi) && f_lo > 0.0 && f_hi > f_lo;
 }
 
-/* Jointed receptance at n frequencies (H owned by the caller). */
-static int full_response(const ri_track_params *p, const double *f, size_t n, double complex *H,
-                         ri_error *err)
+/* The report's running sums: rep's maxima and sum2, the sum of squared dB errors. */
+static void report_start(double f_lo, double f_hi, ri_fit_report *rep)
 {
-    for (size_t i = 0; i < n; i++) {
-        const int rc = ri_track_receptance(p, RI_TRACK_JOINTED, f[i], &H[i], err);
-        if (rc != RI_OK) {
-            return rc;
-        }
-    }
-    return RI_OK;
+    rep->f_lo = f_lo;
+    rep->f_hi = f_hi;
+    rep->max_err_db = 0.0;
+    rep->f_max_err = f_lo;
+    rep->max_phase_err_deg = 0.0;
+    rep->rms_err_db = 0.0; /* the sum of squares until report_end */
 }
 
-/* The report from the model at n frequencies against the full values H. */
-static void report_from(const ri_rational *h, const double *f, const double complex *H,
-                        size_t n, ri_fit_report *rep)
+/* One frequency f of the comparison: the model's value H_fit against the full H. */
+static void report_add(double f, double complex H_fit, double complex H, ri_fit_report *rep)
 {
-    rep->f_lo = f[0];
-    rep->f_hi = f[n - 1];
-    rep->max_err_db = 0.0;
-    rep->f_max_err = f[0];
-    rep->max_phase_err_deg = 0.0;
-    double sum2 = 0.0;
-    for (size_t i = 0; i < n; i++) {
-        const double complex ratio = ri_rational_eval(h, 2.0 * RI_TRACK_PI * f[i] * I) / H[i];
-        const double db = 20.0 * log10(cabs(ratio));
-        const double ph = fabs(carg(ratio)) * 180.0 / RI_TRACK_PI;
-        sum2 += db * db;
-        if (!(fabs(db) <= rep->max_err_db)) {
-            rep->max_err_db = fabs(db);
-            rep->f_max_err = f[i];
-        }
-        rep->max_phase_err_deg = fmax(rep->max_phase_err_deg, ph);
+    const double complex ratio = H_fit / H;
+    const double db = 20.0 * log10(cabs(ratio));
+    const double ph = fabs(carg(ratio)) * 180.0 / RI_TRACK_PI;
+    rep->rms_err_db += db * db;
+    if (!(fabs(db) <= rep->max_err_db)) {
+        rep->max_err_db = fabs(db);
+        rep->f_max_err = f;
     }
-    rep->rms_err_db = sqrt(sum2 / (double)n);
+    rep->max_phase_err_deg = fmax(rep->max_phase_err_deg, ph);
 }
+
+static void report_end(size_t n, ri_fit_report *rep)
+{
+    rep->rms_err_db = sqrt(rep->rms_err_db / (double)n);
+}
+
+#define RI_COMPARE_BLOCK 50 /* frequencies per block of the streamed comparison */
 
 int ri_rational_compare(const ri_rational *h, const ri_track_params *p, double f_lo,
                         double f_hi, ri_fit_report *rep, ri_error *err)
@@ -252,13 +247,21 @@ int ri_rational_compare(const ri_rational *h, const ri_track_params *p, double f
     if (!coefficients_finite(h)) {
         return ri_error_set(err, RI_ERR_INPUT, "rational model coefficients must be finite");
     }
-    double f[RI_COMPARE_N];
-    double complex H[RI_COMPARE_N], H_fit[RI_COMPARE_N];
-    const int rc = ri_rational_compare_curve(h, p, f_lo, f_hi, f, H, H_fit, err);
-    if (rc != RI_OK) {
-        return rc;
+    double f[RI_COMPARE_BLOCK];
+    double complex H[RI_COMPARE_BLOCK], H_fit[RI_COMPARE_BLOCK];
+    report_start(f_lo, f_hi, rep);
+    for (size_t i0 = 0; i0 < RI_COMPARE_N; i0 += RI_COMPARE_BLOCK) {
+        const size_t n =
+            RI_COMPARE_N - i0 < RI_COMPARE_BLOCK ? RI_COMPARE_N - i0 : RI_COMPARE_BLOCK;
+        const int rc = ri_rational_compare_block(h, p, f_lo, f_hi, i0, n, f, H, H_fit, err);
+        if (rc != RI_OK) {
+            return rc;
+        }
+        for (size_t i = 0; i < n; i++) {
+            report_add(f[i], H_fit[i], H[i], rep);
+        }
     }
-    report_from(h, f, H, RI_COMPARE_N, rep);
+    report_end(RI_COMPARE_N, rep);
     if (!isfinite(rep->max_err_db) || !isfinite(rep->max_phase_err_deg)) {
         return ri_error_set(err, RI_ERR_NUMERIC, "rational model is not finite on the band");
     }
@@ -649,7 +652,7 @@ static int fit_setup(struct fit_data *d, const ri_track_params *p, double f_lo, 
     double f[RI_FIT_N];
     d->n = RI_FIT_N;
     ri_track_logspace(f_lo, f_hi, RI_FIT_N, f);
-    const int rc = full_response(p, f, RI_FIT_N, d->H, err);
+    const int rc = ri_track_receptance_n(p, RI_TRACK_JOINTED, f, RI_FIT_N, d->H, err);
     if (rc != RI_OK) {
         return rc;
     }

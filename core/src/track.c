@@ -9,7 +9,12 @@
  * wave's shape (U, Phi) is the null vector of the better-conditioned row of (A8), and
  * the 2x2 boundary-condition system is solved by pivoted elimination. The same code
  * gives the jointed track (free end, eqs. (A6), (A7), (A17)) and the infinite track
- * (symmetry: phi(0) = 0, each half carries F/2), and the static limit. */
+ * (symmetry: phi(0) = 0, each half carries F/2), and the static limit.
+ * Cost: the fit report evaluates the jointed receptance at 1000 frequencies once per
+ * process (the first request of a one-shot CLI pays it), so the frequency-independent
+ * part is computed once per parameter set, the parameters are checked once per curve, and
+ * the kernel's complex moduli, roots and divisions use the textbook formulas (guarded to
+ * a range where they are as accurate as the library's). */
 #include "railimpact/track.h"
 
 #include <float.h>
@@ -69,13 +74,99 @@ int ri_track_params_check(const ri_track_params *p, ri_error *err)
     return RI_OK;
 }
 
+double ri_track_logspace_at(double f_lo, double f_hi, size_t n, size_t i)
+{
+    if (i == n - 1) {
+        return f_hi;
+    }
+    return f_lo * exp(log(f_hi / f_lo) * (double)i / (double)(n - 1));
+}
+
 void ri_track_logspace(double f_lo, double f_hi, size_t n, double *f)
 {
-    const double r = log(f_hi / f_lo);
     for (size_t i = 0; i < n; i++) {
-        f[i] = f_lo * exp(r * (double)i / (double)(n - 1));
+        f[i] = ri_track_logspace_at(f_lo, f_hi, n, i);
     }
-    f[n - 1] = f_hi;
+}
+
+/* ---- complex arithmetic of the per-frequency kernel ----------------------------------
+ * The textbook formulas. For components of magnitude in (RI_TRACK_SAFE_LO, RI_TRACK_SAFE_HI)
+ * they cannot overflow or underflow, and they are as accurate as the library's scaled
+ * cabs / csqrt / complex division (a few ulp), at a fraction of the cost: the fit report
+ * evaluates this model at 1000 frequencies per process. Outside that range (not met by
+ * accepted parameters, kept for safety) they fall back to the library. */
+#define RI_TRACK_SAFE_LO 1e-150
+#define RI_TRACK_SAFE_HI 1e150
+
+/* max(a, b) for numbers (fmax is a library call here; a NaN ends as a non-finite result
+ * either way, caught where the receptance is checked). */
+static double maxd(double a, double b)
+{
+    return a > b ? a : b;
+}
+
+static int in_safe_range(double complex z)
+{
+    const double m = maxd(fabs(creal(z)), fabs(cimag(z)));
+    return m > RI_TRACK_SAFE_LO && m < RI_TRACK_SAFE_HI;
+}
+
+/* |z| */
+static double cmod(double complex z)
+{
+    if (!in_safe_range(z)) {
+        return cabs(z);
+    }
+    const double x = creal(z), y = cimag(z);
+    return sqrt(x * x + y * y);
+}
+
+/* a / b */
+static double complex cdiv(double complex a, double complex b)
+{
+    if (!in_safe_range(b) || !(maxd(fabs(creal(a)), fabs(cimag(a))) < RI_TRACK_SAFE_HI)) {
+        return a / b;
+    }
+    const double br = creal(b), bi = cimag(b), ar = creal(a), ai = cimag(a);
+    const double d = br * br + bi * bi;
+    return CMPLX((ar * br + ai * bi) / d, (ai * br - ar * bi) / d);
+}
+
+/* Principal square root (Re >= 0, Im with the sign of Im z), as csqrt: the larger part
+ * from sqrt((|z| + |Re z|) / 2), the other from Im z / (2 that), free of cancellation. */
+static double complex csqrt_k(double complex z)
+{
+    if (!in_safe_range(z)) {
+        return csqrt(z);
+    }
+    const double x = creal(z), y = cimag(z);
+    const double r = sqrt(x * x + y * y);
+    if (x >= 0.0) {
+        const double t = sqrt(0.5 * (r + x));
+        return CMPLX(t, y / (2.0 * t));
+    }
+    const double t = sqrt(0.5 * (r - x));
+    return CMPLX(fabs(y) / (2.0 * t), copysign(t, y));
+}
+
+/* ---- the model ------------------------------------------------------------------------ */
+
+/* The frequency-independent part of (A5) and (A8) for one parameter set. */
+struct track_consts {
+    double complex EI, GAk; /* E* I and G* A kappa */
+    double complex kp, kb;  /* k_p* = k_p(1 + i eta_p), k_b* = k_b(1 + i eta_b) */
+    double rhoA, rhoI, m_s;
+};
+
+static void track_consts_of(const ri_track_params *p, struct track_consts *tc)
+{
+    tc->EI = p->E * (1.0 + I * p->eta_r) * p->I_area;
+    tc->GAk = p->G * (1.0 + I * p->eta_r) * p->A * p->kappa;
+    tc->kp = p->k_p * (1.0 + I * p->eta_p);
+    tc->kb = p->k_b * (1.0 + I * p->eta_b);
+    tc->rhoA = p->rho * p->A;
+    tc->rhoI = p->rho * p->I_area;
+    tc->m_s = p->m_s;
 }
 
 /* Coefficients of eq. (A8) at one frequency (complex stiffness). */
@@ -86,22 +177,20 @@ struct beam {
     double rhoIw2;          /* rho I w^2 */
 };
 
-/* eq. (A5), with k_p* = k_p(1 + i eta_p), k_b* = k_b(1 + i eta_b). */
-static double complex foundation_stiffness(const ri_track_params *p, double omega)
+/* eq. (A5): k_f = k_p* (k_b* - m_s w^2) / (k_p* + k_b* - m_s w^2). */
+static double complex foundation_stiffness(const struct track_consts *tc, double omega)
 {
-    const double complex kp = p->k_p * (1.0 + I * p->eta_p);
-    const double complex kb = p->k_b * (1.0 + I * p->eta_b);
-    const double msw2 = p->m_s * omega * omega;
-    return kp * (kb - msw2) / (kp + kb - msw2);
+    const double msw2 = tc->m_s * omega * omega;
+    return cdiv(tc->kp * (tc->kb - msw2), tc->kp + tc->kb - msw2);
 }
 
-static void beam_dynamic(const ri_track_params *p, double omega, struct beam *b)
+static void beam_dynamic(const struct track_consts *tc, double omega, struct beam *b)
 {
     const double w2 = omega * omega;
-    b->EI = p->E * (1.0 + I * p->eta_r) * p->I_area;
-    b->GAk = p->G * (1.0 + I * p->eta_r) * p->A * p->kappa;
-    b->rhoIw2 = p->rho * p->I_area * w2;
-    b->P = foundation_stiffness(p, omega) - p->rho * p->A * w2;
+    b->EI = tc->EI;
+    b->GAk = tc->GAk;
+    b->rhoIw2 = tc->rhoI * w2;
+    b->P = foundation_stiffness(tc, omega) - tc->rhoA * w2;
     b->Q = b->GAk - b->rhoIw2;
 }
 
@@ -122,7 +211,7 @@ static int dispersion_roots(const struct beam *bm, double complex x[2])
     const double complex a = bm->GAk * bm->EI;
     const double complex b = bm->GAk * bm->rhoIw2 - bm->P * bm->EI;
     const double complex c = bm->P * bm->Q;
-    double complex d = csqrt(b * b - 4.0 * a * c);
+    double complex d = csqrt_k(b * b - 4.0 * a * c);
     if (creal(conj(b) * d) < 0.0) {
         d = -d;
     }
@@ -130,8 +219,8 @@ static int dispersion_roots(const struct beam *bm, double complex x[2])
     if (q == 0.0) {
         return RI_ERR_NUMERIC;
     }
-    x[0] = q / a;
-    x[1] = c / q;
+    x[0] = cdiv(q, a);
+    x[1] = cdiv(c, q);
     return RI_OK;
 }
 
@@ -144,7 +233,7 @@ struct wave {
 /* The wavenumber of s^2 = x bounded towards +z: Re(s) <= 0. */
 static double complex bounded_root(double complex x)
 {
-    return -csqrt(x);
+    return -csqrt_k(x);
 }
 
 static void wave_shape(const struct beam *bm, double complex x, struct wave *w)
@@ -152,20 +241,23 @@ static void wave_shape(const struct beam *bm, double complex x, struct wave *w)
     const double complex s = bounded_root(x);
     const double complex r1a = bm->P - bm->GAk * x, r1b = bm->GAk * s;
     const double complex r2a = -bm->GAk * s, r2b = bm->Q - bm->EI * x;
+    const double m1a = cmod(r1a), m1b = cmod(r1b), m2a = cmod(r2a), m2b = cmod(r2b);
+    double m;
     w->s = s;
-    if (cabs(r1a) + cabs(r1b) >= cabs(r2a) + cabs(r2b)) {
+    if (m1a + m1b >= m2a + m2b) {
         /* row 1 of (A8): (U, Phi) = (GAk s, GAk s^2 - P); s U - Phi = P exactly */
         w->U = r1b;
         w->Phi = -r1a;
         w->shear = bm->P;
+        m = maxd(m1b, m1a);
     } else {
         /* row 2 of (A8) (the choice of (A11)): (U, Phi) = (Q - EI s^2, GAk s);
          * s U - Phi = -s (rho I w^2 + EI s^2) since Q - GAk = -rho I w^2 */
         w->U = r2b;
         w->Phi = -r2a;
         w->shear = -s * (bm->rhoIw2 + bm->EI * x);
+        m = maxd(m2b, m2a);
     }
-    const double m = fmax(cabs(w->U), cabs(w->Phi));
     w->U /= m;
     w->Phi /= m;
     w->shear /= m;
@@ -174,27 +266,31 @@ static void wave_shape(const struct beam *bm, double complex x, struct wave *w)
 /* Solves m c = r (2x2) by row equilibration and partial pivoting. */
 static int solve2(double complex m[2][2], double complex r[2], double complex c[2])
 {
+    double mod0[2]; /* |m[i][0]| after equilibration */
     for (int i = 0; i < 2; i++) {
-        const double sc = fmax(cabs(m[i][0]), cabs(m[i][1]));
+        const double a0 = cmod(m[i][0]), a1 = cmod(m[i][1]);
+        const double sc = maxd(a0, a1);
         if (!(sc > 0.0)) {
             return RI_ERR_NUMERIC;
         }
         m[i][0] /= sc;
         m[i][1] /= sc;
         r[i] /= sc;
+        mod0[i] = a0 / sc;
     }
-    const int p = cabs(m[1][0]) > cabs(m[0][0]);
+    const int p = mod0[1] > mod0[0];
     const int o = 1 - p;
     if (m[p][0] == 0.0) {
         return RI_ERR_NUMERIC;
     }
-    const double complex l = m[o][0] / m[p][0];
-    const double complex u11 = m[o][1] - l * m[p][1];
-    if (cabs(u11) <= 16.0 * DBL_EPSILON * fmax(cabs(m[o][1]), cabs(l * m[p][1]))) {
+    const double complex l = cdiv(m[o][0], m[p][0]);
+    const double complex lm = l * m[p][1];
+    const double complex u11 = m[o][1] - lm;
+    if (cmod(u11) <= 16.0 * DBL_EPSILON * maxd(cmod(m[o][1]), cmod(lm))) {
         return RI_ERR_NUMERIC; /* singular to working precision */
     }
-    c[1] = (r[o] - l * r[p]) / u11;
-    c[0] = (r[p] - m[p][1] * c[1]) / m[p][0];
+    c[1] = cdiv(r[o] - l * r[p], u11);
+    c[0] = cdiv(r[p] - m[p][1] * c[1], m[p][0]);
     return RI_OK;
 }
 
@@ -219,7 +315,7 @@ static int beam_waves(const struct beam *bm, ri_track_kind kind, double complex 
         m[1][j] = w[j].shear;
     }
     r[0] = 0.0;
-    r[1] = -((kind == RI_TRACK_JOINTED) ? F : 0.5 * F) / bm->GAk;
+    r[1] = cdiv(-((kind == RI_TRACK_JOINTED) ? F : 0.5 * F), bm->GAk);
     if (solve2(m, r, c) != RI_OK) {
         return RI_ERR_NUMERIC;
     }
@@ -248,8 +344,17 @@ static int kind_valid(ri_track_kind kind)
     return kind == RI_TRACK_JOINTED || kind == RI_TRACK_INFINITE;
 }
 
-/* Parameters, kind and frequency of a point evaluation. */
-static int check_point(const ri_track_params *p, ri_track_kind kind, double f_hz, ri_error *err)
+static int check_frequency(double f_hz, ri_error *err)
+{
+    if (!isfinite(f_hz) || !(f_hz > 0.0)) {
+        return ri_error_set(err, RI_ERR_INPUT, "frequency must be finite and > 0 (got %g Hz)",
+                            f_hz);
+    }
+    return RI_OK;
+}
+
+/* Parameters and kind of an evaluation. */
+static int check_model(const ri_track_params *p, ri_track_kind kind, ri_error *err)
 {
     const int rc = ri_track_params_check(p, err);
     if (rc != RI_OK) {
@@ -258,8 +363,17 @@ static int check_point(const ri_track_params *p, ri_track_kind kind, double f_hz
     if (!kind_valid(kind)) {
         return ri_error_set(err, RI_ERR_INPUT, "track kind %d is unknown", (int)kind);
     }
-    if (!isfinite(f_hz) || !(f_hz > 0.0)) {
-        return ri_error_set(err, RI_ERR_INPUT, "frequency must be finite and > 0 (got %g Hz)",
+    return RI_OK;
+}
+
+/* Receptance at one checked frequency of a checked model. */
+static int receptance_at(const struct track_consts *tc, ri_track_kind kind, double f_hz,
+                         double complex *alpha, ri_error *err)
+{
+    struct beam bm;
+    beam_dynamic(tc, 2.0 * RI_TRACK_PI * f_hz, &bm);
+    if (beam_receptance(&bm, kind, alpha) != RI_OK) {
+        return ri_error_set(err, RI_ERR_NUMERIC, "track receptance at %g Hz is not finite",
                             f_hz);
     }
     return RI_OK;
@@ -271,15 +385,35 @@ int ri_track_receptance(const ri_track_params *p, ri_track_kind kind, double f_h
     if (!alpha) {
         return ri_error_set(err, RI_ERR_NULL, "receptance output is NULL");
     }
-    const int rc = check_point(p, kind, f_hz, err);
+    int rc = check_model(p, kind, err);
+    if (rc == RI_OK) {
+        rc = check_frequency(f_hz, err);
+    }
     if (rc != RI_OK) {
         return rc;
     }
-    struct beam bm;
-    beam_dynamic(p, 2.0 * RI_TRACK_PI * f_hz, &bm);
-    if (beam_receptance(&bm, kind, alpha) != RI_OK) {
-        return ri_error_set(err, RI_ERR_NUMERIC, "track receptance at %g Hz is not finite",
-                            f_hz);
+    struct track_consts tc;
+    track_consts_of(p, &tc);
+    return receptance_at(&tc, kind, f_hz, alpha, err);
+}
+
+int ri_track_receptance_n(const ri_track_params *p, ri_track_kind kind, const double *f,
+                          size_t n, double complex *alpha, ri_error *err)
+{
+    const int rc = check_model(p, kind, err);
+    if (rc != RI_OK) {
+        return rc;
+    }
+    struct track_consts tc;
+    track_consts_of(p, &tc);
+    for (size_t i = 0; i < n; i++) {
+        int rc_i = check_frequency(f[i], err);
+        if (rc_i == RI_OK) {
+            rc_i = receptance_at(&tc, kind, f[i], &alpha[i], err);
+        }
+        if (rc_i != RI_OK) {
+            return rc_i;
+        }
     }
     return RI_OK;
 }
@@ -291,16 +425,17 @@ int ri_track_wavenumbers(const ri_track_params *p, double f_hz, double complex s
     if (!s) {
         return ri_error_set(err, RI_ERR_NULL, "wavenumber output is NULL");
     }
-    const int rc = ri_track_params_check(p, err);
+    int rc = ri_track_params_check(p, err);
+    if (rc == RI_OK) {
+        rc = check_frequency(f_hz, err);
+    }
     if (rc != RI_OK) {
         return rc;
     }
-    if (!isfinite(f_hz) || !(f_hz > 0.0)) {
-        return ri_error_set(err, RI_ERR_INPUT, "frequency must be finite and > 0 (got %g Hz)",
-                            f_hz);
-    }
+    struct track_consts tc;
+    track_consts_of(p, &tc);
     struct beam bm;
-    beam_dynamic(p, 2.0 * RI_TRACK_PI * f_hz, &bm);
+    beam_dynamic(&tc, 2.0 * RI_TRACK_PI * f_hz, &bm);
     double complex x[2];
     if (dispersion_roots(&bm, x) != RI_OK) {
         return ri_error_set(err, RI_ERR_NUMERIC, "track wavenumbers at %g Hz failed", f_hz);
@@ -318,12 +453,17 @@ int ri_track_waves(const ri_track_params *p, ri_track_kind kind, double f_hz,
     if (!s || !a) {
         return ri_error_set(err, RI_ERR_NULL, "wave output is NULL");
     }
-    const int rc = check_point(p, kind, f_hz, err);
+    int rc = check_model(p, kind, err);
+    if (rc == RI_OK) {
+        rc = check_frequency(f_hz, err);
+    }
     if (rc != RI_OK) {
         return rc;
     }
+    struct track_consts tc;
+    track_consts_of(p, &tc);
     struct beam bm;
-    beam_dynamic(p, 2.0 * RI_TRACK_PI * f_hz, &bm);
+    beam_dynamic(&tc, 2.0 * RI_TRACK_PI * f_hz, &bm);
     if (beam_waves(&bm, kind, s, a) != RI_OK || !isfinite(creal(a[0] + a[1])) ||
         !isfinite(cimag(a[0] + a[1]))) {
         return ri_error_set(err, RI_ERR_NUMERIC, "track waves at %g Hz are not finite", f_hz);
@@ -334,7 +474,7 @@ int ri_track_waves(const ri_track_params *p, ri_track_kind kind, double f_hz,
 /* Returns NAN for invalid parameters or kind (the signature has no error channel). */
 double ri_track_static_receptance(const ri_track_params *p, ri_track_kind kind)
 {
-    if (ri_track_params_check(p, NULL) != RI_OK || !kind_valid(kind)) {
+    if (check_model(p, kind, NULL) != RI_OK) {
         return NAN;
     }
     struct beam bm;

@@ -1,10 +1,32 @@
 /* track_curve.c — the comparison of ri_rational_compare frequency by frequency, for plots
  * (Fig. 6): the full jointed receptance and eq. (5) on the same log-spaced grid the fit
- * report is computed on, so a plot and the report can never disagree. */
+ * report is computed on (the report streams over the same blocks), so a plot and the
+ * report can never disagree. */
 #include <complex.h>
 #include <math.h>
 
 #include "track_impl.h"
+
+int ri_rational_compare_block(const ri_rational *h, const ri_track_params *p, double f_lo,
+                              double f_hi, size_t i0, size_t n, double *f,
+                              double complex *H_full, double complex *H_fit, ri_error *err)
+{
+    for (size_t i = 0; i < n; i++) {
+        f[i] = ri_track_logspace_at(f_lo, f_hi, RI_RATIONAL_COMPARE_N, i0 + i);
+    }
+    const int rc = ri_track_receptance_n(p, RI_TRACK_JOINTED, f, n, H_full, err);
+    if (rc != RI_OK) {
+        return rc;
+    }
+    for (size_t i = 0; i < n; i++) {
+        H_fit[i] = ri_rational_eval(h, 2.0 * RI_TRACK_PI * f[i] * I);
+        if (!isfinite(creal(H_fit[i])) || !isfinite(cimag(H_fit[i]))) {
+            return ri_error_set(err, RI_ERR_NUMERIC, "rational model is not finite at %g Hz",
+                                f[i]);
+        }
+    }
+    return RI_OK;
+}
 
 int ri_rational_compare_curve(const ri_rational *h, const ri_track_params *p, double f_lo,
                               double f_hi, double f[RI_RATIONAL_COMPARE_N],
@@ -18,17 +40,6 @@ int ri_rational_compare_curve(const ri_rational *h, const ri_track_params *p, do
         return ri_error_set(err, RI_ERR_INPUT, "band [%g, %g] Hz must satisfy 0 < f_lo < f_hi",
                             f_lo, f_hi);
     }
-    ri_track_logspace(f_lo, f_hi, RI_RATIONAL_COMPARE_N, f);
-    for (size_t i = 0; i < RI_RATIONAL_COMPARE_N; i++) {
-        const int rc = ri_track_receptance(p, RI_TRACK_JOINTED, f[i], &H_full[i], err);
-        if (rc != RI_OK) {
-            return rc;
-        }
-        H_fit[i] = ri_rational_eval(h, 2.0 * RI_TRACK_PI * f[i] * I);
-        if (!isfinite(creal(H_fit[i])) || !isfinite(cimag(H_fit[i]))) {
-            return ri_error_set(err, RI_ERR_NUMERIC, "rational model is not finite at %g Hz",
-                                f[i]);
-        }
-    }
-    return RI_OK;
+    return ri_rational_compare_block(h, p, f_lo, f_hi, 0, RI_RATIONAL_COMPARE_N, f, H_full,
+                                     H_fit, err);
 }

@@ -12,6 +12,19 @@
 
 /* n log-spaced frequencies f[0] = f_lo ... f[n-1] = f_hi (n >= 2). f owned by the caller. */
 void ri_track_logspace(double f_lo, double f_hi, size_t n, double *f);
+/* f[i] of ri_track_logspace (the same value), i < n. */
+double ri_track_logspace_at(double f_lo, double f_hi, size_t n, size_t i);
+
+/* ri_track_receptance at the n frequencies f (alpha owned by the caller), the parameters
+ * checked once: the same values as n single calls. */
+int ri_track_receptance_n(const ri_track_params *p, ri_track_kind kind, const double *f,
+                          size_t n, double complex *alpha, ri_error *err);
+
+/* Points i0 .. i0 + n - 1 of ri_rational_compare_curve's grid (f, H_full, H_fit owned by the
+ * caller, n entries each), for a valid band: the report streams over them in blocks. */
+int ri_rational_compare_block(const ri_rational *h, const ri_track_params *p, double f_lo,
+                              double f_hi, size_t i0, size_t n, double *f,
+                              double complex *H_full, double complex *H_fit, ri_error *err);
 
 /* Denominator D(s) = s^4 + a1 s^3 + a2 s^2 + a3 s + a4 and numerator N(s) of eq. (5). */
 double complex ri_rational_den(const ri_rational *h, double complex s);
