@@ -7,13 +7,19 @@
  * Design. One mutex (e->mu) guards the queue, the table, every job's mutable fields and
  * the waiter list; nothing slow ever runs under it (cases are computed, responses
  * assembled and serialised, and waiters woken, with the mutex released).
- *  - Queue: FIFO of jobs with undispatched cases. A worker takes case next_case++ of the
- *    head job and pops the job when its last case is dispatched, so the cases of a sweep
- *    run on all workers at once. Capacity counts jobs in the queue; submit never waits.
+ *  - Queue: jobs with undispatched cases, the synchronous ones (POST /v1/predict, unlisted)
+ *    ahead of the asynchronous ones, FIFO within each class: a synchronous request waits
+ *    for the cases computing now and for earlier synchronous requests, never behind the
+ *    queued cases of asynchronous jobs (qsync: the last synchronous job in the queue). A
+ *    worker takes case next_case++ of the head job and pops the job when its last case is
+ *    dispatched, so the cases of a sweep run on all workers at once; a synchronous job that
+ *    arrives meanwhile goes before the sweep's remaining cases. Capacity counts
+ *    asynchronous jobs in the queue; submit never waits.
  *  - Slots: --workers of them, each with its ri_api_worker; a case computes in a slot it
  *    takes under mu. Workers take them, and so does the thread of a synchronous single case
- *    when one is idle and the queue is empty (submit_held/start_held: it is computed where it
- *    was parsed, no hand-off), so at most --workers cases compute at once either way.
+ *    when one is idle and no synchronous job is queued (submit_held/start_held: it is
+ *    computed where it was parsed, no hand-off), so at most --workers cases compute at once
+ *    either way.
  *  - Each case is encoded to its JSON bytes by the worker that computed it (the json_t
  *    tree is freed at once), so a job never holds the trees of all its cases. A job ends
  *    when `finished` (computed, failed or skipped cases) reaches `total`; the thread that
@@ -86,6 +92,7 @@ typedef struct mem_engine {
     pthread_cond_t timer_cv; /* a waiter due before timer_next / stopping */
     double timer_next;       /* when the timer thread wakes next (it wakes at least 1/s) */
     mem_job *qhead, *qtail;
+    mem_job *qsync; /* the last synchronous job of the queue (they come first), or NULL */
     size_t qlen, queued_cases, active, busy;
     size_t qlisted; /* listed (asynchronous) jobs among qlen: what --queue-capacity bounds */
     mem_job *buckets[N_BUCKETS];
@@ -275,6 +282,9 @@ static void queue_remove(mem_engine *e, mem_job *j)
     }
     if (e->qtail == j) {
         e->qtail = prev;
+    }
+    if (e->qsync == j) {
+        e->qsync = prev; /* synchronous jobs lead the queue: prev is one, or NULL */
     }
     j->qnext = NULL;
     j->in_queue = 0;
@@ -775,18 +785,26 @@ static rid_submit new_job(mem_engine *e, ri_request *rq, int listed, const char 
     return RID_SUBMIT_OK;
 }
 
-/* j joins the queue's tail (mu held); the queue takes a reference. A job of one case wakes
- * one worker, a sweep all of them (its cases spread). */
+/* j joins the queue (mu held): an asynchronous job at the tail, a synchronous one after the
+ * last synchronous job, ahead of every asynchronous one. The queue takes a reference. A
+ * job of one case wakes one worker, a sweep all of them (its cases spread). */
 static void enqueue(mem_engine *e, mem_job *j)
 {
     job_ref(j); /* the queue's */
     j->in_queue = 1;
-    if (e->qtail) {
-        e->qtail->qnext = j;
+    mem_job *after = j->listed ? e->qtail : e->qsync; /* NULL: j becomes the head */
+    j->qnext = after ? after->qnext : e->qhead;
+    if (after) {
+        after->qnext = j;
     } else {
         e->qhead = j;
     }
-    e->qtail = j;
+    if (e->qtail == after) {
+        e->qtail = j;
+    }
+    if (!j->listed) {
+        e->qsync = j;
+    }
     e->qlen++;
     e->qlisted += j->listed != 0;
     e->queued_cases += j->total;
@@ -853,8 +871,9 @@ static rid_submit mem_submit_held(rid_engine *base, ri_request *rq, rid_job **ou
     return RID_SUBMIT_OK;
 }
 
-/* Runs a held job of one case here, in an idle slot while nothing waits in the queue (the
- * queue's order is kept): no hand-off to a worker and back. Else it joins the queue. */
+/* Runs a held job of one case here, in an idle slot while no synchronous job waits in the
+ * queue (their order is kept; queued asynchronous cases come after it anyway): no hand-off
+ * to a worker and back. Else it joins the queue, after the synchronous jobs. */
 static int mem_start_held(rid_engine *base, rid_job *job)
 {
     mem_engine *e = (mem_engine *)base;
@@ -865,7 +884,7 @@ static int mem_start_held(rid_engine *base, rid_job *job)
         return 0;
     }
     j->held = 0;
-    if (j->total != 1 || e->qhead || e->busy >= e->cfg.workers) {
+    if (j->total != 1 || e->qsync || e->busy >= e->cfg.workers) {
         enqueue(e, j);
         pthread_mutex_unlock(&e->mu);
         return 0;

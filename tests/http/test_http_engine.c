@@ -4,8 +4,8 @@
  * job share its result (RSS stays bounded under many unread GETs); CSV is rendered off the
  * HTTP threads (/healthz answers meanwhile); the largest response is bounded before
  * computing (--max-response-bytes); a result larger than --retain-bytes is kept until it
- * has been fetched; a synchronous single case waits for a busy worker slot. Each test runs
- * its own daemon on a loopback port. */
+ * has been fetched; a synchronous single case goes ahead of queued asynchronous cases but
+ * waits for a busy worker slot. Each test runs its own daemon on a loopback port. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -424,32 +424,60 @@ static void t_sync_cancelled_when_client_leaves(void **state)
     assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
 }
 
-/* A synchronous single case is computed on its parse thread only in an idle worker slot
- * (engine.h, start_held): with the one worker busy on a slow job it waits in the queue
- * like any job (a waiter, a queued job), and is answered once that job is cancelled. */
-static void t_sync_single_case_waits_for_a_slot(void **state)
+/* 20 cases slow by their request: a 5 m, 30 mm dip at walking pace and rtol 1e-10, each
+ * ~74 000 steps (~0.4 s in a Release build, seconds under ASan). */
+#define SLOW_CASES                                                                             \
+    "{\"joint\":{\"type\":\"dipped\",\"gap_mm\":7,\"height_difference_mm\":1,"                 \
+    "\"dip_depth_mm\":30,\"dip_length_m\":5},\"vehicle\":{\"speeds_kmh\":[0.70,0.71,0.72,0."   \
+    "73,"                                                                                      \
+    "0.74,0.75,0.76,0.77,0.78,0.79,0.80,0.81,0.82,0.83,0.84,0.85,0.86,0.87,0.88,0.89]},"       \
+    "\"solver\":{\"rtol\":1e-10},\"output\":{\"history\":false}}"
+
+/* "progress":{"done":N of a job's status document at path, and its status in st. */
+static long job_done(const ht_daemon *d, const char *path, char *st, size_t n)
+{
+    ht_resp r;
+    assert_int_equal(ht_request(d, "GET", path, NULL, NULL, 0, 0, &r), 0);
+    assert_int_equal(r.status, 200);
+    json_t *j = ht_json(&r);
+    snprintf(st, n, "%s", json_string_value(json_object_get(j, "status")));
+    const long done =
+        (long)json_integer_value(json_object_get(json_object_get(j, "progress"), "done"));
+    json_decref(j);
+    ht_resp_free(&r);
+    return done;
+}
+
+/* A synchronous request goes ahead of the queued cases of asynchronous jobs (engine_memory.c,
+ * enqueue), but only into a free worker slot (start_held), so at most --workers cases
+ * compute at once: with the one worker on a case of a 20-case asynchronous job, a
+ * synchronous single case is answered while that job still runs (before: only after its
+ * last case, or its DELETE), and only after the case in progress when it came has ended. */
+static void t_sync_ahead_of_queued_async_cases(void **state)
 {
     (void)state;
     ht_daemon d;
     const char *args[] = {"--workers", "1", NULL};
     assert_int_equal(ht_start(&d, args), 0);
-    char *id = ht_submit(&d, HT_SLOW);
+    char *id = ht_submit(&d, SLOW_CASES);
     assert_non_null(id);
-    assert_true(metric_reaches(&d, "railimpactd_workers_busy", 1, 30) == 1);
-    bg_client c = {&d, "/v1/predict", HT_FIG7, 0, 0, 0};
-    pthread_t t;
-    assert_int_equal(pthread_create(&t, NULL, bg_main, &c), 0);
-    assert_true(metric_reaches(&d, "railimpactd_waiting_requests", 1, 30) == 1);
-    assert_int_equal(metric(&d, "railimpactd_queue_depth"), 2); /* the slow job and it */
-    char path[96];
+    char path[96], st[32];
     snprintf(path, sizeof path, "/v1/predictions/%s", id);
+    assert_true(metric_reaches(&d, "railimpactd_workers_busy", 1, 30) == 1);
+    const long d0 = job_done(&d, path, st, sizeof st); /* case d0 is computing */
+    bg_client c = {&d, "/v1/predict", HT_FIG7, 0, 0, 0};
+    bg_main(&c);
+    assert_int_equal(c.status, 200);
+    assert_true(c.has_cases);
+    const long d1 = job_done(&d, path, st, sizeof st);
+    print_message("  sync answered with the async job at %ld (then %ld) of 20 cases, %s\n", d1,
+                  d0, st);
+    assert_string_equal(st, "running");   /* not behind its 19 queued cases */
+    assert_true(d1 >= d0 + 1 && d1 < 20); /* after the case in progress, not beside it */
+    assert_int_equal(metric(&d, "railimpactd_waiting_requests"), 0);
     ht_resp r;
     assert_int_equal(ht_request(&d, "DELETE", path, NULL, NULL, 0, 0, &r), 0);
     ht_resp_free(&r);
-    pthread_join(t, NULL);
-    assert_int_equal(c.status, 200);
-    assert_true(c.has_cases);
-    assert_int_equal(metric(&d, "railimpactd_waiting_requests"), 0);
     free(id);
     assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
 }
@@ -566,7 +594,7 @@ int main(void)
         cmocka_unit_test(t_response_limit),
         cmocka_unit_test(t_large_result_kept_until_fetched),
         cmocka_unit_test(t_sync_cancelled_when_client_leaves),
-        cmocka_unit_test(t_sync_single_case_waits_for_a_slot),
+        cmocka_unit_test(t_sync_ahead_of_queued_async_cases),
         cmocka_unit_test(t_waiters_bounded),
         cmocka_unit_test(t_wait_longer_than_idle_timeout),
     };
