@@ -111,6 +111,17 @@ static int in_safe_range(double complex z)
     return m > RI_TRACK_SAFE_LO && m < RI_TRACK_SAFE_HI;
 }
 
+/* re + i im (glibc's CMPLX is not defined under clang; C11 6.2.5: a complex number is
+ * laid out as an array of its two parts) */
+static double complex cplx(double re, double im)
+{
+    double complex z;
+    double *part = (double *)&z;
+    part[0] = re;
+    part[1] = im;
+    return z;
+}
+
 /* |z| */
 static double cmod(double complex z)
 {
@@ -129,7 +140,7 @@ static double complex cdiv(double complex a, double complex b)
     }
     const double br = creal(b), bi = cimag(b), ar = creal(a), ai = cimag(a);
     const double d = br * br + bi * bi;
-    return CMPLX((ar * br + ai * bi) / d, (ai * br - ar * bi) / d);
+    return cplx((ar * br + ai * bi) / d, (ai * br - ar * bi) / d);
 }
 
 /* Principal square root (Re >= 0, Im with the sign of Im z), as csqrt: the larger part
@@ -143,10 +154,10 @@ static double complex csqrt_k(double complex z)
     const double r = sqrt(x * x + y * y);
     if (x >= 0.0) {
         const double t = sqrt(0.5 * (r + x));
-        return CMPLX(t, y / (2.0 * t));
+        return cplx(t, y / (2.0 * t));
     }
     const double t = sqrt(0.5 * (r - x));
-    return CMPLX(fabs(y) / (2.0 * t), copysign(t, y));
+    return cplx(fabs(y) / (2.0 * t), copysign(t, y));
 }
 
 /* ---- the model ------------------------------------------------------------------------ */

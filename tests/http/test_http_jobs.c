@@ -265,6 +265,7 @@ static long get_status(const ht_daemon *d, const char *id)
 
 typedef struct sync_client {
     const ht_daemon *d;
+    const char *body;
     long status;
 } sync_client;
 
@@ -272,7 +273,7 @@ static void *sync_main(void *p)
 {
     sync_client *c = p;
     ht_resp r;
-    c->status = ht_post_json(c->d, "/v1/predict", HT_FIG7, &r) == 0 ? r.status : -1;
+    c->status = ht_post_json(c->d, "/v1/predict", c->body, &r) == 0 ? r.status : -1;
     ht_resp_free(&r);
     return NULL;
 }
@@ -358,28 +359,35 @@ static void t_drain_timeout(void **state)
     free(id);
 }
 
-/* SIGTERM with a short drain timeout while jobs wait in the queue behind a running one:
- * the drain cancels the queued asynchronous job (its waiter gets "cancelled") and the
- * queued synchronous request (503), taking over the queue's reference of each; exit 0. */
+/* SIGTERM with a short drain timeout while jobs wait in the queue behind running ones: the
+ * drain cancels the queued asynchronous job (its waiter gets "cancelled") and the queued
+ * synchronous request (503), taking over the queue's reference of each; exit 0. Synchronous
+ * requests go ahead of asynchronous ones, so the one that waits is queued behind a slow
+ * synchronous request (HT_SLOW through POST /v1/predict, itself stopped by the drain: 503). */
 static void t_drain_queued(void **state)
 {
     (void)state;
     ht_daemon d;
-    const char *args[] = {"--workers", "1", "--drain-timeout-s", "0.2", NULL};
+    const char *args[] = {"--workers", "1", "--drain-timeout-s", "0.2", "--sync-max-cases",
+                          "1000",      NULL};
     assert_int_equal(ht_start(&d, args), 0);
     char *big = submit_id(&d, HT_SLOW);
+    sync_client slow = {&d, HT_SLOW, 0}, c = {&d, HT_FIG7, 0};
+    pthread_t tslow, ts;
+    assert_int_equal(pthread_create(&tslow, NULL, sync_main, &slow), 0);
+    wait_waiters(&d, 1); /* the slow synchronous job is queued ahead of big's cases */
     char *queued = submit_id(&d, HT_FIG7);
-    sync_client c = {&d, 0};
-    pthread_t ts;
     assert_int_equal(pthread_create(&ts, NULL, sync_main, &c), 0);
-    wait_waiters(&d, 1); /* the synchronous request's job is queued */
+    wait_waiters(&d, 2); /* the second synchronous request's job is queued */
     waiter w = {&d, queued, ""};
     pthread_t tw;
     assert_int_equal(pthread_create(&tw, NULL, wait_main, &w), 0);
-    wait_waiters(&d, 2);
+    wait_waiters(&d, 3);
     assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+    pthread_join(tslow, NULL);
     pthread_join(ts, NULL);
     pthread_join(tw, NULL);
+    assert_int_equal(slow.status, 503);
     assert_int_equal(c.status, 503);
     assert_string_equal(w.status, "cancelled");
     free(big);
