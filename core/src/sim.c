@@ -27,6 +27,7 @@
  * joint that what this model leaves out is below 0.1 rtol W: one step, with the settling
  * criterion checked on that solution and the window's start located in time. See
  * docs/time-domain.md. */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -787,14 +788,30 @@ static void output_force_delta(run *r, const pt *a, const pt *b, int flat, doubl
     double *f = r->ws->buf[1];
     const double C_H = r->m.C_H, V = r->V, t_a = a->t, t_b = b->t, dt_out = r->dt_out;
     size_t n = r->n;
-    for (;;) {
-        const double ti = (double)(r->i0 + (long)n) * dt_out;
+    for (;;) { /* per piece of x_o: its coefficients in registers over its samples */
+        double ti = (double)(r->i0 + (long)n) * dt_out;
         if (ti > t_b) {
             break;
         }
-        const double d = cubic_at(&cd, h > 0.0 ? (ti - t_a) * inv_h : 1.0) -
-                         (flat ? xo_c : xo_sample(r, V * ti));
-        f[n++] = d > 0.0 ? C_H * d * sqrt(d) : 0.0;
+        ri_trajectory_piece p = {-DBL_MAX, DBL_MAX, 0.0, xo_c, 0.0, 0.0, 0.0};
+        if (!flat) {
+            (void)xo_sample(r, V * ti);
+            p = r->xo_out.p;
+        }
+        for (;;) {
+            const double z = V * ti;
+            if (!(z < p.z1)) {
+                break;
+            }
+            const double t = (z - p.z0) * p.inv_h;
+            const double d = cubic_at(&cd, h > 0.0 ? (ti - t_a) * inv_h : 1.0) -
+                             (p.x0 + t * (p.c1 + t * (p.c2 + t * p.c3)));
+            f[n++] = d > 0.0 ? C_H * d * sqrt(d) : 0.0; /* eq. (7) */
+            ti = (double)(r->i0 + (long)n) * dt_out;
+            if (ti > t_b) {
+                break;
+            }
+        }
     }
     r->n = n;
 }
