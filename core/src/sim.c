@@ -127,6 +127,7 @@ typedef struct run {
     /* kinks as times */
     const double *kink_z;
     size_t n_kinks, ik;
+    double t_kink; /* s: the time of kink ik */
     /* integration state at time a.t */
     ri_sim_state y;
     double g;
@@ -142,6 +143,7 @@ typedef struct run {
     int restart;      /* the next contact step starts at a kink or an event (doubled) */
     int tail;         /* the linear tail may still start (EXP4, a usable linearisation) */
     double tail_dpre; /* m: |delta - delta0| above which the tail cannot start */
+    double tail_gmax; /* N: 1.65 W / delta0 tail_dpre, |g| above which it cannot start */
     double tail_scale[RI_SIM_LIN_OUT]; /* what counts as negligible per output (x TAIL_PRUNE) */
     double tail_thr[3];                /* settling thresholds of |g|, |v|, |x_r| (settled()) */
     double tail_next;                  /* s: the next time the tail start is tried */
@@ -155,6 +157,7 @@ typedef struct run {
     long attempts, n_steps, n_rej, n_events;
     double thr[J_MAX_COUNT]; /* controller thresholds */
     int j_last;              /* the controller's last rung change */
+    double inv_tol;          /* 1 / (rtol delta0): the step error's scale */
     int guess_ok;            /* guess_c holds the last contact step's Hermite of delta */
     cubic guess_c;
     double guess_inv_h;
@@ -615,8 +618,8 @@ static void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T
         T->err = REJECT_UNSOLVED;
         return;
     }
-    T->err = EMBEDDED4_SCALE * max2(1.5 * fabs(est.d), max2(fabs(est.xw), fabs(est.xr))) /
-             (r->cfg->rtol * r->m.delta0);
+    T->err = EMBEDDED4_SCALE * max2(1.5 * fabs(est.d), max2(fabs(est.xw), fabs(est.xr))) *
+             r->inv_tol;
 }
 
 /* Free flight (f = 0): exact. */
@@ -1050,14 +1053,20 @@ static int clamp_rung(int k)
                : (k > LADDER_N - 1 - LADDER_PER_OCTAVE ? LADDER_N - 1 - LADDER_PER_OCTAVE : k);
 }
 
+/* The time of kink ik (INFINITY past the last). */
+static double kink_time(const run *r)
+{
+    return r->ik < r->n_kinks ? r->kink_z[r->ik] / r->V : INFINITY;
+}
+
 static double next_break(run *r, int *is_kink)
 {
-    while (r->ik < r->n_kinks && r->kink_z[r->ik] / r->V <= r->a.t + KINK_MIN_GAP) {
+    while (r->ik < r->n_kinks && r->t_kink <= r->a.t + KINK_MIN_GAP) {
         r->ik++;
+        r->t_kink = kink_time(r);
     }
-    const double tk = r->ik < r->n_kinks ? r->kink_z[r->ik] / r->V : INFINITY;
-    *is_kink = tk < r->t_limit;
-    return *is_kink ? tk : r->t_limit;
+    *is_kink = r->t_kink < r->t_limit;
+    return *is_kink ? r->t_kink : r->t_limit;
 }
 
 /* The step h (coefficients cf, ch) is cut at a breakpoint if it would pass it. */
@@ -1302,8 +1311,7 @@ static int tail_ready(run *r, ri_sim_lin_amp *amp)
      * delta0| <= B <= tail_dpre if the model is good enough: a cheap test first */
     const double z = r->V * r->a.t;
     if (!r->contact || r->a.t < r->tail_next || z < r->z_hi || r->a.t < r->t_past ||
-        (r->n_kinks > 0 && r->kink_z[r->n_kinks - 1] > z) ||
-        fabs(r->g) > 1.65 * r->m.W / r->m.delta0 * r->tail_dpre) {
+        (r->n_kinks > 0 && r->kink_z[r->n_kinks - 1] > z) || fabs(r->g) > r->tail_gmax) {
         return 0;
     }
     const ri_sim_lin *L = lin_model(r);
@@ -1615,6 +1623,7 @@ static void tail_init(run *r)
     r->tail = r->lean && r->ws->lin_state >= 0;
     r->tail_dpre = r->m.delta0 * (TAIL_QUAD ? cbrt(TAIL_LIN_TOL * c->rtol / (0.0625 * 1.1))
                                             : sqrt(TAIL_LIN_TOL * c->rtol / 0.4));
+    r->tail_gmax = 1.65 * r->m.W / r->m.delta0 * r->tail_dpre;
     const double tol = c->settle_tol * r->m.W, d = c->rtol * r->m.delta0;
     r->tail_scale[RI_SIM_LIN_D] = d;
     r->tail_scale[RI_SIM_LIN_VEL] = tol * sqrt(r->m.H0 / r->m.M);
@@ -1731,6 +1740,7 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     free_init(r);
     /* the implicit solve is kept 1e4 times below the step error tolerance */
     r->m.newton_tol = 1e-4 * cfg->rtol * r->m.delta0;
+    r->inv_tol = 1.0 / (cfg->rtol * r->m.delta0);
     double z_begin, z_end, xo_end;
     ri_trajectory_extent(traj, &z_begin, &z_end, &xo_end);
     ri_trajectory_table_range(traj, &r->z_lo, &r->z_hi);
@@ -1739,6 +1749,7 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     r->t_limit = r->t_start + cfg->max_duration;
     r->t_past = z_end / r->V;
     r->n_kinks = ri_trajectory_kinks(traj, &r->kink_z);
+    r->t_kink = kink_time(r);
     r->i0 = (long)ceil(r->t_start * cfg->sample_rate - 1e-9);
     r->dt_out = 1.0 / cfg->sample_rate;
     r->contact = 1;

@@ -28,6 +28,7 @@ typedef struct ri_sim_model {
     double H0;         /* H_r(0), m/N */
     double omega_max;  /* largest |Im p_k|, rad/s */
     double newton_tol; /* m: accuracy of the implicit end deflection (0: to rounding) */
+    double inv_c;      /* 1 / c (the rate of the spring node, per step) */
 } ri_sim_model;
 
 /* Exact propagation coefficients for one step size h (force linear over the step):

@@ -58,6 +58,7 @@ int ri_sim_model_init(ri_sim_model *m, const ri_wheel *w, const ri_rational *tr,
     m->C_H = w->C_H;
     m->W = W;
     m->lambda_e = -w->K / w->c;
+    m->inv_c = 1.0 / w->c;
     modes_pair(m, p, r);
     m->delta0 = cbrt((W / w->C_H) * (W / w->C_H)); /* eq. (7) at f = W */
     m->H0 = creal(ri_rational_eval(tr, 0.0));
@@ -202,7 +203,7 @@ double ri_sim_xr(const ri_sim_model *m, const ri_sim_state *y)
 /* d(x_M + e)/dt = v + lambda_e e - g / c (eq. 6) */
 double ri_sim_dxw(const ri_sim_model *m, const ri_sim_state *y, double g)
 {
-    return y->v + m->lambda_e * y->e - g / m->c;
+    return y->v + m->lambda_e * y->e - g * m->inv_c;
 }
 
 /* d x_r/dt = Re sum resw (p q + g) (eq. 5) */
