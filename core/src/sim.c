@@ -41,6 +41,7 @@
 #define POLL_EVERY 256      /* steps between should_stop polls */
 #define EVENT_TOL_ABS 1e-12 /* s, event location */
 #define EVENT_TOL_REL 1e-10 /* relative to the step length */
+#define EVENT_TOL_D 1e-3    /* or delta at the located end within this x rtol delta0 of 0 */
 #define KINK_MIN_GAP 1e-13  /* s: breakpoints closer than this are merged */
 #define CONTACT_DIV 5.0     /* contact step cap: shortest track period / 5 */
 #define CONTACT_DIV4 2.5    /* EXP4: T_min / 2.5 (h |p| <= 2.5, far below its unstable 3.9) */
@@ -652,14 +653,18 @@ static void trial_any(run *r, double tau, trial *T)
 }
 
 /* Root of tau -> delta_end(tau) in (0, tb]; fa = delta now, Tb = trial at tb with the
- * opposite sign. Illinois iteration; returns the bracket end on Tb's side (the new
- * regime) and the trial there in *Tb. */
+ * opposite sign. Illinois iteration until the bracket is shorter than EVENT_TOL_ABS +
+ * EVENT_TOL_REL tb or delta at its end on Tb's side is within EVENT_TOL_D rtol delta0 of
+ * zero (1e-12 m at the default: a contact step's end deflection jumps through zero at a
+ * loss of contact, by ~1e-12 m, so the bracket would only shrink by halving there); returns
+ * that end (the new regime) and the trial there in *Tb. */
 static double locate(run *r, double tb, double fa, trial *Tb)
 {
     double a = 0.0, b = tb, fb = Tb->d;
     int side = 0;
     const double tol = EVENT_TOL_ABS + EVENT_TOL_REL * tb;
-    for (int it = 0; it < 200 && b - a > tol && fb != 0.0; it++) {
+    const double tol_d = EVENT_TOL_D * r->cfg->rtol * r->m.delta0;
+    for (int it = 0; it < 200 && b - a > tol && fabs(Tb->d) > tol_d; it++) {
         double c = b - fb * (b - a) / (fb - fa);
         if (!(c > a && c < b)) {
             c = 0.5 * (a + b);
