@@ -227,25 +227,11 @@ static void profile_eval(const ri_surface *S, int side, double s, double *y, dou
     *ypp = (2.0 * c2 + 6.0 * t * c3) / (hk * hk);
 }
 
-void ri_surface_eval(const ri_surface *S, int side, double s, double *y, double *yp,
-                     double *ypp)
+void ri_surface_eval_profile(const ri_surface *S, int side, double s, double *y, double *yp,
+                             double *ypp)
 {
-    if (S->type == RI_JOINT_PROFILE) {
-        profile_eval(S, side, s, y, yp, ypp);
-        *y -= S->ref;
-        return;
-    }
-    const double base = side == RI_SIDE_BEFORE ? 0.0 : -S->h;
-    const double a = fabs(s);
-    if (S->d == 0.0 || a >= S->L) {
-        *y = base;
-        *yp = *ypp = 0.0;
-        return;
-    }
-    const double q = 1.0 - a / S->L;
-    *y = base + S->d * q * q;
-    *yp = (s < 0.0 ? 2.0 : -2.0) * S->d * q / S->L;
-    *ypp = 2.0 * S->d / (S->L * S->L);
+    profile_eval(S, side, s, y, yp, ypp);
+    *y -= S->ref;
 }
 
 void ri_surface_range(const ri_surface *S, double *ymin, double *ymax)

@@ -3,6 +3,7 @@
 #ifndef RI_JOINT_SURFACE_H
 #define RI_JOINT_SURFACE_H
 
+#include <math.h>
 #include <stddef.h>
 
 #include "railimpact/joint.h"
@@ -23,9 +24,31 @@ typedef struct ri_surface {
 /* Fills s from a checked joint. m may be NULL (slopes computed on demand, O(1) each). */
 void ri_surface_init(ri_surface *s, const ri_joint *j, const double *m);
 
-/* y(s) - ref, y'(s), y''(s) on one side (the side's formula is used for any s). */
-void ri_surface_eval(const ri_surface *S, int side, double s, double *y, double *yp,
-                     double *ypp);
+/* ri_surface_eval of a profile (joint.c). */
+void ri_surface_eval_profile(const ri_surface *S, int side, double s, double *y, double *yp,
+                             double *ypp);
+
+/* y(s) - ref, y'(s), y''(s) on one side (the side's formula is used for any s). Inline: the
+ * trajectory's construction evaluates the surface ~16 000 times for a dipped joint. */
+static inline void ri_surface_eval(const ri_surface *S, int side, double s, double *y,
+                                   double *yp, double *ypp)
+{
+    if (S->type == RI_JOINT_PROFILE) {
+        ri_surface_eval_profile(S, side, s, y, yp, ypp);
+        return;
+    }
+    const double base = side == RI_SIDE_BEFORE ? 0.0 : -S->h;
+    const double a = fabs(s);
+    if (S->d == 0.0 || a >= S->L) {
+        *y = base;
+        *yp = *ypp = 0.0;
+        return;
+    }
+    const double q = 1.0 - a / S->L;
+    *y = base + S->d * q * q;
+    *yp = (s < 0.0 ? 2.0 : -2.0) * S->d * q / S->L;
+    *ypp = 2.0 * S->d / (S->L * S->L);
+}
 
 /* Fritsch–Carlson PCHIP slope at knot k of the n points (x, y); the end marked outer
  * (outer_lo: k = 0, outer_hi: k = n-1) gets slope 0 so the interpolant joins the
