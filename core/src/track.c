@@ -74,41 +74,46 @@ int ri_track_params_check(const ri_track_params *p, ri_error *err)
     return RI_OK;
 }
 
-double ri_track_logspace_at(double f_lo, double f_hi, size_t n, size_t i)
+void ri_track_logspace_part(double f_lo, double f_hi, size_t n, size_t i0, size_t m, double *f)
 {
-    if (i == n - 1) {
-        return f_hi;
+    const double r = log(f_hi / f_lo);
+    for (size_t k = 0; k < m; k++) {
+        const size_t i = i0 + k;
+        f[k] = i == n - 1 ? f_hi : f_lo * exp(r * (double)i / (double)(n - 1));
     }
-    return f_lo * exp(log(f_hi / f_lo) * (double)i / (double)(n - 1));
 }
 
 void ri_track_logspace(double f_lo, double f_hi, size_t n, double *f)
 {
-    for (size_t i = 0; i < n; i++) {
-        f[i] = ri_track_logspace_at(f_lo, f_hi, n, i);
-    }
+    ri_track_logspace_part(f_lo, f_hi, n, 0, n, f);
 }
 
 /* ---- complex arithmetic of the per-frequency kernel ----------------------------------
- * The textbook formulas. For components of magnitude in (RI_TRACK_SAFE_LO, RI_TRACK_SAFE_HI)
- * they cannot overflow or underflow, and they are as accurate as the library's scaled
- * cabs / csqrt / complex division (a few ulp), at a fraction of the cost: the fit report
- * evaluates this model at 1000 frequencies per process. Outside that range (not met by
- * accepted parameters, kept for safety) they fall back to the library. */
-#define RI_TRACK_SAFE_LO 1e-150
-#define RI_TRACK_SAFE_HI 1e150
+ * The textbook formulas. While |z|^2 is in (RI_TRACK_SAFE_LO2, RI_TRACK_SAFE_HI2) they cannot
+ * overflow or underflow, and they are as accurate as the library's scaled cabs / csqrt /
+ * complex division (a few ulp), at a fraction of the cost: the fit report evaluates this
+ * model at 1000 frequencies per process. Outside that range (not met by accepted
+ * parameters, kept for safety) they fall back to the library. */
+#define RI_TRACK_SAFE_LO2 1e-300
+#define RI_TRACK_SAFE_HI2 1e300
+
+/* |z|^2 is in the safe range */
+static int safe2(double z2)
+{
+    return z2 > RI_TRACK_SAFE_LO2 && z2 < RI_TRACK_SAFE_HI2;
+}
+
+static double norm2(double complex z)
+{
+    const double x = creal(z), y = cimag(z);
+    return x * x + y * y;
+}
 
 /* max(a, b) for numbers (fmax is a library call here; a NaN ends as a non-finite result
  * either way, caught where the receptance is checked). */
 static double maxd(double a, double b)
 {
     return a > b ? a : b;
-}
-
-static int in_safe_range(double complex z)
-{
-    const double m = maxd(fabs(creal(z)), fabs(cimag(z)));
-    return m > RI_TRACK_SAFE_LO && m < RI_TRACK_SAFE_HI;
 }
 
 /* re + i im (glibc's CMPLX is not defined under clang; C11 6.2.5: a complex number is
@@ -125,21 +130,18 @@ static double complex cplx(double re, double im)
 /* |z| */
 static double cmod(double complex z)
 {
-    if (!in_safe_range(z)) {
-        return cabs(z);
-    }
-    const double x = creal(z), y = cimag(z);
-    return sqrt(x * x + y * y);
+    const double z2 = norm2(z);
+    return safe2(z2) ? sqrt(z2) : cabs(z);
 }
 
 /* a / b */
 static double complex cdiv(double complex a, double complex b)
 {
-    if (!in_safe_range(b) || !(maxd(fabs(creal(a)), fabs(cimag(a))) < RI_TRACK_SAFE_HI)) {
+    const double d = norm2(b), a2 = norm2(a);
+    if (!safe2(d) || !(a2 == 0.0 || safe2(a2))) {
         return a / b;
     }
     const double br = creal(b), bi = cimag(b), ar = creal(a), ai = cimag(a);
-    const double d = br * br + bi * bi;
     return cplx((ar * br + ai * bi) / d, (ai * br - ar * bi) / d);
 }
 
@@ -147,11 +149,12 @@ static double complex cdiv(double complex a, double complex b)
  * from sqrt((|z| + |Re z|) / 2), the other from Im z / (2 that), free of cancellation. */
 static double complex csqrt_k(double complex z)
 {
-    if (!in_safe_range(z)) {
+    const double z2 = norm2(z);
+    if (!safe2(z2)) {
         return csqrt(z);
     }
     const double x = creal(z), y = cimag(z);
-    const double r = sqrt(x * x + y * y);
+    const double r = sqrt(z2);
     if (x >= 0.0) {
         const double t = sqrt(0.5 * (r + x));
         return cplx(t, y / (2.0 * t));

@@ -11,9 +11,7 @@ int ri_rational_compare_block(const ri_rational *h, const ri_track_params *p, do
                               double f_hi, size_t i0, size_t n, double *f,
                               double complex *H_full, double complex *H_fit, ri_error *err)
 {
-    for (size_t i = 0; i < n; i++) {
-        f[i] = ri_track_logspace_at(f_lo, f_hi, RI_RATIONAL_COMPARE_N, i0 + i);
-    }
+    ri_track_logspace_part(f_lo, f_hi, RI_RATIONAL_COMPARE_N, i0, n, f);
     const int rc = ri_track_receptance_n(p, RI_TRACK_JOINTED, f, n, H_full, err);
     if (rc != RI_OK) {
         return rc;

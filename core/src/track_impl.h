@@ -12,8 +12,8 @@
 
 /* n log-spaced frequencies f[0] = f_lo ... f[n-1] = f_hi (n >= 2). f owned by the caller. */
 void ri_track_logspace(double f_lo, double f_hi, size_t n, double *f);
-/* f[i] of ri_track_logspace (the same value), i < n. */
-double ri_track_logspace_at(double f_lo, double f_hi, size_t n, size_t i);
+/* Points i0 .. i0 + m - 1 of ri_track_logspace (the same values) into f[0 .. m-1]. */
+void ri_track_logspace_part(double f_lo, double f_hi, size_t n, size_t i0, size_t m, double *f);
 
 /* ri_track_receptance at the n frequencies f (alpha owned by the caller), the parameters
  * checked once: the same values as n single calls. */
