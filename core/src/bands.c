@@ -1,14 +1,17 @@
 /* bands.c — one-third-octave frequency and wavelength bands, A-weighting, level arithmetic
  * and the energy-conserving band resampling of railimpact/spectrum.h.
  *
- * Band geometry is computed, not tabulated: IEC 61260-1:2014 base-ten bands,
- * f_m = 1000 * 10^(x/10) Hz with edges f_m * 10^(-+1/20). Only the nominal labels
- * (IEC 61260-1 Annex E, identical to the CNOSSOS-EU Appendix G column heads) are a table.
- * A-weighting is the IEC 61672-1:2013 Annex E closed form with
- * f1 = 20.598997, f2 = 107.65265, f3 = 737.86223, f4 = 12194.217 Hz, normalised so that
- * A(1000 Hz) = 0 exactly (the normalisation constant is computed, -1.9997 dB).
- * Resampling spreads each source band's energy uniformly over log-frequency and
- * integrates it over the target band edges, which conserves total energy exactly. */
+ * Band geometry is IEC 61260-1:2014 base-ten bands, f_m = 1000 * 10^(x/10) Hz with edges
+ * f_m * 10^(-+1/20). The nominal labels (IEC 61260-1 Annex E, identical to the CNOSSOS-EU
+ * Appendix G column heads) are a table. So are, for speed (a case reads them a few
+ * hundred times), the doubles the formulas give here: centres, edges, their A-weights and
+ * the wavelength band centres, printed to 17 digits (exact round trip). test_bands:
+ * band_tables_are_the_formulas checks every entry bit for bit against the formula evaluated by
+ * libm. A-weighting is the IEC 61672-1:2013 Annex E closed form with f1 = 20.598997, f2 =
+ * 107.65265, f3 = 737.86223, f4 = 12194.217 Hz, normalised so that A(1000 Hz) = 0 exactly (the
+ * normalisation constant is computed, -1.9997 dB). Resampling spreads each source band's energy
+ * uniformly over log-frequency and integrates it over the target band edges, which conserves
+ * total energy exactly. */
 #include <math.h>
 
 #include "railimpact/spectrum.h"
@@ -25,6 +28,76 @@ static const double nominal_mm[RI_WAVEBANDS_N] = {
 
 static const double half_band = 0.05; /* log10 of the edge ratio, 1/20 */
 
+/* f_m = 1000 * 10^((RI_BAND_X_FIRST + i)/10) Hz */
+static const double centre_hz[RI_BANDS_N] = {
+    50.118723362727224, 63.095734448019329,
+    79.43282347242814,  100,
+    125.89254117941672, 158.48931924611134,
+    199.52623149688799, 251.188643150958,
+    316.22776601683796, 398.10717055349721,
+    501.18723362727224, 630.95734448019323,
+    794.32823472428151, 1000,
+    1258.9254117941673, 1584.8931924611136,
+    1995.2623149688795, 2511.8864315095802,
+    3162.2776601683795, 3981.0717055349724,
+    5011.8723362727224, 6309.573444801933,
+    7943.2823472428154, 10000,
+};
+/* f_m * 10^(-1/20), Hz */
+static const double lower_hz[RI_BANDS_N] = {
+    44.668359215096309, 56.234132519034915, 70.79457843841378,  89.125093813374562,
+    112.20184543019636, 141.25375446227542, 177.82794100389231, 223.87211385683395,
+    281.83829312644542, 354.81338923357544, 446.68359215096308, 562.34132519034904,
+    707.94578438413794, 891.25093813374554, 1122.0184543019636, 1412.5375446227545,
+    1778.2794100389228, 2238.7211385683399, 2818.3829312644539, 3548.1338923357544,
+    4466.8359215096307, 5623.4132519034911, 7079.4578438413801, 8912.5093813374551,
+};
+/* f_m * 10^(1/20), Hz */
+static const double upper_hz[RI_BANDS_N] = {
+    56.234132519034901, 70.794578438413794, 89.125093813374534, 112.20184543019633,
+    141.25375446227542, 177.82794100389225, 223.87211385683398, 281.83829312644536,
+    354.81338923357544, 446.68359215096302, 562.34132519034893, 707.94578438413782,
+    891.25093813374542, 1122.0184543019634, 1412.5375446227542, 1778.2794100389228,
+    2238.7211385683395, 2818.3829312644539, 3548.1338923357544, 4466.8359215096307,
+    5623.4132519034902, 7079.4578438413791, 8912.5093813374551, 11220.184543019634,
+};
+/* ri_a_weighting(f_m), dB */
+static const double a_weight_db[RI_BANDS_N] = {
+    -30.228208365288651,  -26.194343715926287,
+    -22.503789849843024,  -19.142776944083487,
+    -16.098410543782222,  -13.350305345195094,
+    -10.870370097691286,  -8.6302932128767402,
+    -6.6110085264360396,  -4.8084333570593287,
+    -3.2326582905881178,  -1.9004747656593624,
+    -0.82385637087807173, 0,
+    0.59116392196597811,  0.9806988092727611,
+    1.1999418249490104,   1.2706983066978457,
+    1.1986982346280772,   0.9698773850707556,
+    0.54865187872871135,  -0.12120635945684177,
+    -1.1106576171918621,  -2.4917867314574762,
+};
+/* 1e-3 * 10^((33 - j)/10) m */
+static const double waveband_centre_m[RI_WAVEBANDS_N] = {
+    1.9952623149688788,     1.584893192461114,
+    1.2589254117941675,     1,
+    0.79432823472428127,    0.63095734448019303,
+    0.50118723362727247,    0.39810717055349731,
+    0.31622776601683794,    0.25118864315095796,
+    0.19952623149688789,    0.15848931924611143,
+    0.12589254117941676,    0.10000000000000001,
+    0.079432823472428138,   0.063095734448019331,
+    0.050118723362727227,   0.039810717055349734,
+    0.031622776601683791,   0.025118864315095794,
+    0.019952623149688799,   0.015848931924611134,
+    0.012589254117941675,   0.01,
+    0.0079432823472428155,  0.0063095734448019337,
+    0.005011872336272722,   0.0039810717055349725,
+    0.0031622776601683794,  0.0025118864315095803,
+    0.0019952623149688794,  0.0015848931924611136,
+    0.0012589254117941673,  0.001,
+    0.00079432823472428153,
+};
+
 ri_band_range ri_band_range_all(void)
 {
     ri_band_range r = {0, RI_BANDS_N - 1};
@@ -38,19 +111,16 @@ size_t ri_bands_count(void)
 
 double ri_band_centre(size_t i)
 {
-    if (i >= RI_BANDS_N) {
-        return NAN;
-    }
-    return 1000.0 * pow(10.0, (RI_BAND_X_FIRST + (double)i) / 10.0);
+    return i < RI_BANDS_N ? centre_hz[i] : NAN;
 }
 
 double ri_band_lower(size_t i)
 {
-    return ri_band_centre(i) * pow(10.0, -half_band);
+    return i < RI_BANDS_N ? lower_hz[i] : NAN;
 }
 double ri_band_upper(size_t i)
 {
-    return ri_band_centre(i) * pow(10.0, half_band);
+    return i < RI_BANDS_N ? upper_hz[i] : NAN;
 }
 
 double ri_band_nominal(size_t i)
@@ -81,7 +151,7 @@ double ri_a_weighting(double f_hz)
 
 double ri_band_a_weight(size_t i)
 {
-    return ri_a_weighting(ri_band_centre(i));
+    return i < RI_BANDS_N ? a_weight_db[i] : NAN;
 }
 
 int ri_band_index(double f_hz, size_t *i, ri_error *err)
@@ -128,10 +198,7 @@ int ri_band_range_from_hz(double lo_hz, double hi_hz, ri_band_range *r, ri_error
 
 double ri_waveband_centre(size_t j)
 {
-    if (j >= RI_WAVEBANDS_N) {
-        return NAN;
-    }
-    return 1e-3 * pow(10.0, (33.0 - (double)j) / 10.0);
+    return j < RI_WAVEBANDS_N ? waveband_centre_m[j] : NAN;
 }
 
 double ri_waveband_nominal(size_t j)
@@ -154,7 +221,7 @@ double ri_level_a_weighted(const double L[RI_BANDS_N], ri_band_range r)
 {
     double e = 0.0;
     for (size_t i = r.lo; i <= r.hi && i < RI_BANDS_N; i++) {
-        e += pow(10.0, (L[i] + ri_band_a_weight(i)) / 10.0);
+        e += pow(10.0, (L[i] + a_weight_db[i]) / 10.0);
     }
     return 10.0 * log10(e);
 }
@@ -180,7 +247,7 @@ static void freq_set(band_set *s, size_t first, size_t last)
 {
     s->n = 0;
     for (size_t i = first; i <= last; i++, s->n++) {
-        double c = log10(ri_band_centre(i));
+        double c = log10(centre_hz[i]);
         s->lo[s->n] = c - half_band;
         s->hi[s->n] = c + half_band;
     }
@@ -190,7 +257,7 @@ static void wave_set(band_set *s, double V, size_t first, size_t last)
 {
     s->n = 0;
     for (size_t j = first; j <= last; j++, s->n++) {
-        double c = log10(V / ri_waveband_centre(j));
+        double c = log10(V / waveband_centre_m[j]);
         s->lo[s->n] = c - half_band;
         s->hi[s->n] = c + half_band;
     }
@@ -223,12 +290,16 @@ static int resample(const band_set *src, const double *L_src, const band_set *ds
                                 pow(10.0, dst->lo[m]), pow(10.0, dst->hi[m]));
         }
     }
+    double E_src[RI_WAVEBANDS_N]; /* each source band's energy, once */
+    for (size_t k = 0; k < src->n; k++) {
+        E_src[k] = pow(10.0, L_src[k] / 10.0);
+    }
     for (size_t m = 0; m < dst->n; m++) {
         double e = 0.0;
         for (size_t k = 0; k < src->n; k++) {
             double w = overlap(src->lo[k], src->hi[k], dst->lo[m], dst->hi[m]);
             if (w > 0.0) {
-                e += pow(10.0, L_src[k] / 10.0) * w / (src->hi[k] - src->lo[k]);
+                e += E_src[k] * w / (src->hi[k] - src->lo[k]);
             }
         }
         L_dst[m] = 10.0 * log10(e);

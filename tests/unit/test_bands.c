@@ -75,6 +75,36 @@ static void a_weighting_matches_iec_61672(void **state)
     assert_true(isnan(ri_a_weighting(-1.0)));
 }
 
+/* bands.c holds the band centres, edges, A-weights and wavelength centres as tables of the
+ * doubles its formulas give: every entry must be that double, bit for bit. */
+static double a_raw(double f) /* IEC 61672-1 Annex E, unnormalised, dB */
+{
+    const double f1 = 20.598997, f2 = 107.65265, f3 = 737.86223, f4 = 12194.217;
+    const double f_2 = f * f;
+    return 20.0 * log10(f4 * f4 * f_2 * f_2 /
+                        ((f_2 + f1 * f1) * sqrt(f_2 + f2 * f2) * sqrt(f_2 + f3 * f3) *
+                         (f_2 + f4 * f4)));
+}
+
+static void band_tables_are_the_formulas(void **state)
+{
+    (void)state;
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
+        const double f_m = 1000.0 * pow(10.0, (RI_BAND_X_FIRST + (double)i) / 10.0);
+        assert_true(ri_band_centre(i) == f_m);
+        assert_true(ri_band_lower(i) == f_m * pow(10.0, -0.05));
+        assert_true(ri_band_upper(i) == f_m * pow(10.0, 0.05));
+        assert_true(ri_band_a_weight(i) == a_raw(f_m) - a_raw(1000.0));
+        assert_true(ri_band_a_weight(i) == ri_a_weighting(f_m));
+    }
+    for (size_t j = 0; j < RI_WAVEBANDS_N; j++) {
+        assert_true(ri_waveband_centre(j) == 1e-3 * pow(10.0, (33.0 - (double)j) / 10.0));
+    }
+    assert_true(isnan(ri_band_lower(RI_BANDS_N)) && isnan(ri_band_upper(RI_BANDS_N)));
+    assert_true(isnan(ri_band_a_weight(RI_BANDS_N)) &&
+                isnan(ri_waveband_centre(RI_WAVEBANDS_N)));
+}
+
 static void band_index_accepts_nominal_and_exact(void **state)
 {
     (void)state;
@@ -240,6 +270,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(bands_match_iec_61260),
         cmocka_unit_test(a_weighting_matches_iec_61672),
+        cmocka_unit_test(band_tables_are_the_formulas),
         cmocka_unit_test(band_index_accepts_nominal_and_exact),
         cmocka_unit_test(wavebands_match_cnossos_grid),
         cmocka_unit_test(energetic_sums),
