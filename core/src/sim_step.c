@@ -70,27 +70,35 @@ int ri_sim_model_init(ri_sim_model *m, const ri_wheel *w, const ri_rational *tr,
     return RI_OK;
 }
 
+/* 1/(n + 5), n = 0..25: the ratios of phi4's series terms. */
+static const double inv_n5[26] = {
+    1.0 / 5,  1.0 / 6,  1.0 / 7,  1.0 / 8,  1.0 / 9,  1.0 / 10, 1.0 / 11, 1.0 / 12, 1.0 / 13,
+    1.0 / 14, 1.0 / 15, 1.0 / 16, 1.0 / 17, 1.0 / 18, 1.0 / 19, 1.0 / 20, 1.0 / 21, 1.0 / 22,
+    1.0 / 23, 1.0 / 24, 1.0 / 25, 1.0 / 26, 1.0 / 27, 1.0 / 28, 1.0 / 29, 1.0 / 30};
+
 void ri_sim_phi(double complex z, double complex phi[4])
 {
-    if (creal(z) * creal(z) + cimag(z) * cimag(z) < 1.0) {
-        /* phi_k = sum_n z^n/(n+k)! = sum_n u_n (n+1)!/(n+k)!, u_n = z^n/(n+1)!; |z| < 1:
-         * at most 22 terms (< 1e-21), fewer once |u_n| < 1e-17 (phi_k >= 1/(3 k!) there) */
-        double complex u = 1.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0;
-        for (int n = 0; n < 22; n++) {
-            const double a = (double)(n + 2), b = a * (double)(n + 3);
-            s1 += u;
-            s2 += u / a;
-            s3 += u / b;
-            s4 += u / (b * (double)(n + 4));
-            u *= z / a;
-            if (fabs(creal(u)) + fabs(cimag(u)) < 1e-17) {
+    const double zr = creal(z), zi = cimag(z);
+    if (zr * zr + zi * zi < 1.0) {
+        /* |z| < 1: phi4 = sum_n z^n/(n+4)! by its series (the terms shrink by more than
+         * n + 5 each: at most 26, stopped below 1e-19, phi4 >= 1/72 there), then
+         * phi_k = 1/k! + z phi_{k+1} downwards (|z| < 1 shrinks phi4's error; real
+         * arithmetic, no division per term) */
+        double ur = 1.0 / 24.0, ui = 0.0, sr = 0.0, si = 0.0;
+        for (int n = 0; n < 26; n++) {
+            sr += ur;
+            si += ui;
+            const double nr = (ur * zr - ui * zi) * inv_n5[n];
+            ui = (ur * zi + ui * zr) * inv_n5[n];
+            ur = nr;
+            if (fabs(ur) + fabs(ui) < 1e-19) {
                 break;
             }
         }
-        phi[0] = s1;
-        phi[1] = s2;
-        phi[2] = s3;
-        phi[3] = s4;
+        phi[3] = sr + si * I;
+        phi[2] = 1.0 / 6.0 + z * phi[3];
+        phi[1] = 0.5 + z * phi[2];
+        phi[0] = 1.0 + z * phi[1];
         return;
     }
     const double complex em1 = (cimag(z) == 0.0) ? expm1(creal(z)) : cexp(z) - 1.0;
