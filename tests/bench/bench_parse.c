@@ -10,9 +10,17 @@
  * "a new joint" shows that part alone). With --warm the process first calls ri_api_warm(),
  * as railimpactd does at start, and its first parse pays only the trajectory: run
  * `bench_parse; bench_parse --warm` for the pair.
- * Prints, never asserts. Usage: bench_parse [--warm] */
+ * With --predict it measures what a one-shot CLI process (`railimpact predict`) pays instead:
+ * the first ri_api_predict + ri_api_dumps of Fig. 7 at 80 km/h without the history (the
+ * request of bench_load and wrk) against the mean of 200
+ * more, in CPU and wall ms and minor page faults (a page's first touch costs 11-21 us on the
+ * team's VM, so a fresh process's extra is as much faults as instructions); nothing else
+ * runs before it.
+ * Prints, never asserts. Usage: bench_parse [--warm | --predict] */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
 
 #include "../common/ri_bench.h"
@@ -52,6 +60,64 @@ static double parse_mean(const char *body, int n)
     return best;
 }
 
+static double wall_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static long minor_faults(void)
+{
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    return ru.ru_minflt;
+}
+
+/* One ri_api_predict + ri_api_dumps of body, as the CLI does; -1 on a failure. */
+static int predict_once(const char *body)
+{
+    ri_api_problem pb;
+    memset(&pb, 0, sizeof pb);
+    json_t *r = ri_api_predict(body, strlen(body), &pb);
+    char *out = r ? ri_api_dumps(r) : NULL;
+    const int ok = out != NULL;
+    free(out);
+    json_decref(r);
+    if (!ok) {
+        fprintf(stderr, "bench_parse: %s\n", pb.detail);
+    }
+    return ok ? 0 : -1;
+}
+
+/* The first request of this process against the mean of n more. */
+static int first_request(const char *body, int n)
+{
+    const double c0 = ri_bench_cpu_s(), w0 = wall_s();
+    const long f0 = minor_faults();
+    if (predict_once(body)) {
+        return 1;
+    }
+    const double c1 = ri_bench_cpu_s(), w1 = wall_s();
+    const long f1 = minor_faults();
+    for (int i = 0; i < n; i++) {
+        if (predict_once(body)) {
+            return 1;
+        }
+    }
+    const double cr = (ri_bench_cpu_s() - c1) / n, wr = (wall_s() - w1) / n;
+    const double fr = (double)(minor_faults() - f1) / n;
+    printf("bench_parse --predict: ri_api_predict + ri_api_dumps of Fig. 7 at 80 km/h, no "
+           "history, as `railimpact predict` (issue 10: first request <= 1 ms extra)\n");
+    printf("%-28s %9s %9s %12s\n", "", "CPU ms", "wall ms", "page faults");
+    printf("%-28s %9.3f %9.3f %12ld\n", "first request", 1e3 * (c1 - c0), 1e3 * (w1 - w0),
+           f1 - f0);
+    printf("%-28s %9.3f %9.3f %12.1f\n", "repeated (mean of 200)", 1e3 * cr, 1e3 * wr, fr);
+    printf("%-28s %9.3f %9.3f %12.1f\n", "extra of the first", 1e3 * (c1 - c0 - cr),
+           1e3 * (w1 - w0 - wr), (double)(f1 - f0) - fr);
+    return 0;
+}
+
 static void print_caches(void)
 {
     ri_api_cache_stat st[8];
@@ -69,6 +135,9 @@ int main(int argc, char **argv)
                         "\"height_difference_mm\": 1, \"dip_depth_mm\": 9, "
                         "\"dip_length_m\": 0.5}, \"vehicle\": {\"speed_kmh\": 80}}";
     const int warm = argc > 1 && strcmp(argv[1], "--warm") == 0;
+    if (argc > 1 && strcmp(argv[1], "--predict") == 0) { /* the HTTP benches' request */
+        return first_request("{" RI_BENCH_FIG7_80 ", \"output\": {\"history\": false}}", 200);
+    }
     const char *custom =
         "{" RI_BENCH_FIG7_80 ", \"track\": {\"pad\": {\"stiffness_n_per_m2\": 4.1e8}}}";
     const char *rad = "{" RI_BENCH_FIG7_80 ", \"radiation\": {}}";
