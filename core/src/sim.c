@@ -85,7 +85,7 @@ struct ri_sim {
     unsigned char ladder_ok[LADDER_N];
     /* output buffers, grown geometrically and kept between runs */
     double *buf[5]; /* t, f, x_w, x_r, x_o */
-    size_t cap;
+    size_t cap[5];  /* of each: only the buffers an output writes are grown */
     ri_interval *loss;
     size_t loss_cap;
 };
@@ -214,23 +214,27 @@ void ri_sim_result_free(ri_sim_result *res)
     memset(res, 0, sizeof *res);
 }
 
-static int ws_reserve(ri_sim *ws, size_t n)
+/* Room for n samples in the buffers the output writes: f (buf[1]) always, the other four
+ * when all are sampled. Growing all five for a force-only run made realloc copy four unused
+ * arrays into new pages: ~47 page faults in a fresh process's first case, 11-21 us each on
+ * the team's VM, and on every repeat of a CLI-style request (a new workspace each). */
+static int ws_reserve(ri_sim *ws, size_t n, int all)
 {
-    if (n <= ws->cap) {
-        return RI_OK;
-    }
-    size_t cap = ws->cap ? ws->cap : 4096;
-    while (cap < n) {
-        cap *= 2;
-    }
     for (int i = 0; i < 5; i++) {
+        if ((i != 1 && !all) || n <= ws->cap[i]) {
+            continue;
+        }
+        size_t cap = ws->cap[i] ? ws->cap[i] : 4096;
+        while (cap < n) {
+            cap *= 2;
+        }
         double *p = realloc(ws->buf[i], cap * sizeof *p);
         if (!p) {
             return RI_ERR_NOMEM;
         }
         ws->buf[i] = p;
+        ws->cap[i] = cap;
     }
-    ws->cap = cap;
     return RI_OK;
 }
 
@@ -836,7 +840,8 @@ static int output_step(run *r, const pt *a, const pt *b, int contact, double g0,
     const double fs = r->cfg->sample_rate, h = b->t - a->t;
     const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
     if (r->cfg->output == RI_SIM_OUTPUT_NONE ||
-        ws_reserve(ws, r->n + (size_t)(h * fs) + 2) < 0) { /* >= the grid points in (a, b] */
+        ws_reserve(ws, r->n + (size_t)(h * fs) + 2, all) <
+            0) { /* >= the grid points in (a, b] */
         return r->cfg->output == RI_SIM_OUTPUT_NONE ? RI_OK : RI_ERR_NOMEM;
     }
     double xo_c;
@@ -1573,10 +1578,10 @@ static int output_tail(run *r, const ri_sim_lin_amp *A, double t_end)
     if (r->cfg->output == RI_SIM_OUTPUT_NONE) {
         return RI_OK;
     }
-    if (ws_reserve(ws, r->n + (size_t)((t_end - t0) * r->cfg->sample_rate) + 2) < 0) {
+    const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
+    if (ws_reserve(ws, r->n + (size_t)((t_end - t0) * r->cfg->sample_rate) + 2, all) < 0) {
         return RI_ERR_NOMEM;
     }
-    const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
     const double H = tail_grid(r, A);
     lin_walk w;
     walk_init(r, A, 0.0, H, &w);
@@ -1786,7 +1791,7 @@ static int fill_result(run *r, ri_sim_result *res)
     const size_t n = r->n ? r->n : 1;
     const int all = r->cfg->output == RI_SIM_OUTPUT_ALL;
     const int n_arr = all ? 5 : r->cfg->output == RI_SIM_OUTPUT_FORCE ? 1 : 0;
-    const int borrow = r->cfg->borrow && n_arr && ws_reserve(ws, n) == RI_OK;
+    const int borrow = r->cfg->borrow && n_arr && ws_reserve(ws, n, all) == RI_OK;
     double *block = n_arr && !borrow ? malloc((size_t)n_arr * n * sizeof *block) : NULL;
     res->loss = malloc((r->n_loss ? r->n_loss : 1) * sizeof *res->loss);
     if ((n_arr && !borrow && !block) || !res->loss) {
