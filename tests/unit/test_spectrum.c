@@ -1096,6 +1096,77 @@ static void split_bands_on_simulated_records(void **state)
     ri_sim_free(&sim);
 }
 
+/* The split across sample rates and band ranges (Fig. 10 record, 10 mm dip, 1 mm step up,
+ * 120 km/h, simulated at 100, 50 and 25 kHz; f_max the upper edge of the 10 kHz, 5 kHz,
+ * 1.25 kHz, 1 kHz and 500 Hz bands): where it pays it is planned (a top stage and a low one
+ * fit), and every band below f_max is within the split tolerances of the lines result;
+ * otherwise (no decimation stage with a wide transition, or no band above 1 kHz) the bands
+ * only result is the lines result to rounding (1e-12 dB). */
+static void split_bands_rates_and_ranges(void **state)
+{
+    (void)state;
+    ri_sim *sim = NULL;
+    ri_spectrum *ws = NULL;
+    assert_int_equal(ri_sim_new(&sim, NULL), RI_OK);
+    assert_int_equal(ri_spectrum_new(&ws, NULL), RI_OK);
+    const double rates[] = {100e3, 50e3, 25e3};
+    const size_t tops[] = {23, 20, 14, 13, 10};
+    int n_split = 0, n_plain = 0;
+    for (size_t q = 0; q < 3; q++) {
+        ri_joint j = {RI_JOINT_DIPPED, 7e-3, 1e-3, 10e-3, 0.5, NULL, NULL, 0};
+        ri_sim_config c;
+        ri_sim_config_default(&c);
+        c.V = 120.0 / 3.6;
+        c.W = W0;
+        c.sample_rate = rates[q];
+        ri_trajectory *tr = NULL;
+        ri_sim_result r;
+        assert_int_equal(ri_trajectory_new(&j, c.wheel.r, &tr, NULL), RI_OK);
+        assert_true(ri_sim_run(sim, &c, tr, &r, NULL) >= 0);
+        ri_trajectory_free(&tr);
+        const ri_eq9_model m = {&c.wheel, &c.track, W0};
+        const ri_force_record rec = {r.f, r.n, r.dt, r.t0, W0};
+        for (size_t t = 0; t < sizeof tops / sizeof tops[0]; t++) {
+            ri_spectrum_opts o;
+            ri_spectrum_opts_default(&o);
+            o.t_start = r.t0;
+            o.decimate = 1;
+            o.f_max = ri_band_upper(tops[t]);
+            ri_spectrum_result a, b;
+            double LF[RI_BANDS_N], LR[RI_BANDS_N];
+            assert_int_equal(ri_spectrum_compute(ws, &rec, &o, &m, &a, NULL), RI_OK);
+            memcpy(LF, a.L_F, sizeof LF);
+            memcpy(LR, a.L_R, sizeof LR);
+            o.keep_lines = 0;
+            assert_int_equal(ri_spectrum_compute(ws, &rec, &o, &m, &b, NULL), RI_OK);
+            const int split = b.n_fft_low > 0;
+            n_split += split;
+            n_plain += !split;
+            /* planned where a wide-transition stage fits below f_max and bands lie above
+             * 1 kHz: 100 kHz with every f_max above it, 50 kHz for bands to 5 kHz or less */
+            const double fp = o.f_max / rates[q];
+            assert_int_equal(split, tops[t] > RI_SPECTRUM_SPLIT_BAND && 0.5 - 2.0 * fp >= 0.1);
+            const int n_st = a.n_stages + b.n_stages + b.n_stages_low;
+            const double tol_lo =
+                split ? 2.0 * n_st * 20.0 * log10(1.0 + RI_SPECTRUM_DECIM_RIPPLE) + 1e-5
+                      : 1e-12;
+            for (size_t i = 0; i < RI_BANDS_N; i++) {
+                assert_true(isnan(LF[i]) == isnan(b.L_F[i]) && isnan(LR[i]) == isnan(b.L_R[i]));
+                if (isnan(LF[i])) {
+                    continue;
+                }
+                const double tol = i <= RI_SPECTRUM_SPLIT_BAND || !split ? tol_lo : 1e-3;
+                assert_true(fabs(b.L_F[i] - LF[i]) <= tol && fabs(b.L_R[i] - LR[i]) <= tol);
+            }
+        }
+        ri_sim_result_free(&r);
+    }
+    print_message("split: %d of %d rate/range pairs split\n", n_split, n_split + n_plain);
+    assert_true(n_split >= 4 && n_plain >= 4);
+    ri_spectrum_free(&ws);
+    ri_sim_free(&sim);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1111,6 +1182,7 @@ int main(void)
         cmocka_unit_test(roughness_round_trip),
         cmocka_unit_test(bands_only_as_lines),
         cmocka_unit_test(split_bands_on_simulated_records),
+        cmocka_unit_test(split_bands_rates_and_ranges),
         cmocka_unit_test(receptance_real_equals_complex),
         cmocka_unit_test(receptance_cache_keys),
         cmocka_unit_test(threads_share_plans),
