@@ -269,11 +269,34 @@ static double overlap(double a0, double a1, double b0, double b1)
     return hi > lo ? hi - lo : 0.0;
 }
 
+/* The source bands k_lo <= k < k_hi that can overlap [lo, hi]: with increasing band edges
+ * (both grids here) the ones between the last band ending at or below lo and the first
+ * starting at or above hi, else all. Skipping the others leaves every sum below bitwise
+ * as it is (their overlaps are zero). */
+static void candidates(const band_set *s, int increasing, double lo, double hi, size_t *k_lo,
+                       size_t *k_hi)
+{
+    *k_lo = 0;
+    *k_hi = s->n;
+    if (!increasing) {
+        return;
+    }
+    while (*k_lo < s->n && s->hi[*k_lo] <= lo) {
+        (*k_lo)++;
+    }
+    *k_hi = *k_lo;
+    while (*k_hi < s->n && s->lo[*k_hi] < hi) {
+        (*k_hi)++;
+    }
+}
+
 /* Covered length of [lo, hi] by the union of the source bands (contiguous grids). */
-static double covered(const band_set *s, double lo, double hi)
+static double covered(const band_set *s, int increasing, double lo, double hi)
 {
     double c = 0.0;
-    for (size_t k = 0; k < s->n; k++) {
+    size_t a, b;
+    candidates(s, increasing, lo, hi, &a, &b);
+    for (size_t k = a; k < b; k++) {
         c += overlap(s->lo[k], s->hi[k], lo, hi);
     }
     return c;
@@ -282,9 +305,13 @@ static double covered(const band_set *s, double lo, double hi)
 static int resample(const band_set *src, const double *L_src, const band_set *dst,
                     double *L_dst, ri_error *err)
 {
+    int increasing = 1;
+    for (size_t k = 1; k < src->n; k++) {
+        increasing &= src->lo[k] > src->lo[k - 1] && src->hi[k] > src->hi[k - 1];
+    }
     for (size_t m = 0; m < dst->n; m++) {
         double width = dst->hi[m] - dst->lo[m];
-        if (covered(src, dst->lo[m], dst->hi[m]) < width * (1.0 - 1e-9)) {
+        if (covered(src, increasing, dst->lo[m], dst->hi[m]) < width * (1.0 - 1e-9)) {
             return ri_error_set(err, RI_ERR_INPUT,
                                 "target band %.4g-%.4g Hz not covered by the source bands",
                                 pow(10.0, dst->lo[m]), pow(10.0, dst->hi[m]));
@@ -296,7 +323,9 @@ static int resample(const band_set *src, const double *L_src, const band_set *ds
     }
     for (size_t m = 0; m < dst->n; m++) {
         double e = 0.0;
-        for (size_t k = 0; k < src->n; k++) {
+        size_t a, b;
+        candidates(src, increasing, dst->lo[m], dst->hi[m], &a, &b);
+        for (size_t k = a; k < b; k++) {
             double w = overlap(src->lo[k], src->hi[k], dst->lo[m], dst->hi[m]);
             if (w > 0.0) {
                 e += E_src[k] * w / (src->hi[k] - src->lo[k]);

@@ -224,8 +224,10 @@ typedef double quad_u __attribute__((vector_size(32), aligned(8), may_alias));
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang_analyzer__) &&                \
     !defined(RI_NO_SIMD_CLONES)
 #define RI_AVX2_DOT8 1
+#define RI_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define RI_AVX2_DOT8 0
+#define RI_SIMD_CLONES
 #endif
 
 /* The block operators of a block length D (<= BLOCK_MAX). */
@@ -528,8 +530,10 @@ static size_t block_maximum(const zp_plan *z, const zp_run *r, double *scratch, 
 
 /* P2 by the block-exact filter with block length D; P2 - W in *value at full-rate sample
  * index (returned) + *offset. -1: no memory. */
-static long p2_blocks(const double *f, size_t n, double W, const lowpass *s, size_t D,
-                      double *offset, double *value)
+__attribute__((flatten)) RI_SIMD_CLONES static long p2_blocks(const double *f, size_t n,
+                                                              double W, const lowpass *s,
+                                                              size_t D, double *offset,
+                                                              double *value)
 {
     zp_plan *z = malloc(sizeof *z);
     zp_run r = {f, n, (n + D - 1) / D, W, NULL, NULL, NULL, NULL, NULL};

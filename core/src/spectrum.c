@@ -42,9 +42,14 @@ typedef double pair __attribute__((vector_size(16))); /* two lanes (GNU C vector
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang_analyzer__) &&                \
     !defined(RI_NO_SIMD_CLONES)
 #define RI_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#define RI_AVX2 1
 #else
 #define RI_SIMD_CLONES
+#define RI_AVX2 0
 #endif
+typedef double quad __attribute__((vector_size(32))); /* four lanes (AVX2) */
+/* the same at any double's alignment, and allowed to alias double arrays */
+typedef double quad_u __attribute__((vector_size(32), aligned(8), may_alias));
 
 #define MAX_STAGES 8        /* half-band stages: rate / 256 at most */
 #define STAGE_PAD 256       /* zeros around a stage's input: >= 2M + 1 for M = 2L - 1 <= 127 */
@@ -355,7 +360,7 @@ static int check_inputs(const ri_force_record *rec, const ri_spectrum_opts *o, r
 
 /* sum of (x_j - c)^2 over 0 <= j < n: four partial sums s_r of the j = r (mod 4), held as
  * two pairs (s0 s1) (s2 s3), added in a fixed order. */
-static double sum_sq(const double *x, size_t n, double c)
+static double sum_sq_pairs(const double *x, size_t n, double c)
 {
     pair a = {0.0, 0.0}, b = {0.0, 0.0};
     const pair cc = {c, c};
@@ -373,6 +378,36 @@ static double sum_sq(const double *x, size_t n, double c)
         a[0] += (x[j] - c) * (x[j] - c);
     }
     return (a[0] + a[1]) + (b[0] + b[1]);
+}
+
+#if RI_AVX2
+/* sum_sq_pairs with the four partial sums in one AVX2 vector (the same sums in the same
+ * order: bitwise its result). */
+__attribute__((target("avx2"))) static double sum_sq_quad(const double *x, size_t n, double c)
+{
+    quad a = {0.0, 0.0, 0.0, 0.0};
+    const quad cc = {c, c, c, c};
+    size_t j = 0;
+    for (; j + 4 <= n; j += 4) {
+        const quad u = *(const quad_u *)(x + j) - cc;
+        a += u * u;
+    }
+    for (; j < n; j++) {
+        a[0] += (x[j] - c) * (x[j] - c);
+    }
+    return (a[0] + a[1]) + (a[2] + a[3]);
+}
+#endif
+
+/* sum_sq_quad where the CPU has AVX2, else sum_sq_pairs. */
+static double sum_sq(const double *x, size_t n, double c)
+{
+#if RI_AVX2
+    if (__builtin_cpu_supports("avx2")) {
+        return sum_sq_quad(x, n, c);
+    }
+#endif
+    return sum_sq_pairs(x, n, c);
 }
 
 /* The window rule: at least n_req samples from j0; longer (RI_WINDOW_EXTENDED) only as far
@@ -1022,8 +1057,9 @@ static int grid_bands(ri_spectrum *ws, const grid *g, const ri_eq9_model *model,
                : RI_OK;
 }
 
-int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_spectrum_opts *o,
-                        const ri_eq9_model *model, ri_spectrum_result *res, ri_error *err)
+__attribute__((flatten)) RI_SIMD_CLONES int
+ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_spectrum_opts *o,
+                    const ri_eq9_model *model, ri_spectrum_result *res, ri_error *err)
 {
     if (ws == NULL || res == NULL) {
         return ri_error_set(err, RI_ERR_NULL, "spectrum: workspace or result is NULL");
