@@ -81,6 +81,11 @@ typedef struct tinput {
     size_t n, head, tail;
 } tinput;
 
+/* The band edges ri_band_lower / ri_band_upper (a workspace keeps them: two pow each). */
+typedef struct band_edges {
+    double lo[RI_BANDS_N], hi[RI_BANDS_N];
+} band_edges;
+
 struct ri_spectrum {
     size_t cap_fft;   /* capacity of x (reals) and X (n/2 + 1 complexes) */
     double *stage[3]; /* decimation scratch (malloc), cap_stage doubles each: input,
@@ -97,7 +102,10 @@ struct ri_spectrum {
      * whose train types alternate between a few wheels and loads). */
     alpha_slot slot[RI_SPECTRUM_ALPHA_SLOTS];
     unsigned long stamp;
+    band_edges edges;
 };
+
+static void edges_of_bands(band_edges *e);
 
 int ri_spectrum_new(ri_spectrum **out, ri_error *err)
 {
@@ -108,6 +116,7 @@ int ri_spectrum_new(ri_spectrum **out, ri_error *err)
     if (*out == NULL) {
         return ri_error_set(err, RI_ERR_NOMEM, "ri_spectrum_new: workspace");
     }
+    edges_of_bands(&(*out)->edges);
     return RI_OK;
 }
 
@@ -145,6 +154,14 @@ void ri_spectrum_opts_default(ri_spectrum_opts *o)
 }
 
 /* ------------------------------------------------------------ line integration */
+
+static void edges_of_bands(band_edges *e)
+{
+    for (size_t i = 0; i < RI_BANDS_N; i++) {
+        e->lo[i] = ri_band_lower(i);
+        e->hi[i] = ri_band_upper(i);
+    }
+}
 
 static double line_power(const double complex *X, size_t k)
 {
@@ -265,11 +282,12 @@ static double power_mean_square_cubic(const double *p, size_t n, double df, doub
 /* L_i = 10 lg(gain ms_i), ms_i = ri_lines_mean_square on the line powers p_k of band i
  * (cubic: power_mean_square_cubic), for the bands b.lo ... b.hi. */
 static void power_to_bands(const double *p, size_t n, double df, double T, double gain,
-                           int cubic, ri_band_range b, double L[RI_BANDS_N])
+                           int cubic, ri_band_range b, const band_edges *e,
+                           double L[RI_BANDS_N])
 {
     const double f_top = n >= 2 ? (double)(n - 1) * df : 0.0;
     for (size_t i = b.lo; i <= b.hi; i++) {
-        double f_lo = ri_band_lower(i), f_hi = ri_band_upper(i);
+        double f_lo = e->lo[i], f_hi = e->hi[i];
         if (f_hi > f_top * (1.0 + 1e-12)) {
             L[i] = NAN; /* the lines do not cover the band */
             continue;
@@ -312,7 +330,9 @@ void ri_lines_to_bands(const double complex *X, size_t n, double df, double T, d
         }
         return;
     }
-    power_to_bands(p, n, df, T, 1.0 / (x_ref * x_ref), 0, ri_band_range_all(), L);
+    band_edges e;
+    edges_of_bands(&e);
+    power_to_bands(p, n, df, T, 1.0 / (x_ref * x_ref), 0, ri_band_range_all(), &e, L);
     free(p);
 }
 
@@ -626,6 +646,28 @@ static size_t halfband_stage(const double *in, long o_in, size_t n_in, const hal
                 v += c[2] * (o2[i] + p2[i]);
                 y[i] = v + c[3] * (o3[i] + p3[i]);
             }
+        }
+        if (L - k == 3) { /* the last three taps in one pass (the same order of sums) */
+            const double *c = hb->c + k;
+            const double *restrict o0 = o - k - 1, *restrict o1 = o - k - 2;
+            const double *restrict o2 = o - k - 3;
+            const double *restrict p0 = o + k, *restrict p1 = o + k + 1,
+                                   *restrict p2 = o + k + 2;
+            for (size_t i = 0; i < nb; i++) {
+                double v = y[i] + c[0] * (o0[i] + p0[i]);
+                v += c[1] * (o1[i] + p1[i]);
+                y[i] = v + c[2] * (o2[i] + p2[i]);
+            }
+            k += 3;
+        } else if (L - k == 2) {
+            const double *c = hb->c + k;
+            const double *restrict o0 = o - k - 1, *restrict o1 = o - k - 2;
+            const double *restrict p0 = o + k, *restrict p1 = o + k + 1;
+            for (size_t i = 0; i < nb; i++) {
+                const double v = y[i] + c[0] * (o0[i] + p0[i]);
+                y[i] = v + c[1] * (o1[i] + p1[i]);
+            }
+            k += 2;
         }
         for (; k < L; k++) {
             const double c = hb->c[k];
@@ -994,7 +1036,8 @@ static int roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double 
         roughness_lines(ws, sl->alpha, n_R);
         res->R = ws->R;
     }
-    power_to_bands(ws->P_R, n_R, df, res->T, gain * 1e12, cubic, b, res->L_R); /* dB re 1 um */
+    power_to_bands(ws->P_R, n_R, df, res->T, gain * 1e12, cubic, b, &ws->edges,
+                   res->L_R); /* dB re 1 um */
     return RI_OK;
 }
 
@@ -1046,9 +1089,9 @@ static int grid_bands(ri_spectrum *ws, const grid *g, const ri_eq9_model *model,
     res->n_fft = g->n_fft;
     res->n_lines = n_lines;
     res->df = df;
-    power_to_bands(ws->P, n_used, df, res->T, gain, g->cubic, g->b, res->L_F);
+    power_to_bands(ws->P, n_used, df, res->T, gain, g->cubic, g->b, &ws->edges, res->L_F);
     for (size_t i = g->b.lo; i <= g->b.hi && g->decimated; i++) {
-        if (ri_band_upper(i) > g->f_top * (1.0 + 1e-12)) {
+        if (ws->edges.hi[i] > g->f_top * (1.0 + 1e-12)) {
             res->L_F[i] = NAN; /* above the decimation's passband */
         }
     }
