@@ -219,15 +219,21 @@ typedef double quad __attribute__((vector_size(32))); /* four lanes (two pairs o
 /* the same at any double's alignment, and allowed to alias double arrays */
 typedef double quad_u __attribute__((vector_size(32), aligned(8), may_alias));
 
-/* The block sums have an AVX2 variant chosen at run time (x86-64, GCC or clang;
- * RI_NO_SIMD_CLONES turns it off). */
+/* The block filter is also compiled for AVX2 with everything it calls inlined (GCC's
+ * flatten; clang refuses flatten on a multiversioned function and inlines by its own
+ * rules), chosen at load time; the block sums have an explicit AVX2 variant chosen at run
+ * time. x86-64, GCC or clang; RI_NO_SIMD_CLONES turns both off. */
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang_analyzer__) &&                \
     !defined(RI_NO_SIMD_CLONES)
 #define RI_AVX2_DOT8 1
-#define RI_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#if defined(__clang__)
+#define RI_SIMD_CLONES_FLAT __attribute__((target_clones("avx2", "default")))
+#else
+#define RI_SIMD_CLONES_FLAT __attribute__((flatten, target_clones("avx2", "default")))
+#endif
 #else
 #define RI_AVX2_DOT8 0
-#define RI_SIMD_CLONES
+#define RI_SIMD_CLONES_FLAT
 #endif
 
 /* The block operators of a block length D (<= BLOCK_MAX). */
@@ -530,10 +536,8 @@ static size_t block_maximum(const zp_plan *z, const zp_run *r, double *scratch, 
 
 /* P2 by the block-exact filter with block length D; P2 - W in *value at full-rate sample
  * index (returned) + *offset. -1: no memory. */
-__attribute__((flatten)) RI_SIMD_CLONES static long p2_blocks(const double *f, size_t n,
-                                                              double W, const lowpass *s,
-                                                              size_t D, double *offset,
-                                                              double *value)
+RI_SIMD_CLONES_FLAT static long p2_blocks(const double *f, size_t n, double W, const lowpass *s,
+                                          size_t D, double *offset, double *value)
 {
     zp_plan *z = malloc(sizeof *z);
     zp_run r = {f, n, (n + D - 1) / D, W, NULL, NULL, NULL, NULL, NULL};

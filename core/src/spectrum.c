@@ -42,9 +42,17 @@ typedef double pair __attribute__((vector_size(16))); /* two lanes (GNU C vector
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang_analyzer__) &&                \
     !defined(RI_NO_SIMD_CLONES)
 #define RI_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+/* with everything the function calls inlined into each version (GCC; clang refuses flatten
+ * on a multiversioned function and inlines by its own rules) */
+#if defined(__clang__)
+#define RI_SIMD_CLONES_FLAT RI_SIMD_CLONES
+#else
+#define RI_SIMD_CLONES_FLAT __attribute__((flatten)) RI_SIMD_CLONES
+#endif
 #define RI_AVX2 1
 #else
 #define RI_SIMD_CLONES
+#define RI_SIMD_CLONES_FLAT
 #define RI_AVX2 0
 #endif
 typedef double quad __attribute__((vector_size(32))); /* four lanes (AVX2) */
@@ -1100,9 +1108,10 @@ static int grid_bands(ri_spectrum *ws, const grid *g, const ri_eq9_model *model,
                : RI_OK;
 }
 
-__attribute__((flatten)) RI_SIMD_CLONES int
-ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_spectrum_opts *o,
-                    const ri_eq9_model *model, ri_spectrum_result *res, ri_error *err)
+RI_SIMD_CLONES_FLAT int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec,
+                                            const ri_spectrum_opts *o,
+                                            const ri_eq9_model *model, ri_spectrum_result *res,
+                                            ri_error *err)
 {
     if (ws == NULL || res == NULL) {
         return ri_error_set(err, RI_ERR_NULL, "spectrum: workspace or result is NULL");
