@@ -1108,10 +1108,12 @@ static int grid_bands(ri_spectrum *ws, const grid *g, const ri_eq9_model *model,
                : RI_OK;
 }
 
-RI_SIMD_CLONES_FLAT int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec,
-                                            const ri_spectrum_opts *o,
-                                            const ri_eq9_model *model, ri_spectrum_result *res,
-                                            ri_error *err)
+/* ri_spectrum_compute (static: clang 14 emits no plain symbol for a multiversioned external
+ * function). */
+RI_SIMD_CLONES_FLAT static int spectrum_compute(ri_spectrum *ws, const ri_force_record *rec,
+                                                const ri_spectrum_opts *o,
+                                                const ri_eq9_model *model,
+                                                ri_spectrum_result *res, ri_error *err)
 {
     if (ws == NULL || res == NULL) {
         return ri_error_set(err, RI_ERR_NULL, "spectrum: workspace or result is NULL");
@@ -1163,4 +1165,10 @@ RI_SIMD_CLONES_FLAT int ri_spectrum_compute(ri_spectrum *ws, const ri_force_reco
     }
     rc = grid_bands(ws, &top, model, o->keep_lines, res, err);
     return rc < 0 ? rc : w.status;
+}
+
+int ri_spectrum_compute(ri_spectrum *ws, const ri_force_record *rec, const ri_spectrum_opts *o,
+                        const ri_eq9_model *model, ri_spectrum_result *res, ri_error *err)
+{
+    return spectrum_compute(ws, rec, o, model, res, err);
 }
