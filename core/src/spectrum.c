@@ -89,11 +89,6 @@ typedef struct tinput {
     size_t n, head, tail;
 } tinput;
 
-/* The band edges ri_band_lower / ri_band_upper (a workspace keeps them: two pow each). */
-typedef struct band_edges {
-    double lo[RI_BANDS_N], hi[RI_BANDS_N];
-} band_edges;
-
 struct ri_spectrum {
     size_t cap_fft;   /* capacity of x (reals) and X (n/2 + 1 complexes) */
     double *stage[3]; /* decimation scratch (malloc), cap_stage doubles each: input,
@@ -110,10 +105,7 @@ struct ri_spectrum {
      * whose train types alternate between a few wheels and loads). */
     alpha_slot slot[RI_SPECTRUM_ALPHA_SLOTS];
     unsigned long stamp;
-    band_edges edges;
 };
-
-static void edges_of_bands(band_edges *e);
 
 int ri_spectrum_new(ri_spectrum **out, ri_error *err)
 {
@@ -124,7 +116,6 @@ int ri_spectrum_new(ri_spectrum **out, ri_error *err)
     if (*out == NULL) {
         return ri_error_set(err, RI_ERR_NOMEM, "ri_spectrum_new: workspace");
     }
-    edges_of_bands(&(*out)->edges);
     return RI_OK;
 }
 
@@ -162,14 +153,6 @@ void ri_spectrum_opts_default(ri_spectrum_opts *o)
 }
 
 /* ------------------------------------------------------------ line integration */
-
-static void edges_of_bands(band_edges *e)
-{
-    for (size_t i = 0; i < RI_BANDS_N; i++) {
-        e->lo[i] = ri_band_lower(i);
-        e->hi[i] = ri_band_upper(i);
-    }
-}
 
 static double line_power(const double complex *X, size_t k)
 {
@@ -290,12 +273,11 @@ static double power_mean_square_cubic(const double *p, size_t n, double df, doub
 /* L_i = 10 lg(gain ms_i), ms_i = ri_lines_mean_square on the line powers p_k of band i
  * (cubic: power_mean_square_cubic), for the bands b.lo ... b.hi. */
 static void power_to_bands(const double *p, size_t n, double df, double T, double gain,
-                           int cubic, ri_band_range b, const band_edges *e,
-                           double L[RI_BANDS_N])
+                           int cubic, ri_band_range b, double L[RI_BANDS_N])
 {
     const double f_top = n >= 2 ? (double)(n - 1) * df : 0.0;
     for (size_t i = b.lo; i <= b.hi; i++) {
-        double f_lo = e->lo[i], f_hi = e->hi[i];
+        double f_lo = ri_band_lower(i), f_hi = ri_band_upper(i);
         if (f_hi > f_top * (1.0 + 1e-12)) {
             L[i] = NAN; /* the lines do not cover the band */
             continue;
@@ -338,9 +320,7 @@ void ri_lines_to_bands(const double complex *X, size_t n, double df, double T, d
         }
         return;
     }
-    band_edges e;
-    edges_of_bands(&e);
-    power_to_bands(p, n, df, T, 1.0 / (x_ref * x_ref), 0, ri_band_range_all(), &e, L);
+    power_to_bands(p, n, df, T, 1.0 / (x_ref * x_ref), 0, ri_band_range_all(), L);
     free(p);
 }
 
@@ -1044,8 +1024,7 @@ static int roughness(ri_spectrum *ws, const ri_eq9_model *m, size_t n_R, double 
         roughness_lines(ws, sl->alpha, n_R);
         res->R = ws->R;
     }
-    power_to_bands(ws->P_R, n_R, df, res->T, gain * 1e12, cubic, b, &ws->edges,
-                   res->L_R); /* dB re 1 um */
+    power_to_bands(ws->P_R, n_R, df, res->T, gain * 1e12, cubic, b, res->L_R); /* dB re 1 um */
     return RI_OK;
 }
 
@@ -1097,9 +1076,9 @@ static int grid_bands(ri_spectrum *ws, const grid *g, const ri_eq9_model *model,
     res->n_fft = g->n_fft;
     res->n_lines = n_lines;
     res->df = df;
-    power_to_bands(ws->P, n_used, df, res->T, gain, g->cubic, g->b, &ws->edges, res->L_F);
+    power_to_bands(ws->P, n_used, df, res->T, gain, g->cubic, g->b, res->L_F);
     for (size_t i = g->b.lo; i <= g->b.hi && g->decimated; i++) {
-        if (ws->edges.hi[i] > g->f_top * (1.0 + 1e-12)) {
+        if (ri_band_upper(i) > g->f_top * (1.0 + 1e-12)) {
             res->L_F[i] = NAN; /* above the decimation's passband */
         }
     }
