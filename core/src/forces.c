@@ -242,7 +242,29 @@ typedef struct zp_plan {
     size_t D;
     double AD[4][4], AD1[4][4], G[4][4], Ginf[4][4];
     pair coef[BLOCK_MAX][4]; /* lanes: P_j (row D - 1: zero), then Q_j */
+    double cols[4][4][4];    /* the columns of A, A^(D-1), A^D, G (mat_vec_cols) */
 } zp_plan;
+
+enum { COL_A, COL_AD1, COL_AD, COL_G };
+
+/* mat_vec by columns: z = x_0 v_0 + x_1 v_1 + x_2 v_2 + x_3 v_3 for the columns x_j of the
+ * matrix (cols[j][i] = its element (i, j)), in four lanes; every lane sums the same products
+ * in the same order as mat_vec's row, so the result is bitwise mat_vec's. z may be v. */
+static void mat_vec_cols(const double cols[4][4], const double *v, double *z)
+{
+    const quad_u *c = (const quad_u *)cols;
+    const quad t = c[0] * v[0] + c[1] * v[1] + c[2] * v[2] + c[3] * v[3];
+    *(quad_u *)z = t;
+}
+
+static void set_cols(double cols[4][4], const double x[4][4])
+{
+    for (int i = 0; i < 4; i++) {
+        for (int j = 0; j < 4; j++) {
+            cols[j][i] = x[i][j];
+        }
+    }
+}
 
 /* G_inf = sum_(m >= 0) A^m G0 A^m from G0 = G (the first D terms) by doubling:
  * X <- X + P X P, P <- P^2 with P = A^D, A^2D, ... until P is below 1e-20. */
@@ -311,6 +333,10 @@ static void plan_blocks(zp_plan *z, const lowpass *s, size_t D)
     }
     memcpy(z->AD, Aj, sizeof Aj);
     tail_operator(z);
+    set_cols(z->cols[COL_A], s->A);
+    set_cols(z->cols[COL_AD1], z->AD1);
+    set_cols(z->cols[COL_AD], z->AD);
+    set_cols(z->cols[COL_G], z->G);
 }
 
 /* Per block b: S_b (4), R_b (4; b = 0 ... n_b), U_b = sum_j Q_j u (4), y and w at the
@@ -377,7 +403,23 @@ __attribute__((target("avx2"))) static void dot8_quads(const pair (*coef)[4], co
 {
     const quad_u *in = (const quad_u *)acc;
     quad a0 = in[0], a1 = in[1], b0 = {0.0, 0.0, 0.0, 0.0}, b1 = b0;
+    const quad w = {W, W, W, W};
     size_t j = 0;
+    for (; j + 4 <= n; j += 4) { /* four samples: j, j + 2 into a, j + 1, j + 3 into b */
+        const quad v = *(const quad_u *)(u + j) - w;
+        const quad x0 = {v[0], v[0], v[0], v[0]}, y0 = {v[1], v[1], v[1], v[1]};
+        const quad x1 = {v[2], v[2], v[2], v[2]}, y1 = {v[3], v[3], v[3], v[3]};
+        const quad_u *c0 = (const quad_u *)coef[j], *d0 = (const quad_u *)coef[j + 1];
+        const quad_u *c1 = (const quad_u *)coef[j + 2], *d1 = (const quad_u *)coef[j + 3];
+        a0 += c0[0] * x0;
+        a1 += c0[1] * x0;
+        b0 += d0[0] * y0;
+        b1 += d0[1] * y0;
+        a0 += c1[0] * x1;
+        a1 += c1[1] * x1;
+        b0 += d1[0] * y1;
+        b1 += d1[1] * y1;
+    }
     for (; j + 2 <= n; j += 2) {
         const double v0 = u[j] - W, v1 = u[j + 1] - W;
         const quad x = {v0, v0, v0, v0}, y = {v1, v1, v1, v1};
@@ -433,13 +475,13 @@ static void run_blocks(const zp_plan *z, zp_run *r)
         double acc[8], sg[4];
         memcpy(r->S[b], S, sizeof S);
         block_sums(z, r, b, acc);
-        mat_vec(z->AD1, S, sg);
+        mat_vec_cols(z->cols[COL_AD1], S, sg);
         const double ug = input_at(r, b * z->D + z->D - 1);
         for (int i = 0; i < 4; i++) {
             sg[i] += acc[i];
         }
         r->y_g[b] = dot4(s->C, sg) + s->d * ug;
-        mat_vec(s->A, sg, S);
+        mat_vec_cols(z->cols[COL_A], sg, S);
         for (int i = 0; i < 4; i++) {
             S[i] += s->B[i] * ug;
             r->U[b][i] = acc[4 + i];
@@ -451,8 +493,8 @@ static void run_blocks(const zp_plan *z, zp_run *r)
     for (size_t b = r->n_b; b-- > 0;) {
         memcpy(r->R[b + 1], R, sizeof R);
         r->w_g[b] = dot4(s->C, R) + s->d * r->y_g[b];
-        mat_vec(z->AD, R, R);
-        mat_vec(z->G, r->S[b], t);
+        mat_vec_cols(z->cols[COL_AD], R, R);
+        mat_vec_cols(z->cols[COL_G], r->S[b], t);
         for (int i = 0; i < 4; i++) {
             R[i] += t[i] + r->U[b][i];
         }
@@ -472,7 +514,7 @@ static void exact_outputs(const zp_plan *z, const zp_run *r, size_t k0, size_t k
     for (size_t i = 0; i < m; i++) {
         const double u = input_at(r, a + i);
         y[i] = dot4(s->C, st) + s->d * u;
-        mat_vec(s->A, st, st);
+        mat_vec_cols(z->cols[COL_A], st, st);
         for (int c = 0; c < 4; c++) {
             st[c] += s->B[c] * u;
         }
@@ -480,7 +522,7 @@ static void exact_outputs(const zp_plan *z, const zp_run *r, size_t k0, size_t k
     memcpy(st, r->R[k1 + 1], sizeof st);
     for (size_t i = m; i-- > 0;) {
         w[i] = dot4(s->C, st) + s->d * y[i];
-        mat_vec(s->A, st, st);
+        mat_vec_cols(z->cols[COL_A], st, st);
         for (int c = 0; c < 4; c++) {
             st[c] += s->B[c] * y[i];
         }
