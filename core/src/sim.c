@@ -220,6 +220,9 @@ void ri_sim_result_free(ri_sim_result *res)
  * the team's VM, and on every repeat of a CLI-style request (a new workspace each). */
 static int ws_reserve(ri_sim *ws, size_t n, int all)
 {
+    if (n <= ws->cap[1] && (!all || n <= ws->cap[0])) {
+        return RI_OK; /* the usual case (t, x_w, x_r, x_o grow together, only with all) */
+    }
     for (int i = 0; i < 5; i++) {
         if ((i != 1 && !all) || n <= ws->cap[i]) {
             continue;
@@ -1567,6 +1570,41 @@ static tail_pt tail_point(const lin_walk *w, int all)
     return p;
 }
 
+/* The force samples in (.., t_stop] of a tail interval from t_a: W + c(u), u = (t_i - t_a)
+ * inv_h, the cubic stepped by its forward differences from the first sample (three
+ * additions a sample; the sample count from the same test as the other loops, t_i <= t_stop).
+ * Over the <= h_max / dt_out samples of an interval the differences' rounding stays near
+ * 1e-16 of the force perturbation. */
+static void tail_force_samples(run *r, double t_a, double t_stop, double inv_h, const cubic *c)
+{
+    const long i0 = r->i0;
+    const double dt = r->dt_out;
+    long n = (long)r->n, last = (long)(t_stop * r->cfg->sample_rate) - i0; /* then exact: */
+    while ((double)(i0 + last + 1) * dt <= t_stop) {
+        last++;
+    }
+    while (last >= n && (double)(i0 + last) * dt > t_stop) {
+        last--;
+    }
+    if (last < n) {
+        return;
+    }
+    const double u = ((double)(i0 + n) * dt - t_a) * inv_h, e = dt * inv_h;
+    const double A = c->A, B = c->B;
+    double p = cubic_at(c, u) + r->m.W;
+    double d1 = A * e * (3.0 * u * u + 3.0 * u * e + e * e) + B * e * (2.0 * u + e) + c->s0 * e;
+    double d2 = 6.0 * A * e * e * (u + e) + 2.0 * B * e * e;
+    const double d3 = 6.0 * A * e * e * e;
+    double *f = r->ws->buf[1];
+    for (; n <= last; n++) {
+        f[n] = p;
+        p += d1;
+        d1 += d2;
+        d2 += d3;
+    }
+    r->n = (size_t)n;
+}
+
 /* The samples in (r->a.t, t_end] from the tail's solution: exact values and rates on the
  * grid of tail_grid (the exponentials stepped by e^{mu dt}), cubic Hermites in between
  * (one cubic per sample for the force); f = W + d (k_H0 + kappa d), x_w = x_o_end + (x_w -
@@ -1594,22 +1632,16 @@ static int output_tail(run *r, const ri_sim_lin_amp *A, double t_end)
         const cubic cw = hermite_cubic(p0.xw, p0.dxw * H, p1.xw, p1.dxw * H);
         const cubic cr = hermite_cubic(p0.xr, p0.dxr * H, p1.xr, p1.dxr * H);
         const double inv_h = 1.0 / H, t_stop = tb < t_end ? tb : t_end;
-        for (;;) {
-            const double ti = (double)(r->i0 + (long)r->n) * dt;
-            if (ti > t_stop) {
-                break;
-            }
-            const double u = (ti - ta) * inv_h;
-            ws->buf[1][r->n] = r->m.W + cubic_at(&cf, u);
-            if (all) {
-                ws->buf[0][r->n] = ti;
-                ws->buf[2][r->n] = r->xo_end + cubic_at(&cw, u);
-                ws->buf[3][r->n] = cubic_at(&cr, u);
-                ws->buf[4][r->n] = r->xo_end;
-            }
-            r->n++;
-        }
         p0 = p1;
+        const size_t n0 = r->n;
+        tail_force_samples(r, ta, t_stop, inv_h, &cf); /* f for both outputs: the same */
+        for (size_t n = n0; all && n < r->n; n++) {
+            const double ti = (double)(r->i0 + (long)n) * dt, u = (ti - ta) * inv_h;
+            ws->buf[0][n] = ti;
+            ws->buf[2][n] = r->xo_end + cubic_at(&cw, u);
+            ws->buf[3][n] = cubic_at(&cr, u);
+            ws->buf[4][n] = r->xo_end;
+        }
     }
     return RI_OK;
 }
