@@ -218,11 +218,8 @@ void ri_sim_result_free(ri_sim_result *res)
  * when all are sampled. Growing all five for a force-only run made realloc copy four unused
  * arrays into new pages: ~47 page faults in a fresh process's first case, 11-21 us each on
  * the team's VM, and on every repeat of a CLI-style request (a new workspace each). */
-static int ws_reserve(ri_sim *ws, size_t n, int all)
+static int ws_grow(ri_sim *ws, size_t n, int all)
 {
-    if (n <= ws->cap[1] && (!all || n <= ws->cap[0])) {
-        return RI_OK; /* the usual case (t, x_w, x_r, x_o grow together, only with all) */
-    }
     for (int i = 0; i < 5; i++) {
         if ((i != 1 && !all) || n <= ws->cap[i]) {
             continue;
@@ -239,6 +236,12 @@ static int ws_reserve(ri_sim *ws, size_t n, int all)
         ws->cap[i] = cap;
     }
     return RI_OK;
+}
+
+static inline int ws_reserve(ri_sim *ws, size_t n, int all)
+{
+    /* the usual case, inline (t, x_w, x_r, x_o grow together, only with all) */
+    return n <= ws->cap[1] && (!all || n <= ws->cap[0]) ? RI_OK : ws_grow(ws, n, all);
 }
 
 static int ws_push_loss(ri_sim *ws, size_t n, double t)
