@@ -12,6 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "simd_impl.h"
+
 #define FORCES_PI 3.14159265358979323846
 #define JENKINS_MAX_ITER 200
 #define PAD_PERIODS 8.0 /* zero padding after the record, in periods of f_c */
@@ -214,27 +216,9 @@ static double dot4(const double *x, const double *y)
     return x[0] * y[0] + x[1] * y[1] + x[2] * y[2] + x[3] * y[3];
 }
 
-typedef double pair __attribute__((vector_size(16))); /* two lanes (GNU C vectors) */
-typedef double quad __attribute__((vector_size(32))); /* four lanes (two pairs on SSE2) */
-/* the same at any double's alignment, and allowed to alias double arrays */
-typedef double quad_u __attribute__((vector_size(32), aligned(8), may_alias));
-
-/* The block filter is also compiled for AVX2 with everything it calls inlined (GCC's
- * flatten; clang refuses flatten on a multiversioned function and inlines by its own
- * rules), chosen at load time; the block sums have an explicit AVX2 variant chosen at run
- * time. x86-64, GCC or clang; RI_NO_SIMD_CLONES turns both off. */
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang_analyzer__) &&                \
-    !defined(RI_NO_SIMD_CLONES)
-#define RI_AVX2_DOT8 1
-#if defined(__clang__)
-#define RI_SIMD_CLONES_FLAT __attribute__((target_clones("avx2", "default")))
-#else
-#define RI_SIMD_CLONES_FLAT __attribute__((flatten, target_clones("avx2", "default")))
-#endif
-#else
-#define RI_AVX2_DOT8 0
-#define RI_SIMD_CLONES_FLAT
-#endif
+/* The block filter is also compiled for AVX2 with everything it calls inlined
+ * (RI_SIMD_CLONES_FLAT), chosen at load time; the block sums have an explicit AVX2 variant
+ * chosen at run time (simd_impl.h). */
 
 /* The block operators of a block length D (<= BLOCK_MAX). */
 typedef struct zp_plan {
@@ -394,7 +378,7 @@ static void dot8_pairs(const pair (*coef)[4], const double *u, double W, size_t 
     memcpy(acc, a, sizeof a);
 }
 
-#if RI_AVX2_DOT8
+#if RI_AVX2
 /* dot8_pairs with the accumulators as two four-lane AVX2 vectors: every lane computes the
  * same products and sums in the same order (no FMA contraction in ISO C mode), so the
  * results are bitwise those of dot8_pairs. */
@@ -445,8 +429,8 @@ __attribute__((target("avx2"))) static void dot8_quads(const pair (*coef)[4], co
 /* dot8_quads where the CPU has AVX2, else dot8_pairs. */
 static void dot8(const pair (*coef)[4], const double *u, double W, size_t n, double acc[8])
 {
-#if RI_AVX2_DOT8
-    if (__builtin_cpu_supports("avx2")) {
+#if RI_AVX2
+    if (ri_have_avx2()) {
         dot8_quads(coef, u, W, n, acc);
         return;
     }

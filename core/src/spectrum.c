@@ -30,34 +30,10 @@
 
 #include "fft_cache.h"
 #include "railimpact/spectrum.h"
+#include "simd_impl.h"
 #include "track_impl.h"
 
 static const double two_pi = 6.28318530717958647692;
-
-typedef double pair __attribute__((vector_size(16))); /* two lanes (GNU C vectors) */
-
-/* The hot loops are also compiled for AVX2 and chosen at load time (GNU ifunc); without
- * FMA contraction (ISO C mode) every lane computes the same operations in the same order,
- * so the results are bitwise those of the baseline x86-64 code. */
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang_analyzer__) &&                \
-    !defined(RI_NO_SIMD_CLONES)
-#define RI_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
-/* with everything the function calls inlined into each version (GCC; clang refuses flatten
- * on a multiversioned function and inlines by its own rules) */
-#if defined(__clang__)
-#define RI_SIMD_CLONES_FLAT RI_SIMD_CLONES
-#else
-#define RI_SIMD_CLONES_FLAT __attribute__((flatten)) RI_SIMD_CLONES
-#endif
-#define RI_AVX2 1
-#else
-#define RI_SIMD_CLONES
-#define RI_SIMD_CLONES_FLAT
-#define RI_AVX2 0
-#endif
-typedef double quad __attribute__((vector_size(32))); /* four lanes (AVX2) */
-/* the same at any double's alignment, and allowed to alias double arrays */
-typedef double quad_u __attribute__((vector_size(32), aligned(8), may_alias));
 
 #define MAX_STAGES 8        /* half-band stages: rate / 256 at most */
 #define STAGE_PAD 256       /* zeros around a stage's input: >= 2M + 1 for M = 2L - 1 <= 127 */
@@ -411,7 +387,7 @@ __attribute__((target("avx2"))) static double sum_sq_quad(const double *x, size_
 static double sum_sq(const double *x, size_t n, double c)
 {
 #if RI_AVX2
-    if (__builtin_cpu_supports("avx2")) {
+    if (ri_have_avx2()) {
         return sum_sq_quad(x, n, c);
     }
 #endif
