@@ -249,8 +249,8 @@ struct rid_engine_type {
     /* Optional (NULL: the engine's cases always run on its workers). A synchronous job of
      * rq (stolen, even on refusal), accepted but not started: the caller registers what it
      * must (its waiter, the client watch) and then calls start_held once, which computes a
-     * single-case job on the calling thread when a worker slot is idle and no job is
-     * queued (returns 1: the job is final), else queues it for the workers (returns 0:
+     * single-case job on the calling thread when a worker slot is idle and no synchronous
+     * job is queued (returns 1: the job is final), else queues it for the workers (returns 0:
      * wait for it as for any job). At most `workers` cases compute at once either way. */
     rid_submit (*submit_held)(rid_engine *e, ri_request *rq, rid_job **out);
     int (*start_held)(rid_engine *e, rid_job *j);
