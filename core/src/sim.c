@@ -41,7 +41,7 @@
 #define POLL_EVERY 256      /* steps between should_stop polls */
 #define EVENT_TOL_ABS 1e-12 /* s, event location */
 #define EVENT_TOL_REL 1e-10 /* relative to the step length */
-#define EVENT_TOL_D 1e-3    /* or delta at the located end within this x rtol delta0 of 0 */
+#define EVENT_TOL_D 2e-2    /* or delta at the located end within this x rtol delta0 of 0 */
 #define KINK_MIN_GAP 1e-13  /* s: breakpoints closer than this are merged */
 #define CONTACT_DIV 5.0     /* contact step cap: shortest track period / 5 */
 #define CONTACT_DIV4 2.5    /* EXP4: T_min / 2.5 (h |p| <= 2.5, far below its unstable 3.9) */
@@ -88,6 +88,7 @@ struct ri_sim {
     size_t cap[5];  /* of each: only the buffers an output writes are grown */
     ri_interval *loss;
     size_t loss_cap;
+    long locate_trials; /* the last run's event location trials (ri_sim_locate_trials) */
 };
 
 /* A point at a step end: values and time derivatives (Hermite data). */
@@ -155,7 +156,7 @@ typedef struct run {
     size_t n_loss;
     double peak_d, peak_t, min_d, min_t;
     double settle_start;
-    long attempts, n_steps, n_rej, n_events;
+    long attempts, n_steps, n_rej, n_events, n_locate;
     double thr[J_MAX_COUNT]; /* controller thresholds */
     int j_last;              /* the controller's last rung change */
     double inv_tol;          /* 1 / (rtol delta0): the step error's scale */
@@ -200,6 +201,11 @@ void ri_sim_free(ri_sim **p)
     free((*p)->loss);
     free(*p);
     *p = NULL;
+}
+
+long ri_sim_locate_trials(const ri_sim *ws)
+{
+    return ws ? ws->locate_trials : 0;
 }
 
 void ri_sim_result_free(ri_sim_result *res)
@@ -662,25 +668,70 @@ static void trial_any(run *r, double tau, trial *T)
     }
 }
 
+/* d(delta)/dt at the end of trial T (x_r's rate from the step's own sums where it has them). */
+static double trial_rate(const run *r, const trial *T)
+{
+    const double dxr = T->has_rail ? T->rail.dxr : ri_sim_dxr(&r->m, &T->y, T->g);
+    return ri_sim_dxw(&r->m, &T->y, T->g) - dxr - T->dxo;
+}
+
+/* The root in (0, 1) of the cubic Hermite of delta - target over the step r->a -> Tb (length
+ * tb; fa = delta at the start, of the other sign than Tb->d - target): safeguarded Newton from
+ * the chord's root, as a time in (0, tb). */
+static double hermite_root(const run *r, double tb, double fa, const trial *Tb, double target)
+{
+    const cubic c = hermite_cubic(fa - target, pt_ddelta(&r->a) * tb, Tb->d - target,
+                                  trial_rate(r, Tb) * tb);
+    double lo = 0.0, hi = 1.0, u = (fa - target) / (fa - Tb->d);
+    const int rising = Tb->d > fa;
+    for (int it = 0; it < 8; it++) {
+        const double v = cubic_at(&c, u), dv = (3.0 * c.A * u + 2.0 * c.B) * u + c.s0;
+        if ((v > 0.0) == rising) {
+            hi = u;
+        } else {
+            lo = u;
+        }
+        double un = dv != 0.0 ? u - v / dv : 0.5 * (lo + hi);
+        un = un > lo && un < hi ? un : 0.5 * (lo + hi);
+        const double du = fabs(un - u);
+        u = un;
+        if (du <= 1e-13) {
+            break;
+        }
+    }
+    return u * tb;
+}
+
 /* Root of tau -> delta_end(tau) in (0, tb]; fa = delta now, Tb = trial at tb with the
- * opposite sign. Illinois iteration until the bracket is shorter than EVENT_TOL_ABS +
- * EVENT_TOL_REL tb or delta at its end on Tb's side is within EVENT_TOL_D rtol delta0 of
- * zero (1e-12 m at the default: a contact step's end deflection jumps through zero at a
- * loss of contact, by ~1e-12 m, so the bracket would only shrink by halving there); returns
- * that end (the new regime) and the trial there in *Tb. */
+ * opposite sign. Newton on the step length, each trial's own end rate the slope, aimed at
+ * delta = target, half the window EVENT_TOL_D rtol delta0 on Tb's side (the new regime),
+ * started from the root of the step's cubic Hermite of delta (issue 10, session 6: 2-3
+ * trials per event against ~6 by Illinois alone); a Newton step that leaves the bracket or
+ * does not halve |delta - target| gives way to an Illinois step (modified regula falsi).
+ * Until the bracket is shorter than EVENT_TOL_ABS + EVENT_TOL_REL tb or delta at its end on
+ * Tb's side is within EVENT_TOL_D rtol delta0 of zero (1e-12 m at the default: a contact
+ * step's end deflection jumps through zero at a loss of contact, by ~1e-12 m, so the bracket
+ * would only shrink by halving there); returns that end (the new regime) and the trial there
+ * in *Tb. */
 static double locate(run *r, double tb, double fa, trial *Tb)
 {
     double a = 0.0, b = tb, fb = Tb->d;
     int side = 0;
     const double tol = EVENT_TOL_ABS + EVENT_TOL_REL * tb;
     const double tol_d = EVENT_TOL_D * r->cfg->rtol * r->m.delta0;
+    const double target = Tb->d < 0.0 ? -0.5 * tol_d : 0.5 * tol_d;
+    double c = hermite_root(r, tb, fa, Tb, target), f_prev = INFINITY, c_prev = 0.0,
+           d_prev = 0.0;
     for (int it = 0; it < 200 && b - a > tol && fabs(Tb->d) > tol_d; it++) {
-        double c = b - fb * (b - a) / (fb - fa);
         if (!(c > a && c < b)) {
-            c = 0.5 * (a + b);
+            c = b - fb * (b - a) / (fb - fa);
+            if (!(c > a && c < b)) {
+                c = 0.5 * (a + b);
+            }
         }
         trial Tc;
         trial_any(r, c, &Tc);
+        r->n_locate++;
         if ((Tc.d < 0.0) == (Tb->d < 0.0) || Tc.d == 0.0) {
             b = c;
             fb = Tc.d;
@@ -697,6 +748,15 @@ static double locate(run *r, double tb, double fa, trial *Tb)
             }
             side = 1;
         }
+        /* the slope: the secant of the last two trials once there are two (the end
+         * deflection of a contact step near zero moves at about half delta's rate), else
+         * the trial's end rate */
+        const double f = fabs(Tc.d - target);
+        const double slope = it > 0 ? (Tc.d - d_prev) / (c - c_prev) : trial_rate(r, &Tc);
+        c_prev = c;
+        d_prev = Tc.d;
+        c = f < 0.5 * f_prev && slope != 0.0 ? c - (Tc.d - target) / slope : NAN;
+        f_prev = f;
     }
     return b;
 }
@@ -1862,6 +1922,7 @@ static int fill_result(run *r, ri_sim_result *res)
     res->n_steps = r->n_steps;
     res->n_rejected = r->n_rej;
     res->n_events = r->n_events;
+    ws->locate_trials = r->n_locate;
     res->t_end = r->a.t;
     return RI_OK;
 }

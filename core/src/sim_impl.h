@@ -75,6 +75,9 @@ typedef struct ri_sim_state {
     double q_re[RI_SIM_MAX_MODES], q_im[RI_SIM_MAX_MODES];
 } ri_sim_state;
 
+/* The trials (steps of arbitrary length) event location took in the last run of ws. */
+long ri_sim_locate_trials(const ri_sim *ws);
+
 /* Builds the model (poles/residues via ri_rational_modes). */
 int ri_sim_model_init(ri_sim_model *m, const ri_wheel *w, const ri_rational *tr, double W,
                       ri_error *err);

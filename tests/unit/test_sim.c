@@ -988,6 +988,32 @@ static int same_result(const ri_sim_result *a, const ri_sim_result *b)
 
 /* The coefficient cache and the buffers are reused across runs: the same case gives
  * bit-identical results before and after other cases, and in a fresh workspace. */
+/* Event location (issue 10, session 6): Newton/secant on the step length from the root of
+ * the step's cubic Hermite of delta, stopped within 2e-2 rtol delta0 of delta = 0 on the new
+ * regime's side. Over the 19-speed Fig. 7 sweep at the default rtol the 42 losses and
+ * re-contacts take 111 trials (2.6 per event; Illinois alone from the bracket took 271, 6.5
+ * per event); every located event still has |delta| <= 2e-2 rtol delta0 on the new side or
+ * a bracket of <= 1e-12 s + 1e-10 of the step (events_on_delta_zero checks the times). */
+static void events_located_in_few_trials(void **state)
+{
+    const fixture *fx = *state;
+    ri_sim_config c;
+    long events = 0, trials = 0;
+    for (int k = 0; k < 19; k++) {
+        config(&c, 20.0 + 10.0 * k);
+        c.output = RI_SIM_OUTPUT_NONE;
+        ri_sim_result res;
+        assert_int_equal(run(fx->ws, &c, fx->t, &res), RI_OK);
+        events += (long)res.n_events;
+        trials += ri_sim_locate_trials(fx->ws);
+        ri_sim_result_free(&res);
+    }
+    print_message("Fig. 7 sweep: %ld events located in %ld trials (%.2f per event)\n", events,
+                  trials, (double)trials / (double)events);
+    assert_true(events >= 30);
+    assert_true(trials <= 3 * events);
+}
+
 static void workspace_reuse_is_deterministic(void **state)
 {
     fixture *fx = *state;
@@ -1255,6 +1281,8 @@ int main(void)
                                         fig7_teardown),
         cmocka_unit_test_setup_teardown(linear_tail_end_rules, fig7_setup, fig7_teardown),
         cmocka_unit_test_setup_teardown(events_on_delta_zero, fig7_setup, fig7_teardown),
+        cmocka_unit_test_setup_teardown(events_located_in_few_trials, fig7_setup,
+                                        fig7_teardown),
         cmocka_unit_test_setup_teardown(workspace_reuse_is_deterministic, fig7_setup,
                                         fig7_teardown),
         cmocka_unit_test_setup_teardown(trajectory_pieces_match_eval, fig7_setup,
