@@ -1541,10 +1541,18 @@ static int tail_settle(run *r, const ri_sim_lin_amp *A, double *t_end)
     const double t0 = r->a.t, ds = TAIL_GRID * r->h_max;
     const double t_min_end = r->t_start + r->cfg->min_duration;
     /* the window's start lies in (lo, hi]; exact (lo == hi) once located */
-    double lo = r->settle_start, hi = r->settle_start, t_prev = t0;
+    double lo = r->settle_start, hi = r->settle_start;
+    /* the grid points before ri_sim_lin_fail_until fail: the walk starts at the last of them
+     * (issue 10, session 6: ~80 % of the walk at 160 km/h) */
+    long k0 = 1;
+    if (lo < 0.0) {
+        const double tf = fmin(ri_sim_lin_fail_until(A, r->tail_thr), r->t_limit - t0);
+        k0 = tf > 2.0 * ds ? (long)(tf / ds) : 1;
+    }
+    double t_prev = t0 + (double)(k0 - 1) * ds;
     lin_walk w; /* the grid t0 + k ds */
-    walk_init(r, A, ds, ds, &w);
-    for (long k = 1;; k++) {
+    walk_init(r, A, (double)k0 * ds, ds, &w);
+    for (long k = k0;; k++) {
         const double t_grid = t0 + (double)k * ds;
         double t = fmin(t_grid, r->t_limit);
         int done = 0;

@@ -194,6 +194,15 @@ int ri_sim_lin_amps(const ri_sim_model *m, const ri_sim_lin *L, const ri_sim_sta
                     double xo, const double scale[RI_SIM_LIN_OUT], double eps, int quad,
                     double resid_max, ri_sim_lin_amp *a);
 
+/* A time tau >= 0 before which the settling criterion |g| <= thr[0] (g = d (kH0 + kappa d), d
+ * the first output), |v| <= thr[1], |x_r| <= thr[2] fails at every instant, 0 if none is
+ * shown. The largest oscillating term of (g, v, x_r), each scaled by its threshold (|g| >=
+ * |d| (kH0 - kappa B_d)), is a vector e^{Re mu tau} M (cos, sin) whose largest component is
+ * at least sigma_min(M) e^{Re mu tau} / sqrt(3); every other term adds at most its amplitude
+ * at tau = 0, R0 (all decay): the criterion fails while sigma_min e^{Re mu tau} / sqrt(3) > 1
+ * + R0. */
+double ri_sim_lin_fail_until(const ri_sim_lin_amp *a, const double thr[3]);
+
 /* E_j = e^{lambda_j tau} of the kept modes. */
 void ri_sim_lin_factors(const ri_sim_lin_amp *a, double tau, double *E_re, double *E_im);
 

@@ -411,3 +411,41 @@ double ri_sim_lin_out(const ri_sim_lin_amp *a, int o, const double *E_re, const 
     }
     return s;
 }
+
+double ri_sim_lin_fail_until(const ri_sim_lin_amp *A, const double thr[3])
+{
+    const int outs[3] = {RI_SIM_LIN_D, RI_SIM_LIN_VEL, RI_SIM_LIN_XR};
+    const double sc[3] = {(A->kH0 - A->kappa * A->bound[RI_SIM_LIN_D]) / thr[0], 1.0 / thr[1],
+                          1.0 / thr[2]};
+    int jd = -1; /* the largest term */
+    double big = 0.0;
+    for (int j = 0; j < A->n; j++) {
+        double m = 0.0;
+        for (int o = 0; o < 3; o++) {
+            m += hypot(A->c_re[outs[o]][j], A->c_im[outs[o]][j]) * sc[o];
+        }
+        if (m > big) {
+            big = m;
+            jd = j;
+        }
+    }
+    if (jd < 0 || A->lam_im[jd] == 0.0 || !(sc[0] > 0.0) || !(A->lam_re[jd] < 0.0)) {
+        return 0.0;
+    }
+    double a11 = 0.0, a12 = 0.0, a22 = 0.0, R0 = 0.0; /* M^T M; the rest's bound */
+    for (int o = 0; o < 3; o++) {
+        const double cr = A->c_re[outs[o]][jd] * sc[o], ci = -A->c_im[outs[o]][jd] * sc[o];
+        a11 += cr * cr;
+        a12 += cr * ci;
+        a22 += ci * ci;
+        double rest = 0.0;
+        for (int j = 0; j < A->n; j++) {
+            rest += j == jd ? 0.0 : hypot(A->c_re[outs[o]][j], A->c_im[outs[o]][j]) * sc[o];
+        }
+        R0 = fmax(R0, rest);
+    }
+    const double hd = 0.5 * (a11 - a22);
+    const double smin2 = 0.5 * (a11 + a22) - sqrt(hd * hd + a12 * a12);
+    const double L0 = smin2 > 0.0 ? sqrt(smin2 / 3.0) : 0.0;
+    return L0 > 1.0 + R0 ? log(L0 / (1.0 + R0)) / -A->lam_re[jd] : 0.0;
+}

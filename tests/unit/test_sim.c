@@ -796,6 +796,45 @@ static void quadratic_model_matches_steps(void **state)
     assert_true(err[1] <= 0.1 * err[0] && err[1] <= resid);
 }
 
+/* ri_sim_lin_fail_until (issue 10, session 6: the tail's settling walk starts at it): on the
+ * modal solution of a decaying oscillation (lin_setup's kick of 0.1 m/s, 41 ms later, where
+ * the 42.5 Hz mode dominates as past a joint) the settling criterion of the default
+ * settle_tol (1e-4) fails at every 10 us before the returned time, which is not far before
+ * the last failure (measured: 75.5 of 88.8 ms, x = 0.95 %). */
+static void settling_fails_before_bound(void **state)
+{
+    (void)state;
+    ri_sim_model m;
+    ri_sim_lin L;
+    ri_sim_state y0, y;
+    lin_setup(1e-1, &m, &L, &y0);
+    (void)fixed_steps(&m, 4, y0, 0.04, 8192, &y); /* 40 ms on: the slow mode dominates */
+    const double tol = 1e-4 * m.W, d_tol = 1e-5 * m.delta0;
+    const double thr[3] = {tol, tol * sqrt(m.H0 / m.M), tol * m.H0};
+    const double scale[RI_SIM_LIN_OUT] = {d_tol, thr[1], fmin(d_tol, thr[2]), d_tol};
+    ri_sim_lin_amp a;
+    assert_true(ri_sim_lin_amps(&m, &L, &y, 0.0, scale, 1e-2, 1, INFINITY, &a));
+    const double T = ri_sim_lin_fail_until(&a, thr);
+    double last_fail = -1.0;
+    for (int i = 0; i <= 30000; i++) {
+        const double tau = 1e-5 * i;
+        double E_re[RI_SIM_LIN_TERMS], E_im[RI_SIM_LIN_TERMS];
+        ri_sim_lin_factors(&a, tau, E_re, E_im);
+        const double d = ri_sim_lin_out(&a, RI_SIM_LIN_D, E_re, E_im);
+        const int ok = fabs(d * (a.kH0 + a.kappa * d)) <= thr[0] &&
+                       fabs(ri_sim_lin_out(&a, RI_SIM_LIN_VEL, E_re, E_im)) <= thr[1] &&
+                       fabs(ri_sim_lin_out(&a, RI_SIM_LIN_XR, E_re, E_im)) <= thr[2];
+        last_fail = ok ? last_fail : tau;
+        if (tau < T) {
+            assert_false(ok);
+        }
+    }
+    print_message("x = %.3g: the criterion fails throughout the first %.1f ms (shown), last "
+                  "failure at %.1f ms\n",
+                  a.bound[RI_SIM_LIN_D] / m.delta0, 1e3 * T, 1e3 * last_fail);
+    assert_true(T > 0.02 && T >= 0.6 * last_fail && last_fail < 0.3);
+}
+
 /* The default's linear settling tail against EXP4 to the end (RI_SIM_SCHEME_EXP4_NONLINEAR),
  * Fig. 7 at 80 and 160 km/h with every array: the force samples agree to 3e-6 W (the
  * force the tail's model leaves out is held below 0.1 rtol W; with the default's
@@ -1277,6 +1316,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(force_samples_converge, fig7_setup, fig7_teardown),
         cmocka_unit_test(linear_model_matches_steps),
         cmocka_unit_test(quadratic_model_matches_steps),
+        cmocka_unit_test(settling_fails_before_bound),
         cmocka_unit_test_setup_teardown(linear_tail_matches_nonlinear, fig7_setup,
                                         fig7_teardown),
         cmocka_unit_test_setup_teardown(linear_tail_end_rules, fig7_setup, fig7_teardown),
