@@ -89,11 +89,14 @@ struct ri_sim {
     ri_interval *loss;
     size_t loss_cap;
     long locate_trials; /* the last run's event location trials (ri_sim_locate_trials) */
+    double thr[2][J_MAX_COUNT]; /* the controller's thresholds, q = 3 and 4 (controller_init) */
+    int thr_ok;
 };
 
 /* A point at a step end: values and time derivatives (Hermite data). */
 typedef struct pt {
     double t, xw, dxw, xr, dxr, xo, dxo;
+    double d, dd; /* delta and d(delta)/dt (pt_set_delta), read at every attempt */
 } pt;
 
 /* One attempted step. */
@@ -123,9 +126,9 @@ typedef struct run {
     const ri_sim_config *cfg;
     const ri_trajectory *traj;
     double V, h_max, h_free, t_start, t_limit, t_past;
-    double z_lo, z_hi, xo_end; /* x_o is 0 below z_lo and xo_end from z_hi on */
-    double dt_out;             /* 1 / sample_rate */
-    xo_cache xo_int, xo_out;   /* x_o for the integration and for the output samples */
+    double z_lo, z_hi, xo_end;       /* x_o is 0 below z_lo and xo_end from z_hi on */
+    double dt_out;                   /* 1 / sample_rate */
+    xo_cache xo_int, xo_mid, xo_out; /* x_o for the step ends, the mid-steps, the samples */
     /* kinks as times */
     const double *kink_z;
     size_t n_kinks, ik;
@@ -157,10 +160,10 @@ typedef struct run {
     double peak_d, peak_t, min_d, min_t;
     double settle_start;
     long attempts, n_steps, n_rej, n_events, n_locate;
-    double thr[J_MAX_COUNT]; /* controller thresholds */
-    int j_last;              /* the controller's last rung change */
-    double inv_tol;          /* 1 / (rtol delta0): the step error's scale */
-    int guess_ok;            /* guess_c holds the last contact step's Hermite of delta */
+    const double *thr; /* controller thresholds (the workspace's) */
+    int j_last;        /* the controller's last rung change */
+    double inv_tol;    /* 1 / (rtol delta0): the step error's scale */
+    int guess_ok;      /* guess_c holds the last contact step's Hermite of delta */
     cubic guess_c;
     double guess_inv_h;
 } run;
@@ -433,6 +436,11 @@ static inline double xo_sample(run *r, double z)
 /* x_o and its rate at time t for the integration. */
 static double xo_at(run *r, double t, double *dxo)
 {
+    const double z = r->V * t;
+    if (z >= r->z_hi || z < r->z_lo) { /* the constant pieces' values, without the lookup */
+        *dxo = 0.0;
+        return z >= r->z_hi ? r->xo_end : 0.0;
+    }
     double slope = 0.0;
     const double xo = xo_eval(r->traj, &r->xo_int, r->V * t, &slope);
     *dxo = r->V * slope;
@@ -440,6 +448,13 @@ static double xo_at(run *r, double t, double *dxo)
 }
 
 /* Point at time t for state y, force perturbation g, x_o and its rate dxo. */
+/* p->d, p->dd from its values and rates (after any change of them). */
+static void pt_set_delta(const run *r, pt *p)
+{
+    p->d = r->m.delta0 + p->xw - p->xr - p->xo;
+    p->dd = p->dxw - p->dxr - p->dxo;
+}
+
 static void make_point(const run *r, double t, const ri_sim_state *y, double g, double xo,
                        double dxo, pt *p)
 {
@@ -450,6 +465,7 @@ static void make_point(const run *r, double t, const ri_sim_state *y, double g, 
     p->dxr = ri_sim_dxr(&r->m, y, g);
     p->xo = xo;
     p->dxo = dxo;
+    pt_set_delta(r, p);
 }
 
 /* d x_o/dt just left of a kink at t (xo_eval gives the right slope). */
@@ -463,11 +479,12 @@ static double left_rate(run *r, double t)
 
 static double pt_delta(const run *r, const pt *p)
 {
-    return r->m.delta0 + p->xw - p->xr - p->xo;
+    (void)r;
+    return p->d;
 }
 static double pt_ddelta(const pt *p)
 {
-    return p->dxw - p->dxr - p->dxo;
+    return p->dd;
 }
 
 /* max(a, b) without libm's fmax (a call: NaN semantics); the values here are finite. */
@@ -602,7 +619,9 @@ static double xo_off_cubic(run *r, double h, double xo1, double dxo1)
     if (!(r->V * t0 < r->z_hi && r->V * (t0 + h) > r->z_lo)) {
         return 0.0;
     }
-    const double xm = xo_eval(r->traj, &r->xo_int, r->V * (t0 + 0.5 * h), NULL);
+    /* its own piece: the end and the middle of a step across a node lie in two pieces,
+     * and one cache would switch between them at every attempt */
+    const double xm = xo_eval(r->traj, &r->xo_mid, r->V * (t0 + 0.5 * h), NULL);
     return xm - (0.5 * (r->a.xo + xo1) + 0.125 * h * (r->a.dxo - dxo1));
 }
 
@@ -1020,6 +1039,7 @@ static void end_point(run *r, const trial *T, double t_end, int at_kink, pt *b)
     b->dxr = T->rail.dxr;
     b->xo = T->xo;
     b->dxo = dxo;
+    pt_set_delta(r, b);
 }
 
 /* The cubic Hermite of delta over the step r->a -> b, kept to extrapolate the next step's
@@ -1059,6 +1079,7 @@ static int accept(run *r, const trial *T, const pt *b, int at_kink, const extrem
         double dxo;
         (void)xo_at(r, b->t, &dxo);
         r->a.dxo = dxo;
+        pt_set_delta(r, &r->a);
     }
     return RI_OK;
 }
@@ -1097,11 +1118,19 @@ static void controller_init(run *r)
 {
     r->j_last = J_MAX;
     /* the estimate's local error goes as h^q: q = 4 for EXP4 (the embedded third-order
-     * step), 3 for the others (second-order base steps); factor 0.9 err^(-1/q) */
-    const double q = r->exp4 ? 4.0 : 3.0;
-    for (int j = J_MIN; j <= J_MAX; j++) {
-        r->thr[j - J_MIN] = pow(0.9, q) * exp2(-q * j / LADDER_PER_OCTAVE);
+     * step), 3 for the others (second-order base steps); factor 0.9 err^(-1/q); tabulated
+     * once per workspace (28 pow/exp2 calls were ~0.4 % of a run) */
+    ri_sim *ws = r->ws;
+    if (!ws->thr_ok) {
+        for (int i = 0; i < 2; i++) {
+            const double q = i ? 4.0 : 3.0;
+            for (int j = J_MIN; j <= J_MAX; j++) {
+                ws->thr[i][j - J_MIN] = pow(0.9, q) * exp2(-q * j / LADDER_PER_OCTAVE);
+            }
+        }
+        ws->thr_ok = 1;
     }
+    r->thr = ws->thr[r->exp4 ? 1 : 0];
 }
 
 static int rung_change(run *r, double err)

@@ -108,6 +108,32 @@ void ri_sim_phi(double complex z, double complex phi[4])
     phi[3] = (phi[2] - 1.0 / 6.0) / z; /* |z| >= 1: at most a digit lost per step */
 }
 
+/* ri_sim_phi for real z (the spring node) in real arithmetic: the same operations on the
+ * real parts, so the same values, without complex divisions (library calls) and products. */
+static void phi_real(double z, double phi[4])
+{
+    if (z * z < 1.0) {
+        double u = 1.0 / 24.0, s = 0.0;
+        for (int n = 0; n < 26; n++) {
+            s += u;
+            u = u * z * inv_n5[n];
+            if (fabs(u) < 1e-19) {
+                break;
+            }
+        }
+        phi[3] = s;
+        phi[2] = 1.0 / 6.0 + z * phi[3];
+        phi[1] = 0.5 + z * phi[2];
+        phi[0] = 1.0 + z * phi[1];
+        return;
+    }
+    const double em1 = expm1(z);
+    phi[0] = em1 / z;
+    phi[1] = (em1 - z) / (z * z);
+    phi[2] = (phi[1] - 0.5) / z;
+    phi[3] = (phi[2] - 1.0 / 6.0) / z;
+}
+
 /* Re sum_k resw_k p_k x_k: the modal part of d x_r/dt for modal state x. */
 static double rail_rate(const ri_sim_model *m, const double *x_re, const double *x_im)
 {
@@ -139,14 +165,15 @@ void ri_sim_coef_make(const ri_sim_model *m, double h, ri_sim_coef *c)
     c->cv = -h3 / (6.0 * m->M);       /* int_0^h s (s - h) ds / M */
     c->cm4 = -h4 * h / (30.0 * m->M); /* int_0^h (h - s) s^2 (s - h) ds / M */
     c->cv4 = -h4 / (12.0 * m->M);     /* int_0^h s^2 (s - h) ds / M */
-    double complex ph[4];
+    double pe[4];
     const double ze = m->lambda_e * h;
-    ri_sim_phi(ze, ph);
+    phi_real(ze, pe);
     c->Ee = exp(ze);
-    c->ae = h * creal(ph[0] - ph[1]) / m->c;
-    c->be = h * creal(ph[1]) / m->c;
-    c->ce = h3 * creal(2.0 * ph[2] - ph[1]) / m->c;
-    c->ce4 = h4 * creal(6.0 * ph[3] - 2.0 * ph[2]) / m->c;
+    c->ae = h * (pe[0] - pe[1]) / m->c;
+    c->be = h * pe[1] / m->c;
+    c->ce = h3 * (2.0 * pe[2] - pe[1]) / m->c;
+    c->ce4 = h4 * (6.0 * pe[3] - 2.0 * pe[2]) / m->c;
+    double complex ph[4];
     c->bw = c->m6 + c->be;
     c->kw = c->cm + c->ce;
     c->kw4 = c->cm4 + c->ce4;
