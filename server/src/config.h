@@ -18,6 +18,7 @@ typedef struct rid_config {
     size_t max_body_bytes;      /* default 1 MiB */
     size_t max_cases;           /* cases per asynchronous job; default 1000 */
     size_t sync_max_cases;      /* cases per POST /v1/predict; default 8 */
+    double sync_inline_ms;      /* a sync single case's time on its HTTP thread; 0: never */
     unsigned retain_count;      /* finished jobs kept; default 1000 */
     size_t retain_bytes;        /* bytes of results kept; default 256 MiB */
     unsigned retain_seconds;    /* finished jobs kept this long; default 3600 */

@@ -251,9 +251,12 @@ struct rid_engine_type {
      * must (its waiter, the client watch) and then calls start_held once, which computes a
      * single-case job on the calling thread when a worker slot is idle and no synchronous
      * job is queued (returns 1: the job is final), else queues it for the workers (returns 0:
-     * wait for it as for any job). At most `workers` cases compute at once either way. */
+     * wait for it as for any job). At most `workers` cases compute at once either way.
+     * budget_s > 0 bounds the time the case may hold the calling thread: a case still
+     * computing then is stopped and queued ahead of every other job, to be computed again
+     * by a worker (returns 0). 0: no bound. */
     rid_submit (*submit_held)(rid_engine *e, ri_request *rq, rid_job **out);
-    int (*start_held)(rid_engine *e, rid_job *j);
+    int (*start_held)(rid_engine *e, rid_job *j, double budget_s);
     /* A listed job by id: a new reference, or NULL (unknown, evicted, or id malformed). */
     rid_job *(*find)(rid_engine *e, const char *id);
     /* Called by rid_job_unref on the last reference. */
@@ -328,9 +331,9 @@ static inline rid_submit rid_engine_submit_sync(rid_engine *e, ri_request *rq, c
     return *held ? e->type->submit_held(e, rq, out)
                  : e->type->submit(e, rq, body, len, 0, NULL, out);
 }
-static inline int rid_engine_start_held(rid_engine *e, rid_job *j)
+static inline int rid_engine_start_held(rid_engine *e, rid_job *j, double budget_s)
 {
-    return e->type->start_held(e, j);
+    return e->type->start_held(e, j, budget_s);
 }
 static inline rid_job *rid_engine_find(rid_engine *e, const char *id)
 {

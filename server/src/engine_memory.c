@@ -513,6 +513,8 @@ static void finalize(mem_engine *e, mem_job *j)
 typedef struct stop_ctx {
     mem_engine *e;
     mem_job *j;
+    double until; /* > 0: the case leaves the thread it runs on past this time */
+    int moved;    /* it stopped for that (it is then computed again by a worker) */
 } stop_ctx;
 
 static int job_should_stop(void *ctx)
@@ -522,7 +524,12 @@ static int job_should_stop(void *ctx)
         atomic_load(&s->e->abort_all)) {
         return 1;
     }
-    return rid_now() > s->j->deadline;
+    double now = rid_now();
+    if (s->until > 0 && now > s->until) {
+        s->moved = 1;
+        return 1;
+    }
+    return now > s->j->deadline;
 }
 
 /* First failure of a job (mu held): a stop at shutdown becomes a cancellation, a stop
@@ -578,12 +585,35 @@ static void start_job(mem_engine *e, mem_job *j)
     }
 }
 
-/* Computes case i of j in the slot taken with workspace wk (NULL: none could be allocated,
- * the case fails), records the outcome and frees the slot under mu; returns 1 if the job
- * is complete (the caller then finalises it). */
-static int run_one(mem_engine *e, mem_job *j, size_t i, ri_api_worker *wk)
+static void enqueue_at(mem_engine *e, mem_job *j, int front);
+
+/* What run_one did with its case. */
+typedef enum run_end {
+    RUN_ENDED,    /* computed, failed or stopped; other cases of the job remain */
+    RUN_COMPLETE, /* ... and it was the job's last: the caller finalises the job */
+    RUN_MOVED     /* not done by `until`: queued again at the head, for a worker */
+} run_end;
+
+/* The case ran past `until`: it goes back to the head of the queue, to be computed again
+ * from its start by a worker (mu NOT held; j has one case). */
+static run_end move_to_worker(mem_engine *e, mem_job *j, ri_api_worker *wk, json_t *out)
 {
-    stop_ctx sc = {e, j};
+    json_decref(out);
+    pthread_mutex_lock(&e->mu);
+    release_slot(e, wk);
+    j->next_case = 0;
+    enqueue_at(e, j, 1);
+    pthread_mutex_unlock(&e->mu);
+    return RUN_MOVED;
+}
+
+/* Computes case i of j in the slot taken with workspace wk (NULL: none could be allocated,
+ * the case fails), records the outcome and frees the slot under mu. until > 0 (a single
+ * case on its request's thread): past that time the case is stopped and moved to the
+ * workers instead. */
+static run_end run_one(mem_engine *e, mem_job *j, size_t i, ri_api_worker *wk, double until)
+{
+    stop_ctx sc = {e, j, until, 0};
     json_t *out = NULL;
     ri_api_problem pb;
     memset(&pb, 0, sizeof pb);
@@ -594,6 +624,9 @@ static int run_one(mem_engine *e, mem_job *j, size_t i, ri_api_worker *wk)
         stopped = 0;
     } else if (!stopped) {
         rc = ri_api_run_case(j->rq, i, wk, job_should_stop, &sc, &out, &pb);
+    }
+    if (rc != 0 && sc.moved) {
+        return move_to_worker(e, j, wk, out);
     }
     if (rc != 0 && wk) {
         stopped = job_should_stop(&sc);
@@ -622,7 +655,7 @@ static int run_one(mem_engine *e, mem_job *j, size_t i, ri_api_worker *wk)
     if (rc == 0) {
         rid_metrics_cases(1);
     }
-    return complete;
+    return complete ? RUN_COMPLETE : RUN_ENDED;
 }
 
 static void *worker_main(void *arg)
@@ -648,7 +681,7 @@ static void *worker_main(void *arg)
         start_job(e, j);
         ri_api_worker *wk = take_slot(e);
         pthread_mutex_unlock(&e->mu);
-        if (run_one(e, j, i, wk)) {
+        if (run_one(e, j, i, wk, 0) == RUN_COMPLETE) {
             finalize(e, j); /* consumes our reference */
         } else {
             job_unref(&j);
@@ -786,13 +819,15 @@ static rid_submit new_job(mem_engine *e, ri_request *rq, int listed, const char 
 }
 
 /* j joins the queue (mu held): an asynchronous job at the tail, a synchronous one after the
- * last synchronous job, ahead of every asynchronous one. The queue takes a reference. A
- * job of one case wakes one worker, a sweep all of them (its cases spread). */
-static void enqueue(mem_engine *e, mem_job *j)
+ * last synchronous job, ahead of every asynchronous one — or, front = 1 (a synchronous
+ * case moved off its request's thread, which came before every queued one), at the head.
+ * The queue takes a reference. A job of one case wakes one worker, a sweep all of them
+ * (its cases spread). */
+static void enqueue_at(mem_engine *e, mem_job *j, int front)
 {
     job_ref(j); /* the queue's */
     j->in_queue = 1;
-    mem_job *after = j->listed ? e->qtail : e->qsync; /* NULL: j becomes the head */
+    mem_job *after = front ? NULL : (j->listed ? e->qtail : e->qsync); /* NULL: the head */
     j->qnext = after ? after->qnext : e->qhead;
     if (after) {
         after->qnext = j;
@@ -802,7 +837,7 @@ static void enqueue(mem_engine *e, mem_job *j)
     if (e->qtail == after) {
         e->qtail = j;
     }
-    if (!j->listed) {
+    if (!j->listed && (!front || !e->qsync)) {
         e->qsync = j;
     }
     e->qlen++;
@@ -813,6 +848,11 @@ static void enqueue(mem_engine *e, mem_job *j)
     } else {
         pthread_cond_broadcast(&e->work_cv);
     }
+}
+
+static void enqueue(mem_engine *e, mem_job *j)
+{
+    enqueue_at(e, j, 0);
 }
 
 static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body, size_t len,
@@ -873,8 +913,9 @@ static rid_submit mem_submit_held(rid_engine *base, ri_request *rq, rid_job **ou
 
 /* Runs a held job of one case here, in an idle slot while no synchronous job waits in the
  * queue (their order is kept; queued asynchronous cases come after it anyway): no hand-off
- * to a worker and back. Else it joins the queue, after the synchronous jobs. */
-static int mem_start_held(rid_engine *base, rid_job *job)
+ * to a worker and back. Else it joins the queue, after the synchronous jobs. With
+ * budget_s > 0, a case not done after budget_s goes to the head of the queue instead. */
+static int mem_start_held(rid_engine *base, rid_job *job, double budget_s)
 {
     mem_engine *e = (mem_engine *)base;
     mem_job *j = (mem_job *)job;
@@ -887,16 +928,19 @@ static int mem_start_held(rid_engine *base, rid_job *job)
     if (j->total != 1 || e->qsync || e->busy >= e->cfg.workers) {
         enqueue(e, j);
         pthread_mutex_unlock(&e->mu);
+        rid_metrics_held(RID_HELD_QUEUED);
         return 0;
     }
     j->next_case = 1;
     start_job(e, j);
     ri_api_worker *wk = take_slot(e);
     pthread_mutex_unlock(&e->mu);
-    if (run_one(e, j, 0, wk)) {
+    run_end end = run_one(e, j, 0, wk, budget_s > 0 ? rid_now() + budget_s : 0);
+    rid_metrics_held(end == RUN_MOVED ? RID_HELD_MOVED : RID_HELD_HERE);
+    if (end == RUN_COMPLETE) {
         finalize(e, job_ref(j)); /* consumes the reference taken for it */
     }
-    return 1;
+    return end != RUN_MOVED;
 }
 
 static rid_job *mem_find(rid_engine *base, const char *id)

@@ -1,10 +1,12 @@
 /* http.c — libmicrohttpd daemon and the access handler's state machine.
  *
  * Threading: MHD runs an internal epoll thread pool (MHD_USE_AUTO_INTERNAL_THREAD with
- * MHD_OPTION_THREAD_POOL_SIZE); handlers never block. Bodies are parsed on the parse pool.
- * Cases run on the job engine's own workers, except that the embedded engine computes a
- * synchronous single case on its parse thread when a worker slot is idle (no hand-off to
- * a worker and back; the pool has --workers threads more for it). A request that must wait for
+ * MHD_OPTION_THREAD_POOL_SIZE); handlers never block, except for a bounded synchronous
+ * single case (below). Bodies are parsed on the parse pool. Cases run on the job engine's
+ * own workers, except that the embedded engine computes a synchronous single case where it
+ * was parsed when a worker slot is idle: on the HTTP thread itself for a small body without
+ * a sweep (routes.c predict_here: for at most --sync-inline-ms, then a worker computes it
+ * again), else on its parse thread (the pool has --workers threads more for it). A request that must wait for
  * a job (POST /v1/predict, GET ...?wait_s=N) suspends its connection first and then registers a
  * waiter; the engine resumes it (MHD_resume_connection is callable from any thread) when the
  * job ends or the wait times out, and MHD calls the handler again to send the answer.

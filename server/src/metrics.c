@@ -33,6 +33,7 @@ static const char *const route_names[RID_ROUTE_COUNT] = {
     "other"};
 static const char *const outcome_names[RID_OUT_COUNT] = {"done", "failed", "cancelled"};
 static const char *const reject_names[RID_REJ_COUNT] = {"queue_full", "draining"};
+static const char *const held_names[RID_HELD_COUNT] = {"request_thread", "moved", "queued"};
 
 static struct {
     atomic_ulong requests[RID_ROUTE_COUNT][N_SLOTS + 1]; /* last: other codes */
@@ -42,6 +43,7 @@ static struct {
     atomic_ulong cases;
     atomic_ulong rejects[RID_REJ_COUNT];
     atomic_ulong gone[2]; /* GET ?wait_s, POST /v1/predict */
+    atomic_ulong held[RID_HELD_COUNT];
 } M;
 
 const char *rid_route_name(rid_route r)
@@ -95,6 +97,13 @@ void rid_metrics_reject(rid_reject why)
 void rid_metrics_client_gone(int sync)
 {
     atomic_fetch_add(&M.gone[sync ? 1 : 0], 1);
+}
+
+void rid_metrics_held(rid_held where)
+{
+    if (where < RID_HELD_COUNT) {
+        atomic_fetch_add(&M.held[where], 1);
+    }
 }
 
 static void head(rid_strbuf *b, const char *name, const char *type, const char *help)
@@ -156,6 +165,13 @@ static void render_jobs(rid_strbuf *b)
               atomic_load(&M.gone[0]));
     sb_printf(b, "railimpactd_clients_gone_total{while=\"predict\"} %lu\n",
               atomic_load(&M.gone[1]));
+    head(b, "railimpactd_sync_single_cases_total", "counter",
+         "Synchronous single cases by where they were computed: request_thread, moved (to a "
+         "worker, past --sync-inline-ms), queued (for a worker).");
+    for (size_t i = 0; i < RID_HELD_COUNT; i++) {
+        sb_printf(b, "railimpactd_sync_single_cases_total{where=\"%s\"} %lu\n", held_names[i],
+                  atomic_load(&M.held[i]));
+    }
 }
 
 static void gauge(rid_strbuf *b, const char *name, const char *help, size_t v)

@@ -45,6 +45,17 @@ void rid_metrics_reject(rid_reject why);
  * cancelled), 0 for GET ?wait_s. */
 void rid_metrics_client_gone(int sync);
 
+/* Where a synchronous single case held by the engine (engine.h, start_held) was computed:
+ * on its request's own thread, moved from it to a worker after the time budget, or queued
+ * for a worker at once (no idle slot, or a synchronous job queued). */
+typedef enum rid_held {
+    RID_HELD_HERE = 0,
+    RID_HELD_MOVED,
+    RID_HELD_QUEUED,
+    RID_HELD_COUNT
+} rid_held;
+void rid_metrics_held(rid_held where);
+
 /* Live values sampled by the caller at render time. */
 typedef struct rid_gauges {
     size_t queue_depth, queue_capacity, queued_cases;

@@ -18,6 +18,7 @@
 
 #define PREDICTIONS "/v1/predictions"
 #define MAX_WAIT_S 30.0
+#define INLINE_MAX_BODY 16384 /* larger POST /v1/predict bodies are parsed on the pool */
 
 typedef enum MHD_Result (*route_fn)(rid_req *r);
 
@@ -867,14 +868,20 @@ static int take_callback(rid_req *r, json_t *root, char **state)
 
 /* Parses and validates the body into *rq; a named callback is taken out (*state), and
  * the bytes to store (*len) are then the body without it (malloc'd in *own), else r's own
- * bytes. */
-static int parse_body(rid_req *r, ri_request **rq, char **state, char **own, size_t *len)
+ * bytes. here = 1 (on an HTTP thread): a body with a "sweep" (which may build a trajectory
+ * per geometry) is left for the parse pool, returning 1. */
+static int parse_body(rid_req *r, int here, ri_request **rq, char **state, char **own,
+                      size_t *len)
 {
     json_error_t jerr;
     const char *body = r->body ? r->body : "";
     json_t *root = json_loadb(body, r->len, JSON_REJECT_DUPLICATES | JSON_DECODE_ANY, &jerr);
     *state = *own = NULL;
     *len = r->len;
+    if (here && root && json_object_get(root, "sweep")) {
+        json_decref(root);
+        return 1;
+    }
     if (!root) {
         return ri_api_parse(body, r->len, rq, &r->pb); /* its precise 400 */
     }
@@ -895,17 +902,23 @@ static int parse_body(rid_req *r, ri_request **rq, char **state, char **own, siz
     return rc;
 }
 
-static void parse_task(rid_task *t)
+/* Parses and validates the body, checks the limits and submits the job; r->pending says
+ * what to answer (PEND_SYNC: wait for r->job, *held: start it first). Returns 1 without
+ * doing anything when here = 1 and the body is for the parse pool (see parse_body). */
+static int parse_submit(rid_req *r, int here, int *held)
 {
-    rid_req *r = (rid_req *)((char *)t - offsetof(rid_req, task));
     size_t max_cases = r->sync ? r->h->cfg->sync_max_cases : r->h->cfg->max_cases;
     ri_request *rq = NULL;
     char *cb = NULL, *own = NULL;
     size_t len = 0;
-    int held = 0;
+    *held = 0;
     memset(&r->pb, 0, sizeof r->pb);
     r->pending = PEND_PROBLEM;
-    if (parse_body(r, &rq, &cb, &own, &len) == 0) {
+    int rc = parse_body(r, here, &rq, &cb, &own, &len);
+    if (rc == 1) {
+        return 1;
+    }
+    if (rc == 0) {
         size_t n = ri_request_case_count(rq);
         if (n > max_cases) {
             ri_request_free(&rq);
@@ -923,7 +936,7 @@ static void parse_task(rid_task *t)
             ri_request_free(&rq);
         } else {
             r->submit_rc =
-                r->sync ? rid_engine_submit_sync(r->h->engine, rq, r->body, len, &r->job, &held)
+                r->sync ? rid_engine_submit_sync(r->h->engine, rq, r->body, len, &r->job, held)
                         : rid_engine_submit(r->h->engine, rq, own ? own : r->body, len, 1, cb,
                                             &r->job);
             r->pending = r->submit_rc != RID_SUBMIT_OK ? PEND_REFUSED
@@ -932,19 +945,63 @@ static void parse_task(rid_task *t)
     }
     free(cb);
     free(own);
-    if (r->pending == PEND_SYNC) {
-        watch_client(r); /* first: once the waiter is registered, r may be gone */
-        /* a single case is computed here when a worker slot is idle: no hand-off */
-        if (!(held && rid_engine_start_held(r->h->engine, r->job)) &&
-            rid_engine_wait(r->h->engine, &r->waiter, r->job, sync_wait_s(r), wake, r->c) ==
-                0) {
-            return; /* resumed when the job ends */
-        }
+    return 0;
+}
+
+/* Waits for r's synchronous job, its connection suspended: 1 if it is resumed when the job
+ * ends, 0 if the job is final already. */
+static int wait_sync(rid_req *r)
+{
+    watch_client(r); /* first: once the waiter is registered, r may be gone */
+    return rid_engine_wait(r->h->engine, &r->waiter, r->job, sync_wait_s(r), wake, r->c) == 0;
+}
+
+static void parse_task(rid_task *t)
+{
+    rid_req *r = (rid_req *)((char *)t - offsetof(rid_req, task));
+    int held = 0;
+    parse_submit(r, 0, &held);
+    /* a single case is computed here when a worker slot is idle: no hand-off */
+    if (r->pending == PEND_SYNC && !(held && rid_engine_start_held(r->h->engine, r->job, 0)) &&
+        wait_sync(r)) {
+        return; /* resumed when the job ends */
     }
     MHD_resume_connection(r->c);
 }
 
-/* POST: the body is parsed on the pool (never on an HTTP thread). */
+/* POST /v1/predict on the HTTP thread that received it (--sync-inline-ms > 0, an engine
+ * that holds synchronous single cases, a body without "sweep" of at most INLINE_MAX_BODY
+ * bytes): parsed, computed in an idle worker slot and answered here, with no hand-off to
+ * another thread and back. The case holds this thread for at most --sync-inline-ms (its
+ * time domain is stopped then and computed again by a worker), the parse for one
+ * geometry's trajectory, track fit and radiation model at most (each built once per
+ * process, then cached). Anything else waits suspended as from the parse pool. 1 when the
+ * body is for the parse pool after all. */
+static int predict_here(rid_req *r, enum MHD_Result *ret)
+{
+    int held = 0;
+    if (parse_submit(r, 1, &held) != 0) {
+        return 1;
+    }
+    *ret = MHD_YES;
+    if (r->pending == PEND_SYNC &&
+        !(held &&
+          rid_engine_start_held(r->h->engine, r->job, r->h->cfg->sync_inline_ms * 1e-3))) {
+        set_timeout(r, sync_wait_s(r));
+        MHD_suspend_connection(r->c);
+        r->phase = PH_WAITING;
+        if (!wait_sync(r)) {
+            MHD_resume_connection(r->c); /* final already: the handler runs again at once */
+        }
+        return 0;
+    }
+    end_wait(r, 0); /* its --max-waiters slot; the connection's timeout is unchanged */
+    *ret = rid_route_resumed(r);
+    return 0;
+}
+
+/* POST: the body is parsed on the pool (never on an HTTP thread), except a synchronous
+ * request that predict_here takes. */
 static enum MHD_Result start_parse(rid_req *r, int sync)
 {
     r->sync = sync;
@@ -956,6 +1013,11 @@ static enum MHD_Result start_parse(rid_req *r, int sync)
                          "retry later, or submit to POST /v1/predictions and poll",
                          r->h->cfg->max_waiters);
         return rid_problem_retry(r, &pb, "1");
+    }
+    enum MHD_Result ret;
+    if (sync && r->h->cfg->sync_inline_ms > 0 && r->h->engine->type->start_held &&
+        r->len <= INLINE_MAX_BODY && predict_here(r, &ret) == 0) {
+        return ret;
     }
     if (sync) {
         set_timeout(r, sync_wait_s(r));

@@ -240,6 +240,8 @@ typedef struct bg_client {
     long status;
     size_t len;
     int has_cases; /* the answer holds a computed case */
+    char *bytes;   /* keep = 1: the answer's body (owned) */
+    int keep;
 } bg_client;
 
 static void *bg_main(void *p)
@@ -252,6 +254,10 @@ static void *bg_main(void *p)
         c->status = r.status;
         c->len = r.len;
         c->has_cases = r.body && strstr(r.body, "\"cases\":[{") != NULL;
+        if (c->keep) {
+            c->bytes = r.body;
+            r.body = NULL;
+        }
     }
     ht_resp_free(&r);
     return NULL;
@@ -269,7 +275,7 @@ static void t_csv_off_http_threads(void **state)
     char *id = run_job(&d, BIG_HISTORY, &len);
     char path[160];
     snprintf(path, sizeof path, "/v1/predictions/%s?table=history", id);
-    bg_client c[2] = {{&d, path, NULL, 0, 0, 0}, {&d, path, NULL, 0, 0, 0}};
+    bg_client c[2] = {{&d, path, NULL, 0, 0, 0, NULL, 0}, {&d, path, NULL, 0, 0, 0, NULL, 0}};
     pthread_t t[2];
     for (int i = 0; i < 2; i++) {
         assert_int_equal(pthread_create(&t[i], NULL, bg_main, &c[i]), 0);
@@ -465,7 +471,7 @@ static void t_sync_ahead_of_queued_async_cases(void **state)
     snprintf(path, sizeof path, "/v1/predictions/%s", id);
     assert_true(metric_reaches(&d, "railimpactd_workers_busy", 1, 30) == 1);
     const long d0 = job_done(&d, path, st, sizeof st); /* case d0 is computing */
-    bg_client c = {&d, "/v1/predict", HT_FIG7, 0, 0, 0};
+    bg_client c = {&d, "/v1/predict", HT_FIG7, 0, 0, 0, NULL, 0};
     bg_main(&c);
     assert_int_equal(c.status, 200);
     assert_true(c.has_cases);
@@ -480,6 +486,60 @@ static void t_sync_ahead_of_queued_async_cases(void **state)
     ht_resp_free(&r);
     free(id);
     assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
+/* One case of SLOW_CASES (~0.4 s in a Release build). */
+#define SLOW_CASE                                                                              \
+    "{\"joint\":{\"type\":\"dipped\",\"gap_mm\":7,\"height_difference_mm\":1,"                 \
+    "\"dip_depth_mm\":30,\"dip_length_m\":5},\"vehicle\":{\"speed_kmh\":0.7},"                 \
+    "\"solver\":{\"rtol\":1e-10},\"output\":{\"history\":false}}"
+
+#define HELD "railimpactd_sync_single_cases_total{where=\""
+
+/* A synchronous single case is parsed and computed on the HTTP thread that received it,
+ * for at most --sync-inline-ms (default 5 ms): a case slow by its request is then stopped
+ * and computed again by a worker, so with a single HTTP thread /metrics and /healthz
+ * answer while it runs there; its answer is still the asynchronous job's result, byte for
+ * byte. With --sync-inline-ms 0 it is computed whole where it was parsed (the parse pool). */
+static void t_sync_slow_case_leaves_http_thread(void **state)
+{
+    (void)state;
+    for (int inline_off = 0; inline_off < 2; inline_off++) {
+        ht_daemon d;
+        const char *args[] = {
+            "--workers", "2", "--http-threads", "1", "--sync-inline-ms", inline_off ? "0" : "5",
+            NULL};
+        assert_int_equal(ht_start(&d, args), 0);
+        bg_client c = {&d, "/v1/predict", SLOW_CASE, 0, 0, 0, NULL, 1};
+        pthread_t t;
+        assert_int_equal(pthread_create(&t, NULL, bg_main, &c), 0);
+        if (!inline_off) {
+            /* never, if the case kept the HTTP thread to its end */
+            assert_true(metric_reaches(&d, HELD "moved\"}", 1, 60) == 1);
+            assert_int_equal(metric(&d, "railimpactd_workers_busy"), 1); /* it runs there */
+            ht_resp h;
+            assert_int_equal(ht_request(&d, "GET", "/healthz", NULL, NULL, 0, 0, &h), 0);
+            assert_int_equal(h.status, 200);
+            ht_resp_free(&h);
+        }
+        pthread_join(t, NULL);
+        assert_int_equal(c.status, 200);
+        assert_true(c.has_cases);
+        assert_int_equal(metric(&d, HELD "moved\"}"), inline_off ? 0 : 1);
+        assert_int_equal(metric(&d, HELD "request_thread\"}"), inline_off ? 1 : 0);
+        assert_int_equal(metric(&d, HELD "queued\"}"), 0);
+        size_t len = 0;
+        char *id = run_job(&d, SLOW_CASE, &len);
+        char path[96];
+        snprintf(path, sizeof path, "/v1/predictions/%s", id);
+        ht_resp r;
+        assert_int_equal(ht_request(&d, "GET", path, NULL, NULL, 0, 0, &r), 0);
+        assert_non_null(strstr(r.body, c.bytes)); /* "result": the same bytes */
+        ht_resp_free(&r);
+        free(id);
+        free(c.bytes);
+        assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+    }
 }
 
 /* --max-waiters 2: two long-polls wait; a third is answered at once with the status and
@@ -595,6 +655,7 @@ int main(void)
         cmocka_unit_test(t_large_result_kept_until_fetched),
         cmocka_unit_test(t_sync_cancelled_when_client_leaves),
         cmocka_unit_test(t_sync_ahead_of_queued_async_cases),
+        cmocka_unit_test(t_sync_slow_case_leaves_http_thread),
         cmocka_unit_test(t_waiters_bounded),
         cmocka_unit_test(t_wait_longer_than_idle_timeout),
     };
