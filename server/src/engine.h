@@ -241,7 +241,8 @@ struct rid_engine_type {
     /* Accepts a validated request. rq is stolen (even on refusal); body/len are its JSON
      * bytes (borrowed: an engine that hands cases to other processes stores them).
      * listed: 1 makes the job reachable by find() and subject to retention; 0 for
-     * synchronous requests. callback: the "callback" member's JSON (borrowed; NULL: none),
+     * synchronous requests (the embedded engine keys its results' heads by short bodies,
+     * heads.h). callback: the "callback" member's JSON (borrowed; NULL: none),
      * kept with the job, shown by view, replaced by set_callback, and the reason on_final
      * is called. On RID_SUBMIT_OK *out is a new reference. */
     rid_submit (*submit)(rid_engine *e, ri_request *rq, const char *body, size_t len,
@@ -255,7 +256,8 @@ struct rid_engine_type {
      * budget_s > 0 bounds the time the case may hold the calling thread: a case still
      * computing then is stopped and queued ahead of every other job, to be computed again
      * by a worker (returns 0). 0: no bound. */
-    rid_submit (*submit_held)(rid_engine *e, ri_request *rq, rid_job **out);
+    rid_submit (*submit_held)(rid_engine *e, ri_request *rq, const char *body, size_t len,
+                              rid_job **out);
     int (*start_held)(rid_engine *e, rid_job *j, double budget_s);
     /* A listed job by id: a new reference, or NULL (unknown, evicted, or id malformed). */
     rid_job *(*find)(rid_engine *e, const char *id);
@@ -328,7 +330,7 @@ static inline rid_submit rid_engine_submit_sync(rid_engine *e, ri_request *rq, c
                                                 size_t len, rid_job **out, int *held)
 {
     *held = e->type->submit_held != NULL && ri_request_case_count(rq) == 1;
-    return *held ? e->type->submit_held(e, rq, out)
+    return *held ? e->type->submit_held(e, rq, body, len, out)
                  : e->type->submit(e, rq, body, len, 0, NULL, out);
 }
 static inline int rid_engine_start_held(rid_engine *e, rid_job *j, double budget_s)

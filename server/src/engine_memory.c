@@ -34,6 +34,8 @@
  *    done job whose result nobody has fetched yet and that is younger than retain_min_s
  *    (a poller must see its result even when it alone exceeds the bytes limit) — and
  *    every job past the age limit.
+ *  - The head of a result (`{"model":…,"cases":[`, the model echo encoded) is kept per
+ *    short request body (heads.h): a repeated request copies it instead of encoding it.
  *  - Memory: freeing a large result leaves glibc's heaps holding the pages; when more than
  *    TRIM_BYTES were freed the timer thread calls malloc_trim(0) to give them back.
  *  - Timer thread: once a second (or at the next waiter deadline) wakes the waiters whose
@@ -51,6 +53,7 @@
 #include <time.h>
 
 #include "callback.h"
+#include "heads.h"
 #include "metrics.h"
 
 #define N_BUCKETS 1024
@@ -75,9 +78,11 @@ struct mem_job {
     double t_accept, t_start, deadline, t_final;
     rid_blob *result; /* when DONE */
     int listed, in_queue;
-    int held;               /* submitted by mem_submit_held, not yet started */
-    int fetched;            /* a request has been given the result */
-    char *callback;         /* the "callback" member's JSON (callback.c), or NULL */
+    int held;       /* submitted by mem_submit_held, not yet started */
+    int fetched;    /* a request has been given the result */
+    char *callback; /* the "callback" member's JSON (callback.c), or NULL */
+    char *body;     /* the request's bytes (at most RID_HEADS_MAX_BODY), or NULL */
+    size_t body_len;
     mem_job *qnext;         /* queue */
     mem_job *hnext;         /* hash chain */
     mem_job *fprev, *fnext; /* finished list */
@@ -106,6 +111,7 @@ typedef struct mem_engine {
     size_t n_threads;
     ri_api_worker **wk_free; /* idle case workspaces (cfg.workers; NULL: allocation failed) */
     size_t n_wk_free;
+    rid_heads *heads; /* results' heads by request body (NULL: not cached) */
     pthread_t timer;
     int timer_started;
 } mem_engine;
@@ -130,6 +136,7 @@ static void job_free(rid_job *base)
     free_cases(j);
     rid_blob_unref(&j->result);
     free(j->callback);
+    free(j->body);
     free(j);
 }
 
@@ -362,7 +369,7 @@ static void result_release(void *owner)
 
 /* The bytes of ri_api_response(rq, []) up to its empty case array, `{"model":…,"cases":[`,
  * so that head + cases joined by "," + "]}" are the bytes of the whole document. */
-static char *result_head(const ri_request *rq, size_t *len)
+static char *encode_head(const ri_request *rq, size_t *len)
 {
     json_t *none = json_array();
     json_t *shell = none ? ri_api_response(rq, none) : NULL;
@@ -379,13 +386,23 @@ static char *result_head(const ri_request *rq, size_t *len)
     return s;
 }
 
+/* j's head: the one stored for its request's bytes, else encoded (and stored). */
+static char *result_head(mem_engine *e, const mem_job *j, size_t *len)
+{
+    char *s = j->body ? rid_heads_get(e->heads, j->body, j->body_len, len) : NULL;
+    if (!s && (s = encode_head(j->rq, len)) != NULL && j->body) {
+        rid_heads_put(e->heads, j->body, j->body_len, s, *len);
+    }
+    return s;
+}
+
 /* The result of a job whose cases are all computed; takes over j->enc. NULL if out of
  * memory. */
-static rid_blob *assemble(mem_job *j)
+static rid_blob *assemble(mem_engine *e, mem_job *j)
 {
     size_t n = j->total, head_len = 0;
     mem_result *m = calloc(1, sizeof *m + (2 * n + 1) * sizeof m->parts[0]);
-    char *head = m ? result_head(j->rq, &head_len) : NULL;
+    char *head = m ? result_head(e, j, &head_len) : NULL;
     if (!head) {
         free(m);
         return NULL;
@@ -412,7 +429,8 @@ static rid_blob *assemble(mem_job *j)
 
 /* Builds the result or the failure of a job whose cases have all ended. Runs unlocked:
  * no other thread touches rq or cases once finished == total. */
-static rid_job_state build_final(mem_job *j, rid_blob **result, ri_api_problem *pb)
+static rid_job_state build_final(mem_engine *e, mem_job *j, rid_blob **result,
+                                 ri_api_problem *pb)
 {
     if (atomic_load(&j->cancel)) {
         rid_problem_set(pb, j->cancel_shutdown ? 503 : 409, "Cancelled",
@@ -425,7 +443,7 @@ static rid_job_state build_final(mem_job *j, rid_blob **result, ri_api_problem *
         *pb = j->problem;
         return RID_JOB_FAILED;
     }
-    *result = assemble(j);
+    *result = assemble(e, j);
     if (!*result) {
         rid_problem_set(pb, 500, "Internal error", "the response could not be assembled");
         return RID_JOB_FAILED;
@@ -458,7 +476,7 @@ static void finalize(mem_engine *e, mem_job *j)
     rid_blob *result = NULL;
     ri_api_problem pb;
     memset(&pb, 0, sizeof pb);
-    rid_job_state st = build_final(j, &result, &pb);
+    rid_job_state st = build_final(e, j, &result, &pb);
     ri_request_free(&j->rq);
     free_cases(j);
 
@@ -764,6 +782,7 @@ static void mem_free(rid_engine *base)
     }
     free(e->wk_free);
     free(e->threads);
+    rid_heads_free(&e->heads);
     pthread_mutex_destroy(&e->mu);
     pthread_cond_destroy(&e->work_cv);
     pthread_cond_destroy(&e->idle_cv);
@@ -795,9 +814,19 @@ static mem_job *job_new(mem_engine *e, ri_request *rq, int listed)
     return j;
 }
 
+/* Keeps a copy of a short request body, the key of the job's head (heads.h); without it
+ * the head is encoded. */
+static void keep_body(mem_job *j, const char *body, size_t len)
+{
+    if (body && len <= RID_HEADS_MAX_BODY && (j->body = malloc(len ? len : 1)) != NULL) {
+        memcpy(j->body, body, len);
+        j->body_len = len;
+    }
+}
+
 /* A new job for rq (stolen), or a refusal (draining, out of memory). */
-static rid_submit new_job(mem_engine *e, ri_request *rq, int listed, const char *callback,
-                          mem_job **out)
+static rid_submit new_job(mem_engine *e, ri_request *rq, const char *body, size_t len,
+                          int listed, const char *callback, mem_job **out)
 {
     *out = NULL;
     if (atomic_load(&e->draining)) {
@@ -814,6 +843,7 @@ static rid_submit new_job(mem_engine *e, ri_request *rq, int listed, const char 
         job_unref(&j);
         return RID_SUBMIT_NOMEM;
     }
+    keep_body(j, body, len);
     *out = j;
     return RID_SUBMIT_OK;
 }
@@ -859,11 +889,9 @@ static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body,
                              int listed, const char *callback, rid_job **out)
 {
     mem_engine *e = (mem_engine *)base;
-    (void)body; /* rq is all this engine needs */
-    (void)len;
     *out = NULL;
     mem_job *j = NULL;
-    rid_submit rc = new_job(e, rq, listed, callback, &j);
+    rid_submit rc = new_job(e, rq, body, len, listed, callback, &j);
     if (rc != RID_SUBMIT_OK) {
         return rc;
     }
@@ -888,12 +916,13 @@ static rid_submit mem_submit(rid_engine *base, ri_request *rq, const char *body,
 
 /* A synchronous job accepted but not queued: active (a drain waits for it), started by
  * mem_start_held. */
-static rid_submit mem_submit_held(rid_engine *base, ri_request *rq, rid_job **out)
+static rid_submit mem_submit_held(rid_engine *base, ri_request *rq, const char *body,
+                                  size_t len, rid_job **out)
 {
     mem_engine *e = (mem_engine *)base;
     *out = NULL;
     mem_job *j = NULL;
-    rid_submit rc = new_job(e, rq, 0, NULL, &j);
+    rid_submit rc = new_job(e, rq, body, len, 0, NULL, &j);
     if (rc != RID_SUBMIT_OK) {
         return rc;
     }
@@ -1166,6 +1195,7 @@ rid_engine *rid_engine_memory_new(const rid_engine_config *cfg, char *err, size_
     e->cfg.queue = NULL; /* not needed, and not owned */
     e->threads = calloc(cfg->workers, sizeof *e->threads);
     e->wk_free = calloc(cfg->workers, sizeof(ri_api_worker *));
+    e->heads = rid_heads_new(); /* NULL: heads are encoded every time */
     int ok = e->threads != NULL && e->wk_free != NULL;
     while (ok && e->n_wk_free < cfg->workers) { /* NULL when out of memory: cases fail */
         e->wk_free[e->n_wk_free++] = ri_api_worker_new();
