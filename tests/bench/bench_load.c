@@ -14,12 +14,28 @@
  * sends R requests/s on a fixed schedule (open loop; latency is measured from the
  * scheduled time, so a stalled server is not hidden). --pid P prints the daemon's VmRSS
  * every 10 s and at the end (memory should stay flat). Prints throughput and latency
- * percentiles per scenario. Not run by CI (the targets are for 2 cores; docs/server.md). */
+ * percentiles per scenario. Not run by CI (the targets are for 2 cores; docs/server.md).
+ *
+ * --client raw (fig7, fig7-history; an http://IPv4:PORT url): instead of libcurl, one
+ * epoll loop over `concurrency` keep-alive sockets that writes the request bytes and reads
+ * the answer by its Content-Length, and sleeps exactly until the next scheduled send
+ * (epoll_pwait2). On a 2-core machine where the client shares the cores with the daemon,
+ * libcurl's ~0.1 ms of CPU per request (and its 1 ms poll granularity) is part of what an
+ * open-loop run measures; this client costs a few microseconds per request. */
+#define _GNU_SOURCE /* epoll_pwait2 */
+#include <arpa/inet.h>
 #include <curl/curl.h>
+#include <errno.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
+#include <sys/epoll.h>
+#include <sys/socket.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "../common/ri_growbuf.h"
 
@@ -68,6 +84,7 @@ typedef struct opts {
     double duration, rate;
     int concurrency;
     long pid;
+    int raw; /* --client raw */
 } opts;
 
 typedef struct slot {
@@ -204,8 +221,43 @@ static int finish(CURLM *m, slot *s, const opts *o, stats *st, long code)
     return 1;
 }
 
+static void run_raw(const opts *o, const scenario *sc);
+
+/* Prints a scenario's line: throughput, latency percentiles, errors, RSS (rss0 >= 0). */
+static void report(const opts *o, const scenario *sc, stats *st, double wall, size_t late,
+                   long rss0)
+{
+    qsort(st->lat, st->n, sizeof *st->lat, cmp);
+    printf("%-13s %s conc=%d rate=%s%.0f%s: %zu ok, %zu errors in %.1f s = %.1f /s; latency "
+           "ms p50 %.2f p90 %.2f p99 %.2f max %.2f",
+           sc->name, sc->job ? "jobs" : "requests", o->concurrency, o->rate > 0 ? "" : "max ",
+           o->rate, o->raw ? " raw" : "", st->n, st->errors, wall, (double)st->n / wall,
+           1e3 * pct(st, 50), 1e3 * pct(st, 90), 1e3 * pct(st, 99), 1e3 * pct(st, 100));
+    if (st->errors) {
+        printf("; errors: %zu transport, %zu 2xx, %zu 3xx, %zu 4xx, %zu 5xx, %zu 503",
+               st->by_code[0], st->by_code[1], st->by_code[2], st->by_code[3], st->by_code[4],
+               st->by_code[5]);
+    }
+    if (st->jobs_accepted) {
+        printf("; jobs accepted %zu, done %zu, lost %zu", st->jobs_accepted, st->jobs_done,
+               st->jobs_accepted - st->jobs_done);
+    }
+    if (late) {
+        printf(" (client fell behind the schedule)");
+    }
+    if (o->pid && rss0 >= 0) {
+        printf("; rss %ld -> %ld kB", rss0, rss_kb(o->pid));
+    }
+    printf("\n");
+    fflush(stdout);
+}
+
 static void run(const opts *o, const scenario *sc)
 {
+    if (o->raw && !sc->job) {
+        run_raw(o, sc);
+        return;
+    }
     CURLM *m = curl_multi_init();
     slot *slots = calloc((size_t)o->concurrency, sizeof *slots);
     stats st = {0};
@@ -281,30 +333,7 @@ static void run(const opts *o, const scenario *sc)
             next_rss += 10;
         }
     }
-    double wall = now_s() - t_start;
-    qsort(st.lat, st.n, sizeof *st.lat, cmp);
-    printf("%-13s %s conc=%d rate=%s%.0f: %zu ok, %zu errors in %.1f s = %.1f /s; latency ms "
-           "p50 %.2f p90 %.2f p99 %.2f max %.2f",
-           sc->name, sc->job ? "jobs" : "requests", o->concurrency, o->rate > 0 ? "" : "max ",
-           o->rate, st.n, st.errors, wall, (double)st.n / wall, 1e3 * pct(&st, 50),
-           1e3 * pct(&st, 90), 1e3 * pct(&st, 99), 1e3 * pct(&st, 100));
-    if (st.errors) {
-        printf("; errors: %zu transport, %zu 2xx, %zu 3xx, %zu 4xx, %zu 5xx, %zu 503",
-               st.by_code[0], st.by_code[1], st.by_code[2], st.by_code[3], st.by_code[4],
-               st.by_code[5]);
-    }
-    if (st.jobs_accepted) {
-        printf("; jobs accepted %zu, done %zu, lost %zu", st.jobs_accepted, st.jobs_done,
-               st.jobs_accepted - st.jobs_done);
-    }
-    if (late) {
-        printf(" (client fell behind the schedule)");
-    }
-    if (o->pid) {
-        printf("; rss %ld -> %ld kB", rss0, rss_kb(o->pid));
-    }
-    printf("\n");
-    fflush(stdout);
+    report(o, sc, &st, now_s() - t_start, late, rss0);
     for (int i = 0; i < o->concurrency; i++) {
         curl_easy_cleanup(slots[i].e);
         curl_slist_free_all(slots[i].hdr);
@@ -313,6 +342,178 @@ static void run(const opts *o, const scenario *sc)
     free(slots);
     free(st.lat);
     curl_multi_cleanup(m);
+}
+
+/* ---- --client raw --------------------------------------------------------------------- */
+
+typedef struct rconn {
+    int fd, busy;
+    double t0;
+    char head[4096]; /* the answer's header block, until its end is seen */
+    size_t hlen, body_left;
+    int have_head;
+    long code;
+} rconn;
+
+/* The answer's status and Content-Length once its header block is complete: 1, 0 (more
+ * bytes needed) or -1 (no Content-Length: not supported here). */
+static int raw_head(rconn *c)
+{
+    char *end = memmem(c->head, c->hlen, "\r\n\r\n", 4);
+    if (!end) {
+        return c->hlen >= sizeof c->head - 1 ? -1 : 0;
+    }
+    *end = '\0';
+    c->code = strtol(c->head + 9, NULL, 10); /* "HTTP/1.1 200" */
+    const char *cl = strcasestr(c->head, "\r\nContent-Length:");
+    if (!cl) {
+        return -1;
+    }
+    size_t have = c->hlen - (size_t)(end + 4 - c->head);
+    size_t total = strtoul(cl + 17, NULL, 10);
+    c->body_left = total > have ? total - have : 0;
+    c->have_head = 1;
+    return 1;
+}
+
+static int raw_connect(const struct sockaddr_in *a, int ep, rconn *c)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0), one = 1;
+    if (fd < 0 || connect(fd, (const struct sockaddr *)a, sizeof *a) != 0) {
+        if (fd >= 0) {
+            close(fd);
+        }
+        return -1;
+    }
+    setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    struct epoll_event ev = {.events = EPOLLIN, .data.ptr = c};
+    epoll_ctl(ep, EPOLL_CTL_ADD, fd, &ev);
+    c->fd = fd;
+    return 0;
+}
+
+/* Reads what c's socket has; returns 1 when its answer is complete, -1 on a failure. */
+static int raw_read(rconn *c)
+{
+    char buf[65536];
+    for (;;) {
+        ssize_t n = recv(c->fd, buf, sizeof buf, MSG_DONTWAIT);
+        if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+            return 0;
+        }
+        if (n <= 0) {
+            return -1;
+        }
+        size_t k = (size_t)n;
+        if (!c->have_head) {
+            size_t take = k < sizeof c->head - 1 - c->hlen ? k : sizeof c->head - 1 - c->hlen;
+            memcpy(c->head + c->hlen, buf, take);
+            c->hlen += take;
+            int h = raw_head(c);
+            if (h < 0) {
+                return -1;
+            }
+            if (h == 0) {
+                continue;
+            }
+            k -= take; /* the bytes of this read beyond the copied ones are body */
+        }
+        c->body_left -= k < c->body_left ? k : c->body_left;
+        if (c->body_left == 0) {
+            return 1;
+        }
+    }
+}
+
+static void run_raw(const opts *o, const scenario *sc)
+{
+    struct sockaddr_in a = {.sin_family = AF_INET};
+    char host[64] = "";
+    unsigned port = 0;
+    if (sscanf(o->url, "http://%63[0-9.]:%u", host, &port) != 2 ||
+        inet_pton(AF_INET, host, &a.sin_addr) != 1) {
+        printf("bench_load: --client raw needs an http://IPv4:PORT url\n");
+        return;
+    }
+    a.sin_port = htons((uint16_t)port);
+    char req[2048], auth[300] = "";
+    if (o->token) {
+        snprintf(auth, sizeof auth, "Authorization: Bearer %s\r\n", o->token);
+    }
+    int rl = snprintf(req, sizeof req,
+                      "POST %s HTTP/1.1\r\nHost: %s\r\nContent-Type: application/json\r\n"
+                      "%sContent-Length: %zu\r\n\r\n%s",
+                      sc->path, host, auth, strlen(sc->body), sc->body);
+    int ep = epoll_create1(0);
+    rconn *cs = calloc((size_t)o->concurrency, sizeof *cs);
+    stats st = {0};
+    for (int i = 0; i < o->concurrency; i++) {
+        cs[i].fd = -1;
+    }
+    double t_start = now_s(), t_end = t_start + o->duration, next = t_start;
+    size_t in_flight = 0, late = 0;
+    int next_conn = 0;
+    for (;;) {
+        double t = now_s();
+        for (int k = 0; k < o->concurrency && t < t_end && (o->rate <= 0 || next <= t); k++) {
+            rconn *c = &cs[next_conn];
+            next_conn = (next_conn + 1) % o->concurrency;
+            if (c->busy || (c->fd < 0 && raw_connect(&a, ep, c) != 0)) {
+                continue;
+            }
+            c->t0 = o->rate > 0 ? next : t;
+            next += o->rate > 0 ? 1.0 / o->rate : 0;
+            c->busy = 1;
+            c->hlen = 0;
+            c->have_head = 0;
+            if (send(c->fd, req, (size_t)rl, MSG_NOSIGNAL) != rl) {
+                error(&st, 0);
+                close(c->fd);
+                c->fd = -1;
+                c->busy = 0;
+                continue;
+            }
+            in_flight++;
+        }
+        if (o->rate > 0 && next < t - 1.0) {
+            late++;
+        }
+        if (t >= t_end && in_flight == 0) {
+            break;
+        }
+        double wait = o->rate > 0 && t < t_end ? next - now_s() : 0.05;
+        wait = wait < 0 ? 0 : (wait > 0.05 ? 0.05 : wait);
+        struct timespec ts = {(time_t)wait, (long)((wait - (double)(time_t)wait) * 1e9)};
+        struct epoll_event evs[64];
+        int n = epoll_pwait2(ep, evs, 64, &ts, NULL);
+        for (int i = 0; i < n; i++) {
+            rconn *c = evs[i].data.ptr;
+            int r = raw_read(c);
+            if (r == 0) {
+                continue;
+            }
+            if (r > 0 && c->code == (sc->expect ? sc->expect : 200)) {
+                record(&st, now_s() - c->t0);
+            } else {
+                error(&st, r > 0 ? c->code : 0);
+            }
+            if (r < 0) {
+                close(c->fd); /* the next request reconnects */
+                c->fd = -1;
+            }
+            c->busy = 0;
+            in_flight--;
+        }
+    }
+    report(o, sc, &st, now_s() - t_start, late, -1);
+    for (int i = 0; i < o->concurrency; i++) {
+        if (cs[i].fd >= 0) {
+            close(cs[i].fd);
+        }
+    }
+    close(ep);
+    free(cs);
+    free(st.lat);
 }
 
 static int reachable(const char *url)
@@ -334,14 +535,14 @@ static int reachable(const char *url)
 
 static int parse(opts *o, int argc, char **argv)
 {
-    *o = (opts){"http://127.0.0.1:8080", "all", NULL, 10, 0, 16, 0};
+    *o = (opts){"http://127.0.0.1:8080", "all", NULL, 10, 0, 16, 0, 0};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !v) {
             printf(
                 "usage: bench_load [--url U] [--duration S] [--concurrency N] [--rate R]\n"
                 "                  [--scenario all|fig7|fig7-history|sweep19|mix] [--token T]"
-                " [--pid P]\n");
+                " [--pid P]\n                  [--client curl|raw]\n");
             return strcmp(a, "--help") ? -1 : 1;
         }
         i++;
@@ -359,6 +560,8 @@ static int parse(opts *o, int argc, char **argv)
             o->token = v;
         } else if (!strcmp(a, "--pid")) {
             o->pid = strtol(v, NULL, 10);
+        } else if (!strcmp(a, "--client")) {
+            o->raw = !strcmp(v, "raw");
         } else {
             return -1;
         }
