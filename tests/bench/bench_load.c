@@ -227,7 +227,9 @@ static void run_raw(const opts *o, const scenario *sc);
 static void report(const opts *o, const scenario *sc, stats *st, double wall, size_t late,
                    long rss0)
 {
-    qsort(st->lat, st->n, sizeof *st->lat, cmp);
+    if (st->n) {
+        qsort(st->lat, st->n, sizeof *st->lat, cmp);
+    }
     printf("%-13s %s conc=%d rate=%s%.0f%s: %zu ok, %zu errors in %.1f s = %.1f /s; latency "
            "ms p50 %.2f p90 %.2f p99 %.2f max %.2f",
            sc->name, sc->job ? "jobs" : "requests", o->concurrency, o->rate > 0 ? "" : "max ",
