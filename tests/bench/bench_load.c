@@ -431,8 +431,18 @@ static void run_raw(const opts *o, const scenario *sc)
 {
     struct sockaddr_in a = {.sin_family = AF_INET};
     char host[64] = "";
-    unsigned port = 0;
-    if (sscanf(o->url, "http://%63[0-9.]:%u", host, &port) != 2 ||
+    const char *colon = strncmp(o->url, "http://", 7) == 0 ? strchr(o->url + 7, ':') : NULL;
+    size_t hl = colon ? (size_t)(colon - o->url - 7) : 0;
+    char *end = NULL;
+    unsigned long port = colon ? strtoul(colon + 1, &end, 10) : 0;
+    if (hl >= sizeof host) {
+        hl = 0;
+    }
+    if (colon) {
+        memcpy(host, o->url + 7, hl);
+    }
+    host[hl] = '\0';
+    if (!colon || !end || (*end && *end != '/') || port == 0 || port > 65535 ||
         inet_pton(AF_INET, host, &a.sin_addr) != 1) {
         printf("bench_load: --client raw needs an http://IPv4:PORT url\n");
         return;
