@@ -6,11 +6,11 @@
  * own workers, except that the embedded engine computes a synchronous single case where it
  * was parsed when a worker slot is idle: on the HTTP thread itself for a small body without
  * a sweep (routes.c predict_here: for at most --sync-inline-ms, then a worker computes it
- * again), else on its parse thread (the pool has --workers threads more for it). A request that must wait for
- * a job (POST /v1/predict, GET ...?wait_s=N) suspends its connection first and then registers a
- * waiter; the engine resumes it (MHD_resume_connection is callable from any thread) when the
- * job ends or the wait times out, and MHD calls the handler again to send the answer.
- * Suspending before registering means a resume can never precede its suspend.
+ * again), else on its parse thread (the pool has --workers threads more for it). A request that
+ * must wait for a job (POST /v1/predict, GET ...?wait_s=N) suspends its connection first and
+ * then registers a waiter; the engine resumes it (MHD_resume_connection is callable from any
+ * thread) when the job ends or the wait times out, and MHD calls the handler again to send the
+ * answer. Suspending before registering means a resume can never precede its suspend.
  *
  * Per request (MHD calls the handler several times):
  *   1st call  classify the URL; for requests with a body, refuse early what can be
