@@ -434,7 +434,7 @@ static inline double xo_sample(run *r, double z)
 }
 
 /* x_o and its rate at time t for the integration. */
-static double xo_at(run *r, double t, double *dxo)
+RI_SIM_HOT double xo_at(run *r, double t, double *dxo)
 {
     const double z = r->V * t;
     if (z >= r->z_hi || z < r->z_lo) { /* the constant pieces' values, without the lookup */
@@ -455,8 +455,8 @@ static void pt_set_delta(const run *r, pt *p)
     p->dd = p->dxw - p->dxr - p->dxo;
 }
 
-static void make_point(const run *r, double t, const ri_sim_state *y, double g, double xo,
-                       double dxo, pt *p)
+RI_SIM_HOT void make_point(const run *r, double t, const ri_sim_state *y, double g, double xo,
+                           double dxo, pt *p)
 {
     p->t = t;
     p->xw = ri_sim_xw(y);
@@ -613,7 +613,7 @@ static void trial_contact3(run *r, const ri_sim_coef *cf, trial *T)
 
 /* x_o at mid-step minus the cubic Hermite of its end data (x_o is a C^1 piecewise cubic:
  * nonzero where the step spans its nodes); 0 where x_o is constant over the step. */
-static double xo_off_cubic(run *r, double h, double xo1, double dxo1)
+RI_SIM_HOT double xo_off_cubic(run *r, double h, double xo1, double dxo1)
 {
     const double t0 = r->a.t;
     if (!(r->V * t0 < r->z_hi && r->V * (t0 + h) > r->z_lo)) {
@@ -628,14 +628,14 @@ static double xo_off_cubic(run *r, double h, double xo1, double dxo1)
 /* The Newton guess of the end deflection of a contact step h from r->a: the last step's
  * Hermite of delta extrapolated (its error is of the order of a step's local error: Newton
  * then mostly stops after its first step), else the tangent. */
-static double end_guess(const run *r, double h, double d_a, double dd_a)
+RI_SIM_HOT double end_guess(const run *r, double h, double d_a, double dd_a)
 {
     return r->guess_ok ? cubic_at(&r->guess_c, 1.0 + h * r->guess_inv_h) : d_a + h * dd_a;
 }
 
 /* The fourth-order step with its embedded estimate from the current state, step h;
  * end_kink: the step ends on a kink of x_o (its own end rate is the left slope). */
-static void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T)
+RI_SIM_HOT void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T)
 {
     const double h = cf->h, t1 = r->a.t + h;
     const double d_a = pt_delta(r, &r->a), dd_a = pt_ddelta(&r->a);
@@ -988,7 +988,7 @@ typedef struct extrema {
     double umax, dmax, umin, dmin;
 } extrema;
 
-static void step_extrema(const run *r, const pt *a, const pt *b, extrema *x)
+RI_SIM_HOT void step_extrema(const run *r, const pt *a, const pt *b, extrema *x)
 {
     const double h = b->t - a->t;
     const double y0 = pt_delta(r, a), y1 = pt_delta(r, b);
@@ -1010,7 +1010,7 @@ static void step_extrema(const run *r, const pt *a, const pt *b, extrema *x)
     x->dmin = ymin;
 }
 
-static void track_extrema(run *r, const pt *a, const pt *b, const extrema *x)
+RI_SIM_HOT void track_extrema(run *r, const pt *a, const pt *b, const extrema *x)
 {
     const double h = b->t - a->t;
     if (x->dmax > r->peak_d) {
@@ -1025,7 +1025,7 @@ static void track_extrema(run *r, const pt *a, const pt *b, const extrema *x)
 }
 
 /* The point at the end of trial T, at t_end; at a kink the x_o slope is the left one. */
-static void end_point(run *r, const trial *T, double t_end, int at_kink, pt *b)
+RI_SIM_HOT void end_point(run *r, const trial *T, double t_end, int at_kink, pt *b)
 {
     const double dxo = at_kink ? left_rate(r, t_end) : T->dxo;
     if (!T->has_rail) {
@@ -1045,7 +1045,7 @@ static void end_point(run *r, const trial *T, double t_end, int at_kink, pt *b)
 /* The cubic Hermite of delta over the step r->a -> b, kept to extrapolate the next step's
  * end deflection (the Newton guess of the next contact steps) while ok (a contact step not
  * ending on a kink or an event). */
-static void guess_keep(run *r, const pt *b, int ok)
+RI_SIM_HOT void guess_keep(run *r, const pt *b, int ok)
 {
     const double h = b->t - r->a.t;
     r->guess_ok = ok && h > 0.0;
@@ -1058,7 +1058,7 @@ static void guess_keep(run *r, const pt *b, int ok)
 
 /* Makes trial T (ending at point b) the current state. x: the extrema of delta over
  * the step (contact steps) or NULL. */
-static int accept(run *r, const trial *T, const pt *b, int at_kink, const extrema *x)
+RI_SIM_HOT int accept(run *r, const trial *T, const pt *b, int at_kink, const extrema *x)
 {
     if (x) {
         track_extrema(r, &r->a, b, x);
@@ -1133,7 +1133,7 @@ static void controller_init(run *r)
     r->thr = ws->thr[r->exp4 ? 1 : 0];
 }
 
-static int rung_change(run *r, double err)
+RI_SIM_HOT int rung_change(run *r, double err)
 {
     /* thr falls with j: the largest j > J_MIN with err <= thr, searched from the last
      * answer (the step size changes slowly: one or two comparisons, not a scan from J_MAX) */
@@ -1164,7 +1164,7 @@ static double kink_time(const run *r)
     return r->ik < r->n_kinks ? r->kink_z[r->ik] / r->V : INFINITY;
 }
 
-static double next_break(run *r, int *is_kink)
+RI_SIM_HOT double next_break(run *r, int *is_kink)
 {
     while (r->ik < r->n_kinks && r->t_kink <= r->a.t + KINK_MIN_GAP) {
         r->ik++;
@@ -1182,7 +1182,7 @@ typedef struct plan {
     const ri_sim_coef *cf, *ch;
 } plan;
 
-static void make_plan(run *r, int k, int doubled, plan *p)
+RI_SIM_HOT void make_plan(run *r, int k, int doubled, plan *p)
 {
     p->t_brk = next_break(r, &p->is_kink);
     p->cf = rung(r, k);
@@ -1205,8 +1205,8 @@ static void make_plan(run *r, int k, int doubled, plan *p)
  * zero in contact, else a rise above zero in free flight). If so, the trial at the
  * Hermite extremum replaces T; returns its length (h if no probe was needed) and sets
  * *crossed if the probe itself shows the crossing. */
-static double probe_inside(run *r, double h, const extrema *x, int to_neg, trial *T,
-                           int *crossed)
+RI_SIM_HOT double probe_inside(run *r, double h, const extrema *x, int to_neg, trial *T,
+                               int *crossed)
 {
     double u = to_neg ? x->umin : x->umax;
     const double dv = to_neg ? x->dmin : x->dmax;
@@ -1235,7 +1235,7 @@ static double probe_inside(run *r, double h, const extrema *x, int to_neg, trial
 
 /* Finishes an accepted trial of length h from the plan: detects and locates a
  * change of regime, accepts the step and switches regime if needed. */
-static int finish_step(run *r, const plan *p, trial *T)
+RI_SIM_HOT int finish_step(run *r, const plan *p, trial *T)
 {
     const int contact = r->contact;
     const double d_a = pt_delta(r, &r->a);
@@ -1267,7 +1267,7 @@ static int finish_step(run *r, const plan *p, trial *T)
 }
 
 /* One attempt in contact. *advanced = 1 if a step was accepted. */
-static int attempt_contact(run *r, int *advanced)
+RI_SIM_HOT int attempt_contact(run *r, int *advanced)
 {
     /* The embedded estimate assumes the force smooth from the step start; the first
      * step after a kink of x_o or an event (df/dt jumps there) is step-doubled in EXP3 too,
@@ -1378,7 +1378,7 @@ static int attempt_free(run *r)
 /* Settling (docs/time-domain.md): past z_end, in contact, |f - W| <= tol W, wheel mass
  * velocity and rail displacement below the amplitudes that would carry a force of
  * tol W in the wheel-on-track mode, continuously for SETTLE_HOLD. */
-static int settled(run *r)
+RI_SIM_HOT int settled(run *r)
 {
     const int ok = r->contact && r->a.t >= r->t_past && fabs(r->g) <= r->tail_thr[0] &&
                    fabs(r->y.v) <= r->tail_thr[1] && fabs(r->a.xr) <= r->tail_thr[2];
@@ -1410,7 +1410,7 @@ static const ri_sim_lin *lin_model(run *r)
  * model from here (the linearised system with the second-order term of eq. 7 as its
  * forcing) leaves out less than TAIL_LIN_TOL rtol W of the force for all later times and
  * cannot make a new peak or minimum of delta (|delta - delta0| <= B). Fills *amp. */
-static int tail_ready(run *r, ri_sim_lin_amp *amp)
+RI_SIM_HOT int tail_ready(run *r, ri_sim_lin_amp *amp)
 {
     /* |g| <= 1.1 k_H0 |delta - delta0| (|delta - delta0| <= 0.1 delta0) and |delta -
      * delta0| <= B <= tail_dpre if the model is good enough: a cheap test first */

@@ -135,7 +135,7 @@ static void phi_real(double z, double phi[4])
 }
 
 /* Re sum_k resw_k p_k x_k: the modal part of d x_r/dt for modal state x. */
-static double rail_rate(const ri_sim_model *m, const double *x_re, const double *x_im)
+RI_SIM_HOT double rail_rate(const ri_sim_model *m, const double *x_re, const double *x_im)
 {
     double r = 0.0;
     for (int k = 0; k < m->n_modes; k++) {
@@ -291,9 +291,9 @@ double ri_sim_hertz_solve(double a, double bC, double guess, double tol)
 
 /* The end state with the end force g1 = 0 (what is known at the start) into y1; returns
  * alpha of delta1 = alpha - beta g1. */
-static double step_known(const ri_sim_model *m, const ri_sim_coef *c,
-                         const ri_sim_state *restrict y0, double g0, double xo1,
-                         ri_sim_state *restrict y1, double *xr_known)
+RI_SIM_HOT double step_known(const ri_sim_model *m, const ri_sim_coef *c,
+                             const ri_sim_state *restrict y0, double g0, double xo1,
+                             ri_sim_state *restrict y1, double *xr_known)
 {
     y1->xM = y0->xM + y0->v * c->h - c->m3 * g0;
     y1->v = y0->v - c->mv * g0;
@@ -313,8 +313,8 @@ static double step_known(const ri_sim_model *m, const ri_sim_coef *c,
 }
 
 /* Adds the end force g1, the quadratic term cc and the cubic term c4 to the known part y1. */
-static void step_add(const ri_sim_model *m, const ri_sim_coef *restrict c, double g1, double cc,
-                     double c4, ri_sim_state *restrict y1)
+RI_SIM_HOT void step_add(const ri_sim_model *m, const ri_sim_coef *restrict c, double g1,
+                         double cc, double c4, ri_sim_state *restrict y1)
 {
     y1->xM -= c->m6 * g1 + c->cm * cc + c->cm4 * c4;
     y1->v -= c->mv * g1 + c->cv * cc + c->cv4 * c4;
@@ -379,8 +379,8 @@ typedef struct res4 {
     double R, dR, q, dq;
 } res4;
 
-static res4 residual4(const ri_sim_model *m, const ri_sim_coef *c, double a0, double b0,
-                      double d)
+RI_SIM_HOT res4 residual4(const ri_sim_model *m, const ri_sim_coef *c, double a0, double b0,
+                          double d)
 {
     const double CH = m->C_H, s = sqrt(fabs(d)), k = 1.5 * CH * s, g = CH * d * s - m->W;
     const double D = 1.0 / (1.0 + c->B2 * k);
@@ -465,7 +465,7 @@ static double solve4(const ri_sim_model *m, const ri_sim_coef *c, double a0, dou
 
 /* The end-state change (delta, x_w, x_r) of a cubic force term c4 s^2 (s - h) with the end
  * force re-solved (linearised about the solution, contact stiffness kH) into est. */
-static void cubic_response(const ri_sim_coef *c, double c4, double kH, ri_sim_est *est)
+RI_SIM_HOT void cubic_response(const ri_sim_coef *c, double c4, double kH, ri_sim_est *est)
 {
     const double dd = (c->kw4 + c->kr4) * c4 / (1.0 + c->beta3 * kH);
     const double dg = kH * dd;
