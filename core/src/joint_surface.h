@@ -46,7 +46,8 @@ static inline void ri_surface_eval(const ri_surface *S, int side, double s, doub
     }
     const double q = 1.0 - a / S->L;
     *y = base + S->d * q * q;
-    *yp = (s < 0.0 ? 2.0 : -2.0) * S->d * q / S->L;
+    /* the side's slope (with w = 0 both corners are s = 0) */
+    *yp = (side == RI_SIDE_BEFORE ? 2.0 : -2.0) * S->d * q / S->L;
     *ypp = 2.0 * S->d / (S->L * S->L);
 }
 

@@ -665,7 +665,9 @@ static void envelope_properties(void **state)
     (void)state;
     const ri_joint js[] = {dipped(0.007, 0.002, 0.005, 0.5), dipped(0.007, -0.002, 0.010, 0.5),
                            dipped(0.030, 0.0, 0.010, 0.5), flat(0.020, 0.001),
-                           dipped(0.007, 0.002, 0.030, 0.2)};
+                           dipped(0.007, 0.002, 0.030, 0.2),
+                           /* no gap: the two dips meet at s = 0, a corner of both sides */
+                           dipped(0.0, 0.0, 0.010, 0.5), dipped(0.0, -0.001, 0.010, 0.5)};
     for (size_t i = 0; i < sizeof js / sizeof js[0]; i++) {
         ri_trajectory *t = ri_test_trajectory(&js[i], R_WHEEL);
         const double W = window(js[i].d + fabs(js[i].h), js[i].w, R_WHEEL);
