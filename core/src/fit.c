@@ -48,6 +48,11 @@ double complex ri_rational_num(const ri_rational *h, double complex s)
     return ((h->b[0] * s + h->b[1]) * s + h->b[2]) * s + h->b[3];
 }
 
+double complex ri_cdiv_lib(double complex a, double complex b)
+{
+    return a / b;
+}
+
 /* eq. (5) */
 double complex ri_rational_eval(const ri_rational *h, double complex s)
 {
@@ -202,34 +207,60 @@ static int band_valid(double f_lo, double f_hi)
     return isfinite(f_lo) && isfinite(f_hi) && f_lo > 0.0 && f_hi > f_lo;
 }
 
-/* The report's running sums: rep's maxima and sum2, the sum of squared dB errors. */
-static void report_start(double f_lo, double f_hi, ri_fit_report *rep)
+/* The report's running state: rep's dB maximum, rep->rms_err_db holding the sum of squared
+ * dB errors until report_end, and the ratio H_fit / H of the widest phase (its angle is
+ * taken once, at the end, instead of an atan2 per frequency). */
+typedef struct report_acc {
+    ri_fit_report *rep;
+    double complex widest;
+} report_acc;
+
+static void report_start(double f_lo, double f_hi, ri_fit_report *rep, report_acc *acc)
 {
     rep->f_lo = f_lo;
     rep->f_hi = f_hi;
     rep->max_err_db = 0.0;
     rep->f_max_err = f_lo;
     rep->max_phase_err_deg = 0.0;
-    rep->rms_err_db = 0.0; /* the sum of squares until report_end */
+    rep->rms_err_db = 0.0;
+    acc->rep = rep;
+    acc->widest = 1.0; /* phase 0 */
+}
+
+/* 1 if |arg a| > |arg b|: the sign of sin(|arg a| - |arg b|) = x_b |y_a| - |y_b| x_a (both
+ * angles are in [0, pi]); the half-plane test first settles the one difference that sign
+ * cannot, exactly pi (a = -1, b = 1). A NaN never wins. */
+static int wider_phase(double complex a, double complex b)
+{
+    const double xa = creal(a), ya = fabs(cimag(a)), xb = creal(b), yb = fabs(cimag(b));
+    if ((xa < 0.0) != (xb < 0.0)) {
+        return xa < 0.0 && !isnan(ya);
+    }
+    return xb * ya > yb * xa;
 }
 
 /* One frequency f of the comparison: the model's value H_fit against the full H. */
-static void report_add(double f, double complex H_fit, double complex H, ri_fit_report *rep)
+static void report_add(report_acc *acc, double f, double complex H_fit, double complex H)
 {
-    const double complex ratio = H_fit / H;
-    const double db = 20.0 * log10(cabs(ratio));
-    const double ph = fabs(carg(ratio)) * 180.0 / RI_TRACK_PI;
+    ri_fit_report *rep = acc->rep;
+    const double complex ratio = ri_cdiv(H_fit, H);
+    const double n2 = ri_norm2(ratio);
+    const double db = ri_safe2(n2) ? 10.0 * log10(n2) : 20.0 * log10(cabs(ratio));
     rep->rms_err_db += db * db;
     if (!(fabs(db) <= rep->max_err_db)) {
         rep->max_err_db = fabs(db);
         rep->f_max_err = f;
     }
-    rep->max_phase_err_deg = fmax(rep->max_phase_err_deg, ph);
+    if (wider_phase(ratio, acc->widest)) {
+        acc->widest = ratio;
+    }
 }
 
-static void report_end(size_t n, ri_fit_report *rep)
+static void report_end(size_t n, report_acc *acc)
 {
+    ri_fit_report *rep = acc->rep;
     rep->rms_err_db = sqrt(rep->rms_err_db / (double)n);
+    rep->max_phase_err_deg = fabs(carg(acc->widest)) * 180.0 / RI_TRACK_PI;
 }
 
 #define RI_COMPARE_BLOCK 50 /* frequencies per block of the streamed comparison */
@@ -249,7 +280,8 @@ int ri_rational_compare(const ri_rational *h, const ri_track_params *p, double f
     }
     double f[RI_COMPARE_BLOCK];
     double complex H[RI_COMPARE_BLOCK], H_fit[RI_COMPARE_BLOCK];
-    report_start(f_lo, f_hi, rep);
+    report_acc acc;
+    report_start(f_lo, f_hi, rep, &acc);
     for (size_t i0 = 0; i0 < RI_COMPARE_N; i0 += RI_COMPARE_BLOCK) {
         const size_t n =
             RI_COMPARE_N - i0 < RI_COMPARE_BLOCK ? RI_COMPARE_N - i0 : RI_COMPARE_BLOCK;
@@ -258,10 +290,10 @@ int ri_rational_compare(const ri_rational *h, const ri_track_params *p, double f
             return rc;
         }
         for (size_t i = 0; i < n; i++) {
-            report_add(f[i], H_fit[i], H[i], rep);
+            report_add(&acc, f[i], H_fit[i], H[i]);
         }
     }
-    report_end(RI_COMPARE_N, rep);
+    report_end(RI_COMPARE_N, &acc);
     if (!isfinite(rep->max_err_db) || !isfinite(rep->max_phase_err_deg)) {
         return ri_error_set(err, RI_ERR_NUMERIC, "rational model is not finite on the band");
     }

@@ -14,7 +14,18 @@
  * process (the first request of a one-shot CLI pays it), so the frequency-independent
  * part is computed once per parameter set, the parameters are checked once per curve, and
  * the kernel's complex moduli, roots and divisions use the textbook formulas (guarded to
- * a range where they are as accurate as the library's). */
+ * a range where they are as accurate as the library's), and its complex products skip
+ * Annex G's NaN recovery (below: the same bits for finite values). */
+
+/* GCC: complex products without C11 Annex G's NaN recovery (-fcx-limited-range for this file:
+ * the kernel's values are finite, a non-finite receptance is an error either way), -0.3 M
+ * instructions in the fit report's 1000 receptances; the complex divisions are explicit
+ * (track_impl.h). Before the includes, so that every function of the file has the same
+ * options (GCC does not inline across a difference). Other compilers keep the checks. */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("cx-limited-range")
+#endif
+
 #include "railimpact/track.h"
 
 #include <float.h>
@@ -88,26 +99,7 @@ void ri_track_logspace(double f_lo, double f_hi, size_t n, double *f)
     ri_track_logspace_part(f_lo, f_hi, n, 0, n, f);
 }
 
-/* ---- complex arithmetic of the per-frequency kernel ----------------------------------
- * The textbook formulas. While |z|^2 is in (RI_TRACK_SAFE_LO2, RI_TRACK_SAFE_HI2) they cannot
- * overflow or underflow, and they are as accurate as the library's scaled cabs / csqrt /
- * complex division (a few ulp), at a fraction of the cost: the fit report evaluates this
- * model at 1000 frequencies per process. Outside that range (not met by accepted
- * parameters, kept for safety) they fall back to the library. */
-#define RI_TRACK_SAFE_LO2 1e-300
-#define RI_TRACK_SAFE_HI2 1e300
-
-/* |z|^2 is in the safe range */
-static int safe2(double z2)
-{
-    return z2 > RI_TRACK_SAFE_LO2 && z2 < RI_TRACK_SAFE_HI2;
-}
-
-static double norm2(double complex z)
-{
-    const double x = creal(z), y = cimag(z);
-    return x * x + y * y;
-}
+/* ---- complex arithmetic of the per-frequency kernel (see track_impl.h) ---------------- */
 
 /* max(a, b) for numbers (fmax is a library call here; a NaN ends as a non-finite result
  * either way, caught where the receptance is checked). */
@@ -116,51 +108,29 @@ static double maxd(double a, double b)
     return a > b ? a : b;
 }
 
-/* re + i im (glibc's CMPLX is not defined under clang; C11 6.2.5: a complex number is
- * laid out as an array of its two parts) */
-static double complex cplx(double re, double im)
-{
-    double complex z;
-    double *part = (double *)&z;
-    part[0] = re;
-    part[1] = im;
-    return z;
-}
-
 /* |z| */
 static double cmod(double complex z)
 {
-    const double z2 = norm2(z);
-    return safe2(z2) ? sqrt(z2) : cabs(z);
-}
-
-/* a / b */
-static double complex cdiv(double complex a, double complex b)
-{
-    const double d = norm2(b), a2 = norm2(a);
-    if (!safe2(d) || !(a2 == 0.0 || safe2(a2))) {
-        return a / b;
-    }
-    const double br = creal(b), bi = cimag(b), ar = creal(a), ai = cimag(a);
-    return cplx((ar * br + ai * bi) / d, (ai * br - ar * bi) / d);
+    const double z2 = ri_norm2(z);
+    return ri_safe2(z2) ? sqrt(z2) : cabs(z);
 }
 
 /* Principal square root (Re >= 0, Im with the sign of Im z), as csqrt: the larger part
  * from sqrt((|z| + |Re z|) / 2), the other from Im z / (2 that), free of cancellation. */
 static double complex csqrt_k(double complex z)
 {
-    const double z2 = norm2(z);
-    if (!safe2(z2)) {
+    const double z2 = ri_norm2(z);
+    if (!ri_safe2(z2)) {
         return csqrt(z);
     }
     const double x = creal(z), y = cimag(z);
     const double r = sqrt(z2);
     if (x >= 0.0) {
         const double t = sqrt(0.5 * (r + x));
-        return cplx(t, y / (2.0 * t));
+        return ri_cplx(t, y / (2.0 * t));
     }
     const double t = sqrt(0.5 * (r - x));
-    return cplx(fabs(y) / (2.0 * t), copysign(t, y));
+    return ri_cplx(fabs(y) / (2.0 * t), copysign(t, y));
 }
 
 /* ---- the model ------------------------------------------------------------------------ */
@@ -195,7 +165,7 @@ struct beam {
 static double complex foundation_stiffness(const struct track_consts *tc, double omega)
 {
     const double msw2 = tc->m_s * omega * omega;
-    return cdiv(tc->kp * (tc->kb - msw2), tc->kp + tc->kb - msw2);
+    return ri_cdiv(tc->kp * (tc->kb - msw2), tc->kp + tc->kb - msw2);
 }
 
 static void beam_dynamic(const struct track_consts *tc, double omega, struct beam *b)
@@ -233,8 +203,8 @@ static int dispersion_roots(const struct beam *bm, double complex x[2])
     if (q == 0.0) {
         return RI_ERR_NUMERIC;
     }
-    x[0] = cdiv(q, a);
-    x[1] = cdiv(c, q);
+    x[0] = ri_cdiv(q, a);
+    x[1] = ri_cdiv(c, q);
     return RI_OK;
 }
 
@@ -297,14 +267,14 @@ static int solve2(double complex m[2][2], double complex r[2], double complex c[
     if (m[p][0] == 0.0) {
         return RI_ERR_NUMERIC;
     }
-    const double complex l = cdiv(m[o][0], m[p][0]);
+    const double complex l = ri_cdiv(m[o][0], m[p][0]);
     const double complex lm = l * m[p][1];
     const double complex u11 = m[o][1] - lm;
     if (cmod(u11) <= 16.0 * DBL_EPSILON * maxd(cmod(m[o][1]), cmod(lm))) {
         return RI_ERR_NUMERIC; /* singular to working precision */
     }
-    c[1] = cdiv(r[o] - l * r[p], u11);
-    c[0] = cdiv(r[p] - m[p][1] * c[1], m[p][0]);
+    c[1] = ri_cdiv(r[o] - l * r[p], u11);
+    c[0] = ri_cdiv(r[p] - m[p][1] * c[1], m[p][0]);
     return RI_OK;
 }
 
@@ -329,7 +299,7 @@ static int beam_waves(const struct beam *bm, ri_track_kind kind, double complex 
         m[1][j] = w[j].shear;
     }
     r[0] = 0.0;
-    r[1] = cdiv(-((kind == RI_TRACK_JOINTED) ? F : 0.5 * F), bm->GAk);
+    r[1] = ri_cdiv(-((kind == RI_TRACK_JOINTED) ? F : 0.5 * F), bm->GAk);
     if (solve2(m, r, c) != RI_OK) {
         return RI_ERR_NUMERIC;
     }

@@ -17,7 +17,8 @@ int ri_rational_compare_block(const ri_rational *h, const ri_track_params *p, do
         return rc;
     }
     for (size_t i = 0; i < n; i++) {
-        H_fit[i] = ri_rational_eval(h, 2.0 * RI_TRACK_PI * f[i] * I);
+        const double complex s = 2.0 * RI_TRACK_PI * f[i] * I;
+        H_fit[i] = ri_cdiv(ri_rational_num(h, s), ri_rational_den(h, s)); /* eq. (5) */
         if (!isfinite(creal(H_fit[i])) || !isfinite(cimag(H_fit[i]))) {
             return ri_error_set(err, RI_ERR_NUMERIC, "rational model is not finite at %g Hz",
                                 f[i]);

@@ -224,27 +224,23 @@ static void fit_and_compare_reject_bad_input(void **state)
     assert_int_equal(ri_rational_fit(&p, 50.0, 5000.0, &h, NULL, &err), RI_OK);
 }
 
-/* ri_rational_compare streams over the grid in blocks; its report must be exactly the
- * maximum / rms over ri_rational_compare_curve's values (the header's promise: a plot of
- * the curve and the report never disagree), and each full value exactly the single-point
- * ri_track_receptance there. */
-static void compare_report_is_the_curves_summary(void **state)
+/* ri_rational_compare streams over the grid in blocks; its report must be the maximum / rms
+ * over ri_rational_compare_curve's values (the header's promise: a plot of the curve and the
+ * report never disagree) to rounding (the report takes |ratio|^2 and one angle, at the
+ * widest phase, instead of |ratio| and an angle per frequency), at the same frequency, and
+ * each full value exactly the single-point ri_track_receptance there. */
+static void check_report_is_the_curves_summary(const ri_rational *h, const ri_track_params *p)
 {
-    (void)state;
-    ri_track_params p;
-    ri_track_params_table1(&p);
-    ri_rational h;
-    ri_rational_wu_thompson_2003(&h);
     static double f[RI_RATIONAL_COMPARE_N];
     static double complex H[RI_RATIONAL_COMPARE_N], Hf[RI_RATIONAL_COMPARE_N];
     ri_fit_report r;
     ri_error err;
-    assert_int_equal(ri_rational_compare(&h, &p, 50.0, 5000.0, &r, &err), RI_OK);
-    assert_int_equal(ri_rational_compare_curve(&h, &p, 50.0, 5000.0, f, H, Hf, &err), RI_OK);
+    assert_int_equal(ri_rational_compare(h, p, 50.0, 5000.0, &r, &err), RI_OK);
+    assert_int_equal(ri_rational_compare_curve(h, p, 50.0, 5000.0, f, H, Hf, &err), RI_OK);
     double max_db = 0.0, f_max = f[0], max_ph = 0.0, sum2 = 0.0;
     for (size_t i = 0; i < RI_RATIONAL_COMPARE_N; i++) {
         double complex a;
-        assert_int_equal(ri_track_receptance(&p, RI_TRACK_JOINTED, f[i], &a, &err), RI_OK);
+        assert_int_equal(ri_track_receptance(p, RI_TRACK_JOINTED, f[i], &a, &err), RI_OK);
         assert_true(a == H[i]);
         const double complex ratio = Hf[i] / H[i];
         const double db = 20.0 * log10(cabs(ratio));
@@ -257,9 +253,29 @@ static void compare_report_is_the_curves_summary(void **state)
     }
     assert_true(f[0] == 50.0 && f[RI_RATIONAL_COMPARE_N - 1] == 5000.0);
     assert_true(r.f_lo == 50.0 && r.f_hi == 5000.0);
-    assert_true(r.max_err_db == max_db && r.f_max_err == f_max);
-    assert_true(r.max_phase_err_deg == max_ph);
-    assert_true(r.rms_err_db == sqrt(sum2 / RI_RATIONAL_COMPARE_N));
+    const double rel = 1e-13;
+    assert_true(fabs(r.max_err_db - max_db) <= rel * max_db && r.f_max_err == f_max);
+    assert_true(fabs(r.max_phase_err_deg - max_ph) <= rel * max_ph);
+    assert_true(fabs(r.rms_err_db - sqrt(sum2 / RI_RATIONAL_COMPARE_N)) <= rel * r.rms_err_db);
+}
+
+/* The published model (phase errors up to 44 degrees), the same with the numerator's sign
+ * flipped (phase errors beyond 90 degrees), and the Table 1 fit (smaller errors). */
+static void compare_report_is_the_curves_summary(void **state)
+{
+    (void)state;
+    ri_track_params p;
+    ri_track_params_table1(&p);
+    ri_rational h, fit;
+    ri_rational_wu_thompson_2003(&h);
+    check_report_is_the_curves_summary(&h, &p);
+    for (int k = 0; k < 4; k++) {
+        h.b[k] = -h.b[k];
+    }
+    check_report_is_the_curves_summary(&h, &p);
+    ri_fit_report r;
+    assert_int_equal(ri_rational_fit(&p, 50.0, 5000.0, &fit, &r, NULL), RI_OK);
+    check_report_is_the_curves_summary(&fit, &p);
 }
 
 int main(void)
