@@ -29,6 +29,7 @@
  * docs/time-domain.md. */
 #include <float.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -92,6 +93,10 @@ struct ri_sim {
     double thr[2][J_MAX_COUNT]; /* the controller's thresholds, q = 3 and 4 (controller_init) */
     int thr_ok;
 };
+/* ri_sim_new zeroes the members before the ladder and from ladder_ok on */
+_Static_assert(offsetof(ri_sim, ladder_ok) ==
+                   offsetof(ri_sim, ladder) + sizeof(ri_sim_coef) * LADDER_N,
+               "ladder_ok follows the ladder");
 
 /* A point at a step end: values and time derivatives (Hermite data). */
 typedef struct pt {
@@ -186,10 +191,18 @@ int ri_sim_new(ri_sim **out, ri_error *err)
     if (!out) {
         return ri_error_set(err, RI_ERR_NULL, "ri_sim_new: out is NULL");
     }
-    *out = calloc(1, sizeof **out);
-    if (!*out) {
+    /* malloc, and zero all but the ladder: its rungs (198 of the workspace's ~203 KB) are
+     * only read once ri_sim_coef_make has filled them (ladder_ok). calloc zeroed them all
+     * whenever the heap was not fresh (a daemon's worker, bench_parse --predict): ~40 page
+     * faults in a process's first case, 5-23 us each on the team's VM. */
+    ri_sim *ws = malloc(sizeof *ws);
+    if (!ws) {
+        *out = NULL;
         return ri_error_set(err, RI_ERR_NOMEM, "ri_sim_new: out of memory");
     }
+    memset(ws, 0, offsetof(ri_sim, ladder));
+    memset(ws->ladder_ok, 0, sizeof *ws - offsetof(ri_sim, ladder_ok));
+    *out = ws;
     return RI_OK;
 }
 
