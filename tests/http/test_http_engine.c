@@ -542,6 +542,30 @@ static void t_sync_slow_case_leaves_http_thread(void **state)
     }
 }
 
+#define TRAJ_MISSES "railimpactd_cache_misses_total{cache=\"trajectory\"}"
+
+/* Before it listens, the daemon computes the Fig. 7 example once in each workspace: its
+ * joint's trajectory is in the cache before any request (one miss, one entry), so the
+ * first Fig. 7 request finds it (a hit), and no case is counted for the warm-up. */
+static void t_warm_before_listening(void **state)
+{
+    (void)state;
+    ht_daemon d;
+    const char *args[] = {"--workers", "2", NULL};
+    assert_int_equal(ht_start(&d, args), 0);
+    assert_int_equal(metric(&d, TRAJ_MISSES), 1);
+    assert_int_equal(metric(&d, "railimpactd_cache_entries{cache=\"trajectory\"}"), 1);
+    assert_int_equal(metric(&d, "railimpactd_cases_computed_total"), 0);
+    const double h0 = metric(&d, "railimpactd_cache_hits_total{cache=\"trajectory\"}");
+    ht_resp r;
+    assert_int_equal(ht_post_json(&d, "/v1/predict", HT_FIG7, &r), 0);
+    assert_int_equal(r.status, 200);
+    ht_resp_free(&r);
+    assert_int_equal(metric(&d, TRAJ_MISSES), 1);
+    assert_true(metric(&d, "railimpactd_cache_hits_total{cache=\"trajectory\"}") >= h0 + 1);
+    assert_int_equal(ht_stop(&d, SIGTERM, 60), 0);
+}
+
 /* --max-waiters 2: two long-polls wait; a third is answered at once with the status and
  * Retry-After, a synchronous request gets 503; waiters whose clients leave free their
  * slots. */
@@ -551,7 +575,9 @@ static void t_waiters_bounded(void **state)
     ht_daemon d;
     const char *args[] = {"--workers", "1", "--max-waiters", "2", NULL};
     assert_int_equal(ht_start(&d, args), 0);
-    char *id = submit(&d, HT_SLOW);
+    /* SLOW_CASES: ~8 s on the one worker in Release (HT_SLOW's 1000 cases have ended before
+     * the third GET in a Release build since the time domain got faster) */
+    char *id = submit(&d, SLOW_CASES);
     char path[128];
     snprintf(path, sizeof path, "/v1/predictions/%s?wait_s=20", id);
     int fds[2];
@@ -656,6 +682,7 @@ int main(void)
         cmocka_unit_test(t_sync_cancelled_when_client_leaves),
         cmocka_unit_test(t_sync_ahead_of_queued_async_cases),
         cmocka_unit_test(t_sync_slow_case_leaves_http_thread),
+        cmocka_unit_test(t_warm_before_listening),
         cmocka_unit_test(t_waiters_bounded),
         cmocka_unit_test(t_wait_longer_than_idle_timeout),
     };
