@@ -57,8 +57,8 @@ static const opt_def opts[] = {
     {"sync-max-cases", OPT_SIZE, OFF(sync_max_cases), 0, 1, 1e6,
      "cases accepted by POST /v1/predict (default 8)"},
     {"sync-inline-ms", OPT_DOUBLE, OFF(sync_inline_ms), 0, 0, 1000,
-     "a synchronous single case is parsed and computed on the HTTP thread that received it "
-     "for at most this long, then moved to a worker (default 5; 0: on the parse pool)"},
+     "> 0: a synchronous single case is parsed and computed on the HTTP thread that received "
+     "it for at most this long, then moved to a worker (default 0: on the parse pool)"},
     {"retain-count", OPT_UINT, OFF(retain_count), 0, 0, 1e7,
      "finished jobs kept for GET (default 1000)"},
     {"retain-bytes", OPT_SIZE, OFF(retain_bytes), 0, 0, 1e12,
@@ -147,7 +147,7 @@ static void defaults(rid_config *c)
     c->max_body_bytes = 1u << 20;
     c->max_cases = 1000;
     c->sync_max_cases = 8;
-    c->sync_inline_ms = 5;
+    c->sync_inline_ms = 0; /* more throughput, but a worse tail on a loaded machine */
     c->retain_count = 1000;
     c->retain_bytes = (size_t)256 << 20;
     c->retain_seconds = 3600;

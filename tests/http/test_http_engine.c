@@ -497,8 +497,8 @@ static void t_sync_ahead_of_queued_async_cases(void **state)
 #define HELD "railimpactd_sync_single_cases_total{where=\""
 
 /* A synchronous single case is parsed and computed on the HTTP thread that received it,
- * for at most --sync-inline-ms (default 5 ms): a case slow by its request is then stopped
- * and computed again by a worker, so with a single HTTP thread /metrics and /healthz
+ * for at most --sync-inline-ms (here 5 ms; off by default): a case slow by its request is then
+ * stopped and computed again by a worker, so with a single HTTP thread /metrics and /healthz
  * answer while it runs there; its answer is still the asynchronous job's result, byte for
  * byte. With --sync-inline-ms 0 it is computed whole where it was parsed (the parse pool). */
 static void t_sync_slow_case_leaves_http_thread(void **state)
