@@ -684,19 +684,48 @@ static void trial_free(run *r, const ri_sim_coef *cf, trial *T)
 }
 
 /* A trial of arbitrary length tau in the current regime (coefficients on the fly). */
+/* A free-flight trial of arbitrary length tau from the exact free motion (g = -W): x_M + v tau
+ * + W tau^2 / 2M, e -> einf and q_k -> qinf_k by e^{lambda tau}: the solution of ri_sim_step's
+ * free branch (to rounding) without a step's coefficients (phi1 .. phi4 of every mode, ~2 100
+ * instructions), which every trial of a located re-contact and every free-flight probe made. */
+static void trial_free_exact(run *r, double tau, trial *T)
+{
+    const ri_sim_model *m = &r->m;
+    const ri_sim_state *y0 = &r->y;
+    ri_sim_state *y = &T->y;
+    T->xo = xo_at(r, r->a.t + tau, &T->dxo);
+    T->has_rail = 0;
+    const double a = m->W / m->M;
+    y->xM = y0->xM + y0->v * tau + 0.5 * a * tau * tau;
+    y->v = y0->v + a * tau;
+    y->e = r->einf + (y0->e - r->einf) * exp(m->lambda_e * tau);
+    for (int k = 0; k < m->n_modes; k++) {
+        const double mag = exp(m->p_re[k] * tau), ph = m->p_im[k] * tau;
+        const double E_re = mag * cos(ph), E_im = mag * sin(ph);
+        const double dr = y0->q_re[k] - r->qinf_re[k], di = y0->q_im[k] - r->qinf_im[k];
+        y->q_re[k] = r->qinf_re[k] + dr * E_re - di * E_im;
+        y->q_im[k] = r->qinf_im[k] + dr * E_im + di * E_re;
+    }
+    T->g = -m->W;
+    T->err = 0.0;
+    T->d = m->delta0 + ri_sim_xw(y) - ri_sim_xr(m, y) - T->xo;
+}
+
 static void trial_any(run *r, double tau, trial *T)
 {
+    if (!r->contact) {
+        trial_free_exact(r, tau, T);
+        return;
+    }
     ri_sim_coef cf, ch;
     ri_sim_coef_make(&r->m, tau, &cf);
-    if (r->contact && r->exp4 && !r->restart) {
+    if (r->exp4 && !r->restart) {
         trial_contact4(r, &cf, 0, T);
-    } else if (r->contact && r->cfg->scheme == RI_SIM_SCHEME_EXP3 && !r->restart) {
+    } else if (r->cfg->scheme == RI_SIM_SCHEME_EXP3 && !r->restart) {
         trial_contact3(r, &cf, T);
-    } else if (r->contact) {
+    } else {
         ri_sim_coef_make(&r->m, 0.5 * tau, &ch);
         trial_contact(r, &cf, &ch, T);
-    } else {
-        trial_free(r, &cf, T);
     }
 }
 

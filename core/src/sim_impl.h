@@ -98,12 +98,39 @@ void ri_sim_phi(double complex z, double complex phi[4]);
 
 void ri_sim_coef_make(const ri_sim_model *m, double h, ri_sim_coef *c);
 
-/* Wheel displacement x_M + e and rail displacement x_r of a state (rel. to static). */
-double ri_sim_xw(const ri_sim_state *y);
-double ri_sim_xr(const ri_sim_model *m, const ri_sim_state *y);
-/* Their time derivatives for force perturbation g. */
-double ri_sim_dxw(const ri_sim_model *m, const ri_sim_state *y, double g);
-double ri_sim_dxr(const ri_sim_model *m, const ri_sim_state *y, double g);
+/* Wheel displacement x_M + e and rail displacement x_r of a state (rel. to static); here, not
+ * in sim_step.c, so that sim.c's per-attempt path inlines them. */
+static inline double ri_sim_xw(const ri_sim_state *y)
+{
+    return y->xM + y->e;
+}
+
+static inline double ri_sim_xr(const ri_sim_model *m, const ri_sim_state *y)
+{
+    double xr = 0.0;
+    for (int k = 0; k < m->n_modes; k++) {
+        xr += m->r_re[k] * y->q_re[k] - m->r_im[k] * y->q_im[k];
+    }
+    return xr;
+}
+
+/* Their time derivatives for force perturbation g: d(x_M + e)/dt = v + lambda_e e - g / c
+ * (eq. 6), d x_r/dt = Re sum resw (p q + g) (eq. 5). */
+static inline double ri_sim_dxw(const ri_sim_model *m, const ri_sim_state *y, double g)
+{
+    return y->v + m->lambda_e * y->e - g * m->inv_c;
+}
+
+static inline double ri_sim_dxr(const ri_sim_model *m, const ri_sim_state *y, double g)
+{
+    double d = 0.0;
+    for (int k = 0; k < m->n_modes; k++) {
+        const double dq_re = m->p_re[k] * y->q_re[k] - m->p_im[k] * y->q_im[k] + g;
+        const double dq_im = m->p_re[k] * y->q_im[k] + m->p_im[k] * y->q_re[k];
+        d += m->r_re[k] * dq_re - m->r_im[k] * dq_im;
+    }
+    return d;
+}
 
 /* Root of delta + bC psi(delta) = a, psi(d) = d |d|^(1/2) (monotone, C^1): safeguarded
  * Newton in the bracket between 0 and a, started at guess if it lies inside. Stops

@@ -221,38 +221,6 @@ void ri_sim_coef_make(const ri_sim_model *m, double h, ri_sim_coef *c)
     c->B2 = c->r4 * c->inv_h2;
 }
 
-double ri_sim_xw(const ri_sim_state *y)
-{
-    return y->xM + y->e;
-}
-
-double ri_sim_xr(const ri_sim_model *m, const ri_sim_state *y)
-{
-    double xr = 0.0;
-    for (int k = 0; k < m->n_modes; k++) {
-        xr += m->r_re[k] * y->q_re[k] - m->r_im[k] * y->q_im[k];
-    }
-    return xr;
-}
-
-/* d(x_M + e)/dt = v + lambda_e e - g / c (eq. 6) */
-double ri_sim_dxw(const ri_sim_model *m, const ri_sim_state *y, double g)
-{
-    return y->v + m->lambda_e * y->e - g * m->inv_c;
-}
-
-/* d x_r/dt = Re sum resw (p q + g) (eq. 5) */
-double ri_sim_dxr(const ri_sim_model *m, const ri_sim_state *y, double g)
-{
-    double d = 0.0;
-    for (int k = 0; k < m->n_modes; k++) {
-        const double dq_re = m->p_re[k] * y->q_re[k] - m->p_im[k] * y->q_im[k] + g;
-        const double dq_im = m->p_re[k] * y->q_im[k] + m->p_im[k] * y->q_re[k];
-        d += m->r_re[k] * dq_re - m->r_im[k] * dq_im;
-    }
-    return d;
-}
-
 double ri_sim_hertz_solve(double a, double bC, double guess, double tol)
 {
     if (a == 0.0) {
