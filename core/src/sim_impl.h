@@ -19,7 +19,7 @@
 
 /* The functions of the per-attempt path (sim.c: plan, trial, step end, acceptance, the
  * controller; sim_step.c: the step's parts and the Newton residual): GCC -O3 kept them out of
- * line, and their calls were ~20 % of a run's instructions (issue 10, session 6: 0.844 ->
+ * line, and their calls were ~13 % of a run's instructions (issue 10, session 6: 0.844 ->
  * 0.732 M at 160 km/h, results byte-identical); inlined wherever they are used. */
 #if defined(__GNUC__) || defined(__clang__)
 #define RI_SIM_HOT static inline __attribute__((always_inline))
