@@ -17,8 +17,9 @@
  * checked by the cubic Hermite of delta for a brief re-contact: EXP4 bounds that
  * Hermite's error from the exact free motion and steps by the distance from contact,
  * the others cap the step at 1/20 of the period and by the accuracy of the Hermite
- * output). Loss of contact and re-contact are located by Illinois iteration on the step
- * length and stepped onto exactly. Output samples, peaks and minima come from the cubic
+ * output). Loss of contact and re-contact are located on the step length (Newton/secant from
+ * the root of the step's cubic Hermite of delta, Illinois as the fallback) and stepped onto
+ * exactly. Output samples, peaks and minima come from the cubic
  * Hermite interpolants of x_w, x_r (and delta) on accepted steps, with exact end
  * derivatives (EXP4's free-flight samples from the exact free motion; the default's force
  * samples from the step's own force cubic where x_o is constant). The default ends the run
