@@ -83,8 +83,13 @@ struct ri_sim {
     int model_valid;
     ri_sim_lin lin; /* the model's linearisation (sim_lin.c), made on the first tail */
     int lin_state;  /* 0: not made yet for this model, 1: usable, -1: not usable */
+    /* the rungs, made on first use (ladder_ok[k]) and stored in order of first use: rung k is
+     * ladder[ladder_slot[k] - 1] (0: no slot yet), so a case's ~15 rungs share 2-3 pages
+     * instead of one page each (13-18 page faults in a process's first case) */
     ri_sim_coef ladder[LADDER_N];
     unsigned char ladder_ok[LADDER_N];
+    unsigned short ladder_slot[LADDER_N];
+    int ladder_n; /* slots handed out */
     /* output buffers, grown geometrically and kept between runs */
     double *buf[5]; /* t, f, x_w, x_r, x_o */
     size_t cap[5];  /* of each: only the buffers an output writes are grown */
@@ -402,11 +407,15 @@ static double ladder_h(const run *r, int k)
 static const ri_sim_coef *rung(run *r, int k)
 {
     ri_sim *ws = r->ws;
+    if (!ws->ladder_slot[k]) {
+        ws->ladder_slot[k] = (unsigned short)++ws->ladder_n;
+    }
+    ri_sim_coef *c = &ws->ladder[ws->ladder_slot[k] - 1];
     if (!ws->ladder_ok[k]) {
-        ri_sim_coef_make(&r->m, ladder_h(r, k), &ws->ladder[k]);
+        ri_sim_coef_make(&r->m, ladder_h(r, k), c);
         ws->ladder_ok[k] = 1;
     }
-    return &ws->ladder[k];
+    return c;
 }
 
 /* Smallest rung with h_k <= h. */
