@@ -8,7 +8,7 @@ FROM debian:bookworm AS build
 RUN apt-get update \
  && apt-get install -y --no-install-recommends build-essential cmake pkg-config \
       libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev libhiredis-dev \
-      libcurl4-openssl-dev libssl-dev nodejs npm ca-certificates \
+      libcurl4-openssl-dev libssl-dev libgfortran-12-dev nodejs npm ca-certificates \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .

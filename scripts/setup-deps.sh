@@ -8,6 +8,8 @@ what=${1:-build}
 # the build itself (bootstrap.sh runs this on a bare root: make and a compiler come from here)
 pkgs="make build-essential cmake pkg-config"
 pkgs="$pkgs libmicrohttpd-dev libjansson-dev libfftw3-dev liblapacke-dev"
+# the Fortran runtime as a static archive: the programs link LAPACK statically (core/CMakeLists.txt)
+pkgs="$pkgs libgfortran-12-dev"
 # curl for the README's examples against the running daemon
 pkgs="$pkgs curl"
 # make deb: CPack's DEB generator runs dpkg-shlibdeps (dpkg-dev, in build-essential) and file

@@ -26,3 +26,11 @@ if(RI_TESTS AND TARGET railimpactd)
                    $<TARGET_FILE:railimpactd>)
   set_tests_properties(docker_config PROPERTIES TIMEOUT 60 LABELS install SKIP_RETURN_CODE 77)
 endif()
+
+# programs_static_lapack: the programs link LAPACK statically (RI_STATIC_LAPACK, default ON).
+if(RI_TESTS AND RI_STATIC_LAPACK AND TARGET railimpactd AND TARGET railimpact_cli)
+  add_test(NAME programs_static_lapack
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/static_lapack.sh ${RI_LAPACK_STATIC}
+                   $<TARGET_FILE:railimpactd> $<TARGET_FILE:railimpact_cli>)
+  set_tests_properties(programs_static_lapack PROPERTIES TIMEOUT 60 LABELS install)
+endif()
