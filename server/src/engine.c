@@ -11,6 +11,27 @@
 #include <sys/random.h>
 #include <time.h>
 
+/* The Fig. 7 example of docs/api.md: 80 km/h, no history. */
+#define WARM_BODY                                                                              \
+    "{\"joint\":{\"type\":\"dipped\",\"gap_mm\":7,\"height_difference_mm\":1,"                 \
+    "\"dip_depth_mm\":10,\"dip_length_m\":0.5},\"vehicle\":{\"speed_kmh\":80},"                \
+    "\"output\":{\"history\":false}}"
+
+void rid_engine_warm(ri_api_worker *wk)
+{
+    ri_request *rq = NULL;
+    ri_api_problem pb;
+    if (!wk || ri_api_parse(WARM_BODY, strlen(WARM_BODY), &rq, &pb) != 0) {
+        return;
+    }
+    json_t *out = NULL;
+    if (ri_api_run_case(rq, 0, wk, NULL, NULL, &out, &pb) == 0) {
+        free(ri_api_dumps(out));
+    }
+    json_decref(out);
+    ri_request_free(&rq);
+}
+
 static const char *const state_names[] = {"queued", "running", "done", "failed", "cancelled"};
 
 const char *rid_job_state_name(rid_job_state s)

@@ -314,6 +314,12 @@ struct rid_engine_type {
 /* Opens the engine cfg->queue names. NULL on failure with a message in err (e.g. an
  * unknown scheme, or redis:// in a build without the Redis engine). */
 rid_engine *rid_engine_open(const rid_engine_config *cfg, char *err, size_t err_cap);
+/* Computes and encodes the Fig. 7 example of docs/api.md (80 km/h, no history) once in the
+ * workspace wk (NULL: nothing), as the engines do for each of theirs before the daemon
+ * listens: the first requests then do not pay what a process pays once, the first touches
+ * of a workspace's pages and of the solver's and encoder's code, and the example joint's
+ * trajectory (built into the API layer's cache). Counts in no metric of cases. */
+void rid_engine_warm(ri_api_worker *wk);
 void rid_engine_free(rid_engine **e);
 
 /* ---- the calls routes.c and http.c make ------------------------------------------------ */

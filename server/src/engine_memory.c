@@ -1182,34 +1182,6 @@ static const rid_engine_type memory_type = {
     .free = mem_free,
 };
 
-/* The Fig. 7 example of docs/api.md: 80 km/h, no history. */
-#define WARM_BODY                                                                              \
-    "{\"joint\":{\"type\":\"dipped\",\"gap_mm\":7,\"height_difference_mm\":1,"                 \
-    "\"dip_depth_mm\":10,\"dip_length_m\":0.5},\"vehicle\":{\"speed_kmh\":80},"                \
-    "\"output\":{\"history\":false}}"
-
-/* Before the daemon listens, every workspace computes and encodes the example once, so that
- * the first requests do not pay what a process pays once: the first touches of a
- * workspace's pages and of the solver's and the encoder's code, and the example joint's
- * trajectory (built into the API layer's cache). Not counted in the metrics of cases. */
-static void warm_slots(mem_engine *e)
-{
-    ri_request *rq = NULL;
-    ri_api_problem pb;
-    if (ri_api_parse(WARM_BODY, strlen(WARM_BODY), &rq, &pb) != 0) {
-        return;
-    }
-    for (size_t i = 0; i < e->n_wk_free; i++) {
-        json_t *out = NULL;
-        if (e->wk_free[i] &&
-            ri_api_run_case(rq, 0, e->wk_free[i], NULL, NULL, &out, &pb) == 0) {
-            free(ri_api_dumps(out));
-        }
-        json_decref(out);
-    }
-    ri_request_free(&rq);
-}
-
 rid_engine *rid_engine_memory_new(const rid_engine_config *cfg, char *err, size_t err_cap)
 {
     mem_engine *e = calloc(1, sizeof *e);
@@ -1228,8 +1200,8 @@ rid_engine *rid_engine_memory_new(const rid_engine_config *cfg, char *err, size_
     while (ok && e->n_wk_free < cfg->workers) { /* NULL when out of memory: cases fail */
         e->wk_free[e->n_wk_free++] = ri_api_worker_new();
     }
-    if (ok) {
-        warm_slots(e);
+    for (size_t i = 0; ok && i < e->n_wk_free; i++) {
+        rid_engine_warm(e->wk_free[i]);
     }
     while (ok && e->n_threads < cfg->workers) {
         ok = pthread_create(&e->threads[e->n_threads], NULL, worker_main, e) == 0;

@@ -2384,6 +2384,7 @@ static int start_workers(rid_redis *e)
         w->e = e;
         w->index = (unsigned)e->n_workers;
         w->wk = ri_api_worker_new();
+        rid_engine_warm(w->wk); /* before the daemon listens (engine.h) */
         atomic_init(&w->cancel, 0);
         snprintf(w->claim_cursor, sizeof w->claim_cursor, "0-0");
         snprintf(w->consumer, sizeof w->consumer, "%s-%ld-%u", host, (long)getpid(), w->index);

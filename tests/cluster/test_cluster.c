@@ -204,6 +204,20 @@ static void same_answer(const char *method, const char *path, const char *const 
     ht_resp_free(&b);
 }
 
+/* Before it listens, a replica computes the Fig. 7 example once in each of its workers'
+ * workspaces (engine.h, rid_engine_warm), as the embedded engine does: that joint's
+ * trajectory is in every replica's cache before any request has reached it (run first). */
+static void t_warm_before_listening(void **state)
+{
+    (void)state;
+    for (unsigned k = 1; k <= C.n; k++) {
+        assert_int_equal(
+            cl_metric(&C, k, "railimpactd_cache_misses_total{cache=\"trajectory\"}"), 1);
+        assert_int_equal(cl_metric(&C, k, "railimpactd_cache_entries{cache=\"trajectory\"}"),
+                         1);
+    }
+}
+
 static void t_api_identical(void **state)
 {
     (void)state;
@@ -744,12 +758,12 @@ int main(int argc, char **argv)
         return 77;
     }
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(t_api_identical),          cmocka_unit_test(t_callback_any_replica),
-        cmocka_unit_test(t_callback_taken_over),    cmocka_unit_test(t_wait_any_replica),
-        cmocka_unit_test(t_cancel_any_replica),     cmocka_unit_test(t_kill9_mid_sweep),
-        cmocka_unit_test(t_sigterm_mid_sweep),      cmocka_unit_test(t_redis_restart),
-        cmocka_unit_test(t_poison_crash),           cmocka_unit_test(t_poison_hang),
-        cmocka_unit_test(t_dead_consumers_removed),
+        cmocka_unit_test(t_warm_before_listening), cmocka_unit_test(t_api_identical),
+        cmocka_unit_test(t_callback_any_replica),  cmocka_unit_test(t_callback_taken_over),
+        cmocka_unit_test(t_wait_any_replica),      cmocka_unit_test(t_cancel_any_replica),
+        cmocka_unit_test(t_kill9_mid_sweep),       cmocka_unit_test(t_sigterm_mid_sweep),
+        cmocka_unit_test(t_redis_restart),         cmocka_unit_test(t_poison_crash),
+        cmocka_unit_test(t_poison_hang),           cmocka_unit_test(t_dead_consumers_removed),
     };
     if (argc > 1) {
         cmocka_set_test_filter(argv[1]); /* e.g. test_cluster 't_poison*' */
