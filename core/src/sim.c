@@ -470,7 +470,6 @@ RI_SIM_HOT double xo_at(run *r, double t, double *dxo)
     return xo;
 }
 
-/* Point at time t for state y, force perturbation g, x_o and its rate dxo. */
 /* p->d, p->dd from its values and rates (after any change of them). */
 static void pt_set_delta(const run *r, pt *p)
 {
@@ -478,6 +477,7 @@ static void pt_set_delta(const run *r, pt *p)
     p->dd = p->dxw - p->dxr - p->dxo;
 }
 
+/* Point at time t for state y, force perturbation g, x_o and its rate dxo. */
 RI_SIM_HOT void make_point(const run *r, double t, const ri_sim_state *y, double g, double xo,
                            double dxo, pt *p)
 {
@@ -500,9 +500,8 @@ static double left_rate(run *r, double t)
     return r->V * slope;
 }
 
-static double pt_delta(const run *r, const pt *p)
+static double pt_delta(const pt *p)
 {
-    (void)r;
     return p->d;
 }
 static double pt_ddelta(const pt *p)
@@ -584,7 +583,7 @@ static void hermite_extrema(double y0, double s0, double y1, double s1, double *
 static void trial_contact(run *r, const ri_sim_coef *cf, const ri_sim_coef *ch, trial *T)
 {
     const double h = cf->h, t = r->a.t;
-    const double d_a = pt_delta(r, &r->a), dd_a = pt_ddelta(&r->a);
+    const double d_a = pt_delta(&r->a), dd_a = pt_ddelta(&r->a);
     double dxo_m;
     const double xo_m = xo_at(r, t + 0.5 * h, &dxo_m);
     const double xo_1 = xo_at(r, t + h, &T->dxo);
@@ -619,7 +618,7 @@ static void trial_contact(run *r, const ri_sim_coef *cf, const ri_sim_coef *ch, 
 static void trial_contact3(run *r, const ri_sim_coef *cf, trial *T)
 {
     const double h = cf->h;
-    const double d_a = pt_delta(r, &r->a), dd_a = pt_ddelta(&r->a);
+    const double d_a = pt_delta(&r->a), dd_a = pt_ddelta(&r->a);
     /* df/dt = 1.5 C_H |delta|^(1/2) d(delta)/dt (eq. 7), exact from the state */
     const double gdot = 1.5 * r->m.C_H * sqrt(fabs(d_a)) * dd_a;
     T->xo = xo_at(r, r->a.t + h, &T->dxo);
@@ -661,7 +660,7 @@ RI_SIM_HOT double end_guess(const run *r, double h, double d_a, double dd_a)
 RI_SIM_HOT void trial_contact4(run *r, const ri_sim_coef *cf, int end_kink, trial *T)
 {
     const double h = cf->h, t1 = r->a.t + h;
-    const double d_a = pt_delta(r, &r->a), dd_a = pt_ddelta(&r->a);
+    const double d_a = pt_delta(&r->a), dd_a = pt_ddelta(&r->a);
     const double gdot = 1.5 * r->m.C_H * sqrt(fabs(d_a)) * dd_a; /* eq. (7) */
     T->xo = xo_at(r, t1, &T->dxo);
     const double dxo1 = end_kink ? left_rate(r, t1) : T->dxo;
@@ -693,7 +692,16 @@ static void trial_free(run *r, const ri_sim_coef *cf, trial *T)
     T->err = 0.0;
 }
 
-/* A trial of arbitrary length tau in the current regime (coefficients on the fly). */
+/* Mode k of the exact free motion from the current state r->y, at a time t whose
+ * e^{p_k t} is E_re + i E_im: q_k = qinf_k + (q_k(0) - qinf_k) e^{p_k t}. */
+RI_SIM_HOT void free_mode_at(const run *r, int k, double E_re, double E_im, double *q_re,
+                             double *q_im)
+{
+    const double dr = r->y.q_re[k] - r->qinf_re[k], di = r->y.q_im[k] - r->qinf_im[k];
+    *q_re = r->qinf_re[k] + dr * E_re - di * E_im;
+    *q_im = r->qinf_im[k] + dr * E_im + di * E_re;
+}
+
 /* A free-flight trial of arbitrary length tau from the exact free motion (g = -W): x_M + v tau
  * + W tau^2 / 2M, e -> einf and q_k -> qinf_k by e^{lambda tau}: the solution of ri_sim_step's
  * free branch (to rounding) without a step's coefficients (phi1 .. phi4 of every mode, ~2 100
@@ -711,16 +719,14 @@ static void trial_free_exact(run *r, double tau, trial *T)
     y->e = r->einf + (y0->e - r->einf) * exp(m->lambda_e * tau);
     for (int k = 0; k < m->n_modes; k++) {
         const double mag = exp(m->p_re[k] * tau), ph = m->p_im[k] * tau;
-        const double E_re = mag * cos(ph), E_im = mag * sin(ph);
-        const double dr = y0->q_re[k] - r->qinf_re[k], di = y0->q_im[k] - r->qinf_im[k];
-        y->q_re[k] = r->qinf_re[k] + dr * E_re - di * E_im;
-        y->q_im[k] = r->qinf_im[k] + dr * E_im + di * E_re;
+        free_mode_at(r, k, mag * cos(ph), mag * sin(ph), &y->q_re[k], &y->q_im[k]);
     }
     T->g = -m->W;
     T->err = 0.0;
     T->d = m->delta0 + ri_sim_xw(y) - ri_sim_xr(m, y) - T->xo;
 }
 
+/* A trial of arbitrary length tau in the current regime (contact: coefficients on the fly). */
 static void trial_any(run *r, double tau, trial *T)
 {
     if (!r->contact) {
@@ -871,9 +877,8 @@ static void output_free(run *r, const pt *a, const pt *b)
         const double tau = ti - a->t;
         double xr = 0.0;
         for (int k = 0; k < m->n_modes; k++) {
-            const double dr = r->y.q_re[k] - r->qinf_re[k], di = r->y.q_im[k] - r->qinf_im[k];
-            const double q_re = r->qinf_re[k] + dr * E_re[k] - di * E_im[k];
-            const double q_im = r->qinf_im[k] + dr * E_im[k] + di * E_re[k];
+            double q_re, q_im;
+            free_mode_at(r, k, E_re[k], E_im[k], &q_re, &q_im);
             xr += m->r_re[k] * q_re - m->r_im[k] * q_im;
             const double nr = E_re[k] * r->Edt_re[k] - E_im[k] * r->Edt_im[k];
             E_im[k] = E_re[k] * r->Edt_im[k] + E_im[k] * r->Edt_re[k];
@@ -895,7 +900,7 @@ static void output_free(run *r, const pt *a, const pt *b)
  * on u in [0, 1]. */
 static cubic force_cubic(const run *r, const pt *a, const pt *b, double g0, double g1)
 {
-    const double h = b->t - a->t, da = pt_delta(r, a), db = pt_delta(r, b);
+    const double h = b->t - a->t, da = pt_delta(a), db = pt_delta(b);
     const double k = 1.5 * r->m.C_H * h;
     return hermite_cubic(g0, k * sqrt(fabs(da)) * pt_ddelta(a), g1,
                          k * sqrt(fabs(db)) * pt_ddelta(b));
@@ -1043,7 +1048,7 @@ typedef struct extrema {
 RI_SIM_HOT void step_extrema(const run *r, const pt *a, const pt *b, extrema *x)
 {
     const double h = b->t - a->t;
-    const double y0 = pt_delta(r, a), y1 = pt_delta(r, b);
+    const double y0 = pt_delta(a), y1 = pt_delta(b);
     const double s0 = pt_ddelta(a) * h, s1 = pt_ddelta(b) * h;
     /* H - chord = h10 (s0 - D) + h11 (s1 - D) with |h10|, |h11| <= 4/27: if that bound
      * shows no new extremum and no crossing of zero, the end points suffice */
@@ -1102,8 +1107,8 @@ RI_SIM_HOT void guess_keep(run *r, const pt *b, int ok)
     const double h = b->t - r->a.t;
     r->guess_ok = ok && h > 0.0;
     if (r->guess_ok) {
-        r->guess_c = hermite_cubic(pt_delta(r, &r->a), pt_ddelta(&r->a) * h, pt_delta(r, b),
-                                   pt_ddelta(b) * h);
+        r->guess_c =
+            hermite_cubic(pt_delta(&r->a), pt_ddelta(&r->a) * h, pt_delta(b), pt_ddelta(b) * h);
         r->guess_inv_h = 1.0 / h;
     }
 }
@@ -1290,7 +1295,7 @@ RI_SIM_HOT double probe_inside(run *r, double h, const extrema *x, int to_neg, t
 RI_SIM_HOT int finish_step(run *r, const plan *p, trial *T)
 {
     const int contact = r->contact;
-    const double d_a = pt_delta(r, &r->a);
+    const double d_a = pt_delta(&r->a);
     double tau = p->h;
     int event = contact ? T->d < 0.0 : T->d > 0.0;
     pt b;
@@ -1398,7 +1403,7 @@ static double free_d4(const run *r)
 static int free_rung_margin(run *r, double *d4)
 {
     *d4 = free_d4(r);
-    const double tol = fmax(r->cfg->rtol * r->m.delta0, -FREE_MARGIN * pt_delta(r, &r->a));
+    const double tol = fmax(r->cfg->rtol * r->m.delta0, -FREE_MARGIN * pt_delta(&r->a));
     const double h2 = r->h_max * r->h_max;
     if (*d4 <= 0.0 || *d4 * h2 * h2 <= 384.0 * tol) {
         return 0;
@@ -1955,7 +1960,7 @@ static int run_init(run *r, ri_sim *ws, const ri_sim_config *cfg, const ri_traje
     double dxo;
     const double xo = xo_at(r, r->t_start, &dxo);
     make_point(r, r->t_start, &r->y, 0.0, xo, dxo, &r->a);
-    r->peak_d = r->min_d = pt_delta(r, &r->a);
+    r->peak_d = r->min_d = pt_delta(&r->a);
     r->peak_t = r->min_t = r->t_start;
     return RI_OK;
 }
